@@ -1,0 +1,1 @@
+"""Numba element kernels of the plane-stress magnetoelastic energy (no PETSc, no MPI)."""

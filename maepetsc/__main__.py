@@ -1,0 +1,5 @@
+import sys
+
+from maepetsc.cli import main
+
+sys.exit(main())

@@ -1,0 +1,76 @@
+"""Command line: ``python -m maepetsc [SUBCOMMAND] [options] [-petsc_option value ...]``.
+
+Arguments that start with a single dash and are not maepetsc's own short options go to
+PETSc's options database (``-snes_monitor``, ``-snes_linesearch_type bt``, ...).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from maepetsc import __version__
+
+# maepetsc's own single-dash options; every other "-xyz" is a PETSc option.
+_OWN_SHORT = {"-h", "-o", "-V"}
+
+
+def split_petsc_args(argv: list[str]) -> tuple[list[str], list[str]]:
+    """Split ``argv`` into (maepetsc arguments, PETSc options).
+
+    A PETSc option is a token ``-name`` (one dash, not ours) optionally followed by one
+    value token that does not itself look like an option (negative numbers are values).
+    """
+    ours, petsc = [], []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a == "--":
+            ours.extend(argv[i:])
+            break
+        if a.startswith("-") and not a.startswith("--") and len(a) > 1 and a.split("=")[0] not in _OWN_SHORT \
+                and not _is_number(a):
+            petsc.append(a)
+            if i + 1 < len(argv) and (not argv[i + 1].startswith("-") or _is_number(argv[i + 1])):
+                petsc.append(argv[i + 1])
+                i += 1
+        else:
+            ours.append(a)
+            if a in _OWN_SHORT and a != "-h" and i + 1 < len(argv):
+                ours.append(argv[i + 1])
+                i += 1
+        i += 1
+    return ours, petsc
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m maepetsc",
+        description="Equilibrium shapes of magnetoactive-elastomer cantilevers (finite strain, "
+        "plane stress, 2D magnetostatics) with PETSc/MUMPS on MPI. Without a subcommand: "
+        "the default study. Single-dash options (-snes_monitor, ...) go to PETSc.",
+    )
+    p.add_argument("-V", "--version", action="version", version=f"maepetsc {__version__}")
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", metavar="SUBCOMMAND")
+    sub.add_parser("info", help="versions, PETSc build (MUMPS?), MPI ranks")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ours, petsc_args = split_petsc_args(argv)
+    args = build_parser().parse_args(ours)
+    from maepetsc import petsc
+
+    petsc.init(petsc_args)
+    from maepetsc import commands
+
+    return commands.run(args)

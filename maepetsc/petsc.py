@@ -1,0 +1,66 @@
+"""Locate Debian's PETSc and initialise petsc4py with the PETSc options of the command line.
+
+Debian's petsc4py lives under ``$PETSC_DIR/lib/python3/dist-packages`` and its ``.pth``
+file only knows ``/usr/lib/petsc`` (unset on Debian 12), so we find the directory here.
+"""
+from __future__ import annotations
+
+import glob
+import os
+import sys
+
+_CANDIDATES = (
+    "/usr/lib/petscdir/petsc3.18/x86_64-linux-gnu-real",
+    "/usr/lib/petscdir/petsc-real",
+    "/usr/lib/petsc",
+)
+
+
+def find_petsc_dir() -> str:
+    """Return PETSC_DIR: the environment's, else Debian's real-number PETSc 3.x build."""
+    env = os.environ.get("PETSC_DIR")
+    if env:
+        return env
+    for d in list(_CANDIDATES) + sorted(glob.glob("/usr/lib/petscdir/petsc3.*/*-real"), reverse=True):
+        if os.path.isdir(os.path.join(d, "lib", "python3", "dist-packages", "petsc4py")):
+            return d
+    raise RuntimeError("PETSc not found: install Debian's python3-petsc4py (scripts/setup.sh) or set PETSC_DIR")
+
+
+def _ensure_path() -> None:
+    d = find_petsc_dir()
+    os.environ.setdefault("PETSC_DIR", d)
+    site = os.path.join(d, "lib", "python3", "dist-packages")
+    if os.path.isdir(site) and site not in sys.path:
+        sys.path.append(site)
+
+
+_initialised = False
+
+
+def init(petsc_args: list[str] | None = None):
+    """Initialise petsc4py once (with ``petsc_args`` as PETSc options) and return ``PETSc``."""
+    global _initialised
+    _ensure_path()
+    import petsc4py
+
+    if not _initialised:
+        petsc4py.init([sys.argv[0]] + list(petsc_args or []))
+        _initialised = True
+    from petsc4py import PETSc
+
+    return PETSc
+
+
+def version_string() -> str:
+    PETSc = init()
+    v = PETSc.Sys.getVersion()
+    return "%d.%d.%d" % v
+
+
+def has_mumps() -> bool:
+    PETSc = init()
+    try:
+        return PETSc.Sys.hasExternalPackage("mumps")
+    except AttributeError:  # pragma: no cover
+        return True
