@@ -1,0 +1,563 @@
+"""Triangle meshes: build (gmsh), read, write (gmsh ``.msh``) and validate.
+
+One job: hand the rest of maepetsc a conforming, counter-clockwise, linear triangle mesh
+in SI units (metres) with the plane coordinates ``(x, z)``, each cell flagged beam (0)
+or air (1), and the edges of the outer box boundary (physical curve group ``'outer'``).
+
+Physical groups (in files and in the meshes built here): surfaces ``'beam'`` and
+``'air'``, curves ``'outer'``; tag numbers do not matter, names do.
+
+Example:
+    >>> m = cantilever_mesh(h_beam=1e-3)
+    >>> validate(m)
+    >>> m.points[m.cells[m.region == BEAM]].shape[1:]
+    (3, 2)
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+BEAM = 0
+AIR = 1
+REGION_NAMES = {"beam": BEAM, "air": AIR}
+OUTER = "outer"
+
+# Physical tags written by write_mesh (any tags are accepted on reading).
+_TAG_OUTER, _TAG_BEAM, _TAG_AIR = 1, 2, 3
+
+
+@dataclass(eq=False)
+class Mesh:
+    """A linear triangle mesh of the (x, z) plane.
+
+    Attributes:
+        points: ``(nv, 2)`` float64 vertex coordinates in metres, columns ``(x, z)``.
+        cells: ``(nc, 3)`` int64 vertex indices, counter-clockwise (positive area).
+        region: ``(nc,)`` int8, ``BEAM`` (0) or ``AIR`` (1).
+        outer_edges: ``(nb, 2)`` int64 vertex pairs on the outer box boundary.
+    """
+
+    points: np.ndarray
+    cells: np.ndarray
+    region: np.ndarray
+    outer_edges: np.ndarray
+
+    def __post_init__(self):
+        self.points = np.ascontiguousarray(self.points, dtype=np.float64).reshape(-1, 2)
+        self.cells = np.ascontiguousarray(self.cells, dtype=np.int64).reshape(-1, 3)
+        self.region = np.ascontiguousarray(self.region, dtype=np.int8).reshape(-1)
+        self.outer_edges = np.ascontiguousarray(self.outer_edges, dtype=np.int64).reshape(-1, 2)
+
+    @property
+    def n_vertices(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.cells.shape[0])
+
+    def cell_areas(self) -> np.ndarray:
+        """Signed cell areas (positive for counter-clockwise cells)."""
+        return signed_areas(self.points, self.cells)
+
+    def edge_lengths(self, cells: np.ndarray | None = None) -> np.ndarray:
+        """``(nc, 3)`` lengths of the edges (v0v1, v1v2, v2v0) of ``cells`` (default: all)."""
+        p = self.points[self.cells if cells is None else self.cells[cells]]
+        return np.linalg.norm(p[:, [1, 2, 0]] - p, axis=2)
+
+    @property
+    def h_min(self) -> float:
+        """Shortest edge length in metres."""
+        return float(self.edge_lengths().min())
+
+    @property
+    def h_max(self) -> float:
+        """Longest edge length in metres."""
+        return float(self.edge_lengths().max())
+
+    def summary(self) -> str:
+        nb = int(np.count_nonzero(self.region == BEAM))
+        return (f"{self.n_vertices} vertices, {self.n_cells} cells ({nb} beam, "
+                f"{self.n_cells - nb} air), {len(self.outer_edges)} outer edges, "
+                f"h in [{self.h_min:.3g}, {self.h_max:.3g}] m")
+
+
+def signed_areas(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Signed areas of the triangles ``cells`` (positive = counter-clockwise)."""
+    p = points[cells]
+    e1 = p[:, 1] - p[:, 0]
+    e2 = p[:, 2] - p[:, 0]
+    return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+
+
+def _orient_ccw(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    cells = np.array(cells, dtype=np.int64, copy=True)
+    flip = signed_areas(points, cells) < 0
+    cells[flip, 1], cells[flip, 2] = cells[flip, 2].copy(), cells[flip, 1].copy()
+    return cells
+
+
+def boundary_vertices(mesh: Mesh) -> np.ndarray:
+    """Sorted indices of the vertices on the outer box boundary (ends of ``outer_edges``)."""
+    return np.unique(mesh.outer_edges)
+
+
+def clamped_vertices(mesh: Mesh, tol: float = 1e-9) -> np.ndarray:
+    """Sorted indices of all vertices (beam and air) with ``x <= tol`` (metres).
+
+    These are the nodes held by the rigid support (model.md: ``u = 0`` at ``x <= 0``);
+    ``tol`` absorbs round-off of vertices meant to lie on ``x = 0``.
+    """
+    return np.flatnonzero(mesh.points[:, 0] <= tol)
+
+
+# --------------------------------------------------------------------------- validation
+
+def _edge_keys(edges: np.ndarray, nv: int) -> np.ndarray:
+    e = np.sort(edges, axis=1)
+    return e[:, 0] * np.int64(nv) + e[:, 1]
+
+
+def validate(mesh: Mesh, *, require_air: bool = True) -> None:
+    """Check the mesh; raise ``ValueError`` with one line naming the first problem found.
+
+    Checks: array shapes, finite coordinates, indices in range, region flags in {0, 1},
+    beam cells present (air cells too unless ``require_air=False``), no repeated vertex
+    in a cell, no degenerate (area <= 1e-12 h²) or inverted (clockwise) cells, no unused
+    vertices, no edge shared by more than two cells, outer edges present, every outer
+    edge a boundary edge and every boundary edge an outer edge (a conforming mesh of
+    the box with no holes).
+    """
+    P, C, R, E = mesh.points, mesh.cells, mesh.region, mesh.outer_edges
+    if P.ndim != 2 or P.shape[1] != 2 or len(P) == 0:
+        raise ValueError(f"mesh: points must be a non-empty (nv, 2) array, got shape {P.shape}")
+    if C.ndim != 2 or C.shape[1] != 3 or len(C) == 0:
+        raise ValueError(f"mesh: cells must be a non-empty (nc, 3) array, got shape {C.shape}")
+    if R.shape != (len(C),):
+        raise ValueError(f"mesh: region has shape {R.shape}, expected ({len(C)},)")
+    bad = ~np.isfinite(P).all(axis=1)
+    if bad.any():
+        raise ValueError(f"mesh: {bad.sum()} vertices with NaN/inf coordinates (first: {np.flatnonzero(bad)[0]})")
+    nv = len(P)
+    if C.min() < 0 or C.max() >= nv:
+        raise ValueError(f"mesh: cell vertex indices outside [0, {nv})")
+    badr = ~np.isin(R, (BEAM, AIR))
+    if badr.any():
+        raise ValueError(f"mesh: region flags must be 0 (beam) or 1 (air); cell {np.flatnonzero(badr)[0]} has {R[badr][0]}")
+    if not np.any(R == BEAM):
+        raise ValueError("mesh: no beam cells (region 'beam' missing)")
+    if require_air and not np.any(R == AIR):
+        raise ValueError("mesh: no air cells (region 'air' missing)")
+    rep = (C[:, 0] == C[:, 1]) | (C[:, 1] == C[:, 2]) | (C[:, 2] == C[:, 0])
+    if rep.any():
+        raise ValueError(f"mesh: {rep.sum()} cells with a repeated vertex (first: cell {np.flatnonzero(rep)[0]})")
+    area = signed_areas(P, C)
+    p = P[C]
+    h2 = np.max(np.sum((p[:, [1, 2, 0]] - p) ** 2, axis=2), axis=1)
+    degen = np.abs(area) <= 1e-12 * h2
+    if degen.any():
+        i = np.flatnonzero(degen)[0]
+        raise ValueError(f"mesh: {degen.sum()} degenerate (zero-area) cells (first: cell {i}, area {area[i]:.3g} m²)")
+    inv = area < 0
+    if inv.any():
+        i = np.flatnonzero(inv)[0]
+        raise ValueError(f"mesh: {inv.sum()} inverted (clockwise) cells (first: cell {i}, area {area[i]:.3g} m²)")
+    used = np.zeros(nv, bool)
+    used[C.ravel()] = True
+    if not used.all():
+        raise ValueError(f"mesh: {(~used).sum()} unused vertices (first: {np.flatnonzero(~used)[0]})")
+    if E.ndim != 2 or E.shape[1] != 2 or len(E) == 0:
+        raise ValueError("mesh: no outer edges (curve group 'outer' missing or empty)")
+    if E.min() < 0 or E.max() >= nv:
+        raise ValueError(f"mesh: outer edge vertex indices outside [0, {nv})")
+    keys, counts = np.unique(_edge_keys(C[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2), nv), return_counts=True)
+    if counts.max() > 2:
+        raise ValueError(f"mesh: {np.sum(counts > 2)} edges shared by more than two cells (non-manifold)")
+    bkeys = keys[counts == 1]
+    okeys = np.unique(_edge_keys(E, nv))
+    if len(okeys) != len(E):
+        raise ValueError(f"mesh: {len(E) - len(okeys)} duplicated outer edges")
+    not_bdry = np.setdiff1d(okeys, bkeys)
+    if len(not_bdry):
+        k = not_bdry[0]
+        raise ValueError(f"mesh: {len(not_bdry)} outer edges are not boundary edges of the cells "
+                         f"(first: vertices {k // nv}-{k % nv})")
+    not_outer = np.setdiff1d(bkeys, okeys)
+    if len(not_outer):
+        k = not_outer[0]
+        raise ValueError(f"mesh: {len(not_outer)} boundary edges are not in 'outer' (hole or non-conforming "
+                         f"mesh; first: vertices {k // nv}-{k % nv} at {P[k // nv]})")
+
+
+# --------------------------------------------------------------------------- gmsh building
+
+# Options set for every build: quiet, deterministic (one thread, fixed seed), sizes
+# from the background field only.
+_GMSH_OPTIONS = {
+    "General.Terminal": 0,
+    "General.Verbosity": 1,
+    "General.NumThreads": 1,
+    "Mesh.MaxNumThreads1D": 1,
+    "Mesh.MaxNumThreads2D": 1,
+    "Mesh.RandomSeed": 1,
+    "Mesh.Algorithm": 6,  # Frontal-Delaunay
+    "Mesh.MeshSizeExtendFromBoundary": 0,
+    "Mesh.MeshSizeFromPoints": 0,
+    "Mesh.MeshSizeFromCurvature": 0,
+    "Mesh.ElementOrder": 1,
+    "Mesh.RecombineAll": 0,
+}
+
+
+@contextlib.contextmanager
+def _gmsh_model(name: str):
+    """A fresh gmsh model; initialise/finalise gmsh unless a caller already runs it.
+
+    If gmsh is already initialised (by the caller), a separate model is added and
+    removed afterwards, and the options changed here are restored.
+    """
+    import gmsh
+
+    own = not gmsh.isInitialized()
+    if own:
+        gmsh.initialize(readConfigFiles=False, interruptible=False)
+        saved = {}
+    else:
+        saved = {k: gmsh.option.getNumber(k) for k in _GMSH_OPTIONS}
+        previous = gmsh.model.getCurrent()
+    try:
+        for k, v in _GMSH_OPTIONS.items():
+            gmsh.option.setNumber(k, v)
+        gmsh.model.add(name)
+        yield gmsh
+    finally:
+        if own:
+            gmsh.finalize()
+        else:
+            gmsh.model.setCurrent(name)
+            gmsh.model.remove()
+            with contextlib.suppress(Exception):
+                gmsh.model.setCurrent(previous)
+            for k, v in saved.items():
+                gmsh.option.setNumber(k, v)
+
+
+def _extract(gmsh) -> Mesh:
+    """Read the current gmsh model's mesh into a Mesh via its physical groups."""
+    groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
+    cells, region, edges = [], [], []
+    for name, flag in REGION_NAMES.items():
+        d, t = groups[name]
+        for ent in gmsh.model.getEntitiesForPhysicalGroup(d, t):
+            types, _, nodes = gmsh.model.mesh.getElements(2, ent)
+            for ty, nd in zip(types, nodes):
+                assert ty == 2, f"gmsh produced element type {ty} in '{name}'"
+                cells.append(np.asarray(nd, np.int64).reshape(-1, 3))
+                region.append(np.full(len(cells[-1]), flag, np.int8))
+    d, t = groups[OUTER]
+    for ent in gmsh.model.getEntitiesForPhysicalGroup(d, t):
+        types, _, nodes = gmsh.model.mesh.getElements(1, ent)
+        for ty, nd in zip(types, nodes):
+            assert ty == 1
+            edges.append(np.asarray(nd, np.int64).reshape(-1, 2))
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    tags = np.asarray(tags, np.int64)
+    coords = np.asarray(coords, np.float64).reshape(-1, 3)[:, :2]
+    return _compact(tags, coords, np.concatenate(cells), np.concatenate(region), np.concatenate(edges))
+
+
+def _compact(tags, coords, cells, region, edges) -> Mesh:
+    """Renumber node tags to 0..n-1 (ascending tag order), dropping unused nodes."""
+    order = np.argsort(tags, kind="stable")
+    tags, coords = tags[order], coords[order]
+    used = np.unique(cells)
+    pos = np.searchsorted(tags, used)
+    if np.any(pos >= len(tags)) or np.any(tags[np.minimum(pos, len(tags) - 1)] != used):
+        raise ValueError("mesh: cells refer to node tags that are not defined")
+    pts = coords[pos]
+    c = np.searchsorted(used, cells)
+    e = np.searchsorted(used, edges)
+    if len(edges) and (np.any(e >= len(used)) or np.any(used[np.minimum(e, len(used) - 1)] != edges)):
+        raise ValueError("mesh: 'outer' edges refer to nodes that no triangle uses")
+    return Mesh(pts, _orient_ccw(pts, c), region, e)
+
+
+def _check_positive(**kw):
+    for k, v in kw.items():
+        if not (isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{k} must be a positive finite number (metres), got {v!r}")
+
+
+def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_right: float = 0.06,
+                    d_z: float = 0.09, h_beam: float = 0.5e-3, h_far: float | None = None,
+                    grading: float = 0.25, structured_beam: bool = True) -> Mesh:
+    """Conforming triangle mesh of the beam ``[0, L] x [-a/2, a/2]`` in the air box.
+
+    The box is ``[-d_left, L + d_right] x [-d_z, d_z]``; the holder ``x <= 0`` is air
+    (no group of its own) and the clamped face ``x = 0`` of the beam is a mesh line.
+    Built with gmsh's built-in kernel: the beam and the air share the beam's boundary
+    curves, so the mesh is conforming. Geometry points at ``(0, 0)`` and ``(L, 0)`` make
+    the tip mid point an exact vertex.
+
+    Beam (``structured_beam=True``, default): transfinite grid of ``nx = round(L/h_beam)``
+    by ``nz`` cells, ``nz`` the smallest EVEN integer ``>= a/h_beam`` (at least 2, so the
+    cells are never coarser than ``h_beam`` across the thickness and the mid line ``z = 0``
+    is a grid line), each quad split into two triangles with gmsh's ``"AlternateLeft"``
+    arrangement (the diagonal direction alternates from quad to quad: no global bias).
+    With ``structured_beam=False`` the beam is two unstructured (Frontal-Delaunay)
+    halves sharing the mid line ``z = 0``; its boundary keeps the same node spacing.
+    Either way the top face ``z = a/2`` carries ``nx + 1`` vertices.
+
+    Air: Frontal-Delaunay with a background field ``Threshold(Distance(beam boundary))``:
+    size ``h_beam`` at the beam growing linearly with slope ``grading`` (size increase
+    per unit distance) up to ``h_far`` (default ``d_z / 6``).
+
+    Deterministic (one thread, fixed seed): equal inputs give identical arrays.
+
+    Args:
+        L, a: beam length and thickness (m).
+        d_left, d_right, d_z: box margins left of ``x = 0``, right of ``x = L``, and the
+            box half height (m); ``d_z > a/2``.
+        h_beam: element size in the beam (m).
+        h_far: element size far from the beam (m), ``>= h_beam``.
+        grading: size growth per unit distance from the beam (dimensionless, > 0).
+        structured_beam: transfinite (default) or unstructured beam.
+
+    Returns:
+        The Mesh (physical groups 'beam', 'air', 'outer' = the four box sides).
+    """
+    _check_positive(L=L, a=a, d_left=d_left, d_right=d_right, d_z=d_z, h_beam=h_beam, grading=grading)
+    if h_far is None:
+        h_far = max(d_z / 6.0, h_beam)
+    _check_positive(h_far=h_far)
+    if d_z <= a / 2:
+        raise ValueError(f"d_z must exceed a/2 = {a / 2!r}, got {d_z!r}")
+    if h_far < h_beam:
+        raise ValueError(f"h_far must be >= h_beam = {h_beam!r}, got {h_far!r}")
+    nx = max(1, int(round(L / h_beam)))
+    nz = max(2, 2 * math.ceil(round(a / h_beam, 9) / 2))
+    if nx > 20000 or nz > 2000:
+        raise ValueError(f"h_beam = {h_beam!r} is too small for this beam ({nx} x {nz} cells)")
+
+    with _gmsh_model("cantilever") as gmsh:
+        geo = gmsh.model.geo
+        x0, x1, z0, z1 = -d_left, L + d_right, -d_z, d_z
+        b = [geo.addPoint(x0, z0, 0), geo.addPoint(x1, z0, 0), geo.addPoint(x1, z1, 0), geo.addPoint(x0, z1, 0)]
+        box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
+        p1, p2, p3 = geo.addPoint(0, -a / 2, 0), geo.addPoint(L, -a / 2, 0), geo.addPoint(L, 0, 0)
+        p4, p5, p6 = geo.addPoint(L, a / 2, 0), geo.addPoint(0, a / 2, 0), geo.addPoint(0, 0, 0)
+        bot, r1, r2 = geo.addLine(p1, p2), geo.addLine(p2, p3), geo.addLine(p3, p4)
+        top, l2, l1 = geo.addLine(p4, p5), geo.addLine(p5, p6), geo.addLine(p6, p1)
+        ring = [bot, r1, r2, top, l2, l1]
+        beam_loop = geo.addCurveLoop(ring)
+        air = geo.addPlaneSurface([geo.addCurveLoop(box), beam_loop])
+        if structured_beam:
+            beam = [geo.addPlaneSurface([beam_loop])]
+        else:
+            mid = geo.addLine(p6, p3)
+            beam = [geo.addPlaneSurface([geo.addCurveLoop([bot, r1, -mid, l1])]),
+                    geo.addPlaneSurface([geo.addCurveLoop([mid, r2, top, l2])])]
+        geo.synchronize()
+        for c in (bot, top) + (() if structured_beam else (mid,)):
+            gmsh.model.mesh.setTransfiniteCurve(c, nx + 1)
+        for c in (r1, r2, l1, l2):
+            gmsh.model.mesh.setTransfiniteCurve(c, nz // 2 + 1)
+        if structured_beam:
+            gmsh.model.mesh.setTransfiniteSurface(beam[0], "AlternateLeft", [p1, p2, p4, p5])
+        gmsh.model.addPhysicalGroup(2, beam, name="beam")
+        gmsh.model.addPhysicalGroup(2, [air], name="air")
+        gmsh.model.addPhysicalGroup(1, box, name=OUTER)
+
+        fld = gmsh.model.mesh.field
+        dist = fld.add("Distance")
+        fld.setNumbers(dist, "CurvesList", ring)
+        fld.setNumber(dist, "Sampling", max(20, nx + 1))
+        thr = fld.add("Threshold")
+        fld.setNumber(thr, "InField", dist)
+        fld.setNumber(thr, "SizeMin", h_beam)
+        fld.setNumber(thr, "SizeMax", h_far)
+        fld.setNumber(thr, "DistMin", 0.0)
+        fld.setNumber(thr, "DistMax", max((h_far - h_beam) / grading, 1e-300))
+        fld.setAsBackgroundMesh(thr)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", h_far)
+        gmsh.model.mesh.generate(2)
+        mesh = _extract(gmsh)
+    _snap_beam_grid(mesh, L, a, nx, nz, h_beam, structured_beam)
+    return mesh
+
+
+def _snap_beam_grid(mesh: Mesh, L, a, nx, nz, h, structured):
+    """Put beam vertices that gmsh placed on the grid ``x_i = L i/nx``, ``z_j`` (uniform,
+    exactly antisymmetric, ``z = 0`` and ``±a/2`` exact) exactly there: gmsh's transfinite
+    interpolation is off by ~1e-14 m. In the unstructured beam only the boundary and mid
+    line vertices are grid points."""
+    xg = np.linspace(0.0, L, nx + 1)
+    zg = np.linspace(-a / 2, a / 2, nz + 1)
+    zg = 0.5 * (zg - zg[::-1])
+    v = np.unique(mesh.cells[mesh.region == BEAM])
+    x, z = mesh.points[v, 0], mesh.points[v, 1]
+    i = np.clip(np.rint(x / L * nx).astype(np.int64), 0, nx)
+    j = np.clip(np.rint((z + a / 2) / a * nz).astype(np.int64), 0, nz)
+    tol = 1e-6 * h
+    on = (np.abs(x - xg[i]) < tol) & (np.abs(z - zg[j]) < tol)
+    if structured and not on.all():
+        raise RuntimeError("gmsh did not produce the transfinite beam grid")
+    mesh.points[v[on], 0] = xg[i[on]]
+    mesh.points[v[on], 1] = zg[j[on]]
+    mesh.cells = _orient_ccw(mesh.points, mesh.cells)
+
+
+def disc_mesh(R: float = 0.01, half_box: float = 0.05, h_disc: float | None = None,
+              h_far: float | None = None, grading: float = 0.25) -> Mesh:
+    """Disc of radius ``R`` (region 'beam') centred at the origin in the air square
+    ``[-half_box, half_box]²`` (region 'air'; its sides are 'outer'); for magnetostatics
+    tests (e.g. the uniform field inside a permeable cylinder).
+
+    Size ``h_disc`` (default ``R/8``) everywhere in the disc, growing outside it linearly
+    with the distance ``r - R`` (slope ``grading``) up to ``h_far`` (default
+    ``half_box/5``). The circle is a polygon with vertices exactly on it (to round-off).
+    """
+    h_disc = R / 8 if h_disc is None else h_disc
+    h_far = half_box / 5 if h_far is None else h_far
+    _check_positive(R=R, half_box=half_box, h_disc=h_disc, h_far=h_far, grading=grading)
+    if half_box <= R:
+        raise ValueError(f"half_box must exceed R = {R!r}, got {half_box!r}")
+    if h_far < h_disc:
+        raise ValueError(f"h_far must be >= h_disc = {h_disc!r}, got {h_far!r}")
+    if R / h_disc > 5000:
+        raise ValueError(f"h_disc = {h_disc!r} is too small for R = {R!r}")
+    with _gmsh_model("disc") as gmsh:
+        geo = gmsh.model.geo
+        s = half_box
+        b = [geo.addPoint(-s, -s, 0), geo.addPoint(s, -s, 0), geo.addPoint(s, s, 0), geo.addPoint(-s, s, 0)]
+        box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
+        c = geo.addPoint(0, 0, 0)
+        q = [geo.addPoint(R, 0, 0), geo.addPoint(0, R, 0), geo.addPoint(-R, 0, 0), geo.addPoint(0, -R, 0)]
+        arcs = [geo.addCircleArc(q[i], c, q[(i + 1) % 4]) for i in range(4)]
+        loop = geo.addCurveLoop(arcs)
+        disc = geo.addPlaneSurface([loop])
+        air = geo.addPlaneSurface([geo.addCurveLoop(box), loop])
+        geo.synchronize()
+        gmsh.model.addPhysicalGroup(2, [disc], name="beam")
+        gmsh.model.addPhysicalGroup(2, [air], name="air")
+        gmsh.model.addPhysicalGroup(1, box, name=OUTER)
+        fld = gmsh.model.mesh.field
+        f = fld.add("MathEval")
+        fld.setString(f, "F", f"Min({h_far!r}, {h_disc!r} + {grading!r} * Max(0, Sqrt(x*x + y*y) - {R!r}))")
+        fld.setAsBackgroundMesh(f)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", h_far)
+        gmsh.model.mesh.generate(2)
+        return _extract(gmsh)
+
+
+# --------------------------------------------------------------------------- file I/O
+
+def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
+    """Read a gmsh ``.msh`` file (format 2.2 or 4.x, ASCII or binary) via meshio.
+
+    Needs physical groups named 'beam' and 'air' (surfaces) and 'outer' (curves); tag
+    numbers do not matter. Triangles are reoriented counter-clockwise; nodes no triangle
+    uses are dropped (the others keep their order); point elements and line elements
+    outside 'outer' are ignored. Only linear triangles are accepted in 'beam'/'air'.
+    With ``check`` (default) the result is passed through :func:`validate`.
+
+    Raises:
+        FileNotFoundError: no file at ``path``.
+        ValueError: unreadable/truncated file, missing group, unsupported cells.
+    """
+    import meshio
+
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"mesh file not found: {path}")
+    try:
+        with warnings.catch_warnings(), open(os.devnull, "w") as devnull, \
+                contextlib.redirect_stdout(devnull), contextlib.redirect_stderr(devnull):
+            warnings.simplefilter("ignore")
+            m = meshio.gmsh.read(path)
+    except Exception as exc:  # meshio raises many types on bad input
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        raise ValueError(f"cannot read gmsh mesh file {path} (corrupt or truncated?): "
+                         f"{type(exc).__name__}: {msg}") from None
+    fd = {name: (int(v[0]), int(v[1])) for name, v in (m.field_data or {}).items()}
+    missing = [n for n in ("beam", "air", OUTER) if n not in fd]
+    if missing:
+        raise ValueError(f"{path}: missing physical group(s) {missing} (found {sorted(fd)}); "
+                         "need surfaces 'beam', 'air' and curves 'outer'")
+    for n, dim in (("beam", 2), ("air", 2), (OUTER, 1)):
+        if fd[n][1] != dim:
+            raise ValueError(f"{path}: physical group '{n}' has dimension {fd[n][1]}, expected {dim}")
+    phys = m.cell_data.get("gmsh:physical")
+    if phys is None:
+        raise ValueError(f"{path}: no physical tags on the elements")
+    tag_region = {fd["beam"][0]: BEAM, fd["air"][0]: AIR}
+    blocks = [(b.type, getattr(b, "dim", None), b.data, np.asarray(t))
+              for b, t in zip(m.cells, phys)]
+    cells, region, edges = [], [], []
+    for typ, dim, data, tags in blocks:  # surfaces first: their errors matter most
+        if dim != 2:
+            continue
+        sel = np.isin(tags, list(tag_region))
+        if not sel.any():
+            continue
+        if typ != "triangle":
+            what = "2nd-order" if typ in ("triangle6", "triangle7", "quad8", "quad9") else "non-triangle"
+            raise ValueError(f"{path}: {what} cells '{typ}' in 'beam'/'air'; "
+                             "only linear triangles (gmsh type 2) are supported")
+        cells.append(data[sel])
+        region.append(np.array([tag_region[t] for t in tags[sel]], np.int8))
+    for typ, dim, data, tags in blocks:
+        sel = tags == fd[OUTER][0]
+        if dim != 1 or not sel.any():
+            continue
+        if typ != "line":
+            raise ValueError(f"{path}: 2nd-order line cells '{typ}' in 'outer'; only linear elements are supported")
+        edges.append(data[sel])
+    if not cells:
+        raise ValueError(f"{path}: no triangles in the groups 'beam'/'air'")
+    if not edges:
+        raise ValueError(f"{path}: no line elements in the group 'outer'")
+    pts = np.asarray(m.points, np.float64)
+    if pts.shape[1] > 2 and np.any(pts[:, 2] != 0):
+        raise ValueError(f"{path}: nodes with non-zero third coordinate; expected a plane (x, z) mesh")
+    mesh = _compact(np.arange(len(pts), dtype=np.int64), pts[:, :2], np.concatenate(cells),
+                    np.concatenate(region), np.concatenate(edges))
+    if check:
+        try:
+            validate(mesh)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+    return mesh
+
+
+def write_mesh(mesh: Mesh, path: str | os.PathLike) -> None:
+    """Write ``mesh`` as a gmsh 2.2 ASCII ``.msh`` file with physical groups 'outer'
+    (curves, tag 1), 'beam' (tag 2) and 'air' (tag 3).
+
+    Coordinates are written as Python's shortest round-trip ``repr``, so ``read_mesh``
+    returns identical arrays; gmsh opens the file as a discrete model.
+    """
+    P, C, R, E = mesh.points, mesh.cells, mesh.region, mesh.outer_edges
+    nv, nc, ne = len(P), len(C), len(E)
+    lines = ["$MeshFormat", "2.2 0 8", "$EndMeshFormat",
+             "$PhysicalNames", "3",
+             f'1 {_TAG_OUTER} "outer"', f'2 {_TAG_BEAM} "beam"', f'2 {_TAG_AIR} "air"',
+             "$EndPhysicalNames", "$Nodes", str(nv)]
+    idx = np.arange(1, nv + 1)
+    lines += [f"{i} {x!r} {z!r} 0" for i, x, z in zip(idx.tolist(), P[:, 0].tolist(), P[:, 1].tolist())]
+    lines += ["$EndNodes", "$Elements", str(ne + nc)]
+    # element: id type ntags phys elementary nodes...  (elementary = physical here)
+    for k, (i, j) in enumerate((E + 1).tolist(), start=1):
+        lines.append(f"{k} 1 2 {_TAG_OUTER} {_TAG_OUTER} {i} {j}")
+    tag = np.where(R == BEAM, _TAG_BEAM, _TAG_AIR).tolist()
+    for k, ((i, j, l), t) in enumerate(zip((C + 1).tolist(), tag), start=ne + 1):
+        lines.append(f"{k} 2 2 {t} {t} {i} {j} {l}")
+    lines += ["$EndElements", ""]
+    with open(os.fspath(path), "w") as f:
+        f.write("\n".join(lines))
