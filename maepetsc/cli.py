@@ -2,6 +2,7 @@
 
 Arguments that start with a single dash and are not maepetsc's own short options go to
 PETSc's options database (``-snes_monitor``, ``-snes_linesearch_type bt``, ...).
+Every ``solve`` option is also a key of the TOML configuration (see :mod:`maepetsc.config`).
 """
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import argparse
 import sys
 
 from maepetsc import __version__
+from maepetsc import config as cfgmod
 
 # maepetsc's own single-dash options; every other "-xyz" is a PETSc option.
 _OWN_SHORT = {"-h", "-o", "-V"}
@@ -50,6 +52,32 @@ def _is_number(s: str) -> bool:
         return False
 
 
+def _bool(s: str) -> bool:
+    if s.lower() in ("1", "true", "yes", "on"):
+        return True
+    if s.lower() in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true/false, got {s!r}")
+
+
+def add_config_options(p: argparse.ArgumentParser, keys) -> None:
+    """One ``--key`` option per config key (default None = 'not given', so files can set it)."""
+    for k in keys:
+        flag = "--" + k.name.replace("_", "-")
+        kw = {"dest": k.name, "default": None, "help": f"{k.help} [config key {k.name}; default {k.default}]"}
+        if k.type is bool:
+            p.add_argument(flag, nargs="?", const=True, type=_bool, metavar="BOOL", **kw)
+        elif k.nargs:
+            p.add_argument(flag, nargs=k.nargs, type=k.type, metavar=k.name.upper(), **kw)
+        elif k.name in ("air",):
+            p.add_argument(flag, choices=["extension", "paper"], **kw)
+        elif k.name in ("params",):
+            p.add_argument(flag, choices=["formula", "fitted"], **kw)
+        else:
+            short = ["-o"] if k.name == "output" else []
+            p.add_argument(*short, flag, type=k.type, metavar=k.name.upper(), **kw)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m maepetsc",
@@ -61,6 +89,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = p.add_subparsers(dest="command", metavar="SUBCOMMAND")
     sub.add_parser("info", help="versions, PETSc build (MUMPS?), MPI ranks")
+    s = sub.add_parser("solve", help="one cantilever case: gravity, then H0 by continuation")
+    s.add_argument("config", nargs="?", help="TOML file with solve keys (command-line options override it)")
+    s.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    add_config_options(s, cfgmod.SOLVE_KEYS)
+    b = sub.add_parser("bench", help="benchmarks that print JSON figures")
+    b.add_argument("what", choices=["kernels"], help="kernels: batched residual+Jacobian loop")
+    b.add_argument("--n-elements", type=int, default=200_000)
     return p
 
 

@@ -1,7 +1,23 @@
 """Subcommand implementations (each returns a process exit code)."""
 from __future__ import annotations
 
+import json
+import os
 import platform
+import sys
+import time
+import traceback
+
+from maepetsc import config as cfgmod
+
+EXIT_OK, EXIT_USAGE, EXIT_FAILED = 0, 2, 3
+
+
+def _rank0_print(comm):
+    def p(msg):
+        if comm.rank == 0:
+            print(msg, flush=True)
+    return p
 
 
 def info(args) -> int:
@@ -22,6 +38,110 @@ def info(args) -> int:
     return 0
 
 
+def solve_config(args) -> dict:
+    cfg = cfgmod.load_toml(args.config) if getattr(args, "config", None) else {}
+    for k in cfgmod.SOLVE_KEYS:
+        v = getattr(args, k.name, None)
+        if v is not None:
+            cfg[k.name] = v
+    return cfgmod.validate(cfg)
+
+
+def run_solve(cfg: dict, PETSc, log) -> dict:
+    """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
+    from maepetsc import postprocess
+    from maepetsc.problem import Cantilever
+
+    t0 = time.perf_counter()
+    case = Cantilever(cfg, PETSc, log=log)
+    log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
+        f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
+    steps = iters = 0
+    if cfg["rigid"]:
+        case.set_load(0.0, cfg["H0"])
+        ok, its, reason = case.solver.solve(case.X)
+        if not ok:
+            raise RuntimeError(f"rigid potential solve failed: {reason}")
+        steps, iters = 1, its
+    else:
+        if cfg["gravity"]:
+            s, i, _ = case.solve_gravity()
+            steps, iters = steps + s, iters + i
+            log(f"gravity: {s} step(s), {i} Newton its")
+        if cfg["H0"] != 0.0:
+            _, (s, i, _) = case.follow_H0([cfg["H0"]])
+            steps, iters = steps + s, iters + i
+            log(f"H0 = {cfg['H0']:g} A/m: {s} step(s), {i} Newton its")
+    out = postprocess.state_summary(case, case.X)
+    raw = out.pop("_raw")
+    tm = dict(case.timings)
+    st = case.solver.timings
+    tm["assembly_s"] = st["residual_s"] + st["jacobian_s"]
+    tm["linear_solve_s"] = max(0.0, st["solve_s"] - tm["assembly_s"] - st["precheck_s"])
+    tm["total_s"] = time.perf_counter() - t0
+    out.update({
+        "H0_A_per_m": cfg["H0"], "dofs": case.dofs, "ranks": case.comm.size, "load_steps": steps,
+        "newton_iterations": iters, "air": cfg["air"],
+        "params": {k: case.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
+        | {"A": cfg["A"] if cfg["air"] == "paper" else None, "gravity_m_per_s2": 9.81 if cfg["gravity"] else 0.0,
+           "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"]},
+        "timings_s": tm,
+        "residual_history": case.solver.history,
+    })
+    out["_case"] = case
+    out["_rawstate"] = raw
+    return out
+
+
+def solve(args) -> int:
+    from maepetsc import petsc
+
+    PETSc = petsc.init()
+    log = _rank0_print(PETSc.COMM_WORLD)
+    cfg = solve_config(args)
+    res = run_solve(cfg, PETSc, log)
+    case = res.pop("_case")
+    res.pop("_rawstate")
+    log(f"tip: ux = {res['tip_ux_mm']:.4f} mm, uz = {res['tip_uz_mm']:.4f} mm; min J2 = {res['min_J2']:.4f}; "
+        f"{res['load_steps']} steps, {res['newton_iterations']} its, {res['timings_s']['total_s']:.2f} s")
+    if cfg.get("json") and PETSc.COMM_WORLD.rank == 0:
+        write_json_atomic(cfg["json"], res)
+    case.destroy()
+    return EXIT_OK
+
+
+def write_json_atomic(path, obj):
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w") as f:
+        json.dump(obj, f, indent=1)
+    os.replace(tmp, path)
+
+
+def bench(args) -> int:
+    from maepetsc import bench as benchmod
+
+    if args.what == "kernels":
+        print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements), indent=1))
+    return EXIT_OK
+
+
 def run(args) -> int:
     cmd = args.command or "info"
-    return {"info": info}[cmd](args)
+    debug = getattr(args, "debug", False)
+    try:
+        return {"info": info, "solve": solve, "bench": bench}[cmd](args)
+    except cfgmod.ConfigError as e:
+        print(f"maepetsc: error: {e}", file=sys.stderr)
+        if debug:
+            traceback.print_exc()
+        return EXIT_USAGE
+    except Exception as e:  # noqa: BLE001 - one line for users, traceback with --debug
+        from maepetsc.continuation import ContinuationError
+
+        kind = "continuation failed" if isinstance(e, ContinuationError) else type(e).__name__
+        print(f"maepetsc: error: {kind}: {e}", file=sys.stderr)
+        if debug:
+            traceback.print_exc()
+        return EXIT_FAILED

@@ -1,0 +1,196 @@
+"""Distributed assembly: the owned rows of the residual and Jacobian as PETSc Vec/Mat.
+
+Every rank holds the (replicated) mesh and dof maps, owns the dofs numbered for it by the
+partition, and computes all cells touching its owned rows (its cells plus one ghost layer),
+keeping only its own rows: assembly never communicates values, one ``setValuesCSR`` per
+Jacobian.  The element loops are the Numba kernels of :mod:`kernels.loops`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from kernels import loops
+from maepetsc.partition import partition_cells
+from maepetsc.sparsity import build_csr
+
+BEAM, AIR_EXT, AIR_PAPER = 0, 1, 2
+
+
+class DofNumbering:
+    """Global numbering of the free dofs, contiguous per owning rank."""
+
+    def __init__(self, spaces, cell_part, n_ranks):
+        n_raw = spaces.fixed.size
+        owner = np.full(n_raw, n_ranks, dtype=np.int64)
+        np.minimum.at(owner, spaces.cell_dofs.ravel(), np.repeat(cell_part.astype(np.int64), 12))
+        free = np.flatnonzero(~spaces.fixed)
+        order = free[np.argsort(owner[free], kind="stable")]
+        self.global_of_raw = np.full(n_raw, -1, dtype=np.int64)
+        self.global_of_raw[order] = np.arange(len(order))
+        self.owner = owner
+        counts = np.bincount(owner[free], minlength=n_ranks)[:n_ranks]
+        self.ranges = np.concatenate([[0], np.cumsum(counts)])
+        self.n_global = int(len(free))
+        self.raw_of_global = order
+
+
+class Assembler:
+    """Residual and Jacobian of model.md on the rows owned by this rank (dimensionless).
+
+    Args:
+        mesh: :class:`maepetsc.mesh.Mesh` (SI), replicated on every rank.
+        spaces: :class:`maepetsc.spaces.Spaces` of the mesh.
+        ell_m: length unit (2a) used to make coordinates dimensionless.
+        air: ``"extension"`` (mesh-motion rows in the air) or ``"paper"`` (A W in the air).
+        motion_exponent: stiffening exponent p of the mesh-motion operator (stiffness ~ |T|^-p).
+    """
+
+    def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
+                 cell_part=None):
+        self.PETSc = PETSc
+        self.comm = comm
+        self.mesh, self.spaces, self.air = mesh, spaces, air
+        self.motion_exponent = float(motion_exponent)
+        rank, size = comm.rank, comm.size
+        if cell_part is None:
+            cell_part = partition_cells(spaces.cell_edges, comm, PETSc)
+        self.cell_part = cell_part
+        num = DofNumbering(spaces, cell_part, size)
+        self.num = num
+        self.rstart, self.rend = int(num.ranges[rank]), int(num.ranges[rank + 1])
+        self.n_own, self.N = self.rend - self.rstart, num.n_global
+
+        cd = spaces.cell_dofs
+        gd = num.global_of_raw[cd]                                  # (nc, 12) global or -1
+        owned = (gd >= self.rstart) & (gd < self.rend)
+        local = np.flatnonzero(owned.any(axis=1))                   # own cells + ghost layer
+        self.cells = local
+        self.own_cell_mask = cell_part[local] == rank
+        gd_l = gd[local]
+        self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, 3, 2)
+        region = np.asarray(mesh.region)[local]
+        self.kind = np.where(region == 0, BEAM, AIR_EXT if air == "extension" else AIR_PAPER).astype(np.int32)
+
+        # which rows come from the energy, which from the mesh motion
+        motion = spaces.motion_row[cd[local]]
+        own_l = owned[local]
+        rows_e = np.where(own_l & ~motion, gd_l - self.rstart, -1)
+        blocks = [(rows_e, gd_l)]
+        self.motion_cells = np.flatnonzero(region != 0) if air == "extension" else np.zeros(0, np.int64)
+        if air == "extension":
+            mc = self.motion_cells
+            rows_m = np.where(own_l[mc, :6] & motion[mc, :6], gd_l[mc, :6] - self.rstart, -1)
+            blocks.append((rows_m, gd_l[mc, :6]))
+        indptr, indices, pos = build_csr(self.n_own, blocks)
+        self.rpos = np.ascontiguousarray(rows_e)
+        self.jpos = pos[0]
+        if air == "extension":
+            self.rpos_m = np.ascontiguousarray(rows_m)
+            self.jpos_m = pos[1]
+            self.xe_m = np.ascontiguousarray(self.xe[self.motion_cells])
+        self.indptr = indptr.astype(PETSc.IntType)
+        self.indices = indices.astype(PETSc.IntType)
+        self.nnz_local = len(indices)
+        self.values = np.zeros(self.nnz_local)
+
+        # ghost gather: global state -> local values of all dofs of the local cells
+        needed = np.unique(gd_l[gd_l >= 0])
+        self.needed = needed
+        lidx = np.searchsorted(needed, gd_l)
+        lidx[gd_l < 0] = len(needed)                                # slot holding 0 (Dirichlet)
+        self.lidx = lidx
+        self._xl = PETSc.Vec().createSeq(len(needed), comm=PETSc.COMM_SELF)
+        self._is = PETSc.IS().createGeneral(needed.astype(PETSc.IntType), comm=PETSc.COMM_SELF)
+        self._xfull = np.zeros(len(needed) + 1)
+        self._scatter = None
+        self.params = None
+        self.H0 = np.zeros(2)
+        self.last_bad = (0, -1)
+
+    # -- PETSc objects --------------------------------------------------------------
+    def create_vec(self):
+        v = self.PETSc.Vec().createMPI((self.n_own, self.N), comm=self.comm)
+        v.set(0.0)
+        return v
+
+    def create_mat(self):
+        PETSc = self.PETSc
+        A = PETSc.Mat().createAIJ(size=((self.n_own, self.N), (self.n_own, self.N)),
+                                  csr=(self.indptr, self.indices, self.values), comm=self.comm)
+        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
+        A.assemble()
+        return A
+
+    # -- state -----------------------------------------------------------------------
+    def set_load(self, params, H0):
+        """Dimensionless material vector (see :mod:`maepetsc.units`) and applied field (2,)."""
+        self.params = np.ascontiguousarray(params, dtype=np.float64)
+        self.H0 = np.ascontiguousarray(H0, dtype=np.float64)
+
+    def gather(self, X):
+        """Values of the local cells' dofs: (ue (nl, 6), pe (nl, 6))."""
+        if self._scatter is None:
+            self._scatter = self.PETSc.Scatter().create(X, self._is, self._xl, None)
+        self._scatter.scatter(X, self._xl, addv=self.PETSc.InsertMode.INSERT_VALUES,
+                              mode=self.PETSc.ScatterMode.FORWARD)
+        self._xfull[:-1] = self._xl.getArray(readonly=True)
+        v = self._xfull[self.lidx]
+        return np.ascontiguousarray(v[:, :6]), np.ascontiguousarray(v[:, 6:])
+
+    # -- residual and Jacobian ----------------------------------------------------------
+    def evaluate(self, X, want_jac):
+        """Owned residual rows (array) and, if ``want_jac``, the CSR values; counts bad cells."""
+        ue, pe = self.gather(X)
+        res = np.zeros(self.n_own)
+        if want_jac:
+            self.values[:] = 0.0
+        _, n_bad, first = loops.assemble_energy_cells(self.xe, ue, pe, self.kind, self.params, self.H0,
+                                                      self.rpos, self.jpos, res, self.values, want_jac)
+        if self.air == "extension":
+            n_bad += loops.assemble_motion_cells(self.xe_m, ue[self.motion_cells], self.motion_exponent,
+                                                 self.rpos_m, self.jpos_m, res, self.values, want_jac)
+        self.last_bad = (n_bad, int(self.cells[first]) if first >= 0 else -1)
+        return res, n_bad
+
+    def residual(self, X, F):
+        res, n_bad = self.evaluate(X, False)
+        if n_bad:
+            res[:] = np.nan       # inadmissible state (J2 <= 0 or failed plane-stress solve)
+        F.setArray(res)
+        return n_bad
+
+    def jacobian(self, X, J):
+        self.evaluate(X, True)
+        J.setValuesCSR(self.indptr, self.indices, self.values)
+        J.assemble()
+
+    def energy(self, X):
+        """Total energy of the state (dimensionless, per unit width), summed over the ranks."""
+        ue, pe = self.gather(X)
+        m = self.own_cell_mask
+        nl = int(m.sum())
+        rp = np.full((nl, 12), -1, dtype=np.int64)
+        jp = np.full((nl, 12, 12), -1, dtype=np.int64)
+        e, _, _ = loops.assemble_energy_cells(np.ascontiguousarray(self.xe[m]), ue[m], pe[m], self.kind[m],
+                                              self.params, self.H0, rp, jp, np.zeros(1), np.zeros(1), False)
+        return self.comm.tompi4py().allreduce(e)
+
+    # -- admissibility -----------------------------------------------------------------
+    def min_J2_local(self, ue):
+        """Smallest in-plane Jacobian det(I + grad u) over the local cells (P1: one per cell)."""
+        return float(cell_J2(self.xe, ue).min()) if len(ue) else np.inf
+
+
+def cell_J2(xe, ue):
+    """det F per P1 cell, vectorised: xe (n, 3, 2) reference coordinates, ue (n, 6)."""
+    d1 = xe[:, 1] - xe[:, 0]
+    d2 = xe[:, 2] - xe[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    # gradients of the P1 basis
+    g1 = np.stack([d2[:, 1], -d2[:, 0]], axis=1) / det[:, None]
+    g2 = np.stack([-d1[:, 1], d1[:, 0]], axis=1) / det[:, None]
+    g0 = -g1 - g2
+    u = ue.reshape(-1, 3, 2)
+    F = np.eye(2)[None] + (u[:, 0, :, None] * g0[:, None, :] + u[:, 1, :, None] * g1[:, None, :]
+                           + u[:, 2, :, None] * g2[:, None, :])
+    return F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]

@@ -1,0 +1,86 @@
+"""Quantities of interest from a converged state, in SI units (mm for displacements)."""
+from __future__ import annotations
+
+import numpy as np
+
+from maepetsc.assembly import cell_J2
+
+N_TOP = 61  # at least this many points on the deformed top surface
+
+
+def gather_raw(case, X) -> np.ndarray:
+    """The full state on every rank in raw dof order (Dirichlet dofs = 0), dimensionless."""
+    PETSc = case.PETSc
+    sc, Xall = PETSc.Scatter.toAll(X)
+    sc.scatter(X, Xall, addv=PETSc.InsertMode.INSERT_VALUES, mode=PETSc.ScatterMode.FORWARD)
+    raw = np.zeros(case.spaces.fixed.size)
+    raw[case.asm.num.raw_of_global] = Xall.getArray(readonly=True)
+    sc.destroy()
+    Xall.destroy()
+    return raw
+
+
+def displacement_m(case, raw) -> np.ndarray:
+    """(nv, 2) vertex displacement in metres."""
+    nv = case.spaces.n_vertices
+    return raw[:2 * nv].reshape(nv, 2) * case.scales.ell_m
+
+
+def tip_vertex(mesh, L=0.06) -> int:
+    d = np.hypot(mesh.points[:, 0] - L, mesh.points[:, 1])
+    v = int(np.argmin(d))
+    if d[v] > 1e-9:
+        raise ValueError(f"the mesh has no vertex at the tip mid point (L, 0) = ({L} m, 0) (closest {d[v]:.3g} m)")
+    return v
+
+
+def top_surface_mm(mesh, u_m, L=0.06, a=0.005, n=N_TOP) -> np.ndarray:
+    """Deformed image of the top face z = a/2: (max(n, vertices), 2) points [x, z] in mm.
+
+    The P1 displacement is linear along each boundary edge, so sampling between the face's
+    vertices is exact for the discrete field.
+    """
+    p = mesh.points
+    on = np.flatnonzero((np.abs(p[:, 1] - a / 2) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= L + 1e-12))
+    if len(on) < 2:
+        raise ValueError("the mesh has no vertices on the top face z = a/2 of the beam")
+    on = on[np.argsort(p[on, 0])]
+    xs = np.linspace(0.0, L, max(n, len(on)))
+    X = np.interp(xs, p[on, 0], p[on, 0] + u_m[on, 0])
+    Z = np.interp(xs, p[on, 0], p[on, 1] + u_m[on, 1])
+    return np.stack([X, Z], axis=1) * 1e3
+
+
+def min_J2(case, X) -> float:
+    ue, _ = case.asm.gather(X)
+    return case.mpi.allreduce(case.asm.min_J2_local(ue), op=_min())
+
+
+def _min():
+    from mpi4py import MPI
+
+    return MPI.MIN
+
+
+def state_summary(case, X) -> dict:
+    """Tip displacement, top surface, energy and min J2 of the state X (collective)."""
+    raw = gather_raw(case, X)
+    u = displacement_m(case, raw)
+    v = tip_vertex(case.mesh)
+    energy = case.asm.energy(X) * case.scales.energy_J_per_m
+    return {
+        "tip_ux_mm": float(u[v, 0] * 1e3),
+        "tip_uz_mm": float(u[v, 1] * 1e3),
+        "top_surface_mm": top_surface_mm(case.mesh, u).tolist(),
+        "energy_J_per_m": float(energy),
+        "min_J2": float(min_J2(case, X)),
+        "_raw": raw,
+    }
+
+
+def cell_J2_all(case, raw) -> np.ndarray:
+    nv = case.spaces.n_vertices
+    xe = case.mesh.points[case.mesh.cells] / case.scales.ell_m
+    ue = raw[case.spaces.cell_dofs[:, :6]]
+    del nv
+    return cell_J2(xe, ue)

@@ -1,0 +1,117 @@
+"""One cantilever case: mesh, spaces, assembler and solver, and the load path gravity -> H0.
+
+SI values come in (see :mod:`maepetsc.config`), are made dimensionless once
+(:mod:`maepetsc.units`), and results go out in SI/mm through :mod:`maepetsc.postprocess`.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from maepetsc import config as cfgmod
+from maepetsc import mesh as meshmod
+from maepetsc import units
+from maepetsc.assembly import Assembler
+from maepetsc.continuation import ContinuationError, StepControl, follow_path
+from maepetsc.solver import NewtonSolver
+from maepetsc.spaces import build_spaces
+
+L_M, A_M = 0.06, 0.005
+
+
+def make_mesh(cfg, comm):
+    """Build (rank 0, gmsh) or read the mesh, and broadcast it to every rank."""
+    m = None
+    err = None
+    if comm.rank == 0:
+        try:
+            if cfg.get("mesh"):
+                m = meshmod.read_mesh(cfg["mesh"])
+            else:
+                d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
+                m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,
+                                            h_beam=cfg["h_beam"] * 1e-3,
+                                            h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3)
+            meshmod.validate(m)
+            if cfg.get("write_mesh"):
+                meshmod.write_mesh(m, cfg["write_mesh"])
+        except (ValueError, OSError) as e:
+            err = f"{e}"
+    err = comm.bcast(err, root=0)
+    if err:
+        raise cfgmod.ConfigError(err)
+    return comm.bcast(m, root=0)
+
+
+class Cantilever:
+    """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``."""
+
+    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None):
+        self.cfg = cfg
+        self.PETSc = PETSc
+        self.comm = PETSc.COMM_WORLD
+        self.mpi = self.comm.tompi4py()
+        self.log = log or (lambda s: None)
+        self.timings = {}
+        t0 = time.perf_counter()
+        self.mesh = mesh if mesh is not None else make_mesh(cfg, self.mpi)
+        self.timings["mesh_s"] = time.perf_counter() - t0
+        self.material = cfgmod.material(cfg)
+        self.scales = units.scales_for(self.material["G"], A_M)
+        air = cfg["air"]
+        self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air)
+        if cfg["rigid"]:
+            nv = self.spaces.n_vertices
+            self.spaces.fixed[:2 * nv] = True
+            self.spaces.motion_row[:] = False
+        t0 = time.perf_counter()
+        self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc,
+                             air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
+                             cell_part=cell_part)
+        self.timings["distribution_s"] = time.perf_counter() - t0
+        self.solver = NewtonSolver(self.asm)
+        self.X = self.asm.create_vec()
+        self.gravity_factor = 0.0
+        self.H0 = 0.0
+        self.set_load(0.0, 0.0)
+        t0 = time.perf_counter()
+        self.asm.evaluate(self.X, True)    # first call: loads or compiles the Numba kernels
+        self.timings["compile_s"] = time.perf_counter() - t0
+
+    @property
+    def dofs(self) -> int:
+        return self.asm.N
+
+    def set_load(self, gravity_factor: float, H0_A_per_m: float):
+        m = self.material
+        A = self.cfg["A"] if self.cfg["air"] == "paper" and not self.cfg["rigid"] else 0.0
+        p = units.material_vector(self.scales, m["kappa"], m["chi0"], m["Mr"], m["rho"], A)
+        p[units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
+        self.asm.set_load(p, np.array([0.0, float(self.scales.field(H0_A_per_m))]))
+        self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
+
+    def solve_gravity(self):
+        """Stage 1: the beam's weight, H0 = 0 (a no-op without gravity)."""
+        n = self.cfg["gravity_steps"]
+        ctrl = StepControl(dt_initial=1.0 / n, dt_min=1e-3, dt_max=1.0)
+        pts, totals = follow_path(self.solver, self.X, lambda t: self.set_load(t, 0.0), 0.0, [1.0], ctrl,
+                                  log=self.log)
+        for p in pts:
+            p.X.destroy()
+        return totals
+
+    def follow_H0(self, targets_A_per_m, on_point=None):
+        """Stage 2: H0 from the current value through ``targets`` (monotone, one sign), kept states."""
+        c = self.cfg
+        ctrl = StepControl(dt_initial=c["dH0"], dt_min=c["dH0_min"], dt_max=c["dH0_max"])
+        g = self.gravity_factor
+        return follow_path(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, list(targets_A_per_m),
+                           ctrl, on_point=on_point, log=self.log)
+
+    def destroy(self):
+        self.solver.destroy()
+        self.X.destroy()
+
+
+__all__ = ["Cantilever", "ContinuationError", "make_mesh"]
