@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels import loops
 from maepetsc.partition import partition_cells
 from maepetsc.sparsity import build_csr
 
@@ -46,7 +45,10 @@ class Assembler:
     """
 
     def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
-                 cell_part=None):
+                 cell_part=None, loops=None):
+        if loops is None:
+            from kernels import loops
+        self.loops = loops                # element loops (tests may pass another implementation)
         self.PETSc = PETSc
         self.comm = comm
         self.mesh, self.spaces, self.air = mesh, spaces, air
@@ -144,10 +146,10 @@ class Assembler:
         res = np.zeros(self.n_own)
         if want_jac:
             self.values[:] = 0.0
-        _, n_bad, first = loops.assemble_energy_cells(self.xe, ue, pe, self.kind, self.params, self.H0,
+        _, n_bad, first = self.loops.assemble_energy_cells(self.xe, ue, pe, self.kind, self.params, self.H0,
                                                       self.rpos, self.jpos, res, self.values, want_jac)
         if self.air == "extension":
-            n_bad += loops.assemble_motion_cells(self.xe_m, ue[self.motion_cells], self.motion_exponent,
+            n_bad += self.loops.assemble_motion_cells(self.xe_m, ue[self.motion_cells], self.motion_exponent,
                                                  self.rpos_m, self.jpos_m, res, self.values, want_jac)
         self.last_bad = (n_bad, int(self.cells[first]) if first >= 0 else -1)
         return res, n_bad
@@ -171,7 +173,7 @@ class Assembler:
         nl = int(m.sum())
         rp = np.full((nl, 12), -1, dtype=np.int64)
         jp = np.full((nl, 12, 12), -1, dtype=np.int64)
-        e, _, _ = loops.assemble_energy_cells(np.ascontiguousarray(self.xe[m]), ue[m], pe[m], self.kind[m],
+        e, _, _ = self.loops.assemble_energy_cells(np.ascontiguousarray(self.xe[m]), ue[m], pe[m], self.kind[m],
                                               self.params, self.H0, rp, jp, np.zeros(1), np.zeros(1), False)
         return self.comm.tompi4py().allreduce(e)
 
