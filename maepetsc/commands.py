@@ -100,23 +100,25 @@ def solve(args) -> int:
     log = _rank0_print(PETSc.COMM_WORLD)
     cfg = solve_config(args)
     res = run_solve(cfg, PETSc, log)
+    from maepetsc import output, postprocess
+
     case = res.pop("_case")
-    res.pop("_rawstate")
+    res_raw = res.pop("_rawstate")
     log(f"tip: ux = {res['tip_ux_mm']:.4f} mm, uz = {res['tip_uz_mm']:.4f} mm; min J2 = {res['min_J2']:.4f}; "
         f"{res['load_steps']} steps, {res['newton_iterations']} its, {res['timings_s']['total_s']:.2f} s")
-    if cfg.get("json") and PETSc.COMM_WORLD.rank == 0:
-        write_json_atomic(cfg["json"], res)
+    raw = res_raw
+    if PETSc.COMM_WORLD.rank == 0:
+        if cfg.get("json"):
+            output.write_json(cfg["json"], res)
+        if cfg.get("output"):
+            d = cfg["output"]
+            point, cell = postprocess.fields(case, raw)
+            output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
+            output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
+            output.write_json(os.path.join(d, "result.json"), res)
+            log(f"wrote {d}/fields.vtu, top_surface.csv, result.json")
     case.destroy()
     return EXIT_OK
-
-
-def write_json_atomic(path, obj):
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w") as f:
-        json.dump(obj, f, indent=1)
-    os.replace(tmp, path)
 
 
 def bench(args) -> int:

@@ -49,7 +49,7 @@ SOLVE_KEYS = [
     Key("dH0", float, 5e3, "initial H0 continuation step, A/m"),
     Key("dH0_max", float, 10e3, "largest H0 step, A/m"),
     Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m"),
-    Key("gravity_steps", int, 1, "initial number of gravity load steps"),
+    Key("gravity_steps", int, 4, "initial number of gravity load steps"),
 ]
 KEYS = {k.name: k for k in SOLVE_KEYS}
 L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md

@@ -84,3 +84,25 @@ def cell_J2_all(case, raw) -> np.ndarray:
     ue = raw[case.spaces.cell_dofs[:, :6]]
     del nv
     return cell_J2(xe, ue)
+
+
+def fields(case, raw) -> tuple[dict, dict]:
+    """Point and cell fields of the state for output, SI/mm: (point_data, cell_data)."""
+    from kernels.loops import cell_fields
+
+    sp, mesh, sc = case.spaces, case.mesh, case.scales
+    nv = sp.n_vertices
+    xe = np.ascontiguousarray(mesh.points[mesh.cells] / sc.ell_m)
+    ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :6]])
+    pe = np.ascontiguousarray(raw[sp.cell_dofs[:, 6:]])
+    kind = case.asm_kind_all()
+    F, lam, J2, E, H, B, status = cell_fields(xe, ue, pe, kind, case.asm.params, case.asm.H0)
+    u_mm = raw[:2 * nv].reshape(nv, 2) * sc.ell_m * 1e3
+    psi_A = raw[2 * nv:3 * nv] * sc.ell_m * sc.H_A_per_m          # psi in A (H = -grad psi)
+    point = {"u_mm": u_mm, "psi_A": psi_A}
+    cell = {
+        "B_T": B * sc.B_T, "B_over_sqrt_mu0_G": B, "H_A_per_m": H * sc.H_A_per_m,
+        "E_xx": E[:, 0, 0], "E_zz": E[:, 1, 1], "E_xz": E[:, 0, 1],
+        "lambda": lam, "J2": J2, "region": mesh.region.astype(float),
+    }
+    return point, cell

@@ -47,10 +47,10 @@ def make_mesh(cfg, comm):
 class Cantilever:
     """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``."""
 
-    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None):
+    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None):
         self.cfg = cfg
         self.PETSc = PETSc
-        self.comm = PETSc.COMM_WORLD
+        self.comm = comm if comm is not None else PETSc.COMM_WORLD
         self.mpi = self.comm.tompi4py()
         self.log = log or (lambda s: None)
         self.timings = {}
@@ -108,6 +108,13 @@ class Cantilever:
         g = self.gravity_factor
         return follow_path(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, list(targets_A_per_m),
                            ctrl, on_point=on_point, log=self.log)
+
+    def asm_kind_all(self):
+        """Cell kind (0 beam, 1 air extension, 2 air paper) of every mesh cell."""
+        from maepetsc.assembly import AIR_EXT, AIR_PAPER, BEAM
+
+        air = AIR_PAPER if (self.cfg["air"] == "paper" or self.cfg["rigid"]) else AIR_EXT
+        return np.where(self.mesh.region == 0, BEAM, air).astype(np.int32)
 
     def destroy(self):
         self.solver.destroy()

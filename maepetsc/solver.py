@@ -3,10 +3,16 @@
 Defaults (all overridable from the command line, e.g. ``-snes_linesearch_type l2``,
 ``-pc_factor_mat_solver_type superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor``):
 
-* ``newtonls`` + ``bt``: the energy is a saddle point (minimum in u, maximum in psi), so
-  an energy-based line search does not apply; ``bt`` backtracks on ||F||^2 (PETSc's default,
-  robust with a good predictor, model.md numerical notes).
-* A line-search pre-check shortens any Newton step that would make a cell inadmissible:
+* ``newtonls`` with the ``basic`` line search (full Newton steps) and a domain pre-check.
+  The energy is a saddle point (minimum in u, maximum in psi), so an energy-based line
+  search does not apply, and a residual-norm search stalls: with K = 150 G the full Newton
+  step raises ||F|| at the second iteration (2e-5 -> 4e-5) and then converges quadratically
+  (-> 2e-9 -> 1e-12), while ``bt`` cuts it to lambda ~ 0.1 and crawls (model.md numerical
+  notes say the same). Measured, sample 4 fitted, H0 = -40 kA/m, h_beam 1 mm, box 30 30 45:
+  basic 8 load steps / 35 Newton its / 2.0 s; bt 13 / 95 / 5.5 s; l2 10 / 74 / 10 s.
+  Globalisation comes from the load continuation (predictor, step halving) instead;
+  ``-snes_linesearch_type bt`` restores backtracking.
+* The pre-check shortens any Newton step that would make a cell inadmissible:
   det F must stay above ``J2_FRACTION`` of its current value in every cell
   (fraction-to-the-boundary rule), so steps that invert cells are never tried, let alone accepted.
 * ``preonly`` + ``lu`` with MUMPS: the extension model's Jacobian is unsymmetric, the paper
@@ -23,11 +29,11 @@ from maepetsc.assembly import cell_J2
 J2_FRACTION = 0.05
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
-    "snes_linesearch_type": "bt",
+    "snes_linesearch_type": "basic",
     "snes_rtol": 1e-10,
     "snes_atol": 1e-10,
     "snes_stol": 1e-14,
-    "snes_max_it": 25,
+    "snes_max_it": 12,
     "ksp_type": "preonly",
     "pc_type": "lu",
     "pc_factor_mat_solver_type": "mumps",

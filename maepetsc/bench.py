@@ -1,0 +1,107 @@
+"""Throughput of the batched element kernels (``kernels.loops``) on one core.
+
+``bench_kernels()`` builds random admissible cells (random affine triangles, mild
+random affine displacement, random ψ; the three kinds in equal parts), times the
+first call (compilation, or loading numba's cache) separately, then the best of
+``repeats`` residual+Jacobian and residual-only calls. Each cell writes its own dense
+12×12 block (``jpos = 144 e + 12 i + j``), so the scatter traffic is that of a real
+assembly. Returns a JSON-able dict.
+
+>>> r = bench_kernels(n_elements=2000, repeats=1)   # doctest: +SKIP
+>>> sorted(r)[:3]
+['compile_s', 'elements_per_second', 'kinds']
+"""
+import time
+
+import numpy as np
+
+
+def random_cells(n_elements, seed=0):
+    """Random admissible cells: (xe, ue, pe, kind, params, H0)."""
+    rng = np.random.default_rng(seed)
+    ne = int(n_elements)
+    ref = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]])
+    # random affine map with positive determinant: rotation * diag * shear
+    th = rng.uniform(0, 2 * np.pi, ne)
+    sc = 10.0 ** rng.uniform(-2.0, 0.0, ne)
+    ar = rng.uniform(0.5, 2.0, ne)
+    sh = rng.uniform(-0.5, 0.5, ne)
+    A = np.zeros((ne, 2, 2))
+    c, s = np.cos(th), np.sin(th)
+    A[:, 0, 0] = sc * c
+    A[:, 0, 1] = sc * (c * sh - s * ar)
+    A[:, 1, 0] = sc * s
+    A[:, 1, 1] = sc * (s * sh + c * ar)
+    x0 = rng.uniform(-3.0, 3.0, (ne, 1, 2))
+    xe = x0 + np.einsum("eij,aj->eai", A, ref)
+    # mild displacement: u = D X + t with |D| ~ 0.1 (so J2 > 0)
+    D = 0.1 * rng.standard_normal((ne, 2, 2))
+    t = 0.1 * rng.standard_normal((ne, 1, 2))
+    ue = (np.einsum("eij,eaj->eai", D, xe) + t).reshape(ne, 6)
+    pe = rng.standard_normal((ne, 6)) * sc[:, None]
+    kind = (np.arange(ne) % 3).astype(np.int32)
+    params = np.array([150.0, 1.6, 0.06, 0.003, 1e-5])
+    H0 = np.array([0.0, 0.05])
+    return xe, ue, pe, kind, params, H0
+
+
+def bench_kernels(n_elements=200_000, repeats=3):
+    """Time ``assemble_energy_cells``; see the module docstring.
+
+    Returns:
+        dict with ``elements_per_second`` (residual + Jacobian),
+        ``residual_only_elements_per_second``, ``energy_only_elements_per_second``,
+        ``compile_s`` (first call, both variants), ``n_elements``,
+        ``quadrature_points`` (of the equivalent exact rule; the kernel integrates the
+        cell with exact moments, see ``kernels.element``), ``kinds``.
+    """
+    from kernels.loops import assemble_energy_cells, energy_cells
+    from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
+
+    ne = int(n_elements)
+    xe, ue, pe, kind, params, H0 = random_cells(ne)
+    rpos = np.arange(12 * ne, dtype=np.int64).reshape(ne, 12)
+    jpos = np.arange(144 * ne, dtype=np.int64).reshape(ne, 12, 12)
+    res = np.zeros(12 * ne)
+    jac = np.zeros(144 * ne)
+
+    t0 = time.perf_counter()
+    sl = slice(0, 3)
+    assemble_energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, rpos[sl], jpos[sl],
+                          res, jac, True)
+    assemble_energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, rpos[sl], jpos[sl],
+                          res, jac, False)
+    energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], params, H0)
+    compile_s = time.perf_counter() - t0
+
+    def best(fn):
+        ts = []
+        for _ in range(max(1, int(repeats))):
+            res[:] = 0.0
+            t = time.perf_counter()
+            out = fn()
+            ts.append(time.perf_counter() - t)
+        return min(ts), out
+
+    t_full, out = best(lambda: assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos,
+                                                     res, jac, True))
+    if out[1] != 0:
+        raise RuntimeError(f"bench_kernels: {out[1]} bad cells in the random set")
+    t_res, _ = best(lambda: assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos,
+                                                  res, jac, False))
+    t_en, _ = best(lambda: energy_cells(xe, ue, pe, kind, params, H0))
+    return {
+        "elements_per_second": ne / t_full,
+        "residual_only_elements_per_second": ne / t_res,
+        "energy_only_elements_per_second": ne / t_en,
+        "compile_s": compile_s,
+        "n_elements": ne,
+        "quadrature_points": int(triangle_rule(DEFAULT_DEGREE)[0].shape[0]),
+        "kinds": "beam, air (extension), air (paper) in equal parts",
+    }
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps(bench_kernels(), indent=2))
