@@ -104,8 +104,10 @@ def solve(args) -> int:
 
     case = res.pop("_case")
     res_raw = res.pop("_rawstate")
-    log(f"tip: ux = {res['tip_ux_mm']:.4f} mm, uz = {res['tip_uz_mm']:.4f} mm; min J2 = {res['min_J2']:.4f}; "
-        f"{res['load_steps']} steps, {res['newton_iterations']} its, {res['timings_s']['total_s']:.2f} s")
+    tip = ("tip: ux = {:.4f} mm, uz = {:.4f} mm; ".format(res["tip_ux_mm"], res["tip_uz_mm"])
+           if res["tip_uz_mm"] is not None else "no tip vertex (L, 0) in this mesh; ")
+    log(f"{tip}min J2 = {res['min_J2']:.4f}; {res['load_steps']} steps, {res['newton_iterations']} its, "
+        f"{res['timings_s']['total_s']:.2f} s")
     raw = res_raw
     if PETSc.COMM_WORLD.rank == 0:
         if cfg.get("json"):
@@ -114,7 +116,8 @@ def solve(args) -> int:
             d = cfg["output"]
             point, cell = postprocess.fields(case, raw)
             output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
-            output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
+            if res["top_surface_mm"] is not None:
+                output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
             output.write_json(os.path.join(d, "result.json"), res)
             log(f"wrote {d}/fields.vtu, top_surface.csv, result.json")
     case.destroy()

@@ -26,15 +26,14 @@ def displacement_m(case, raw) -> np.ndarray:
     return raw[:2 * nv].reshape(nv, 2) * case.scales.ell_m
 
 
-def tip_vertex(mesh, L=0.06) -> int:
+def tip_vertex(mesh, L=0.06):
+    """Vertex at the tip mid point (L, 0), or None if the mesh has none (e.g. a disc mesh)."""
     d = np.hypot(mesh.points[:, 0] - L, mesh.points[:, 1])
     v = int(np.argmin(d))
-    if d[v] > 1e-9:
-        raise ValueError(f"the mesh has no vertex at the tip mid point (L, 0) = ({L} m, 0) (closest {d[v]:.3g} m)")
-    return v
+    return v if d[v] <= 1e-9 else None
 
 
-def top_surface_mm(mesh, u_m, L=0.06, a=0.005, n=N_TOP) -> np.ndarray:
+def top_surface_mm(mesh, u_m, L=0.06, a=0.005, n=N_TOP):
     """Deformed image of the top face z = a/2: (max(n, vertices), 2) points [x, z] in mm.
 
     The P1 displacement is linear along each boundary edge, so sampling between the face's
@@ -43,7 +42,7 @@ def top_surface_mm(mesh, u_m, L=0.06, a=0.005, n=N_TOP) -> np.ndarray:
     p = mesh.points
     on = np.flatnonzero((np.abs(p[:, 1] - a / 2) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= L + 1e-12))
     if len(on) < 2:
-        raise ValueError("the mesh has no vertices on the top face z = a/2 of the beam")
+        return None         # not a cantilever mesh
     on = on[np.argsort(p[on, 0])]
     xs = np.linspace(0.0, L, max(n, len(on)))
     X = np.interp(xs, p[on, 0], p[on, 0] + u_m[on, 0])
@@ -68,10 +67,11 @@ def state_summary(case, X) -> dict:
     u = displacement_m(case, raw)
     v = tip_vertex(case.mesh)
     energy = case.asm.energy(X) * case.scales.energy_J_per_m
+    top = top_surface_mm(case.mesh, u)
     return {
-        "tip_ux_mm": float(u[v, 0] * 1e3),
-        "tip_uz_mm": float(u[v, 1] * 1e3),
-        "top_surface_mm": top_surface_mm(case.mesh, u).tolist(),
+        "tip_ux_mm": None if v is None else float(u[v, 0] * 1e3),
+        "tip_uz_mm": None if v is None else float(u[v, 1] * 1e3),
+        "top_surface_mm": None if top is None else top.tolist(),
         "energy_J_per_m": float(energy),
         "min_J2": float(min_J2(case, X)),
         "_raw": raw,
