@@ -8,7 +8,7 @@ N_i = L_i (2 L_i - 1) at vertices, N = 4 L_a L_b on edge (a, b).
 (nq, 2, nb) with ``[q, k, a] = ∂N_a/∂ξ_k`` at point q.
 
 >>> import numpy as np
->>> p2_values(np.array([[0.5, 0.0]])).round(12).tolist()
+>>> (p2_values(np.array([[0.5, 0.0]])).round(12) + 0.0).tolist()
 [[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]]
 """
 import numpy as np

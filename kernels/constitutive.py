@@ -73,8 +73,9 @@ def solve_lambda(J2, s, kappa):
     Safeguarded Newton (the root is bracketed: ∂φ/∂λ → -∞ as λ → 0+, → +∞ as λ → ∞,
     and is increasing): Newton steps that leave the current bracket are replaced by
     bisection (or doubling while no upper bound is known). Converged when a Newton
-    step is below 1e-11 λ (quadratic convergence: the iterate is then exact to
-    round-off) or the bracket has shrunk to round-off.
+    step is below 1e-11 λ (quadratic convergence: the updated iterate is then exact
+    to round-off) or the bracket has shrunk to round-off. From the initial guess
+    (one exact Newton step from J = 1) this takes 2 evaluations of ∂φ/∂λ typically.
 
     Args:
         J2: det F (in-plane). s: |F|² (in-plane). kappa: K/G.
@@ -107,13 +108,12 @@ def solve_lambda(J2, s, kappa):
         else:
             hi = lam
         step = f / df
+        if abs(step) <= 1e-11 * lam:
+            # quadratic convergence: this Newton step lands on the root to round-off
+            return lam - step, OK
         new = lam - step
-        newton = True
         if not (new > lo and new < hi):
-            newton = False
             new = 0.5 * (lo + hi) if hi < np.inf else 2.0 * max(lam, lo)
-        if newton and abs(step) <= 1e-11 * lam:
-            return new, OK
         if hi < np.inf and hi - lo <= 4e-16 * hi:
             return 0.5 * (lo + hi), OK
         lam = new

@@ -16,7 +16,7 @@ evaluations). All operations may write their result over one of their operands.
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jvar(V, G, H, k, n, i, value, order):
     """Jet ``k`` := the ``i``-th independent variable with the given value."""
     V[k] = value
@@ -29,7 +29,7 @@ def jvar(V, G, H, k, n, i, value, order):
                 H[k, a, b] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jconst(V, G, H, k, n, value, order):
     """Jet ``k`` := a constant."""
     V[k] = value
@@ -41,7 +41,7 @@ def jconst(V, G, H, k, n, value, order):
                 H[k, a, b] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jmul(V, G, H, a, b, out, n, order):
     """Jet ``out`` := jet ``a`` * jet ``b`` (product rule; aliasing-safe)."""
     va = V[a]
@@ -58,7 +58,7 @@ def jmul(V, G, H, a, b, out, n, order):
     V[out] = va * vb
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jlin(V, G, H, a, b, ca, cb, c0, out, n, order):
     """Jet ``out`` := ca * jet ``a`` + cb * jet ``b`` + c0."""
     if order >= 2:
@@ -70,7 +70,7 @@ def jlin(V, G, H, a, b, ca, cb, c0, out, n, order):
     V[out] = ca * V[a] + cb * V[b] + c0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jscale(V, G, H, a, ca, c0, out, n, order):
     """Jet ``out`` := ca * jet ``a`` + c0."""
     if order >= 2:
@@ -82,7 +82,7 @@ def jscale(V, G, H, a, ca, c0, out, n, order):
     V[out] = ca * V[a] + c0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jfun(V, G, H, a, out, n, order, f0, f1, f2):
     """Jet ``out`` := f(jet ``a``) given f, f', f'' evaluated at ``V[a]``."""
     if order >= 2:
@@ -95,7 +95,7 @@ def jfun(V, G, H, a, out, n, order, f0, f1, f2):
     V[out] = f0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def jab(V, G, H, out, n, order, f, fa, fb, faa, fab, fbb):
     """Jet ``out`` := f(a, b) with a = x0 + x3, b = x2 - x1 (x = F11, F12, F21, F22, ...).
 

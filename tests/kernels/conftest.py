@@ -1,0 +1,8 @@
+"""Fixtures of the kernel tests (helpers live in kernel_helpers.py)."""
+import numpy as np
+import pytest
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20240601)
