@@ -32,22 +32,30 @@ SMALL = dict(sample=1, Mr=0.0, chi0=0.0, H0=0.0, rho=1.0, h_beam=0.5)
 
 
 def beam_formula_mm(c):
-    """Eq. 1 (Euler-Bernoulli, plane stress, nu = 1/2) with the Timoshenko shear term a^2/(k L^2), k = 5/6."""
+    """Eq. 1 with Young's modulus E = 9 kappa G / (3 kappa + 1) of the finite K (eq. 1 takes E = 3G)
+    and the Timoshenko shear term a^2 / (k L^2), k = 5/6 (+0.83%)."""
     from maepetsc.config import material
 
     m = material(c)
-    eb = m["rho"] * 9.81 * L ** 4 / (2 * m["G"] * A ** 2)
+    E = 9 * m["kappa"] * m["G"] / (3 * m["kappa"] + 1)
+    eb = 3 * m["rho"] * 9.81 * L ** 4 / (2 * E * A ** 2)
     return -1e3 * eb * (1 + A ** 2 / (5 / 6 * L ** 2))
 
 
 @pytest.mark.mpi
 def test_small_gravity_sag_matches_beam_formula():
-    """Sag of 0.06 mm (rho = 1 kg/m^3): geometric nonlinearity ~1e-6, so the error is P1 bending
-    discretisation (measured 1.6% at h = 1 mm, 0.5% at 0.5 mm, first order in h^2 ... see note)."""
-    c = cfg(**SMALL)
-    uz = tip_uz_mm(solved_case(c))
-    ref = beam_formula_mm(c)
-    assert abs(uz / ref - 1) < 0.01, (uz, ref)
+    """Sag of 6 um (rho = 1 kg/m^3): geometric nonlinearity is negligible, the error is P1 bending.
+
+    Measured against this formula: -7.3% (h = 1 mm), -2.8% (0.5), -1.09% (0.25), -0.64% (0.125),
+    orders 1.4-1.9, extrapolated limit 0.5% stiffer than Timoshenko (the whole end face is
+    clamped in 2D). So at 0.25 mm about -1.1% is expected: assert within 1.6%, and that
+    halving h reduces the error at least 2x.
+    """
+    ref = beam_formula_mm(cfg(**SMALL))
+    e = [tip_uz_mm(solved_case(cfg(**(SMALL | {"h_beam": h})))) / ref - 1 for h in (0.5, 0.25)]
+    assert e[0] < 0 and e[1] < 0            # P1 is too stiff
+    assert abs(e[1]) < 0.016, e
+    assert abs(e[1]) < 0.5 * abs(e[0]), e
 
 
 def test_extension_air_adds_no_stiffness():
@@ -71,13 +79,20 @@ def test_paper_air_stiffens_the_beam():
 @pytest.mark.mpi
 @pytest.mark.parametrize("H0", [40e3, -40e3])
 def test_newton_converges_quadratically_sample4(H0):
+    """Near the solution (the converged state at H0, load moved by 0.2%) the residual
+    falls quadratically: measured 1.8e-4 -> 3.5e-6 -> 9e-12 (order 3.3). Farther away
+    (whole continuation steps) the residual norm is not monotone: the tip-corner mode
+    zig-zags once (see the solver module notes), so those histories do not show the order."""
     c = cfg(sample=4, params="fitted", H0=H0, h_beam=1.0)
     case = solved_case(c)
+    case.set_load(1.0, 1.002 * H0)
+    ok, its, reason = case.solver.solve(case.X)
     hist = case.solver.history
-    assert hist[-1] < 1e-9 * hist[0] or hist[-1] < 1e-10
-    orders = [p for p in observed_orders(hist) if np.isfinite(p)]
-    # the last orders before the round-off floor: quadratic (2), asserted >= 1.7
-    assert max(orders[-2:]) >= 1.7, (hist, orders)
+    assert ok and its <= 3, (reason, hist)
+    assert hist[-1] < 1e-10
+    above_floor = [r for r in hist if r > 1e-10]
+    orders = observed_orders(above_floor + [hist[len(above_floor)]])
+    assert len(orders) >= 1 and min(orders) >= 1.8, (hist, orders)
 
 
 @pytest.mark.mpi
