@@ -90,6 +90,24 @@ class Assembler:
             self.rpos_m = np.ascontiguousarray(rows_m)
             self.jpos_m = pos[1]
             self.xe_m = np.ascontiguousarray(self.xe[self.motion_cells])
+        # Row scaling of the mesh-motion equations (changes no Newton iterate, only the
+        # residual norm): the kernel's stiffness |T|^(1-p) spans orders of magnitude for p != 1;
+        # dividing by T_ref^(1-p) (T_ref the area at which it is largest) makes every motion
+        # row O(1) or smaller, so the residual's round-off floor is set by the energy rows.
+        self.motion_scale = 1.0
+        self._motion_rows = np.zeros(0, dtype=np.int64)
+        self._motion_vals = np.zeros(0, dtype=np.int64)
+        if air == "extension" and self.motion_exponent != 1.0:
+            p_ = mesh.points / ell_m
+            c_ = mesh.cells[np.asarray(mesh.region) != 0]
+            d1, d2 = p_[c_[:, 1]] - p_[c_[:, 0]], p_[c_[:, 2]] - p_[c_[:, 0]]
+            areas = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+            t_ref = areas.min() if self.motion_exponent > 1.0 else areas.max()
+            self.motion_scale = float(t_ref ** (self.motion_exponent - 1.0))
+            own_raw = num.raw_of_global[self.rstart:self.rend]
+            self._motion_rows = np.flatnonzero(spaces.motion_row[own_raw])
+            row_of_val = np.repeat(np.arange(self.n_own), np.diff(indptr))
+            self._motion_vals = np.flatnonzero(spaces.motion_row[own_raw][row_of_val])
         self.indptr = indptr.astype(PETSc.IntType)
         self.indices = indices.astype(PETSc.IntType)
         self.nnz_local = len(indices)
@@ -151,6 +169,10 @@ class Assembler:
         if self.air == "extension":
             n_bad += self.loops.assemble_motion_cells(self.xe_m, ue[self.motion_cells], self.motion_exponent,
                                                  self.rpos_m, self.jpos_m, res, self.values, want_jac)
+            if self.motion_scale != 1.0:
+                res[self._motion_rows] *= self.motion_scale
+                if want_jac:
+                    self.values[self._motion_vals] *= self.motion_scale
         self.last_bad = (n_bad, int(self.cells[first]) if first >= 0 else -1)
         return res, n_bad
 

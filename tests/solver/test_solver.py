@@ -102,3 +102,16 @@ def test_one_and_two_ranks_agree(comm):
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     a, b = tip_uz_mm(world), tip_uz_mm(self_)
     assert abs(a / b - 1) < 1e-8, (a, b, comm.size)
+
+
+def test_mesh_motion_stiffening_does_not_change_the_tip():
+    """Sample 4 fitted, -40 kA/m, h_beam 0.5 mm, default box: stiffening exponents p = 1 and
+    p = 2 give tips 7.6e-5 apart (measured); assert < 1e-3. (p = 0, no stiffening, lets the
+    air cells at the tip shear to J2 = 0.08 by -14 kA/m and the path stops near -15 kA/m.)"""
+    tips = []
+    for p in (1.0, 2.0):
+        c = cfg(sample=4, params="fitted", H0=-40e3, h_beam=0.5, box=[60.0, 60.0, 90.0], motion_exponent=p)
+        case = solved_case(c)
+        tips.append(tip_uz_mm(case))
+        assert postprocess.min_J2(case, case.X) > 0.3
+    assert abs(tips[0] / tips[1] - 1) < 1e-3, tips
