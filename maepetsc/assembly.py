@@ -111,6 +111,24 @@ class Assembler:
         self.indptr = indptr.astype(PETSc.IntType)
         self.indices = indices.astype(PETSc.IntType)
         self.nnz_local = len(indices)
+        # The matrix shares its value arrays with us (MatCreate[MPI|Seq]AIJWith[Split]Arrays):
+        # the element loop writes straight into PETSc's storage, no copy, no setValues.
+        # Buffer order: the 'diagonal' block (owned columns) then the off-diagonal block.
+        in_diag = (indices >= self.rstart) & (indices < self.rend)
+        order = np.concatenate([np.flatnonzero(in_diag), np.flatnonzero(~in_diag)])
+        perm = np.empty(len(order), dtype=np.int64)
+        perm[order] = np.arange(len(order))
+        self.jpos = np.where(self.jpos >= 0, perm[np.maximum(self.jpos, 0)], -1)
+        if air == "extension":
+            self.jpos_m = np.where(self.jpos_m >= 0, perm[np.maximum(self.jpos_m, 0)], -1)
+        self._motion_vals = perm[self._motion_vals]
+        rows = np.repeat(np.arange(self.n_own), np.diff(indptr))
+        it = PETSc.IntType
+        self._d_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows[in_diag], minlength=self.n_own))]).astype(it)
+        self._d_idx = (indices[in_diag] - self.rstart).astype(it)
+        self._o_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows[~in_diag], minlength=self.n_own))]).astype(it)
+        self._o_idx = indices[~in_diag].astype(it)
+        self.n_diag = int(in_diag.sum())
         self.values = np.zeros(self.nnz_local)
 
         # ghost gather: global state -> local values of all dofs of the local cells
@@ -134,11 +152,19 @@ class Assembler:
         return v
 
     def create_mat(self):
+        """The Jacobian matrix, sharing ``self.values`` (one matrix per assembler)."""
         PETSc = self.PETSc
-        A = PETSc.Mat().createAIJ(size=((self.n_own, self.N), (self.n_own, self.N)),
-                                  csr=(self.indptr, self.indices, self.values), comm=self.comm)
+        size = ((self.n_own, self.N), (self.n_own, self.N))
+        # PETSc may renumber the index arrays in place: give each matrix its own copies
+        d = (self._d_ptr.copy(), self._d_idx.copy(), self.values[:self.n_diag])
+        if self.comm.size == 1:
+            A = PETSc.Mat().createAIJWithArrays(size=size, csr=d, comm=self.comm)
+        else:
+            o = (self._o_ptr.copy(), self._o_idx.copy(), self.values[self.n_diag:])
+            A = PETSc.Mat().createAIJWithArrays(size=size, csr=(d, o), comm=self.comm)
         A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
         A.assemble()
+        self._shared = getattr(self, "_shared", []) + [(d, o if self.comm.size > 1 else None, A)]
         return A
 
     # -- state -----------------------------------------------------------------------
@@ -184,8 +210,8 @@ class Assembler:
         return n_bad
 
     def jacobian(self, X, J):
+        """Fill the matrix from :meth:`create_mat` (its values are ours) and mark it changed."""
         self.evaluate(X, True)
-        J.setValuesCSR(self.indptr, self.indices, self.values)
         J.assemble()
 
     def energy(self, X):
