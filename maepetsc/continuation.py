@@ -43,7 +43,7 @@ class PathPoint:
 
 
 def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_point=None, log=None,
-                predictor="secant"):
+                predictor="secant", name="t"):
     """Continue from the converged state ``X`` at ``t_start`` through every value of ``targets``.
 
     Args:
@@ -53,6 +53,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         targets: increasing or decreasing list of loads to reach exactly (and keep).
         on_point: called with each :class:`PathPoint` as it is reached.
         log: callable taking one string per accepted/rejected step (rank 0 prints).
+        name: what ``t`` is, for messages (e.g. ``"H0 (A/m)"``).
     Returns:
         list of PathPoint, one per target, and the totals ``(steps, iterations, rejected)``.
     """
@@ -86,19 +87,19 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                 t_cur = t_new
                 steps += 1
                 if log:
-                    log(f"  step {steps:3d}: t = {t_new:+.6g}  {its:2d} Newton its")
+                    log(f"  step {steps:3d}: {name} = {t_new:+.6g}  {its:2d} Newton its")
                 if its <= ctrl.easy_iterations:
                     dt = min(ctrl.dt_max, dt * ctrl.grow)
             else:
                 rejected += 1
                 dt *= 0.5
                 if log:
-                    log(f"  rejected t = {t_new:+.6g} ({reason} after {its} its); step -> {dt:.4g}")
+                    log(f"  rejected {name} = {t_new:+.6g} ({reason} after {its} its); step -> {dt:.4g}")
                 if dt < ctrl.dt_min or steps + rejected > ctrl.max_steps:
                     set_load(t_cur)
                     X_try.destroy()
                     raise ContinuationError(
-                        f"continuation stopped: no convergence beyond t = {t_cur:.6g} towards {target:.6g} "
+                        f"no convergence beyond {name} = {t_cur:.6g} (last converged) towards {target:.6g} "
                         f"(last failure {reason}, step {dt:.3g} < minimum {ctrl.dt_min:.3g})", t_cur, X)
         pt = PathPoint(t=t_cur, X=X.copy(), iterations=iters, steps=steps, wall_s=time.perf_counter() - t0,
                        history=list(solver.history))

@@ -96,7 +96,7 @@ class Cantilever:
         n = self.cfg["gravity_steps"]
         ctrl = StepControl(dt_initial=1.0 / n, dt_min=1e-3, dt_max=1.0)
         pts, totals = follow_path(self.solver, self.X, lambda t: self.set_load(t, 0.0), 0.0, [1.0], ctrl,
-                                  log=self.log)
+                                  log=self.log, name="gravity factor")
         for p in pts:
             p.X.destroy()
         return totals
@@ -107,7 +107,7 @@ class Cantilever:
         ctrl = StepControl(dt_initial=c["dH0"], dt_min=c["dH0_min"], dt_max=c["dH0_max"])
         g = self.gravity_factor
         return follow_path(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, list(targets_A_per_m),
-                           ctrl, on_point=on_point, log=self.log)
+                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)")
 
     def asm_kind_all(self):
         """Cell kind (0 beam, 1 air extension, 2 air paper) of every mesh cell."""
