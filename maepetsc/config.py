@@ -35,9 +35,11 @@ SOLVE_KEYS = [
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
     Key("H0", float, -40e3, "applied field along +z, A/m (positive = up, against gravity)"),
     Key("gravity", bool, True, "include the beam's weight"),
-    Key("h_beam", float, 0.5, "element size in the beam, mm"),
+    # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
+    Key("h_beam", float, 0.125, "element size in the beam, mm"),
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)"),
-    Key("box", float, [60.0, 60.0, 90.0], "air box d_left d_right d_z, mm", nargs=3),
+    Key("box", float, [240.0, 240.0, 360.0], "air box d_left d_right d_z, mm (model.md's reference "
+        "box for cross-checks is 60 60 90)", nargs=3),
     Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
@@ -50,6 +52,9 @@ SOLVE_KEYS = [
     Key("dH0_max", float, 10e3, "largest H0 step, A/m"),
     Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m"),
     Key("gravity_steps", int, 4, "initial number of gravity load steps"),
+    Key("path_h_beam", float, 0.5, "follow the load path on a mesh of this h_beam (mm), then correct "
+        "on the real mesh by Newton at the final field (extension air only; 0 = follow the path on "
+        "the real mesh)"),
 ]
 KEYS = {k.name: k for k in SOLVE_KEYS}
 L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md
@@ -118,6 +123,8 @@ def validate(cfg: dict) -> dict:
         raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {out['sample']}")
     if out["air"] not in ("extension", "paper"):
         raise ConfigError(f"air = {out['air']!r}: allowed are 'extension', 'paper'")
+    if out["path_h_beam"] < 0:
+        raise ConfigError(f"path_h_beam = {out['path_h_beam']!r}: must be >= 0 (0 disables the coarse path)")
     for name, lo in (("G", 0.0), ("rho", 0.0), ("kappa", 0.0), ("A", 0.0), ("h_beam", 0.0), ("h_far", 0.0),
                      ("dH0", 0.0), ("dH0_max", 0.0), ("dH0_min", 0.0)):
         if out[name] is not None and out[name] <= lo:

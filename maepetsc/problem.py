@@ -122,3 +122,58 @@ class Cantilever:
 
 
 __all__ = ["Cantilever", "ContinuationError", "make_mesh"]
+
+
+def coarse_path_states(cfg, PETSc, targets, log=None, comm=None) -> dict:
+    """Follow gravity and the H0 path on the coarser mesh h_beam = cfg['path_h_beam'].
+
+    Returns ``{H0: (mesh, raw_state, n_vertices)}`` for every target (initial guesses for
+    :func:`correct_at`); raises ContinuationError if the coarse path stops.
+    """
+    from maepetsc import postprocess
+
+    c = dict(cfg, h_beam=cfg["path_h_beam"], json=None, output=None, write_mesh=None, mesh=None)
+    case = Cantilever(c, PETSc, log=log, comm=comm)
+    states = {}
+    if c["gravity"]:
+        case.solve_gravity()
+    if 0.0 in targets:
+        states[0.0] = (case.mesh, postprocess.gather_raw(case, case.X), case.spaces.n_vertices)
+    for sign in (-1.0, 1.0):
+        path = sorted([h for h in targets if h * sign > 0], key=abs)
+        if not path:
+            continue
+        X0 = case.X.copy()
+        h0 = case.H0
+
+        def keep(pt):
+            states[pt.t] = (case.mesh, postprocess.gather_raw(case, pt.X), case.spaces.n_vertices)
+            pt.X.destroy()
+
+        case.follow_H0(path, on_point=keep)
+        X0.copy(case.X)                    # back to the gravity state for the other sign
+        case.set_load(case.gravity_factor, h0)
+        X0.destroy()
+    case.destroy()
+    return states
+
+
+def correct_at(case, state, H0) -> tuple[bool, int, str]:
+    """Newton on ``case`` at (full gravity, H0) from ``state`` interpolated onto its mesh.
+
+    On success ``case.X`` holds the solution; on failure it is unchanged.
+    """
+    from maepetsc.transfer import interpolate_raw, set_state_from_raw
+
+    src_mesh, src_raw, src_nv = state
+    Y = case.X.duplicate()
+    set_state_from_raw(case, interpolate_raw(src_mesh, src_raw, src_nv, case.mesh, case.spaces), vec=Y)
+    g_old, h_old = case.gravity_factor, case.H0
+    case.set_load(1.0 if case.cfg["gravity"] else 0.0, H0)
+    ok, its, reason = case.solver.solve(Y)
+    if ok:
+        Y.copy(case.X)
+    else:
+        case.set_load(g_old, h_old)
+    Y.destroy()
+    return ok, its, reason
