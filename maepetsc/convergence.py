@@ -184,8 +184,9 @@ def run(spec: dict, PETSc, output_dir: str | None = None, log=print) -> dict:
                             f"{r['newton_iterations']} its, {r['wall_s']:.1f} s{' (reused)' if r['reused'] else ''}")
                     else:
                         row.update({"last_converged_H0": failure["last_converged_H0"] if failure else None})
+                        last = row["last_converged_H0"]
                         log(f"  {param} = {v:g}, H0 = {H0:+g}: NOT converged (path stopped at "
-                            f"{row['last_converged_H0']:g} A/m)")
+                            f"{'?' if last is None else f'{last:.0f}'} A/m)")
                     rows.append(row)
         analysis = {}
         if name in ("mesh", "box"):
@@ -230,8 +231,9 @@ def write_report(report: dict, out_dir: str) -> None:
                           f"{r['tip_ux_mm']:.5f} | {r['energy_J_per_m']:.6g} | {r['newton_iterations']} | "
                           f"{r['min_J2']:.3f} | {'reused' if r['reused'] else 'path'} |")
             else:
+                last = r.get("last_converged_H0")
                 md.append(f"| {r[p]:g} | {r['H0_A_per_m']:+g} | | | | | | | path stopped at "
-                          f"{r.get('last_converged_H0')} A/m |")
+                          f"{'?' if last is None else f'{last:.0f}'} A/m |")
         md.append("")
         for H0, a in s["analysis"].items():
             md += [f"### {name}, H0 = {H0:+g} A/m", "",
@@ -243,21 +245,25 @@ def write_report(report: dict, out_dir: str) -> None:
                           f"{x['extrapolated']:.6g} | {x['error_estimate']:.3g} | {x['relative_error_finest']:.2e} |")
             md.append("")
         if name in ("extension", "paper"):
-            md += _air_summary(s)
+            ref = report["series"].get("extension") if name == "paper" else None
+            md += _air_summary(s, ref)
     with output.atomic_path(os.path.join(out_dir, "report.md")) as tmp:
         with open(tmp, "w") as f:
             f.write("\n".join(md) + "\n")
     plot(report, out_dir)
 
 
-def _air_summary(s) -> list:
+def _air_summary(s, ref=None) -> list:
+    """Relative change of tip_uz against the extension model's first level (or the series' first)."""
     p = s["param"]
-    out = ["Relative change of tip_uz against the first value of the series:", ""]
+    what = "the extension model (first stiffening of its series)" if ref else "the first value of the series"
+    out = [f"Relative change of tip_uz against {what}:", ""]
     by_h = {}
     for r in s["rows"]:
         by_h.setdefault(r["H0_A_per_m"], []).append(r)
     for H0, rows in by_h.items():
-        base = next((r for r in rows if r["converged"]), None)
+        pool = ref["rows"] if ref else rows
+        base = next((r for r in pool if r["converged"] and r["H0_A_per_m"] == H0), None)
         if base is None:
             continue
         parts = []
@@ -265,7 +271,9 @@ def _air_summary(s) -> list:
             if r["converged"]:
                 parts.append(f"{p} = {r[p]:g}: {r['tip_uz_mm'] / base['tip_uz_mm'] - 1:+.2e}")
             else:
-                parts.append(f"{p} = {r[p]:g}: stopped at {r.get('last_converged_H0')} A/m")
+                last = r.get("last_converged_H0")
+                parts.append(f"{p} = {r[p]:g}: path stopped at {last:.0f} A/m" if last is not None
+                             else f"{p} = {r[p]:g}: not converged")
         out.append(f"- H0 = {H0:+g} A/m: " + "; ".join(parts))
     return out + [""]
 
