@@ -78,6 +78,16 @@ def add_config_options(p: argparse.ArgumentParser, keys) -> None:
             p.add_argument(*short, flag, type=k.type, metavar=k.name.upper(), **kw)
 
 
+def add_study_parser(sub) -> None:
+    st = sub.add_parser("study", help="a study file: many cases along load paths, with resume, figures, report "
+                        "(the default without a subcommand: runs/paper.toml)")
+    st.add_argument("config", nargs="?", default=None, help="study TOML file [default: runs/paper.toml]")
+    st.add_argument("-o", "--output", default=None, help="output directory [default: the file's output, out/paper]")
+    st.add_argument("--force", action="store_true", help="recompute every case, even those up to date")
+    st.add_argument("--verbose", action="store_true", help="print every continuation step")
+    st.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m maepetsc",
@@ -93,8 +103,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("config", nargs="?", help="TOML file with solve keys (command-line options override it)")
     s.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     add_config_options(s, cfgmod.SOLVE_KEYS)
+    add_study_parser(sub)
+    cv = sub.add_parser("convergence", help="mesh / air-box / air-model convergence study of a TOML file "
+                        "(runs/convergence.toml, runs/convergence-quick.toml)")
+    cv.add_argument("config", help="convergence study TOML file")
+    cv.add_argument("-o", "--output", default=None, help="output directory [default: the file's output]")
+    cv.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     b = sub.add_parser("bench", help="benchmarks that print JSON figures")
-    b.add_argument("what", choices=["kernels"], help="kernels: batched residual+Jacobian loop")
+    b.add_argument("what", choices=["kernels", "solve"],
+                   help="kernels: batched residual+Jacobian loop; solve: sample 4 fitted at -40 kA/m, "
+                   "about 20k and 100k dofs, 1 and 2 ranks")
     b.add_argument("--n-elements", type=int, default=200_000)
     return p
 

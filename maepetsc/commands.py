@@ -10,7 +10,7 @@ import traceback
 
 from maepetsc import config as cfgmod
 
-EXIT_OK, EXIT_USAGE, EXIT_FAILED = 0, 2, 3
+EXIT_OK, EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
 
 
 def _rank0_print(comm):
@@ -57,13 +57,27 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
     steps = iters = 0
+    two_level = (cfg["air"] == "extension" and not cfg["rigid"] and not cfg.get("mesh")
+                 and cfg["path_h_beam"] > cfg["h_beam"])
     if cfg["rigid"]:
         case.set_load(0.0, cfg["H0"])
         ok, its, reason = case.solver.solve(case.X)
         if not ok:
             raise RuntimeError(f"rigid potential solve failed: {reason}")
         steps, iters = 1, its
-    else:
+    elif two_level:
+        from maepetsc.problem import coarse_path_states, correct_at
+
+        t1 = time.perf_counter()
+        states = coarse_path_states(cfg, PETSc, [cfg["H0"]])
+        ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
+        log(f"load path on h_beam = {cfg['path_h_beam']} mm: {time.perf_counter() - t1:.2f} s; "
+            f"Newton on the real mesh from it: {its} its ({'converged' if ok else reason})")
+        steps, iters = 1, its
+        if not ok:
+            log("following the load path on the real mesh instead")
+            two_level = False
+    if not cfg["rigid"] and not two_level:
         if cfg["gravity"]:
             s, i, _ = case.solve_gravity()
             steps, iters = steps + s, iters + i
@@ -124,29 +138,79 @@ def solve(args) -> int:
     return EXIT_OK
 
 
+def study(args) -> int:
+    """``study [FILE] [-o DIR] [--force]``; also the no-argument default (runs/paper.toml)."""
+    from maepetsc import petsc
+    from maepetsc import study as studymod
+
+    PETSc = petsc.init()
+    log = _rank0_print(PETSc.COMM_WORLD)
+    path = getattr(args, "config", None) or str(studymod.default_study_file())
+    spec = studymod.load(path)
+    studymod.run(spec, PETSc, output=getattr(args, "output", None), force=getattr(args, "force", False),
+                 log=log, verbose=getattr(args, "verbose", False))
+    return EXIT_OK
+
+
+def convergence(args) -> int:
+    from maepetsc import convergence as conv
+    from maepetsc import petsc
+
+    PETSc = petsc.init()
+    spec = conv.load(args.config)
+    conv.run(spec, PETSc, output_dir=args.output, log=_rank0_print(PETSc.COMM_WORLD))
+    return EXIT_OK
+
+
 def bench(args) -> int:
     from maepetsc import bench as benchmod
 
     if args.what == "kernels":
         print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements), indent=1))
+    elif args.what == "solve":
+        res = benchmod.bench_solve(log=lambda s: print(s, file=sys.stderr, flush=True))
+        print(json.dumps(res, indent=1))
     return EXIT_OK
 
 
 def run(args) -> int:
-    cmd = args.command or "info"
+    """Dispatch; errors become one line on stderr and an exit code (see README, exit codes).
+
+    Configuration and continuation errors happen on every rank alike and are reported once by
+    rank 0. Any other exception may be local to one rank: that rank reports it and aborts the
+    whole MPI job, so no rank is left waiting in a collective.
+    """
+    cmd = args.command or "study"
     debug = getattr(args, "debug", False)
+    from mpi4py import MPI
+
+    from maepetsc.continuation import ContinuationError
+
+    comm = MPI.COMM_WORLD
+    commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench}
     try:
-        return {"info": info, "solve": solve, "bench": bench}[cmd](args)
+        return commands[cmd](args)
     except cfgmod.ConfigError as e:
-        print(f"maepetsc: error: {e}", file=sys.stderr)
+        if comm.rank == 0:
+            print(f"maepetsc: error: {e}", file=sys.stderr, flush=True)
         if debug:
             traceback.print_exc()
         return EXIT_USAGE
-    except Exception as e:  # noqa: BLE001 - one line for users, traceback with --debug
-        from maepetsc.continuation import ContinuationError
-
-        kind = "continuation failed" if isinstance(e, ContinuationError) else type(e).__name__
-        print(f"maepetsc: error: {kind}: {e}", file=sys.stderr)
+    except ContinuationError as e:
+        if comm.rank == 0:
+            print(f"maepetsc: error: continuation failed: {e}", file=sys.stderr, flush=True)
         if debug:
             traceback.print_exc()
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        if comm.rank == 0:
+            print("maepetsc: interrupted", file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    except Exception as e:  # noqa: BLE001 - one line for users, traceback with --debug
+        where = f" (rank {comm.rank} of {comm.size})" if comm.size > 1 else ""
+        print(f"maepetsc: error{where}: {type(e).__name__}: {e}", file=sys.stderr, flush=True)
+        if debug:
+            traceback.print_exc()
+        if comm.size > 1:
+            comm.Abort(EXIT_FAILED)
         return EXIT_FAILED

@@ -1,0 +1,161 @@
+"""The study runner on a reduced study (coarse mesh, two samples, two fields): outputs, resume, --force.
+
+Marked ``mpi``: runs on 1 rank here and on 2 ranks through tests/test_mpi_launcher.py.
+"""
+import csv
+import os
+import struct
+
+import pytest
+
+from maepetsc import config as cfgmod
+from maepetsc import petsc
+from maepetsc import study as studymod
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SMALL = os.path.join(HERE, "data", "study_small.toml")
+
+
+def _rows(out):
+    with open(os.path.join(out, "results.csv")) as f:
+        return list(csv.DictReader(f))
+
+
+def _png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", path
+    return struct.unpack(">II", head[16:24])
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory):
+    """The reduced study run once into a directory shared by the ranks: (study, out, info)."""
+    from mpi4py import MPI
+
+    comm = MPI.COMM_WORLD
+    out = str(tmp_path_factory.mktemp("study")) if comm.rank == 0 else None
+    out = comm.bcast(out, root=0)
+    st = studymod.load(SMALL)
+    lines = []
+    info = studymod.run(st, petsc.init(), output=out, log=lines.append)
+    return st, out, info, lines
+
+
+@pytest.mark.mpi
+def test_results_csv_content(small_study):
+    st, out, info, _ = small_study
+    assert len(info["computed"]) == 6 and not info["skipped"]
+    rows = _rows(out)
+    assert [c for c in rows[0]] == studymod.RESULT_COLUMNS
+    assert len(rows) == 2 * 3                         # 2 cases x 3 fields, extension air only
+    by = {(int(r["sample"]), r["params"], float(r["H0_A_per_m"])): r for r in rows}
+    for s, p in ((1, "formula"), (4, "fitted")):
+        tip = {h: float(by[s, p, h]["tip_uz_mm"]) for h in (-20e3, 0.0, 20e3)}
+        # remanence along +x: H0 > 0 (up) bends the beam up, H0 < 0 down; gravity alone sags
+        assert tip[20e3] > tip[0.0] > tip[-20e3]
+        assert -12.0 < tip[0.0] < -2.0
+        for h in (-20e3, 0.0, 20e3):
+            r = by[s, p, h]
+            assert r["converged"] == "True" and r["air"] == "extension"
+            assert int(r["load_steps"]) >= 1 and int(r["newton_iterations"]) >= int(r["load_steps"])
+            assert float(r["min_J2"]) > 0
+        # central difference at 0, one-sided at the ends
+        d0 = float(by[s, p, 0.0]["dtip_uz_dH0_mm_per_kA_m"])
+        assert d0 == pytest.approx((tip[20e3] - tip[-20e3]) / 40.0, rel=1e-6)
+        dend = float(by[s, p, 20e3]["dtip_uz_dH0_mm_per_kA_m"])
+        assert dend == pytest.approx((tip[20e3] - tip[0.0]) / 20.0, rel=1e-6)
+    m4 = by[4, "fitted", 0.0]
+    assert float(m4["G_Pa"]) == 1.7e6 and float(m4["chi0"]) == 3.27 and float(m4["Mr_A_per_m"]) == 35e3
+    assert float(by[1, "formula", 0.0]["G_Pa"]) == pytest.approx(438.1e3, rel=1e-3)
+    # the stiffer, heavier sample 4 (fit) sags less than sample 1 under its own weight
+    assert float(m4["tip_uz_mm"]) > float(by[1, "formula", 0.0]["tip_uz_mm"])
+
+
+@pytest.mark.mpi
+def test_case_files_figures_and_summary(small_study):
+    st, out, info, lines = small_study
+    for c in st.cases:
+        for h in st.H0:
+            d = studymod.field_dir(out, c, h)
+            top = os.path.join(d, "top_surface.csv")
+            with open(top) as f:
+                assert f.readline().strip() == "x_mm,z_mm"
+                assert len(f.readlines()) >= 61
+            assert os.path.getsize(os.path.join(d, "fields.vtu")) > 10_000
+    figs = sorted(os.listdir(os.path.join(out, "figures")))
+    assert figs == sorted(["contours.png", "tip_vs_H0.png", "material_laws.png",
+                           "strain_s4-fitted-extension_H0_-20000.png", "B_s4-fitted-extension_H0_-20000.png"])
+    for f in figs:
+        p = os.path.join(out, "figures", f)
+        w, h = _png_size(p)
+        assert w >= 600 and h >= 300 and os.path.getsize(p) > 30_000, (f, w, h)
+    text = open(os.path.join(out, "summary.md")).read()
+    for c in st.cases:
+        assert f"| {c.cfg['sample']} | {c.cfg['params']} | extension |" in text
+    for word in ("Wall time", "PETSc", "numba", "h_beam = 1.25", "did not converge", "qualitative findings"):
+        assert word in text, word
+    # progress: one line per case and field, and the final table
+    from mpi4py import MPI
+
+    if MPI.COMM_WORLD.rank == 0:
+        assert sum(" kA/m: " in ln and " its" in ln for ln in lines) == 6
+        assert any(ln.startswith("s4-fitted-extension ") and "n.c." not in ln for ln in lines)
+
+
+@pytest.mark.mpi
+def test_resume_skips_and_force_recomputes(small_study):
+    st, out, info, _ = small_study
+    stamp = os.path.getmtime(studymod.field_dir(out, st.cases[0], 0.0) + "/fields.vtu")
+    again = studymod.run(st, petsc.init(), output=out)
+    assert again["computed"] == [] and len(again["skipped"]) == 6
+    assert os.path.getmtime(studymod.field_dir(out, st.cases[0], 0.0) + "/fields.vtu") == stamp
+    assert len(_rows(out)) == 6
+    # a changed setting recomputes only the cases it touches
+    spec = cfgmod.load_toml(SMALL)
+    spec["cases"][1]["G"] = 1.8e6
+    changed = studymod.parse(spec)
+    res = studymod.run(changed, petsc.init(), output=out)
+    assert sorted(res["computed"]) == ["s4-fitted-extension/neg", "s4-fitted-extension/pos",
+                                       "s4-fitted-extension/zero"]
+    # force recomputes everything of the original study
+    forced = studymod.run(st, petsc.init(), output=out, force=True)
+    assert len(forced["computed"]) == 6 and forced["skipped"] == []
+    assert float([r for r in _rows(out) if r["sample"] == "4"][0]["G_Pa"]) == 1.7e6
+
+
+@pytest.mark.parametrize("spec, msg", [
+    ({"H0": [0.0], "cases": [{"sample": 1}], "bogus": 1}, "unknown study key 'bogus'"),
+    ({"H0": [0.0], "cases": [{"sample": 5}]}, "sample = 5"),
+    ({"H0": [0.0, "x"], "cases": [{"sample": 1}]}, "'x' is not a finite number"),
+    ({"H0": [0.0], "cases": [{"sample": 1, "h_beam": 1.0}]}, "cases[0].h_beam: unknown case key"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"H0": 1.0}}, "solve.H0: set by the study"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"hbeam": 1.0}}, "unknown solve key solve.hbeam"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"h_beam": -1.0}}, "h_beam = -1.0"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "air": ["vacuum"]}, "air = ['vacuum']"),
+    ({"H0": [0.0], "cases": [{"sample": 1}, {"sample": 1, "params": "formula"}]}, "appears twice"),
+    ({"H0": [0.0], "cases": [{"sample": 1, "params": "fitted"}]}, "exists for sample 4 only"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"paper": {"h_beam": 1.0}}}, "solve.paper.h_beam: the mesh"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"paper": {"dH0": "x"}}}, "dH0 = 'x': expected a number"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "figures": {"field_case": {"sample": 4, "H0": 1.0, "z": 1}}},
+     "figures.field_case"),
+])
+def test_schema_errors_are_one_line(spec, msg):
+    with pytest.raises(cfgmod.ConfigError) as e:
+        studymod.parse(spec)
+    assert msg in str(e.value) and "\n" not in str(e.value)
+
+
+def test_default_study_file_is_the_paper_study():
+    st = studymod.load(str(studymod.default_study_file()))
+    assert st.output == "out/paper"
+    assert st.H0 == [-40e3, -20e3, 0.0, 20e3, 40e3] and st.air == ["extension", "paper"]
+    assert [c.name for c in st.cases if c.cfg["air"] == "extension"] == [
+        "s1-formula-extension", "s2-formula-extension", "s3-formula-extension", "s4-formula-extension",
+        "s4-fitted-extension"]
+    assert all(c.cfg["A"] == 1e-5 and c.cfg["h_beam"] == st.cases[0].cfg["h_beam"] for c in st.cases)
+    # [solve.paper] applies to the paper air model only
+    paper = [c for c in st.cases if c.cfg["air"] == "paper"]
+    assert paper and all(c.cfg["dH0_max"] == st.solve_air["paper"]["dH0_max"] for c in paper)
+    assert all(c.cfg["dH0_max"] == cfgmod.KEYS["dH0_max"].default for c in st.cases if c.cfg["air"] == "extension")
+    assert st.cases[0].branches == {"zero": [0.0], "pos": [20e3, 40e3], "neg": [-20e3, -40e3]}
