@@ -69,7 +69,7 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
         from maepetsc.problem import coarse_path_states, correct_at
 
         t1 = time.perf_counter()
-        states = coarse_path_states(cfg, PETSc, [cfg["H0"]])
+        states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]])
         ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
         log(f"load path on h_beam = {cfg['path_h_beam']} mm: {time.perf_counter() - t1:.2f} s; "
             f"Newton on the real mesh from it: {its} its ({'converged' if ok else reason})")

@@ -124,21 +124,33 @@ class Cantilever:
 __all__ = ["Cantilever", "ContinuationError", "make_mesh"]
 
 
-def coarse_path_states(cfg, PETSc, targets, log=None, comm=None) -> dict:
-    """Follow gravity and the H0 path on the coarser mesh h_beam = cfg['path_h_beam'].
+def coarse_path_states(cfg, PETSc, targets, log=None, comm=None):
+    """Follow gravity and the H0 paths (one per sign) on the coarser mesh h_beam = cfg['path_h_beam'].
 
-    Returns ``{H0: (mesh, raw_state, n_vertices)}`` for every target (initial guesses for
-    :func:`correct_at`); raises ContinuationError if the coarse path stops.
+    Returns ``(states, info)``: ``states[H0] = (mesh, raw_state, n_vertices)`` for every target
+    (initial guesses for :func:`correct_at`) and ``info[H0]`` with the coarse tip (mm), the
+    load steps and Newton iterations from the unloaded state; raises ContinuationError if a
+    coarse path stops.
     """
     from maepetsc import postprocess
 
     c = dict(cfg, h_beam=cfg["path_h_beam"], json=None, output=None, write_mesh=None, mesh=None)
     case = Cantilever(c, PETSc, log=log, comm=comm)
-    states = {}
+    states, info = {}, {}
+    tip = postprocess.tip_vertex(case.mesh)
+    g_steps = g_its = 0
+
+    def record(H0, X, steps, its):
+        raw = postprocess.gather_raw(case, X)
+        states[H0] = (case.mesh, raw, case.spaces.n_vertices)
+        u = postprocess.displacement_m(case, raw)
+        info[H0] = {"tip_ux_mm": float(u[tip, 0] * 1e3), "tip_uz_mm": float(u[tip, 1] * 1e3),
+                    "load_steps": steps, "newton_iterations": its, "h_beam_mm": c["h_beam"]}
+
     if c["gravity"]:
-        case.solve_gravity()
+        g_steps, g_its, _ = case.solve_gravity()
     if 0.0 in targets:
-        states[0.0] = (case.mesh, postprocess.gather_raw(case, case.X), case.spaces.n_vertices)
+        record(0.0, case.X, g_steps, g_its)
     for sign in (-1.0, 1.0):
         path = sorted([h for h in targets if h * sign > 0], key=abs)
         if not path:
@@ -147,7 +159,7 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None) -> dict:
         h0 = case.H0
 
         def keep(pt):
-            states[pt.t] = (case.mesh, postprocess.gather_raw(case, pt.X), case.spaces.n_vertices)
+            record(pt.t, pt.X, g_steps + pt.steps, g_its + pt.iterations)
             pt.X.destroy()
 
         case.follow_H0(path, on_point=keep)
@@ -155,7 +167,7 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None) -> dict:
         case.set_load(case.gravity_factor, h0)
         X0.destroy()
     case.destroy()
-    return states
+    return states, info
 
 
 def correct_at(case, state, H0) -> tuple[bool, int, str]:

@@ -59,6 +59,10 @@ def _paper_vs_extension(rows):
         e = ext.get(_key(r))
         if e is None:
             continue
+        # compare on the same mesh when the extension case's coarse load path used the paper's mesh
+        co = e.get("coarse")
+        if co and co.get("h_beam_mm") == r.get("h_beam_mm") and e.get("box_mm") == r.get("box_mm"):
+            e = dict(e, tip_uz_mm=co["tip_uz_mm"], tip_ux_mm=co["tip_ux_mm"], same_mesh=True)
         rel = None
         if r["converged"] and e["converged"] and e["tip_uz_mm"]:
             rel = (r["tip_uz_mm"] - e["tip_uz_mm"]) / abs(e["tip_uz_mm"])
@@ -194,7 +198,9 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     L.append("")
     if "paper" in study.air and "extension" in study.air:
         L += ["## The paper's air model against the default (extension) model", "",
-              "Relative difference of the tip deflection, (tip_paper - tip_extension) / |tip_extension|.", "",
+              "Relative difference of the tip deflection, (tip_paper - tip_extension) / |tip_extension|, "
+              "both on the same mesh (where the paper model runs on a coarser mesh than the study's, the "
+              "extension tip is the one its two-level solve computed on that coarser mesh, marked *).", "",
               "| case | H0 (kA/m) | tip u_z extension (mm) | tip u_z paper (mm) | difference | change of |tip u_z| |",
               "|---|---|---|---|---|---|"]
         rels, mags = [], []
@@ -204,7 +210,7 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
                 rels.append(rel)
                 mag = (abs(r["tip_uz_mm"]) - abs(e["tip_uz_mm"])) / abs(e["tip_uz_mm"])
                 mags.append(mag)
-            L.append(f"| {r['group']} | {r['H0_A_per_m'] / 1e3:+g} | {_f(e['tip_uz_mm'])} | "
+            L.append(f"| {r['group']} | {r['H0_A_per_m'] / 1e3:+g} | {_f(e['tip_uz_mm'])}{'*' if e.get('same_mesh') else ''} | "
                      f"{_f(r['tip_uz_mm']) if r['converged'] else 'not converged'} | "
                      f"{'—' if rel is None else f'{100 * rel:+.2f} %'} | "
                      f"{'—' if mag is None else f'{100 * mag:+.2f} %'} |")

@@ -52,8 +52,8 @@ CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity")
 # per-case or per-path keys the study sets itself, output keys of a single solve, and the
 # two-level solve (path on a coarse mesh) that studies do not use: they follow every path on
 # the study mesh, keeping each field
-NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid", "path_h_beam")
-NOT_HASHED = ("H0", "output", "json", "write_mesh", "path_h_beam")
+NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
+NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
 MESH_KEYS = ("mesh", "h_beam", "h_far", "box")
 DEFAULT_OUTPUT = "out/paper"
@@ -150,7 +150,7 @@ def parse(spec: dict, source: str | None = None) -> Study:
     per_air = {a: solve.pop(a) for a in ("extension", "paper") if isinstance(solve.get(a), dict)}
     _check_solve_keys(solve, "solve")
     for a, t in per_air.items():
-        _check_solve_keys(t, f"solve.{a}", mesh_ok=False)
+        _check_solve_keys(t, f"solve.{a}")
         try:
             cfgmod.validate({**solve, **t, "air": a})
         except ConfigError as e:
@@ -198,8 +198,7 @@ def parse(spec: dict, source: str | None = None) -> Study:
 def _check_solve_keys(table: dict, where: str, mesh_ok: bool = True) -> None:
     for k in table:
         if k in NOT_IN_SOLVE:
-            why = ("studies follow every path on the study mesh (no two-level solve)" if k == "path_h_beam" else
-                   "set by the study itself (use the study keys H0/air/cases)")
+            why = "set by the study itself (use the study keys H0/air/cases)"
             raise ConfigError(f"{where}.{k}: {why}, not allowed in [{where}]")
         if k not in cfgmod.KEYS:
             raise ConfigError(f"unknown solve key {where}.{k} (allowed: "
@@ -317,7 +316,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     log(f"study {study.source or ''}: {len(study.cases)} cases x {len(study.H0)} fields "
         f"({', '.join(study.air)} air) -> {out}; {n_todo} branch(es) to compute, "
         f"{sum(len(c.branches) for c in study.cases) - n_todo} up to date")
-    mesh, loop = None, None
+    meshes = {}                     # one mesh per distinct mesh settings (e.g. per air model)
     computed, skipped = [], []
     for case in study.cases:
         kinds = todo[case.name]
@@ -325,12 +324,14 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
         if not kinds:
             log(f"{case.name:24s} up to date ({', '.join(case.branches)}), skipped")
             continue
-        if mesh is None:
+        mkey = tuple(str(case.cfg.get(k)) for k in MESH_KEYS)
+        if mkey not in meshes:
             t0 = time.perf_counter()
-            mesh = problem.make_mesh(case.cfg, comm)
-            loop = beam_outline_loop(mesh)
-            log(f"mesh: {mesh.n_vertices} vertices, {mesh.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
+            m = problem.make_mesh(case.cfg, comm)
+            meshes[mkey] = (m, beam_outline_loop(m))
+            log(f"mesh: {m.n_vertices} vertices, {m.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
                 f"box = {case.cfg['box']} mm ({time.perf_counter() - t0:.1f} s)")
+        mesh, loop = meshes[mkey]
         _run_case(case, kinds, mesh, loop, PETSc, out, root, log, verbose)
         computed += [f"{case.name}/{k}" for k in kinds]
     wall = time.perf_counter() - t_start
@@ -372,6 +373,21 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, root, log, v
             f"tip uz = {s['tip_uz_mm']:+9.4f} mm, min J2 = {s['min_J2']:.3f}")
         return rec
 
+    two_level = (case.cfg["air"] == "extension" and not case.cfg.get("mesh")
+                 and case.cfg["path_h_beam"] > case.cfg["h_beam"])
+    coarse = None
+    if two_level:
+        from maepetsc.problem import coarse_path_states
+
+        targets = sorted({h for k in kinds for h in (case.branches[k] if k != "zero" else [0.0])} | {0.0})
+        try:
+            coarse = coarse_path_states(case.cfg, PETSc, targets)
+            log(f"{case.name:24s} load paths on h_beam = {case.cfg['path_h_beam']} mm: "
+                f"{time.perf_counter() - t0:.2f} s; Newton on the study mesh from there")
+        except ContinuationError as e:
+            log(f"{case.name:24s} coarse load path failed ({e}); following the paths on the study mesh")
+    if coarse is not None:
+        return _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, log)
     try:
         try:
             gs, gi, _ = c.solve_gravity()
@@ -422,6 +438,62 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, root, log, v
     log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs)")
 
 
+def _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, log):
+    """Each kept field: Newton on the study mesh from the coarse path's state at that field.
+
+    The answer is the study mesh's (same equations, same tolerances); only the starting
+    point comes from the coarse mesh. A field whose Newton solve fails falls back to the
+    continuation on the study mesh from the previous field of its branch.
+    """
+    from maepetsc.continuation import ContinuationError
+    from maepetsc.problem import correct_at
+
+    states, info = coarse
+    g = 1.0 if case.cfg["gravity"] else 0.0
+    try:
+        for kind in kinds:
+            targets = [0.0] if kind == "zero" else case.branches[kind]
+            rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
+                   "targets": targets, "material": mat, "points": [], "failed": None, "dofs": c.dofs,
+                   "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells},
+                   "two_level": {"path_h_beam_mm": case.cfg["path_h_beam"]}}
+            tb = time.perf_counter()
+            at = None                      # field at which c.X is converged on this branch
+            for H0 in targets:
+                t1 = time.perf_counter()
+                ok, its, reason = correct_at(c, states[H0], H0)
+                steps = 1
+                if not ok:
+                    log(f"{case.name:24s} H0 = {H0 / 1e3:+.1f} kA/m: Newton from the coarse state failed "
+                        f"({reason}); continuation on the study mesh")
+                    try:
+                        if at is None:
+                            c.X.set(0.0)
+                            c.set_load(0.0, 0.0)
+                            s_, i_, _ = c.solve_gravity()
+                        else:
+                            s_, i_ = 0, 0
+                        if H0 != 0.0:
+                            _, (s2, i2, _) = c.follow_H0([H0])
+                            s_, i_ = s_ + s2, i_ + i2
+                        steps, its = s_, its + i_
+                    except ContinuationError as e:
+                        rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e)}
+                        break
+                ci = info[H0]
+                r = keep(c.X, H0, ci["load_steps"] + steps, ci["newton_iterations"] + its,
+                         time.perf_counter() - t1, (steps, its))
+                r["coarse"] = ci
+                rec["points"].append(r)
+                at = H0
+                c.set_load(g, H0)
+            rec["wall_s"] = time.perf_counter() - tb
+            root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
+    finally:
+        c.destroy()
+    log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs, two-level)")
+
+
 def _write_json_atomic(path, obj):
     from maepetsc import output
 
@@ -467,6 +539,8 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "min_J2": p["min_J2"] if p else None,
                 "G_Pa": mat["G"], "Mr_A_per_m": mat["Mr"], "chi0": mat["chi0"], "rho": mat["rho"],
                 "wall_s": p["wall_s"] if p else None, "outline_mm": p["outline_mm"] if p else None,
+                "h_beam_mm": case.cfg["h_beam"], "box_mm": case.cfg["box"],
+                "coarse": p.get("coarse") if p else None,
             })
     return rows, failures
 

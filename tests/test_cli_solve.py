@@ -83,3 +83,19 @@ def test_unknown_toml_key(tmp_path):
     f.write_text("sample = 4\nh_bem = 1.0\n")
     r = run("solve", str(f), timeout=60)
     assert r.returncode == 2 and "h_bem" in r.stderr
+
+
+def test_two_level_solve_gives_the_real_mesh_answer(tmp_path):
+    """Load path on h_beam 1.25 mm, Newton on 0.625 mm: the same converged state as the path on 0.625.
+
+    Both stop at ||F|| < 1e-10 (dimensionless); the tip compliance of the beam is ~2e3 in these
+    units, so the two converged tips may differ by ~2e-7 mm/mm (measured 3.5e-7 relative); the
+    coarse mesh's own answer differs by ~5e-2 relative, so 2e-6 still tells them apart."""
+    small = ["--sample", "4", "--H0", "-30000", "--h-beam", "0.625", "--box", "20", "20", "30"]
+    a = run("solve", *small, "--path-h-beam", "1.25", "--json", str(tmp_path / "a.json"))
+    b = run("solve", *small, "--path-h-beam", "0", "--json", str(tmp_path / "b.json"))
+    assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
+    assert "load path on h_beam = 1.25 mm" in a.stdout and "load path" not in b.stdout
+    ta = json.load(open(tmp_path / "a.json"))["tip_uz_mm"]
+    tb = json.load(open(tmp_path / "b.json"))["tip_uz_mm"]
+    assert ta == pytest.approx(tb, rel=2e-6)

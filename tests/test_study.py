@@ -135,7 +135,7 @@ def test_resume_skips_and_force_recomputes(small_study):
     ({"H0": [0.0], "cases": [{"sample": 1}], "air": ["vacuum"]}, "air = ['vacuum']"),
     ({"H0": [0.0], "cases": [{"sample": 1}, {"sample": 1, "params": "formula"}]}, "appears twice"),
     ({"H0": [0.0], "cases": [{"sample": 1, "params": "fitted"}]}, "exists for sample 4 only"),
-    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"paper": {"h_beam": 1.0}}}, "solve.paper.h_beam: the mesh"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"paper": {"h_beam": -1.0}}}, "h_beam = -1.0"),
     ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"paper": {"dH0": "x"}}}, "dH0 = 'x': expected a number"),
     ({"H0": [0.0], "cases": [{"sample": 1}], "figures": {"field_case": {"sample": 4, "H0": 1.0, "z": 1}}},
      "figures.field_case"),
@@ -153,9 +153,39 @@ def test_default_study_file_is_the_paper_study():
     assert [c.name for c in st.cases if c.cfg["air"] == "extension"] == [
         "s1-formula-extension", "s2-formula-extension", "s3-formula-extension", "s4-formula-extension",
         "s4-fitted-extension"]
-    assert all(c.cfg["A"] == 1e-5 and c.cfg["h_beam"] == st.cases[0].cfg["h_beam"] for c in st.cases)
+    assert all(c.cfg["A"] == 1e-5 for c in st.cases)
+    # extension: the converged mesh (two-level solve); paper: its whole path on the load-path mesh
+    ext = [c for c in st.cases if c.cfg["air"] == "extension"]
+    assert all(c.cfg["h_beam"] == 0.125 and c.cfg["box"] == [240.0, 240.0, 360.0] and c.cfg["path_h_beam"] == 0.5
+               for c in ext)
+    assert all(c.cfg["h_beam"] == 0.5 for c in st.cases if c.cfg["air"] == "paper")
     # [solve.paper] applies to the paper air model only
     paper = [c for c in st.cases if c.cfg["air"] == "paper"]
     assert paper and all(c.cfg["dH0_max"] == st.solve_air["paper"]["dH0_max"] for c in paper)
     assert all(c.cfg["dH0_max"] == cfgmod.KEYS["dH0_max"].default for c in st.cases if c.cfg["air"] == "extension")
     assert st.cases[0].branches == {"zero": [0.0], "pos": [20e3, 40e3], "neg": [-20e3, -40e3]}
+
+
+@pytest.mark.mpi
+def test_two_level_study_matches_direct_solves(shared_tmp):
+    """Extension cases by the two-level solve equal the direct path on the study mesh; the paper
+    model is compared with the extension model on its own (coarser) mesh."""
+    from maepetsc.problem import Cantilever
+
+    spec = {"H0": [-20e3, 0.0], "air": ["extension", "paper"], "cases": [{"sample": 4, "params": "fitted"}],
+            "solve": {"h_beam": 0.625, "box": [20.0, 20.0, 30.0], "path_h_beam": 1.25,
+                      "paper": {"h_beam": 1.25, "A": 1e-4}}}
+    st = studymod.parse(spec)
+    PETSc = petsc.init()
+    studymod.run(st, PETSc, output=shared_tmp, log=lambda s: None)
+    rows = {(r["air"], float(r["H0_A_per_m"])): r for r in _rows(shared_tmp)}
+    ext = next(c for c in st.cases if c.cfg["air"] == "extension")
+    direct = Cantilever(ext.cfg, PETSc)
+    direct.solve_gravity()
+    direct.follow_H0([-20e3])
+    from maepetsc import postprocess
+
+    tip = postprocess.state_summary(direct, direct.X)["tip_uz_mm"]
+    assert float(rows[("extension", -20e3)]["tip_uz_mm"]) == pytest.approx(tip, rel=2e-6)
+    summary = open(os.path.join(shared_tmp, "summary.md")).read()
+    assert "*" in summary.split("air model against")[1].split("Cases that did not")[0]
