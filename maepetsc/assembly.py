@@ -202,8 +202,9 @@ class Assembler:
         self.last_bad = (n_bad, int(self.cells[first]) if first >= 0 else -1)
         return res, n_bad
 
-    def residual(self, X, F):
-        res, n_bad = self.evaluate(X, False)
+    def residual(self, X, F, with_jacobian=False):
+        """F = residual at X; with ``with_jacobian`` the matrix values are filled too."""
+        res, n_bad = self.evaluate(X, with_jacobian)
         if n_bad:
             res[:] = np.nan       # inadmissible state (J2 <= 0 or failed plane-stress solve)
         F.setArray(res)

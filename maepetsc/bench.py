@@ -111,12 +111,16 @@ SOLVE_CASE = ["--sample", "4", "--params", "fitted", "--H0", "-40000"]
 SOLVE_MESHES_MM = (0.45, 0.16)      # about 20k and 100k dofs on the default box
 
 
-def bench_solve(h_beam_mm=SOLVE_MESHES_MM, ranks=(1, 2), timeout_s=1800, log=print):
+def bench_solve(h_beam_mm=SOLVE_MESHES_MM, ranks=(1, 2), timeout_s=1800, log=print,
+                modes=(("path", "0"), ("two-level", "0.5"))):
     """Sample 4 fitted at H0 = -40 kA/m: dofs, load steps, Newton its and the timing split.
 
     Each configuration runs as ``mpirun -n R python -m maepetsc solve ... --json`` in a
-    subprocess (so 1 and 2 ranks are measured alike); returns a JSON-able dict.
+    subprocess (so 1 and 2 ranks are measured alike); returns a JSON-able dict. Modes:
+    ``path`` follows the whole load path on the mesh (the timing split of a full solve);
+    ``two-level`` follows it on the 0.5 mm mesh and corrects on the mesh (the default).
     """
+    import itertools
     import json
     import os
     import subprocess
@@ -127,26 +131,27 @@ def bench_solve(h_beam_mm=SOLVE_MESHES_MM, ranks=(1, 2), timeout_s=1800, log=pri
                OMPI_MCA_rmaps_base_oversubscribe="1", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
     runs = []
     with tempfile.TemporaryDirectory() as d:
-        for h in h_beam_mm:
-            for n in ranks:
-                path = os.path.join(d, f"h{h}-n{n}.json")
-                cmd = ["mpirun", "-n", str(n), sys.executable, "-m", "maepetsc", "solve", *SOLVE_CASE,
-                       "--h-beam", str(h), "--json", path]
-                t0 = time.perf_counter()
-                p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout_s)
-                wall = time.perf_counter() - t0
-                if p.returncode != 0:
-                    raise RuntimeError(f"bench solve h_beam={h} ranks={n} failed: {p.stderr.strip()[-500:]}")
-                with open(path) as f:
-                    r = json.load(f)
-                t = r["timings_s"]
-                row = {"h_beam_mm": h, "ranks": n, "dofs": r["dofs"], "load_steps": r["load_steps"],
-                       "newton_iterations": r["newton_iterations"], "tip_uz_mm": r["tip_uz_mm"],
-                       "timings_s": t, "process_wall_s": wall,
-                       "assembly_fraction": t["assembly_s"] / t["total_s"],
-                       "linear_solve_fraction": t["linear_solve_s"] / t["total_s"]}
-                runs.append(row)
-                log(f"h_beam {h} mm, {n} rank(s): {r['dofs']} dofs, {r['load_steps']} steps, "
-                    f"{r['newton_iterations']} its, total {t['total_s']:.2f} s (assembly {t['assembly_s']:.2f} s, "
-                    f"linear solve {t['linear_solve_s']:.2f} s)")
-    return {"case": "sample 4 fitted, H0 = -40 kA/m, extension air, default box", "runs": runs}
+        for (mode, path_h), h, n in itertools.product(modes, h_beam_mm, ranks):
+            if mode == "two-level" and float(path_h) <= h:
+                continue
+            path = os.path.join(d, f"h{h}-n{n}-{mode}.json")
+            cmd = ["mpirun", "-n", str(n), sys.executable, "-m", "maepetsc", "solve", *SOLVE_CASE,
+                   "--h-beam", str(h), "--path-h-beam", path_h, "--json", path]
+            t0 = time.perf_counter()
+            p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout_s)
+            wall = time.perf_counter() - t0
+            if p.returncode != 0:
+                raise RuntimeError(f"bench solve h_beam={h} ranks={n} failed: {p.stderr.strip()[-500:]}")
+            with open(path) as f:
+                r = json.load(f)
+            t = r["timings_s"]
+            row = {"mode": mode, "h_beam_mm": h, "ranks": n, "dofs": r["dofs"], "load_steps": r["load_steps"],
+                   "newton_iterations": r["newton_iterations"], "tip_uz_mm": r["tip_uz_mm"],
+                   "timings_s": t, "process_wall_s": wall,
+                   "assembly_fraction": t["assembly_s"] / t["total_s"],
+                   "linear_solve_fraction": t["linear_solve_s"] / t["total_s"]}
+            runs.append(row)
+            log(f"{mode}: h_beam {h} mm, {n} rank(s): {r['dofs']} dofs, {r['load_steps']} steps, "
+                f"{r['newton_iterations']} its, total {t['total_s']:.2f} s (assembly {t['assembly_s']:.2f} s, "
+                f"linear solve {t['linear_solve_s']:.2f} s)")
+    return {"case": "sample 4 fitted, H0 = -40 kA/m, extension air, default box (240 240 360 mm)", "runs": runs}

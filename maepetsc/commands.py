@@ -49,11 +49,21 @@ def solve_config(args) -> dict:
 
 def run_solve(cfg: dict, PETSc, log) -> dict:
     """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
-    from maepetsc import postprocess
+    from maepetsc.continuation import ContinuationError
     from maepetsc.problem import Cantilever
 
     t0 = time.perf_counter()
     case = Cantilever(cfg, PETSc, log=log)
+    try:
+        return _run_solve_case(case, cfg, PETSc, log, t0)
+    except ContinuationError as e:
+        e.case = case
+        raise
+
+
+def _run_solve_case(case, cfg, PETSc, log, t0) -> dict:
+    from maepetsc import postprocess
+
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
     steps = iters = 0
@@ -68,9 +78,18 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
     elif two_level:
         from maepetsc.problem import coarse_path_states, correct_at
 
+        from maepetsc.continuation import ContinuationError
+
         t1 = time.perf_counter()
-        states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]])
-        ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
+        try:
+            states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]])
+        except ContinuationError as e:
+            states = None
+            reason = f"the coarse load path stopped ({e})"
+        coarse_s = time.perf_counter() - t1
+        ok, its = False, 0
+        if states is not None:
+            ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
         log(f"load path on h_beam = {cfg['path_h_beam']} mm: {time.perf_counter() - t1:.2f} s; "
             f"Newton on the real mesh from it: {its} its ({'converged' if ok else reason})")
         steps, iters = 1, its
@@ -92,13 +111,16 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
     st = case.solver.timings
     tm["assembly_s"] = st["residual_s"] + st["jacobian_s"]
     tm["linear_solve_s"] = max(0.0, st["solve_s"] - tm["assembly_s"] - st["precheck_s"])
+    if two_level:
+        tm["coarse_path_s"] = coarse_s
     tm["total_s"] = time.perf_counter() - t0
     out.update({
         "H0_A_per_m": cfg["H0"], "dofs": case.dofs, "ranks": case.comm.size, "load_steps": steps,
         "newton_iterations": iters, "air": cfg["air"],
         "params": {k: case.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
         | {"A": cfg["A"] if cfg["air"] == "paper" else None, "gravity_m_per_s2": 9.81 if cfg["gravity"] else 0.0,
-           "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"]},
+           "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"],
+           "path_h_beam_mm": cfg["path_h_beam"] if two_level else None},
         "timings_s": tm,
         "residual_history": case.solver.history,
     })
@@ -109,33 +131,65 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
 
 def solve(args) -> int:
     from maepetsc import petsc
+    from maepetsc.continuation import ContinuationError
 
     PETSc = petsc.init()
     log = _rank0_print(PETSc.COMM_WORLD)
     cfg = solve_config(args)
-    res = run_solve(cfg, PETSc, log)
-    from maepetsc import output, postprocess
+    _inject_fault("setup")
+    try:
+        res = run_solve(cfg, PETSc, log)
+    except ContinuationError as e:
+        case = getattr(e, "case", None)
+        if case is not None and cfg.get("output"):
+            # nothing computed is lost: the last converged state goes to DIR/last_converged/
+            from maepetsc import postprocess
 
+            res = postprocess.state_summary(case, case.X)
+            raw = res.pop("_raw")
+            res.update(failed=str(e), last_converged_load=e.last_t, load=e.load_name, params=case.material)
+            _write_solve_outputs(PETSc, case, res, raw, dict(cfg, json=None,
+                                 output=os.path.join(cfg["output"], "last_converged")), log)
+        raise
     case = res.pop("_case")
-    res_raw = res.pop("_rawstate")
+    raw = res.pop("_rawstate")
     tip = ("tip: ux = {:.4f} mm, uz = {:.4f} mm; ".format(res["tip_ux_mm"], res["tip_uz_mm"])
            if res["tip_uz_mm"] is not None else "no tip vertex (L, 0) in this mesh; ")
     log(f"{tip}min J2 = {res['min_J2']:.4f}; {res['load_steps']} steps, {res['newton_iterations']} its, "
         f"{res['timings_s']['total_s']:.2f} s")
-    raw = res_raw
-    if PETSc.COMM_WORLD.rank == 0:
-        if cfg.get("json"):
-            output.write_json(cfg["json"], res)
-        if cfg.get("output"):
-            d = cfg["output"]
-            point, cell = postprocess.fields(case, raw)
-            output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
-            if res["top_surface_mm"] is not None:
-                output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
-            output.write_json(os.path.join(d, "result.json"), res)
-            log(f"wrote {d}/fields.vtu, top_surface.csv, result.json")
+    _write_solve_outputs(PETSc, case, res, raw, cfg, log)
     case.destroy()
     return EXIT_OK
+
+
+def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
+    """JSON result and the -o directory (fields.vtu, top_surface.csv, result.json); rank 0 writes."""
+    from maepetsc import output, postprocess
+
+    if PETSc.COMM_WORLD.rank != 0:
+        return
+    if cfg.get("json"):
+        output.write_json(cfg["json"], res)
+    if cfg.get("output"):
+        d = cfg["output"]
+        point, cell = postprocess.fields(case, raw)
+        output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
+        if res.get("top_surface_mm") is not None:
+            output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
+        output.write_json(os.path.join(d, "result.json"), res)
+        log(f"wrote {d}/fields.vtu, top_surface.csv, result.json")
+
+
+def _inject_fault(where: str) -> None:
+    """Test hook: ``MAEPETSC_INJECT_FAULT=WHERE:RANK`` raises on that rank only (no-op otherwise)."""
+    spec = os.environ.get("MAEPETSC_INJECT_FAULT")
+    if not spec:
+        return
+    w, _, r = spec.partition(":")
+    from mpi4py import MPI
+
+    if w == where and int(r or 0) == MPI.COMM_WORLD.rank:
+        raise RuntimeError(f"injected fault at {where} on rank {MPI.COMM_WORLD.rank} (MAEPETSC_INJECT_FAULT)")
 
 
 def study(args) -> int:

@@ -16,10 +16,11 @@ from dataclasses import dataclass, field
 class ContinuationError(RuntimeError):
     """The path could not proceed; ``last_t`` is the last converged load, ``X`` its state."""
 
-    def __init__(self, msg, last_t, X=None):
+    def __init__(self, msg, last_t, X=None, load_name="t"):
         super().__init__(msg)
         self.last_t = last_t
         self.X = X
+        self.load_name = load_name
 
 
 @dataclass
@@ -100,7 +101,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                     X_try.destroy()
                     raise ContinuationError(
                         f"no convergence beyond {name} = {t_cur:.6g} (last converged) towards {target:.6g} "
-                        f"(last failure {reason}, step {dt:.3g} < minimum {ctrl.dt_min:.3g})", t_cur, X)
+                        f"(last failure {reason}, step {dt:.3g} < minimum {ctrl.dt_min:.3g})", t_cur, X, name)
         pt = PathPoint(t=t_cur, X=X.copy(), iterations=iters, steps=steps, wall_s=time.perf_counter() - t0,
                        history=list(solver.history))
         points.append(pt)

@@ -28,6 +28,21 @@ def atomic_path(path: str):
             os.remove(tmp)
 
 
+def remove_stale_temporaries(directory: str) -> list:
+    """Delete temporaries left by a killed run (``.NAME.tmpPID.EXT`` below ``directory``)."""
+    import re
+
+    pat = re.compile(r"^\..+\.tmp\d+(\.[^.]+)?$")
+    removed = []
+    if os.path.isdir(directory):
+        for root, _, files in os.walk(directory):
+            for f in files:
+                if pat.match(f):
+                    os.remove(os.path.join(root, f))
+                    removed.append(os.path.join(root, f))
+    return removed
+
+
 def write_json(path: str, obj) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "w") as f:

@@ -60,6 +60,11 @@ class NewtonSolver:
         snes.setLineSearchPreCheck(self._precheck)
         snes.setFromOptions()
         self.snes = snes
+        # With full Newton steps the Jacobian is always wanted at the point of the last
+        # residual, so both come from one element loop (the Jacobian callback then only
+        # marks the matrix changed); with a searching line search they stay separate.
+        self.fused = opts.getString("snes_linesearch_type", "basic") == "basic"
+        self._fused_at = None
         self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0}
         self.n_residual = 0
         self.n_jacobian = 0
@@ -68,13 +73,17 @@ class NewtonSolver:
     # -- callbacks ------------------------------------------------------------------------
     def _function(self, snes, X, F):
         t = time.perf_counter()
-        self.asm.residual(X, F)
+        self.asm.residual(X, F, with_jacobian=self.fused)
+        self._fused_at = (X.handle, X.stateGet()) if self.fused else None
         self.timings["residual_s"] += time.perf_counter() - t
         self.n_residual += 1
 
     def _jacobian(self, snes, X, J, P):
         t = time.perf_counter()
-        self.asm.jacobian(X, P)
+        if self._fused_at == (X.handle, X.stateGet()):
+            P.assemble()               # values already written by the last residual evaluation
+        else:
+            self.asm.jacobian(X, P)
         self.timings["jacobian_s"] += time.perf_counter() - t
         self.n_jacobian += 1
 

@@ -310,6 +310,11 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     root = _Root(comm)
     log = log or (lambda s: None)
     out = output or study.output
+    from maepetsc.output import remove_stale_temporaries
+
+    stale = root(remove_stale_temporaries, out)
+    if stale:
+        log(f"removed {len(stale)} temporary file(s) left by an interrupted run")
     todo = root(lambda: {c.name: [k for k in c.branches if force or not _up_to_date(out, c, k)]
                          for c in study.cases})
     n_todo = sum(len(v) for v in todo.values())
