@@ -3,7 +3,9 @@
 Every rank holds the (replicated) mesh and dof maps, owns the dofs numbered for it by the
 partition, and computes all cells touching its owned rows (its cells plus one ghost layer),
 keeping only its own rows: assembly never communicates values, one ``setValuesCSR`` per
-Jacobian.  The element loops are the Numba kernels of :mod:`kernels.loops`.
+Jacobian.  The element loops are the Numba kernels of :mod:`kernels.loops` (P1 displacement,
+12-dof cells) or :mod:`kernels.loops_p2` (``spaces.u_degree == 2``: 18-dof energy cells,
+12-dof motion cells).
 """
 from __future__ import annotations
 
@@ -21,7 +23,8 @@ class DofNumbering:
     def __init__(self, spaces, cell_part, n_ranks):
         n_raw = spaces.fixed.size
         owner = np.full(n_raw, n_ranks, dtype=np.int64)
-        np.minimum.at(owner, spaces.cell_dofs.ravel(), np.repeat(cell_part.astype(np.int64), 12))
+        nd = spaces.cell_dofs.shape[1]
+        np.minimum.at(owner, spaces.cell_dofs.ravel(), np.repeat(cell_part.astype(np.int64), nd))
         free = np.flatnonzero(~spaces.fixed)
         order = free[np.argsort(owner[free], kind="stable")]
         self.global_of_raw = np.full(n_raw, -1, dtype=np.int64)
@@ -46,9 +49,15 @@ class Assembler:
 
     def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
                  cell_part=None, loops=None):
+        self.u_degree = int(getattr(spaces, "u_degree", 1))
         if loops is None:
-            from kernels import loops
+            if self.u_degree == 2:
+                from kernels import loops_p2 as loops
+            else:
+                from kernels import loops
         self.loops = loops                # element loops (tests may pass another implementation)
+        self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u)
+        self.nu = self.nd - 6                      # u dofs per cell: 6 or 12
         self.PETSc = PETSc
         self.comm = comm
         self.mesh, self.spaces, self.air = mesh, spaces, air
@@ -63,7 +72,7 @@ class Assembler:
         self.n_own, self.N = self.rend - self.rstart, num.n_global
 
         cd = spaces.cell_dofs
-        gd = num.global_of_raw[cd]                                  # (nc, 12) global or -1
+        gd = num.global_of_raw[cd]                                  # (nc, nd) global or -1
         owned = (gd >= self.rstart) & (gd < self.rend)
         local = np.flatnonzero(owned.any(axis=1))                   # own cells + ghost layer
         self.cells = local
@@ -81,8 +90,9 @@ class Assembler:
         self.motion_cells = np.flatnonzero(region != 0) if air == "extension" else np.zeros(0, np.int64)
         if air == "extension":
             mc = self.motion_cells
-            rows_m = np.where(own_l[mc, :6] & motion[mc, :6], gd_l[mc, :6] - self.rstart, -1)
-            blocks.append((rows_m, gd_l[mc, :6]))
+            nu = self.nu
+            rows_m = np.where(own_l[mc, :nu] & motion[mc, :nu], gd_l[mc, :nu] - self.rstart, -1)
+            blocks.append((rows_m, gd_l[mc, :nu]))
         indptr, indices, pos = build_csr(self.n_own, blocks)
         self.rpos = np.ascontiguousarray(rows_e)
         self.jpos = pos[0]
@@ -174,14 +184,15 @@ class Assembler:
         self.H0 = np.ascontiguousarray(H0, dtype=np.float64)
 
     def gather(self, X):
-        """Values of the local cells' dofs: (ue (nl, 6), pe (nl, 6))."""
+        """Values of the local cells' dofs: (ue (nl, nu), pe (nl, 6)), nu = 6 (P1) or 12 (P2)."""
         if self._scatter is None:
             self._scatter = self.PETSc.Scatter().create(X, self._is, self._xl, None)
         self._scatter.scatter(X, self._xl, addv=self.PETSc.InsertMode.INSERT_VALUES,
                               mode=self.PETSc.ScatterMode.FORWARD)
         self._xfull[:-1] = self._xl.getArray(readonly=True)
         v = self._xfull[self.lidx]
-        return np.ascontiguousarray(v[:, :6]), np.ascontiguousarray(v[:, 6:])
+        nu = self.nu
+        return np.ascontiguousarray(v[:, :nu]), np.ascontiguousarray(v[:, nu:])
 
     # -- residual and Jacobian ----------------------------------------------------------
     def evaluate(self, X, want_jac):
@@ -190,11 +201,18 @@ class Assembler:
         res = np.zeros(self.n_own)
         if want_jac:
             self.values[:] = 0.0
-        _, n_bad, first = self.loops.assemble_energy_cells(self.xe, ue, pe, self.kind, self.params, self.H0,
-                                                      self.rpos, self.jpos, res, self.values, want_jac)
+        if self.u_degree == 2:
+            _, n_bad, first = self.loops.assemble_energy_cells_p2(self.xe, ue, pe, self.kind, self.params,
+                                                                  self.H0, self.rpos, self.jpos, res, self.values,
+                                                                  want_jac)
+        else:
+            _, n_bad, first = self.loops.assemble_energy_cells(self.xe, ue, pe, self.kind, self.params, self.H0,
+                                                               self.rpos, self.jpos, res, self.values, want_jac)
         if self.air == "extension":
-            n_bad += self.loops.assemble_motion_cells(self.xe_m, ue[self.motion_cells], self.motion_exponent,
-                                                 self.rpos_m, self.jpos_m, res, self.values, want_jac)
+            motion = (self.loops.assemble_motion_cells_p2 if self.u_degree == 2
+                      else self.loops.assemble_motion_cells)
+            n_bad += motion(self.xe_m, np.ascontiguousarray(ue[self.motion_cells]), self.motion_exponent,
+                            self.rpos_m, self.jpos_m, res, self.values, want_jac)
             if self.motion_scale != 1.0:
                 res[self._motion_rows] *= self.motion_scale
                 if want_jac:
@@ -220,16 +238,27 @@ class Assembler:
         ue, pe = self.gather(X)
         m = self.own_cell_mask
         nl = int(m.sum())
-        rp = np.full((nl, 12), -1, dtype=np.int64)
-        jp = np.full((nl, 12, 12), -1, dtype=np.int64)
-        e, _, _ = self.loops.assemble_energy_cells(np.ascontiguousarray(self.xe[m]), ue[m], pe[m], self.kind[m],
-                                              self.params, self.H0, rp, jp, np.zeros(1), np.zeros(1), False)
+        nd = self.nd
+        rp = np.full((nl, nd), -1, dtype=np.int64)
+        jp = np.full((nl, nd, nd), -1, dtype=np.int64)
+        f = self.loops.assemble_energy_cells_p2 if self.u_degree == 2 else self.loops.assemble_energy_cells
+        e, _, _ = f(np.ascontiguousarray(self.xe[m]), ue[m], pe[m], self.kind[m],
+                    self.params, self.H0, rp, jp, np.zeros(1), np.zeros(1), False)
         return self.comm.tompi4py().allreduce(e)
 
     # -- admissibility -----------------------------------------------------------------
+    def min_J2_cells(self, ue):
+        """Per local cell the smallest det(I + grad u): P1 one value per cell, P2 the minimum over
+        the energy's quadrature points (``kernels.loops_p2.min_J2_p2``)."""
+        if self.u_degree == 2:
+            from kernels.loops_p2 import min_J2_p2
+
+            return min_J2_p2(self.xe, np.ascontiguousarray(ue))
+        return cell_J2(self.xe, ue)
+
     def min_J2_local(self, ue):
-        """Smallest in-plane Jacobian det(I + grad u) over the local cells (P1: one per cell)."""
-        return float(cell_J2(self.xe, ue).min()) if len(ue) else np.inf
+        """Smallest in-plane Jacobian det(I + grad u) over the local cells."""
+        return float(self.min_J2_cells(ue).min()) if len(ue) else np.inf
 
 
 def cell_J2(xe, ue):

@@ -44,6 +44,21 @@ def split_petsc_args(argv: list[str]) -> tuple[list[str], list[str]]:
     return ours, petsc
 
 
+def _attach_negative_values(ours: list[str]) -> list[str]:
+    """``--H0 -40e3`` -> ``--H0=-40e3``: argparse takes '-40e3' (unlike '-40000') for an option."""
+    import re
+
+    plain = re.compile(r"^-\d+$|^-\d*\.\d+$")      # what argparse itself accepts as a negative value
+    out = []
+    for a in ours:
+        if (out and _is_number(a) and a.startswith("-") and not plain.match(a)
+                and out[-1].startswith("--") and "=" not in out[-1]):
+            out[-1] = f"{out[-1]}={a}"
+        else:
+            out.append(a)
+    return out
+
+
 def _is_number(s: str) -> bool:
     try:
         float(s)
@@ -73,6 +88,8 @@ def add_config_options(p: argparse.ArgumentParser, keys) -> None:
             p.add_argument(flag, choices=["extension", "paper"], **kw)
         elif k.name in ("params",):
             p.add_argument(flag, choices=["formula", "fitted"], **kw)
+        elif k.name in ("u_degree",):
+            p.add_argument(flag, type=int, choices=[1, 2], metavar="{1,2}", **kw)
         else:
             short = ["-o"] if k.name == "output" else []
             p.add_argument(*short, flag, type=k.type, metavar=k.name.upper(), **kw)
@@ -120,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ours, petsc_args = split_petsc_args(argv)
-    args = build_parser().parse_args(ours)
+    args = build_parser().parse_args(_attach_negative_values(ours))
     from maepetsc import petsc
 
     petsc.init(petsc_args)

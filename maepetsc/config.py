@@ -37,6 +37,8 @@ SOLVE_KEYS = [
     Key("gravity", bool, True, "include the beam's weight"),
     # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
     Key("h_beam", float, 0.125, "element size in the beam, mm"),
+    Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, default) or 2 (P2); "
+        "the potential is always P2"),
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)"),
     Key("box", float, [240.0, 240.0, 360.0], "air box d_left d_right d_z, mm (model.md's reference "
         "box for cross-checks is 60 60 90)", nargs=3),
@@ -123,6 +125,8 @@ def validate(cfg: dict) -> dict:
         raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {out['sample']}")
     if out["air"] not in ("extension", "paper"):
         raise ConfigError(f"air = {out['air']!r}: allowed are 'extension', 'paper'")
+    if out["u_degree"] not in (1, 2):
+        raise ConfigError(f"u_degree = {out['u_degree']!r}: allowed are 1, 2")
     if out["path_h_beam"] < 0:
         raise ConfigError(f"path_h_beam = {out['path_h_beam']!r}: must be >= 0 (0 disables the coarse path)")
     for name, lo in (("G", 0.0), ("rho", 0.0), ("kappa", 0.0), ("A", 0.0), ("h_beam", 0.0), ("h_far", 0.0),

@@ -1,4 +1,9 @@
-"""Quantities of interest from a converged state, in SI units (mm for displacements)."""
+"""Quantities of interest from a converged state, in SI units (mm for displacements).
+
+Works for P1 and P2 displacement (``case.spaces.u_degree``): the vertex displacement is
+always ``raw[:2 nv]`` (see :mod:`maepetsc.spaces`); the P2 top surface samples the quadratic
+along each top edge.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -50,6 +55,35 @@ def top_surface_mm(mesh, u_m, L=0.06, a=0.005, n=N_TOP):
     return np.stack([X, Z], axis=1) * 1e3
 
 
+def top_surface_p2_mm(mesh, spaces, raw, ell_m, L=0.06, a=0.005, n=N_TOP):
+    """Deformed top face z = a/2 of a P2 displacement: (max(n, 2 edges + 1), 2) points [x, z], mm.
+
+    The displacement is quadratic along each top edge (vertex, midpoint, vertex): the samples,
+    equally spaced in the reference x, evaluate that quadratic exactly.
+    """
+    p = mesh.points
+    on = (np.abs(p[:, 1] - a / 2) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= L + 1e-12)
+    e = spaces.edges
+    te = np.flatnonzero(on[e[:, 0]] & on[e[:, 1]])
+    if len(te) < 1:
+        return None         # not a cantilever mesh
+    ev = e[te]
+    swap = p[ev[:, 0], 0] > p[ev[:, 1], 0]
+    ev[swap] = ev[swap][:, ::-1]                      # left vertex first
+    order = np.argsort(p[ev[:, 0], 0])
+    ev, te = ev[order], te[order]
+    x0, x1 = p[ev[:, 0], 0], p[ev[:, 1], 0]
+    nv = spaces.n_vertices
+    U = raw[:2 * nv].reshape(nv, 2)
+    Um = raw[spaces.u_edge_dofs(te)]                  # (n_top_edges, 2)
+    xs = np.linspace(0.0, L, max(n, 2 * len(te) + 1))
+    k = np.clip(np.searchsorted(x1, xs, side="left"), 0, len(te) - 1)
+    t = np.clip((xs - x0[k]) / (x1[k] - x0[k]), 0.0, 1.0)
+    N0, N1, Nm = (1 - t) * (1 - 2 * t), t * (2 * t - 1), 4 * t * (1 - t)
+    u = (N0[:, None] * U[ev[k, 0]] + N1[:, None] * U[ev[k, 1]] + Nm[:, None] * Um[k]) * ell_m
+    return np.stack([xs + u[:, 0], a / 2 + u[:, 1]], axis=1) * 1e3
+
+
 def min_J2(case, X) -> float:
     ue, _ = case.asm.gather(X)
     return case.mpi.allreduce(case.asm.min_J2_local(ue), op=_min())
@@ -67,7 +101,10 @@ def state_summary(case, X) -> dict:
     u = displacement_m(case, raw)
     v = tip_vertex(case.mesh)
     energy = case.asm.energy(X) * case.scales.energy_J_per_m
-    top = top_surface_mm(case.mesh, u)
+    if getattr(case.spaces, "u_degree", 1) == 2:
+        top = top_surface_p2_mm(case.mesh, case.spaces, raw, case.scales.ell_m)
+    else:
+        top = top_surface_mm(case.mesh, u)
     return {
         "tip_ux_mm": None if v is None else float(u[v, 0] * 1e3),
         "tip_uz_mm": None if v is None else float(u[v, 1] * 1e3),
@@ -79,26 +116,38 @@ def state_summary(case, X) -> dict:
 
 
 def cell_J2_all(case, raw) -> np.ndarray:
-    nv = case.spaces.n_vertices
+    """det F per cell (P1) or its minimum over the quadrature points (P2)."""
     xe = case.mesh.points[case.mesh.cells] / case.scales.ell_m
+    if getattr(case.spaces, "u_degree", 1) == 2:
+        from kernels.loops_p2 import min_J2_p2
+
+        return min_J2_p2(np.ascontiguousarray(xe), np.ascontiguousarray(raw[case.spaces.cell_dofs[:, :12]]))
     ue = raw[case.spaces.cell_dofs[:, :6]]
-    del nv
     return cell_J2(xe, ue)
 
 
 def fields(case, raw) -> tuple[dict, dict]:
-    """Point and cell fields of the state for output, SI/mm: (point_data, cell_data)."""
-    from kernels.loops import cell_fields
+    """Point and cell fields of the state for output, SI/mm: (point_data, cell_data).
 
+    Cell fields are centroid values; point fields are vertex values (u and psi). With P2
+    displacement (and always for the P2 psi) the VTU output is therefore linear: the edge
+    nodes' values are not written.
+    """
     sp, mesh, sc = case.spaces, case.mesh, case.scales
     nv = sp.n_vertices
+    nu = sp.cell_dofs.shape[1] - 6
+    if nu == 12:
+        from kernels.loops_p2 import cell_fields_p2 as cell_fields
+    else:
+        from kernels.loops import cell_fields
     xe = np.ascontiguousarray(mesh.points[mesh.cells] / sc.ell_m)
-    ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :6]])
-    pe = np.ascontiguousarray(raw[sp.cell_dofs[:, 6:]])
+    ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :nu]])
+    pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
     kind = case.asm_kind_all()
     F, lam, J2, E, H, B, status = cell_fields(xe, ue, pe, kind, case.asm.params, case.asm.H0)
     u_mm = raw[:2 * nv].reshape(nv, 2) * sc.ell_m * 1e3
-    psi_A = raw[2 * nv:3 * nv] * sc.ell_m * sc.H_A_per_m          # psi in A (H = -grad psi)
+    po = 2 * nv if nu == 6 else sp.psi_offset
+    psi_A = raw[po:po + nv] * sc.ell_m * sc.H_A_per_m          # psi in A (H = -grad psi)
     point = {"u_mm": u_mm, "psi_A": psi_A}
     cell = {
         "B_T": B * sc.B_T, "B_over_sqrt_mu0_G": B, "H_A_per_m": H * sc.H_A_per_m,

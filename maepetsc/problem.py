@@ -64,10 +64,10 @@ class Cantilever:
         self.material = cfgmod.material(cfg)
         self.scales = units.scales_for(self.material["G"], A_M)
         air = cfg["air"]
-        self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air)
+        self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air,
+                                   u_degree=cfg.get("u_degree", 1))
         if cfg["rigid"]:
-            nv = self.spaces.n_vertices
-            self.spaces.fixed[:2 * nv] = True
+            self.spaces.fixed[:self.spaces.n_u] = True
             self.spaces.motion_row[:] = False
         t0 = time.perf_counter()
         self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc,

@@ -24,8 +24,6 @@ import time
 
 import numpy as np
 
-from maepetsc.assembly import cell_J2
-
 J2_FRACTION = 0.05
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
@@ -93,10 +91,10 @@ class NewtonSolver:
         asm = self.asm
         ux, _ = asm.gather(X)
         uy, _ = asm.gather(Y)
-        j_old = cell_J2(asm.xe, ux)
+        j_old = asm.min_J2_cells(ux)
         s = 1.0
         for _ in range(40):
-            ok = bool((cell_J2(asm.xe, ux - s * uy) > J2_FRACTION * j_old).all())
+            ok = bool((asm.min_J2_cells(ux - s * uy) > J2_FRACTION * j_old).all())
             ok = asm.comm.tompi4py().allreduce(ok, op=_land())
             if ok:
                 break

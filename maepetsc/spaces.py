@@ -1,9 +1,14 @@
-"""Function spaces and raw dof maps: P1 displacement on vertices, P2 potential on vertices + edges.
+"""Function spaces and raw dof maps: P1 (default) or P2 displacement, P2 potential.
 
-Raw dof numbering (before boundary conditions and the parallel renumbering):
+Raw dof numbering (before boundary conditions and the parallel renumbering), u_degree = 1:
 ``u``: ``2 v + c`` (c = 0 for u_x, 1 for u_z); ``psi``: ``2 nv + v`` on vertices and
 ``3 nv + e`` on edges.  Cell dofs follow the kernels' element order:
 ``[ux0, uz0, ux1, uz1, ux2, uz2, psi_v0, psi_v1, psi_v2, psi_e01, psi_e12, psi_e20]``.
+
+u_degree = 2: ``u`` on vertices ``2 v + c`` (as for P1, so ``raw[:2 nv]`` is always the vertex
+displacement), on edges ``2 nv + 2 e + c``; ``psi``: ``2 nv + 2 ne + v`` on vertices and
+``3 nv + 2 ne + e`` on edges.  Cell dofs in the order of ``kernels.loops_p2``: 12 u dofs
+(vertices 0, 1, 2 then the edges (0, 1), (1, 2), (2, 0), (u_x, u_z) each) then the 6 psi dofs.
 """
 from __future__ import annotations
 
@@ -23,6 +28,22 @@ class Spaces:
     fixed: np.ndarray         # (n_raw,) bool: Dirichlet dof (value 0)
     motion_row: np.ndarray    # (n_raw,) bool: row is a mesh-motion equation (extension air)
     beam_vertex: np.ndarray   # (nv,) bool: vertex of at least one beam cell
+    u_degree: int = 1
+
+    @property
+    def n_u_cell(self) -> int:
+        """u dofs per cell (6 for P1, 12 for P2); the cell's psi dofs follow them."""
+        return 6 if self.u_degree == 1 else 12
+
+    @property
+    def n_u(self) -> int:
+        """Number of raw u dofs (they come first in the raw numbering)."""
+        return 2 * self.n_vertices + (2 * self.n_edges if self.u_degree == 2 else 0)
+
+    @property
+    def psi_offset(self) -> int:
+        """Raw dof of psi at vertex 0 (psi at vertex v: psi_offset + v; at edge e: psi_offset + nv + e)."""
+        return self.n_u
 
     @property
     def n_raw(self) -> int:
@@ -37,6 +58,14 @@ class Spaces:
         v = np.asarray(v)
         return np.stack([2 * v, 2 * v + 1], axis=-1)
 
+    def u_edge_dofs(self, e):
+        """Raw (u_x, u_z) dofs of the midpoint node of edge e (u_degree = 2 only)."""
+        if self.u_degree != 2:
+            raise ValueError("u_edge_dofs: the displacement is P1 (no edge dofs)")
+        e = np.asarray(e)
+        b = 2 * self.n_vertices
+        return np.stack([b + 2 * e, b + 2 * e + 1], axis=-1)
+
 
 def unique_edges(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unique undirected edges of a triangle mesh and each cell's three edge indices."""
@@ -45,13 +74,19 @@ def unique_edges(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return edges, inverse.reshape(-1, 3)
 
 
-def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension") -> Spaces:
+def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree: int = 1) -> Spaces:
     """Dof maps and boundary conditions of model.md for a :class:`maepetsc.mesh.Mesh`.
 
     u = 0 at every vertex with x <= clamp_x_m (the holder) and on 'outer'; psi = 0 on 'outer'
     (its vertices and edges).  With ``air == "extension"`` the free u dofs of vertices that
-    touch no beam cell are mesh-motion rows.
+    touch no beam cell are mesh-motion rows.  ``u_degree = 2``: P2 displacement (see the module
+    docstring); an edge node is clamped if its midpoint has x <= clamp_x_m (both vertices do) or
+    the edge is on 'outer', and its u dofs are mesh-motion rows if the edge belongs to no beam cell.
     """
+    if u_degree not in (1, 2):
+        raise ValueError(f"u_degree = {u_degree!r}: allowed are 1, 2")
+    if u_degree == 2:
+        return _build_spaces_p2(mesh, clamp_x_m, air)
     nv = len(mesh.points)
     cells = np.asarray(mesh.cells, dtype=np.int64)
     edges, cell_edges = unique_edges(cells)
@@ -85,3 +120,55 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension") -> Spaces
         motion_row &= ~fixed
     return Spaces(n_vertices=nv, edges=edges, cell_edges=cell_edges, cell_dofs=cd, fixed=fixed,
                   motion_row=motion_row, beam_vertex=beam_vertex)
+
+
+def _build_spaces_p2(mesh, clamp_x_m, air):
+    nv = len(mesh.points)
+    cells = np.asarray(mesh.cells, dtype=np.int64)
+    edges, cell_edges = unique_edges(cells)
+    ne = len(edges)
+    cd = np.empty((len(cells), 18), dtype=np.int64)
+    cd[:, 0:6:2] = 2 * cells
+    cd[:, 1:6:2] = 2 * cells + 1
+    cd[:, 6:12:2] = 2 * nv + 2 * cell_edges
+    cd[:, 7:12:2] = 2 * nv + 2 * cell_edges + 1
+    po = 2 * nv + 2 * ne
+    cd[:, 12:15] = po + cells
+    cd[:, 15:18] = po + nv + cell_edges
+    n_raw = 3 * nv + 3 * ne
+    fixed = np.zeros(n_raw, dtype=bool)
+    outer_v = np.unique(np.asarray(mesh.outer_edges, dtype=np.int64).ravel())
+    tol = 1e-9 * max(1.0, float(np.ptp(mesh.points[:, 0])))
+    clamped_vmask = mesh.points[:, 0] <= clamp_x_m + tol
+    clamped_v = np.flatnonzero(clamped_vmask)
+    for v in (outer_v, clamped_v):
+        fixed[2 * v] = True
+        fixed[2 * v + 1] = True
+    fixed[po + outer_v] = True
+    outer_e = np.zeros(ne, dtype=bool)
+    oe = np.sort(np.asarray(mesh.outer_edges, dtype=np.int64), axis=1)
+    if len(oe):
+        key = edges[:, 0] * nv + edges[:, 1]
+        okey = oe[:, 0] * nv + oe[:, 1]
+        outer_e = np.isin(key, okey)
+    xmid = 0.5 * (mesh.points[edges[:, 0], 0] + mesh.points[edges[:, 1], 0])
+    clamped_e = np.flatnonzero((xmid <= clamp_x_m + tol) | outer_e)
+    fixed[2 * nv + 2 * clamped_e] = True
+    fixed[2 * nv + 2 * clamped_e + 1] = True
+    fixed[po + nv + np.flatnonzero(outer_e)] = True
+    beam_cells = np.asarray(mesh.region) == 0
+    beam_vertex = np.zeros(nv, dtype=bool)
+    beam_vertex[cells[beam_cells].ravel()] = True
+    beam_edge = np.zeros(ne, dtype=bool)
+    beam_edge[cell_edges[beam_cells].ravel()] = True
+    motion_row = np.zeros(n_raw, dtype=bool)
+    if air == "extension":
+        air_v = np.flatnonzero(~beam_vertex)
+        motion_row[2 * air_v] = True
+        motion_row[2 * air_v + 1] = True
+        air_e = np.flatnonzero(~beam_edge)
+        motion_row[2 * nv + 2 * air_e] = True
+        motion_row[2 * nv + 2 * air_e + 1] = True
+        motion_row &= ~fixed
+    return Spaces(n_vertices=nv, edges=edges, cell_edges=cell_edges, cell_dofs=cd, fixed=fixed,
+                  motion_row=motion_row, beam_vertex=beam_vertex, u_degree=2)

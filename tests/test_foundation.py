@@ -71,3 +71,10 @@ def test_vector_assembled_in_parallel_equals_serial(comm):
     np.add.at(serial, np.stack([all_el, all_el + 1], axis=1).ravel(), local_vectors(all_el).ravel())
     np.testing.assert_allclose(full, serial, rtol=1e-14, atol=1e-15)
     assert comm.allreduce(len(v.getArray()), op=__import__("mpi4py").MPI.SUM) == n_el + 1
+
+
+def test_negative_exponent_values_reach_the_option():
+    from maepetsc.cli import _attach_negative_values, build_parser
+
+    args = build_parser().parse_args(_attach_negative_values(["solve", "--H0", "-40e3", "--box", "-1", "2", "3"]))
+    assert args.H0 == -40e3 and args.box == [-1.0, 2.0, 3.0]
