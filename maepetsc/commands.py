@@ -136,6 +136,7 @@ def solve(args) -> int:
     PETSc = petsc.init()
     log = _rank0_print(PETSc.COMM_WORLD)
     cfg = solve_config(args)
+    _check_output_dir(cfg, PETSc)
     _inject_fault("setup")
     try:
         res = run_solve(cfg, PETSc, log)
@@ -162,12 +163,45 @@ def solve(args) -> int:
     return EXIT_OK
 
 
+_NOT_SETTINGS = ("output", "json", "write_mesh", "force")
+
+
+def _settings(cfg) -> dict:
+    return {k: v for k, v in cfg.items() if k not in _NOT_SETTINGS}
+
+
+def _check_output_dir(cfg, PETSc) -> None:
+    """Refuse (before any work) to overwrite ``-o DIR`` holding results of other settings."""
+    d = cfg.get("output")
+    err = None
+    if d and PETSc.COMM_WORLD.rank == 0 and not cfg["force"]:
+        for sub in ("", "last_converged"):
+            f = os.path.join(d, sub, "result.json")
+            if not os.path.isfile(f):
+                continue
+            try:
+                with open(f) as fh:
+                    old = json.load(fh).get("settings")
+            except (OSError, ValueError):
+                old = None
+            new = json.loads(json.dumps(_settings(cfg)))
+            if old != new:
+                diff = sorted(k for k in set(new) | set(old or {}) if (old or {}).get(k) != new.get(k))
+                err = (f"output directory {d!r} holds results of other settings ({', '.join(diff) or 'unknown'} "
+                       "differ); use --force or another directory")
+                break
+    err = PETSc.COMM_WORLD.tompi4py().bcast(err, root=0)
+    if err:
+        raise cfgmod.ConfigError(err)
+
+
 def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
     """JSON result and the -o directory (fields.vtu, top_surface.csv, result.json); rank 0 writes."""
     from maepetsc import output, postprocess
 
     if PETSc.COMM_WORLD.rank != 0:
         return
+    res = dict(res, settings=_settings(cfg))
     if cfg.get("json"):
         output.write_json(cfg["json"], res)
     if cfg.get("output"):

@@ -50,6 +50,7 @@ SOLVE_KEYS = [
     Key("write_mesh", str, None, "save the generated mesh to this .msh file"),
     Key("output", str, None, "directory for fields (VTU) and the top surface (CSV)"),
     Key("json", str, None, "write the result as JSON to this file"),
+    Key("force", bool, False, "write into an output directory that holds results of other settings"),
     Key("dH0", float, 5e3, "initial H0 continuation step, A/m"),
     Key("dH0_max", float, 10e3, "largest H0 step, A/m"),
     Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m"),

@@ -184,3 +184,16 @@ def test_killed_study_resumes(tmp_path):
     p2, _ = _run(["study", study, "-o", str(ref)], timeout=300)
     assert p2.returncode == 0
     assert (out / "results.csv").read_text() == (ref / "results.csv").read_text()
+
+
+@serial_only
+def test_output_of_other_settings_is_not_overwritten(tmp_path):
+    out = tmp_path / "out"
+    p, _ = _run(["solve", *SMALL, "--H0", "-10000", "-o", str(out)])
+    assert p.returncode == 0, p.stderr
+    before = (out / "result.json").read_bytes()
+    p, _ = _run(["solve", *SMALL, "--H0", "-10000", "--sample", "1", "-o", str(out)])
+    assert p.returncode == 2 and "other settings (params, sample differ)" in _one_line(p.stderr)
+    assert (out / "result.json").read_bytes() == before
+    p, _ = _run(["solve", *SMALL, "--H0", "-10000", "--sample", "1", "-o", str(out), "--force"])
+    assert p.returncode == 0 and (out / "result.json").read_bytes() != before
