@@ -197,3 +197,23 @@ def test_output_of_other_settings_is_not_overwritten(tmp_path):
     assert (out / "result.json").read_bytes() == before
     p, _ = _run(["solve", *SMALL, "--H0", "-10000", "--sample", "1", "-o", str(out), "--force"])
     assert p.returncode == 0 and (out / "result.json").read_bytes() != before
+
+
+@serial_only
+def test_ctrl_c_ends_both_ranks(tmp_path):
+    """SIGINT to mpirun during a 2-rank solve: every rank ends within seconds, exit non-zero,
+    no output written (outputs are only written, atomically, at the end)."""
+    out = tmp_path / "out"
+    cmd = ["mpirun", "-n", "2", sys.executable, "-m", "maepetsc", "solve", "--h-beam", "0.5", "--box", "60", "60",
+           "90", "--path-h-beam", "0", "-o", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    t0 = time.perf_counter()
+    for line in proc.stdout:                 # wait until the continuation runs
+        if "H0 (A/m)" in line or time.perf_counter() - t0 > 120:
+            break
+    proc.send_signal(signal.SIGINT)
+    t1 = time.perf_counter()
+    proc.wait(timeout=30)
+    assert proc.returncode != 0
+    assert time.perf_counter() - t1 < 20
+    assert not out.exists()
