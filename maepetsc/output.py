@@ -85,4 +85,4 @@ def write_fields_vtu(path: str, mesh, point_data: dict, cell_data: dict) -> None
         cd[k] = [v]
     m = meshio.Mesh(pts, [("triangle", mesh.cells)], point_data=pd, cell_data=cd)
     with atomic_path(path) as tmp:
-        meshio.write(tmp, m, file_format="vtu")
+        meshio.write(tmp, m, file_format="vtu", compression=None)   # zlib: 8x slower to write
