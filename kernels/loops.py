@@ -37,6 +37,7 @@ from numba import njit
 
 from .constants import OK
 from .element import energy_cell, fields_cell, make_scratch, motion_cell
+from .scatter import scatter_add
 
 
 @njit(cache=True)
@@ -64,16 +65,7 @@ def assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, wa
                 first_bad = e
             continue
         energy += ee
-        for i in range(12):
-            r = rpos[e, i]
-            if r >= 0:
-                res[r] += re[i]
-        if want_jac:
-            for i in range(12):
-                for j in range(12):
-                    p = jpos[e, i, j]
-                    if p >= 0:
-                        jac[p] += Ke[i, j]
+        scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
     if n_bad > 0:
         energy = np.inf
     return energy, n_bad, first_bad
@@ -116,16 +108,7 @@ def assemble_motion_cells(xe, ue, p_exp, rpos6, jpos6, res, jac, want_jac):
         if st != OK:
             n_bad += 1
             continue
-        for i in range(6):
-            r = rpos6[e, i]
-            if r >= 0:
-                res[r] += re[i]
-        if want_jac:
-            for i in range(6):
-                for j in range(6):
-                    p = jpos6[e, i, j]
-                    if p >= 0:
-                        jac[p] += Ke[i, j]
+        scatter_add(e, re, Ke, rpos6, jpos6, res, jac, want_jac)
     return n_bad
 
 

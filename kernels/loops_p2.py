@@ -40,6 +40,7 @@ from numba import njit
 from .constants import OK
 from .element_p2 import (N_DOF, N_U, QUAD_DEGREE_P2, energy_cell_p2, fields_cell_p2,
                          make_scratch_p2, min_J2_cell_p2, motion_cell_p2, select_rule)
+from .scatter import scatter_add
 
 
 @njit(cache=True)
@@ -63,16 +64,7 @@ def assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac,
                 first_bad = e
             continue
         energy += ee
-        for i in range(N_DOF):
-            r = rpos[e, i]
-            if r >= 0:
-                res[r] += re[i]
-        if want_jac:
-            for i in range(N_DOF):
-                for j in range(N_DOF):
-                    p = jpos[e, i, j]
-                    if p >= 0:
-                        jac[p] += Ke[i, j]
+        scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
     if n_bad > 0:
         energy = np.inf
     return energy, n_bad, first_bad
@@ -116,16 +108,7 @@ def assemble_motion_cells_p2(xe, ue, p_exp, rpos12, jpos12, res, jac, want_jac):
         if st != OK:
             n_bad += 1
             continue
-        for i in range(N_U):
-            r = rpos12[e, i]
-            if r >= 0:
-                res[r] += re[i]
-        if want_jac:
-            for i in range(N_U):
-                for j in range(N_U):
-                    p = jpos12[e, i, j]
-                    if p >= 0:
-                        jac[p] += Ke[i, j]
+        scatter_add(e, re, Ke, rpos12, jpos12, res, jac, want_jac)
     return n_bad
 
 
