@@ -7,6 +7,8 @@ Every ``solve`` option is also a key of the TOML configuration (see :mod:`maepet
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 
 from maepetsc import __version__
@@ -143,4 +145,17 @@ def main(argv: list[str] | None = None) -> int:
     petsc.init(petsc_args)
     from maepetsc import commands
 
-    return commands.run(args)
+    # Ctrl-C (SIGINT, which mpirun forwards to every rank) ends the process at once: raised
+    # inside a PETSc callback it would otherwise surface as a solver failure and the
+    # continuation would carry on. Files are written atomically, so none is left half-written.
+    previous = signal.signal(signal.SIGINT, _interrupted)
+    try:
+        return commands.run(args)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _interrupted(signum, frame):
+    sys.stderr.write("maepetsc: interrupted\n")
+    sys.stderr.flush()
+    os._exit(130)

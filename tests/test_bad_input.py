@@ -204,7 +204,7 @@ def test_ctrl_c_ends_both_ranks(tmp_path):
     """SIGINT to mpirun during a 2-rank solve: every rank ends within seconds, exit non-zero,
     no output written (outputs are only written, atomically, at the end)."""
     out = tmp_path / "out"
-    cmd = ["mpirun", "-n", "2", sys.executable, "-m", "maepetsc", "solve", "--h-beam", "0.5", "--box", "60", "60",
+    cmd = ["mpirun", "-n", "2", sys.executable, "-m", "maepetsc", "solve", "--h-beam", "0.2", "--box", "60", "60",
            "90", "--path-h-beam", "0", "-o", str(out)]
     proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     t0 = time.perf_counter()
@@ -213,7 +213,9 @@ def test_ctrl_c_ends_both_ranks(tmp_path):
             break
     proc.send_signal(signal.SIGINT)
     t1 = time.perf_counter()
+    rest = proc.stdout.read()
     proc.wait(timeout=30)
-    assert proc.returncode != 0
+    assert proc.returncode != 0, rest
     assert time.perf_counter() - t1 < 20
+    assert "tip:" not in rest, rest            # stopped mid-path (mpirun may kill the ranks itself)
     assert not out.exists()
