@@ -19,25 +19,14 @@ import time
 import numpy as np
 
 from .basis import P2_EDGES, P2_NODES
+from .random_cells import random_triangles
 
 
 def random_cells_p2(n_elements, seed=0, curvature=0.1):
     """Random admissible curved P2 cells: (xe, ue (ne, 12), pe (ne, 6), kind, params, H0)."""
     rng = np.random.default_rng(seed)
     ne = int(n_elements)
-    ref = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]])
-    th = rng.uniform(0, 2 * np.pi, ne)
-    sc = 10.0 ** rng.uniform(-2.0, 0.0, ne)
-    ar = rng.uniform(0.5, 2.0, ne)
-    sh = rng.uniform(-0.5, 0.5, ne)
-    A = np.zeros((ne, 2, 2))
-    c, s = np.cos(th), np.sin(th)
-    A[:, 0, 0] = sc * c
-    A[:, 0, 1] = sc * (c * sh - s * ar)
-    A[:, 1, 0] = sc * s
-    A[:, 1, 1] = sc * (s * sh + c * ar)
-    x0 = rng.uniform(-3.0, 3.0, (ne, 1, 2))
-    xe = x0 + np.einsum("eij,aj->eai", A, ref)
+    xe, sc = random_triangles(rng, ne)
     # P2 nodes, then u = D X + t + (curvature / size) * quadratic in (X - x_c)
     xn = np.concatenate([xe, 0.5 * (xe[:, [a for a, _ in P2_EDGES]] + xe[:, [b for _, b in P2_EDGES]])],
                         axis=1)

@@ -56,6 +56,10 @@ class Assembler:
             else:
                 from kernels import loops
         self.loops = loops                # element loops (tests may pass another implementation)
+        sfx = "_p2" if self.u_degree == 2 else ""
+        self._loop_assemble = getattr(loops, "assemble_energy_cells" + sfx)
+        self._loop_motion = getattr(loops, "assemble_motion_cells" + sfx)
+        self._loop_energy = getattr(loops, "energy_cells" + sfx, None)
         self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u)
         self.nu = self.nd - 6                      # u dofs per cell: 6 or 12
         self.PETSc = PETSc
@@ -81,6 +85,8 @@ class Assembler:
         self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, 3, 2)
         region = np.asarray(mesh.region)[local]
         self.kind = np.where(region == 0, BEAM, AIR_EXT if air == "extension" else AIR_PAPER).astype(np.int32)
+        self._own_xe = np.ascontiguousarray(self.xe[self.own_cell_mask])
+        self._own_kind = np.ascontiguousarray(self.kind[self.own_cell_mask])
 
         # which rows come from the energy, which from the mesh motion
         motion = spaces.motion_row[cd[local]]
@@ -201,18 +207,12 @@ class Assembler:
         res = np.zeros(self.n_own)
         if want_jac:
             self.values[:] = 0.0
-        if self.u_degree == 2:
-            _, n_bad, first = self.loops.assemble_energy_cells_p2(self.xe, ue, pe, self.kind, self.params,
-                                                                  self.H0, self.rpos, self.jpos, res, self.values,
-                                                                  want_jac)
-        else:
-            _, n_bad, first = self.loops.assemble_energy_cells(self.xe, ue, pe, self.kind, self.params, self.H0,
-                                                               self.rpos, self.jpos, res, self.values, want_jac)
+        _, n_bad, first = self._loop_assemble(self.xe, ue, pe, self.kind, self.params, self.H0,
+                                              self.rpos, self.jpos, res, self.values, want_jac)
         if self.air == "extension":
-            motion = (self.loops.assemble_motion_cells_p2 if self.u_degree == 2
-                      else self.loops.assemble_motion_cells)
-            n_bad += motion(self.xe_m, np.ascontiguousarray(ue[self.motion_cells]), self.motion_exponent,
-                            self.rpos_m, self.jpos_m, res, self.values, want_jac)
+            um = np.ascontiguousarray(ue[self.motion_cells])
+            n_bad += self._loop_motion(self.xe_m, um, self.motion_exponent, self.rpos_m, self.jpos_m, res,
+                                       self.values, want_jac)
             if self.motion_scale != 1.0:
                 res[self._motion_rows] *= self.motion_scale
                 if want_jac:
@@ -236,14 +236,8 @@ class Assembler:
     def energy(self, X):
         """Total energy of the state (dimensionless, per unit width), summed over the ranks."""
         ue, pe = self.gather(X)
-        m = self.own_cell_mask
-        nl = int(m.sum())
-        nd = self.nd
-        rp = np.full((nl, nd), -1, dtype=np.int64)
-        jp = np.full((nl, nd, nd), -1, dtype=np.int64)
-        f = self.loops.assemble_energy_cells_p2 if self.u_degree == 2 else self.loops.assemble_energy_cells
-        e, _, _ = f(np.ascontiguousarray(self.xe[m]), ue[m], pe[m], self.kind[m],
-                    self.params, self.H0, rp, jp, np.zeros(1), np.zeros(1), False)
+        m = self.own_cell_mask                 # each cell counted once: by its owner
+        e, _, _ = self._loop_energy(self._own_xe, ue[m], pe[m], self._own_kind, self.params, self.H0)
         return self.comm.tompi4py().allreduce(e)
 
     # -- admissibility -----------------------------------------------------------------

@@ -15,25 +15,14 @@ import time
 
 import numpy as np
 
+from kernels.random_cells import random_triangles
+
 
 def random_cells(n_elements, seed=0):
     """Random admissible cells: (xe, ue, pe, kind, params, H0)."""
     rng = np.random.default_rng(seed)
     ne = int(n_elements)
-    ref = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.8]])
-    # random affine map with positive determinant: rotation * diag * shear
-    th = rng.uniform(0, 2 * np.pi, ne)
-    sc = 10.0 ** rng.uniform(-2.0, 0.0, ne)
-    ar = rng.uniform(0.5, 2.0, ne)
-    sh = rng.uniform(-0.5, 0.5, ne)
-    A = np.zeros((ne, 2, 2))
-    c, s = np.cos(th), np.sin(th)
-    A[:, 0, 0] = sc * c
-    A[:, 0, 1] = sc * (c * sh - s * ar)
-    A[:, 1, 0] = sc * s
-    A[:, 1, 1] = sc * (s * sh + c * ar)
-    x0 = rng.uniform(-3.0, 3.0, (ne, 1, 2))
-    xe = x0 + np.einsum("eij,aj->eai", A, ref)
+    xe, sc = random_triangles(rng, ne)
     # mild displacement: u = D X + t with |D| ~ 0.1 (so J2 > 0)
     D = 0.1 * rng.standard_normal((ne, 2, 2))
     t = 0.1 * rng.standard_normal((ne, 1, 2))

@@ -115,17 +115,6 @@ def state_summary(case, X) -> dict:
     }
 
 
-def cell_J2_all(case, raw) -> np.ndarray:
-    """det F per cell (P1) or its minimum over the quadrature points (P2)."""
-    xe = case.mesh.points[case.mesh.cells] / case.scales.ell_m
-    if getattr(case.spaces, "u_degree", 1) == 2:
-        from kernels.loops_p2 import min_J2_p2
-
-        return min_J2_p2(np.ascontiguousarray(xe), np.ascontiguousarray(raw[case.spaces.cell_dofs[:, :12]]))
-    ue = raw[case.spaces.cell_dofs[:, :6]]
-    return cell_J2(xe, ue)
-
-
 def fields(case, raw) -> tuple[dict, dict]:
     """Point and cell fields of the state for output, SI/mm: (point_data, cell_data).
 

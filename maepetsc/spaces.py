@@ -24,7 +24,7 @@ class Spaces:
     n_vertices: int
     edges: np.ndarray         # (n_edges, 2) vertex pairs, sorted within the pair
     cell_edges: np.ndarray    # (nc, 3) edge of the local edges (0,1), (1,2), (2,0)
-    cell_dofs: np.ndarray     # (nc, 12) raw dofs
+    cell_dofs: np.ndarray     # (nc, 12) raw dofs (P1 u) or (nc, 18) (P2 u)
     fixed: np.ndarray         # (n_raw,) bool: Dirichlet dof (value 0)
     motion_row: np.ndarray    # (n_raw,) bool: row is a mesh-motion equation (extension air)
     beam_vertex: np.ndarray   # (nv,) bool: vertex of at least one beam cell
@@ -85,90 +85,55 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree:
     """
     if u_degree not in (1, 2):
         raise ValueError(f"u_degree = {u_degree!r}: allowed are 1, 2")
-    if u_degree == 2:
-        return _build_spaces_p2(mesh, clamp_x_m, air)
+    p2 = u_degree == 2
     nv = len(mesh.points)
     cells = np.asarray(mesh.cells, dtype=np.int64)
     edges, cell_edges = unique_edges(cells)
     ne = len(edges)
-    cd = np.empty((len(cells), 12), dtype=np.int64)
+    nu_cell = 12 if p2 else 6
+    po = 2 * nv + (2 * ne if p2 else 0)          # first psi dof
+    cd = np.empty((len(cells), nu_cell + 6), dtype=np.int64)
     cd[:, 0:6:2] = 2 * cells
     cd[:, 1:6:2] = 2 * cells + 1
-    cd[:, 6:9] = 2 * nv + cells
-    cd[:, 9:12] = 3 * nv + cell_edges
-    n_raw = 3 * nv + ne
-    fixed = np.zeros(n_raw, dtype=bool)
+    if p2:
+        cd[:, 6:12:2] = 2 * nv + 2 * cell_edges
+        cd[:, 7:12:2] = 2 * nv + 2 * cell_edges + 1
+    cd[:, nu_cell:nu_cell + 3] = po + cells
+    cd[:, nu_cell + 3:] = po + nv + cell_edges
+    fixed = np.zeros(po + nv + ne, dtype=bool)
+
     outer_v = np.unique(np.asarray(mesh.outer_edges, dtype=np.int64).ravel())
+    outer_e = np.zeros(ne, dtype=bool)
+    oe = np.sort(np.asarray(mesh.outer_edges, dtype=np.int64), axis=1)
+    if len(oe):
+        outer_e = np.isin(edges[:, 0] * nv + edges[:, 1], oe[:, 0] * nv + oe[:, 1])
     tol = 1e-9 * max(1.0, float(np.ptp(mesh.points[:, 0])))
     clamped_v = np.flatnonzero(mesh.points[:, 0] <= clamp_x_m + tol)
     for v in (outer_v, clamped_v):
         fixed[2 * v] = True
         fixed[2 * v + 1] = True
-    fixed[2 * nv + outer_v] = True
-    oe = np.sort(np.asarray(mesh.outer_edges, dtype=np.int64), axis=1)
-    if len(oe):
-        key = edges[:, 0] * nv + edges[:, 1]
-        okey = oe[:, 0] * nv + oe[:, 1]
-        fixed[3 * nv + np.flatnonzero(np.isin(key, okey))] = True
-    beam_vertex = np.zeros(nv, dtype=bool)
-    beam_vertex[cells[np.asarray(mesh.region) == 0].ravel()] = True
-    motion_row = np.zeros(n_raw, dtype=bool)
-    if air == "extension":
-        air_v = np.flatnonzero(~beam_vertex)
-        motion_row[2 * air_v] = True
-        motion_row[2 * air_v + 1] = True
-        motion_row &= ~fixed
-    return Spaces(n_vertices=nv, edges=edges, cell_edges=cell_edges, cell_dofs=cd, fixed=fixed,
-                  motion_row=motion_row, beam_vertex=beam_vertex)
-
-
-def _build_spaces_p2(mesh, clamp_x_m, air):
-    nv = len(mesh.points)
-    cells = np.asarray(mesh.cells, dtype=np.int64)
-    edges, cell_edges = unique_edges(cells)
-    ne = len(edges)
-    cd = np.empty((len(cells), 18), dtype=np.int64)
-    cd[:, 0:6:2] = 2 * cells
-    cd[:, 1:6:2] = 2 * cells + 1
-    cd[:, 6:12:2] = 2 * nv + 2 * cell_edges
-    cd[:, 7:12:2] = 2 * nv + 2 * cell_edges + 1
-    po = 2 * nv + 2 * ne
-    cd[:, 12:15] = po + cells
-    cd[:, 15:18] = po + nv + cell_edges
-    n_raw = 3 * nv + 3 * ne
-    fixed = np.zeros(n_raw, dtype=bool)
-    outer_v = np.unique(np.asarray(mesh.outer_edges, dtype=np.int64).ravel())
-    tol = 1e-9 * max(1.0, float(np.ptp(mesh.points[:, 0])))
-    clamped_vmask = mesh.points[:, 0] <= clamp_x_m + tol
-    clamped_v = np.flatnonzero(clamped_vmask)
-    for v in (outer_v, clamped_v):
-        fixed[2 * v] = True
-        fixed[2 * v + 1] = True
     fixed[po + outer_v] = True
-    outer_e = np.zeros(ne, dtype=bool)
-    oe = np.sort(np.asarray(mesh.outer_edges, dtype=np.int64), axis=1)
-    if len(oe):
-        key = edges[:, 0] * nv + edges[:, 1]
-        okey = oe[:, 0] * nv + oe[:, 1]
-        outer_e = np.isin(key, okey)
-    xmid = 0.5 * (mesh.points[edges[:, 0], 0] + mesh.points[edges[:, 1], 0])
-    clamped_e = np.flatnonzero((xmid <= clamp_x_m + tol) | outer_e)
-    fixed[2 * nv + 2 * clamped_e] = True
-    fixed[2 * nv + 2 * clamped_e + 1] = True
     fixed[po + nv + np.flatnonzero(outer_e)] = True
+    if p2:
+        xmid = 0.5 * (mesh.points[edges[:, 0], 0] + mesh.points[edges[:, 1], 0])
+        clamped_e = np.flatnonzero((xmid <= clamp_x_m + tol) | outer_e)
+        fixed[2 * nv + 2 * clamped_e] = True
+        fixed[2 * nv + 2 * clamped_e + 1] = True
+
     beam_cells = np.asarray(mesh.region) == 0
     beam_vertex = np.zeros(nv, dtype=bool)
     beam_vertex[cells[beam_cells].ravel()] = True
-    beam_edge = np.zeros(ne, dtype=bool)
-    beam_edge[cell_edges[beam_cells].ravel()] = True
-    motion_row = np.zeros(n_raw, dtype=bool)
+    motion_row = np.zeros(fixed.size, dtype=bool)
     if air == "extension":
         air_v = np.flatnonzero(~beam_vertex)
         motion_row[2 * air_v] = True
         motion_row[2 * air_v + 1] = True
-        air_e = np.flatnonzero(~beam_edge)
-        motion_row[2 * nv + 2 * air_e] = True
-        motion_row[2 * nv + 2 * air_e + 1] = True
+        if p2:
+            beam_edge = np.zeros(ne, dtype=bool)
+            beam_edge[cell_edges[beam_cells].ravel()] = True
+            air_e = np.flatnonzero(~beam_edge)
+            motion_row[2 * nv + 2 * air_e] = True
+            motion_row[2 * nv + 2 * air_e + 1] = True
         motion_row &= ~fixed
     return Spaces(n_vertices=nv, edges=edges, cell_edges=cell_edges, cell_dofs=cd, fixed=fixed,
-                  motion_row=motion_row, beam_vertex=beam_vertex, u_degree=2)
+                  motion_row=motion_row, beam_vertex=beam_vertex, u_degree=u_degree)
