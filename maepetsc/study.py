@@ -47,7 +47,10 @@ STUDY_KEYS = {
     "solve": "table of solve keys applied to every case (mesh, box, continuation, A, ...); sub-tables "
              "[solve.extension] / [solve.paper] for one air model",
     "figures": "table: field_case = {sample, params, air, H0} for the strain and field maps",
+    "distribute": "how ranks share the work: 'cases' (default: whole cases per rank, each on one rank) "
+                  "or 'mesh' (every case partitioned over all ranks, for meshes too large for one rank)",
 }
+DISTRIBUTE = ("cases", "mesh")
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity")
 # per-case or per-path keys the study sets itself, output keys of a single solve, and the
 # two-level solve (path on a coarse mesh) that studies do not use: they follow every path on
@@ -60,6 +63,10 @@ DEFAULT_OUTPUT = "out/paper"
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
                   "load_steps", "newton_iterations", "dtip_uz_dH0_mm_per_kA_m", "converged", "min_J2",
                   "G_Pa", "Mr_A_per_m", "chi0", "rho"]
+
+
+class CaseError(RuntimeError):
+    """A case failed on some rank of a study with distributed cases; raised on every rank alike."""
 
 
 @dataclass
@@ -85,6 +92,7 @@ class Study:
     field_case: dict | None
     source: str | None = None
     solve_air: dict = field(default_factory=dict)   # air model -> solve keys for that model only
+    distribute: str = "cases"
 
 
 def settings_hash(cfg: dict, targets: list) -> str:
@@ -191,8 +199,11 @@ def parse(spec: dict, source: str | None = None) -> Study:
     except ConfigError as e:
         raise ConfigError(f"figures.field_case: {e}") from None
     fc = {"sample": fcfg["sample"], "params": fcfg["params"], "air": fcfg["air"], "H0": fcfg["H0"]}
+    distribute = spec.get("distribute", "cases")
+    if distribute not in DISTRIBUTE:
+        raise ConfigError(f"distribute = {distribute!r}: expected one of {', '.join(map(repr, DISTRIBUTE))}")
     return Study(title=title, output=output, H0=H0, air=list(air), cases=cases, solve=solve, solve_air=per_air,
-                 field_case=fc, source=source)
+                 field_case=fc, source=source, distribute=distribute)
 
 
 def _check_solve_keys(table: dict, where: str, mesh_ok: bool = True) -> None:
@@ -242,13 +253,18 @@ def read_branch(out: str, case: Case, kind: str) -> dict | None:
         return None
 
 
-def _up_to_date(out: str, case: Case, kind: str) -> bool:
+def _branch_state(out: str, case: Case, kind: str) -> str:
+    """'missing' (never computed, or its files are incomplete), 'current' (computed with these
+    settings) or 'other' (computed with other settings: not overwritten without force)."""
     rec = read_branch(out, case, kind)
-    if rec is None or rec.get("hash") != case.branch_hash(kind):
-        return False
+    if rec is None:
+        return "missing"
+    if rec.get("hash") != case.branch_hash(kind):
+        return "other"
     # the field files must still be there
-    return all(os.path.isfile(os.path.join(field_dir(out, case, p["H0_A_per_m"]), "fields.vtu"))
-               for p in rec.get("points", []))
+    ok = all(os.path.isfile(os.path.join(field_dir(out, case, p["H0_A_per_m"]), "fields.vtu"))
+             for p in rec.get("points", []))
+    return "current" if ok else "missing"
 
 
 def beam_outline_loop(mesh) -> np.ndarray:
@@ -297,11 +313,17 @@ class _Root:
 
 
 def run(study: Study, PETSc, output: str | None = None, force: bool = False, log=None,
-        verbose: bool = False) -> dict:
+        verbose: bool = False, case_log=None) -> dict:
     """Run (or resume) ``study`` on ``PETSc.COMM_WORLD``; write results, figures and report.
 
-    Returns (on every rank) a dict with ``computed`` and ``skipped`` branch names, ``wall_s``
-    and ``output``.
+    ``log`` takes the study's collective messages (called on every rank; print on rank 0),
+    ``case_log`` the progress lines of the cases, called on the rank that computes them
+    (default: ``log``). With ``study.distribute == "cases"`` and several ranks, each rank
+    solves whole cases on its own (``COMM_SELF``; longest first, balanced by an estimate of
+    their cost) and writes their files; rank 0 then collects them. Returns (on every rank) a
+    dict with ``computed`` and ``skipped`` branch names, ``progress`` (every case line, on
+    rank 0), ``wall_s`` and ``output``. Raises ConfigError (before any work) when ``output``
+    holds results of other settings and ``force`` is not set.
     """
     from maepetsc import problem
 
@@ -315,44 +337,100 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     stale = root(remove_stale_temporaries, out)
     if stale:
         log(f"removed {len(stale)} temporary file(s) left by an interrupted run")
-    todo = root(lambda: {c.name: [k for k in c.branches if force or not _up_to_date(out, c, k)]
-                         for c in study.cases})
+    state = root(lambda: {c.name: {k: _branch_state(out, c, k) for k in c.branches} for c in study.cases})
+    other = [f"{n}/{k}" for n, ks in state.items() for k, st in ks.items() if st == "other"]
+    if other and not force:
+        raise ConfigError(f"{out} holds results of other settings ({', '.join(other[:4])}"
+                          f"{', ...' if len(other) > 4 else ''}); use --force to recompute them, "
+                          "or another output directory (-o DIR)")
+    todo = {c.name: [k for k in c.branches if force or state[c.name][k] != "current"] for c in study.cases}
     n_todo = sum(len(v) for v in todo.values())
+    mode = study.distribute if comm.size > 1 else "mesh"
     log(f"study {study.source or ''}: {len(study.cases)} cases x {len(study.H0)} fields "
         f"({', '.join(study.air)} air) -> {out}; {n_todo} branch(es) to compute, "
-        f"{sum(len(c.branches) for c in study.cases) - n_todo} up to date")
-    meshes = {}                     # one mesh per distinct mesh settings (e.g. per air model)
-    computed, skipped = [], []
+        f"{sum(len(c.branches) for c in study.cases) - n_todo} up to date"
+        + (f"; cases distributed over {comm.size} ranks" if mode == "cases" else ""))
+    work = [c for c in study.cases if todo[c.name]]
     for case in study.cases:
-        kinds = todo[case.name]
-        skipped += [f"{case.name}/{k}" for k in case.branches if k not in kinds]
-        if not kinds:
+        if not todo[case.name]:
             log(f"{case.name:24s} up to date ({', '.join(case.branches)}), skipped")
-            continue
-        mkey = tuple(str(case.cfg.get(k)) for k in MESH_KEYS)
+    meshes = {}                     # one mesh per distinct mesh settings, built once, on every rank
+    for case in work:
+        mkey = _mesh_key(case)
         if mkey not in meshes:
             t0 = time.perf_counter()
             m = problem.make_mesh(case.cfg, comm)
             meshes[mkey] = (m, beam_outline_loop(m))
             log(f"mesh: {m.n_vertices} vertices, {m.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
                 f"box = {case.cfg['box']} mm ({time.perf_counter() - t0:.1f} s)")
-        mesh, loop = meshes[mkey]
-        _run_case(case, kinds, mesh, loop, PETSc, out, root, log, verbose)
-        computed += [f"{case.name}/{k}" for k in kinds]
+    lines = []
+    case_log = case_log if (mode == "cases" and case_log) else log
+
+    def progress(msg):
+        lines.append(msg)
+        case_log(msg)
+
+    if mode == "cases":
+        mine = _assign(work, comm.size)[comm.rank]
+        err = None
+        try:
+            for case in mine:
+                _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
+                          PETSc.COMM_SELF)
+        except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
+            err = f"rank {comm.rank}: {type(e).__name__}: {e}"
+        errs = [e for e in comm.allgather(err) if e]
+        if errs:
+            raise CaseError("; ".join(errs))
+        parts = comm.gather(lines, root=0)              # collective: every rank sends its lines
+        lines = [ln for part in parts for ln in part] if comm.rank == 0 else []
+    else:
+        for case in work:
+            _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
+                      PETSc.COMM_WORLD)
+    computed = [f"{c.name}/{k}" for c in work for k in todo[c.name]]
+    skipped = [f"{c.name}/{k}" for c in study.cases for k in c.branches if k not in todo[c.name]]
     wall = time.perf_counter() - t_start
-    info = {"computed": computed, "skipped": skipped, "solve_wall_s": wall, "output": out}
+    info = {"computed": computed, "skipped": skipped, "solve_wall_s": wall, "output": out,
+            "distribute": mode, "ranks": comm.size}
     root(_finish, study, out, info, t_start, log)
     info["wall_s"] = time.perf_counter() - t_start
+    info["progress"] = lines
     return info
 
 
-def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, root, log, verbose: bool):
+def _mesh_key(case: Case) -> tuple:
+    return tuple(str(case.cfg.get(k)) for k in MESH_KEYS)
+
+
+def _cost_estimate(case: Case) -> float:
+    """Relative cost of a case, for balancing whole cases over ranks (measured on the paper study:
+    a two-level extension case about 1.3x a paper-model case on the coarse mesh)."""
+    c = case.cfg
+    two_level = c["air"] == "extension" and not c.get("mesh") and c["path_h_beam"] > c["h_beam"]
+    return len(case.branches) * (1.3 if two_level else 1.0)
+
+
+def _assign(cases: list, size: int) -> list:
+    """Cases per rank: longest estimated first onto the least loaded rank; study order kept per rank."""
+    load, parts = [0.0] * size, [[] for _ in range(size)]
+    order = sorted(range(len(cases)), key=lambda i: -_cost_estimate(cases[i]))
+    for i in order:
+        r = min(range(size), key=lambda k: (load[k], k))
+        load[r] += _cost_estimate(cases[i])
+        parts[r].append(i)
+    return [[cases[i] for i in sorted(p)] for p in parts]
+
+
+def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose: bool, pcomm):
+    """Solve the branches ``kinds`` of ``case`` on the PETSc communicator ``pcomm``; write its files."""
     from maepetsc import output, postprocess
     from maepetsc.continuation import ContinuationError
     from maepetsc.problem import Cantilever
 
     t0 = time.perf_counter()
-    c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh)
+    root = _Root(pcomm.tompi4py())
+    c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh, comm=pcomm)
     mat = {k: c.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
 
     def keep(X, H0, steps, its, wall, seg):
@@ -386,7 +464,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, root, log, v
 
         targets = sorted({h for k in kinds for h in (case.branches[k] if k != "zero" else [0.0])} | {0.0})
         try:
-            coarse = coarse_path_states(case.cfg, PETSc, targets)
+            coarse = coarse_path_states(case.cfg, PETSc, targets, comm=pcomm)
             log(f"{case.name:24s} load paths on h_beam = {case.cfg['path_h_beam']} mm: "
                 f"{time.perf_counter() - t0:.2f} s; Newton on the study mesh from there")
         except ContinuationError as e:

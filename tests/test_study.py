@@ -99,8 +99,10 @@ def test_case_files_figures_and_summary(small_study):
     from mpi4py import MPI
 
     if MPI.COMM_WORLD.rank == 0:
-        assert sum(" kA/m: " in ln and " its" in ln for ln in lines) == 6
+        # every case's progress reaches rank 0, also the cases solved on other ranks
+        assert sum(" kA/m: " in ln and " its" in ln for ln in info["progress"]) == 6
         assert any(ln.startswith("s4-fitted-extension ") and "n.c." not in ln for ln in lines)
+        assert info["distribute"] == ("cases" if MPI.COMM_WORLD.size > 1 else "mesh")
 
 
 @pytest.mark.mpi
@@ -111,17 +113,28 @@ def test_resume_skips_and_force_recomputes(small_study):
     assert again["computed"] == [] and len(again["skipped"]) == 6
     assert os.path.getmtime(studymod.field_dir(out, st.cases[0], 0.0) + "/fields.vtu") == stamp
     assert len(_rows(out)) == 6
-    # a changed setting recomputes only the cases it touches
+    # results of other settings are not overwritten without force (refused before any work) ...
     spec = cfgmod.load_toml(SMALL)
     spec["cases"][1]["G"] = 1.8e6
     changed = studymod.parse(spec)
-    res = studymod.run(changed, petsc.init(), output=out)
-    assert sorted(res["computed"]) == ["s4-fitted-extension/neg", "s4-fitted-extension/pos",
-                                       "s4-fitted-extension/zero"]
-    # force recomputes everything of the original study
-    forced = studymod.run(st, petsc.init(), output=out, force=True)
-    assert len(forced["computed"]) == 6 and forced["skipped"] == []
+    with pytest.raises(cfgmod.ConfigError, match=r"holds results of other settings \(s4-fitted-extension/zero"):
+        studymod.run(changed, petsc.init(), output=out)
+    assert os.path.getmtime(studymod.field_dir(out, st.cases[0], 0.0) + "/fields.vtu") == stamp
+    # ... and force recomputes everything
+    res = studymod.run(changed, petsc.init(), output=out, force=True)
+    assert len(res["computed"]) == 6 and res["skipped"] == []
+    assert float([r for r in _rows(out) if r["sample"] == "4"][0]["G_Pa"]) == 1.8e6
+    # a case added to the study is computed, the others are kept
+    spec["cases"][1]["G"] = 1.7e6
+    spec["cases"].append({"sample": 2})
+    forced = studymod.run(studymod.parse(spec), petsc.init(), output=out, force=True)
+    assert len(forced["computed"]) == 9
+    spec["cases"].append({"sample": 3})
+    grown = studymod.run(studymod.parse(spec), petsc.init(), output=out)
+    assert sorted(grown["computed"]) == ["s3-formula-extension/neg", "s3-formula-extension/pos",
+                                         "s3-formula-extension/zero"] and len(grown["skipped"]) == 9
     assert float([r for r in _rows(out) if r["sample"] == "4"][0]["G_Pa"]) == 1.7e6
+    assert sorted({r["sample"] for r in _rows(out)}) == ["1", "2", "3", "4"]
 
 
 @pytest.mark.parametrize("spec, msg", [
@@ -144,6 +157,22 @@ def test_schema_errors_are_one_line(spec, msg):
     with pytest.raises(cfgmod.ConfigError) as e:
         studymod.parse(spec)
     assert msg in str(e.value) and "\n" not in str(e.value)
+
+
+def test_cases_are_balanced_over_ranks():
+    st = studymod.load(str(studymod.default_study_file()))
+    assert st.distribute == "cases"
+    for size in (1, 2, 3, 16):
+        parts = studymod._assign(st.cases, size)
+        names = [c.name for p in parts for c in p]
+        assert sorted(names) == sorted(c.name for c in st.cases)          # each case exactly once
+        order = [c.name for c in st.cases]
+        for p in parts:                                                    # study order kept per rank
+            assert [c.name for c in p] == [n for n in order if n in {c.name for c in p}]
+        loads = [sum(studymod._cost_estimate(c) for c in p) for p in parts]
+        assert max(loads) - min(loads) <= max(studymod._cost_estimate(c) for c in st.cases) + 1e-12
+    with pytest.raises(cfgmod.ConfigError, match="distribute = 'ranks'"):
+        studymod.parse({"H0": [0.0], "cases": [{"sample": 1}], "distribute": "ranks"})
 
 
 def test_default_study_file_is_the_paper_study():
@@ -173,6 +202,7 @@ def test_two_level_study_matches_direct_solves(shared_tmp):
     from maepetsc.problem import Cantilever
 
     spec = {"H0": [-20e3, 0.0], "air": ["extension", "paper"], "cases": [{"sample": 4, "params": "fitted"}],
+            "distribute": "mesh",          # the other mode: each case partitioned over all ranks
             "solve": {"h_beam": 0.625, "box": [20.0, 20.0, 30.0], "path_h_beam": 1.25,
                       "paper": {"h_beam": 1.25, "A": 1e-4}}}
     st = studymod.parse(spec)
