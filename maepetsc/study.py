@@ -370,24 +370,15 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
         lines.append(msg)
         case_log(msg)
 
+    pool = []                       # Cantilevers reused across cases with the same mesh and air model
+    try:
+        _run_all(work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
+    finally:
+        for c in pool:
+            c.destroy()
     if mode == "cases":
-        mine = _assign(work, comm.size)[comm.rank]
-        err = None
-        try:
-            for case in mine:
-                _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
-                          PETSc.COMM_SELF)
-        except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
-            err = f"rank {comm.rank}: {type(e).__name__}: {e}"
-        errs = [e for e in comm.allgather(err) if e]
-        if errs:
-            raise CaseError("; ".join(errs))
         parts = comm.gather(lines, root=0)              # collective: every rank sends its lines
         lines = [ln for part in parts for ln in part] if comm.rank == 0 else []
-    else:
-        for case in work:
-            _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
-                      PETSc.COMM_WORLD)
     computed = [f"{c.name}/{k}" for c in work for k in todo[c.name]]
     skipped = [f"{c.name}/{k}" for c in study.cases for k in c.branches if k not in todo[c.name]]
     wall = time.perf_counter() - t_start
@@ -397,6 +388,25 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     info["wall_s"] = time.perf_counter() - t_start
     info["progress"] = lines
     return info
+
+
+def _run_all(work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool):
+    if mode == "cases":
+        mine = _assign(work, comm.size)[comm.rank]
+        err = None
+        try:
+            for case in mine:
+                _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
+                          PETSc.COMM_SELF, pool)
+        except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
+            err = f"rank {comm.rank}: {type(e).__name__}: {e}"
+        errs = [e for e in comm.allgather(err) if e]
+        if errs:
+            raise CaseError("; ".join(errs))
+    else:
+        for case in work:
+            _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
+                      PETSc.COMM_WORLD, pool)
 
 
 def _mesh_key(case: Case) -> tuple:
@@ -422,15 +432,22 @@ def _assign(cases: list, size: int) -> list:
     return [[cases[i] for i in sorted(p)] for p in parts]
 
 
-def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose: bool, pcomm):
-    """Solve the branches ``kinds`` of ``case`` on the PETSc communicator ``pcomm``; write its files."""
+def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose: bool, pcomm, pool: list):
+    """Solve the branches ``kinds`` of ``case`` on the PETSc communicator ``pcomm``; write its files.
+
+    ``pool`` holds the Cantilevers built so far; one on the same mesh and air model is reused."""
     from maepetsc import output, postprocess
     from maepetsc.continuation import ContinuationError
     from maepetsc.problem import Cantilever
 
     t0 = time.perf_counter()
     root = _Root(pcomm.tompi4py())
-    c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh, comm=pcomm)
+    c = next((p for p in pool if p.mesh is mesh and p.comm == pcomm and p.can_retarget(case.cfg)), None)
+    if c is None:
+        c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh, comm=pcomm)
+        pool.append(c)
+    else:
+        c.retarget(case.cfg)               # same mesh and air model: keep dof maps, matrix, solver
     mat = {k: c.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
 
     def keep(X, H0, steps, its, wall, seg):
@@ -472,52 +489,49 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     if coarse is not None:
         return _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, log)
     try:
-        try:
-            gs, gi, _ = c.solve_gravity()
-            gravity_error = None
-        except ContinuationError as e:
-            gs = gi = 0
-            gravity_error = f"gravity load: {e}"
-        t_grav = time.perf_counter() - t0
-        records = {}
-        Xg = c.X.copy()
-        g_factor = c.gravity_factor
-        for kind in kinds:
-            rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
-                   "targets": case.branches[kind], "material": mat, "points": [], "failed": None,
-                   "dofs": c.dofs, "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells}}
-            tb = time.perf_counter()
-            if gravity_error:
-                rec["failed"] = {"last_H0_A_per_m": None, "message": gravity_error}
-            elif kind == "zero":
-                rec["points"].append(keep(Xg, 0.0, gs, gi, t_grav, (gs, gi)))
-            else:
-                Xg.copy(c.X)
-                c.set_load(g_factor, 0.0)
-                last = {"steps": 0, "its": 0, "t": time.perf_counter()}
+        gs, gi, _ = c.solve_gravity()
+        gravity_error = None
+    except ContinuationError as e:
+        gs = gi = 0
+        gravity_error = f"gravity load: {e}"
+    t_grav = time.perf_counter() - t0
+    records = {}
+    Xg = c.X.copy()
+    g_factor = c.gravity_factor
+    for kind in kinds:
+        rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
+               "targets": case.branches[kind], "material": mat, "points": [], "failed": None,
+               "dofs": c.dofs, "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells}}
+        tb = time.perf_counter()
+        if gravity_error:
+            rec["failed"] = {"last_H0_A_per_m": None, "message": gravity_error}
+        elif kind == "zero":
+            rec["points"].append(keep(Xg, 0.0, gs, gi, t_grav, (gs, gi)))
+        else:
+            Xg.copy(c.X)
+            c.set_load(g_factor, 0.0)
+            last = {"steps": 0, "its": 0, "t": time.perf_counter()}
 
-                def on_point(pt, rec=rec, last=last):
-                    r = keep(pt.X, pt.t, gs + pt.steps, gi + pt.iterations, time.perf_counter() - last["t"],
-                             (pt.steps - last["steps"], pt.iterations - last["its"]))
-                    last.update(steps=pt.steps, its=pt.iterations, t=time.perf_counter())
-                    pt.X.destroy()
-                    rec["points"].append(r)
-                try:
-                    c.follow_H0(case.branches[kind], on_point=on_point)
-                except ContinuationError as e:
-                    s = postprocess.state_summary(c, c.X)
-                    s.pop("_raw")
-                    rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e),
-                                     "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"],
-                                     "min_J2": s["min_J2"]}
-                    log(f"{case.name:24s} branch {kind}: NOT CONVERGED beyond H0 = {e.last_t / 1e3:+.2f} kA/m "
-                        f"(tip uz there {s['tip_uz_mm']:+.3f} mm): {e}")
-            rec["wall_s"] = time.perf_counter() - tb
-            records[kind] = rec
-            root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
-        Xg.destroy()
-    finally:
-        c.destroy()
+            def on_point(pt, rec=rec, last=last):
+                r = keep(pt.X, pt.t, gs + pt.steps, gi + pt.iterations, time.perf_counter() - last["t"],
+                         (pt.steps - last["steps"], pt.iterations - last["its"]))
+                last.update(steps=pt.steps, its=pt.iterations, t=time.perf_counter())
+                pt.X.destroy()
+                rec["points"].append(r)
+            try:
+                c.follow_H0(case.branches[kind], on_point=on_point)
+            except ContinuationError as e:
+                s = postprocess.state_summary(c, c.X)
+                s.pop("_raw")
+                rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e),
+                                 "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"],
+                                 "min_J2": s["min_J2"]}
+                log(f"{case.name:24s} branch {kind}: NOT CONVERGED beyond H0 = {e.last_t / 1e3:+.2f} kA/m "
+                    f"(tip uz there {s['tip_uz_mm']:+.3f} mm): {e}")
+        rec["wall_s"] = time.perf_counter() - tb
+        records[kind] = rec
+        root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
+    Xg.destroy()
     log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs)")
 
 
@@ -533,47 +547,44 @@ def _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, 
 
     states, info = coarse
     g = 1.0 if case.cfg["gravity"] else 0.0
-    try:
-        for kind in kinds:
-            targets = [0.0] if kind == "zero" else case.branches[kind]
-            rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
-                   "targets": targets, "material": mat, "points": [], "failed": None, "dofs": c.dofs,
-                   "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells},
-                   "two_level": {"path_h_beam_mm": case.cfg["path_h_beam"]}}
-            tb = time.perf_counter()
-            at = None                      # field at which c.X is converged on this branch
-            for H0 in targets:
-                t1 = time.perf_counter()
-                ok, its, reason = correct_at(c, states[H0], H0)
-                steps = 1
-                if not ok:
-                    log(f"{case.name:24s} H0 = {H0 / 1e3:+.1f} kA/m: Newton from the coarse state failed "
-                        f"({reason}); continuation on the study mesh")
-                    try:
-                        if at is None:
-                            c.X.set(0.0)
-                            c.set_load(0.0, 0.0)
-                            s_, i_, _ = c.solve_gravity()
-                        else:
-                            s_, i_ = 0, 0
-                        if H0 != 0.0:
-                            _, (s2, i2, _) = c.follow_H0([H0])
-                            s_, i_ = s_ + s2, i_ + i2
-                        steps, its = s_, its + i_
-                    except ContinuationError as e:
-                        rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e)}
-                        break
-                ci = info[H0]
-                r = keep(c.X, H0, ci["load_steps"] + steps, ci["newton_iterations"] + its,
-                         time.perf_counter() - t1, (steps, its))
-                r["coarse"] = ci
-                rec["points"].append(r)
-                at = H0
-                c.set_load(g, H0)
-            rec["wall_s"] = time.perf_counter() - tb
-            root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
-    finally:
-        c.destroy()
+    for kind in kinds:
+        targets = [0.0] if kind == "zero" else case.branches[kind]
+        rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
+               "targets": targets, "material": mat, "points": [], "failed": None, "dofs": c.dofs,
+               "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells},
+               "two_level": {"path_h_beam_mm": case.cfg["path_h_beam"]}}
+        tb = time.perf_counter()
+        at = None                      # field at which c.X is converged on this branch
+        for H0 in targets:
+            t1 = time.perf_counter()
+            ok, its, reason = correct_at(c, states[H0], H0)
+            steps = 1
+            if not ok:
+                log(f"{case.name:24s} H0 = {H0 / 1e3:+.1f} kA/m: Newton from the coarse state failed "
+                    f"({reason}); continuation on the study mesh")
+                try:
+                    if at is None:
+                        c.X.set(0.0)
+                        c.set_load(0.0, 0.0)
+                        s_, i_, _ = c.solve_gravity()
+                    else:
+                        s_, i_ = 0, 0
+                    if H0 != 0.0:
+                        _, (s2, i2, _) = c.follow_H0([H0])
+                        s_, i_ = s_ + s2, i_ + i2
+                    steps, its = s_, its + i_
+                except ContinuationError as e:
+                    rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e)}
+                    break
+            ci = info[H0]
+            r = keep(c.X, H0, ci["load_steps"] + steps, ci["newton_iterations"] + its,
+                     time.perf_counter() - t1, (steps, its))
+            r["coarse"] = ci
+            rec["points"].append(r)
+            at = H0
+            c.set_load(g, H0)
+        rec["wall_s"] = time.perf_counter() - tb
+        root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
     log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs, two-level)")
 
 

@@ -115,3 +115,24 @@ def test_mesh_motion_stiffening_does_not_change_the_tip():
         tips.append(tip_uz_mm(case))
         assert postprocess.min_J2(case, case.X) > 0.3
     assert abs(tips[0] / tips[1] - 1) < 1e-3, tips
+
+
+@pytest.mark.mpi
+def test_retargeted_case_equals_a_new_one():
+    """A Cantilever reused for another material (studies do this) gives the new case's answer."""
+    c1 = cfg(sample=1, H0=20e3, h_beam=1.25)
+    c4 = cfg(sample=4, params="fitted", H0=20e3, h_beam=1.25, dH0=10e3)
+    fresh = solved_case(c4)
+    reused = solved_case(c1, mesh=fresh.mesh)
+    tip1 = tip_uz_mm(reused)
+    assert reused.can_retarget(c4) and not reused.can_retarget(cfg(sample=4, h_beam=1.0))
+    reused.retarget(c4)
+    assert reused.material["G"] == 1.7e6 and reused.H0 == 0.0 and reused.X.norm() == 0.0
+    reused.solve_gravity()
+    reused.follow_H0([20e3])
+    a, b = tip_uz_mm(fresh), tip_uz_mm(reused)
+    assert abs(a / b - 1) < 1e-8 and abs(tip1 / a - 1) > 0.1, (a, b, tip1)
+    with pytest.raises(ValueError, match="retarget"):
+        reused.retarget(cfg(sample=4, h_beam=1.0))
+    fresh.destroy()
+    reused.destroy()
