@@ -64,11 +64,13 @@ class Cantilever:
         self.material = cfgmod.material(cfg)
         self.scales = units.scales_for(self.material["G"], A_M)
         air = cfg["air"]
+        t0 = time.perf_counter()
         self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air,
                                    u_degree=cfg.get("u_degree", 1))
         if cfg["rigid"]:
             self.spaces.fixed[:self.spaces.n_u] = True
             self.spaces.motion_row[:] = False
+        self.timings["spaces_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc,
                              air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
@@ -94,6 +96,25 @@ class Cantilever:
         p[units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
         self.asm.set_load(p, np.array([0.0, float(self.scales.field(H0_A_per_m))]))
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
+        self.solver.load = (gravity_factor, H0_A_per_m)
+
+    # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
+    # material, load or continuation settings, read when used)
+    STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "air", "rigid", "u_degree", "motion_exponent")
+
+    def can_retarget(self, cfg) -> bool:
+        return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)
+
+    def retarget(self, cfg):
+        """Reuse this case's mesh, dof maps, assembler and solver for ``cfg`` (other material,
+        A, gravity or continuation settings; see ``can_retarget``): back to the unloaded state."""
+        if not self.can_retarget(cfg):
+            raise ValueError("retarget: the mesh, spaces or air model differ; build a new Cantilever")
+        self.cfg = cfg
+        self.material = cfgmod.material(cfg)
+        self.scales = units.scales_for(self.material["G"], A_M)
+        self.X.set(0.0)
+        self.set_load(0.0, 0.0)
 
     def solve_gravity(self):
         """Stage 1: the beam's weight, H0 = 0 (a no-op without gravity)."""
@@ -182,8 +203,10 @@ def correct_at(case, state, H0) -> tuple[bool, int, str]:
     from maepetsc.transfer import interpolate_raw, set_state_from_raw
 
     src_mesh, src_raw, src_nv = state
+    t0 = time.perf_counter()
     Y = case.X.duplicate()
     set_state_from_raw(case, interpolate_raw(src_mesh, src_raw, src_nv, case.mesh, case.spaces), vec=Y)
+    case.timings["transfer_s"] = case.timings.get("transfer_s", 0.0) + time.perf_counter() - t0
     g_old, h_old = case.gravity_factor, case.H0
     case.set_load(1.0 if case.cfg["gravity"] else 0.0, H0)
     ok, its, reason = case.solver.solve(Y)
