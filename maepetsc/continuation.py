@@ -101,7 +101,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                     X_try.destroy()
                     raise ContinuationError(
                         f"no convergence beyond {name} = {t_cur:.6g} (last converged) towards {target:.6g} "
-                        f"(last failure {reason}, step {dt:.3g} < minimum {ctrl.dt_min:.3g})", t_cur, X, name)
+                        f"(last failure {reason}; step {dt:.3g} < minimum {ctrl.dt_min:.3g})", t_cur, X, name)
         pt = PathPoint(t=t_cur, X=X.copy(), iterations=iters, steps=steps, wall_s=time.perf_counter() - t0,
                        history=list(solver.history))
         points.append(pt)

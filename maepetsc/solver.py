@@ -63,25 +63,47 @@ class NewtonSolver:
         # marks the matrix changed); with a searching line search they stay separate.
         self.fused = opts.getString("snes_linesearch_type", "basic") == "basic"
         self._fused_at = None
+        # The line search evaluates F at its work vector W and then copies W into X, so the
+        # Jacobian is asked for at another Vec (and state) than the last residual: the point of
+        # the last fused evaluation is kept (a copy, O(n)) and compared by value.
+        self._fused_x = None
+        self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
         self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0}
         self.n_residual = 0
         self.n_jacobian = 0
         self.history = []          # residual norms of the last solve
+        self.load = (0.0, 0.0)     # (gravity factor, H0 in A/m), set by the problem's set_load
+        self._max_bad = 0          # most inadmissible local cells in one residual of the current solve
+        from maepetsc.faults import from_env
+
+        self._fault = from_env()   # TEST-ONLY fault injection (MAEPETSC_INJECT_FAULT); None normally
 
     # -- callbacks ------------------------------------------------------------------------
     def _function(self, snes, X, F):
         t = time.perf_counter()
-        self.asm.residual(X, F, with_jacobian=self.fused)
+        n_bad = self.asm.residual(X, F, with_jacobian=self.fused)
+        if n_bad > self._max_bad:
+            self._max_bad = n_bad
+        if self._fault is not None:
+            self._fault.residual(self, F)
         self._fused_at = (X.handle, X.stateGet()) if self.fused else None
+        if self.fused:
+            if self._fused_x is None:
+                self._fused_x = X.duplicate()
+            X.copy(self._fused_x)
         self.timings["residual_s"] += time.perf_counter() - t
         self.n_residual += 1
 
     def _jacobian(self, snes, X, J, P):
         t = time.perf_counter()
-        if self._fused_at == (X.handle, X.stateGet()):
+        if self._fused_at is not None and (self._fused_at == (X.handle, X.stateGet())
+                                           or X.equal(self._fused_x)):
             P.assemble()               # values already written by the last residual evaluation
+            self.n_fused_reused += 1
         else:
             self.asm.jacobian(X, P)
+        if self._fault is not None:
+            self._fault.jacobian(self, P)
         self.timings["jacobian_s"] += time.perf_counter() - t
         self.n_jacobian += 1
 
@@ -107,8 +129,15 @@ class NewtonSolver:
 
     # -- solve ----------------------------------------------------------------------------
     def solve(self, X):
-        """Newton from X (updated in place). Returns (converged, iterations, reason string)."""
+        """Newton from X (updated in place). Returns (converged, iterations, reason string).
+
+        On failure the reason names the cause (see :meth:`_failure`); a failed factorization
+        is thrown away so that the next solve (a shorter load step) starts afresh.
+        """
         t = time.perf_counter()
+        self._max_bad = 0
+        if self._fault is not None:
+            self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)
         try:
             self.snes.solve(None, X)
@@ -117,9 +146,46 @@ class NewtonSolver:
         r, _ = self.snes.getConvergenceHistory()
         self.history = list(np.asarray(r, dtype=float))
         reason = self.snes.getConvergedReason()
-        return reason > 0, self.snes.getIterationNumber(), _reason_name(self.PETSc, reason)
+        its = self.snes.getIterationNumber()
+        if reason > 0:
+            return True, its, _reason_name(self.PETSc, reason)
+        return False, its, self._failure(reason)
+
+    def _failure(self, reason: int) -> str:
+        """``SNES_REASON: what happened`` for a failed solve (the same string on every rank).
+
+        A MUMPS error is read from INFOG(1) (global over the ranks). PETSc 3.18's MUMPS
+        interface skips every later numeric factorization once one has failed (it takes
+        INFOG(1) < 0 for a failed analysis and keeps reporting the failure), so a failed
+        factorization is reset here: the next solve redoes analysis and factorization, and
+        a transient failure (cut step) does not become a permanent one.
+        """
+        PETSc = self.PETSc
+        C = PETSc.SNES.ConvergedReason
+        name = _reason_name(PETSc, reason)
+        pc = self.snes.getKSP().getPC()
+        infog1 = _mumps_infog1(pc)
+        if (infog1 is not None and infog1 < 0) or reason == C.DIVERGED_LINEAR_SOLVE:
+            pc.reset()
+        if reason == C.DIVERGED_LINEAR_SOLVE:
+            if infog1 is not None and infog1 < 0:
+                return f"{name}: MUMPS factorization failed: {mumps_error(infog1)}"
+            kr = self.snes.getKSP().getConvergedReason()
+            kname = next((k for k, v in vars(PETSc.KSP.ConvergedReason).items() if k.isupper() and v == kr), kr)
+            return f"{name}: linear solve failed (KSP {kname})"
+        if reason == C.DIVERGED_FNORM_NAN:
+            bad = self.asm.comm.tompi4py().allreduce(self._max_bad > 0, op=_lor())
+            why = " (inadmissible cells: det F <= 0 or no plane-stress solution)" if bad else ""
+            return f"{name}: the residual is NaN or infinite{why}"
+        if reason == C.DIVERGED_LINE_SEARCH:
+            return f"{name}: the line search found no acceptable step"
+        if reason == C.DIVERGED_MAX_IT:
+            return f"{name}: Newton iteration limit (-snes_max_it) reached"
+        return name
 
     def destroy(self):
+        if self._fused_x is not None:
+            self._fused_x.destroy()
         self.snes.destroy()
         self.J.destroy()
         self.F.destroy()
@@ -129,6 +195,47 @@ def _land():
     from mpi4py import MPI
 
     return MPI.LAND
+
+
+def _lor():
+    from mpi4py import MPI
+
+    return MPI.LOR
+
+
+# MUMPS error codes (INFOG(1) < 0, MUMPS users' guide, "Error diagnostics") -> readable text
+_OOM = "out of memory"
+_MUMPS_ERRORS = {
+    -5: (_OOM, "allocation failed in the analysis"),
+    -6: ("singular matrix", "structurally singular, found in the analysis"),
+    -7: (_OOM, "integer allocation failed in the analysis"),
+    -8: (_OOM, "integer work array too small, see -mat_mumps_icntl_14"),
+    -9: (_OOM, "real work array too small, see -mat_mumps_icntl_14"),
+    -10: ("singular matrix", "zero pivot in the numeric factorization"),
+    -11: (_OOM, "work array too small for the solve"),
+    -13: (_OOM, "allocation failed"),
+    -14: (_OOM, "integer work array too small for the solve"),
+    -17: (_OOM, "send buffer too small"),
+    -19: (_OOM, "above the working-memory limit -mat_mumps_icntl_23"),
+    -20: (_OOM, "receive buffer too small"),
+    -40: ("matrix not positive definite", ""),
+}
+
+
+def mumps_error(infog1: int) -> str:
+    """``out of memory (INFOG(1) = -9: real work array too small, ...)`` and the like."""
+    what, detail = _MUMPS_ERRORS.get(int(infog1), ("error", "see the MUMPS users' guide"))
+    return f"{what} (INFOG(1) = {int(infog1)}{': ' + detail if detail else ''})"
+
+
+def _mumps_infog1(pc):
+    """MUMPS' INFOG(1) of the PC's factor, or None (not MUMPS LU/Cholesky, or not factored)."""
+    try:
+        if pc.getType() not in ("lu", "cholesky") or pc.getFactorSolverType() != "mumps":
+            return None
+        return int(pc.getFactorMatrix().getMumpsInfog(1))
+    except Exception:          # noqa: BLE001 - no factor yet
+        return None
 
 
 def _reason_name(PETSc, reason: int) -> str:
