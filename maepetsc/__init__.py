@@ -3,4 +3,16 @@
 Finite-strain, plane-stress, 2D magnetoelasticity (see ``docs``/model.md), solved with
 PETSc SNES + MUMPS on MPI-partitioned gmsh meshes; element kernels in ``kernels``.
 """
+import os as _os
+
 __version__ = "0.1.0"
+
+# One BLAS/OpenMP/Numba/Scotch thread per process unless the user sets these variables: the MPI
+# ranks are the parallelism (2 ranks x 2 BLAS threads on 2 cores would oversubscribe). Set here,
+# before numpy loads its BLAS, so that a plain `mpirun -n 2 python -m maepetsc` is safe too.
+# Scotch 7 (PTScotch, the partitioner) otherwise starts one thread per core in every rank, and
+# its partitions then differ from run to run (thread timing).
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
+           "SCOTCH_PTHREAD_NUMBER"):
+    _os.environ.setdefault(_v, "1")
+del _v

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from maepetsc.partition import partition_cells
-from maepetsc.sparsity import build_csr
+from maepetsc.sparsity import build_csr, split_blocks
 
 BEAM, AIR_EXT, AIR_PAPER = 0, 1, 2
 
@@ -124,34 +124,29 @@ class Assembler:
             self._motion_rows = np.flatnonzero(spaces.motion_row[own_raw])
             row_of_val = np.repeat(np.arange(self.n_own), np.diff(indptr))
             self._motion_vals = np.flatnonzero(spaces.motion_row[own_raw][row_of_val])
-        self.indptr = indptr.astype(PETSc.IntType)
-        self.indices = indices.astype(PETSc.IntType)
         self.nnz_local = len(indices)
         # The matrix shares its value arrays with us (MatCreate[MPI|Seq]AIJWith[Split]Arrays):
         # the element loop writes straight into PETSc's storage, no copy, no setValues.
-        # Buffer order: the 'diagonal' block (owned columns) then the off-diagonal block.
-        in_diag = (indices >= self.rstart) & (indices < self.rend)
-        order = np.concatenate([np.flatnonzero(in_diag), np.flatnonzero(~in_diag)])
-        perm = np.empty(len(order), dtype=np.int64)
-        perm[order] = np.arange(len(order))
-        self.jpos = np.where(self.jpos >= 0, perm[np.maximum(self.jpos, 0)], -1)
-        if air == "extension":
-            self.jpos_m = np.where(self.jpos_m >= 0, perm[np.maximum(self.jpos_m, 0)], -1)
+        # Buffer order: the 'diagonal' block (owned columns) then the off-diagonal block; the
+        # element-to-CSR positions are remapped to it in place (split_blocks, one Numba pass).
+        positions = [self.jpos] + ([self.jpos_m] if air == "extension" else [])
+        perm, self.n_diag, (d_ptr, d_idx), (o_ptr, o_idx) = split_blocks(indptr, indices, self.rstart, self.rend,
+                                                                         positions)
         self._motion_vals = perm[self._motion_vals]
-        rows = np.repeat(np.arange(self.n_own), np.diff(indptr))
+        del perm, indices
         it = PETSc.IntType
-        self._d_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows[in_diag], minlength=self.n_own))]).astype(it)
-        self._d_idx = (indices[in_diag] - self.rstart).astype(it)
-        self._o_ptr = np.concatenate([[0], np.cumsum(np.bincount(rows[~in_diag], minlength=self.n_own))]).astype(it)
-        self._o_idx = indices[~in_diag].astype(it)
-        self.n_diag = int(in_diag.sum())
+        self._d_ptr, self._d_idx = d_ptr.astype(it), d_idx.astype(it)
+        self._o_ptr, self._o_idx = o_ptr.astype(it), o_idx.astype(it)
+        del d_ptr, d_idx, o_ptr, o_idx
         self.values = np.zeros(self.nnz_local)
 
         # ghost gather: global state -> local values of all dofs of the local cells
         needed = np.unique(gd_l[gd_l >= 0])
         self.needed = needed
-        lidx = np.searchsorted(needed, gd_l)
-        lidx[gd_l < 0] = len(needed)                                # slot holding 0 (Dirichlet)
+        slot = np.full(self.N + 1, len(needed), dtype=np.int64)     # last slot holds 0 (Dirichlet, -1)
+        slot[needed] = np.arange(len(needed))
+        lidx = slot[gd_l]
+        del slot
         self.lidx = lidx
         self._xl = PETSc.Vec().createSeq(len(needed), comm=PETSc.COMM_SELF)
         self._is = PETSc.IS().createGeneral(needed.astype(PETSc.IntType), comm=PETSc.COMM_SELF)
@@ -160,6 +155,20 @@ class Assembler:
         self.params = None
         self.H0 = np.zeros(2)
         self.last_bad = (0, -1)
+
+    @property
+    def indptr(self):
+        """Row pointer of the owned rows' pattern (see :attr:`indices`), computed on demand."""
+        return (self._d_ptr.astype(np.int64) + self._o_ptr)
+
+    @property
+    def indices(self):
+        """Global columns of the owned rows, row by row, the diagonal block's first (computed on
+        demand from the split blocks; the matrix values are stored in a different order)."""
+        rows = np.concatenate([np.repeat(np.arange(self.n_own), np.diff(self._d_ptr)),
+                               np.repeat(np.arange(self.n_own), np.diff(self._o_ptr))])
+        cols = np.concatenate([self._d_idx.astype(np.int64) + self.rstart, self._o_idx.astype(np.int64)])
+        return cols[np.argsort(rows, kind="stable")]
 
     # -- PETSc objects --------------------------------------------------------------
     def create_vec(self):
@@ -171,8 +180,9 @@ class Assembler:
         """The Jacobian matrix, sharing ``self.values`` (one matrix per assembler)."""
         PETSc = self.PETSc
         size = ((self.n_own, self.N), (self.n_own, self.N))
-        # PETSc may renumber the index arrays in place: give each matrix its own copies
-        d = (self._d_ptr.copy(), self._d_idx.copy(), self.values[:self.n_diag])
+        # PETSc only reads the diagonal block's arrays (shared by every matrix, no copy) but
+        # renumbers the off-diagonal column indices in place: each matrix gets its own copy
+        d = (self._d_ptr, self._d_idx, self.values[:self.n_diag])
         if self.comm.size == 1:
             A = PETSc.Mat().createAIJWithArrays(size=size, csr=d, comm=self.comm)
         else:

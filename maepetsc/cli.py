@@ -107,6 +107,23 @@ def add_study_parser(sub) -> None:
     st.add_argument("--debug", action="store_true", help="show tracebacks on errors")
 
 
+def add_fit_parsers(sub) -> None:
+    """``fit FILE`` and ``synthetic FILE.toml`` (see :mod:`maepetsc.fit`, :mod:`maepetsc.synthetic`)."""
+    from maepetsc import fit as fitmod
+
+    f = sub.add_parser("fit", help="estimate G, Mr, chi0 per sample from measured top surfaces (CSV), with the FE "
+                       "model in the loop; laws across samples; a TOML file may generate synthetic data first")
+    f.add_argument("file", help="measurement CSV (sample,H0_A_per_m,x_mm,z_top_mm) or a TOML file of fit keys "
+                   "(runs/fit-synthetic.toml); command-line options override the file")
+    f.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    add_config_options(f, [k for k in fitmod.FIT_KEYS if k.name != "measurements"] + fitmod.SOLVE_KEYS)
+    sy = sub.add_parser("synthetic", help="synthetic measurements of a TOML file's [synthetic] table: the model at "
+                        "known parameters plus noise (measurements.csv, truth.json)")
+    sy.add_argument("file", help="TOML file with a [synthetic] table and model keys (runs/fit-synthetic.toml)")
+    sy.add_argument("-o", "--output", default=None, help="output directory [default: the file's output, out/fit]")
+    sy.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m maepetsc",
@@ -123,16 +140,24 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     add_config_options(s, cfgmod.SOLVE_KEYS)
     add_study_parser(sub)
+    add_fit_parsers(sub)
     cv = sub.add_parser("convergence", help="mesh / air-box / air-model convergence study of a TOML file "
                         "(runs/convergence.toml, runs/convergence-quick.toml)")
     cv.add_argument("config", help="convergence study TOML file")
     cv.add_argument("-o", "--output", default=None, help="output directory [default: the file's output]")
     cv.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     b = sub.add_parser("bench", help="benchmarks that print JSON figures")
-    b.add_argument("what", choices=["kernels", "solve"],
+    b.add_argument("what", choices=["kernels", "solve", "scaling", "orderings"],
                    help="kernels: batched residual+Jacobian loop; solve: sample 4 fitted at -40 kA/m, "
-                   "about 20k and 100k dofs, 1 and 2 ranks")
+                   "about 20k and 100k dofs, 1 and 2 ranks; scaling: time per phase and peak memory vs dofs on "
+                   "1 and 2 ranks, fitted exponent (bench.json, bench.md, bench.png); orderings: MUMPS "
+                   "orderings compared (orderings.json, orderings.md)")
+    b.add_argument("config", nargs="?", default=None,
+                   help="scaling/orderings: benchmark TOML file [default: runs/bench.toml]")
+    b.add_argument("-o", "--output", default=None, help="scaling/orderings: output directory "
+                   "[default: the file's output]")
     b.add_argument("--n-elements", type=int, default=200_000)
+    b.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     return p
 
 

@@ -49,26 +49,37 @@ def solve_config(args) -> dict:
 
 def run_solve(cfg: dict, PETSc, log) -> dict:
     """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
+    from maepetsc import perf
     from maepetsc.continuation import ContinuationError
-    from maepetsc.problem import Cantilever
+    from maepetsc.problem import Cantilever, mesh_and_coarse_path, overlaps_mesh_and_coarse_path
 
+    perf.begin(PETSc)             # PETSc event log: factorization / triangular-solve times in timings_s
     t0 = time.perf_counter()
-    case = Cantilever(cfg, PETSc, log=log)
+    pre = None
+    if _two_level(cfg) and overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
+        pre = mesh_and_coarse_path(cfg, PETSc)      # rank 0 meshes while the last rank follows the path
+    case = Cantilever(cfg, PETSc, log=log, mesh=pre["mesh"] if pre else None)
+    if pre:
+        case.timings["mesh_s"] = pre["mesh_s"]
     try:
-        return _run_solve_case(case, cfg, PETSc, log, t0)
+        return _run_solve_case(case, cfg, PETSc, log, t0, pre)
     except ContinuationError as e:
         e.case = case
         raise
 
 
-def _run_solve_case(case, cfg, PETSc, log, t0) -> dict:
-    from maepetsc import postprocess
+def _two_level(cfg) -> bool:
+    return (cfg["air"] == "extension" and not cfg["rigid"] and not cfg.get("mesh")
+            and cfg["path_h_beam"] > cfg["h_beam"])
+
+
+def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
+    from maepetsc import perf, postprocess
 
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
     steps = iters = 0
-    two_level = (cfg["air"] == "extension" and not cfg["rigid"] and not cfg.get("mesh")
-                 and cfg["path_h_beam"] > cfg["h_beam"])
+    two_level = _two_level(cfg)
     if cfg["rigid"]:
         case.set_load(0.0, cfg["H0"])
         ok, its, reason = case.solver.solve(case.X)
@@ -81,16 +92,22 @@ def _run_solve_case(case, cfg, PETSc, log, t0) -> dict:
         from maepetsc.continuation import ContinuationError
 
         t1 = time.perf_counter()
-        try:
-            states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]])
-        except ContinuationError as e:
-            states = None
-            reason = f"the coarse load path stopped ({e})"
-        coarse_s = time.perf_counter() - t1
+        if pre is not None:                # done already, on the last rank, while rank 0 meshed
+            states, reason, coarse_s, coarse_stage_id = pre["states"], pre["reason"], pre["coarse_s"], pre["stage_id"]
+        else:
+            try:
+                with perf.stage(PETSc, "coarse load path") as coarse_stage:   # the real mesh's events stay
+                    states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]])     # in the main stage
+            except ContinuationError as e:
+                states = None
+                reason = f"the coarse load path stopped ({e})"
+            coarse_s = time.perf_counter() - t1
+            coarse_stage_id = coarse_stage.id
         ok, its = False, 0
         if states is not None:
             ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
-        log(f"load path on h_beam = {cfg['path_h_beam']} mm: {time.perf_counter() - t1:.2f} s; "
+        log(f"load path on h_beam = {cfg['path_h_beam']} mm: {coarse_s:.2f} s"
+            f"{' (on the last rank while rank 0 built the mesh)' if pre else ''}; "
             f"Newton on the real mesh from it: {its} its ({'converged' if ok else reason})")
         steps, iters = 1, its
         if not ok:
@@ -105,14 +122,28 @@ def _run_solve_case(case, cfg, PETSc, log, t0) -> dict:
             _, (s, i, _) = case.follow_H0([cfg["H0"]])
             steps, iters = steps + s, iters + i
             log(f"H0 = {cfg['H0']:g} A/m: {s} step(s), {i} Newton its")
+    t_post = time.perf_counter()
     out = postprocess.state_summary(case, case.X)
     raw = out.pop("_raw")
     tm = dict(case.timings)
+    tm["postprocess_s"] = time.perf_counter() - t_post
     st = case.solver.timings
     tm["assembly_s"] = st["residual_s"] + st["jacobian_s"]
     tm["linear_solve_s"] = max(0.0, st["solve_s"] - tm["assembly_s"] - st["precheck_s"])
+    # the split on the real mesh (the coarse path of a two-level solve is its own log stage):
+    # SNES callbacks (with full Newton steps the residual call fills the Jacobian too) and
+    # PETSc's events for MUMPS' analysis, numeric factorizations and triangular solves
+    tm.update(residual_s=st["residual_s"], jacobian_s=st["jacobian_s"], precheck_s=st["precheck_s"],
+              newton_s=st["solve_s"])
+    ev = perf.events(PETSc, case.mpi)
+    for phase in ("symbolic_factorization", "numeric_factorization", "triangular_solve"):
+        tm[phase + "_s"] = ev[phase]["time_s"]
     if two_level:
         tm["coarse_path_s"] = coarse_s
+        cev = perf.events(PETSc, case.mpi, coarse_stage_id)
+        tm["coarse_mumps_s"] = sum(cev[p]["time_s"] for p in ("symbolic_factorization", "numeric_factorization",
+                                                               "triangular_solve"))
+        coarse_counts = {p: cev[p]["count"] for p in ("symbolic_factorization", "numeric_factorization")}
     tm["total_s"] = time.perf_counter() - t0
     out.update({
         "H0_A_per_m": cfg["H0"], "dofs": case.dofs, "ranks": case.comm.size, "load_steps": steps,
@@ -122,6 +153,16 @@ def _run_solve_case(case, cfg, PETSc, log, t0) -> dict:
            "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"],
            "path_h_beam_mm": cfg["path_h_beam"] if two_level else None},
         "timings_s": tm,
+        "coarse_path_overlapped_with_mesh": bool(two_level and pre is not None),
+        "counts": {"residual_evaluations": case.solver.n_residual, "jacobian_evaluations": case.solver.n_jacobian,
+                   "fused_residual_jacobian": case.solver.fused,
+                   "jacobians_from_the_residual_loop": getattr(case.solver, "n_fused_reused", 0),
+                   **{phase: ev[phase]["count"] for phase in ("symbolic_factorization", "numeric_factorization",
+                                                              "triangular_solve")},
+                   **({"coarse_path": coarse_counts} if two_level else {})},
+        "mumps": perf.mumps_info(case.solver.snes),
+        "peak_rss_MB_per_rank": perf.peak_rss_MB(case.mpi),
+        "threads_per_rank": case.mpi.allgather(perf.thread_count()),
         "residual_history": case.solver.history,
     })
     out["_case"] = case
@@ -202,14 +243,25 @@ def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
     if PETSc.COMM_WORLD.rank != 0:
         return
     res = dict(res, settings=_settings(cfg))
-    if cfg.get("json"):
-        output.write_json(cfg["json"], res)
+    t0 = time.perf_counter()
     if cfg.get("output"):
+        # fields first, the JSON files last: they carry the output time (timings_s.output_s)
         d = cfg["output"]
         point, cell = postprocess.fields(case, raw)
         output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
         if res.get("top_surface_mm") is not None:
             output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
+    if "timings_s" in res:
+        from maepetsc import perf
+
+        res["timings_s"] = dict(res["timings_s"], output_s=time.perf_counter() - t0)
+        if res.get("peak_rss_MB_per_rank"):
+            rss = list(res["peak_rss_MB_per_rank"])
+            rss[0] = max(rss[0], round(perf.rss_MB(), 1))        # rank 0 wrote the fields
+            res["peak_rss_MB_per_rank"] = rss
+    if cfg.get("json"):
+        output.write_json(cfg["json"], res)
+    if cfg.get("output"):
         output.write_json(os.path.join(d, "result.json"), res)
         log(f"wrote {d}/fields.vtu, top_surface.csv, result.json")
 
@@ -236,7 +288,27 @@ def study(args) -> int:
     path = getattr(args, "config", None) or str(studymod.default_study_file())
     spec = studymod.load(path)
     studymod.run(spec, PETSc, output=getattr(args, "output", None), force=getattr(args, "force", False),
-                 log=log, verbose=getattr(args, "verbose", False))
+                 log=log, verbose=getattr(args, "verbose", False), case_log=lambda s: print(s, flush=True))
+    return EXIT_OK
+
+
+def fit(args) -> int:
+    """``fit FILE [options]``: material parameters from measured shapes (maepetsc.fit)."""
+    from maepetsc import fit as fitmod
+    from maepetsc import petsc
+
+    PETSc = petsc.init()
+    fitmod.main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
+    return EXIT_OK
+
+
+def synthetic(args) -> int:
+    """``synthetic FILE.toml [-o DIR]``: synthetic measurements (maepetsc.synthetic)."""
+    from maepetsc import fit as fitmod
+    from maepetsc import petsc
+
+    PETSc = petsc.init()
+    fitmod.synthetic_main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
     return EXIT_OK
 
 
@@ -258,7 +330,21 @@ def bench(args) -> int:
     elif args.what == "solve":
         res = benchmod.bench_solve(log=lambda s: print(s, file=sys.stderr, flush=True))
         print(json.dumps(res, indent=1))
+    elif args.what in ("scaling", "orderings"):
+        from mpi4py import MPI
+
+        if MPI.COMM_WORLD.size > 1:
+            raise cfgmod.ConfigError(f"bench {args.what} launches mpirun itself: run it on one process")
+        path = getattr(args, "config", None) or _default_bench_file()
+        cfg = benchmod.load_scaling_config(path)
+        run = benchmod.bench_scaling if args.what == "scaling" else benchmod.bench_orderings
+        run(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
     return EXIT_OK
+
+
+def _default_bench_file() -> str:
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    return os.path.join(here, "runs", "bench.toml")
 
 
 def run(args) -> int:
@@ -273,9 +359,11 @@ def run(args) -> int:
     from mpi4py import MPI
 
     from maepetsc.continuation import ContinuationError
+    from maepetsc.study import CaseError
 
     comm = MPI.COMM_WORLD
-    commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench}
+    commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench,
+                "fit": fit, "synthetic": synthetic}
     try:
         return commands[cmd](args)
     except cfgmod.ConfigError as e:
@@ -289,6 +377,10 @@ def run(args) -> int:
             print(f"maepetsc: error: continuation failed: {e}", file=sys.stderr, flush=True)
         if debug:
             traceback.print_exc()
+        return EXIT_FAILED
+    except CaseError as e:
+        if comm.rank == 0:
+            print(f"maepetsc: error: {e}", file=sys.stderr, flush=True)
         return EXIT_FAILED
     except KeyboardInterrupt:
         if comm.rank == 0:

@@ -41,6 +41,7 @@ def partition_cells(cell_edges: np.ndarray, comm, PETSc) -> np.ndarray:
     adj = PETSc.Mat().createAIJ(size=((hi - lo, nc), (hi - lo, nc)), csr=(ip, jj, np.ones(len(jj))),
                                 comm=comm)
     adj.assemble()
+    _reset_scotch_random()
     part = PETSc.MatPartitioning().create(comm=comm)
     part.setAdjacency(adj)
     part.setType(PETSc.MatPartitioning.Type.PARTITIONINGPTSCOTCH)
@@ -57,3 +58,26 @@ def partition_cells(cell_edges: np.ndarray, comm, PETSc) -> np.ndarray:
     if np.bincount(parts, minlength=comm.size).min() == 0:
         raise RuntimeError(f"the partitioner left a rank without cells ({nc} cells, {comm.size} ranks)")
     return parts
+
+
+def _reset_scotch_random() -> None:
+    """Same seed for every partition: Scotch's generator otherwise runs on from call to call, so
+    the same graph would be split differently by the first and a later call of one process.
+
+    Scotch keeps its generator in the loaded library (libptscotch/libscotch, found through
+    /proc/self/maps); without it (other systems, other partitioners) this does nothing. With
+    one Scotch thread per rank (``SCOTCH_PTHREAD_NUMBER=1``, see :mod:`maepetsc`) the
+    partition is then the same in every run.
+    """
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as f:
+            libs = sorted({line.split()[-1] for line in f if "scotch-" in line and ".so" in line})
+        for path in libs:
+            lib = ctypes.CDLL(path)
+            if hasattr(lib, "SCOTCH_randomSeed") and hasattr(lib, "SCOTCH_randomReset"):
+                lib.SCOTCH_randomSeed(ctypes.c_int64(1))
+                lib.SCOTCH_randomReset()
+    except (OSError, AttributeError):
+        pass

@@ -22,30 +22,35 @@ L_M, A_M = 0.06, 0.005
 
 def make_mesh(cfg, comm):
     """Build (rank 0, gmsh) or read the mesh, and broadcast it to every rank."""
-    m = None
-    err = None
-    if comm.rank == 0:
-        try:
-            if cfg.get("mesh"):
-                m = meshmod.read_mesh(cfg["mesh"])
-            else:
-                d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
-                m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,
-                                            h_beam=cfg["h_beam"] * 1e-3,
-                                            h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3)
-            meshmod.validate(m)
-            beam_v = np.unique(m.cells[m.region == 0])
-            if not (m.points[beam_v, 0] <= 1e-9 * L_M).any():
-                raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
-                                 "(model.md: the beam is clamped at x = 0)")
-            if cfg.get("write_mesh"):
-                meshmod.write_mesh(m, cfg["write_mesh"])
-        except (ValueError, OSError) as e:
-            err = f"{e}"
+    m, err = _build_mesh(cfg) if comm.rank == 0 else (None, None)
     err = comm.bcast(err, root=0)
     if err:
         raise cfgmod.ConfigError(err)
     return comm.bcast(m, root=0)
+
+
+def _build_mesh(cfg):
+    """``(mesh, None)`` built (gmsh) or read on this process alone, or ``(None, error message)``."""
+    m = None
+    err = None
+    try:
+        if cfg.get("mesh"):
+            m = meshmod.read_mesh(cfg["mesh"])
+        else:
+            d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
+            m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,
+                                        h_beam=cfg["h_beam"] * 1e-3,
+                                        h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3)
+        meshmod.validate(m)
+        beam_v = np.unique(m.cells[m.region == 0])
+        if not (m.points[beam_v, 0] <= 1e-9 * L_M).any():
+            raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
+                             "(model.md: the beam is clamped at x = 0)")
+        if cfg.get("write_mesh"):
+            meshmod.write_mesh(m, cfg["write_mesh"])
+    except (ValueError, OSError) as e:
+        err = f"{e}"
+    return m, err
 
 
 class Cantilever:
@@ -216,3 +221,54 @@ def correct_at(case, state, H0) -> tuple[bool, int, str]:
         case.set_load(g_old, h_old)
     Y.destroy()
     return ok, its, reason
+
+
+# Two-level solve on more than one rank with a large real mesh: rank 0 builds the real mesh
+# (gmsh, one process) while the last rank follows the coarse load path alone, instead of one
+# after the other. Worth it when the real mesh takes longer to build than the coarse path
+# gains from the second rank (0.6-0.9 s at path_h_beam = 0.5 mm). Measured on 2 ranks
+# (bench scaling): 1e6 dofs (h_beam 0.045 mm: gmsh 2.1 s, coarse path 1.8 s alone / 1.25 s on
+# 2 ranks) 15.9 -> 14.6-15.4 s; at h_beam 0.1 mm (mesh 0.5-0.65 s) it lost (coarse path
+# 3.55 s instead of ~2.5 s under load), hence the overlap from h_beam 0.07 mm down only.
+OVERLAP_H_BEAM_MM = 0.07
+
+
+def overlaps_mesh_and_coarse_path(cfg, size: int) -> bool:
+    """Whether :func:`mesh_and_coarse_path` applies to this two-level case on ``size`` ranks."""
+    return size > 1 and not cfg.get("mesh") and cfg["h_beam"] <= OVERLAP_H_BEAM_MM
+
+
+def mesh_and_coarse_path(cfg, PETSc, stage_name="coarse load path"):
+    """The real mesh (built on rank 0) and the coarse path's states (on the last rank), at once.
+
+    Collective on ``PETSc.COMM_WORLD``. Returns a dict: ``mesh`` (every rank), ``mesh_s`` (the
+    build on rank 0), ``states`` (as :func:`coarse_path_states`, or None if the coarse path
+    stopped, then ``reason`` says why), ``coarse_s`` and ``stage_id`` (the PETSc log stage of
+    the coarse path, registered on every rank). Raises ConfigError for an invalid mesh.
+    """
+    comm = PETSc.COMM_WORLD.tompi4py()
+    last = comm.size - 1
+    stage = PETSc.Log.Stage(stage_name)
+    m = err = states = reason = None
+    mesh_s = coarse_s = 0.0
+    if comm.rank == 0:
+        t = time.perf_counter()
+        m, err = _build_mesh(cfg)
+        mesh_s = time.perf_counter() - t
+    if comm.rank == last:
+        t = time.perf_counter()
+        stage.push()
+        try:
+            states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]], comm=PETSc.COMM_SELF)
+        except ContinuationError as e:
+            reason = f"the coarse load path stopped ({e})"
+        finally:
+            stage.pop()
+        coarse_s = time.perf_counter() - t
+    err = comm.bcast(err, root=0)
+    if err:
+        raise cfgmod.ConfigError(err)
+    m, mesh_s = comm.bcast((m, mesh_s), root=0)
+    states, reason, coarse_s = comm.bcast((states, reason, coarse_s), root=last)
+    return {"mesh": m, "mesh_s": mesh_s, "states": states, "reason": reason, "coarse_s": coarse_s,
+            "stage_id": stage.id}

@@ -16,7 +16,16 @@ Defaults (all overridable from the command line, e.g. ``-snes_linesearch_type l2
   det F must stay above ``J2_FRACTION`` of its current value in every cell
   (fraction-to-the-boundary rule), so steps that invert cells are never tried, let alone accepted.
 * ``preonly`` + ``lu`` with MUMPS: the extension model's Jacobian is unsymmetric, the paper
-  model's symmetric indefinite; LU handles both.
+  model's symmetric indefinite; LU handles both. MUMPS' analysis (ordering and symbolic
+  factorization) is done once per matrix and reused by every Newton step and load step (the
+  pattern never changes); only numeric factorizations repeat.
+* Fill-reducing ordering (``python -m maepetsc bench orderings``, sample 4 fitted, -40 kA/m):
+  on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD; Debian's MUMPS has no
+  sequential METIS/SCOTCH, and no PT-SCOTCH/ParMETIS for ICNTL(28) = 2) has the least fill;
+  on more ranks AMF (``PARALLEL_ORDERING``) is the default: at 1e6 dofs on 2 ranks it has 18 %
+  fewer factor entries than PORD, its analysis takes 0.9 s instead of 2.3 s and a
+  factorization 2.4 s instead of 3.1 s (solve 14.6 s instead of 18.2 s); at 1e5 and 5e5 dofs
+  13 % faster. ``-mat_mumps_icntl_7 N`` overrides it.
 """
 from __future__ import annotations
 
@@ -36,6 +45,7 @@ DEFAULT_OPTIONS = {
     "pc_type": "lu",
     "pc_factor_mat_solver_type": "mumps",
 }
+PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
 
 
 class NewtonSolver:
@@ -68,6 +78,7 @@ class NewtonSolver:
         # the last fused evaluation is kept (a copy, O(n)) and compared by value.
         self._fused_x = None
         self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
+        self._user_ordering = None     # -mat_mumps_icntl_7 given by the user? (known at the first solve)
         self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0}
         self.n_residual = 0
         self.n_jacobian = 0
@@ -139,10 +150,17 @@ class NewtonSolver:
         if self._fault is not None:
             self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)
+        # the ordering default for more than one rank, set only while this solver runs (the
+        # options database is global; MUMPS reads it at its analysis) and never over a user's
+        ordering = self._ordering_option()
+        if ordering is not None:
+            self.PETSc.Options(self.snes.getOptionsPrefix() or "")["mat_mumps_icntl_7"] = ordering
         try:
             self.snes.solve(None, X)
         finally:
             self.timings["solve_s"] += time.perf_counter() - t
+            if ordering is not None:
+                self.PETSc.Options(self.snes.getOptionsPrefix() or "").delValue("mat_mumps_icntl_7")
         r, _ = self.snes.getConvergenceHistory()
         self.history = list(np.asarray(r, dtype=float))
         reason = self.snes.getConvergedReason()
@@ -150,6 +168,14 @@ class NewtonSolver:
         if reason > 0:
             return True, its, _reason_name(self.PETSc, reason)
         return False, its, self._failure(reason)
+
+    def _ordering_option(self):
+        """``PARALLEL_ORDERING`` on more than one rank unless -mat_mumps_icntl_7 is given; else None."""
+        if self.asm.comm.size == 1:
+            return None
+        if self._user_ordering is None:
+            self._user_ordering = self.PETSc.Options(self.snes.getOptionsPrefix() or "").hasName("mat_mumps_icntl_7")
+        return None if self._user_ordering else PARALLEL_ORDERING
 
     def _failure(self, reason: int) -> str:
         """``SNES_REASON: what happened`` for a failed solve (the same string on every rank).
