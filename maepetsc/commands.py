@@ -51,12 +51,13 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
     """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
     from maepetsc import perf
     from maepetsc.continuation import ContinuationError
+    from maepetsc import problem
     from maepetsc.problem import Cantilever, mesh_and_coarse_path, overlaps_mesh_and_coarse_path
 
     perf.begin(PETSc)             # PETSc event log: factorization / triangular-solve times in timings_s
     t0 = time.perf_counter()
     pre = None
-    if _two_level(cfg) and overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
+    if problem.two_level(cfg) and overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
         pre = mesh_and_coarse_path(cfg, PETSc)      # rank 0 meshes while the last rank follows the path
     case = Cantilever(cfg, PETSc, log=log, mesh=pre["mesh"] if pre else None)
     if pre:
@@ -68,18 +69,13 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
         raise
 
 
-def _two_level(cfg) -> bool:
-    return (cfg["air"] == "extension" and not cfg["rigid"] and not cfg.get("mesh")
-            and cfg["path_h_beam"] > cfg["h_beam"])
-
-
 def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
-    from maepetsc import perf, postprocess
+    from maepetsc import perf, postprocess, problem
 
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
     steps = iters = 0
-    two_level = _two_level(cfg)
+    two_level = problem.two_level(cfg)
     if cfg["rigid"]:
         case.set_load(0.0, cfg["H0"])
         ok, its, reason = case.solver.solve(case.X)
@@ -364,24 +360,18 @@ def run(args) -> int:
     comm = MPI.COMM_WORLD
     commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench,
                 "fit": fit, "synthetic": synthetic}
+    # errors raised on every rank alike: (message prefix, exit code)
+    collective = {cfgmod.ConfigError: ("", EXIT_USAGE), ContinuationError: ("continuation failed: ", EXIT_FAILED),
+                  CaseError: ("", EXIT_FAILED)}
     try:
         return commands[cmd](args)
-    except cfgmod.ConfigError as e:
+    except tuple(collective) as e:
+        prefix, code = next(v for k, v in collective.items() if isinstance(e, k))
         if comm.rank == 0:
-            print(f"maepetsc: error: {e}", file=sys.stderr, flush=True)
+            print(f"maepetsc: error: {prefix}{e}", file=sys.stderr, flush=True)
         if debug:
             traceback.print_exc()
-        return EXIT_USAGE
-    except ContinuationError as e:
-        if comm.rank == 0:
-            print(f"maepetsc: error: continuation failed: {e}", file=sys.stderr, flush=True)
-        if debug:
-            traceback.print_exc()
-        return EXIT_FAILED
-    except CaseError as e:
-        if comm.rank == 0:
-            print(f"maepetsc: error: {e}", file=sys.stderr, flush=True)
-        return EXIT_FAILED
+        return code
     except KeyboardInterrupt:
         if comm.rank == 0:
             print("maepetsc: interrupted", file=sys.stderr, flush=True)

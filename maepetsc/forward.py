@@ -68,12 +68,7 @@ class Forward:
         self.set_params(self.base["G"], self.base["Mr"], self.base["chi0"])
 
     def set_params(self, G, Mr, chi0):
-        from maepetsc import units
-        from maepetsc.problem import A_M
-
-        c = self.case
-        c.material = dict(self.base, G=float(G), Mr=float(Mr), chi0=float(chi0))
-        c.scales = units.scales_for(float(G), A_M)
+        self.case.set_material(dict(self.base, G=float(G), Mr=float(Mr), chi0=float(chi0)))
         self.p = (float(G), float(Mr), float(chi0))
 
     def set_field(self, H0):
@@ -83,13 +78,13 @@ class Forward:
     def paths(self, fields) -> dict:
         """Converged states (Vec copies) at every field of ``fields`` for the current parameters:
         gravity, then one H0 path per sign (or the two-level solve of the solve keys)."""
-        from maepetsc.problem import coarse_path_states, correct_at
+        from maepetsc.problem import coarse_path_states, correct_at, two_level as is_two_level
 
         c, cfg = self.case, self.cfg
         t0 = time.perf_counter()
         self.paths_run += 1
         out = {}
-        two_level = cfg["air"] == "extension" and not cfg.get("mesh") and cfg["path_h_beam"] > cfg["h_beam"]
+        two_level = is_two_level(cfg)
         if two_level:
             G, Mr, chi0 = self.p
             ccfg = dict(cfg, sample=self.base["sample"], params="formula", G=G, Mr=Mr, chi0=chi0,
@@ -208,7 +203,7 @@ class Forward:
         self.set_field(H0)
         J = c.solver.J
         asm.jacobian(X, J)
-        c.solver._fused_at = None
+        c.solver.jacobian_overwritten()
         ksp = c.solver.snes.getKSP()
         ksp.setOperators(J, J)
         b, dX = X.duplicate(), X.duplicate()

@@ -20,6 +20,13 @@ from maepetsc.spaces import build_spaces
 L_M, A_M = 0.06, 0.005
 
 
+def two_level(cfg) -> bool:
+    """Whether ``cfg`` is solved by the two-level scheme: the load path on the
+    ``path_h_beam`` mesh, then Newton on the real mesh (extension air, generated mesh)."""
+    return (cfg["air"] == "extension" and not cfg["rigid"] and not cfg.get("mesh")
+            and cfg["path_h_beam"] > cfg["h_beam"])
+
+
 def make_mesh(cfg, comm):
     """Build (rank 0, gmsh) or read the mesh, and broadcast it to every rank."""
     m, err = _build_mesh(cfg) if comm.rank == 0 else (None, None)
@@ -116,10 +123,15 @@ class Cantilever:
         if not self.can_retarget(cfg):
             raise ValueError("retarget: the mesh, spaces or air model differ; build a new Cantilever")
         self.cfg = cfg
-        self.material = cfgmod.material(cfg)
-        self.scales = units.scales_for(self.material["G"], A_M)
+        self.set_material(cfgmod.material(cfg))
         self.X.set(0.0)
         self.set_load(0.0, 0.0)
+
+    def set_material(self, material: dict):
+        """Another material (SI dict of :func:`maepetsc.config.material`), same state; it takes
+        effect at the next ``set_load``. The dimensionless unknowns scale with G (units.py)."""
+        self.material = material
+        self.scales = units.scales_for(material["G"], A_M)
 
     def solve_gravity(self):
         """Stage 1: the beam's weight, H0 = 0 (a no-op without gravity)."""

@@ -138,6 +138,12 @@ class NewtonSolver:
             return True
         return False
 
+    def jacobian_overwritten(self):
+        """The matrix values were replaced outside SNES (e.g. a Jacobian assembled for
+        sensitivities): the next Jacobian request assembles instead of reusing the last
+        residual's element loop."""
+        self._fused_at = None
+
     # -- solve ----------------------------------------------------------------------------
     def solve(self, X):
         """Newton from X (updated in place). Returns (converged, iterations, reason string).

@@ -416,9 +416,9 @@ def _mesh_key(case: Case) -> tuple:
 def _cost_estimate(case: Case) -> float:
     """Relative cost of a case, for balancing whole cases over ranks (measured on the paper study:
     a two-level extension case about 1.3x a paper-model case on the coarse mesh)."""
-    c = case.cfg
-    two_level = c["air"] == "extension" and not c.get("mesh") and c["path_h_beam"] > c["h_beam"]
-    return len(case.branches) * (1.3 if two_level else 1.0)
+    from maepetsc.problem import two_level
+
+    return len(case.branches) * (1.3 if two_level(case.cfg) else 1.0)
 
 
 def _assign(cases: list, size: int) -> list:
@@ -436,7 +436,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     """Solve the branches ``kinds`` of ``case`` on the PETSc communicator ``pcomm``; write its files.
 
     ``pool`` holds the Cantilevers built so far; one on the same mesh and air model is reused."""
-    from maepetsc import output, postprocess
+    from maepetsc import output, postprocess, problem
     from maepetsc.continuation import ContinuationError
     from maepetsc.problem import Cantilever
 
@@ -473,10 +473,8 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
             f"tip uz = {s['tip_uz_mm']:+9.4f} mm, min J2 = {s['min_J2']:.3f}")
         return rec
 
-    two_level = (case.cfg["air"] == "extension" and not case.cfg.get("mesh")
-                 and case.cfg["path_h_beam"] > case.cfg["h_beam"])
     coarse = None
-    if two_level:
+    if problem.two_level(case.cfg):
         from maepetsc.problem import coarse_path_states
 
         targets = sorted({h for k in kinds for h in (case.branches[k] if k != "zero" else [0.0])} | {0.0})
