@@ -107,19 +107,22 @@ class Assembler:
             self.jpos_m = pos[1]
             self.xe_m = np.ascontiguousarray(self.xe[self.motion_cells])
         # Row scaling of the mesh-motion equations (changes no Newton iterate, only the
-        # residual norm): the kernel's stiffness |T|^(1-p) spans orders of magnitude for p != 1;
-        # dividing by T_ref^(1-p) (T_ref the area at which it is largest) makes every motion
-        # row O(1) or smaller, so the residual's round-off floor is set by the energy rows.
+        # residual norm): the kernel's stiffness |T|^(1-p) grad N grad N ~ |T|^(-p) spans orders
+        # of magnitude (1e4 in the smallest cells of a 0.125 mm mesh for p = 1); multiplying by
+        # T_ref^p (T_ref the area at which it is largest) makes every motion row O(1) or smaller,
+        # so neither the residual's round-off floor nor the initial norm that -snes_rtol refers
+        # to is set by the motion rows (an interpolated initial guess made the latter 4e2 with the
+        # energy rows at 1e-2, and the floor 4e-10 was above -snes_atol).
         self.motion_scale = 1.0
         self._motion_rows = np.zeros(0, dtype=np.int64)
         self._motion_vals = np.zeros(0, dtype=np.int64)
-        if air == "extension" and self.motion_exponent != 1.0:
+        c_ = mesh.cells[np.asarray(mesh.region) != 0]
+        if air == "extension" and self.motion_exponent != 0.0 and len(c_):
             p_ = mesh.points / ell_m
-            c_ = mesh.cells[np.asarray(mesh.region) != 0]
             d1, d2 = p_[c_[:, 1]] - p_[c_[:, 0]], p_[c_[:, 2]] - p_[c_[:, 0]]
             areas = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
-            t_ref = areas.min() if self.motion_exponent > 1.0 else areas.max()
-            self.motion_scale = float(t_ref ** (self.motion_exponent - 1.0))
+            t_ref = areas.min() if self.motion_exponent > 0.0 else areas.max()
+            self.motion_scale = float(t_ref ** self.motion_exponent)
             own_raw = num.raw_of_global[self.rstart:self.rend]
             self._motion_rows = np.flatnonzero(spaces.motion_row[own_raw])
             row_of_val = np.repeat(np.arange(self.n_own), np.diff(indptr))

@@ -93,7 +93,9 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                     dt = min(ctrl.dt_max, dt * ctrl.grow)
             else:
                 rejected += 1
-                dt *= 0.5
+                # half the step just tried (it may be shorter than dt, the rest to a target):
+                # halving dt itself could try the same load again
+                dt = 0.5 * abs(t_new - t_cur)
                 if log:
                     log(f"  rejected {name} = {t_new:+.6g} ({reason} after {its} its); step -> {dt:.4g}")
                 if dt < ctrl.dt_min or steps + rejected > ctrl.max_steps:

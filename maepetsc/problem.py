@@ -212,17 +212,22 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None):
     return states, info
 
 
-def correct_at(case, state, H0) -> tuple[bool, int, str]:
+def correct_at(case, state, H0, prev_state=None) -> tuple[bool, int, str]:
     """Newton on ``case`` at (full gravity, H0) from ``state`` interpolated onto its mesh.
 
-    On success ``case.X`` holds the solution; on failure it is unchanged.
+    With ``prev_state`` (the coarse state of a field at which ``case.X`` is converged) the
+    initial guess is ``case.X`` plus the interpolated coarse increment, X + I(state) -
+    I(prev_state): the coarse mesh's discretisation error largely cancels in the increment
+    (measured, sample 4 fitted, -20 kA/m from the 0 kA/m state: 3 Newton iterations instead
+    of 4). On success ``case.X`` holds the solution; on failure it is unchanged.
     """
-    from maepetsc.transfer import interpolate_raw, set_state_from_raw
-
-    src_mesh, src_raw, src_nv = state
     t0 = time.perf_counter()
-    Y = case.X.duplicate()
-    set_state_from_raw(case, interpolate_raw(src_mesh, src_raw, src_nv, case.mesh, case.spaces), vec=Y)
+    Y = _interpolated(case, state)
+    if prev_state is not None:
+        Yp = _interpolated(case, prev_state)
+        Y.axpy(-1.0, Yp)
+        Y.axpy(1.0, case.X)
+        Yp.destroy()
     case.timings["transfer_s"] = case.timings.get("transfer_s", 0.0) + time.perf_counter() - t0
     g_old, h_old = case.gravity_factor, case.H0
     case.set_load(1.0 if case.cfg["gravity"] else 0.0, H0)
@@ -233,6 +238,16 @@ def correct_at(case, state, H0) -> tuple[bool, int, str]:
         case.set_load(g_old, h_old)
     Y.destroy()
     return ok, its, reason
+
+
+def _interpolated(case, state):
+    """A new Vec of ``case`` holding the coarse ``state`` (mesh, raw, n_vertices) interpolated."""
+    from maepetsc.transfer import interpolate_raw, set_state_from_raw
+
+    src_mesh, src_raw, src_nv = state
+    Y = case.X.duplicate()
+    set_state_from_raw(case, interpolate_raw(src_mesh, src_raw, src_nv, case.mesh, case.spaces), vec=Y)
+    return Y
 
 
 # Two-level solve on more than one rank with a large real mesh: rank 0 builds the real mesh

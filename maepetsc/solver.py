@@ -34,6 +34,13 @@ import time
 import numpy as np
 
 J2_FRACTION = 0.05
+# Stagnation: from iteration STAGNATION_FROM on, a solve whose best residual norm of the last
+# STAGNATION_WINDOW iterations is not STAGNATION_FACTOR below the best one before them has
+# left Newton's basin (measured: the failed solves of the paper air model wander at 1e-3 -
+# 1e-5 for all 12 iterations, while every converged one of the default study falls by far
+# more than 10x every 3 iterations); it is stopped there instead of at -snes_max_it, and the
+# continuation cuts the step sooner. ``-snes_convergence_test default`` restores PETSc's test.
+STAGNATION_FROM, STAGNATION_WINDOW, STAGNATION_FACTOR = 5, 3, 0.1
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
     "snes_linesearch_type": "basic",
@@ -41,9 +48,6 @@ DEFAULT_OPTIONS = {
     "snes_atol": 1e-10,
     "snes_stol": 1e-14,
     "snes_max_it": 12,
-    "ksp_type": "preonly",
-    "pc_type": "lu",
-    "pc_factor_mat_solver_type": "mumps",
 }
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
 
@@ -55,6 +59,8 @@ class NewtonSolver:
         PETSc = asm.PETSc
         self.asm = asm
         self.PETSc = PETSc
+        # every equation comes from the energy U only with the paper air model (model.md)
+        self.symmetric = asm.air == "paper"
         opts = PETSc.Options(prefix)
         for k, v in DEFAULT_OPTIONS.items():
             if not opts.hasName(k):
@@ -66,7 +72,19 @@ class NewtonSolver:
         snes.setFunction(self._function, self.F)
         snes.setJacobian(self._jacobian, self.J, self.J)
         snes.setLineSearchPreCheck(self._precheck)
+        # direct solve, set before setFromOptions so that -ksp_type/-pc_type/... override it:
+        # LDL^T (MUMPS sym = 2) for the paper model's symmetric indefinite Jacobian, LU for
+        # the extension model's unsymmetric one
+        ksp = snes.getKSP()
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("cholesky" if self.symmetric else "lu")
+        pc.setFactorSolverType("mumps")
         snes.setFromOptions()
+        if not opts.hasName("snes_convergence_test"):
+            snes.setConvergenceTest(self._converged)
+            self._divtol = opts.getReal("snes_divergence_tolerance", 1e4)
+        self._stagnated = None         # iteration at which the last solve was stopped as stagnating
         self.snes = snes
         # With full Newton steps the Jacobian is always wanted at the point of the last
         # residual, so both come from one element loop (the Jacobian callback then only
@@ -118,6 +136,34 @@ class NewtonSolver:
         self.timings["jacobian_s"] += time.perf_counter() - t
         self.n_jacobian += 1
 
+    def _converged(self, snes, it, norms):
+        """PETSc's default test (SNESConvergedDefault: atol, rtol, stol, divergence tolerance,
+        NaN; -snes_max_it is the solver's) plus the stagnation stop (``STAGNATION_*``)."""
+        C = self.PETSc.SNES.ConvergedReason
+        xnorm, ynorm, fnorm = norms
+        rtol, atol, stol, _ = snes.getTolerances()
+        if it == 0:
+            self._fnorms = []
+        self._fnorms.append(fnorm)
+        if not np.isfinite(fnorm):
+            return C.DIVERGED_FNORM_NAN
+        if fnorm < atol:
+            return C.CONVERGED_FNORM_ABS
+        if it == 0:
+            return C.ITERATING
+        f0 = self._fnorms[0]
+        if fnorm <= rtol * f0:
+            return C.CONVERGED_FNORM_RELATIVE
+        if ynorm < stol * xnorm:
+            return C.CONVERGED_SNORM_RELATIVE
+        if self._divtol > 0 and fnorm > self._divtol * f0:
+            return C.DIVERGED_DTOL
+        w = STAGNATION_WINDOW
+        if it >= STAGNATION_FROM and min(self._fnorms[-w:]) > STAGNATION_FACTOR * min(self._fnorms[:-w]):
+            self._stagnated = it
+            return C.DIVERGED_DTOL
+        return C.ITERATING
+
     def _precheck(self, X, Y):
         """Scale the step Y (X_new = X - Y) so that det F > J2_FRACTION * det F_old everywhere."""
         t0 = time.perf_counter()
@@ -153,6 +199,7 @@ class NewtonSolver:
         """
         t = time.perf_counter()
         self._max_bad = 0
+        self._stagnated = None
         if self._fault is not None:
             self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)
@@ -211,6 +258,10 @@ class NewtonSolver:
             return f"{name}: the residual is NaN or infinite{why}"
         if reason == C.DIVERGED_LINE_SEARCH:
             return f"{name}: the line search found no acceptable step"
+        if reason == C.DIVERGED_DTOL and self._stagnated is not None:
+            # PETSc has no reason code of its own for this (DIVERGED_DTOL is returned to SNES)
+            return (f"DIVERGED_STAGNATION: Newton stagnated (||F|| fell less than "
+                    f"{1 / STAGNATION_FACTOR:g}x in {STAGNATION_WINDOW} iterations)")
         if reason == C.DIVERGED_MAX_IT:
             return f"{name}: Newton iteration limit (-snes_max_it) reached"
         return name

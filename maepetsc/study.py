@@ -545,6 +545,7 @@ def _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, 
 
     states, info = coarse
     g = 1.0 if case.cfg["gravity"] else 0.0
+    X_zero = None                      # the study mesh's gravity state, if computed here
     for kind in kinds:
         targets = [0.0] if kind == "zero" else case.branches[kind]
         rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
@@ -553,9 +554,14 @@ def _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, 
                "two_level": {"path_h_beam_mm": case.cfg["path_h_beam"]}}
         tb = time.perf_counter()
         at = None                      # field at which c.X is converged on this branch
+        if X_zero is not None and kind != "zero":
+            X_zero.copy(c.X)
+            c.set_load(g, 0.0)
+            at = 0.0
         for H0 in targets:
             t1 = time.perf_counter()
-            ok, its, reason = correct_at(c, states[H0], H0)
+            # from the last field of this branch plus the coarse increment, else from the coarse state
+            ok, its, reason = correct_at(c, states[H0], H0, prev_state=states[at] if at is not None else None)
             steps = 1
             if not ok:
                 log(f"{case.name:24s} H0 = {H0 / 1e3:+.1f} kA/m: Newton from the coarse state failed "
@@ -581,8 +587,12 @@ def _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, 
             rec["points"].append(r)
             at = H0
             c.set_load(g, H0)
+        if kind == "zero" and rec["points"] and X_zero is None:
+            X_zero = c.X.copy()
         rec["wall_s"] = time.perf_counter() - tb
         root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
+    if X_zero is not None:
+        X_zero.destroy()
     log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs, two-level)")
 
 
