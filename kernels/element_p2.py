@@ -302,6 +302,21 @@ def element_energy_p2(xe, ue, pe, kind, params, H0, want_jac=True, degree=QUAD_D
 
 # ---------------------------------------------------------------- det F ------------
 @njit(cache=True)
+def fold_midside_rows(re, Ke, fold_e, w, want_jac):
+    """Add ``w`` times the rows of midside node 3 + k to the rows of local vertex fold_e[k]
+    (for every k with fold_e[k] >= 0): re (18,), Ke (18, 18) in place (u rows only)."""
+    for k in range(3):
+        c = fold_e[k]
+        if c >= 0:
+            m = 3 + k
+            for i in range(2):
+                re[2 * c + i] += w * re[2 * m + i]
+                if want_jac:
+                    for j in range(N_DOF):
+                        Ke[2 * c + i, j] += w * Ke[2 * m + i, j]
+
+
+@njit(cache=True)
 def min_J2_cell_p2(xe, ue, qdN, dN):
     """Smallest det F over the points of the table qdN (nq, 2, 6); NaN if the reference
     triangle is inverted/degenerate or the dofs are not finite."""

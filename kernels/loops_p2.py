@@ -15,6 +15,9 @@ degree=4) -> (energy, n_bad, first_bad)``
 - ``rpos`` (ne, 18) int64, ``jpos`` (ne, 18, 18) int64: element order 12 u then 6 ψ;
 - ``degree``: quadrature degree (4 — the 6-point default — or 6, the 12-point rule;
   see ``kernels.element_p2``);
+- ``fold`` (ne, 3) int64 or None, ``fold_weight``: before scattering, the rows of the
+  midside node of local edge k are added, times ``fold_weight``, to the rows of local vertex
+  ``fold[e, k]`` (if >= 0; ``maepetsc.spaces.traction_fold``);
 - returns the total energy (``+inf`` if any cell is bad), the number of bad cells
   (det F <= 0 at any quadrature point, λ solve failure, non-finite values, bad
   reference geometry) and the index of the first one (-1 if none).
@@ -39,13 +42,13 @@ from numba import njit
 
 from .constants import OK
 from .element_p2 import (N_DOF, N_U, QUAD_DEGREE_P2, energy_cell_p2, fields_cell_p2,
-                         make_scratch_p2, min_J2_cell_p2, motion_cell_p2, select_rule)
+                         fold_midside_rows, make_scratch_p2, min_J2_cell_p2, motion_cell_p2, select_rule)
 from .scatter import scatter_add
 
 
 @njit(cache=True)
 def assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, want_jac,
-                             degree=QUAD_DEGREE_P2):
+                             degree=QUAD_DEGREE_P2, fold=None, fold_weight=0.5):
     """See the module docstring."""
     ne = xe.shape[0]
     qw, qdN = select_rule(degree)
@@ -64,6 +67,8 @@ def assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac,
                 first_bad = e
             continue
         energy += ee
+        if fold is not None:
+            fold_midside_rows(re, Ke, fold[e], fold_weight, want_jac)
         scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
     if n_bad > 0:
         energy = np.inf

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernels.element_p2 import QUAD_DEGREE_P2
 from maepetsc.partition import partition_cells
+from maepetsc.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.sparsity import build_csr, split_blocks
 
 BEAM, AIR_EXT, AIR_PAPER = 0, 1, 2
@@ -127,6 +129,8 @@ class Assembler:
             self._motion_rows = np.flatnonzero(spaces.motion_row[own_raw])
             row_of_val = np.repeat(np.arange(self.n_own), np.diff(indptr))
             self._motion_vals = np.flatnonzero(spaces.motion_row[own_raw][row_of_val])
+        # P2 + extension air: the first air layer's midside equations folded into the beam's
+        self.fold = traction_fold(mesh, spaces, local) if air == "extension" else None
         self.nnz_local = len(indices)
         # The matrix shares its value arrays with us (MatCreate[MPI|Seq]AIJWith[Split]Arrays):
         # the element loop writes straight into PETSc's storage, no copy, no setValues.
@@ -220,8 +224,9 @@ class Assembler:
         res = np.zeros(self.n_own)
         if want_jac:
             self.values[:] = 0.0
+        extra = () if self.fold is None else (QUAD_DEGREE_P2, self.fold, FOLD_WEIGHT)
         _, n_bad, first = self._loop_assemble(self.xe, ue, pe, self.kind, self.params, self.H0,
-                                              self.rpos, self.jpos, res, self.values, want_jac)
+                                              self.rpos, self.jpos, res, self.values, want_jac, *extra)
         if self.air == "extension":
             um = np.ascontiguousarray(ue[self.motion_cells])
             n_bad += self._loop_motion(self.xe_m, um, self.motion_exponent, self.rpos_m, self.jpos_m, res,

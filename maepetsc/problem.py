@@ -21,10 +21,13 @@ L_M, A_M = 0.06, 0.005
 
 
 def two_level(cfg) -> bool:
-    """Whether ``cfg`` is solved by the two-level scheme: the load path on the
-    ``path_h_beam`` mesh, then Newton on the real mesh (extension air, generated mesh)."""
+    """Whether ``cfg`` is solved by the two-level scheme: the load path with P1 displacement
+    on the ``path_h_beam`` mesh, then Newton on the real mesh (extension air, generated mesh;
+    the real mesh finer, or the same size with P2 displacement)."""
     return (cfg["air"] == "extension" and not cfg["rigid"] and not cfg.get("mesh")
-            and cfg["path_h_beam"] > cfg["h_beam"])
+            and cfg["path_h_beam"] > 0
+            and (cfg["path_h_beam"] > cfg["h_beam"]
+                 or (cfg.get("u_degree", 1) == 2 and cfg["path_h_beam"] >= cfg["h_beam"])))
 
 
 def make_mesh(cfg, comm):
@@ -176,7 +179,8 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None):
     """
     from maepetsc import postprocess
 
-    c = dict(cfg, h_beam=cfg["path_h_beam"], json=None, output=None, write_mesh=None, mesh=None)
+    # P1 on the coarse mesh: only a starting point (and, in the study, the paper model's mesh)
+    c = dict(cfg, h_beam=cfg["path_h_beam"], u_degree=1, json=None, output=None, write_mesh=None, mesh=None)
     case = Cantilever(c, PETSc, log=log, comm=comm)
     states, info = {}, {}
     tip = postprocess.tip_vertex(case.mesh)
@@ -187,7 +191,8 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None):
         states[H0] = (case.mesh, raw, case.spaces.n_vertices)
         u = postprocess.displacement_m(case, raw)
         info[H0] = {"tip_ux_mm": float(u[tip, 0] * 1e3), "tip_uz_mm": float(u[tip, 1] * 1e3),
-                    "load_steps": steps, "newton_iterations": its, "h_beam_mm": c["h_beam"]}
+                    "load_steps": steps, "newton_iterations": its, "h_beam_mm": c["h_beam"],
+                    "u_degree": 1}
 
     if c["gravity"]:
         g_steps, g_its, _ = case.solve_gravity()

@@ -61,7 +61,8 @@ def _paper_vs_extension(rows):
             continue
         # compare on the same mesh when the extension case's coarse load path used the paper's mesh
         co = e.get("coarse")
-        if co and co.get("h_beam_mm") == r.get("h_beam_mm") and e.get("box_mm") == r.get("box_mm"):
+        if (co and co.get("h_beam_mm") == r.get("h_beam_mm") and e.get("box_mm") == r.get("box_mm")
+                and co.get("u_degree", 1) == r.get("u_degree", 1)):
             e = dict(e, tip_uz_mm=co["tip_uz_mm"], tip_ux_mm=co["tip_ux_mm"], same_mesh=True)
         rel = None
         if r["converged"] and e["converged"] and e["tip_uz_mm"]:

@@ -140,3 +140,41 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree:
         motion_row &= ~fixed
     return Spaces(n_vertices=nv, edges=edges, cell_edges=cell_edges, cell_dofs=cd, fixed=fixed,
                   motion_row=motion_row, beam_vertex=beam_vertex, u_degree=u_degree)
+
+
+# Weight of a first-layer air midside node's equation in its beam vertex's (see traction_fold)
+FOLD_WEIGHT = 0.5
+
+
+def traction_fold(mesh, spaces, cells) -> np.ndarray | None:
+    """Per cell of ``cells`` and local edge k (0, 1), (1, 2), (2, 0): the local vertex (0-2)
+    whose displacement equation also takes ``FOLD_WEIGHT`` times the energy equation of the
+    edge's midside node, or -1. None unless P2 displacement with extension air.
+
+    The folded edges are the first air layer: air edges with exactly one beam vertex whose
+    midside node is a mesh-motion dof. The beam equations are dU/du (model.md); with P2 the
+    magnetic energy of the air cells also pulls on those midside nodes, h/2 from the beam,
+    and being motion rows their share of the Maxwell traction was lost: near the singular
+    field at the free-end corners of the permeable body that is 0.2-0.5 % of the soft-magnetic
+    torque, decreasing only as h^0.6-0.9 (P1's nearest air nodes are vertices a cell away:
+    0.06 %). Folding gives the beam vertex the share of a midside node that moves with the
+    mean of its edge's vertices (the P1 hat function across the first layer): the same
+    discrete traction as P1 on a rigid motion, measured to every digit.
+    """
+    if spaces.u_degree != 2 or not spaces.motion_row.any():
+        return None
+    nv = spaces.n_vertices
+    E = spaces.edges
+    beam = np.asarray(mesh.region) == 0
+    bv = spaces.beam_vertex
+    beam_edge = np.zeros(spaces.n_edges, dtype=bool)
+    beam_edge[spaces.cell_edges[beam].ravel()] = True
+    first = (~beam_edge) & (bv[E[:, 0]] ^ bv[E[:, 1]]) & spaces.motion_row[2 * nv + 2 * np.arange(len(E))]
+    cells = np.asarray(cells)
+    cv = np.asarray(mesh.cells, dtype=np.int64)[cells]
+    ce = spaces.cell_edges[cells]
+    out = np.full((len(cells), 3), -1, dtype=np.int64)
+    for k, (i, j) in enumerate(LOCAL_EDGES):
+        sel = first[ce[:, k]]
+        out[sel, k] = np.where(bv[cv[sel, i]], i, j)
+    return out

@@ -641,7 +641,7 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "min_J2": p["min_J2"] if p else None,
                 "G_Pa": mat["G"], "Mr_A_per_m": mat["Mr"], "chi0": mat["chi0"], "rho": mat["rho"],
                 "wall_s": p["wall_s"] if p else None, "outline_mm": p["outline_mm"] if p else None,
-                "h_beam_mm": case.cfg["h_beam"], "box_mm": case.cfg["box"],
+                "h_beam_mm": case.cfg["h_beam"], "box_mm": case.cfg["box"], "u_degree": case.cfg["u_degree"],
                 "coarse": p.get("coarse") if p else None,
             })
     return rows, failures

@@ -9,7 +9,7 @@ import struct
 import pytest
 
 from maepetsc import config as cfgmod
-from maepetsc import petsc
+from maepetsc import petsc, problem
 from maepetsc import study as studymod
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -185,9 +185,9 @@ def test_default_study_file_is_the_paper_study():
     assert all(c.cfg["A"] == 1e-5 for c in st.cases)
     # extension: the converged mesh (two-level solve); paper: its whole path on the load-path mesh
     ext = [c for c in st.cases if c.cfg["air"] == "extension"]
-    assert all(c.cfg["h_beam"] == 0.125 and c.cfg["box"] == [240.0, 240.0, 360.0] and c.cfg["path_h_beam"] == 0.5
-               for c in ext)
-    assert all(c.cfg["h_beam"] == 0.5 for c in st.cases if c.cfg["air"] == "paper")
+    assert all(c.cfg["h_beam"] == 0.5 and c.cfg["u_degree"] == 2 and c.cfg["box"] == [240.0, 240.0, 360.0]
+               and c.cfg["path_h_beam"] == 0.5 and problem.two_level(c.cfg) for c in ext)
+    assert all(c.cfg["h_beam"] == 0.5 and c.cfg["u_degree"] == 1 for c in st.cases if c.cfg["air"] == "paper")
     # [solve.paper] applies to the paper air model only
     paper = [c for c in st.cases if c.cfg["air"] == "paper"]
     assert paper and all(c.cfg["dH0_max"] == st.solve_air["paper"]["dH0_max"] for c in paper)

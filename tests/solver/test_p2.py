@@ -4,10 +4,12 @@ import pytest
 
 from maepetsc import postprocess
 from maepetsc.spaces import build_spaces
+from maepetsc.problem import Cantilever
 from tests.solver.helpers import PETSc, cfg, solved_case
 from tests.solver.test_solver import SMALL, beam_formula_mm, tip_uz_mm
 
 P1_EXTRAPOLATED_M40 = -21.519   # README convergence table (model.md box 60 60 90), Richardson of P1
+P1_EXTRAPOLATED_P40 = 7.102
 
 
 def test_p2_spaces_layout_and_bcs():
@@ -59,16 +61,20 @@ def test_p2_one_and_two_ranks_agree(comm):
 
 @pytest.mark.slow
 def test_p2_and_p1_converge_to_the_same_tip():
-    """Sample 4 fitted, -40 kA/m, box 60 60 90. Measured P2 tips: h_beam 1.0 -21.4046 mm,
-    0.5 -21.4225 mm (P1 at 0.5: -20.9612, 2.6% off); the P1 extrapolation is -21.519."""
-    tips = {}
-    for h in (1.0, 0.5):
-        c = cfg(sample=4, params="fitted", H0=-40e3, h_beam=h, box=[60.0, 60.0, 90.0], u_degree=2)
-        case = solved_case(c)
-        tips[h] = tip_uz_mm(case)
-        case.destroy()
-    assert abs(tips[0.5] / P1_EXTRAPOLATED_M40 - 1) < 0.005, tips
-    assert abs(tips[0.5] - tips[1.0]) < 0.01 * abs(tips[0.5]), tips
+    """Sample 4 fitted, box 60 60 90, P2 at h_beam 1 and 0.5 mm against P1's Richardson
+    extrapolation (runs/convergence-p1p2.toml: -21.519 mm at -40 kA/m, observed order 1.9;
+    7.102 mm at +40 kA/m, order 1.5, estimated error 0.14 %). Measured P2: -21.4927 / -21.5015
+    mm (0.12 / 0.08 %), 7.0635 / 7.0805 mm (0.54 / 0.31 %). Without the first air layer's
+    traction (spaces.traction_fold) P2 was -21.405 / -21.422 (0.5 %) and 6.910 / 6.996 (1.5 %)."""
+    for H0, ref, tol in ((-40e3, P1_EXTRAPOLATED_M40, 0.002), (40e3, P1_EXTRAPOLATED_P40, 0.005)):
+        tips = {}
+        for h in (1.0, 0.5):
+            c = cfg(sample=4, params="fitted", H0=H0, h_beam=h, box=[60.0, 60.0, 90.0], u_degree=2)
+            case = solved_case(c)
+            tips[h] = tip_uz_mm(case)
+            case.destroy()
+        assert abs(tips[0.5] / ref - 1) < tol, (H0, tips)
+        assert abs(tips[0.5] / ref - 1) <= abs(tips[1.0] / ref - 1), (H0, tips)
 
 
 def test_p2_interpolation_between_degrees():
@@ -94,3 +100,65 @@ def test_p2_interpolation_between_degrees():
     back = interpolate_raw(m, r2, nv, m, s1)
     np.testing.assert_allclose(back[:2 * nv][free], lin[free], atol=1e-12)
     case.destroy()
+
+
+def _residual_raw(case, raw):
+    """Assembled residual rows (energy and motion) of ``case`` at the raw state, in raw numbering."""
+    asm = case.asm
+    own = asm.num.raw_of_global[asm.rstart:asm.rend]
+    X = case.X.duplicate()
+    X.setArray(raw[own])
+    res, n_bad = asm.evaluate(X, False)
+    assert n_bad == 0
+    out = np.zeros(case.spaces.fixed.size)
+    out[own] = res
+    X.destroy()
+    return out
+
+
+@pytest.mark.parametrize("fold", [True, False])
+def test_p2_beam_equations_equal_p1_on_p1_states(fold):
+    """For a displacement and a virtual displacement in P1 (P2 midside values = edge means)
+    and the same P2 potential, the P2 beam equations with the first air layer folded in
+    (spaces.traction_fold) do the same virtual work as P1's, to round-off; without the fold
+    the soft-magnetic traction the first air layer's midside nodes take is missing."""
+    c1 = cfg(sample=4, params="fitted", H0=40e3, h_beam=1.0, box=[20.0, 20.0, 30.0])
+    p1 = Cantilever(c1, PETSc, comm=PETSc.COMM_SELF)
+    p2 = Cantilever(c1 | {"u_degree": 2}, PETSc, comm=PETSc.COMM_SELF, mesh=p1.mesh)
+    for case in (p1, p2):
+        case.set_load(1.0, 40e3)
+    if not fold:
+        p2.asm.fold = None
+    m, s1, s2 = p1.mesh, p1.spaces, p2.spaces
+    nv, ne = s1.n_vertices, s2.n_edges
+    X = m.points / p1.scales.ell_m
+    rng = np.random.default_rng(3)
+    ramp = np.clip(X[:, 0] - 0.2, 0.0, None)            # zero near the clamp (x < 2 mm)
+    u = 0.02 * ramp[:, None] * np.stack([np.sin(X[:, 1] + 1.0), np.cos(0.3 * X[:, 0])], axis=1)
+    psi = 0.05 * rng.standard_normal(nv + ne)
+    r1 = np.zeros(s1.fixed.size)
+    r1[:2 * nv] = u.ravel()
+    r1[2 * nv:] = psi
+    E = s2.edges
+    r2 = np.zeros(s2.fixed.size)
+    r2[:2 * nv] = u.ravel()
+    r2[2 * nv:2 * nv + 2 * ne] = (0.5 * (u[E[:, 0]] + u[E[:, 1]])).ravel()
+    r2[s2.psi_offset:] = psi
+    for s, r in ((s1, r1), (s2, r2)):
+        r[s.fixed] = 0.0
+    f1, f2 = _residual_raw(p1, r1), _residual_raw(p2, r2)
+    beam_v = np.flatnonzero(s1.beam_vertex)
+    w = (rng.standard_normal((nv, 2)) * (ramp > 0)[:, None])
+    w[~s1.beam_vertex] = 0.0
+    work1 = float(f1[:2 * nv].reshape(-1, 2)[beam_v].ravel() @ w[beam_v].ravel())
+    beam_e = np.unique(s2.cell_edges[m.region == 0])
+    w_e = 0.5 * (w[E[beam_e, 0]] + w[E[beam_e, 1]])
+    work2 = float(f2[:2 * nv].reshape(-1, 2)[beam_v].ravel() @ w[beam_v].ravel()
+                  + f2[2 * nv:2 * nv + 2 * ne].reshape(-1, 2)[beam_e].ravel() @ w_e.ravel())
+    rel = abs(work2 / work1 - 1)
+    if fold:
+        assert rel < 1e-10, (work1, work2)
+    else:
+        assert rel > 1e-4, (work1, work2)
+    p2.destroy()
+    p1.destroy()
