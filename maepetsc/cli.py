@@ -133,6 +133,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("-V", "--version", action="version", version=f"maepetsc {__version__}")
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    # the default study's options, as for `study` (config keys: the study file's output; none)
+    p.add_argument("-o", "--output", dest="top_output", default=None, metavar="DIR",
+                   help="without a subcommand: output directory of the default study [default: out/paper]")
+    p.add_argument("--force", dest="top_force", action="store_true",
+                   help="without a subcommand: recompute every case of the default study")
+    p.add_argument("--verbose", dest="top_verbose", action="store_true",
+                   help="without a subcommand: print every continuation step")
     sub = p.add_subparsers(dest="command", metavar="SUBCOMMAND")
     sub.add_parser("info", help="versions, PETSc build (MUMPS?), MPI ranks")
     s = sub.add_parser("solve", help="one cantilever case: gravity, then H0 by continuation")

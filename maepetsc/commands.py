@@ -283,8 +283,11 @@ def study(args) -> int:
     log = _rank0_print(PETSc.COMM_WORLD)
     path = getattr(args, "config", None) or str(studymod.default_study_file())
     spec = studymod.load(path)
-    studymod.run(spec, PETSc, output=getattr(args, "output", None), force=getattr(args, "force", False),
-                 log=log, verbose=getattr(args, "verbose", False), case_log=lambda s: print(s, flush=True))
+    def opt(name, default):          # `study -o X` or, without a subcommand, `-o X`
+        return getattr(args, name, None) or getattr(args, "top_" + name, None) or default
+
+    studymod.run(spec, PETSc, output=opt("output", None), force=opt("force", False),
+                 log=log, verbose=opt("verbose", False), case_log=lambda s: print(s, flush=True))
     return EXIT_OK
 
 

@@ -99,3 +99,21 @@ def test_two_level_solve_gives_the_real_mesh_answer(tmp_path):
     ta = json.load(open(tmp_path / "a.json"))["tip_uz_mm"]
     tb = json.load(open(tmp_path / "b.json"))["tip_uz_mm"]
     assert ta == pytest.approx(tb, rel=2e-6)
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["-o", "X", "--force"], ("X", True, False)),           # the default study's options at the top level
+    (["study", "-o", "Y", "--verbose"], ("Y", False, True)),
+    ([], (None, False, False)),
+])
+def test_default_study_takes_output_and_force(monkeypatch, argv, expected):
+    from maepetsc import cli, commands
+    from maepetsc import study as studymod
+
+    seen = {}
+    monkeypatch.setattr(studymod, "run", lambda spec, PETSc, output, force, log, verbose, case_log:
+                        seen.update(output=output, force=force, verbose=verbose, title=spec.title))
+    args = cli.build_parser().parse_args(argv)
+    assert commands.run(args) == 0
+    assert (seen["output"], seen["force"], seen["verbose"]) == expected
+    assert "paper" in seen["title"]
