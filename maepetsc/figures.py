@@ -38,26 +38,42 @@ def _label(group):
     return f"sample {s[1:]} ({p})"
 
 
-def make_all(study, out, rows, failures=()) -> list:
-    """Write every figure into ``out/figures``; returns the paths written."""
+def make_all(study, out, rows, failures=(), field_paths=None) -> list:
+    """Write every figure into ``out/figures``; returns the paths written. ``field_paths``: the
+    field case's maps drawn already (:func:`field_maps`), else they are drawn here."""
     d = os.path.join(out, "figures")
     os.makedirs(d, exist_ok=True)
     paths = [contours(rows, os.path.join(d, "contours.png")),
              tip_vs_H0(rows, os.path.join(d, "tip_vs_H0.png"), failures)]
-    fc = study.field_case
-    if fc is not None:
-        from maepetsc.study import field_dir
-
-        case = next((c for c in study.cases if c.cfg["sample"] == fc["sample"] and c.cfg["params"] == fc["params"]
-                     and c.cfg["air"] == fc["air"]), None)
-        vtu = None if case is None else os.path.join(field_dir(out, case, fc["H0"]), "fields.vtu")
-        if vtu and os.path.isfile(vtu):
-            tag = f"{case.name}_H0_{fc['H0']:.0f}"
-            title = f"{_label(case.group)}, {fc['air']} air, H0 = {fc['H0'] / 1e3:+g} kA/m"
-            paths.append(strain_maps(vtu, os.path.join(d, f"strain_{tag}.png"), title))
-            paths.append(induction_map(vtu, os.path.join(d, f"B_{tag}.png"), title))
+    paths += field_maps(study, out) if field_paths is None else list(field_paths)
     paths.append(material_laws(os.path.join(d, "material_laws.png")))
     return paths
+
+
+def field_case_of(study):
+    """The study case of ``[figures] field_case`` (or None)."""
+    fc = study.field_case
+    if fc is None:
+        return None
+    return next((c for c in study.cases if c.cfg["sample"] == fc["sample"] and c.cfg["params"] == fc["params"]
+                 and c.cfg["air"] == fc["air"]), None)
+
+
+def field_maps(study, out) -> list:
+    """Strain maps and |B| with field lines of the field case (paper figs 2-3), if its fields
+    file exists; returns the paths written."""
+    from maepetsc.study import field_dir
+
+    case, fc = field_case_of(study), study.field_case
+    vtu = None if case is None else os.path.join(field_dir(out, case, fc["H0"]), "fields.vtu")
+    if not (vtu and os.path.isfile(vtu)):
+        return []
+    d = os.path.join(out, "figures")
+    os.makedirs(d, exist_ok=True)
+    tag = f"{case.name}_H0_{fc['H0']:.0f}"
+    title = f"{_label(case.group)}, {fc['air']} air, H0 = {fc['H0'] / 1e3:+g} kA/m"
+    return [strain_maps(vtu, os.path.join(d, f"strain_{tag}.png"), title),
+            induction_map(vtu, os.path.join(d, f"B_{tag}.png"), title)]
 
 
 def _save(fig, path):

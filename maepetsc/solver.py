@@ -1,4 +1,4 @@
-"""PETSc SNES for one load state: Newton (newtonls) with a backtracking line search, MUMPS LU.
+"""PETSc SNES for one load state: Newton (newtonls) with full steps, MUMPS LU or LDL^T.
 
 Defaults (all overridable from the command line, e.g. ``-snes_linesearch_type l2``,
 ``-pc_factor_mat_solver_type superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor``):
@@ -15,10 +15,16 @@ Defaults (all overridable from the command line, e.g. ``-snes_linesearch_type l2
 * The pre-check shortens any Newton step that would make a cell inadmissible:
   det F must stay above ``J2_FRACTION`` of its current value in every cell
   (fraction-to-the-boundary rule), so steps that invert cells are never tried, let alone accepted.
-* ``preonly`` + ``lu`` with MUMPS: the extension model's Jacobian is unsymmetric, the paper
-  model's symmetric indefinite; LU handles both. MUMPS' analysis (ordering and symbolic
+* ``preonly`` with MUMPS: ``lu`` for the extension model's unsymmetric Jacobian, ``cholesky``
+  (MUMPS LDL^T, sym = 2) for the paper model's symmetric indefinite one (every equation comes
+  from U; measured, sample 1, h_beam 0.5 mm, 51 factorizations: 2.17 s instead of 3.38 s, the
+  same Newton path); ``-pc_type lu`` overrides. MUMPS' analysis (ordering and symbolic
   factorization) is done once per matrix and reused by every Newton step and load step (the
   pattern never changes); only numeric factorizations repeat.
+* Convergence: PETSc's default test (``-snes_atol``, ``-snes_rtol``, ``-snes_stol``,
+  ``-snes_divergence_tolerance``) plus a stagnation stop (``STAGNATION_*``): the paper model's
+  failed solves used all 12 iterations, now 5-6 (sample 1, -40 kA/m: 104 factorizations
+  instead of 151, the same accepted steps and breakdown field).
 * Fill-reducing ordering (``python -m maepetsc bench orderings``, sample 4 fitted, -40 kA/m):
   on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD; Debian's MUMPS has no
   sequential METIS/SCOTCH, and no PT-SCOTCH/ParMETIS for ICNTL(28) = 2) has the least fill;
@@ -50,6 +56,11 @@ DEFAULT_OPTIONS = {
     "snes_max_it": 12,
 }
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
+# MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
+# motion rows scaled (assembly.py), and MUMPS' automatic scaling (77) is recomputed at every
+# numeric factorization: measured, sample 4 fitted, h_beam 0.5 mm, -40 kA/m, 36 factorizations,
+# three alternating runs: 2.80 s with it, 2.34 s without; the same Newton iterations and tips.
+LU_SCALING = 0
 
 
 class NewtonSolver:
@@ -96,7 +107,7 @@ class NewtonSolver:
         # the last fused evaluation is kept (a copy, O(n)) and compared by value.
         self._fused_x = None
         self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
-        self._user_ordering = None     # -mat_mumps_icntl_7 given by the user? (known at the first solve)
+        self._user_mumps = None        # the MUMPS ICNTLs the user gave (known at the first solve)
         self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0}
         self.n_residual = 0
         self.n_jacobian = 0
@@ -203,17 +214,18 @@ class NewtonSolver:
         if self._fault is not None:
             self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)
-        # the ordering default for more than one rank, set only while this solver runs (the
-        # options database is global; MUMPS reads it at its analysis) and never over a user's
-        ordering = self._ordering_option()
-        if ordering is not None:
-            self.PETSc.Options(self.snes.getOptionsPrefix() or "")["mat_mumps_icntl_7"] = ordering
+        # MUMPS defaults of this solver, set only while it runs (the options database is global;
+        # MUMPS reads it at its analysis and factorizations) and never over a user's
+        opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
+        mumps = self._mumps_options()
+        for k, v in mumps.items():
+            opts[k] = v
         try:
             self.snes.solve(None, X)
         finally:
             self.timings["solve_s"] += time.perf_counter() - t
-            if ordering is not None:
-                self.PETSc.Options(self.snes.getOptionsPrefix() or "").delValue("mat_mumps_icntl_7")
+            for k in mumps:
+                opts.delValue(k)
         r, _ = self.snes.getConvergenceHistory()
         self.history = list(np.asarray(r, dtype=float))
         reason = self.snes.getConvergedReason()
@@ -222,13 +234,18 @@ class NewtonSolver:
             return True, its, _reason_name(self.PETSc, reason)
         return False, its, self._failure(reason)
 
-    def _ordering_option(self):
-        """``PARALLEL_ORDERING`` on more than one rank unless -mat_mumps_icntl_7 is given; else None."""
-        if self.asm.comm.size == 1:
-            return None
-        if self._user_ordering is None:
-            self._user_ordering = self.PETSc.Options(self.snes.getOptionsPrefix() or "").hasName("mat_mumps_icntl_7")
-        return None if self._user_ordering else PARALLEL_ORDERING
+    def _mumps_options(self) -> dict:
+        """This solver's MUMPS defaults not given by the user: the ordering ``PARALLEL_ORDERING``
+        (ICNTL(7)) on more than one rank; no scaling (ICNTL(8) = 0) for the unsymmetric LU."""
+        want = {}
+        if self.asm.comm.size > 1:
+            want["mat_mumps_icntl_7"] = PARALLEL_ORDERING
+        if not self.symmetric:
+            want["mat_mumps_icntl_8"] = LU_SCALING
+        if self._user_mumps is None:
+            opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
+            self._user_mumps = {k for k in ("mat_mumps_icntl_7", "mat_mumps_icntl_8") if opts.hasName(k)}
+        return {k: v for k, v in want.items() if k not in self._user_mumps}
 
     def _failure(self, reason: int) -> str:
         """``SNES_REASON: what happened`` for a failed solve (the same string on every rank).

@@ -372,7 +372,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
 
     pool = []                       # Cantilevers reused across cases with the same mesh and air model
     try:
-        _run_all(work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
+        field_paths = _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
     finally:
         for c in pool:
             c.destroy()
@@ -383,30 +383,39 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     skipped = [f"{c.name}/{k}" for c in study.cases for k in c.branches if k not in todo[c.name]]
     wall = time.perf_counter() - t_start
     info = {"computed": computed, "skipped": skipped, "solve_wall_s": wall, "output": out,
-            "distribute": mode, "ranks": comm.size}
+            "distribute": mode, "ranks": comm.size, "field_paths": field_paths}
     root(_finish, study, out, info, t_start, log)
     info["wall_s"] = time.perf_counter() - t_start
     info["progress"] = lines
     return info
 
 
-def _run_all(work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool):
+def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool):
+    """Solve the cases; returns the field maps' paths if a rank drew them already (cases mode:
+    the rank that computed the field case, while the others still solve), else None."""
+    from maepetsc import figures
+
     if mode == "cases":
         mine = _assign(work, comm.size)[comm.rank]
-        err = None
+        err, drawn = None, None
         try:
             for case in mine:
                 _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
                           PETSc.COMM_SELF, pool)
+                if case is figures.field_case_of(study):
+                    drawn = figures.field_maps(study, out)
         except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
             err = f"rank {comm.rank}: {type(e).__name__}: {e}"
-        errs = [e for e in comm.allgather(err) if e]
+        results = comm.allgather((err, drawn))
+        errs = [e for e, _ in results if e]
         if errs:
             raise CaseError("; ".join(errs))
+        return next((d for _, d in results if d is not None), None)
     else:
         for case in work:
             _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
                       PETSc.COMM_WORLD, pool)
+        return None
 
 
 def _mesh_key(case: Case) -> tuple:
@@ -679,7 +688,7 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log) -> None:
     rows, failures = collect(study, out)
     write_results_csv(os.path.join(out, "results.csv"), rows)
     t0 = time.perf_counter()
-    figs = figures.make_all(study, out, rows, failures)
+    figs = figures.make_all(study, out, rows, failures, field_paths=info.get("field_paths"))
     t_fig = time.perf_counter() - t0
     info["figures"] = figs
     info["wall_s"] = time.perf_counter() - t_start
