@@ -8,8 +8,10 @@ from maepetsc.problem import Cantilever
 from tests.solver.helpers import PETSc, cfg, solved_case
 from tests.solver.test_solver import SMALL, beam_formula_mm, tip_uz_mm
 
-P1_EXTRAPOLATED_M40 = -21.519   # README convergence table (model.md box 60 60 90), Richardson of P1
-P1_EXTRAPOLATED_P40 = 7.102
+# Richardson extrapolation of P1 at h_beam 0.125, 0.0625, 0.03125 mm (up to 2e6 dofs), model.md's
+# box 60 60 90, sample 4 fitted (README "P1 vs P2"; estimated errors 0.005 / 0.006 mm)
+P1_EXTRAPOLATED_M40 = -21.524
+P1_EXTRAPOLATED_P40 = 7.1006
 
 
 def test_p2_spaces_layout_and_bcs():
@@ -62,9 +64,10 @@ def test_p2_one_and_two_ranks_agree(comm):
 @pytest.mark.slow
 def test_p2_and_p1_converge_to_the_same_tip():
     """Sample 4 fitted, box 60 60 90, P2 at h_beam 1 and 0.5 mm against P1's Richardson
-    extrapolation (runs/convergence-p1p2.toml: -21.519 mm at -40 kA/m, observed order 1.9;
-    7.102 mm at +40 kA/m, order 1.5, estimated error 0.14 %). Measured P2: -21.4927 / -21.5015
-    mm (0.12 / 0.08 %), 7.0635 / 7.0805 mm (0.54 / 0.31 %). Without the first air layer's
+    extrapolation (-21.524 mm at -40 kA/m, observed order 1.6; 7.1006 mm at +40 kA/m, order
+    1.7). Measured P2: -21.4927 / -21.5015 mm (0.14 / 0.10 %), 7.0635 / 7.0805 mm (0.52 / 0.28
+    %); P2 at 0.0625 mm (1.06e6 dofs): -21.5183 / 7.0969 mm, P1 at 0.03125 mm (1.98e6 dofs):
+    -21.5188 / 7.0980 mm. Without the first air layer's
     traction (spaces.traction_fold) P2 was -21.405 / -21.422 (0.5 %) and 6.910 / 6.996 (1.5 %)."""
     for H0, ref, tol in ((-40e3, P1_EXTRAPOLATED_M40, 0.002), (40e3, P1_EXTRAPOLATED_P40, 0.005)):
         tips = {}
