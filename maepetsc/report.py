@@ -141,6 +141,7 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     v = versions()
     Hmax = max(abs(h) for h in study.H0)
     dofs, meshinfo = {}, None
+    degrees = {c.cfg["air"]: c.cfg.get("u_degree", 1) for c in study.cases}
     for c in study.cases:
         from maepetsc.study import read_branch
 
@@ -170,7 +171,8 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
           "(gravity included) along the branch.",
           f"- Mesh: h_beam = {c0['h_beam']} mm, h_far = {c0['h_far'] or 'default'}, box (d_left, d_right, d_z) = "
           f"{c0['box']} mm" + (f"; {meshinfo['vertices']} vertices, {meshinfo['cells']} cells" if meshinfo else "")
-          + "; dofs: " + ", ".join(f"{a} {n}" for a, n in dofs.items()) + ".",
+          + "; dofs: " + ", ".join(f"{a} {n}" for a, n in dofs.items())
+          + "; displacement " + ", ".join(f"P{d} ({a})" for a, d in degrees.items()) + " (potential P2).",
           f"- Paper air model: A = {c0['A']:g}. Extension air: mesh-motion exponent {c0['motion_exponent']:g}.",
           f"- Continuation (all cases unless overridden below): dH0 = {c0['dH0']:g}, "
           f"dH0_max = {c0['dH0_max']:g}, dH0_min = {c0['dH0_min']:g} A/m; "
@@ -200,8 +202,9 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     if "paper" in study.air and "extension" in study.air:
         L += ["## The paper's air model against the default (extension) model", "",
               "Relative difference of the tip deflection, (tip_paper - tip_extension) / |tip_extension|, "
-              "both on the same mesh (where the paper model runs on a coarser mesh than the study's, the "
-              "extension tip is the one its two-level solve computed on that coarser mesh, marked *).", "",
+              "both on the same mesh and displacement degree (where the paper model runs on a coarser mesh "
+              "or a lower degree than the study's, the extension tip is the one its two-level solve's P1 "
+              "load path computed on that mesh, marked *).", "",
               "| case | H0 (kA/m) | tip u_z extension (mm) | tip u_z paper (mm) | difference | change of |tip u_z| |",
               "|---|---|---|---|---|---|"]
         rels, mags = [], []
