@@ -196,20 +196,25 @@ def test_default_study_file_is_the_paper_study():
 
 
 @pytest.mark.mpi
-def test_two_level_study_matches_direct_solves(shared_tmp):
+@pytest.mark.parametrize("solve", [
+    {"h_beam": 0.625},                    # P1 on a finer mesh than the path's
+    {"h_beam": 1.25, "u_degree": 2},      # P2 on the path's mesh (the default study's scheme)
+])
+def test_two_level_study_matches_direct_solves(shared_tmp, solve):
     """Extension cases by the two-level solve equal the direct path on the study mesh; the paper
-    model is compared with the extension model on its own (coarser) mesh."""
+    model is compared with the extension model's P1 load path on its own mesh."""
     from maepetsc.problem import Cantilever
 
     spec = {"H0": [-20e3, 0.0], "air": ["extension", "paper"], "cases": [{"sample": 4, "params": "fitted"}],
             "distribute": "mesh",          # the other mode: each case partitioned over all ranks
-            "solve": {"h_beam": 0.625, "box": [20.0, 20.0, 30.0], "path_h_beam": 1.25,
-                      "paper": {"h_beam": 1.25, "A": 1e-4}}}
+            "solve": dict(solve, box=[20.0, 20.0, 30.0], path_h_beam=1.25,
+                          paper={"h_beam": 1.25, "u_degree": 1, "A": 1e-4})}
     st = studymod.parse(spec)
     PETSc = petsc.init()
     studymod.run(st, PETSc, output=shared_tmp, log=lambda s: None)
     rows = {(r["air"], float(r["H0_A_per_m"])): r for r in _rows(shared_tmp)}
     ext = next(c for c in st.cases if c.cfg["air"] == "extension")
+    assert problem.two_level(ext.cfg)
     direct = Cantilever(ext.cfg, PETSc)
     direct.solve_gravity()
     direct.follow_H0([-20e3])
