@@ -102,7 +102,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         ok, its = False, 0
         if states is not None:
             ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
-        log(f"load path on h_beam = {cfg['path_h_beam']} mm: {coarse_s:.2f} s"
+        log(f"load path (P1) on h_beam = {cfg['path_h_beam']} mm: {coarse_s:.2f} s"
             f"{' (on the last rank while rank 0 built the mesh)' if pre else ''}; "
             f"Newton on the real mesh from it: {its} its ({'converged' if ok else reason})")
         steps, iters = 1, its

@@ -489,7 +489,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
         targets = sorted({h for k in kinds for h in (case.branches[k] if k != "zero" else [0.0])} | {0.0})
         try:
             coarse = coarse_path_states(case.cfg, PETSc, targets, comm=pcomm)
-            log(f"{case.name:24s} load paths on h_beam = {case.cfg['path_h_beam']} mm: "
+            log(f"{case.name:24s} load paths (P1) on h_beam = {case.cfg['path_h_beam']} mm: "
                 f"{time.perf_counter() - t0:.2f} s; Newton on the study mesh from there")
         except ContinuationError as e:
             log(f"{case.name:24s} coarse load path failed ({e}); following the paths on the study mesh")

@@ -95,7 +95,7 @@ def test_two_level_solve_gives_the_real_mesh_answer(tmp_path):
     a = run("solve", *small, "--path-h-beam", "1.25", "--json", str(tmp_path / "a.json"))
     b = run("solve", *small, "--path-h-beam", "0", "--json", str(tmp_path / "b.json"))
     assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
-    assert "load path on h_beam = 1.25 mm" in a.stdout and "load path" not in b.stdout
+    assert "load path (P1) on h_beam = 1.25 mm" in a.stdout and "load path" not in b.stdout
     ta = json.load(open(tmp_path / "a.json"))["tip_uz_mm"]
     tb = json.load(open(tmp_path / "b.json"))["tip_uz_mm"]
     assert ta == pytest.approx(tb, rel=2e-6)
