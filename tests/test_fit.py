@@ -32,13 +32,17 @@ def run_cli(*args, timeout=300):
 
 # ------------------------------------------------------------------------- derivatives
 
-def test_sensitivities_match_finite_differences_of_converged_solves():
+@pytest.mark.parametrize("u_degree", [1, 2])
+def test_sensitivities_match_finite_differences_of_converged_solves(u_degree):
     """dX/dp = -J^-1 dR/dp against central differences of full Newton solves, for G, Mr, chi0
-    (G also changes the scale of psi-bar: the derivative of the top surface must not care)."""
+    (G also changes the scale of psi-bar: the derivative of the top surface must not care);
+    P1 and P2 displacement."""
     PETSc = petsc()
-    fwd = forward.Forward(COARSE, PETSc, sample=3)
+    model = dict(COARSE, u_degree=u_degree)
+    fwd = forward.Forward(model, PETSc, sample=3)
     try:
-        fwd.set_sample(3, COARSE)
+        fwd.set_sample(3, model)
+        assert fwd.case.spaces.u_degree == u_degree
         p0 = fwd.p
         H0 = -30e3
         X = fwd.paths([H0])[H0]
