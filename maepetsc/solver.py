@@ -42,10 +42,12 @@ import numpy as np
 J2_FRACTION = 0.05
 # Stagnation: from iteration STAGNATION_FROM on, a solve whose best residual norm of the last
 # STAGNATION_WINDOW iterations is not STAGNATION_FACTOR below the best one before them has
-# left Newton's basin (measured: the failed solves of the paper air model wander at 1e-3 -
-# 1e-5 for all 12 iterations, while every converged one of the default study falls by far
-# more than 10x every 3 iterations); it is stopped there instead of at -snes_max_it, and the
-# continuation cuts the step sooner. ``-snes_convergence_test default`` restores PETSc's test.
+# left Newton's basin (measured with -snes_monitor on sample 1's paper-model path and sample
+# 4's extension path: the failed solves wander at 1e-3 - 1e-5 for all 12 iterations, the
+# converged ones fall by more than 10x every 3 iterations); it is stopped there instead of at
+# -snes_max_it, and the continuation cuts the step sooner. Over the default study the tips are
+# unchanged; two extension load paths took one step more, one took one fewer.
+# ``-snes_convergence_test default`` restores PETSc's test.
 STAGNATION_FROM, STAGNATION_WINDOW, STAGNATION_FACTOR = 5, 3, 0.1
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
