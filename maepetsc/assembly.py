@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels.element_p2 import QUAD_DEGREE_P2
 from maepetsc.partition import partition_cells
 from maepetsc.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.sparsity import build_csr, split_blocks
@@ -224,9 +223,9 @@ class Assembler:
         res = np.zeros(self.n_own)
         if want_jac:
             self.values[:] = 0.0
-        extra = () if self.fold is None else (QUAD_DEGREE_P2, self.fold, FOLD_WEIGHT)
+        fold = {} if self.fold is None else {"fold": self.fold, "fold_weight": FOLD_WEIGHT}
         _, n_bad, first = self._loop_assemble(self.xe, ue, pe, self.kind, self.params, self.H0,
-                                              self.rpos, self.jpos, res, self.values, want_jac, *extra)
+                                              self.rpos, self.jpos, res, self.values, want_jac, **fold)
         if self.air == "extension":
             um = np.ascontiguousarray(ue[self.motion_cells])
             n_bad += self._loop_motion(self.xe_m, um, self.motion_exponent, self.rpos_m, self.jpos_m, res,

@@ -186,19 +186,21 @@ class Smoothed:
         """Residual standard deviation, sqrt(RSS / (n - 5))."""
         return float(np.sqrt(np.sum(self.residual ** 2) / max(1, self.n - N_COEF)))
 
-    def top_surface(self, n=241, corrected=False):
-        """(x_top, z_top) of the smooth shape on ``n`` points of s; ``corrected``: alpha0 = 0."""
+    def _curve(self, n, corrected):
+        """The smooth shape on ``n`` points of s; ``corrected``: alpha0 = 0."""
         c = self.coef.copy()
         if corrected:
             c[0] = 0.0
-        cv = curve(c, self.L, self.a, n_intervals=n - 1)
+        return curve(c, self.L, self.a, n_intervals=n - 1)
+
+    def top_surface(self, n=241, corrected=False):
+        """(x_top, z_top) of the smooth shape on ``n`` points of s; ``corrected``: alpha0 = 0."""
+        cv = self._curve(n, corrected)
         return cv.xt, cv.zt
 
     def middle_line(self, n=241, corrected=False):
-        c = self.coef.copy()
-        if corrected:
-            c[0] = 0.0
-        cv = curve(c, self.L, self.a, n_intervals=n - 1)
+        """(x, z) of the middle line on ``n`` points of s; ``corrected``: alpha0 = 0."""
+        cv = self._curve(n, corrected)
         return cv.x, cv.z
 
     def corrected_points(self):
