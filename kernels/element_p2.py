@@ -24,7 +24,7 @@ by C h^5 |T| times fifth derivatives of the density, i.e. O(h^5) summed over a m
 (measured: O(h^6), the odd term cancels), below the O(h^4) energy error of a P2
 discretisation (a rule exact for degree 2k - 2 = 2 would already keep the optimal
 O(h^2) H¹ rate, Ciarlet–Raviart). The degree is a parameter (2, 4 or 6; the 12-point
-degree-6 rule is in ``kernels.quadrature``). Measured (``kernels.bench_p2.
+degree-6 rule is in ``kernels.quadrature``). Measured (``maepetsc.bench.kernels_p2.
 quadrature_sensitivity``, test ``test_quadrature_degree_effect``): total beam energy of
 a pure-bending P2 state of [0, 2] × [-¼, ¼] (units of 2a), against a composite
 degree-6 reference: bending radius 3 (strain up to 8%): degree-4 relative error

@@ -17,7 +17,7 @@ degree=4) -> (energy, n_bad, first_bad)``
   see ``kernels.element_p2``);
 - ``fold`` (ne, 3) int64 or None, ``fold_weight``: before scattering, the rows of the
   midside node of local edge k are added, times ``fold_weight``, to the rows of local vertex
-  ``fold[e, k]`` (if >= 0; ``maepetsc.spaces.traction_fold``);
+  ``fold[e, k]`` (if >= 0; ``maepetsc.fem.spaces.traction_fold``);
 - returns the total energy (``+inf`` if any cell is bad), the number of bad cells
   (det F <= 0 at any quadrature point, λ solve failure, non-finite values, bad
   reference geometry) and the index of the first one (-1 if none).

@@ -1,5 +1,5 @@
 import sys
 
-from maepetsc.cli import main
+from maepetsc.cli.parser import main
 
 sys.exit(main())

@@ -36,5 +36,5 @@ export PIP_DISABLE_PIP_VERSION_CHECK=1
 say "installing maepetsc and its PyPI dependencies"
 # Debian's petsc4py/mpi4py are not listed as dependencies, so pip never builds them.
 "$PY" -m pip install -q -e "$ROOT[test]"
-MAEPETSC_SETUP_DONE=1 "$ROOT/scripts/run" python -c "import maepetsc.petsc as p; p.init([]); print('[setup] PETSc', p.version_string())" >&2
+MAEPETSC_SETUP_DONE=1 "$ROOT/scripts/run" python -c "import maepetsc.solve.petsc as p; p.init([]); print('[setup] PETSc', p.version_string())" >&2
 echo "$HASH" > "$STAMP"

@@ -14,7 +14,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-from maepetsc import petsc as _petsc  # noqa: E402
+from maepetsc.solve import petsc as _petsc  # noqa: E402
 
 _petsc.init([])
 from mpi4py import MPI  # noqa: E402

@@ -1,4 +1,4 @@
-"""Fixtures of the kernel tests (helpers live in kernel_helpers.py)."""
+"""Fixtures of the kernel tests (helpers live in helpers.py)."""
 import numpy as np
 import pytest
 

@@ -1,0 +1,155 @@
+"""Throughput and quadrature sensitivity of the P2/P2 kernels (pure numerics, one core).
+
+``bench_kernels_p2()`` times ``kernels.loops_p2.assemble_energy_cells_p2`` on random
+admissible curved P2 cells (random affine triangles, random affine displacement plus a
+quadratic part, random ψ; the three kinds in equal parts): the first call (compile or
+cache load) separately, then the best of ``repeats`` residual+Jacobian, residual-only
+and energy-only calls. Each cell writes its own dense 18×18 block (``jpos = 324 e +
+18 i + j``) so the scatter traffic is that of a real assembly.
+
+``quadrature_sensitivity()`` measures the quadrature error of the total energy of a
+pure-bending P2 state of a beam segment (interpolated at the P2 nodes of a structured
+mesh) for the degree-4 (default) and degree-6 rules against a composite degree-6
+reference (16 sub-triangles per cell).
+
+>>> r = bench_kernels_p2(n_elements=2000, repeats=1)   # doctest: +SKIP
+"""
+import time
+
+import numpy as np
+
+from kernels.basis import P2_EDGES, P2_NODES
+from maepetsc.bench.random_cells import random_triangles
+
+
+def random_cells_p2(n_elements, seed=0, curvature=0.1):
+    """Random admissible curved P2 cells: (xe, ue (ne, 12), pe (ne, 6), kind, params, H0)."""
+    rng = np.random.default_rng(seed)
+    ne = int(n_elements)
+    xe, sc = random_triangles(rng, ne)
+    # P2 nodes, then u = D X + t + (curvature / size) * quadratic in (X - x_c)
+    xn = np.concatenate([xe, 0.5 * (xe[:, [a for a, _ in P2_EDGES]] + xe[:, [b for _, b in P2_EDGES]])],
+                        axis=1)
+    D = 0.1 * rng.standard_normal((ne, 2, 2))
+    t = 0.1 * rng.standard_normal((ne, 1, 2))
+    xc = xe.mean(axis=1, keepdims=True)
+    Q = curvature * rng.standard_normal((ne, 2, 3)) / sc[:, None, None]
+    r = xn - xc
+    quad = np.stack([r[..., 0] ** 2, r[..., 0] * r[..., 1], r[..., 1] ** 2], axis=-1)   # (ne, 6, 3)
+    ue = (np.einsum("eij,eaj->eai", D, xn) + t + np.einsum("eik,eak->eai", Q, quad)).reshape(ne, 12)
+    pe = rng.standard_normal((ne, 6)) * sc[:, None]
+    kind = (np.arange(ne) % 3).astype(np.int32)
+    params = np.array([150.0, 1.6, 0.06, 0.003, 1e-5])
+    H0 = np.array([0.0, 0.05])
+    return xe, ue, pe, kind, params, H0
+
+
+def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
+    """Time the P2 loops. Returns a dict with ``elements_per_second`` (residual +
+    Jacobian), ``residual_only_elements_per_second``, ``energy_only_elements_per_second``,
+    ``compile_s`` (first calls), ``n_elements``, ``quadrature_points``, ``degree``."""
+    from kernels.element_p2 import QUAD_DEGREE_P2, rule_p2
+    from kernels.loops_p2 import assemble_energy_cells_p2, energy_cells_p2
+
+    degree = QUAD_DEGREE_P2 if degree is None else int(degree)
+    ne = int(n_elements)
+    xe, ue, pe, kind, params, H0 = random_cells_p2(ne)
+    rpos = np.arange(18 * ne, dtype=np.int64).reshape(ne, 18)
+    jpos = np.arange(324 * ne, dtype=np.int64).reshape(ne, 18, 18)
+    res = np.zeros(18 * ne)
+    jac = np.zeros(324 * ne)
+
+    t0 = time.perf_counter()
+    sl = slice(0, 3)
+    assemble_energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, rpos[sl], jpos[sl],
+                             res, jac, True, degree)
+    assemble_energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, rpos[sl], jpos[sl],
+                             res, jac, False, degree)
+    energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, degree)
+    compile_s = time.perf_counter() - t0
+
+    def best(fn):
+        ts = []
+        out = None
+        for _ in range(max(1, int(repeats))):
+            res[:] = 0.0
+            t = time.perf_counter()
+            out = fn()
+            ts.append(time.perf_counter() - t)
+        return min(ts), out
+
+    t_full, out = best(lambda: assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos,
+                                                        res, jac, True, degree))
+    if out[1] != 0:
+        raise RuntimeError(f"bench_kernels_p2: {out[1]} bad cells in the random set")
+    t_res, _ = best(lambda: assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos,
+                                                     res, jac, False, degree))
+    t_en, _ = best(lambda: energy_cells_p2(xe, ue, pe, kind, params, H0, degree))
+    return {
+        "elements_per_second": ne / t_full,
+        "residual_only_elements_per_second": ne / t_res,
+        "energy_only_elements_per_second": ne / t_en,
+        "compile_s": compile_s,
+        "n_elements": ne,
+        "degree": degree,
+        "quadrature_points": int(rule_p2(degree)[0].shape[0]),
+        "kinds": "beam, air (extension), air (paper) in equal parts",
+    }
+
+
+# ---------------------------------------------------------------- quadrature error ---
+def beam_segment_mesh(h, length=2.0, thickness=0.5):
+    """Structured right-triangle mesh of [0, length] × [-thickness/2, thickness/2]: xe (ne, 3, 2)."""
+    nx, nz = int(round(length / h)), int(round(thickness / h))
+    xs = np.linspace(0.0, length, nx + 1)
+    zs = np.linspace(-0.5 * thickness, 0.5 * thickness, nz + 1)
+    cells = []
+    for i in range(nx):
+        for j in range(nz):
+            a, b = (xs[i], zs[j]), (xs[i + 1], zs[j])
+            c, d = (xs[i + 1], zs[j + 1]), (xs[i], zs[j + 1])
+            cells += [(a, b, c), (a, c, d)]
+    return np.array(cells, dtype=np.float64)
+
+
+def bending_state(xe, rho):
+    """P2 interpolant of the pure bending map of radius ``rho`` (centre (0, rho)) and a
+    smooth ψ: (ue (ne, 12), pe (ne, 6))."""
+    L = np.array([[1.0 - x - y, x, y] for x, y in P2_NODES])
+    X = np.einsum("na,eai->eni", L, xe)
+    x, z = X[..., 0], X[..., 1]
+    phi = np.stack([(rho - z) * np.sin(x / rho), rho - (rho - z) * np.cos(x / rho)], axis=-1)
+    ue = (phi - X).reshape(len(xe), 12)
+    pe = 0.05 * (np.sin(x) + z * z + 0.3 * x * z)
+    return np.ascontiguousarray(ue), np.ascontiguousarray(pe)
+
+
+def quadrature_sensitivity(h_values=(0.25, 0.125, 0.0625), radii=(3.0, 1.0), n_sub=4):
+    """Relative quadrature error of the beam energy of a bending P2 state (see module
+    docstring): list of dicts (rho, h, n_cells, energy_ref, rel_err_deg4, rel_err_deg6)."""
+    from kernels.element_p2 import element_energy_p2
+    from kernels.loops_p2 import energy_cells_p2
+    from kernels.quadrature import composite_triangle_rule
+
+    params = np.array([150.0, 1.6, 0.06, 0.003, 1e-5])
+    H0 = np.array([0.0, 0.05])
+    rule = composite_triangle_rule(6, n_sub)
+    rows = []
+    for rho in radii:
+        for h in h_values:
+            xe = beam_segment_mesh(h)
+            ue, pe = bending_state(xe, rho)
+            kind = np.zeros(len(xe), dtype=np.int32)
+            e4 = energy_cells_p2(xe, ue, pe, kind, params, H0, 4)[0]
+            e6 = energy_cells_p2(xe, ue, pe, kind, params, H0, 6)[0]
+            ref = sum(element_energy_p2(xe[e], ue[e], pe[e], 0, params, H0, False, rule=rule)[0]
+                      for e in range(len(xe)))
+            rows.append({"rho": rho, "h": h, "n_cells": len(xe), "energy_ref": ref,
+                         "rel_err_deg4": abs(e4 - ref) / abs(ref), "rel_err_deg6": abs(e6 - ref) / abs(ref)})
+    return rows
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps({"bench": bench_kernels_p2(), "quadrature": quadrature_sensitivity()}, indent=2))

@@ -1,0 +1,1 @@
+"""Command line: argument parser (``parser``) and the subcommands (``commands``)."""

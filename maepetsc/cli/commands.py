@@ -1,0 +1,393 @@
+"""Subcommand implementations (each returns a process exit code)."""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+import traceback
+
+from maepetsc.model import config as cfgmod
+
+EXIT_OK, EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
+
+
+def _rank0_print(comm):
+    def p(msg):
+        if comm.rank == 0:
+            print(msg, flush=True)
+    return p
+
+
+def info(args) -> int:
+    from mpi4py import MPI
+
+    from maepetsc import __version__
+    from maepetsc.solve import petsc
+
+    PETSc = petsc.init()
+    comm = PETSc.COMM_WORLD
+    if comm.rank == 0:
+        import numba
+        import numpy
+
+        print(f"maepetsc {__version__} (Python {platform.python_version()})")
+        print(f"PETSc {petsc.version_string()} at {petsc.find_petsc_dir()}; MUMPS: {petsc.has_mumps()}")
+        print(f"MPI: {MPI.Get_library_version().splitlines()[0]}; ranks: {comm.size}")
+        print(f"numpy {numpy.__version__}, numba {numba.__version__}")
+    return 0
+
+
+def solve_config(args) -> dict:
+    cfg = cfgmod.load_toml(args.config) if getattr(args, "config", None) else {}
+    for k in cfgmod.SOLVE_KEYS:
+        v = getattr(args, k.name, None)
+        if v is not None:
+            cfg[k.name] = v
+    return cfgmod.validate(cfg)
+
+
+def run_solve(cfg: dict, PETSc, log) -> dict:
+    """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
+    from maepetsc.post import perf
+    from maepetsc.solve.continuation import ContinuationError
+    from maepetsc.solve import problem
+    from maepetsc.solve.problem import Cantilever, mesh_and_coarse_path, overlaps_mesh_and_coarse_path
+
+    perf.begin(PETSc)             # PETSc event log: factorization / triangular-solve times in timings_s
+    t0 = time.perf_counter()
+    pre = None
+    if problem.two_level(cfg) and overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
+        pre = mesh_and_coarse_path(cfg, PETSc)      # rank 0 meshes while the last rank follows the path
+    case = Cantilever(cfg, PETSc, log=log, mesh=pre["mesh"] if pre else None)
+    if pre:
+        case.timings["mesh_s"] = pre["mesh_s"]
+    try:
+        return _run_solve_case(case, cfg, PETSc, log, t0, pre)
+    except ContinuationError as e:
+        e.case = case
+        raise
+
+
+def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
+    from maepetsc.post import perf
+    from maepetsc.post import quantities
+    from maepetsc.solve import problem
+
+    log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
+        f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
+    steps = iters = 0
+    two_level = problem.two_level(cfg)
+    if cfg["rigid"]:
+        case.set_load(0.0, cfg["H0"])
+        ok, its, reason = case.solver.solve(case.X)
+        if not ok:
+            raise RuntimeError(f"rigid potential solve failed: {reason}")
+        steps, iters = 1, its
+    elif two_level:
+        from maepetsc.solve.problem import coarse_path_states, correct_at
+
+        from maepetsc.solve.continuation import ContinuationError
+
+        t1 = time.perf_counter()
+        if pre is not None:                # done already, on the last rank, while rank 0 meshed
+            states, reason, coarse_s, coarse_stage_id = pre["states"], pre["reason"], pre["coarse_s"], pre["stage_id"]
+        else:
+            try:
+                with perf.stage(PETSc, "coarse load path") as coarse_stage:   # the real mesh's events stay
+                    states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]])     # in the main stage
+            except ContinuationError as e:
+                states = None
+                reason = f"the coarse load path stopped ({e})"
+            coarse_s = time.perf_counter() - t1
+            coarse_stage_id = coarse_stage.id
+        ok, its = False, 0
+        if states is not None:
+            ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
+        log(f"load path (P1) on h_beam = {cfg['path_h_beam']} mm: {coarse_s:.2f} s"
+            f"{' (on the last rank while rank 0 built the mesh)' if pre else ''}; "
+            f"Newton on the real mesh from it: {its} its ({'converged' if ok else reason})")
+        steps, iters = 1, its
+        if not ok:
+            log("following the load path on the real mesh instead")
+            two_level = False
+    if not cfg["rigid"] and not two_level:
+        if cfg["gravity"]:
+            s, i, _ = case.solve_gravity()
+            steps, iters = steps + s, iters + i
+            log(f"gravity: {s} step(s), {i} Newton its")
+        if cfg["H0"] != 0.0:
+            _, (s, i, _) = case.follow_H0([cfg["H0"]])
+            steps, iters = steps + s, iters + i
+            log(f"H0 = {cfg['H0']:g} A/m: {s} step(s), {i} Newton its")
+    t_post = time.perf_counter()
+    out = quantities.state_summary(case, case.X)
+    raw = out.pop("_raw")
+    tm = dict(case.timings)
+    tm["postprocess_s"] = time.perf_counter() - t_post
+    st = case.solver.timings
+    tm["assembly_s"] = st["residual_s"] + st["jacobian_s"]
+    tm["linear_solve_s"] = max(0.0, st["solve_s"] - tm["assembly_s"] - st["precheck_s"])
+    # the split on the real mesh (the coarse path of a two-level solve is its own log stage):
+    # SNES callbacks (with full Newton steps the residual call fills the Jacobian too) and
+    # PETSc's events for MUMPS' analysis, numeric factorizations and triangular solves
+    tm.update(residual_s=st["residual_s"], jacobian_s=st["jacobian_s"], precheck_s=st["precheck_s"],
+              newton_s=st["solve_s"])
+    ev = perf.events(PETSc, case.mpi)
+    for phase in ("symbolic_factorization", "numeric_factorization", "triangular_solve"):
+        tm[phase + "_s"] = ev[phase]["time_s"]
+    if two_level:
+        tm["coarse_path_s"] = coarse_s
+        cev = perf.events(PETSc, case.mpi, coarse_stage_id)
+        tm["coarse_mumps_s"] = sum(cev[p]["time_s"] for p in ("symbolic_factorization", "numeric_factorization",
+                                                               "triangular_solve"))
+        coarse_counts = {p: cev[p]["count"] for p in ("symbolic_factorization", "numeric_factorization")}
+    tm["total_s"] = time.perf_counter() - t0
+    out.update({
+        "H0_A_per_m": cfg["H0"], "dofs": case.dofs, "ranks": case.comm.size, "load_steps": steps,
+        "newton_iterations": iters, "air": cfg["air"],
+        "params": {k: case.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
+        | {"A": cfg["A"] if cfg["air"] == "paper" else None, "gravity_m_per_s2": 9.81 if cfg["gravity"] else 0.0,
+           "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"],
+           "path_h_beam_mm": cfg["path_h_beam"] if two_level else None},
+        "timings_s": tm,
+        "coarse_path_overlapped_with_mesh": bool(two_level and pre is not None),
+        "counts": {"residual_evaluations": case.solver.n_residual, "jacobian_evaluations": case.solver.n_jacobian,
+                   "fused_residual_jacobian": case.solver.fused,
+                   "jacobians_from_the_residual_loop": getattr(case.solver, "n_fused_reused", 0),
+                   **{phase: ev[phase]["count"] for phase in ("symbolic_factorization", "numeric_factorization",
+                                                              "triangular_solve")},
+                   **({"coarse_path": coarse_counts} if two_level else {})},
+        "mumps": perf.mumps_info(case.solver.snes),
+        "peak_rss_MB_per_rank": perf.peak_rss_MB(case.mpi),
+        "threads_per_rank": case.mpi.allgather(perf.thread_count()),
+        "residual_history": case.solver.history,
+    })
+    out["_case"] = case
+    out["_rawstate"] = raw
+    return out
+
+
+def solve(args) -> int:
+    from maepetsc.solve import petsc
+    from maepetsc.solve.continuation import ContinuationError
+
+    PETSc = petsc.init()
+    log = _rank0_print(PETSc.COMM_WORLD)
+    cfg = solve_config(args)
+    _check_output_dir(cfg, PETSc)
+    _inject_fault("setup")
+    try:
+        res = run_solve(cfg, PETSc, log)
+    except ContinuationError as e:
+        case = getattr(e, "case", None)
+        if case is not None and cfg.get("output"):
+            # nothing computed is lost: the last converged state goes to DIR/last_converged/
+            from maepetsc.post import quantities
+
+            res = quantities.state_summary(case, case.X)
+            raw = res.pop("_raw")
+            res.update(failed=str(e), last_converged_load=e.last_t, load=e.load_name, params=case.material)
+            _write_solve_outputs(PETSc, case, res, raw, dict(cfg, json=None,
+                                 output=os.path.join(cfg["output"], "last_converged")), log)
+        raise
+    case = res.pop("_case")
+    raw = res.pop("_rawstate")
+    tip = ("tip: ux = {:.4f} mm, uz = {:.4f} mm; ".format(res["tip_ux_mm"], res["tip_uz_mm"])
+           if res["tip_uz_mm"] is not None else "no tip vertex (L, 0) in this mesh; ")
+    log(f"{tip}min J2 = {res['min_J2']:.4f}; {res['load_steps']} steps, {res['newton_iterations']} its, "
+        f"{res['timings_s']['total_s']:.2f} s")
+    _write_solve_outputs(PETSc, case, res, raw, cfg, log)
+    case.destroy()
+    return EXIT_OK
+
+
+_NOT_SETTINGS = ("output", "json", "write_mesh", "force")
+
+
+def _settings(cfg) -> dict:
+    return {k: v for k, v in cfg.items() if k not in _NOT_SETTINGS}
+
+
+def _check_output_dir(cfg, PETSc) -> None:
+    """Refuse (before any work) to overwrite ``-o DIR`` holding results of other settings."""
+    d = cfg.get("output")
+    err = None
+    if d and PETSc.COMM_WORLD.rank == 0 and not cfg["force"]:
+        for sub in ("", "last_converged"):
+            f = os.path.join(d, sub, "result.json")
+            if not os.path.isfile(f):
+                continue
+            try:
+                with open(f) as fh:
+                    old = json.load(fh).get("settings")
+            except (OSError, ValueError):
+                old = None
+            new = json.loads(json.dumps(_settings(cfg)))
+            if old != new:
+                diff = sorted(k for k in set(new) | set(old or {}) if (old or {}).get(k) != new.get(k))
+                err = (f"output directory {d!r} holds results of other settings ({', '.join(diff) or 'unknown'} "
+                       "differ); use --force or another directory")
+                break
+    err = PETSc.COMM_WORLD.tompi4py().bcast(err, root=0)
+    if err:
+        raise cfgmod.ConfigError(err)
+
+
+def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
+    """JSON result and the -o directory (fields.vtu, top_surface.csv, result.json); rank 0 writes."""
+    from maepetsc.post import output
+    from maepetsc.post import quantities
+
+    if PETSc.COMM_WORLD.rank != 0:
+        return
+    res = dict(res, settings=_settings(cfg))
+    t0 = time.perf_counter()
+    if cfg.get("output"):
+        # fields first, the JSON files last: they carry the output time (timings_s.output_s)
+        d = cfg["output"]
+        point, cell = quantities.fields(case, raw)
+        output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
+        if res.get("top_surface_mm") is not None:
+            output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
+    if "timings_s" in res:
+        from maepetsc.post import perf
+
+        res["timings_s"] = dict(res["timings_s"], output_s=time.perf_counter() - t0)
+        if res.get("peak_rss_MB_per_rank"):
+            rss = list(res["peak_rss_MB_per_rank"])
+            rss[0] = max(rss[0], round(perf.rss_MB(), 1))        # rank 0 wrote the fields
+            res["peak_rss_MB_per_rank"] = rss
+    if cfg.get("json"):
+        output.write_json(cfg["json"], res)
+    if cfg.get("output"):
+        output.write_json(os.path.join(d, "result.json"), res)
+        log(f"wrote {d}/fields.vtu, top_surface.csv, result.json")
+
+
+def _inject_fault(where: str) -> None:
+    """Test hook: ``MAEPETSC_INJECT_FAULT=WHERE:RANK`` raises on that rank only (no-op otherwise)."""
+    spec = os.environ.get("MAEPETSC_INJECT_FAULT")
+    if not spec:
+        return
+    w, _, r = spec.partition(":")
+    from mpi4py import MPI
+
+    if w == where and int(r or 0) == MPI.COMM_WORLD.rank:
+        raise RuntimeError(f"injected fault at {where} on rank {MPI.COMM_WORLD.rank} (MAEPETSC_INJECT_FAULT)")
+
+
+def study(args) -> int:
+    """``study [FILE] [-o DIR] [--force]``; also the no-argument default (runs/paper.toml)."""
+    from maepetsc.solve import petsc
+    from maepetsc.study import runner as studymod
+
+    PETSc = petsc.init()
+    log = _rank0_print(PETSc.COMM_WORLD)
+    path = getattr(args, "config", None) or str(studymod.default_study_file())
+    spec = studymod.load(path)
+    def opt(name, default):          # `study -o X` or, without a subcommand, `-o X`
+        return getattr(args, name, None) or getattr(args, "top_" + name, None) or default
+
+    studymod.run(spec, PETSc, output=opt("output", None), force=opt("force", False),
+                 log=log, verbose=opt("verbose", False), case_log=lambda s: print(s, flush=True))
+    return EXIT_OK
+
+
+def fit(args) -> int:
+    """``fit FILE [options]``: material parameters from measured shapes (maepetsc.fit.fitting)."""
+    from maepetsc.fit import fitting as fitmod
+    from maepetsc.solve import petsc
+
+    PETSc = petsc.init()
+    fitmod.main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
+    return EXIT_OK
+
+
+def synthetic(args) -> int:
+    """``synthetic FILE.toml [-o DIR]``: synthetic measurements (maepetsc.fit.synthetic)."""
+    from maepetsc.fit import fitting as fitmod
+    from maepetsc.solve import petsc
+
+    PETSc = petsc.init()
+    fitmod.synthetic_main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
+    return EXIT_OK
+
+
+def convergence(args) -> int:
+    from maepetsc.study import convergence as conv
+    from maepetsc.solve import petsc
+
+    PETSc = petsc.init()
+    spec = conv.load(args.config)
+    conv.run(spec, PETSc, output_dir=args.output, log=_rank0_print(PETSc.COMM_WORLD))
+    return EXIT_OK
+
+
+def bench(args) -> int:
+    from maepetsc.bench import benchmarks as benchmod
+
+    if args.what == "kernels":
+        print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements), indent=1))
+    elif args.what == "solve":
+        res = benchmod.bench_solve(log=lambda s: print(s, file=sys.stderr, flush=True))
+        print(json.dumps(res, indent=1))
+    elif args.what in ("scaling", "orderings"):
+        from mpi4py import MPI
+
+        if MPI.COMM_WORLD.size > 1:
+            raise cfgmod.ConfigError(f"bench {args.what} launches mpirun itself: run it on one process")
+        path = getattr(args, "config", None) or _default_bench_file()
+        cfg = benchmod.load_scaling_config(path)
+        run = benchmod.bench_scaling if args.what == "scaling" else benchmod.bench_orderings
+        run(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
+    return EXIT_OK
+
+
+def _default_bench_file() -> str:
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    return os.path.join(here, "runs", "bench.toml")
+
+
+def run(args) -> int:
+    """Dispatch; errors become one line on stderr and an exit code (see README, exit codes).
+
+    Configuration and continuation errors happen on every rank alike and are reported once by
+    rank 0. Any other exception may be local to one rank: that rank reports it and aborts the
+    whole MPI job, so no rank is left waiting in a collective.
+    """
+    cmd = args.command or "study"
+    debug = getattr(args, "debug", False)
+    from mpi4py import MPI
+
+    from maepetsc.solve.continuation import ContinuationError
+    from maepetsc.study.runner import CaseError
+
+    comm = MPI.COMM_WORLD
+    commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench,
+                "fit": fit, "synthetic": synthetic}
+    # errors raised on every rank alike: (message prefix, exit code)
+    collective = {cfgmod.ConfigError: ("", EXIT_USAGE), ContinuationError: ("continuation failed: ", EXIT_FAILED),
+                  CaseError: ("", EXIT_FAILED)}
+    try:
+        return commands[cmd](args)
+    except tuple(collective) as e:
+        prefix, code = next(v for k, v in collective.items() if isinstance(e, k))
+        if comm.rank == 0:
+            print(f"maepetsc: error: {prefix}{e}", file=sys.stderr, flush=True)
+        if debug:
+            traceback.print_exc()
+        return code
+    except KeyboardInterrupt:
+        if comm.rank == 0:
+            print("maepetsc: interrupted", file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    except Exception as e:  # noqa: BLE001 - one line for users, traceback with --debug
+        where = f" (rank {comm.rank} of {comm.size})" if comm.size > 1 else ""
+        print(f"maepetsc: error{where}: {type(e).__name__}: {e}", file=sys.stderr, flush=True)
+        if debug:
+            traceback.print_exc()
+        if comm.size > 1:
+            comm.Abort(EXIT_FAILED)
+        return EXIT_FAILED

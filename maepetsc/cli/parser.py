@@ -1,0 +1,193 @@
+"""Command line: ``python -m maepetsc [SUBCOMMAND] [options] [-petsc_option value ...]``.
+
+Arguments that start with a single dash and are not maepetsc's own short options go to
+PETSc's options database (``-snes_monitor``, ``-snes_linesearch_type bt``, ...).
+Every ``solve`` option is also a key of the TOML configuration (see :mod:`maepetsc.model.config`).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+
+from maepetsc import __version__
+from maepetsc.model import config as cfgmod
+
+# maepetsc's own single-dash options; every other "-xyz" is a PETSc option.
+_OWN_SHORT = {"-h", "-o", "-V"}
+
+
+def split_petsc_args(argv: list[str]) -> tuple[list[str], list[str]]:
+    """Split ``argv`` into (maepetsc arguments, PETSc options).
+
+    A PETSc option is a token ``-name`` (one dash, not ours) optionally followed by one
+    value token that does not itself look like an option (negative numbers are values).
+    """
+    ours, petsc = [], []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a == "--":
+            ours.extend(argv[i:])
+            break
+        if a.startswith("-") and not a.startswith("--") and len(a) > 1 and a.split("=")[0] not in _OWN_SHORT \
+                and not _is_number(a):
+            petsc.append(a)
+            if i + 1 < len(argv) and (not argv[i + 1].startswith("-") or _is_number(argv[i + 1])):
+                petsc.append(argv[i + 1])
+                i += 1
+        else:
+            ours.append(a)
+            if a in _OWN_SHORT and a != "-h" and i + 1 < len(argv):
+                ours.append(argv[i + 1])
+                i += 1
+        i += 1
+    return ours, petsc
+
+
+def _attach_negative_values(ours: list[str]) -> list[str]:
+    """``--H0 -40e3`` -> ``--H0=-40e3``: argparse takes '-40e3' (unlike '-40000') for an option."""
+    import re
+
+    plain = re.compile(r"^-\d+$|^-\d*\.\d+$")      # what argparse itself accepts as a negative value
+    out = []
+    for a in ours:
+        if (out and _is_number(a) and a.startswith("-") and not plain.match(a)
+                and out[-1].startswith("--") and "=" not in out[-1]):
+            out[-1] = f"{out[-1]}={a}"
+        else:
+            out.append(a)
+    return out
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+def _bool(s: str) -> bool:
+    if s.lower() in ("1", "true", "yes", "on"):
+        return True
+    if s.lower() in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true/false, got {s!r}")
+
+
+def add_config_options(p: argparse.ArgumentParser, keys) -> None:
+    """One ``--key`` option per config key (default None = 'not given', so files can set it)."""
+    for k in keys:
+        flag = "--" + k.name.replace("_", "-")
+        kw = {"dest": k.name, "default": None, "help": f"{k.help} [config key {k.name}; default {k.default}]"}
+        if k.type is bool:
+            p.add_argument(flag, nargs="?", const=True, type=_bool, metavar="BOOL", **kw)
+        elif k.nargs:
+            p.add_argument(flag, nargs=k.nargs, type=k.type, metavar=k.name.upper(), **kw)
+        elif k.name in ("air",):
+            p.add_argument(flag, choices=["extension", "paper"], **kw)
+        elif k.name in ("params",):
+            p.add_argument(flag, choices=["formula", "fitted"], **kw)
+        elif k.name in ("u_degree",):
+            p.add_argument(flag, type=int, choices=[1, 2], metavar="{1,2}", **kw)
+        else:
+            short = ["-o"] if k.name == "output" else []
+            p.add_argument(*short, flag, type=k.type, metavar=k.name.upper(), **kw)
+
+
+def add_study_parser(sub) -> None:
+    st = sub.add_parser("study", help="a study file: many cases along load paths, with resume, figures, report "
+                        "(the default without a subcommand: runs/paper.toml)")
+    st.add_argument("config", nargs="?", default=None, help="study TOML file [default: runs/paper.toml]")
+    st.add_argument("-o", "--output", default=None, help="output directory [default: the file's output, out/paper]")
+    st.add_argument("--force", action="store_true", help="recompute every case, even those up to date")
+    st.add_argument("--verbose", action="store_true", help="print every continuation step")
+    st.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+
+
+def add_fit_parsers(sub) -> None:
+    """``fit FILE`` and ``synthetic FILE.toml`` (see :mod:`maepetsc.fit.fitting`, :mod:`maepetsc.fit.synthetic`)."""
+    from maepetsc.fit import fitting as fitmod
+
+    f = sub.add_parser("fit", help="estimate G, Mr, chi0 per sample from measured top surfaces (CSV), with the FE "
+                       "model in the loop; laws across samples; a TOML file may generate synthetic data first")
+    f.add_argument("file", help="measurement CSV (sample,H0_A_per_m,x_mm,z_top_mm) or a TOML file of fit keys "
+                   "(runs/fit-synthetic.toml); command-line options override the file")
+    f.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    add_config_options(f, [k for k in fitmod.FIT_KEYS if k.name != "measurements"] + fitmod.SOLVE_KEYS)
+    sy = sub.add_parser("synthetic", help="synthetic measurements of a TOML file's [synthetic] table: the model at "
+                        "known parameters plus noise (measurements.csv, truth.json)")
+    sy.add_argument("file", help="TOML file with a [synthetic] table and model keys (runs/fit-synthetic.toml)")
+    sy.add_argument("-o", "--output", default=None, help="output directory [default: the file's output, out/fit]")
+    sy.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m maepetsc",
+        description="Equilibrium shapes of magnetoactive-elastomer cantilevers (finite strain, "
+        "plane stress, 2D magnetostatics) with PETSc/MUMPS on MPI. Without a subcommand: "
+        "the default study. Single-dash options (-snes_monitor, ...) go to PETSc.",
+    )
+    p.add_argument("-V", "--version", action="version", version=f"maepetsc {__version__}")
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    # the default study's options, as for `study` (config keys: the study file's output; none)
+    p.add_argument("-o", "--output", dest="top_output", default=None, metavar="DIR",
+                   help="without a subcommand: output directory of the default study [default: out/paper]")
+    p.add_argument("--force", dest="top_force", action="store_true",
+                   help="without a subcommand: recompute every case of the default study")
+    p.add_argument("--verbose", dest="top_verbose", action="store_true",
+                   help="without a subcommand: print every continuation step")
+    sub = p.add_subparsers(dest="command", metavar="SUBCOMMAND")
+    sub.add_parser("info", help="versions, PETSc build (MUMPS?), MPI ranks")
+    s = sub.add_parser("solve", help="one cantilever case: gravity, then H0 by continuation")
+    s.add_argument("config", nargs="?", help="TOML file with solve keys (command-line options override it)")
+    s.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    add_config_options(s, cfgmod.SOLVE_KEYS)
+    add_study_parser(sub)
+    add_fit_parsers(sub)
+    cv = sub.add_parser("convergence", help="mesh / air-box / air-model convergence study of a TOML file "
+                        "(runs/convergence.toml, runs/convergence-quick.toml)")
+    cv.add_argument("config", help="convergence study TOML file")
+    cv.add_argument("-o", "--output", default=None, help="output directory [default: the file's output]")
+    cv.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    b = sub.add_parser("bench", help="benchmarks that print JSON figures")
+    b.add_argument("what", choices=["kernels", "solve", "scaling", "orderings"],
+                   help="kernels: batched residual+Jacobian loop; solve: sample 4 fitted at -40 kA/m, "
+                   "about 20k and 100k dofs, 1 and 2 ranks; scaling: time per phase and peak memory vs dofs on "
+                   "1 and 2 ranks, fitted exponent (bench.json, bench.md, bench.png); orderings: MUMPS "
+                   "orderings compared (orderings.json, orderings.md)")
+    b.add_argument("config", nargs="?", default=None,
+                   help="scaling/orderings: benchmark TOML file [default: runs/bench.toml]")
+    b.add_argument("-o", "--output", default=None, help="scaling/orderings: output directory "
+                   "[default: the file's output]")
+    b.add_argument("--n-elements", type=int, default=200_000)
+    b.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ours, petsc_args = split_petsc_args(argv)
+    args = build_parser().parse_args(_attach_negative_values(ours))
+    from maepetsc.solve import petsc
+
+    petsc.init(petsc_args)
+    from maepetsc.cli import commands
+
+    # Ctrl-C (SIGINT, which mpirun forwards to every rank) ends the process at once: raised
+    # inside a PETSc callback it would otherwise surface as a solver failure and the
+    # continuation would carry on. Files are written atomically, so none is left half-written.
+    previous = signal.signal(signal.SIGINT, _interrupted)
+    try:
+        return commands.run(args)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _interrupted(signum, frame):
+    sys.stderr.write("maepetsc: interrupted\n")
+    sys.stderr.flush()
+    os._exit(130)

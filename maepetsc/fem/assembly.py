@@ -1,0 +1,287 @@
+"""Distributed assembly: the owned rows of the residual and Jacobian as PETSc Vec/Mat.
+
+Every rank holds the (replicated) mesh and dof maps, owns the dofs numbered for it by the
+partition, and computes all cells touching its owned rows (its cells plus one ghost layer),
+keeping only its own rows: assembly never communicates values, one ``setValuesCSR`` per
+Jacobian.  The element loops are the Numba kernels of :mod:`kernels.loops` (P1 displacement,
+12-dof cells) or :mod:`kernels.loops_p2` (``spaces.u_degree == 2``: 18-dof energy cells,
+12-dof motion cells).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from maepetsc.fem.partition import partition_cells
+from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
+from maepetsc.fem.sparsity import build_csr, split_blocks
+
+BEAM, AIR_EXT, AIR_PAPER = 0, 1, 2
+
+
+class DofNumbering:
+    """Global numbering of the free dofs, contiguous per owning rank."""
+
+    def __init__(self, spaces, cell_part, n_ranks):
+        n_raw = spaces.fixed.size
+        owner = np.full(n_raw, n_ranks, dtype=np.int64)
+        nd = spaces.cell_dofs.shape[1]
+        np.minimum.at(owner, spaces.cell_dofs.ravel(), np.repeat(cell_part.astype(np.int64), nd))
+        free = np.flatnonzero(~spaces.fixed)
+        order = free[np.argsort(owner[free], kind="stable")]
+        self.global_of_raw = np.full(n_raw, -1, dtype=np.int64)
+        self.global_of_raw[order] = np.arange(len(order))
+        self.owner = owner
+        counts = np.bincount(owner[free], minlength=n_ranks)[:n_ranks]
+        self.ranges = np.concatenate([[0], np.cumsum(counts)])
+        self.n_global = int(len(free))
+        self.raw_of_global = order
+
+
+class Assembler:
+    """Residual and Jacobian of model.md on the rows owned by this rank (dimensionless).
+
+    Args:
+        mesh: :class:`maepetsc.fem.mesh.Mesh` (SI), replicated on every rank.
+        spaces: :class:`maepetsc.fem.spaces.Spaces` of the mesh.
+        ell_m: length unit (2a) used to make coordinates dimensionless.
+        air: ``"extension"`` (mesh-motion rows in the air) or ``"paper"`` (A W in the air).
+        motion_exponent: stiffening exponent p of the mesh-motion operator (stiffness ~ |T|^-p).
+    """
+
+    def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
+                 cell_part=None, loops=None):
+        self.u_degree = int(getattr(spaces, "u_degree", 1))
+        if loops is None:
+            if self.u_degree == 2:
+                from kernels import loops_p2 as loops
+            else:
+                from kernels import loops
+        self.loops = loops                # element loops (tests may pass another implementation)
+        sfx = "_p2" if self.u_degree == 2 else ""
+        self._loop_assemble = getattr(loops, "assemble_energy_cells" + sfx)
+        self._loop_motion = getattr(loops, "assemble_motion_cells" + sfx)
+        self._loop_energy = getattr(loops, "energy_cells" + sfx, None)
+        self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u)
+        self.nu = self.nd - 6                      # u dofs per cell: 6 or 12
+        self.PETSc = PETSc
+        self.comm = comm
+        self.mesh, self.spaces, self.air = mesh, spaces, air
+        self.motion_exponent = float(motion_exponent)
+        rank, size = comm.rank, comm.size
+        if cell_part is None:
+            cell_part = partition_cells(spaces.cell_edges, comm, PETSc)
+        self.cell_part = cell_part
+        num = DofNumbering(spaces, cell_part, size)
+        self.num = num
+        self.rstart, self.rend = int(num.ranges[rank]), int(num.ranges[rank + 1])
+        self.n_own, self.N = self.rend - self.rstart, num.n_global
+
+        cd = spaces.cell_dofs
+        gd = num.global_of_raw[cd]                                  # (nc, nd) global or -1
+        owned = (gd >= self.rstart) & (gd < self.rend)
+        local = np.flatnonzero(owned.any(axis=1))                   # own cells + ghost layer
+        self.cells = local
+        self.own_cell_mask = cell_part[local] == rank
+        gd_l = gd[local]
+        self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, 3, 2)
+        region = np.asarray(mesh.region)[local]
+        self.kind = np.where(region == 0, BEAM, AIR_EXT if air == "extension" else AIR_PAPER).astype(np.int32)
+        self._own_xe = np.ascontiguousarray(self.xe[self.own_cell_mask])
+        self._own_kind = np.ascontiguousarray(self.kind[self.own_cell_mask])
+
+        # which rows come from the energy, which from the mesh motion
+        motion = spaces.motion_row[cd[local]]
+        own_l = owned[local]
+        rows_e = np.where(own_l & ~motion, gd_l - self.rstart, -1)
+        blocks = [(rows_e, gd_l)]
+        self.motion_cells = np.flatnonzero(region != 0) if air == "extension" else np.zeros(0, np.int64)
+        if air == "extension":
+            mc = self.motion_cells
+            nu = self.nu
+            rows_m = np.where(own_l[mc, :nu] & motion[mc, :nu], gd_l[mc, :nu] - self.rstart, -1)
+            blocks.append((rows_m, gd_l[mc, :nu]))
+        indptr, indices, pos = build_csr(self.n_own, blocks)
+        self.rpos = np.ascontiguousarray(rows_e)
+        self.jpos = pos[0]
+        if air == "extension":
+            self.rpos_m = np.ascontiguousarray(rows_m)
+            self.jpos_m = pos[1]
+            self.xe_m = np.ascontiguousarray(self.xe[self.motion_cells])
+        # Row scaling of the mesh-motion equations (changes no Newton iterate, only the
+        # residual norm): the kernel's stiffness |T|^(1-p) grad N grad N ~ |T|^(-p) spans orders
+        # of magnitude (1e4 in the smallest cells of a 0.125 mm mesh for p = 1); multiplying by
+        # T_ref^p (T_ref the area at which it is largest) makes every motion row O(1) or smaller,
+        # so neither the residual's round-off floor nor the initial norm that -snes_rtol refers
+        # to is set by the motion rows (an interpolated initial guess made the latter 4e2 with the
+        # energy rows at 1e-2, and the floor 4e-10 was above -snes_atol).
+        self.motion_scale = 1.0
+        self._motion_rows = np.zeros(0, dtype=np.int64)
+        self._motion_vals = np.zeros(0, dtype=np.int64)
+        c_ = mesh.cells[np.asarray(mesh.region) != 0]
+        if air == "extension" and self.motion_exponent != 0.0 and len(c_):
+            p_ = mesh.points / ell_m
+            d1, d2 = p_[c_[:, 1]] - p_[c_[:, 0]], p_[c_[:, 2]] - p_[c_[:, 0]]
+            areas = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+            t_ref = areas.min() if self.motion_exponent > 0.0 else areas.max()
+            self.motion_scale = float(t_ref ** self.motion_exponent)
+            own_raw = num.raw_of_global[self.rstart:self.rend]
+            self._motion_rows = np.flatnonzero(spaces.motion_row[own_raw])
+            row_of_val = np.repeat(np.arange(self.n_own), np.diff(indptr))
+            self._motion_vals = np.flatnonzero(spaces.motion_row[own_raw][row_of_val])
+        # P2 + extension air: the first air layer's midside equations folded into the beam's
+        self.fold = traction_fold(mesh, spaces, local) if air == "extension" else None
+        self.nnz_local = len(indices)
+        # The matrix shares its value arrays with us (MatCreate[MPI|Seq]AIJWith[Split]Arrays):
+        # the element loop writes straight into PETSc's storage, no copy, no setValues.
+        # Buffer order: the 'diagonal' block (owned columns) then the off-diagonal block; the
+        # element-to-CSR positions are remapped to it in place (split_blocks, one Numba pass).
+        positions = [self.jpos] + ([self.jpos_m] if air == "extension" else [])
+        perm, self.n_diag, (d_ptr, d_idx), (o_ptr, o_idx) = split_blocks(indptr, indices, self.rstart, self.rend,
+                                                                         positions)
+        self._motion_vals = perm[self._motion_vals]
+        del perm, indices
+        it = PETSc.IntType
+        self._d_ptr, self._d_idx = d_ptr.astype(it), d_idx.astype(it)
+        self._o_ptr, self._o_idx = o_ptr.astype(it), o_idx.astype(it)
+        del d_ptr, d_idx, o_ptr, o_idx
+        self.values = np.zeros(self.nnz_local)
+
+        # ghost gather: global state -> local values of all dofs of the local cells
+        needed = np.unique(gd_l[gd_l >= 0])
+        self.needed = needed
+        slot = np.full(self.N + 1, len(needed), dtype=np.int64)     # last slot holds 0 (Dirichlet, -1)
+        slot[needed] = np.arange(len(needed))
+        lidx = slot[gd_l]
+        del slot
+        self.lidx = lidx
+        self._xl = PETSc.Vec().createSeq(len(needed), comm=PETSc.COMM_SELF)
+        self._is = PETSc.IS().createGeneral(needed.astype(PETSc.IntType), comm=PETSc.COMM_SELF)
+        self._xfull = np.zeros(len(needed) + 1)
+        self._scatter = None
+        self.params = None
+        self.H0 = np.zeros(2)
+        self.last_bad = (0, -1)
+
+    @property
+    def indptr(self):
+        """Row pointer of the owned rows' pattern (see :attr:`indices`), computed on demand."""
+        return (self._d_ptr.astype(np.int64) + self._o_ptr)
+
+    @property
+    def indices(self):
+        """Global columns of the owned rows, row by row, the diagonal block's first (computed on
+        demand from the split blocks; the matrix values are stored in a different order)."""
+        rows = np.concatenate([np.repeat(np.arange(self.n_own), np.diff(self._d_ptr)),
+                               np.repeat(np.arange(self.n_own), np.diff(self._o_ptr))])
+        cols = np.concatenate([self._d_idx.astype(np.int64) + self.rstart, self._o_idx.astype(np.int64)])
+        return cols[np.argsort(rows, kind="stable")]
+
+    # -- PETSc objects --------------------------------------------------------------
+    def create_vec(self):
+        v = self.PETSc.Vec().createMPI((self.n_own, self.N), comm=self.comm)
+        v.set(0.0)
+        return v
+
+    def create_mat(self):
+        """The Jacobian matrix, sharing ``self.values`` (one matrix per assembler)."""
+        PETSc = self.PETSc
+        size = ((self.n_own, self.N), (self.n_own, self.N))
+        # PETSc only reads the diagonal block's arrays (shared by every matrix, no copy) but
+        # renumbers the off-diagonal column indices in place: each matrix gets its own copy
+        d = (self._d_ptr, self._d_idx, self.values[:self.n_diag])
+        if self.comm.size == 1:
+            A = PETSc.Mat().createAIJWithArrays(size=size, csr=d, comm=self.comm)
+        else:
+            o = (self._o_ptr.copy(), self._o_idx.copy(), self.values[self.n_diag:])
+            A = PETSc.Mat().createAIJWithArrays(size=size, csr=(d, o), comm=self.comm)
+        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
+        A.assemble()
+        self._shared = getattr(self, "_shared", []) + [(d, o if self.comm.size > 1 else None, A)]
+        return A
+
+    # -- state -----------------------------------------------------------------------
+    def set_load(self, params, H0):
+        """Dimensionless material vector (see :mod:`maepetsc.model.units`) and applied field (2,)."""
+        self.params = np.ascontiguousarray(params, dtype=np.float64)
+        self.H0 = np.ascontiguousarray(H0, dtype=np.float64)
+
+    def gather(self, X):
+        """Values of the local cells' dofs: (ue (nl, nu), pe (nl, 6)), nu = 6 (P1) or 12 (P2)."""
+        if self._scatter is None:
+            self._scatter = self.PETSc.Scatter().create(X, self._is, self._xl, None)
+        self._scatter.scatter(X, self._xl, addv=self.PETSc.InsertMode.INSERT_VALUES,
+                              mode=self.PETSc.ScatterMode.FORWARD)
+        self._xfull[:-1] = self._xl.getArray(readonly=True)
+        v = self._xfull[self.lidx]
+        nu = self.nu
+        return np.ascontiguousarray(v[:, :nu]), np.ascontiguousarray(v[:, nu:])
+
+    # -- residual and Jacobian ----------------------------------------------------------
+    def evaluate(self, X, want_jac):
+        """Owned residual rows (array) and, if ``want_jac``, the CSR values; counts bad cells."""
+        ue, pe = self.gather(X)
+        res = np.zeros(self.n_own)
+        if want_jac:
+            self.values[:] = 0.0
+        fold = {} if self.fold is None else {"fold": self.fold, "fold_weight": FOLD_WEIGHT}
+        _, n_bad, first = self._loop_assemble(self.xe, ue, pe, self.kind, self.params, self.H0,
+                                              self.rpos, self.jpos, res, self.values, want_jac, **fold)
+        if self.air == "extension":
+            um = np.ascontiguousarray(ue[self.motion_cells])
+            n_bad += self._loop_motion(self.xe_m, um, self.motion_exponent, self.rpos_m, self.jpos_m, res,
+                                       self.values, want_jac)
+            if self.motion_scale != 1.0:
+                res[self._motion_rows] *= self.motion_scale
+                if want_jac:
+                    self.values[self._motion_vals] *= self.motion_scale
+        self.last_bad = (n_bad, int(self.cells[first]) if first >= 0 else -1)
+        return res, n_bad
+
+    def residual(self, X, F, with_jacobian=False):
+        """F = residual at X; with ``with_jacobian`` the matrix values are filled too."""
+        res, n_bad = self.evaluate(X, with_jacobian)
+        if n_bad:
+            res[:] = np.nan       # inadmissible state (J2 <= 0 or failed plane-stress solve)
+        F.setArray(res)
+        return n_bad
+
+    def jacobian(self, X, J):
+        """Fill the matrix from :meth:`create_mat` (its values are ours) and mark it changed."""
+        self.evaluate(X, True)
+        J.assemble()
+
+    def energy(self, X):
+        """Total energy of the state (dimensionless, per unit width), summed over the ranks."""
+        ue, pe = self.gather(X)
+        m = self.own_cell_mask                 # each cell counted once: by its owner
+        e, _, _ = self._loop_energy(self._own_xe, ue[m], pe[m], self._own_kind, self.params, self.H0)
+        return self.comm.tompi4py().allreduce(e)
+
+    # -- admissibility -----------------------------------------------------------------
+    def min_J2_cells(self, ue):
+        """Per local cell the smallest det(I + grad u): P1 one value per cell, P2 the minimum over
+        the energy's quadrature points (``kernels.loops_p2.min_J2_p2``)."""
+        if self.u_degree == 2:
+            from kernels.loops_p2 import min_J2_p2
+
+            return min_J2_p2(self.xe, np.ascontiguousarray(ue))
+        return cell_J2(self.xe, ue)
+
+    def min_J2_local(self, ue):
+        """Smallest in-plane Jacobian det(I + grad u) over the local cells."""
+        return float(self.min_J2_cells(ue).min()) if len(ue) else np.inf
+
+
+def cell_J2(xe, ue):
+    """det F per P1 cell, vectorised: xe (n, 3, 2) reference coordinates, ue (n, 6)."""
+    d1 = xe[:, 1] - xe[:, 0]
+    d2 = xe[:, 2] - xe[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    # gradients of the P1 basis
+    g1 = np.stack([d2[:, 1], -d2[:, 0]], axis=1) / det[:, None]
+    g2 = np.stack([-d1[:, 1], d1[:, 0]], axis=1) / det[:, None]
+    g0 = -g1 - g2
+    u = ue.reshape(-1, 3, 2)
+    F = np.eye(2)[None] + (u[:, 0, :, None] * g0[:, None, :] + u[:, 1, :, None] * g1[:, None, :]
+                           + u[:, 2, :, None] * g2[:, None, :])
+    return F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]

@@ -1,0 +1,1 @@
+"""Parameter fitting: measurements, shape smoothing, forward model, least squares, laws, synthetic data."""

@@ -1,0 +1,734 @@
+"""Material parameters from measured shapes, with the FE model in the loop (paper section 5.2).
+
+Per sample, ``G``, ``Mr`` and ``chi0`` (any subset, ``estimate``) are found by nonlinear least
+squares on the vertical residuals ``z_model_top(x_i) - z_i`` of all measured points of the
+sample's fields. Two schemes:
+
+* ``joint`` (default): all requested parameters from all fields at once. It uses every
+  shape's information on every parameter (the field shapes carry information on G too) and
+  its covariance is the honest one, correlations included.
+* ``staged``: the paper's scheme: G from the H0 = 0 shapes, then Mr and chi0 from the
+  H0 != 0 shapes with G fixed (the paper's alternation of Mr at chi0 = 0 and chi0 at fixed Mr
+  converges to this joint stage-2 fit). The uncertainty of G is propagated into the stage-2
+  covariance (the stage-2 sensitivity to G is computed too), otherwise the stage-2 standard
+  deviations would be too small.
+
+The clamp angle (``alpha0``):
+
+* ``fit`` (default): one rigid rotation ``alpha0`` of the model's top surface about the clamp
+  point (0, 0) per field, a nuisance parameter fitted with the material parameters (no extra
+  solve: its derivative is the rotation's).
+* ``smoothing``: the paper's correction: the measured points are rotated by ``-alpha0`` of the
+  eq. 23 smoothing (alpha0 = 0) and the model is compared with them as they are. Measured on
+  FE shapes of a rigidly clamped beam (sample 2, h_beam 1 mm), eq. 23 finds alpha0 = -0.23 deg
+  at H0 = 0 and -0.49 deg at -40 kA/m: the 2D continuum's clamp zone (shear, warping) is not
+  the Euler-Bernoulli middle line of eq. 22, so this correction tilts the data by up to
+  ~0.5 mm at the tip and biases the estimates. Kept for comparison with the paper.
+* ``none``: the points are used as measured (a perfect clamp).
+
+Solves and derivatives (:mod:`maepetsc.fit.forward`): one mesh and one
+:class:`maepetsc.solve.problem.Cantilever` for the whole fit (every sample, every parameter value).
+The solver works in units scaled by G (:mod:`maepetsc.model.units`); a new G changes only the
+material vector and the scale of psi-bar, so a state converged at G_old is a warm start at
+G_new after psi-bar *= sqrt(G_old/G_new).
+Each trial parameter value is solved by Newton from the last accepted state of the same
+field (typically 2-4 iterations instead of a load path); if Newton fails, by a short
+homotopy in the parameters from that state. The derivatives are exact sensitivities of the
+discrete solution, ``dX/dp = -J^-1 dR/dp`` with J assembled and factorised once at the
+converged state (dR/dp by central differences of the residual at fixed state: residual
+evaluations only), so one Levenberg-Marquardt iteration costs one warm-started Newton solve,
+one factorisation and a few back-substitutions per field.
+
+Uncertainty: ``s^2 = RSS / (n - p)`` (p includes the alpha0's) and ``Cov = s^2 (J^T J)^-1``
+at the solution (Gaussian, independent, equal-variance errors at the measured points).
+Requests that the data cannot answer are refused before any solve (ConfigError, exit 2),
+e.g. Mr or chi0 from H0 = 0 shapes only; a singular ``J^T J`` is refused after the first solve.
+
+With two samples or more, the material laws are fitted to the estimates (:mod:`maepetsc.fit.laws`).
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from maepetsc.fit.names import JSON_NAMES, hkey
+from maepetsc.model import config as cfgmod
+from maepetsc.model import materials
+from maepetsc.model.config import ConfigError, Key
+from maepetsc.fit.forward import PARAMS, Forward, model_z, sample_cfg
+from maepetsc.fit.laws import fit_laws
+
+SCHEMES = ("joint", "staged")
+ALPHA0_MODES = ("fit", "smoothing", "none")
+DEFAULT_OUTPUT = "out/fit"
+
+FIT_KEYS = [
+    Key("measurements", str, None, "measurement CSV file (columns sample,H0_A_per_m,x_mm,z_top_mm; "
+        "see maepetsc/measurements.py); a TOML file's [synthetic] table generates it instead"),
+    Key("samples", int, None, "samples of the file to fit (default: all)", nargs="+"),
+    Key("estimate", str, "G,Mr,chi0", "parameters to estimate, comma separated, of G, Mr, chi0; the others "
+        "stay at their sample values or the --G/--Mr/--chi0 overrides"),
+    Key("scheme", str, "joint", "'joint': all parameters from all fields; 'staged': the paper's scheme, "
+        "G from H0 = 0, then Mr and chi0 from H0 != 0"),
+    Key("alpha0", str, "fit", "clamp angle: 'fit' (a rotation per field fitted as a nuisance parameter), "
+        "'smoothing' (the paper: points rotated by -alpha0 of eq. 23), 'none' (points as measured)"),
+    Key("max_iterations", int, 30, "Levenberg-Marquardt iterations per least-squares problem"),
+    Key("xtol", float, 0.05, "stop when every parameter step is below xtol standard deviations (or the misfit "
+        "falls by less than xtol^2 s^2)"),
+    Key("output", str, DEFAULT_OUTPUT, "output directory: fit.json, report.md, figures"),
+    Key("json", str, None, "also write the estimates (fit.json's content) to this file"),
+]
+FIT_KEY_NAMES = {k.name: k for k in FIT_KEYS}
+# solve keys that apply to a fit (mesh, model, continuation; G/Mr/chi0 are starting or fixed values)
+SOLVE_KEYS_IN_FIT = ("params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "h_beam", "u_degree", "h_far", "box",
+                     "air", "A", "motion_exponent", "mesh", "dH0", "dH0_max", "dH0_min", "gravity_steps",
+                     "path_h_beam")
+SOLVE_KEYS = [cfgmod.KEYS[k] for k in SOLVE_KEYS_IN_FIT]
+# Levenberg-Marquardt damping relative to diag(J^T J): small, because the estimates are strongly
+# correlated (G-Mr ~ 0.9) and a damping comparable to the smallest eigenvalue of the correlation
+# matrix slows the weak direction to linear convergence (measured: sample 1, chi0)
+LM_DAMPING_START = 1e-6
+
+
+# --------------------------------------------------------------------------- configuration
+
+def split_config(raw: dict, source: str = "") -> tuple[dict, dict, dict | None]:
+    """(fit keys, solve keys, synthetic table or None) of a TOML/CLI dict, validated."""
+    fit, solve, synth = {k.name: k.default for k in FIT_KEYS}, {}, None
+    where = f" in {source}" if source else ""
+    for name, v in raw.items():
+        if name == "synthetic":
+            if not isinstance(v, dict):
+                raise ConfigError(f"synthetic = {v!r}{where}: expected a table [synthetic]")
+            synth = v
+        elif name in FIT_KEY_NAMES:
+            fit[name] = _coerce_fit(FIT_KEY_NAMES[name], v)
+        elif name in SOLVE_KEYS_IN_FIT:
+            solve[name] = v
+        else:
+            allowed = sorted(set(FIT_KEY_NAMES) | set(SOLVE_KEYS_IN_FIT) | {"synthetic"})
+            raise ConfigError(f"unknown key {name!r}{where} for fit (allowed: {', '.join(allowed)})")
+    est = fit["estimate"]
+    names = [s.strip() for s in (est if isinstance(est, list) else str(est).split(",")) if str(s).strip()]
+    bad = [n for n in names if n not in PARAMS]
+    if bad or not names:
+        raise ConfigError(f"estimate = {est!r}: allowed are G, Mr, chi0 (comma separated), got {bad or 'nothing'}")
+    fit["estimate"] = [p for p in PARAMS if p in names]
+    if fit["scheme"] not in SCHEMES:
+        raise ConfigError(f"scheme = {fit['scheme']!r}: allowed are {', '.join(SCHEMES)}")
+    if fit["alpha0"] not in ALPHA0_MODES:
+        raise ConfigError(f"alpha0 = {fit['alpha0']!r}: allowed are {', '.join(ALPHA0_MODES)}")
+    if fit["max_iterations"] < 1:
+        raise ConfigError(f"max_iterations = {fit['max_iterations']!r}: must be >= 1")
+    if not fit["xtol"] > 0:
+        raise ConfigError(f"xtol = {fit['xtol']!r}: must be > 0")
+    if fit["samples"] is not None:
+        for s in fit["samples"]:
+            if s not in materials.SAMPLES:
+                raise ConfigError(f"samples = {fit['samples']!r}: allowed are 1, 2, 3, 4")
+    # the solve keys are checked by the solver's own validation (sample 1: every key is legal there)
+    cfgmod.validate(dict(solve, sample=1, params="formula"))     # params = 'fitted': checked per sample
+    return fit, solve, synth
+
+
+def _coerce_fit(key: Key, value):
+    if key.nargs == "+":
+        vals = value if isinstance(value, (list, tuple)) else [value]
+        return [cfgmod._coerce(Key(key.name, key.type, None, key.help), v) for v in vals]
+    if key.name == "estimate" and isinstance(value, (list, tuple)):
+        return [str(v) for v in value]
+    return cfgmod._coerce(key, value)
+
+
+# --------------------------------------------------------------------------- least squares
+
+@dataclass
+class FieldData:
+    H0: float
+    x: np.ndarray              # the points the model is compared with (after the alpha0 handling)
+    z: np.ndarray
+    smooth: object             # smoothing.Smoothed of the measured points
+    alpha0_start: float = 0.0  # starting nuisance angle (alpha0 = "fit")
+
+
+@dataclass
+class LSQResult:
+    names: list                 # estimated variables: physical names then 'alpha0@H0'
+    values: dict                # physical values (G, Mr, chi0) at the solution, all three
+    std: dict                   # standard deviations of the estimated ones
+    alpha0: dict                # H0 -> fitted alpha0 (rad), if fitted
+    alpha0_std: dict
+    cov: np.ndarray             # covariance of the internal variables (ln G, Mr, chi0, alpha0s)
+    corr: np.ndarray
+    residuals: dict             # H0 -> residual array (mm)
+    tops: dict                  # H0 -> model top polyline (mm), unrotated
+    iterations: int
+    converged: bool
+    sigma_mm: float
+    n_points: int
+    n_params: int
+    history: list = field(default_factory=list)
+    jac_G: dict = field(default_factory=dict)   # H0 -> d r / d ln G (staged scheme, stage 2)
+    J: np.ndarray | None = None
+
+
+class Problem:
+    """One least-squares problem: sample, fields, free parameters, fixed values."""
+
+    def __init__(self, fwd: Forward, fields: list, free: list, fixed: dict, fit_alpha: bool,
+                 extra_sens=(), log=None, tag=""):
+        self.fwd, self.fields, self.free, self.fixed = fwd, fields, list(free), dict(fixed)
+        self.fit_alpha = fit_alpha
+        self.extra_sens = [n for n in extra_sens if n not in free]
+        self.log = log or (lambda s: None)
+        self.tag = tag
+        self.names = list(self.free) + ([f"alpha0@{f.H0:g}" for f in fields] if fit_alpha else [])
+
+    # internal variables: ln G, Mr, chi0 (the free ones), then one alpha0 per field
+    def to_vars(self, p: dict, alphas: dict) -> np.ndarray:
+        v = [math.log(p["G"]) if n == "G" else p[n] for n in self.free]
+        if self.fit_alpha:
+            v += [alphas.get(f.H0, 0.0) for f in self.fields]
+        return np.array(v, dtype=float)
+
+    def physical(self, v) -> tuple:
+        p = dict(self.fixed)
+        for i, n in enumerate(self.free):
+            p[n] = math.exp(v[i]) if n == "G" else float(v[i])
+        return (p["G"], p["Mr"], p["chi0"])
+
+    def alphas(self, v) -> dict:
+        if not self.fit_alpha:
+            return {f.H0: 0.0 for f in self.fields}
+        k = len(self.free)
+        return {f.H0: float(v[k + i]) for i, f in enumerate(self.fields)}
+
+    def evaluate(self, v, states, p_states):
+        """Residuals and Jacobian at v, solving every field warm from ``states`` (converged at
+        ``p_states``). Returns (r, J, new_states, info) or None if a solve failed."""
+        fwd = self.fwd
+        p = self.physical(v)
+        al = self.alphas(v)
+        new, rs, Js, tops, jac_G = {}, [], [], {}, {}
+        its = 0
+        sens_names = list(self.free) + self.extra_sens
+        nvar = len(v)
+        for i, f in enumerate(self.fields):
+            X, n_its = fwd.warm_solve(states[f.H0], p_states, p, f.H0)
+            its += n_its
+            if X is None:
+                for Y in new.values():
+                    Y.destroy()
+                return None
+            new[f.H0] = X
+            from maepetsc.post import quantities
+
+            raw = quantities.gather_raw(fwd.case, X)
+            P = fwd.top_points(raw)
+            tops[f.H0] = P
+            draws = fwd.sensitivities(X, f.H0, sens_names)
+            dP = [fwd.top_derivative(d) for d in draws]
+            try:
+                z, dz, da = model_z(P, f.x, al[f.H0], dP, want_alpha=self.fit_alpha)
+            except FloatingPointError:
+                for Y in new.values():
+                    Y.destroy()
+                return None
+            rs.append(z - f.z)
+            Jf = np.zeros((len(f.x), nvar))
+            for j, n in enumerate(self.free):
+                Jf[:, j] = dz[j] * (p[0] if n == "G" else 1.0)         # ln G for G
+            for j, n in enumerate(self.extra_sens):
+                if n == "G":
+                    jac_G[f.H0] = dz[len(self.free) + j] * p[0]
+            if self.fit_alpha:
+                Jf[:, len(self.free) + i] = da
+            Js.append(Jf)
+        return np.concatenate(rs), np.vstack(Js), new, {"its": its, "tops": tops, "p": p, "jac_G": jac_G,
+                                                         "res": dict(zip([f.H0 for f in self.fields], rs))}
+
+    def typical_scale(self, v) -> np.ndarray:
+        """A typical size of each internal variable (ln G: 1; Mr: its value or 1 kA/m; chi0: its
+        value or 1; alpha0: 1 rad), to judge whether the points depend on it at all."""
+        p = self.physical(v)
+        sc = {"G": 1.0, "Mr": max(abs(p[1]), 1e3), "chi0": max(abs(p[2]), 1.0)}
+        return np.array([sc[n] for n in self.free] + [1.0] * (len(v) - len(self.free)))
+
+    def check_identifiable(self, J, v):
+        """Refuse (ConfigError) parameters the points do not depend on, or only in combination."""
+        d = np.sqrt(np.sum(J * J, axis=0))
+        flat = np.flatnonzero(d * self.typical_scale(v) < 1e-9 * math.sqrt(len(J)))   # < 1e-9 mm per point
+        if len(flat):
+            raise ConfigError(f"{self.tag}: the data do not determine {', '.join(self.names[i] for i in flat)} "
+                              f"(the model's shapes at these fields do not depend on it); estimate fewer "
+                              f"parameters or add fields")
+        A = (J / d).T @ (J / d)
+        w, V = np.linalg.eigh(A)
+        cond = w[-1] / w[0] if w[0] > 0 else np.inf
+        if not np.isfinite(cond) or cond > 1e10:
+            comp = np.abs(V[:, 0])
+            who = [self.names[i] for i in np.flatnonzero(comp > 0.3)] or [self.names[int(np.argmax(comp))]]
+            raise ConfigError(f"{self.tag}: the data do not determine {', '.join(who)} separately (J^T J is "
+                              f"singular, condition number {cond:.2g}); estimate fewer parameters or add fields")
+        return float(cond)
+
+    def solve(self, p0: dict, alpha_start: dict, states: dict, max_iterations: int, xtol: float) -> LSQResult:
+        """Levenberg-Marquardt from p0 with the states converged at p0 (consumed)."""
+        fwd = self.fwd
+        comm = fwd.PETSc.COMM_WORLD.tompi4py()
+        v = self.to_vars(p0, alpha_start)
+        p_states = (p0["G"], p0["Mr"], p0["chi0"])
+        t0 = time.perf_counter()
+        ev = self.evaluate(v, states, p_states)
+        for X in states.values():
+            X.destroy()
+        if ev is None:
+            from maepetsc.solve.continuation import ContinuationError
+
+            raise ContinuationError(f"{self.tag}: the model could not be solved at the starting parameters", None)
+        r, J, states, info = ev
+        p_states = info["p"]
+        cost = float(r @ r)
+        n, m = len(r), len(v)
+        if n <= m:
+            raise ConfigError(f"{self.tag}: {n} points cannot determine {m} parameters ({', '.join(self.names)})")
+        self.check_identifiable(J, v)
+        hist = [self._record(0, v, cost, n, info["its"], time.perf_counter() - t0)]
+        lam = LM_DAMPING_START
+        converged = False
+        it = 0
+        for it in range(1, max_iterations + 1):
+            A = J.T @ J
+            g = J.T @ r
+            D = np.diag(np.maximum(np.diag(A), 1e-300))
+            std = np.sqrt(np.maximum(np.diag(np.linalg.pinv(A)), 0.0) * cost / max(1, n - m))
+            accepted, tries = False, 0
+            while tries < 10:
+                tries += 1
+                step = comm.bcast(-np.linalg.solve(A + lam * D, g), root=0)
+                ev = self.evaluate(v + step, states, p_states)
+                if ev is not None and float(ev[0] @ ev[0]) <= cost * (1 + 1e-12):
+                    accepted = True
+                    break
+                if ev is not None:
+                    for X in ev[2].values():
+                        X.destroy()
+                lam = max(10.0 * lam, 1e-4)
+            if not accepted:
+                self.log(f"{self.tag}: no step reduces the misfit further (damping {lam:.2g})")
+                converged = bool(np.all(np.abs(step) <= 10 * xtol * np.maximum(std, 1e-300)))
+                break
+            for X in states.values():
+                X.destroy()
+            r_new, J, states, info = ev
+            p_states = info["p"]
+            new_cost = float(r_new @ r_new)
+            v = v + step
+            r = r_new
+            small_step = bool(np.all(np.abs(step) <= xtol * np.maximum(std, 1e-300)))
+            # the cost falls by ~ s^2 |step / std|^2: below xtol^2 s^2 the step is statistically nil
+            small_gain = (cost - new_cost) <= xtol ** 2 * cost / max(1, n - m)
+            cost = new_cost
+            lam = max(lam / 10.0, 1e-12)
+            hist.append(self._record(it, v, cost, n, info["its"], time.perf_counter() - t0, lam))
+            if small_step or small_gain:
+                converged = True
+                break
+        self.check_identifiable(J, v)             # e.g. a parameter driven to where nothing depends on it
+        A = J.T @ J
+        s2 = cost / (n - m)
+        try:
+            cov = s2 * np.linalg.inv(A)
+        except np.linalg.LinAlgError:
+            raise ConfigError(f"{self.tag}: the data do not determine {', '.join(self.names)} (singular J^T J at "
+                              f"the solution)") from None
+        sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        corr = cov / np.outer(sd, sd)
+        p = self.physical(v)
+        values = dict(zip(PARAMS, p))
+        std = {}
+        for i, nme in enumerate(self.free):
+            std[nme] = float(sd[i] * (p[0] if nme == "G" else 1.0))
+        al = self.alphas(v)
+        k = len(self.free)
+        a_std = {f.H0: float(sd[k + i]) for i, f in enumerate(self.fields)} if self.fit_alpha else {}
+        res = LSQResult(names=self.names, values=values, std=std, alpha0=al if self.fit_alpha else {},
+                        alpha0_std=a_std, cov=cov, corr=corr, residuals=info["res"], tops=info["tops"],
+                        iterations=it, converged=converged, sigma_mm=math.sqrt(s2), n_points=n, n_params=m,
+                        history=hist, jac_G=info["jac_G"], J=J)
+        self.final_states = states
+        return res
+
+    def _record(self, it, v, cost, n, its, wall, lam=None):
+        p = self.physical(v)
+        rec = {"iteration": it, "G_Pa": p[0], "Mr_A_per_m": p[1], "chi0": p[2], "rms_mm": math.sqrt(cost / n),
+               "newton_iterations": its, "wall_s": wall}
+        msg = (f"{self.tag}: it {it:2d}: G = {p[0] / 1e3:.2f} kPa, Mr = {p[1] / 1e3:.3f} kA/m, chi0 = {p[2]:.4f}; "
+               f"rms misfit {rec['rms_mm']:.4f} mm; {its} Newton its; {wall:.1f} s")
+        if self.fit_alpha:
+            al = self.alphas(v)
+            msg += "; alpha0 [deg] " + " ".join(f"{math.degrees(a):+.3f}" for a in al.values())
+        self.log(msg)
+        return rec
+
+
+# --------------------------------------------------------------------------- one sample
+
+def check_request(sample: int, fields: list, estimate: list, scheme: str):
+    """Refuse (ConfigError) what the fields of a sample cannot determine, before any solve."""
+    nonzero = sorted({h for h in fields if h != 0.0})
+    has_zero = 0.0 in fields
+    lst = ", ".join(f"{h:g}" for h in sorted(fields))
+    magnetic = [p for p in ("Mr", "chi0") if p in estimate]
+    if magnetic and not nonzero:
+        raise ConfigError(f"sample {sample}: {' and '.join(magnetic)} cannot be estimated from H0 = 0 data only (the "
+                          f"sample's fields: {lst} A/m): {'they act' if len(magnetic) > 1 else 'it acts'} only "
+                          f"through the applied field; add shapes at H0 != 0 or estimate G alone (estimate = \"G\")")
+    if "chi0" in estimate and "Mr" in estimate and len(nonzero) < 2:
+        raise ConfigError(f"sample {sample}: chi0 and Mr cannot be told apart from a single field H0 != 0 (the "
+                          f"sample's fields: {lst} A/m): chi0 acts even in H0, Mr odd; add a second field, e.g. "
+                          f"H0 = {-nonzero[0]:g} A/m, or fix one of them")
+    if scheme == "staged" and "G" in estimate and not has_zero:
+        raise ConfigError(f"sample {sample}: the staged scheme estimates G from H0 = 0 shapes, and this sample has "
+                          f"none ({lst} A/m); use scheme = \"joint\"")
+    if not estimate:
+        raise ConfigError(f"sample {sample}: nothing to estimate")
+
+
+def prepare_fields(meas, sample, alpha_mode) -> list:
+    """Smoothing of every field (eqs. 22-23) and the points the model is compared with."""
+    from maepetsc.fit.smoothing import SmoothingError, fit_shape
+
+    out = []
+    for h in meas.fields(sample):
+        x, z = meas.points(sample, h)
+        try:
+            sm = fit_shape(x, z)
+        except SmoothingError as e:
+            raise ConfigError(f"{meas.source}: sample {sample}, H0 = {h:g} A/m: {e}") from None
+        if alpha_mode == "smoothing":
+            xc, zc = sm.corrected_points()
+            out.append(FieldData(h, xc, zc, sm))
+        else:
+            out.append(FieldData(h, x, z, sm, alpha0_start=sm.alpha0 if alpha_mode == "fit" else 0.0))
+    return out
+
+
+def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) -> dict:
+    """Estimate the parameters of one sample; returns the JSON-ready record (and private keys)."""
+    t0 = time.perf_counter()
+    estimate, scheme, amode = fitcfg["estimate"], fitcfg["scheme"], fitcfg["alpha0"]
+    fields = prepare_fields(meas, sample, amode)
+    fwd.set_sample(sample, solve)
+    start = dict(zip(PARAMS, fwd.p))
+    its0 = fwd.newton_iterations
+    fit_alpha = amode == "fit"
+    tag = f"sample {sample} [{scheme}]"
+    log(f"{tag}: {sum(len(f.x) for f in fields)} points in {len(fields)} fields "
+        f"({', '.join(f'{f.H0 / 1e3:g}' for f in fields)} kA/m); estimating {', '.join(estimate)}; alpha0 = {amode}; "
+        f"start G = {start['G'] / 1e3:.1f} kPa, Mr = {start['Mr'] / 1e3:.2f} kA/m, chi0 = {start['chi0']:.3f}")
+    stages = []
+    if scheme == "joint":
+        states = fwd.paths([f.H0 for f in fields])
+        prob = Problem(fwd, fields, estimate, start, fit_alpha, log=log, tag=tag)
+        res = prob.solve(start, {f.H0: f.alpha0_start for f in fields}, states, fitcfg["max_iterations"],
+                         fitcfg["xtol"])
+        _destroy(prob.final_states)
+        stages.append(("joint", prob, res))
+        values, std = dict(res.values), dict(res.std)
+        alpha0, alpha0_std = dict(res.alpha0), dict(res.alpha0_std)
+        residuals, tops = dict(res.residuals), dict(res.tops)
+        corr = {"names": res.names, "matrix": res.corr.tolist()}
+        iterations, converged = res.iterations, res.converged
+        sigma = res.sigma_mm
+    else:
+        zero = [f for f in fields if f.H0 == 0.0]
+        rest = [f for f in fields if f.H0 != 0.0]
+        values, std = dict(start), {}
+        alpha0, alpha0_std, residuals, tops = {}, {}, {}, {}
+        iterations, converged = 0, True
+        varG = None
+        free1 = [p for p in ("G",) if p in estimate]
+        if free1:
+            states = fwd.paths([0.0])
+            prob1 = Problem(fwd, zero, free1, values, fit_alpha, log=log, tag=f"{tag} stage 1")
+            r1 = prob1.solve(values, {f.H0: f.alpha0_start for f in zero}, states, fitcfg["max_iterations"],
+                             fitcfg["xtol"])
+            _destroy(prob1.final_states)
+            stages.append(("stage 1", prob1, r1))
+            values.update(r1.values)
+            std.update(r1.std)
+            varG = r1.cov[0, 0]                 # of ln G
+            alpha0.update(r1.alpha0)
+            alpha0_std.update(r1.alpha0_std)
+            residuals.update(r1.residuals)
+            tops.update(r1.tops)
+            iterations += r1.iterations
+            converged &= r1.converged
+        free2 = [p for p in ("Mr", "chi0") if p in estimate]
+        if free2 and rest:
+            fwd.set_params(values["G"], values["Mr"], values["chi0"])
+            states = fwd.paths([f.H0 for f in rest])
+            prob2 = Problem(fwd, rest, free2, values, fit_alpha, extra_sens=("G",) if varG is not None else (),
+                            log=log, tag=f"{tag} stage 2")
+            r2 = prob2.solve(values, {f.H0: f.alpha0_start for f in rest}, states, fitcfg["max_iterations"],
+                             fitcfg["xtol"])
+            _destroy(prob2.final_states)
+            stages.append(("stage 2", prob2, r2))
+            cov2 = r2.cov
+            if varG is not None:
+                # propagate Var(ln G) of stage 1: d theta2 / d ln G = -(J2^T J2)^-1 J2^T J2_G
+                JG = np.concatenate([r2.jac_G[f.H0] for f in rest])
+                S = -np.linalg.solve(r2.J.T @ r2.J, r2.J.T @ JG)
+                cov2 = cov2 + varG * np.outer(S, S)
+            sd2 = np.sqrt(np.maximum(np.diag(cov2), 0.0))
+            values.update({k: r2.values[k] for k in free2})
+            for i, nme in enumerate(free2):
+                std[nme] = float(sd2[i])
+            k = len(free2)
+            alpha0.update(r2.alpha0)
+            for i, f in enumerate(rest):
+                if fit_alpha:
+                    alpha0_std[f.H0] = float(sd2[k + i])
+            residuals.update(r2.residuals)
+            tops.update(r2.tops)
+            iterations += r2.iterations
+            converged &= r2.converged
+        elif rest:
+            # nothing to estimate from the fields: the model at the stage-1 values, for the misfit
+            fwd.set_params(values["G"], values["Mr"], values["chi0"])
+            states = fwd.paths([f.H0 for f in rest])
+            for f in rest:
+                P = fwd.top_of(states[f.H0])
+                tops[f.H0] = P
+                residuals[f.H0] = model_z(P, f.x, 0.0)[0] - f.z
+            _destroy(states)
+        corr = {"names": [], "matrix": []}
+        n = sum(len(f.x) for f in fields)
+        sigma = math.sqrt(sum(float(r @ r) for r in residuals.values()) / max(1, n))
+    wall = time.perf_counter() - t0
+    rec = {"sample": sample, "phi_MH": materials.SAMPLES[sample][0], "phi_MS": materials.SAMPLES[sample][1],
+           "estimated": list(estimate), "scheme": scheme, "alpha0_mode": amode}
+    for p in PARAMS:
+        rec[JSON_NAMES[p]] = float(values[p])
+        rec[JSON_NAMES[p] + "_std"] = float(std[p]) if p in std else None
+    rec["start"] = {JSON_NAMES[p]: float(start[p]) for p in PARAMS}
+    rec["rho_kg_per_m3"] = float(fwd.base["rho"])
+    rec["misfit_mm"] = {hkey(f.H0): _rms(residuals[f.H0]) for f in fields}
+    rec["misfit_max_mm"] = {hkey(f.H0): float(np.max(np.abs(residuals[f.H0]))) for f in fields}
+    rec["n_points"] = {hkey(f.H0): int(len(f.x)) for f in fields}
+    rec["sigma_mm"] = float(sigma)
+    rec["alpha0_rad"] = {hkey(h): float(a) for h, a in alpha0.items()}
+    rec["alpha0_std_rad"] = {hkey(h): float(a) for h, a in alpha0_std.items()}
+    rec["correlation"] = corr
+    rec["smoothing"] = {hkey(f.H0): f.smooth.as_dict() for f in fields}
+    rec["iterations"] = iterations
+    rec["converged"] = bool(converged)
+    rec["newton_iterations"] = fwd.newton_iterations - its0
+    rec["history"] = [dict(h, stage=name) for name, _, r in stages for h in r.history]
+    rec["wall_s"] = wall
+    rec["_fields"] = fields
+    rec["_tops"] = tops
+    rec["_alpha0"] = alpha0
+    log(f"{tag}: " + ", ".join(_fmt(p, values[p], std.get(p)) for p in PARAMS)
+        + f"; rms misfit per field [mm]: " + ", ".join(f"{f.H0 / 1e3:+g} kA/m {rec['misfit_mm'][hkey(f.H0)]:.3f}"
+                                                       for f in fields)
+        + f"; {iterations} iterations, {rec['newton_iterations']} Newton its, {wall:.1f} s")
+    return rec
+
+
+def _destroy(states):
+    for X in states.values():
+        X.destroy()
+
+
+def _rms(r) -> float:
+    return float(np.sqrt(np.mean(np.asarray(r) ** 2)))
+
+
+def _fmt(p, v, s):
+    if p == "G":
+        return f"G = {v / 1e3:.2f}" + (f" +- {s / 1e3:.2f}" if s is not None else " (fixed)") + " kPa"
+    if p == "Mr":
+        return f"Mr = {v / 1e3:.3f}" + (f" +- {s / 1e3:.3f}" if s is not None else " (fixed)") + " kA/m"
+    return f"chi0 = {v:.4f}" + (f" +- {s:.4f}" if s is not None else " (fixed)")
+
+
+# --------------------------------------------------------------------------- the whole fit
+
+def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fwd=None) -> dict:
+    """Fit every requested sample of the measurements; returns the result dict (rank 0 writes)."""
+    from maepetsc.fit import measurements as measmod
+
+    comm = PETSc.COMM_WORLD.tompi4py()
+    t0 = time.perf_counter()
+    meas = measurements
+    if meas is None:
+        err, meas = None, None
+        if comm.rank == 0:
+            try:
+                meas = measmod.read_csv(fitcfg["measurements"])
+            except ConfigError as e:
+                err = str(e)
+        err = comm.bcast(err, root=0)
+        if err:
+            raise ConfigError(err)
+        meas = comm.bcast(meas, root=0)
+    samples = fitcfg["samples"] or meas.samples
+    missing = [s for s in samples if s not in meas.data]
+    if missing:
+        raise ConfigError(f"samples = {samples!r}: {meas.source} has no data for sample {missing[0]} "
+                          f"(it has {', '.join(map(str, meas.samples))})")
+    for s in samples:
+        check_request(s, meas.fields(s), fitcfg["estimate"], fitcfg["scheme"])
+        sample_cfg(solve, s)                               # e.g. params = 'fitted' for sample 2
+        prepare_fields(meas, s, fitcfg["alpha0"])          # the smoothing errors before any solve
+    own_fwd = fwd is None
+    if own_fwd:
+        fwd = Forward(solve, PETSc, log=log, sample=samples[0])
+    c0 = {k: getattr(fwd, k) for k in ("newton_iterations", "solves", "homotopies", "paths_run", "solve_s",
+                                        "sensitivity_s")}
+    log(f"fit: {len(samples)} sample(s), {meas.n_points()} points; model {fwd.dofs} dofs on {comm.size} rank(s), "
+        f"h_beam = {fwd.cfg['h_beam']} mm, box {fwd.cfg['box']} mm, air = {fwd.cfg['air']}")
+    records = []
+    try:
+        for s in samples:
+            records.append(fit_sample(fwd, meas, s, fitcfg, solve, log))
+    finally:
+        if own_fwd:
+            fwd.destroy()
+    laws = fit_laws(records) if len(records) >= 2 else {}
+    result = {
+        "samples": {str(r["sample"]): r for r in records},
+        "laws": laws,
+        "measurements": meas.source,
+        "settings": {"fit": {k: v for k, v in fitcfg.items() if k not in ("output", "json")},
+                     "model": {k: fwd.cfg[k] for k in SOLVE_KEYS_IN_FIT if k not in ("G", "Mr", "chi0")}
+                     | {"dofs": fwd.dofs}, "ranks": comm.size},
+        "counts": {"newton_iterations": fwd.newton_iterations - c0["newton_iterations"],
+                   "warm_solves": fwd.solves - c0["solves"], "homotopies": fwd.homotopies - c0["homotopies"],
+                   "load_paths": fwd.paths_run - c0["paths_run"]},
+        "timings_s": {"model_build_s": fwd.build_s if own_fwd else 0.0, "solves_s": fwd.solve_s - c0["solve_s"],
+                      "sensitivities_s": fwd.sensitivity_s - c0["sensitivity_s"],
+                      "total_s": time.perf_counter() - t0},
+    }
+    if truth is not None:
+        result["truth"] = truth
+    return result
+
+
+def public(result: dict) -> dict:
+    """The result without the private (underscore) keys: what goes into fit.json."""
+    out = dict(result)
+    out["samples"] = {k: {kk: vv for kk, vv in r.items() if not kk.startswith("_")}
+                      for k, r in result["samples"].items()}
+    return out
+
+
+def write_outputs(result: dict, fitcfg: dict, PETSc, log) -> list:
+    """fit.json, report.md and the figures in the output directory; ``json`` too. Rank 0 only."""
+    from maepetsc.fit import report
+    from maepetsc.post import output
+
+    if PETSc.COMM_WORLD.rank != 0:
+        return []
+    d = fitcfg["output"] or DEFAULT_OUTPUT
+    os.makedirs(d, exist_ok=True)
+    paths = report.figures(result, os.path.join(d, "figures"))
+    pub = public(result)
+    output.write_json(os.path.join(d, "fit.json"), pub)
+    report.write_report(result, os.path.join(d, "report.md"), paths)
+    if fitcfg.get("json"):
+        output.write_json(fitcfg["json"], pub)
+    log(f"wrote {d}/fit.json, {d}/report.md, {len(paths)} figure(s) in {d}/figures"
+        + (f", {fitcfg['json']}" if fitcfg.get("json") else ""))
+    return [os.path.join(d, "fit.json"), os.path.join(d, "report.md")] + paths
+
+
+# --------------------------------------------------------------------------- commands
+
+def config_from_args(args) -> tuple[dict, dict, dict | None, str]:
+    """(fit keys, solve keys, synthetic table, source) of ``fit FILE [options]``: FILE is the
+    measurement CSV or a TOML file of fit keys; command-line options override the file."""
+    path = args.file
+    if str(path).endswith(".toml"):
+        raw = cfgmod.load_toml(path)
+    else:
+        raw = {"measurements": path}
+    for k in FIT_KEYS + SOLVE_KEYS:
+        v = getattr(args, k.name, None)
+        if v is not None and k.name != "measurements":
+            raw[k.name] = v
+    fitcfg, solve, synth = split_config(raw, source=str(path))
+    return fitcfg, solve, synth, str(path)
+
+
+def main(args, PETSc, log) -> dict:
+    """``python -m maepetsc fit FILE``: fit (generating synthetic measurements first when the
+    TOML file has a [synthetic] table), write the outputs; returns the result."""
+    from maepetsc.fit import measurements as measmod
+    from maepetsc.fit import synthetic
+
+    fitcfg, solve, synth, source = config_from_args(args)
+    comm = PETSc.COMM_WORLD.tompi4py()
+    truth, fwd = None, None
+    if synth is not None:
+        spec = synthetic.parse(synth, solve)
+        if fitcfg["samples"]:
+            bad = [s for s in fitcfg["samples"] if s not in spec["samples"]]
+            if bad:
+                raise ConfigError(f"samples = {fitcfg['samples']!r}: sample {bad[0]} is not in synthetic.samples")
+        for s in fitcfg["samples"] or spec["samples"]:
+            check_request(s, spec["H0"], fitcfg["estimate"], fitcfg["scheme"])
+            sample_cfg(solve, s)
+        fwd = Forward(solve, PETSc, log=log, sample=spec["samples"][0])
+        meas, truth = synthetic.generate(spec, fwd, solve, log)
+        out = fitcfg["output"] or DEFAULT_OUTPUT
+        csv_path = os.path.join(out, "measurements.csv")
+        if comm.rank == 0:
+            measmod.write_csv(csv_path, meas.rows(), comments=[
+                f"synthetic measurements from {source}: the model at known parameters plus noise "
+                f"sigma = {spec['sigma_mm']:g} mm (seed {spec['seed']})"])
+        comm.Barrier()
+        fitcfg["measurements"] = csv_path                 # fitted as read back from the file
+    elif not fitcfg["measurements"]:
+        raise ConfigError(f"{source}: no measurements (key measurements = \"FILE.csv\" or a [synthetic] table)")
+    try:
+        result = run(fitcfg, solve, PETSc, log, truth=truth, fwd=fwd)
+    finally:
+        if fwd is not None:
+            fwd.destroy()
+    write_outputs(result, fitcfg, PETSc, log)
+    return result
+
+
+def synthetic_main(args, PETSc, log) -> dict:
+    """``python -m maepetsc synthetic FILE.toml [-o DIR]``: write DIR/measurements.csv and
+    DIR/truth.json from the file's [synthetic] table and model keys."""
+    from maepetsc.fit import measurements as measmod
+    from maepetsc.post import output
+    from maepetsc.fit import synthetic
+
+    raw = cfgmod.load_toml(args.file)
+    if getattr(args, "output", None):
+        raw["output"] = args.output
+    fitcfg, solve, synth, = split_config(raw, source=args.file)
+    if synth is None:
+        raise ConfigError(f"{args.file}: no [synthetic] table")
+    spec = synthetic.parse(synth, solve)
+    fwd = Forward(solve, PETSc, log=log, sample=spec["samples"][0])
+    try:
+        meas, truth = synthetic.generate(spec, fwd, solve, log)
+    finally:
+        fwd.destroy()
+    out = fitcfg["output"] or DEFAULT_OUTPUT
+    if PETSc.COMM_WORLD.rank == 0:
+        measmod.write_csv(os.path.join(out, "measurements.csv"), meas.rows(), comments=[
+            f"synthetic measurements from {args.file}: sigma = {spec['sigma_mm']:g} mm, seed {spec['seed']}"])
+        output.write_json(os.path.join(out, "truth.json"), dict(truth, model={k: solve[k] for k in solve}))
+        log(f"wrote {out}/measurements.csv ({meas.n_points()} points), {out}/truth.json")
+    return truth

@@ -1,0 +1,134 @@
+"""Synthetic measurements: the solver's top surfaces at known parameters plus noise.
+
+The ``[synthetic]`` table of a fit TOML file (``runs/fit-synthetic.toml``)::
+
+    [synthetic]
+    samples = [2]                    # which cantilevers
+    H0 = [-40e3, -20e3, 0.0, 20e3, 40e3]
+    sigma_mm = 0.2                   # noise standard deviation of every point, mm
+    seed = 1                         # of numpy's default_rng: the same file every time
+    dx_mm = 1.0                      # laser step along x; points from x_start_mm to the free end
+    x_start_mm = 0.5
+    repeats = 6                      # measurements per field (independent noise)
+    alpha0_deg_std = 0.3             # clamp misalignment: one rotation per field, N(0, std)
+    [synthetic.truth.2]              # true parameters (default: the sample's values, solve key params)
+    G = 750e3
+    Mr = 28e3
+    chi0 = 0.9
+
+The model (mesh, box, air, ...) is the fit's: the same mesh is used to generate and to fit,
+so that the only error of a round trip is the noise.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from maepetsc.model import config as cfgmod
+from maepetsc.model import materials
+from maepetsc.model.config import ConfigError
+
+SYN_KEYS = {
+    "samples": "list of samples (1-4)",
+    "truth": "table of tables: true G (Pa), Mr (A/m), chi0 per sample, e.g. [synthetic.truth.2]",
+    "H0": "fields, A/m (list)",
+    "sigma_mm": "noise standard deviation per point, mm",
+    "seed": "random seed (numpy default_rng)",
+    "dx_mm": "spacing of the points along x, mm",
+    "x_start_mm": "first x position, mm",
+    "repeats": "measurements per field",
+    "alpha0_deg_std": "standard deviation of a random clamp rotation per field, degrees",
+}
+DEFAULTS = {"samples": [4], "truth": {}, "H0": [-40e3, -20e3, 0.0, 20e3, 40e3], "sigma_mm": 0.2, "seed": 1,
+            "dx_mm": 1.0, "x_start_mm": 0.5, "repeats": 1, "alpha0_deg_std": 0.0}
+
+
+def _num(name, v, lo=None, strict=False, integer=False):
+    ok_type = isinstance(v, int) if integer else isinstance(v, (int, float))
+    if isinstance(v, bool) or not ok_type or (not integer and not math.isfinite(v)):
+        raise ConfigError(f"synthetic.{name} = {v!r}: expected {'an integer' if integer else 'a number'} "
+                          f"({SYN_KEYS[name]})")
+    if lo is not None and (v <= lo if strict else v < lo):
+        raise ConfigError(f"synthetic.{name} = {v!r}: must be {'>' if strict else '>='} {lo:g} ({SYN_KEYS[name]})")
+    return v
+
+
+def parse(table: dict, solve: dict) -> dict:
+    """Validated ``[synthetic]`` spec with the true parameters of every sample."""
+    spec = dict(DEFAULTS)
+    for k, v in table.items():
+        if k not in SYN_KEYS:
+            raise ConfigError(f"unknown key synthetic.{k!r} (allowed: {', '.join(SYN_KEYS)})")
+        spec[k] = v
+    s = spec["samples"]
+    if not isinstance(s, list) or not s or any(isinstance(x, bool) or x not in materials.SAMPLES for x in s):
+        raise ConfigError(f"synthetic.samples = {s!r}: expected a list of samples 1-4")
+    h = spec["H0"]
+    if not isinstance(h, list) or not h:
+        raise ConfigError(f"synthetic.H0 = {h!r}: expected a list of fields in A/m")
+    spec["H0"] = sorted({float(_num("H0", x)) for x in h})
+    _num("sigma_mm", spec["sigma_mm"], 0.0)
+    _num("seed", spec["seed"], 0, integer=True)
+    _num("dx_mm", spec["dx_mm"], 0.0, strict=True)
+    _num("x_start_mm", spec["x_start_mm"], 0.0)
+    _num("repeats", spec["repeats"], 1, integer=True)
+    _num("alpha0_deg_std", spec["alpha0_deg_std"], 0.0)
+    truth = spec["truth"]
+    if not isinstance(truth, dict):
+        raise ConfigError(f"synthetic.truth = {truth!r}: expected tables [synthetic.truth.N]")
+    true = {}
+    for smp in s:
+        t = truth.get(str(smp), {})
+        if not isinstance(t, dict) or any(k not in ("G", "Mr", "chi0") for k in t):
+            raise ConfigError(f"synthetic.truth.{smp} = {t!r}: expected a table with keys G, Mr, chi0")
+        m = cfgmod.material(cfgmod.validate(dict(solve, sample=smp, **{k: t[k] for k in t})))
+        true[smp] = {"G": m["G"], "Mr": m["Mr"], "chi0": m["chi0"]}
+    bad = [k for k in truth if not (k.isdigit() and int(k) in s)]
+    if bad:
+        raise ConfigError(f"synthetic.truth.{bad[0]}: not one of synthetic.samples = {s!r}")
+    spec["true"] = true
+    return spec
+
+
+def generate(spec: dict, fwd, solve: dict, log):
+    """(Measurements, truth dict): the model's top surfaces at the true parameters, each field
+    rotated about the clamp by a random alpha0, sampled at the laser positions, plus noise.
+    Every rank computes the same (collective solves, the same seed)."""
+    from maepetsc.fit.names import hkey
+    from maepetsc.fit.forward import model_z
+    from maepetsc.fit.measurements import Measurements
+    from maepetsc.fit.smoothing import rotate
+
+    rng = np.random.default_rng(spec["seed"])
+    data, truth = {}, {"samples": {}}
+    for smp in spec["samples"]:
+        t = spec["true"][smp]
+        fwd.set_sample(smp, solve)
+        fwd.set_params(t["G"], t["Mr"], t["chi0"])
+        log(f"synthetic: sample {smp} at G = {t['G'] / 1e3:.2f} kPa, Mr = {t['Mr'] / 1e3:.3f} kA/m, "
+            f"chi0 = {t['chi0']:.4f}; fields {', '.join(f'{h / 1e3:g}' for h in spec['H0'])} kA/m")
+        states = fwd.paths(spec["H0"])
+        data[smp] = {}
+        rec = {"G_Pa": t["G"], "Mr_A_per_m": t["Mr"], "chi0": t["chi0"], "alpha0_rad": {}, "tip_mm": {}}
+        for h in spec["H0"]:
+            P = fwd.top_of(states[h])
+            a0 = float(rng.normal(0.0, math.radians(spec["alpha0_deg_std"]))) if spec["alpha0_deg_std"] > 0 else 0.0
+            xr, _ = rotate(P[:, 0], P[:, 1], a0)
+            n = int(math.floor((xr[-1] - spec["x_start_mm"]) / spec["dx_mm"])) + 1
+            xs = spec["x_start_mm"] + spec["dx_mm"] * np.arange(max(n, 0))
+            xs = xs[xs < xr[-1]]
+            z0 = model_z(P, xs, a0)[0]
+            X = np.tile(xs, spec["repeats"])
+            Z = np.tile(z0, spec["repeats"]) + rng.normal(0.0, spec["sigma_mm"], len(X)) * (spec["sigma_mm"] > 0)
+            data[smp][h] = (X, Z)
+            rec["alpha0_rad"][hkey(h)] = a0
+            rec["tip_mm"][hkey(h)] = [float(P[-1, 0]), float(P[-1, 1])]
+        for X in states.values():
+            X.destroy()
+        truth["samples"][str(smp)] = rec
+    truth.update(sigma_mm=spec["sigma_mm"], seed=spec["seed"], dx_mm=spec["dx_mm"], repeats=spec["repeats"],
+                 alpha0_deg_std=spec["alpha0_deg_std"], H0=spec["H0"])
+    meas = Measurements(source="synthetic", data={s: {h: (np.sort(x), z[np.argsort(x, kind="stable")])
+                                                       for h, (x, z) in d.items()} for s, d in data.items()})
+    return meas, truth

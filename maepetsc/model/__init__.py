@@ -1,0 +1,1 @@
+"""What is solved, in SI at the interface: run configuration, material samples, units, geometry."""

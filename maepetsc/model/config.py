@@ -1,0 +1,161 @@
+"""Run configuration: one schema shared by the command line and TOML files, validated in one place.
+
+Keys and units (the TOML key is the CLI option without ``--``, ``-`` written ``_``):
+lengths of the mesh and box in mm, fields in A/m, moduli in Pa, densities in kg/m^3.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+from maepetsc.model import materials
+
+
+@dataclass(frozen=True)
+class Key:
+    name: str
+    type: type
+    default: Any
+    help: str
+    nargs: int | None = None     # list length for list keys
+
+
+SOLVE_KEYS = [
+    Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)"),
+    Key("params", str, None, "material parameters: 'formula' (interpolation laws) or 'fitted' "
+        "(the paper's fit, sample 4; the default for sample 4)"),
+    Key("G", float, None, "shear modulus override, Pa"),
+    Key("Mr", float, None, "remanent magnetisation override, A/m"),
+    Key("chi0", float, None, "initial susceptibility override"),
+    Key("rho", float, None, "density override, kg/m^3"),
+    Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
+    Key("H0", float, -40e3, "applied field along +z, A/m (positive = up, against gravity)"),
+    Key("gravity", bool, True, "include the beam's weight"),
+    # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
+    Key("h_beam", float, 0.125, "element size in the beam, mm"),
+    Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, default) or 2 (P2); "
+        "the potential is always P2"),
+    Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)"),
+    Key("box", float, [240.0, 240.0, 360.0], "air box d_left d_right d_z, mm (model.md's reference "
+        "box for cross-checks is 60 60 90)", nargs=3),
+    Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
+    Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
+    Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
+    Key("rigid", bool, False, "solve the potential alone on the undeformed body (u = 0)"),
+    Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer) instead of building one"),
+    Key("write_mesh", str, None, "save the generated mesh to this .msh file"),
+    Key("output", str, None, "directory for fields (VTU) and the top surface (CSV)"),
+    Key("json", str, None, "write the result as JSON to this file"),
+    Key("force", bool, False, "write into an output directory that holds results of other settings"),
+    Key("dH0", float, 5e3, "initial H0 continuation step, A/m"),
+    Key("dH0_max", float, 10e3, "largest H0 step, A/m"),
+    Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m"),
+    Key("gravity_steps", int, 4, "initial number of gravity load steps"),
+    Key("path_h_beam", float, 0.5, "follow the load path on a mesh of this h_beam (mm), then correct "
+        "on the real mesh by Newton at the final field (extension air only; 0 = follow the path on "
+        "the real mesh)"),
+]
+KEYS = {k.name: k for k in SOLVE_KEYS}
+L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md
+
+
+class ConfigError(ValueError):
+    """An invalid configuration value (one line, names key and value)."""
+
+
+def defaults() -> dict:
+    return {k.name: (list(k.default) if isinstance(k.default, list) else k.default) for k in SOLVE_KEYS}
+
+
+def load_toml(path: str) -> dict:
+    if not os.path.isfile(path):
+        raise ConfigError(f"config file {path!r} not found")
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"config file {path!r} is not valid TOML: {e}") from None
+
+
+def _coerce(key: Key, value):
+    if value is None:
+        return None
+    if key.nargs:
+        if not isinstance(value, (list, tuple)) or len(value) != key.nargs:
+            raise ConfigError(f"{key.name} = {value!r}: expected {key.nargs} numbers ({key.help})")
+        return [_coerce(Key(key.name, key.type, None, key.help), v) for v in value]
+    if key.type is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(f"{key.name} = {value!r}: expected true or false")
+    if key.type is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{key.name} = {value!r}: expected a number ({key.help})")
+        if not math.isfinite(value):
+            raise ConfigError(f"{key.name} = {value!r}: must be finite")
+        return float(value)
+    if key.type is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key.name} = {value!r}: expected an integer ({key.help})")
+        return value
+    if key.type is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key.name} = {value!r}: expected a string ({key.help})")
+        return value
+    raise AssertionError(key)
+
+
+def validate(cfg: dict) -> dict:
+    """Complete ``cfg`` with defaults, check types and physics; return the normalised dict."""
+    out = defaults()
+    for name, value in cfg.items():
+        if name not in KEYS:
+            raise ConfigError(f"unknown key {name!r} (allowed: {', '.join(sorted(KEYS))})")
+        out[name] = _coerce(KEYS[name], value)
+    if out["sample"] not in materials.SAMPLES:
+        raise ConfigError(f"sample = {out['sample']!r}: allowed are 1, 2, 3, 4")
+    if out["params"] is None:
+        out["params"] = "fitted" if out["sample"] in materials.FITTED else "formula"
+    if out["params"] not in ("formula", "fitted"):
+        raise ConfigError(f"params = {out['params']!r}: allowed are 'formula', 'fitted'")
+    if out["params"] == "fitted" and out["sample"] not in materials.FITTED:
+        raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {out['sample']}")
+    if out["air"] not in ("extension", "paper"):
+        raise ConfigError(f"air = {out['air']!r}: allowed are 'extension', 'paper'")
+    if out["u_degree"] not in (1, 2):
+        raise ConfigError(f"u_degree = {out['u_degree']!r}: allowed are 1, 2")
+    if out["path_h_beam"] < 0:
+        raise ConfigError(f"path_h_beam = {out['path_h_beam']!r}: must be >= 0 (0 disables the coarse path)")
+    for name, lo in (("G", 0.0), ("rho", 0.0), ("kappa", 0.0), ("A", 0.0), ("h_beam", 0.0), ("h_far", 0.0),
+                     ("dH0", 0.0), ("dH0_max", 0.0), ("dH0_min", 0.0)):
+        if out[name] is not None and out[name] <= lo:
+            raise ConfigError(f"{name} = {out[name]!r}: must be > {lo:g} ({KEYS[name].help})")
+    if out["chi0"] is not None and out["chi0"] < 0:
+        raise ConfigError(f"chi0 = {out['chi0']!r}: must be >= 0")
+    if out["Mr"] is not None and out["Mr"] < 0:
+        raise ConfigError(f"Mr = {out['Mr']!r}: must be >= 0 (the remanence points along +x)")
+    if out["h_beam"] > A_MM:
+        raise ConfigError(f"h_beam = {out['h_beam']!r} mm: must not exceed the beam thickness {A_MM} mm")
+    if any(b <= 0 for b in out["box"]) or out["box"][2] <= A_MM / 2:
+        raise ConfigError(f"box = {out['box']!r} mm: d_left, d_right > 0 and d_z > a/2 = {A_MM / 2} mm "
+                          "so that the box contains the beam")
+    if out["gravity_steps"] < 1:
+        raise ConfigError(f"gravity_steps = {out['gravity_steps']!r}: must be >= 1")
+    if abs(out["H0"]) > 200e3:
+        warnings.warn(f"H0 = {out['H0']:g} A/m is beyond 200 kA/m, far outside the paper's range", stacklevel=2)
+    if out["air"] == "paper" and not (1e-8 <= out["A"] <= 1e-3):
+        warnings.warn(f"A = {out['A']:g} is outside [1e-8, 1e-3]", stacklevel=2)
+    return out
+
+
+def material(cfg: dict) -> dict:
+    """SI material of the case: the sample's values with the overrides applied."""
+    m = materials.sample_params(cfg["sample"], cfg["params"])
+    for k in ("G", "Mr", "chi0", "rho", "kappa"):
+        if cfg.get(k) is not None:
+            m[k] = cfg[k]
+    return m

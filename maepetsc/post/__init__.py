@@ -1,0 +1,1 @@
+"""Results: derived quantities (tip, top surface, fields), output files, performance accounting."""

@@ -1,0 +1,146 @@
+"""Quantities of interest from a converged state, in SI units (mm for displacements).
+
+Works for P1 and P2 displacement (``case.spaces.u_degree``): the vertex displacement is
+always ``raw[:2 nv]`` (see :mod:`maepetsc.fem.spaces`); the P2 top surface samples the quadratic
+along each top edge.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from maepetsc.fem.assembly import cell_J2
+
+N_TOP = 61  # at least this many points on the deformed top surface
+
+
+def gather_raw(case, X) -> np.ndarray:
+    """The full state on every rank in raw dof order (Dirichlet dofs = 0), dimensionless."""
+    PETSc = case.PETSc
+    sc, Xall = PETSc.Scatter.toAll(X)
+    sc.scatter(X, Xall, addv=PETSc.InsertMode.INSERT_VALUES, mode=PETSc.ScatterMode.FORWARD)
+    raw = np.zeros(case.spaces.fixed.size)
+    raw[case.asm.num.raw_of_global] = Xall.getArray(readonly=True)
+    sc.destroy()
+    Xall.destroy()
+    return raw
+
+
+def displacement_m(case, raw) -> np.ndarray:
+    """(nv, 2) vertex displacement in metres."""
+    nv = case.spaces.n_vertices
+    return raw[:2 * nv].reshape(nv, 2) * case.scales.ell_m
+
+
+def tip_vertex(mesh, L=0.06):
+    """Vertex at the tip mid point (L, 0), or None if the mesh has none (e.g. a disc mesh)."""
+    d = np.hypot(mesh.points[:, 0] - L, mesh.points[:, 1])
+    v = int(np.argmin(d))
+    return v if d[v] <= 1e-9 else None
+
+
+def top_surface_mm(mesh, u_m, L=0.06, a=0.005, n=N_TOP):
+    """Deformed image of the top face z = a/2: (max(n, vertices), 2) points [x, z] in mm.
+
+    The P1 displacement is linear along each boundary edge, so sampling between the face's
+    vertices is exact for the discrete field.
+    """
+    p = mesh.points
+    on = np.flatnonzero((np.abs(p[:, 1] - a / 2) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= L + 1e-12))
+    if len(on) < 2:
+        return None         # not a cantilever mesh
+    on = on[np.argsort(p[on, 0])]
+    xs = np.linspace(0.0, L, max(n, len(on)))
+    X = np.interp(xs, p[on, 0], p[on, 0] + u_m[on, 0])
+    Z = np.interp(xs, p[on, 0], p[on, 1] + u_m[on, 1])
+    return np.stack([X, Z], axis=1) * 1e3
+
+
+def top_surface_p2_mm(mesh, spaces, raw, ell_m, L=0.06, a=0.005, n=N_TOP):
+    """Deformed top face z = a/2 of a P2 displacement: (max(n, 2 edges + 1), 2) points [x, z], mm.
+
+    The displacement is quadratic along each top edge (vertex, midpoint, vertex): the samples,
+    equally spaced in the reference x, evaluate that quadratic exactly.
+    """
+    p = mesh.points
+    on = (np.abs(p[:, 1] - a / 2) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= L + 1e-12)
+    e = spaces.edges
+    te = np.flatnonzero(on[e[:, 0]] & on[e[:, 1]])
+    if len(te) < 1:
+        return None         # not a cantilever mesh
+    ev = e[te]
+    swap = p[ev[:, 0], 0] > p[ev[:, 1], 0]
+    ev[swap] = ev[swap][:, ::-1]                      # left vertex first
+    order = np.argsort(p[ev[:, 0], 0])
+    ev, te = ev[order], te[order]
+    x0, x1 = p[ev[:, 0], 0], p[ev[:, 1], 0]
+    nv = spaces.n_vertices
+    U = raw[:2 * nv].reshape(nv, 2)
+    Um = raw[spaces.u_edge_dofs(te)]                  # (n_top_edges, 2)
+    xs = np.linspace(0.0, L, max(n, 2 * len(te) + 1))
+    k = np.clip(np.searchsorted(x1, xs, side="left"), 0, len(te) - 1)
+    t = np.clip((xs - x0[k]) / (x1[k] - x0[k]), 0.0, 1.0)
+    N0, N1, Nm = (1 - t) * (1 - 2 * t), t * (2 * t - 1), 4 * t * (1 - t)
+    u = (N0[:, None] * U[ev[k, 0]] + N1[:, None] * U[ev[k, 1]] + Nm[:, None] * Um[k]) * ell_m
+    return np.stack([xs + u[:, 0], a / 2 + u[:, 1]], axis=1) * 1e3
+
+
+def min_J2(case, X) -> float:
+    ue, _ = case.asm.gather(X)
+    return case.mpi.allreduce(case.asm.min_J2_local(ue), op=_min())
+
+
+def _min():
+    from mpi4py import MPI
+
+    return MPI.MIN
+
+
+def state_summary(case, X) -> dict:
+    """Tip displacement, top surface, energy and min J2 of the state X (collective)."""
+    raw = gather_raw(case, X)
+    u = displacement_m(case, raw)
+    v = tip_vertex(case.mesh)
+    energy = case.asm.energy(X) * case.scales.energy_J_per_m
+    if getattr(case.spaces, "u_degree", 1) == 2:
+        top = top_surface_p2_mm(case.mesh, case.spaces, raw, case.scales.ell_m)
+    else:
+        top = top_surface_mm(case.mesh, u)
+    return {
+        "tip_ux_mm": None if v is None else float(u[v, 0] * 1e3),
+        "tip_uz_mm": None if v is None else float(u[v, 1] * 1e3),
+        "top_surface_mm": None if top is None else top.tolist(),
+        "energy_J_per_m": float(energy),
+        "min_J2": float(min_J2(case, X)),
+        "_raw": raw,
+    }
+
+
+def fields(case, raw) -> tuple[dict, dict]:
+    """Point and cell fields of the state for output, SI/mm: (point_data, cell_data).
+
+    Cell fields are centroid values; point fields are vertex values (u and psi). With P2
+    displacement (and always for the P2 psi) the VTU output is therefore linear: the edge
+    nodes' values are not written.
+    """
+    sp, mesh, sc = case.spaces, case.mesh, case.scales
+    nv = sp.n_vertices
+    nu = sp.cell_dofs.shape[1] - 6
+    if nu == 12:
+        from kernels.loops_p2 import cell_fields_p2 as cell_fields
+    else:
+        from kernels.loops import cell_fields
+    xe = np.ascontiguousarray(mesh.points[mesh.cells] / sc.ell_m)
+    ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :nu]])
+    pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
+    kind = case.asm_kind_all()
+    F, lam, J2, E, H, B, status = cell_fields(xe, ue, pe, kind, case.asm.params, case.asm.H0)
+    u_mm = raw[:2 * nv].reshape(nv, 2) * sc.ell_m * 1e3
+    po = 2 * nv if nu == 6 else sp.psi_offset
+    psi_A = raw[po:po + nv] * sc.ell_m * sc.H_A_per_m          # psi in A (H = -grad psi)
+    point = {"u_mm": u_mm, "psi_A": psi_A}
+    cell = {
+        "B_T": B * sc.B_T, "B_over_sqrt_mu0_G": B, "H_A_per_m": H * sc.H_A_per_m,
+        "E_xx": E[:, 0, 0], "E_zz": E[:, 1, 1], "E_xz": E[:, 0, 1],
+        "lambda": lam, "J2": J2, "region": mesh.region.astype(float),
+    }
+    return point, cell

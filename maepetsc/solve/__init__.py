@@ -1,0 +1,1 @@
+"""PETSc set-up, the Newton solver (SNES + MUMPS), continuation, faults, the cantilever problem."""

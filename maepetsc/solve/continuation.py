@@ -1,0 +1,115 @@
+"""Load continuation around the Newton solver: predictor, adaptive steps, kept states.
+
+A path follows one scalar load parameter ``t`` (the gravity factor, or H0) from a
+converged state through a monotone list of target values.  Each step predicts the next
+state by secant extrapolation along the path (model.md numerical notes: a bare Newton
+step from the last state can raise the residual by 1e3-1e4), then corrects with Newton.
+Steps grow after easy solves, halve after a failed one; below ``dt_min`` the path stops
+with :class:`ContinuationError` naming the last converged load.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+
+class ContinuationError(RuntimeError):
+    """The path could not proceed; ``last_t`` is the last converged load, ``X`` its state."""
+
+    def __init__(self, msg, last_t, X=None, load_name="t"):
+        super().__init__(msg)
+        self.last_t = last_t
+        self.X = X
+        self.load_name = load_name
+
+
+@dataclass
+class StepControl:
+    dt_initial: float
+    dt_min: float
+    dt_max: float
+    grow: float = 1.5
+    easy_iterations: int = 5      # grow the step after solves with at most this many iterations
+    max_steps: int = 400
+
+
+@dataclass
+class PathPoint:
+    t: float
+    X: object                     # PETSc Vec (a copy owned by the point)
+    iterations: int
+    steps: int                    # accepted load steps on this path up to here
+    wall_s: float
+    history: list = field(default_factory=list)
+
+
+def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_point=None, log=None,
+                predictor="secant", name="t"):
+    """Continue from the converged state ``X`` at ``t_start`` through every value of ``targets``.
+
+    Args:
+        solver: :class:`maepetsc.solve.newton.NewtonSolver`.
+        X: PETSc Vec, converged at ``t_start``; on return it holds the state at the last target.
+        set_load: callable ``set_load(t)`` that puts load ``t`` into the assembler.
+        targets: increasing or decreasing list of loads to reach exactly (and keep).
+        on_point: called with each :class:`PathPoint` as it is reached.
+        log: callable taking one string per accepted/rejected step (rank 0 prints).
+        name: what ``t`` is, for messages (e.g. ``"H0 (A/m)"``).
+    Returns:
+        list of PathPoint, one per target, and the totals ``(steps, iterations, rejected)``.
+    """
+    if not targets:
+        return [], (0, 0, 0)
+    sign = 1.0 if targets[-1] >= t_start else -1.0
+    t_cur, X_prev, t_prev = t_start, None, None
+    dt = ctrl.dt_initial
+    points, steps, iters, rejected = [], 0, 0, 0
+    X_try = X.duplicate()
+    t0 = time.perf_counter()
+    for target in targets:
+        while abs(target - t_cur) > 1e-12 * max(1.0, abs(target)):
+            t_new = t_cur + sign * min(dt, abs(target - t_cur))
+            if abs(target - t_new) < 0.25 * dt:          # avoid a sliver step before a target
+                t_new = target
+            X.copy(X_try)
+            if predictor == "secant" and X_prev is not None:
+                w = (t_new - t_cur) / (t_cur - t_prev)
+                X_try.axpy(w, X)
+                X_try.axpy(-w, X_prev)
+            set_load(t_new)
+            ok, its, reason = solver.solve(X_try)
+            iters += its
+            if ok:
+                if X_prev is None:
+                    X_prev = X.duplicate()
+                X.copy(X_prev)
+                t_prev = t_cur
+                X_try.copy(X)
+                t_cur = t_new
+                steps += 1
+                if log:
+                    log(f"  step {steps:3d}: {name} = {t_new:+.6g}  {its:2d} Newton its")
+                if its <= ctrl.easy_iterations:
+                    dt = min(ctrl.dt_max, dt * ctrl.grow)
+            else:
+                rejected += 1
+                # half the step just tried (it may be shorter than dt, the rest to a target):
+                # halving dt itself could try the same load again
+                dt = 0.5 * abs(t_new - t_cur)
+                if log:
+                    log(f"  rejected {name} = {t_new:+.6g} ({reason} after {its} its); step -> {dt:.4g}")
+                if dt < ctrl.dt_min or steps + rejected > ctrl.max_steps:
+                    set_load(t_cur)
+                    X_try.destroy()
+                    raise ContinuationError(
+                        f"no convergence beyond {name} = {t_cur:.6g} (last converged) towards {target:.6g} "
+                        f"(last failure {reason}; step {dt:.3g} < minimum {ctrl.dt_min:.3g})", t_cur, X, name)
+        pt = PathPoint(t=t_cur, X=X.copy(), iterations=iters, steps=steps, wall_s=time.perf_counter() - t0,
+                       history=list(solver.history))
+        points.append(pt)
+        if on_point:
+            on_point(pt)
+    X_try.destroy()
+    if X_prev is not None:
+        X_prev.destroy()
+    return points, (steps, iters, rejected)

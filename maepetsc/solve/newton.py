@@ -1,0 +1,347 @@
+"""PETSc SNES for one load state: Newton (newtonls) with full steps, MUMPS LU or LDL^T.
+
+Defaults (all overridable from the command line, e.g. ``-snes_linesearch_type l2``,
+``-pc_factor_mat_solver_type superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor``):
+
+* ``newtonls`` with the ``basic`` line search (full Newton steps) and a domain pre-check.
+  The energy is a saddle point (minimum in u, maximum in psi), so an energy-based line
+  search does not apply, and a residual-norm search stalls: with K = 150 G the full Newton
+  step raises ||F|| at the second iteration (2e-5 -> 4e-5) and then converges quadratically
+  (-> 2e-9 -> 1e-12), while ``bt`` cuts it to lambda ~ 0.1 and crawls (model.md numerical
+  notes say the same). Measured, sample 4 fitted, H0 = -40 kA/m, h_beam 1 mm, box 30 30 45:
+  basic 8 load steps / 35 Newton its / 2.0 s; bt 13 / 95 / 5.5 s; l2 10 / 74 / 10 s.
+  Globalisation comes from the load continuation (predictor, step halving) instead;
+  ``-snes_linesearch_type bt`` restores backtracking.
+* The pre-check shortens any Newton step that would make a cell inadmissible:
+  det F must stay above ``J2_FRACTION`` of its current value in every cell
+  (fraction-to-the-boundary rule), so steps that invert cells are never tried, let alone accepted.
+* ``preonly`` with MUMPS: ``lu`` for the extension model's unsymmetric Jacobian, ``cholesky``
+  (MUMPS LDL^T, sym = 2) for the paper model's symmetric indefinite one (every equation comes
+  from U; measured, sample 1, h_beam 0.5 mm, 51 factorizations: 2.17 s instead of 3.38 s, the
+  same Newton path); ``-pc_type lu`` overrides. MUMPS' analysis (ordering and symbolic
+  factorization) is done once per matrix and reused by every Newton step and load step (the
+  pattern never changes); only numeric factorizations repeat.
+* Convergence: PETSc's default test (``-snes_atol``, ``-snes_rtol``, ``-snes_stol``,
+  ``-snes_divergence_tolerance``) plus a stagnation stop (``STAGNATION_*``): the paper model's
+  failed solves used all 12 iterations, now 5-6 (sample 1, -40 kA/m: 104 factorizations
+  instead of 151, the same accepted steps and breakdown field).
+* Fill-reducing ordering (``python -m maepetsc bench orderings``, sample 4 fitted, -40 kA/m):
+  on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD; Debian's MUMPS has no
+  sequential METIS/SCOTCH, and no PT-SCOTCH/ParMETIS for ICNTL(28) = 2) has the least fill;
+  on more ranks AMF (``PARALLEL_ORDERING``) is the default: at 1e6 dofs on 2 ranks it has 18 %
+  fewer factor entries than PORD, its analysis takes 0.9 s instead of 2.3 s and a
+  factorization 2.4 s instead of 3.1 s (solve 14.6 s instead of 18.2 s); at 1e5 and 5e5 dofs
+  13 % faster. ``-mat_mumps_icntl_7 N`` overrides it.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+J2_FRACTION = 0.05
+# Stagnation: from iteration STAGNATION_FROM on, a solve whose best residual norm of the last
+# STAGNATION_WINDOW iterations is not STAGNATION_FACTOR below the best one before them has
+# left Newton's basin (measured with -snes_monitor on sample 1's paper-model path and sample
+# 4's extension path: the failed solves wander at 1e-3 - 1e-5 for all 12 iterations, the
+# converged ones fall by more than 10x every 3 iterations); it is stopped there instead of at
+# -snes_max_it, and the continuation cuts the step sooner. Over the default study the tips are
+# unchanged; two extension load paths took one step more, one took one fewer.
+# ``-snes_convergence_test default`` restores PETSc's test.
+STAGNATION_FROM, STAGNATION_WINDOW, STAGNATION_FACTOR = 5, 3, 0.1
+DEFAULT_OPTIONS = {
+    "snes_type": "newtonls",
+    "snes_linesearch_type": "basic",
+    "snes_rtol": 1e-10,
+    "snes_atol": 1e-10,
+    "snes_stol": 1e-14,
+    "snes_max_it": 12,
+}
+PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
+# MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
+# motion rows scaled (assembly.py), and MUMPS' automatic scaling (77) is recomputed at every
+# numeric factorization: measured, sample 4 fitted, h_beam 0.5 mm, -40 kA/m, 36 factorizations,
+# three alternating runs: 2.80 s with it, 2.34 s without; the same Newton iterations and tips.
+LU_SCALING = 0
+
+
+class NewtonSolver:
+    """SNES on an :class:`maepetsc.fem.assembly.Assembler`; ``solve(X)`` for the current load."""
+
+    def __init__(self, asm, prefix: str = ""):
+        PETSc = asm.PETSc
+        self.asm = asm
+        self.PETSc = PETSc
+        # every equation comes from the energy U only with the paper air model (model.md)
+        self.symmetric = asm.air == "paper"
+        opts = PETSc.Options(prefix)
+        for k, v in DEFAULT_OPTIONS.items():
+            if not opts.hasName(k):
+                opts[k] = v
+        self.F = asm.create_vec()
+        self.J = asm.create_mat()
+        snes = PETSc.SNES().create(comm=asm.comm)
+        snes.setOptionsPrefix(prefix)
+        snes.setFunction(self._function, self.F)
+        snes.setJacobian(self._jacobian, self.J, self.J)
+        snes.setLineSearchPreCheck(self._precheck)
+        # direct solve, set before setFromOptions so that -ksp_type/-pc_type/... override it:
+        # LDL^T (MUMPS sym = 2) for the paper model's symmetric indefinite Jacobian, LU for
+        # the extension model's unsymmetric one
+        ksp = snes.getKSP()
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("cholesky" if self.symmetric else "lu")
+        pc.setFactorSolverType("mumps")
+        snes.setFromOptions()
+        if not opts.hasName("snes_convergence_test"):
+            snes.setConvergenceTest(self._converged)
+            self._divtol = opts.getReal("snes_divergence_tolerance", 1e4)
+        self._stagnated = None         # iteration at which the last solve was stopped as stagnating
+        self.snes = snes
+        # With full Newton steps the Jacobian is always wanted at the point of the last
+        # residual, so both come from one element loop (the Jacobian callback then only
+        # marks the matrix changed); with a searching line search they stay separate.
+        self.fused = opts.getString("snes_linesearch_type", "basic") == "basic"
+        self._fused_at = None
+        # The line search evaluates F at its work vector W and then copies W into X, so the
+        # Jacobian is asked for at another Vec (and state) than the last residual: the point of
+        # the last fused evaluation is kept (a copy, O(n)) and compared by value.
+        self._fused_x = None
+        self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
+        self._user_mumps = None        # the MUMPS ICNTLs the user gave (known at the first solve)
+        self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0}
+        self.n_residual = 0
+        self.n_jacobian = 0
+        self.history = []          # residual norms of the last solve
+        self.load = (0.0, 0.0)     # (gravity factor, H0 in A/m), set by the problem's set_load
+        self._max_bad = 0          # most inadmissible local cells in one residual of the current solve
+        from maepetsc.solve.faults import from_env
+
+        self._fault = from_env()   # TEST-ONLY fault injection (MAEPETSC_INJECT_FAULT); None normally
+
+    # -- callbacks ------------------------------------------------------------------------
+    def _function(self, snes, X, F):
+        t = time.perf_counter()
+        n_bad = self.asm.residual(X, F, with_jacobian=self.fused)
+        if n_bad > self._max_bad:
+            self._max_bad = n_bad
+        if self._fault is not None:
+            self._fault.residual(self, F)
+        self._fused_at = (X.handle, X.stateGet()) if self.fused else None
+        if self.fused:
+            if self._fused_x is None:
+                self._fused_x = X.duplicate()
+            X.copy(self._fused_x)
+        self.timings["residual_s"] += time.perf_counter() - t
+        self.n_residual += 1
+
+    def _jacobian(self, snes, X, J, P):
+        t = time.perf_counter()
+        if self._fused_at is not None and (self._fused_at == (X.handle, X.stateGet())
+                                           or X.equal(self._fused_x)):
+            P.assemble()               # values already written by the last residual evaluation
+            self.n_fused_reused += 1
+        else:
+            self.asm.jacobian(X, P)
+        if self._fault is not None:
+            self._fault.jacobian(self, P)
+        self.timings["jacobian_s"] += time.perf_counter() - t
+        self.n_jacobian += 1
+
+    def _converged(self, snes, it, norms):
+        """PETSc's default test (SNESConvergedDefault: atol, rtol, stol, divergence tolerance,
+        NaN; -snes_max_it is the solver's) plus the stagnation stop (``STAGNATION_*``)."""
+        C = self.PETSc.SNES.ConvergedReason
+        xnorm, ynorm, fnorm = norms
+        rtol, atol, stol, _ = snes.getTolerances()
+        if it == 0:
+            self._fnorms = []
+        self._fnorms.append(fnorm)
+        if not np.isfinite(fnorm):
+            return C.DIVERGED_FNORM_NAN
+        if fnorm < atol:
+            return C.CONVERGED_FNORM_ABS
+        if it == 0:
+            return C.ITERATING
+        f0 = self._fnorms[0]
+        if fnorm <= rtol * f0:
+            return C.CONVERGED_FNORM_RELATIVE
+        if ynorm < stol * xnorm:
+            return C.CONVERGED_SNORM_RELATIVE
+        if self._divtol > 0 and fnorm > self._divtol * f0:
+            return C.DIVERGED_DTOL
+        w = STAGNATION_WINDOW
+        if it >= STAGNATION_FROM and min(self._fnorms[-w:]) > STAGNATION_FACTOR * min(self._fnorms[:-w]):
+            self._stagnated = it
+            return C.DIVERGED_DTOL
+        return C.ITERATING
+
+    def _precheck(self, X, Y):
+        """Scale the step Y (X_new = X - Y) so that det F > J2_FRACTION * det F_old everywhere."""
+        t0 = time.perf_counter()
+        asm = self.asm
+        ux, _ = asm.gather(X)
+        uy, _ = asm.gather(Y)
+        j_old = asm.min_J2_cells(ux)
+        s = 1.0
+        for _ in range(40):
+            ok = bool((asm.min_J2_cells(ux - s * uy) > J2_FRACTION * j_old).all())
+            ok = asm.comm.tompi4py().allreduce(ok, op=_land())
+            if ok:
+                break
+            s *= 0.5
+        self.timings["precheck_s"] += time.perf_counter() - t0
+        if s < 1.0:
+            Y.scale(s)
+            return True
+        return False
+
+    def jacobian_overwritten(self):
+        """The matrix values were replaced outside SNES (e.g. a Jacobian assembled for
+        sensitivities): the next Jacobian request assembles instead of reusing the last
+        residual's element loop."""
+        self._fused_at = None
+
+    # -- solve ----------------------------------------------------------------------------
+    def solve(self, X):
+        """Newton from X (updated in place). Returns (converged, iterations, reason string).
+
+        On failure the reason names the cause (see :meth:`_failure`); a failed factorization
+        is thrown away so that the next solve (a shorter load step) starts afresh.
+        """
+        t = time.perf_counter()
+        self._max_bad = 0
+        self._stagnated = None
+        if self._fault is not None:
+            self._fault.start_solve()
+        self.snes.setConvergenceHistory(length=200, reset=True)
+        # MUMPS defaults of this solver, set only while it runs (the options database is global;
+        # MUMPS reads it at its analysis and factorizations) and never over a user's
+        opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
+        mumps = self._mumps_options()
+        for k, v in mumps.items():
+            opts[k] = v
+        try:
+            self.snes.solve(None, X)
+        finally:
+            self.timings["solve_s"] += time.perf_counter() - t
+            for k in mumps:
+                opts.delValue(k)
+        r, _ = self.snes.getConvergenceHistory()
+        self.history = list(np.asarray(r, dtype=float))
+        reason = self.snes.getConvergedReason()
+        its = self.snes.getIterationNumber()
+        if reason > 0:
+            return True, its, _reason_name(self.PETSc, reason)
+        return False, its, self._failure(reason)
+
+    def _mumps_options(self) -> dict:
+        """This solver's MUMPS defaults not given by the user: the ordering ``PARALLEL_ORDERING``
+        (ICNTL(7)) on more than one rank; no scaling (ICNTL(8) = 0) for the unsymmetric LU."""
+        want = {}
+        if self.asm.comm.size > 1:
+            want["mat_mumps_icntl_7"] = PARALLEL_ORDERING
+        if not self.symmetric:
+            want["mat_mumps_icntl_8"] = LU_SCALING
+        if self._user_mumps is None:
+            opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
+            self._user_mumps = {k for k in ("mat_mumps_icntl_7", "mat_mumps_icntl_8") if opts.hasName(k)}
+        return {k: v for k, v in want.items() if k not in self._user_mumps}
+
+    def _failure(self, reason: int) -> str:
+        """``SNES_REASON: what happened`` for a failed solve (the same string on every rank).
+
+        A MUMPS error is read from INFOG(1) (global over the ranks). PETSc 3.18's MUMPS
+        interface skips every later numeric factorization once one has failed (it takes
+        INFOG(1) < 0 for a failed analysis and keeps reporting the failure), so a failed
+        factorization is reset here: the next solve redoes analysis and factorization, and
+        a transient failure (cut step) does not become a permanent one.
+        """
+        PETSc = self.PETSc
+        C = PETSc.SNES.ConvergedReason
+        name = _reason_name(PETSc, reason)
+        pc = self.snes.getKSP().getPC()
+        infog1 = _mumps_infog1(pc)
+        if (infog1 is not None and infog1 < 0) or reason == C.DIVERGED_LINEAR_SOLVE:
+            pc.reset()
+        if reason == C.DIVERGED_LINEAR_SOLVE:
+            if infog1 is not None and infog1 < 0:
+                return f"{name}: MUMPS factorization failed: {mumps_error(infog1)}"
+            kr = self.snes.getKSP().getConvergedReason()
+            kname = next((k for k, v in vars(PETSc.KSP.ConvergedReason).items() if k.isupper() and v == kr), kr)
+            return f"{name}: linear solve failed (KSP {kname})"
+        if reason == C.DIVERGED_FNORM_NAN:
+            bad = self.asm.comm.tompi4py().allreduce(self._max_bad > 0, op=_lor())
+            why = " (inadmissible cells: det F <= 0 or no plane-stress solution)" if bad else ""
+            return f"{name}: the residual is NaN or infinite{why}"
+        if reason == C.DIVERGED_LINE_SEARCH:
+            return f"{name}: the line search found no acceptable step"
+        if reason == C.DIVERGED_DTOL and self._stagnated is not None:
+            # PETSc has no reason code of its own for this (DIVERGED_DTOL is returned to SNES)
+            return (f"DIVERGED_STAGNATION: Newton stagnated (||F|| fell less than "
+                    f"{1 / STAGNATION_FACTOR:g}x in {STAGNATION_WINDOW} iterations)")
+        if reason == C.DIVERGED_MAX_IT:
+            return f"{name}: Newton iteration limit (-snes_max_it) reached"
+        return name
+
+    def destroy(self):
+        if self._fused_x is not None:
+            self._fused_x.destroy()
+        self.snes.destroy()
+        self.J.destroy()
+        self.F.destroy()
+
+
+def _land():
+    from mpi4py import MPI
+
+    return MPI.LAND
+
+
+def _lor():
+    from mpi4py import MPI
+
+    return MPI.LOR
+
+
+# MUMPS error codes (INFOG(1) < 0, MUMPS users' guide, "Error diagnostics") -> readable text
+_OOM = "out of memory"
+_MUMPS_ERRORS = {
+    -5: (_OOM, "allocation failed in the analysis"),
+    -6: ("singular matrix", "structurally singular, found in the analysis"),
+    -7: (_OOM, "integer allocation failed in the analysis"),
+    -8: (_OOM, "integer work array too small, see -mat_mumps_icntl_14"),
+    -9: (_OOM, "real work array too small, see -mat_mumps_icntl_14"),
+    -10: ("singular matrix", "zero pivot in the numeric factorization"),
+    -11: (_OOM, "work array too small for the solve"),
+    -13: (_OOM, "allocation failed"),
+    -14: (_OOM, "integer work array too small for the solve"),
+    -17: (_OOM, "send buffer too small"),
+    -19: (_OOM, "above the working-memory limit -mat_mumps_icntl_23"),
+    -20: (_OOM, "receive buffer too small"),
+    -40: ("matrix not positive definite", ""),
+}
+
+
+def mumps_error(infog1: int) -> str:
+    """``out of memory (INFOG(1) = -9: real work array too small, ...)`` and the like."""
+    what, detail = _MUMPS_ERRORS.get(int(infog1), ("error", "see the MUMPS users' guide"))
+    return f"{what} (INFOG(1) = {int(infog1)}{': ' + detail if detail else ''})"
+
+
+def _mumps_infog1(pc):
+    """MUMPS' INFOG(1) of the PC's factor, or None (not MUMPS LU/Cholesky, or not factored)."""
+    try:
+        if pc.getType() not in ("lu", "cholesky") or pc.getFactorSolverType() != "mumps":
+            return None
+        return int(pc.getFactorMatrix().getMumpsInfog(1))
+    except Exception:          # noqa: BLE001 - no factor yet
+        return None
+
+
+def _reason_name(PETSc, reason: int) -> str:
+    for k, v in vars(PETSc.SNES.ConvergedReason).items():
+        if not k.startswith("_") and v == reason and k.isupper():
+            return k
+    return str(reason)

@@ -1,0 +1,1 @@
+"""Studies of many cases: the study runner, its figures and report, convergence studies."""

@@ -1,0 +1,321 @@
+"""Figures of a study (matplotlib, Agg, PNG), made from the files the study wrote.
+
+1. ``contours.png``: deformed beam outline per sample for every field (paper figs 8-11 a);
+2. ``tip_vs_H0.png``: tip deflection and d(tip)/dH0 against H0, all samples, both air models
+   (figs 8-11 b);
+3. ``strain_<case>.png``: E_xx, E_zz, E_xz on the deformed beam (fig 2);
+4. ``B_<case>.png``: |B|/sqrt(mu0 G) with field lines around the beam (fig 3);
+5. ``material_laws.png``: G, Mr, chi0 against phi_MS with the samples (figs 6-7).
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from maepetsc.model import materials
+
+L_MM, A_MM = 60.0, 5.0
+SAMPLE_COLOURS = {"s1-formula": "tab:blue", "s2-formula": "tab:orange", "s3-formula": "tab:green",
+                  "s4-formula": "tab:red", "s4-fitted": "tab:purple"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _colour(group, i):
+    return SAMPLE_COLOURS.get(group, f"C{i % 10}")
+
+
+def _label(group):
+    s, p = group.split("-", 1)
+    return f"sample {s[1:]} ({p})"
+
+
+def make_all(study, out, rows, failures=(), field_paths=None) -> list:
+    """Write every figure into ``out/figures``; returns the paths written. ``field_paths``: the
+    field case's maps drawn already (:func:`field_maps`), else they are drawn here."""
+    d = os.path.join(out, "figures")
+    os.makedirs(d, exist_ok=True)
+    paths = [contours(rows, os.path.join(d, "contours.png")),
+             tip_vs_H0(rows, os.path.join(d, "tip_vs_H0.png"), failures)]
+    paths += field_maps(study, out) if field_paths is None else list(field_paths)
+    paths.append(material_laws(os.path.join(d, "material_laws.png")))
+    return paths
+
+
+def field_case_of(study):
+    """The study case of ``[figures] field_case`` (or None)."""
+    fc = study.field_case
+    if fc is None:
+        return None
+    return next((c for c in study.cases if c.cfg["sample"] == fc["sample"] and c.cfg["params"] == fc["params"]
+                 and c.cfg["air"] == fc["air"]), None)
+
+
+def field_maps(study, out) -> list:
+    """Strain maps and |B| with field lines of the field case (paper figs 2-3), if its fields
+    file exists; returns the paths written."""
+    from maepetsc.study.layout import field_dir
+
+    case, fc = field_case_of(study), study.field_case
+    vtu = None if case is None else os.path.join(field_dir(out, case, fc["H0"]), "fields.vtu")
+    if not (vtu and os.path.isfile(vtu)):
+        return []
+    d = os.path.join(out, "figures")
+    os.makedirs(d, exist_ok=True)
+    tag = f"{case.name}_H0_{fc['H0']:.0f}"
+    title = f"{_label(case.group)}, {fc['air']} air, H0 = {fc['H0'] / 1e3:+g} kA/m"
+    return [strain_maps(vtu, os.path.join(d, f"strain_{tag}.png"), title),
+            induction_map(vtu, os.path.join(d, f"B_{tag}.png"), title)]
+
+
+def _save(fig, path):
+    from maepetsc.post.output import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=130, format="png")
+    _plt().close(fig)
+    return path
+
+
+def _draw_support(ax, zlo, zhi):
+    ax.axvspan(-8, 0, color="0.85", zorder=0)
+    ax.text(-4, zhi - 0.06 * (zhi - zlo), "support", rotation=90, ha="center", va="top", fontsize=7, color="0.4")
+
+
+def contours(rows, path):
+    """Deformed outlines per sample, every field; gravity-only shape black, paper air dashed."""
+    plt = _plt()
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    Hs = sorted({r["H0_A_per_m"] for r in rows})
+    hmax = max(abs(h) for h in Hs) or 1.0
+    cmap = plt.get_cmap("coolwarm")
+    n = len(groups)
+    ncol = min(n, 3)
+    nrow = (n + ncol - 1) // ncol
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 4.4 * nrow), squeeze=False)
+    zs = [p[1] for r in rows if r["outline_mm"] for p in r["outline_mm"]]
+    zlo, zhi = (min(zs) - 3, max(zs) + 3) if zs else (-40, 40)
+    for ax, g in zip(axes.flat, groups):
+        _draw_support(ax, zlo, zhi)
+        ax.plot([0, L_MM, L_MM, 0, 0], [-A_MM / 2, -A_MM / 2, A_MM / 2, A_MM / 2, -A_MM / 2], color="0.6",
+                lw=0.8, ls=":", label="undeformed")
+        for r in rows:
+            if r["group"] != g or not r["outline_mm"]:
+                continue
+            o = np.asarray(r["outline_mm"])
+            paper = r["air"] == "paper"
+            h = r["H0_A_per_m"]
+            if h == 0:
+                kw = dict(color="k", lw=1.0 if paper else 2.0)
+            else:
+                kw = dict(color=cmap(0.5 + 0.5 * h / hmax), lw=0.9 if paper else 1.6)
+            lab = None if paper else ("gravity only (H0 = 0)" if h == 0 else f"H0 = {h / 1e3:+g} kA/m")
+            ax.plot(o[:, 0], o[:, 1], ls="--" if paper else "-", label=lab, **kw)
+        if any(r["air"] == "paper" for r in rows if r["group"] == g):
+            ax.plot([], [], color="0.3", ls="--", lw=0.9, label="paper air model (dashed)")
+        nc = [r for r in rows if r["group"] == g and not r["converged"]]
+        if nc:
+            txt = ", ".join(f"{r['air']} {r['H0_A_per_m'] / 1e3:+g} kA/m" for r in nc)
+            ax.text(0.98, 0.02, "not converged: " + txt,
+                    transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="tab:red")
+        ax.set_title(_label(g))
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("z (mm)")
+        ax.set_xlim(-8, L_MM + 8)
+        ax.set_ylim(zlo, zhi)
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower left")
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.suptitle("Deformed cantilever outlines (remanence along +x, H0 along +z, gravity along -z)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def tip_vs_H0(rows, path, failures=()):
+    """Tip deflection u_z(L, 0) and its slope against H0, every sample, both air models."""
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.8))
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    markers = "osD^v<>"
+    for i, g in enumerate(groups):
+        for air in ("extension", "paper"):
+            rr = [r for r in rows if r["group"] == g and r["air"] == air and r["converged"]]
+            if not rr:
+                continue
+            rr.sort(key=lambda r: r["H0_A_per_m"])
+            H = [r["H0_A_per_m"] / 1e3 for r in rr]
+            ext = air == "extension"
+            kw = dict(color=_colour(g, i), marker=markers[i % len(markers)], ls="-" if ext else "--",
+                      mfc=_colour(g, i) if ext else "none", lw=1.6 if ext else 1.0)
+            lab = f"{_label(g)}, {air} air"
+            a1.plot(H, [r["tip_uz_mm"] for r in rr], label=lab, **kw)
+            a2.plot(H, [r["dtip_uz_dH0_mm_per_kA_m"] for r in rr], label=lab, **kw)
+    broke = [f for f in failures if f.get("tip_uz_mm") is not None]
+    for j, f in enumerate(broke):
+        i = groups.index(f["group"]) if f["group"] in groups else 0
+        a1.plot(f["last_H0_A_per_m"] / 1e3, f["tip_uz_mm"], "x", ms=9, mew=2, color=_colour(f["group"], i),
+                label="last converged state before a continuation breakdown" if j == 0 else None)
+    a1.axhline(0, color="0.5", lw=0.6)
+    a1.set_xlabel("H0 (kA/m)")
+    a1.set_ylabel("tip deflection u_z(L, 0) (mm)")
+    a1.set_title("(a) deflection of the end point")
+    a2.set_xlabel("H0 (kA/m)")
+    a2.set_ylabel("d u_z(L, 0) / d H0 (mm per kA/m)")
+    a2.set_title("(b) differential susceptibility (central differences)")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    a1.legend(fontsize=7)
+    airs = {r["air"] for r in rows}
+    note = "solid/filled: extension air (default)" + ("; dashed/open: paper air model" if "paper" in airs else "")
+    if broke:
+        note += "; curves end where the continuation failed (x: last converged state)"
+    fig.text(0.5, 0.005, note, ha="center", fontsize=8)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return _save(fig, path)
+
+
+def _read_vtu(vtu):
+    import meshio
+
+    m = meshio.read(vtu)
+    cells = m.cells_dict["triangle"]
+    u = m.point_data["u_mm"][:, :2]
+    xy = m.points[:, :2] + u
+    cd = {k: v[0] for k, v in m.cell_data.items()}
+    return xy, cells, cd
+
+
+def _window(xy, cells, beam, margin):
+    b = np.unique(cells[beam])
+    lo, hi = xy[b].min(axis=0) - margin, xy[b].max(axis=0) + margin
+    return lo, hi
+
+
+def _outline(ax, xy, cells, beam, **kw):
+    from matplotlib.collections import LineCollection
+
+    c = cells[beam]
+    e = np.sort(np.concatenate([c[:, [0, 1]], c[:, [1, 2]], c[:, [2, 0]]]), axis=1)
+    u, n = np.unique(e, axis=0, return_counts=True)
+    ax.add_collection(LineCollection(xy[u[n == 1]], **kw))
+
+
+def strain_maps(vtu, path, title):
+    """E_xx, E_zz, E_xz (Green-Lagrange, reference axes) on the deformed beam."""
+    plt = _plt()
+    import matplotlib.tri as mtri
+
+    xy, cells, cd = _read_vtu(vtu)
+    beam = cd["region"] == 0
+    lo, hi = _window(xy, cells, beam, 4.0)
+    tri = mtri.Triangulation(xy[:, 0], xy[:, 1], cells, mask=~beam)
+    air = mtri.Triangulation(xy[:, 0], xy[:, 1], cells, mask=beam)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 9.5))
+    for ax, k in zip(axes, ("E_xx", "E_zz", "E_xz")):
+        v = cd[k]
+        vmax = float(np.abs(v[beam]).max()) or 1.0
+        ax.triplot(air, color="0.8", lw=0.2)
+        pc = ax.tripcolor(tri, facecolors=v, cmap="RdBu_r", vmin=-vmax, vmax=vmax)
+        _outline(ax, xy, cells, beam, colors="k", linewidths=0.6)
+        fig.colorbar(pc, ax=ax, label=f"{k} (-)", shrink=0.9)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("z (mm)")
+        ax.set_title(f"{k} on the deformed beam (air mesh in grey)", fontsize=9)
+    fig.suptitle(f"Green-Lagrange strain: {title}", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _vertex_average(xy, cells, v):
+    """Area-weighted average of cell values at the vertices (for interpolation)."""
+    p = xy[cells]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    nv = xy.shape[0]
+    w = np.zeros(nv)
+    s = np.zeros((nv,) + v.shape[1:])
+    for j in range(3):
+        np.add.at(w, cells[:, j], area)
+        np.add.at(s, cells[:, j], area[:, None] * v if v.ndim > 1 else area * v)
+    return s / (w[:, None] if v.ndim > 1 else w)
+
+
+def induction_map(vtu, path, title):
+    """|B| / sqrt(mu0 G) on the deformed mesh, with field lines of B (streamplot of vertex averages)."""
+    plt = _plt()
+    import matplotlib.tri as mtri
+
+    xy, cells, cd = _read_vtu(vtu)
+    beam = cd["region"] == 0
+    B = cd["B_over_sqrt_mu0_G"][:, :2]
+    Bn = np.hypot(B[:, 0], B[:, 1])
+    lo, hi = _window(xy, cells, beam, 20.0)
+    lo = np.maximum(lo, xy.min(axis=0))
+    hi = np.minimum(hi, xy.max(axis=0))
+    tri = mtri.Triangulation(xy[:, 0], xy[:, 1], cells)
+    fig, ax = plt.subplots(figsize=(9, 7))
+    inside = np.all((xy[cells] >= lo) & (xy[cells] <= hi), axis=(1, 2))
+    pc = ax.tripcolor(tri, facecolors=Bn, cmap="viridis", vmin=float(np.percentile(Bn[inside], 0.5)),
+                      vmax=float(np.percentile(Bn[inside], 99.5)))
+    Bv = _vertex_average(xy, cells, B)
+    gx = np.linspace(lo[0], hi[0], 220)
+    gz = np.linspace(lo[1], hi[1], 220)
+    GX, GZ = np.meshgrid(gx, gz)
+    bx = mtri.LinearTriInterpolator(tri, Bv[:, 0])(GX, GZ)
+    bz = mtri.LinearTriInterpolator(tri, Bv[:, 1])(GX, GZ)
+    ax.streamplot(gx, gz, np.ma.filled(bx, np.nan), np.ma.filled(bz, np.nan), color="w", linewidth=0.6,
+                  density=1.6, arrowsize=0.7)
+    _outline(ax, xy, cells, beam, colors="r", linewidths=1.0)
+    fig.colorbar(pc, ax=ax, label="|B| / sqrt(mu0 G) (-)", shrink=0.7)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("z (mm)")
+    ax.set_title(f"Magnetic induction and field lines: {title}\n(beam outline red; support x < 0 is "
+                 "magnetically air)", fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def material_laws(path):
+    """G (eq. 2), Mr (linear), chi0 (eq. 24) against phi_MS; samples 1-4 and the sample-4 fit marked."""
+    plt = _plt()
+    phi_MH = 0.1
+    x = np.linspace(0.0, 0.35, 200)
+    G = [materials.shear_modulus_Pa(phi_MH + p) / 1e3 for p in x]
+    Mr = [materials.remanence_A_per_m(p) / 1e3 for p in x]
+    chi = [materials.susceptibility(phi_MH, p) for p in x]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    sm = [materials.sample_params(s) for s in sorted(materials.SAMPLES)]
+    fit = materials.sample_params(4, "fitted")
+    for ax, y, key, scale, lab, src in (
+            (axes[0], G, "G", 1e3, "shear modulus G (kPa)", "eq. 2, G0 = 310 kPa, q = 5.2"),
+            (axes[1], Mr, "Mr", 1e3, "remanent magnetisation Mr (kA/m)", "Mr = 21 + 49 phi_MS kA/m"),
+            (axes[2], chi, "chi0", 1.0, "initial susceptibility chi0 (-)", "eq. 24, mu_e = 70")):
+        ax.plot(x, y, "k-", label=src)
+        for s in sm:
+            ax.plot(s["phi_MS"], s[key] / scale, "o", ms=7, color=_colour(f"s{s['sample']}-formula", 0))
+            ax.annotate(f"{s['sample']}", (s["phi_MS"], s[key] / scale), textcoords="offset points",
+                        xytext=(-10, 6), fontsize=8)
+        ax.plot(fit["phi_MS"], fit[key] / scale, "*", ms=12, color="tab:purple", label="sample 4, paper's fit")
+        ax.set_xlabel("phi_MS (volume fraction of soft filler; phi_MH = 0.1)")
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")
+    fig.suptitle("Material laws of the paper (section 5) with samples 1-4 (circles)")
+    fig.tight_layout()
+    return _save(fig, path)

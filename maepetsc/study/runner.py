@@ -1,0 +1,681 @@
+"""A study: many cantilever cases along load paths, with resume, tables, figures and a report.
+
+A study file (TOML) names the cases (sample, params), the air models and the fields H0
+to keep; every other solve key of :mod:`maepetsc.model.config` goes into its ``[solve]`` table
+and applies to every case (one mesh for the whole study). Example (``runs/paper.toml``)::
+
+    output = "out/paper"
+    H0 = [-40e3, -20e3, 0.0, 20e3, 40e3]        # A/m; 0 is the gravity state
+    air = ["extension", "paper"]
+    cases = [{ sample = 1, params = "formula" }, { sample = 4, params = "fitted" }]
+    [solve]
+    h_beam = 0.5
+    box = [60.0, 60.0, 90.0]
+    [figures]
+    field_case = { sample = 4, params = "fitted", air = "extension", H0 = -40e3 }
+
+Each case (sample, params, air) is solved once for gravity, then along two continuation
+branches from that state, 0 -> max(H0) and 0 -> min(H0), keeping every requested field on
+the way. A branch is the unit of resume: its results are stored with a hash of its
+settings in ``cases/<case>/branch_<kind>.json`` and recomputed only when missing or
+different (or with ``force``). A branch that cannot proceed (ContinuationError) is a
+result too: it is stored with the last field reached and reported, never hidden.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from maepetsc import __version__
+from maepetsc.model import config as cfgmod
+from maepetsc.model.config import ConfigError
+from maepetsc.study.layout import branch_file, field_dir, read_branch
+
+STUDY_KEYS = {
+    "title": "a title for the report",
+    "output": "output directory (default out/paper; the command line's -o overrides it)",
+    "H0": "applied fields to keep, A/m (list; 0 = the gravity state)",
+    "air": "air models to run (list of 'extension', 'paper')",
+    "cases": "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, gravity}",
+    "solve": "table of solve keys applied to every case (mesh, box, continuation, A, ...); sub-tables "
+             "[solve.extension] / [solve.paper] for one air model",
+    "figures": "table: field_case = {sample, params, air, H0} for the strain and field maps",
+    "distribute": "how ranks share the work: 'cases' (default: whole cases per rank, each on one rank) "
+                  "or 'mesh' (every case partitioned over all ranks, for meshes too large for one rank)",
+}
+DISTRIBUTE = ("cases", "mesh")
+CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity")
+# per-case or per-path keys the study sets itself, output keys of a single solve, and the
+# two-level solve (path on a coarse mesh) that studies do not use: they follow every path on
+# the study mesh, keeping each field
+NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
+NOT_HASHED = ("H0", "output", "json", "write_mesh")
+FIGURE_KEYS = ("sample", "params", "air", "H0")
+MESH_KEYS = ("mesh", "h_beam", "h_far", "box")
+DEFAULT_OUTPUT = "out/paper"
+RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
+                  "load_steps", "newton_iterations", "dtip_uz_dH0_mm_per_kA_m", "converged", "min_J2",
+                  "G_Pa", "Mr_A_per_m", "chi0", "rho"]
+
+
+class CaseError(RuntimeError):
+    """A case failed on some rank of a study with distributed cases; raised on every rank alike."""
+
+
+@dataclass
+class Case:
+    """One (sample, params, air) of the study: its validated solve config and branches."""
+    name: str
+    group: str                       # sample and params, without the air model
+    cfg: dict
+    branches: dict = field(default_factory=dict)   # kind -> list of H0 targets
+
+    def branch_hash(self, kind: str) -> str:
+        return settings_hash(self.cfg, self.branches[kind])
+
+
+@dataclass
+class Study:
+    title: str
+    output: str
+    H0: list
+    air: list
+    cases: list                      # of Case
+    solve: dict
+    field_case: dict | None
+    source: str | None = None
+    solve_air: dict = field(default_factory=dict)   # air model -> solve keys for that model only
+    distribute: str = "cases"
+
+
+def settings_hash(cfg: dict, targets: list) -> str:
+    """Hash of everything that determines a branch's results."""
+    keep = {k: v for k, v in cfg.items() if k not in NOT_HASHED}
+    blob = json.dumps({"cfg": keep, "targets": [float(t) for t in targets], "maepetsc": __version__},
+                      sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _case_name(sample: int, params: str) -> str:
+    return f"s{sample}-{params}"
+
+
+def _branches(H0: list) -> dict:
+    out = {}
+    if 0.0 in H0:
+        out["zero"] = [0.0]
+    pos = sorted(h for h in H0 if h > 0)
+    neg = sorted((h for h in H0 if h < 0), reverse=True)
+    if pos:
+        out["pos"] = pos
+    if neg:
+        out["neg"] = neg
+    return out
+
+
+def _number_list(name, value, kind=float) -> list:
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f"{name} = {value!r}: expected a non-empty list")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError(f"{name} = {value!r}: {v!r} is not a finite number")
+        out.append(kind(v))
+    if len(set(out)) != len(out):
+        raise ConfigError(f"{name} = {value!r}: values must be distinct")
+    return out
+
+
+def parse(spec: dict, source: str | None = None) -> Study:
+    """Validate a study dict (from TOML); raises ConfigError naming the offending key and value."""
+    for k in spec:
+        if k not in STUDY_KEYS:
+            raise ConfigError(f"unknown study key {k!r} (allowed: {', '.join(sorted(STUDY_KEYS))})")
+    title = spec.get("title", "maepetsc study")
+    if not isinstance(title, str):
+        raise ConfigError(f"title = {title!r}: expected a string")
+    output = spec.get("output", DEFAULT_OUTPUT)
+    if not isinstance(output, str) or not output:
+        raise ConfigError(f"output = {output!r}: expected a directory name")
+    if "H0" not in spec:
+        raise ConfigError("study key 'H0' is missing (list of fields in A/m)")
+    H0 = sorted(_number_list("H0", spec["H0"]))
+    air = spec.get("air", ["extension"])
+    if not isinstance(air, list) or not air or len(set(air)) != len(air) or \
+            any(a not in ("extension", "paper") for a in air):
+        raise ConfigError(f"air = {air!r}: expected a list of distinct 'extension', 'paper'")
+    solve = spec.get("solve", {})
+    if not isinstance(solve, dict):
+        raise ConfigError(f"solve = {solve!r}: expected a table of solve keys")
+    solve = dict(solve)
+    per_air = {a: solve.pop(a) for a in ("extension", "paper") if isinstance(solve.get(a), dict)}
+    _check_solve_keys(solve, "solve")
+    for a, t in per_air.items():
+        _check_solve_keys(t, f"solve.{a}")
+        try:
+            cfgmod.validate({**solve, **t, "air": a})
+        except ConfigError as e:
+            raise ConfigError(f"solve.{a}: {e}") from None
+    raw_cases = spec.get("cases")
+    if not isinstance(raw_cases, list) or not raw_cases or not all(isinstance(c, dict) for c in raw_cases):
+        raise ConfigError(f"cases = {raw_cases!r}: expected a non-empty list of tables {{sample = N, ...}}")
+    cases, names = [], set()
+    branches = _branches(H0)
+    for i, c in enumerate(raw_cases):
+        for k in c:
+            if k not in CASE_KEYS:
+                raise ConfigError(f"cases[{i}].{k}: unknown case key (allowed: {', '.join(CASE_KEYS)}; "
+                                  "mesh and solver keys go into [solve])")
+        if "sample" not in c:
+            raise ConfigError(f"cases[{i}] = {c!r}: 'sample' is missing")
+        for a in air:
+            try:
+                cfg = cfgmod.validate({**solve, **per_air.get(a, {}), **c, "air": a, "H0": 0.0})
+            except ConfigError as e:
+                raise ConfigError(f"cases[{i}]: {e}") from None
+            group = _case_name(cfg["sample"], cfg["params"])
+            name = f"{group}-{a}"
+            if name in names:
+                raise ConfigError(f"cases[{i}] = {c!r}: case {name!r} appears twice")
+            names.add(name)
+            cases.append(Case(name=name, group=group, cfg=cfg, branches=dict(branches)))
+    figs = spec.get("figures", {})
+    if not isinstance(figs, dict) or any(k != "field_case" for k in figs):
+        raise ConfigError(f"figures = {figs!r}: allowed key is field_case = {{sample, params, air, H0}}")
+    fc = figs.get("field_case", {"sample": 4, "params": "fitted", "air": "extension", "H0": -40e3})
+    if not isinstance(fc, dict) or set(fc) - set(FIGURE_KEYS) or "sample" not in fc or "H0" not in fc:
+        raise ConfigError(f"figures.field_case = {fc!r}: expected {{sample, params, air, H0}}")
+    fc = {"air": "extension", **fc}
+    try:
+        fcfg = cfgmod.validate({"sample": fc["sample"], "params": fc.get("params"), "air": fc["air"],
+                                "H0": fc["H0"]})
+    except ConfigError as e:
+        raise ConfigError(f"figures.field_case: {e}") from None
+    fc = {"sample": fcfg["sample"], "params": fcfg["params"], "air": fcfg["air"], "H0": fcfg["H0"]}
+    distribute = spec.get("distribute", "cases")
+    if distribute not in DISTRIBUTE:
+        raise ConfigError(f"distribute = {distribute!r}: expected one of {', '.join(map(repr, DISTRIBUTE))}")
+    return Study(title=title, output=output, H0=H0, air=list(air), cases=cases, solve=solve, solve_air=per_air,
+                 field_case=fc, source=source, distribute=distribute)
+
+
+def _check_solve_keys(table: dict, where: str, mesh_ok: bool = True) -> None:
+    for k in table:
+        if k in NOT_IN_SOLVE:
+            why = "set by the study itself (use the study keys H0/air/cases)"
+            raise ConfigError(f"{where}.{k}: {why}, not allowed in [{where}]")
+        if k not in cfgmod.KEYS:
+            raise ConfigError(f"unknown solve key {where}.{k} (allowed: "
+                              f"{', '.join(sorted(set(cfgmod.KEYS) - set(NOT_IN_SOLVE)))}"
+                              + ("; tables [solve.extension], [solve.paper] for one air model" if mesh_ok else "")
+                              + ")")
+        if not mesh_ok and k in MESH_KEYS:
+            raise ConfigError(f"{where}.{k}: the mesh is shared by all cases; set it in [solve]")
+
+
+def load(path: str) -> Study:
+    return parse(cfgmod.load_toml(path), source=str(path))
+
+
+def default_study_file() -> Path:
+    """``runs/paper.toml`` next to the package (the project is installed editable)."""
+    import maepetsc
+
+    return Path(maepetsc.__file__).resolve().parent.parent / "runs" / "paper.toml"
+
+
+def _branch_state(out: str, case: Case, kind: str) -> str:
+    """'missing' (never computed, or its files are incomplete), 'current' (computed with these
+    settings) or 'other' (computed with other settings: not overwritten without force)."""
+    rec = read_branch(out, case, kind)
+    if rec is None:
+        return "missing"
+    if rec.get("hash") != case.branch_hash(kind):
+        return "other"
+    # the field files must still be there
+    ok = all(os.path.isfile(os.path.join(field_dir(out, case, p["H0_A_per_m"]), "fields.vtu"))
+             for p in rec.get("points", []))
+    return "current" if ok else "missing"
+
+
+def beam_outline_loop(mesh) -> np.ndarray:
+    """Vertex indices of the beam's boundary (cells of region 0) as one closed loop."""
+    cells = mesh.cells[mesh.region == 0]
+    e = np.sort(np.concatenate([cells[:, [0, 1]], cells[:, [1, 2]], cells[:, [2, 0]]]), axis=1)
+    uniq, count = np.unique(e, axis=0, return_counts=True)
+    edges = uniq[count == 1]
+    nbr = {}
+    for a, b in edges:
+        nbr.setdefault(int(a), []).append(int(b))
+        nbr.setdefault(int(b), []).append(int(a))
+    start = int(edges[0, 0])
+    loop, prev, cur = [start], None, start
+    while True:
+        nxt = [v for v in nbr[cur] if v != prev]
+        if not nxt:
+            break
+        prev, cur = cur, nxt[0]
+        if cur == start:
+            break
+        loop.append(cur)
+    loop.append(start)
+    return np.asarray(loop)
+
+
+# --------------------------------------------------------------------------- running
+
+class _Root:
+    """Run a function on rank 0 and re-raise its error on every rank (no deadlock)."""
+
+    def __init__(self, comm):
+        self.comm = comm
+
+    def __call__(self, fn, *a, **kw):
+        res, err = None, None
+        if self.comm.rank == 0:
+            try:
+                res = fn(*a, **kw)
+            except Exception as e:  # noqa: BLE001 - re-raised below on all ranks
+                err = f"{type(e).__name__}: {e}"
+        err = self.comm.bcast(err, root=0)
+        if err:
+            raise RuntimeError(err)
+        return self.comm.bcast(res, root=0)
+
+
+def run(study: Study, PETSc, output: str | None = None, force: bool = False, log=None,
+        verbose: bool = False, case_log=None) -> dict:
+    """Run (or resume) ``study`` on ``PETSc.COMM_WORLD``; write results, figures and report.
+
+    ``log`` takes the study's collective messages (called on every rank; print on rank 0),
+    ``case_log`` the progress lines of the cases, called on the rank that computes them
+    (default: ``log``). With ``study.distribute == "cases"`` and several ranks, each rank
+    solves whole cases on its own (``COMM_SELF``; longest first, balanced by an estimate of
+    their cost) and writes their files; rank 0 then collects them. Returns (on every rank) a
+    dict with ``computed`` and ``skipped`` branch names, ``progress`` (every case line, on
+    rank 0), ``wall_s`` and ``output``. Raises ConfigError (before any work) when ``output``
+    holds results of other settings and ``force`` is not set.
+    """
+    from maepetsc.solve import problem
+
+    t_start = time.perf_counter()
+    comm = PETSc.COMM_WORLD.tompi4py()
+    root = _Root(comm)
+    log = log or (lambda s: None)
+    out = output or study.output
+    from maepetsc.post.output import remove_stale_temporaries
+
+    stale = root(remove_stale_temporaries, out)
+    if stale:
+        log(f"removed {len(stale)} temporary file(s) left by an interrupted run")
+    state = root(lambda: {c.name: {k: _branch_state(out, c, k) for k in c.branches} for c in study.cases})
+    other = [f"{n}/{k}" for n, ks in state.items() for k, st in ks.items() if st == "other"]
+    if other and not force:
+        raise ConfigError(f"{out} holds results of other settings ({', '.join(other[:4])}"
+                          f"{', ...' if len(other) > 4 else ''}); use --force to recompute them, "
+                          "or another output directory (-o DIR)")
+    todo = {c.name: [k for k in c.branches if force or state[c.name][k] != "current"] for c in study.cases}
+    n_todo = sum(len(v) for v in todo.values())
+    mode = study.distribute if comm.size > 1 else "mesh"
+    log(f"study {study.source or ''}: {len(study.cases)} cases x {len(study.H0)} fields "
+        f"({', '.join(study.air)} air) -> {out}; {n_todo} branch(es) to compute, "
+        f"{sum(len(c.branches) for c in study.cases) - n_todo} up to date"
+        + (f"; cases distributed over {comm.size} ranks" if mode == "cases" else ""))
+    work = [c for c in study.cases if todo[c.name]]
+    for case in study.cases:
+        if not todo[case.name]:
+            log(f"{case.name:24s} up to date ({', '.join(case.branches)}), skipped")
+    meshes = {}                     # one mesh per distinct mesh settings, built once, on every rank
+    for case in work:
+        mkey = _mesh_key(case)
+        if mkey not in meshes:
+            t0 = time.perf_counter()
+            m = problem.make_mesh(case.cfg, comm)
+            meshes[mkey] = (m, beam_outline_loop(m))
+            log(f"mesh: {m.n_vertices} vertices, {m.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
+                f"box = {case.cfg['box']} mm ({time.perf_counter() - t0:.1f} s)")
+    lines = []
+    case_log = case_log if (mode == "cases" and case_log) else log
+
+    def progress(msg):
+        lines.append(msg)
+        case_log(msg)
+
+    pool = []                       # Cantilevers reused across cases with the same mesh and air model
+    try:
+        field_paths = _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
+    finally:
+        for c in pool:
+            c.destroy()
+    if mode == "cases":
+        parts = comm.gather(lines, root=0)              # collective: every rank sends its lines
+        lines = [ln for part in parts for ln in part] if comm.rank == 0 else []
+    computed = [f"{c.name}/{k}" for c in work for k in todo[c.name]]
+    skipped = [f"{c.name}/{k}" for c in study.cases for k in c.branches if k not in todo[c.name]]
+    wall = time.perf_counter() - t_start
+    info = {"computed": computed, "skipped": skipped, "solve_wall_s": wall, "output": out,
+            "distribute": mode, "ranks": comm.size, "field_paths": field_paths}
+    root(_finish, study, out, info, t_start, log)
+    info["wall_s"] = time.perf_counter() - t_start
+    info["progress"] = lines
+    return info
+
+
+def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool):
+    """Solve the cases; returns the field maps' paths if a rank drew them already (cases mode:
+    the rank that computed the field case, while the others still solve), else None."""
+    from maepetsc.study import figures
+
+    if mode == "cases":
+        mine = _assign(work, comm.size)[comm.rank]
+        err, drawn = None, None
+        try:
+            for case in mine:
+                _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
+                          PETSc.COMM_SELF, pool)
+                if case is figures.field_case_of(study):
+                    drawn = figures.field_maps(study, out)
+        except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
+            err = f"rank {comm.rank}: {type(e).__name__}: {e}"
+        results = comm.allgather((err, drawn))
+        errs = [e for e, _ in results if e]
+        if errs:
+            raise CaseError("; ".join(errs))
+        return next((d for _, d in results if d is not None), None)
+    else:
+        for case in work:
+            _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
+                      PETSc.COMM_WORLD, pool)
+        return None
+
+
+def _mesh_key(case: Case) -> tuple:
+    return tuple(str(case.cfg.get(k)) for k in MESH_KEYS)
+
+
+def _cost_estimate(case: Case) -> float:
+    """Relative cost of a case, for balancing whole cases over ranks (measured on the paper study:
+    a two-level extension case about 1.3x a paper-model case on the coarse mesh)."""
+    from maepetsc.solve.problem import two_level
+
+    return len(case.branches) * (1.3 if two_level(case.cfg) else 1.0)
+
+
+def _assign(cases: list, size: int) -> list:
+    """Cases per rank: longest estimated first onto the least loaded rank; study order kept per rank."""
+    load, parts = [0.0] * size, [[] for _ in range(size)]
+    order = sorted(range(len(cases)), key=lambda i: -_cost_estimate(cases[i]))
+    for i in order:
+        r = min(range(size), key=lambda k: (load[k], k))
+        load[r] += _cost_estimate(cases[i])
+        parts[r].append(i)
+    return [[cases[i] for i in sorted(p)] for p in parts]
+
+
+def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose: bool, pcomm, pool: list):
+    """Solve the branches ``kinds`` of ``case`` on the PETSc communicator ``pcomm``; write its files.
+
+    ``pool`` holds the Cantilevers built so far; one on the same mesh and air model is reused."""
+    from maepetsc.post import output
+    from maepetsc.post import quantities
+    from maepetsc.solve import problem
+    from maepetsc.solve.continuation import ContinuationError
+    from maepetsc.solve.problem import Cantilever
+
+    t0 = time.perf_counter()
+    root = _Root(pcomm.tompi4py())
+    c = next((p for p in pool if p.mesh is mesh and p.comm == pcomm and p.can_retarget(case.cfg)), None)
+    if c is None:
+        c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh, comm=pcomm)
+        pool.append(c)
+    else:
+        c.retarget(case.cfg)               # same mesh and air model: keep dof maps, matrix, solver
+    mat = {k: c.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
+
+    def keep(X, H0, steps, its, wall, seg):
+        s = quantities.state_summary(c, X)           # collective
+        raw = s.pop("_raw")
+
+        def write():
+            d = field_dir(out, case, H0)
+            point, cell = quantities.fields(c, raw)
+            output.write_fields_vtu(os.path.join(d, "fields.vtu"), c.mesh, point, cell)
+            if s["top_surface_mm"] is not None:
+                output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), s["top_surface_mm"])
+            u_mm = point["u_mm"]
+            outline = (c.mesh.points[loop] * 1e3 + u_mm[loop]).round(5)
+            return outline.tolist()
+        outline = root(write)
+        rec = {"H0_A_per_m": float(H0), "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"],
+               "energy_J_per_m": s["energy_J_per_m"], "min_J2": s["min_J2"], "load_steps": steps,
+               "newton_iterations": its, "wall_s": wall, "outline_mm": outline,
+               "converged": bool(s["min_J2"] > 0),
+               "load_steps_segment": seg[0], "newton_iterations_segment": seg[1]}
+        log(f"{case.name:24s} H0 = {H0 / 1e3:+6.1f} kA/m: {seg[0]:3d} steps, {seg[1]:3d} its, {wall:6.2f} s; "
+            f"tip uz = {s['tip_uz_mm']:+9.4f} mm, min J2 = {s['min_J2']:.3f}")
+        return rec
+
+    coarse = None
+    if problem.two_level(case.cfg):
+        from maepetsc.solve.problem import coarse_path_states
+
+        targets = sorted({h for k in kinds for h in (case.branches[k] if k != "zero" else [0.0])} | {0.0})
+        try:
+            coarse = coarse_path_states(case.cfg, PETSc, targets, comm=pcomm)
+            log(f"{case.name:24s} load paths (P1) on h_beam = {case.cfg['path_h_beam']} mm: "
+                f"{time.perf_counter() - t0:.2f} s; Newton on the study mesh from there")
+        except ContinuationError as e:
+            log(f"{case.name:24s} coarse load path failed ({e}); following the paths on the study mesh")
+    if coarse is not None:
+        return _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, log)
+    try:
+        gs, gi, _ = c.solve_gravity()
+        gravity_error = None
+    except ContinuationError as e:
+        gs = gi = 0
+        gravity_error = f"gravity load: {e}"
+    t_grav = time.perf_counter() - t0
+    records = {}
+    Xg = c.X.copy()
+    g_factor = c.gravity_factor
+    for kind in kinds:
+        rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
+               "targets": case.branches[kind], "material": mat, "points": [], "failed": None,
+               "dofs": c.dofs, "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells}}
+        tb = time.perf_counter()
+        if gravity_error:
+            rec["failed"] = {"last_H0_A_per_m": None, "message": gravity_error}
+        elif kind == "zero":
+            rec["points"].append(keep(Xg, 0.0, gs, gi, t_grav, (gs, gi)))
+        else:
+            Xg.copy(c.X)
+            c.set_load(g_factor, 0.0)
+            last = {"steps": 0, "its": 0, "t": time.perf_counter()}
+
+            def on_point(pt, rec=rec, last=last):
+                r = keep(pt.X, pt.t, gs + pt.steps, gi + pt.iterations, time.perf_counter() - last["t"],
+                         (pt.steps - last["steps"], pt.iterations - last["its"]))
+                last.update(steps=pt.steps, its=pt.iterations, t=time.perf_counter())
+                pt.X.destroy()
+                rec["points"].append(r)
+            try:
+                c.follow_H0(case.branches[kind], on_point=on_point)
+            except ContinuationError as e:
+                s = quantities.state_summary(c, c.X)
+                s.pop("_raw")
+                rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e),
+                                 "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"],
+                                 "min_J2": s["min_J2"]}
+                log(f"{case.name:24s} branch {kind}: NOT CONVERGED beyond H0 = {e.last_t / 1e3:+.2f} kA/m "
+                    f"(tip uz there {s['tip_uz_mm']:+.3f} mm): {e}")
+        rec["wall_s"] = time.perf_counter() - tb
+        records[kind] = rec
+        root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
+    Xg.destroy()
+    log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs)")
+
+
+def _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, log):
+    """Each kept field: Newton on the study mesh from the coarse path's state at that field.
+
+    The answer is the study mesh's (same equations, same tolerances); only the starting
+    point comes from the coarse mesh. A field whose Newton solve fails falls back to the
+    continuation on the study mesh from the previous field of its branch.
+    """
+    from maepetsc.solve.continuation import ContinuationError
+    from maepetsc.solve.problem import correct_at
+
+    states, info = coarse
+    g = 1.0 if case.cfg["gravity"] else 0.0
+    X_zero = None                      # the study mesh's gravity state, if computed here
+    for kind in kinds:
+        targets = [0.0] if kind == "zero" else case.branches[kind]
+        rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
+               "targets": targets, "material": mat, "points": [], "failed": None, "dofs": c.dofs,
+               "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells},
+               "two_level": {"path_h_beam_mm": case.cfg["path_h_beam"]}}
+        tb = time.perf_counter()
+        at = None                      # field at which c.X is converged on this branch
+        if X_zero is not None and kind != "zero":
+            X_zero.copy(c.X)
+            c.set_load(g, 0.0)
+            at = 0.0
+        for H0 in targets:
+            t1 = time.perf_counter()
+            # from the last field of this branch plus the coarse increment, else from the coarse state
+            ok, its, reason = correct_at(c, states[H0], H0, prev_state=states[at] if at is not None else None)
+            steps = 1
+            if not ok:
+                log(f"{case.name:24s} H0 = {H0 / 1e3:+.1f} kA/m: Newton from the coarse state failed "
+                    f"({reason}); continuation on the study mesh")
+                try:
+                    if at is None:
+                        c.X.set(0.0)
+                        c.set_load(0.0, 0.0)
+                        s_, i_, _ = c.solve_gravity()
+                    else:
+                        s_, i_ = 0, 0
+                    if H0 != 0.0:
+                        _, (s2, i2, _) = c.follow_H0([H0])
+                        s_, i_ = s_ + s2, i_ + i2
+                    steps, its = s_, its + i_
+                except ContinuationError as e:
+                    rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e)}
+                    break
+            ci = info[H0]
+            r = keep(c.X, H0, ci["load_steps"] + steps, ci["newton_iterations"] + its,
+                     time.perf_counter() - t1, (steps, its))
+            r["coarse"] = ci
+            rec["points"].append(r)
+            at = H0
+            c.set_load(g, H0)
+        if kind == "zero" and rec["points"] and X_zero is None:
+            X_zero = c.X.copy()
+        rec["wall_s"] = time.perf_counter() - tb
+        root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
+    if X_zero is not None:
+        X_zero.destroy()
+    log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs, two-level)")
+
+
+def _write_json_atomic(path, obj):
+    from maepetsc.post import output
+
+    output.write_json(path, obj)
+
+
+# --------------------------------------------------------------------------- results
+
+def collect(study: Study, out: str) -> tuple[list, list]:
+    """(rows of results.csv, failures) from the stored branches; rank 0."""
+    rows, failures = [], []
+    for case in study.cases:
+        pts, mat = {}, None
+        for kind in case.branches:
+            rec = read_branch(out, case, kind)
+            if rec is None:
+                continue
+            mat = rec["material"]
+            for p in rec["points"]:
+                pts[p["H0_A_per_m"]] = p
+            if rec["failed"]:
+                reached = [p["H0_A_per_m"] for p in rec["points"]]
+                f = dict(rec["failed"], case=case.name, kind=kind, group=case.group, air=case.cfg["air"],
+                         missing=[t for t in rec["targets"] if t not in reached],
+                         last_field_A_per_m=(reached[-1] if reached else
+                                             None if rec["failed"]["last_H0_A_per_m"] is None else 0.0))
+                failures.append(f)
+        if mat is None:
+            mat = cfgmod.material(case.cfg)
+        ok = sorted(h for h, p in pts.items() if p["converged"])
+        slope = _path_slopes(ok, [pts[h]["tip_uz_mm"] for h in ok])
+        for h in study.H0:
+            p = pts.get(h)
+            conv = p is not None and p["converged"]
+            rows.append({
+                "sample": case.cfg["sample"], "params": case.cfg["params"], "air": case.cfg["air"],
+                "case": case.name, "group": case.group, "H0_A_per_m": h,
+                "tip_ux_mm": p["tip_ux_mm"] if p else None, "tip_uz_mm": p["tip_uz_mm"] if p else None,
+                "energy_J_per_m": p["energy_J_per_m"] if p else None,
+                "load_steps": p["load_steps"] if p else None,
+                "newton_iterations": p["newton_iterations"] if p else None,
+                "dtip_uz_dH0_mm_per_kA_m": slope.get(h), "converged": conv,
+                "min_J2": p["min_J2"] if p else None,
+                "G_Pa": mat["G"], "Mr_A_per_m": mat["Mr"], "chi0": mat["chi0"], "rho": mat["rho"],
+                "wall_s": p["wall_s"] if p else None, "outline_mm": p["outline_mm"] if p else None,
+                "h_beam_mm": case.cfg["h_beam"], "box_mm": case.cfg["box"], "u_degree": case.cfg["u_degree"],
+                "coarse": p.get("coarse") if p else None,
+            })
+    return rows, failures
+
+
+def _path_slopes(H, tip) -> dict:
+    """d tip / d H0 in mm per kA/m: central differences, one-sided at the ends."""
+    n = len(H)
+    if n < 2:
+        return {}
+    h = np.asarray(H) / 1e3
+    f = np.asarray(tip)
+    out = {}
+    for i in range(n):
+        lo, hi = max(i - 1, 0), min(i + 1, n - 1)
+        out[H[i]] = float((f[hi] - f[lo]) / (h[hi] - h[lo]))
+    return out
+
+
+def write_results_csv(path: str, rows: list) -> None:
+    from maepetsc.post.output import atomic_path
+
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(RESULT_COLUMNS)
+            for r in rows:
+                w.writerow(["" if r[k] is None else (f"{r[k]:.9g}" if isinstance(r[k], float) else r[k])
+                            for k in RESULT_COLUMNS])
+
+
+def _finish(study: Study, out: str, info: dict, t_start: float, log) -> None:
+    from maepetsc.study import figures
+    from maepetsc.study import report
+
+    rows, failures = collect(study, out)
+    write_results_csv(os.path.join(out, "results.csv"), rows)
+    t0 = time.perf_counter()
+    figs = figures.make_all(study, out, rows, failures, field_paths=info.get("field_paths"))
+    t_fig = time.perf_counter() - t0
+    info["figures"] = figs
+    info["wall_s"] = time.perf_counter() - t_start
+    report.write_summary(os.path.join(out, "summary.md"), study, out, rows, failures, info, t_fig)
+    for line in report.terminal_table(study, rows, failures):
+        log(line)
+    log(f"wrote {out}/results.csv, summary.md, {len(figs)} figures; {len(info['computed'])} branch(es) "
+        f"computed, {len(info['skipped'])} up to date; wall time {info['wall_s']:.1f} s")

@@ -1,0 +1,135 @@
+"""`python -m maepetsc bench scaling` on a tiny configuration: JSON content, table, plot.
+
+No timed assertions: the speed targets of the issue are benchmarks, not tests.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+from mpi4py import MPI
+from tests.helpers import ROOT
+
+serial_only = pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="the benchmark launches mpirun itself")
+
+TINY = """
+output = "unused"
+h_beam = [1.25, 0.8]
+ranks = [1, 2]
+write_fields = true
+timeout_s = 300.0
+[case]
+sample = 4
+params = "fitted"
+H0 = -20000.0
+box = [20.0, 20.0, 30.0]
+path_h_beam = 2.0
+"""
+
+PHASES = ("mesh", "distribution", "compile", "coarse_path", "transfer", "residual", "symbolic_factorization",
+          "numeric_factorization", "triangular_solve", "output", "total")
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bench")
+    cfg = d / "tiny.toml"
+    cfg.write_text(TINY)
+    out = d / "out"
+    p = subprocess.run([sys.executable, "-m", "maepetsc", "bench", "scaling", str(cfg), "-o", str(out)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:] + p.stdout[-3000:]
+    return out, json.loads((out / "bench.json").read_text()), p.stdout
+
+
+@serial_only
+def test_bench_scaling_json(bench):
+    out, res, stdout = bench
+    assert not res["failed"], res["failed"]
+    runs = res["runs"]
+    assert sorted((r["h_beam_mm"], r["ranks"]) for r in runs) == [(0.8, 1), (0.8, 2), (1.25, 1), (1.25, 2)]
+    for n in (1, 2):
+        rows = sorted((r for r in runs if r["ranks"] == n), key=lambda r: -r["h_beam_mm"])
+        assert rows[0]["dofs"] < rows[1]["dofs"]                       # finer mesh, more dofs
+    for r in runs:
+        for k in PHASES:
+            assert r["phases_s"][k] > 0, (k, r["phases_s"])
+        assert r["phases_s"]["jacobian"] >= 0 and r["phases_s"]["other"] >= 0
+        assert r["newton_iterations"] >= 1
+        # one MUMPS analysis on the real mesh, reused by every Newton step's factorization
+        assert r["counts"]["symbolic_factorization"] == 1
+        assert r["counts"]["numeric_factorization"] == r["newton_iterations"]
+        # with full Newton steps every Jacobian comes from the preceding residual's element loop
+        assert r["counts"]["jacobians_from_the_residual_loop"] == r["counts"]["jacobian_evaluations"]
+        assert len(r["peak_rss_MB_per_rank"]) == r["ranks"] and min(r["peak_rss_MB_per_rank"]) > 0
+        assert r["mumps"]["factor_entries"] > 0
+        assert r["load_average_before"]
+    # the same answer on 1 and 2 ranks
+    for h in (1.25, 0.8):
+        a, b = (next(r for r in runs if r["h_beam_mm"] == h and r["ranks"] == n) for n in (1, 2))
+        assert a["dofs"] == b["dofs"]
+        assert a["tip_uz_mm"] == pytest.approx(b["tip_uz_mm"], rel=1e-6)
+    for n in ("1", "2"):
+        e = res["fits"][n]["total"]["exponent"]
+        assert math.isfinite(e)
+    assert res["speedups"] and res["speedups"][0]["ranks"] == 2
+    assert set(res["targets"]) >= {"solve_within_2x_of_mumps_1rank_1e5", "peak_memory_under_4GB_per_rank_at_largest"}
+    assert "[4/4]" in stdout
+
+
+@serial_only
+def test_bench_scaling_table_and_plot(bench):
+    out, res, _ = bench
+    md = (out / "bench.md").read_text()
+    table = [line for line in md.splitlines() if line.startswith("| ") and "," in line.split("|")[1]]
+    assert len([line for line in table if line.count("|") == 20]) == 4      # one row per run
+    assert "Fitted exponent" in md and "Targets" in md
+    png = (out / "bench.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert not list((out / "runs").glob("*-fields/fields.vtu"))         # fields timed, then removed
+
+
+@serial_only
+def test_bench_config_errors(tmp_path):
+    from maepetsc.bench import benchmarks
+    from maepetsc.model.config import ConfigError
+
+    for text, what in (("h_beam = 0.5", "h_beam"), ("color = 1", "unknown"), ("ranks = [0]", "ranks"),
+                       ("[case]\nh_beam = 0.3", "case.h_beam"), ("[case]\nsample = 9", "sample")):
+        f = tmp_path / "b.toml"
+        f.write_text(text)
+        with pytest.raises(ConfigError, match=what):
+            benchmarks.load_scaling_config(str(f))
+    cfg = benchmarks.load_scaling_config(os.path.join(ROOT, "runs", "bench.toml"))
+    assert cfg["ranks"] == [1, 2] and len(cfg["h_beam"]) >= 4
+    assert benchmarks.load_scaling_config(os.path.join(ROOT, "runs", "bench-quick.toml"))["output"] == "out/bench-quick"
+
+
+def test_fit_exponent():
+    from maepetsc.bench.benchmarks import fit_exponent
+
+    f = fit_exponent([1e4, 1e5, 1e6], [0.1 * x ** 1.5 for x in (1e4, 1e5, 1e6)])
+    assert f["exponent"] == pytest.approx(1.5) and f["prefactor"] == pytest.approx(0.1)
+    assert fit_exponent([1e4], [1.0]) is None
+
+
+@serial_only
+def test_two_ranks_overlap_mesh_and_coarse_path(tmp_path):
+    """h_beam <= 0.07 mm on 2 ranks: rank 0 meshes while the last rank follows the coarse path;
+    the same answer as the 1-rank solve (which does one after the other)."""
+    from maepetsc.bench.benchmarks import _env
+
+    res = {}
+    for n in (1, 2):
+        f = tmp_path / f"r{n}.json"
+        p = subprocess.run(["mpirun", "-n", str(n), sys.executable, "-m", "maepetsc", "solve", "--h-beam", "0.07",
+                            "--box", "20", "20", "30", "--path-h-beam", "1.0", "--H0=-20000", "--json", str(f)],
+                           cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr[-3000:]
+        res[n] = json.loads(f.read_text())
+    assert not res[1]["coarse_path_overlapped_with_mesh"] and res[2]["coarse_path_overlapped_with_mesh"]
+    assert res[2]["timings_s"]["coarse_path_s"] > 0 and res[2]["timings_s"]["coarse_mumps_s"] > 0
+    assert res[1]["dofs"] == res[2]["dofs"]
+    assert res[2]["tip_uz_mm"] == pytest.approx(res[1]["tip_uz_mm"], rel=1e-8)

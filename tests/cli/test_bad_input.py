@@ -1,0 +1,205 @@
+"""Bad input and faults: a one-line error, the documented exit code, no partial output, no hang.
+
+Configuration errors run in-process through ``maepetsc.cli.parser.main`` (fast); mesh files,
+solver faults and MPI faults run as subprocesses, each with a timeout.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import warnings
+
+import pytest
+from mpi4py import MPI
+
+from maepetsc.cli import parser
+from maepetsc.model import config as cfgmod
+from maepetsc.fem import mesh as meshmod
+from tests.helpers import ENV, ROOT, one_line as _one_line, run_cli as _run, serial_only
+
+SMALL = ["--h-beam", "1.25", "--box", "20", "20", "30"]
+
+
+
+CONFIG_CASES = [
+    (["--sample", "7"], "sample = 7"),
+    (["--params", "fitted", "--sample", "2"], "fitted"),
+    (["--G", "-1"], "G = -1.0"),
+    (["--G", "0"], "G = 0.0"),
+    (["--kappa", "0"], "kappa"),
+    (["--chi0", "-0.5"], "chi0 = -0.5"),
+    (["--rho", "0"], "rho"),
+    (["--Mr", "-5"], "Mr = -5.0"),
+    (["--h-beam", "0"], "h_beam"),
+    (["--h-beam", "6"], "beam thickness"),
+    (["--box", "10", "10", "2"], "contains the beam"),
+    (["--box", "-1", "10", "10"], "box"),
+    (["--air", "paper", "--A", "0"], "A = 0.0"),
+    (["--G", "nan"], "finite"),
+    (["--H0", "inf"], "finite"),
+    (["--dH0-min", "-1"], "dH0_min"),
+    (["--gravity-steps", "0"], "gravity_steps"),
+    (["--path-h-beam", "-1"], "path_h_beam"),
+]
+
+
+@serial_only
+@pytest.mark.parametrize("args, message", CONFIG_CASES)
+def test_config_errors(args, message, tmp_path, capsys):
+    rc = parser.main(["solve", *args, "-o", str(tmp_path / "out"), "--json", str(tmp_path / "r.json")])
+    assert rc == 2
+    assert message in _one_line(capsys.readouterr().err)
+    assert not os.listdir(tmp_path)          # nothing written
+
+
+TOML_CASES = [
+    ("sample = 4\nh_bem = 1.0\n", "unknown key 'h_bem'"),
+    ('h_beam = "fine"\n', "h_beam = 'fine': expected a number"),
+    ("sample = 4.5\n", "sample = 4.5: expected an integer"),
+    ("box = [1, 2]\n", "expected 3 numbers"),
+    ("h_beam = [1.0\n", "not valid TOML"),
+    (None, "not found"),
+]
+
+
+@serial_only
+@pytest.mark.parametrize("text, message", TOML_CASES)
+def test_toml_errors(text, message, tmp_path, capsys):
+    f = tmp_path / "case.toml"
+    if text is not None:
+        f.write_text(text)
+    rc = parser.main(["solve", str(f)])
+    assert rc == 2 and message in _one_line(capsys.readouterr().err)
+
+
+def test_suspicious_values_warn():
+    with pytest.warns(UserWarning, match="beyond 200 kA/m"):
+        cfgmod.validate({"H0": 3e5})
+    with pytest.warns(UserWarning, match="outside"):
+        cfgmod.validate({"air": "paper", "A": 1e-2})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cfgmod.validate({"H0": 4e4, "air": "paper", "A": 1e-5})
+
+
+
+def _mesh_files(d):
+    """Broken gmsh files: truncated, without 'outer', beam not at the clamp, degenerate cell."""
+    good = meshmod.cantilever_mesh(h_beam=2.5e-3, d_left=0.02, d_right=0.02, d_z=0.03)
+    meshmod.write_mesh(good, d / "good.msh")
+    text = (d / "good.msh").read_text()
+    (d / "truncated.msh").write_text(text[: len(text) // 2])
+    no_outer = meshmod.Mesh(good.points, good.cells, good.region, good.outer_edges[:0])
+    with open(d / "no_outer.msh", "w") as f:
+        f.write(text.replace('"outer"', '"other"'))
+    shifted = meshmod.Mesh(good.points + [[0.05, 0.0]], good.cells, good.region, good.outer_edges)
+    meshmod.write_mesh(shifted, d / "unclamped.msh")
+    pts = good.points.copy()
+    c0 = good.cells[0]
+    pts[c0[2]] = 0.5 * (pts[c0[0]] + pts[c0[1]])      # cell 0 collapses onto an edge
+    with open(d / "degenerate.msh", "w") as f:
+        meshmod.write_mesh(meshmod.Mesh(pts, good.cells, good.region, good.outer_edges), d / "degenerate.msh")
+    del no_outer
+    return {"missing": d / "nothere.msh", "truncated": d / "truncated.msh", "no_outer": d / "no_outer.msh",
+            "unclamped": d / "unclamped.msh", "degenerate": d / "degenerate.msh"}
+
+
+@serial_only
+@pytest.mark.parametrize("which, message", [
+    ("missing", "nothere.msh"), ("truncated", "truncated.msh"), ("no_outer", "outer"),
+    ("unclamped", "clamp"), ("degenerate", "degenerate"),
+])
+def test_bad_mesh_files(which, message, tmp_path_factory):
+    d = tmp_path_factory.mktemp("meshes")
+    files = _mesh_files(d)
+    out = d / "out"
+    p, _ = _run(["solve", "--mesh", str(files[which]), "-o", str(out)], timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert message in _one_line(p.stderr)
+    assert not out.exists()
+
+
+@serial_only
+def test_forced_divergence_keeps_the_last_converged_state(tmp_path):
+    out = tmp_path / "out"
+    p, _ = _run(["solve", "--sample", "4", "--H0", "-40000", *SMALL, "--dH0-min", "4000", "--path-h-beam", "0",
+                 "-o", str(out), "-snes_max_it", "3"])
+    assert p.returncode == 3
+    line = _one_line(p.stderr)
+    assert "continuation failed" in line and "last converged" in line
+    res = json.load(open(out / "last_converged" / "result.json"))
+    assert res["load"] == "H0 (A/m)" and res["last_converged_load"] == 0.0 and res["tip_uz_mm"] < 0
+    assert (out / "last_converged" / "fields.vtu").stat().st_size > 0
+    assert not [f for f in os.listdir(out / "last_converged") if ".tmp" in f]
+
+
+@serial_only
+def test_error_on_rank_1_only_ends_both_ranks(tmp_path):
+    env = dict(ENV, MAEPETSC_INJECT_FAULT="setup:1")
+    p, wall = _run(["solve", *SMALL, "--json", str(tmp_path / "r.json")], env=env, n=2, timeout=120)
+    assert p.returncode != 0
+    assert "injected fault at setup on rank 1" in p.stderr and "(rank 1 of 2)" in p.stderr
+    assert wall < 60
+    assert not (tmp_path / "r.json").exists()
+
+
+@serial_only
+def test_killed_study_resumes(tmp_path):
+    """SIGKILL during a study, then the same command: it completes, no temporary file is left,
+    the results equal those of an uninterrupted run."""
+    study = os.path.join(ROOT, "tests", "data", "study_small.toml")
+    out = tmp_path / "study"
+    cmd = [sys.executable, "-m", "maepetsc", "study", study, "-o", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    t0 = time.perf_counter()
+    # wait until the first case's files appear, then kill
+    while time.perf_counter() - t0 < 120 and not (out / "cases").exists():
+        time.sleep(0.2)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    p, _ = _run(["study", study, "-o", str(out)], timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    leftovers = [os.path.join(r, f) for r, _, fs in os.walk(out) for f in fs if ".tmp" in f]
+    assert not leftovers, leftovers
+    ref = tmp_path / "ref"
+    p2, _ = _run(["study", study, "-o", str(ref)], timeout=300)
+    assert p2.returncode == 0
+    assert (out / "results.csv").read_text() == (ref / "results.csv").read_text()
+
+
+@serial_only
+def test_output_of_other_settings_is_not_overwritten(tmp_path):
+    out = tmp_path / "out"
+    p, _ = _run(["solve", *SMALL, "--H0", "-10000", "-o", str(out)])
+    assert p.returncode == 0, p.stderr
+    before = (out / "result.json").read_bytes()
+    p, _ = _run(["solve", *SMALL, "--H0", "-10000", "--sample", "1", "-o", str(out)])
+    assert p.returncode == 2 and "other settings (params, sample differ)" in _one_line(p.stderr)
+    assert (out / "result.json").read_bytes() == before
+    p, _ = _run(["solve", *SMALL, "--H0", "-10000", "--sample", "1", "-o", str(out), "--force"])
+    assert p.returncode == 0 and (out / "result.json").read_bytes() != before
+
+
+@serial_only
+def test_ctrl_c_ends_both_ranks(tmp_path):
+    """SIGINT to mpirun during a 2-rank solve: every rank ends within seconds, exit non-zero,
+    no output written (outputs are only written, atomically, at the end)."""
+    out = tmp_path / "out"
+    cmd = ["mpirun", "-n", "2", sys.executable, "-m", "maepetsc", "solve", "--h-beam", "0.2", "--box", "60", "60",
+           "90", "--path-h-beam", "0", "-o", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    t0 = time.perf_counter()
+    for line in proc.stdout:                 # wait until the continuation runs
+        if "H0 (A/m)" in line or time.perf_counter() - t0 > 120:
+            break
+    proc.send_signal(signal.SIGINT)
+    t1 = time.perf_counter()
+    rest = proc.stdout.read()
+    proc.wait(timeout=30)
+    assert proc.returncode != 0, rest
+    assert time.perf_counter() - t1 < 20
+    assert "tip:" not in rest, rest            # stopped mid-path (mpirun may kill the ranks itself)
+    assert not out.exists()

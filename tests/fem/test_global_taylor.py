@@ -1,0 +1,53 @@
+"""Taylor test of the assembled (distributed) residual and Jacobian, 1 and 2 ranks.
+
+The kernels are Taylor-tested per element; this checks what assembly adds: row selection
+(energy vs mesh-motion rows), the motion-row scaling, ghost gathering, the shared CSR
+storage and the fused residual+Jacobian path.
+"""
+import numpy as np
+import pytest
+
+from maepetsc.solve.problem import Cantilever
+from tests.solve.helpers import PETSc, cfg
+
+
+def _orders(case, fused):
+    asm = case.asm
+    # state and direction as functions of the raw dof: the same on any number of ranks
+    raw = asm.num.raw_of_global[asm.rstart:asm.rend].astype(float)
+    X = asm.create_vec()
+    X.setArray(2e-3 * np.sin(1.7 * raw + 0.3))
+    D = asm.create_vec()
+    D.setArray(np.cos(2.3 * raw))
+    J = asm.create_mat()
+    F0, F1, JD = asm.create_vec(), asm.create_vec(), asm.create_vec()
+    if fused:
+        asm.residual(X, F0, with_jacobian=True)
+        J.assemble()
+    else:
+        asm.residual(X, F0)
+        asm.jacobian(X, J)
+    J.mult(D, JD)
+    errs = []
+    for eps in (2e-3, 1e-3, 5e-4):
+        Y = X.copy()
+        Y.axpy(eps, D)
+        asm.residual(Y, F1)
+        F1.axpy(-1.0, F0)
+        F1.axpy(-eps, JD)
+        errs.append(F1.norm())
+    return [np.log2(errs[k] / errs[k + 1]) for k in range(2)], errs
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("air, p, u_degree, fused", [
+    ("extension", 1.0, 1, False), ("extension", 2.0, 1, True), ("paper", 1.0, 1, False),
+    ("extension", 1.0, 2, True), ("paper", 1.0, 2, False),
+])
+def test_assembled_jacobian_is_the_derivative_of_the_residual(air, p, u_degree, fused):
+    c = cfg(sample=4, params="fitted", h_beam=2.5, box=[10.0, 10.0, 10.0], air=air, motion_exponent=p,
+            u_degree=u_degree)
+    case = Cantilever(c, PETSc)
+    case.set_load(1.0, -30e3)
+    orders, errs = _orders(case, fused)
+    assert min(orders) > 1.9, (orders, errs)

@@ -1,0 +1,55 @@
+"""Shared set-up for solver tests: small configs, cases on a given communicator."""
+import numpy as np
+
+from maepetsc.model import config
+from maepetsc.post import quantities
+from maepetsc.solve import petsc
+from maepetsc.solve.problem import Cantilever
+
+PETSc = petsc.init()
+L, A = 0.06, 0.005   # beam length and thickness of model.md, m
+
+SMALL = dict(sample=1, Mr=0.0, chi0=0.0, H0=0.0, rho=1.0, h_beam=0.5)
+
+
+def beam_formula_mm(c):
+    """Eq. 1 with Young's modulus E = 9 kappa G / (3 kappa + 1) of the finite K (eq. 1 takes E = 3G)
+    and the Timoshenko shear term a^2 / (k L^2), k = 5/6 (+0.83%)."""
+    from maepetsc.model.config import material
+
+    m = material(c)
+    E = 9 * m["kappa"] * m["G"] / (3 * m["kappa"] + 1)
+    eb = 3 * m["rho"] * 9.81 * L ** 4 / (2 * E * A ** 2)
+    return -1e3 * eb * (1 + A ** 2 / (5 / 6 * L ** 2))
+
+
+def tip_uz_mm(case):
+    return quantities.state_summary(case, case.X)["tip_uz_mm"]
+
+
+def cfg(**kw):
+    base = {"h_beam": 1.0, "box": [30.0, 30.0, 45.0]}
+    base.update(kw)
+    return config.validate(base)
+
+
+def solved_case(c, comm=None, mesh=None):
+    """Gravity then H0 (if non-zero) on ``comm`` (default world); returns the case."""
+    case = Cantilever(c, PETSc, comm=comm, mesh=mesh)
+    if c["rigid"]:
+        case.set_load(0.0, c["H0"])
+        ok, its, reason = case.solver.solve(case.X)
+        assert ok, reason
+        return case
+    if c["gravity"]:
+        case.solve_gravity()
+    if c["H0"]:
+        case.follow_H0([c["H0"]])
+    return case
+
+
+def observed_orders(history):
+    """Convergence orders log(r_{k+1}/r_k) / log(r_k/r_{k-1}) of a residual history."""
+    r = np.asarray(history, dtype=float)
+    r = r[r > 0]
+    return [np.log(r[k + 1] / r[k]) / np.log(r[k] / r[k - 1]) for k in range(1, len(r) - 1)]

@@ -1,0 +1,228 @@
+"""The study runner on a reduced study (coarse mesh, two samples, two fields): outputs, resume, --force.
+
+Marked ``mpi``: runs on 1 rank here and on 2 ranks through tests/test_mpi_launcher.py.
+"""
+import csv
+import os
+import struct
+
+import pytest
+
+from maepetsc.model import config as cfgmod
+from maepetsc.solve import petsc
+from maepetsc.solve import problem
+from maepetsc.study import layout
+from maepetsc.study import runner as studymod
+from tests.helpers import DATA
+
+SMALL = os.path.join(DATA, "study_small.toml")
+
+
+def _rows(out):
+    with open(os.path.join(out, "results.csv")) as f:
+        return list(csv.DictReader(f))
+
+
+def _png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", path
+    return struct.unpack(">II", head[16:24])
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory):
+    """The reduced study run once into a directory shared by the ranks: (study, out, info)."""
+    from mpi4py import MPI
+
+    comm = MPI.COMM_WORLD
+    out = str(tmp_path_factory.mktemp("study")) if comm.rank == 0 else None
+    out = comm.bcast(out, root=0)
+    st = studymod.load(SMALL)
+    lines = []
+    info = studymod.run(st, petsc.init(), output=out, log=lines.append)
+    return st, out, info, lines
+
+
+@pytest.mark.mpi
+def test_results_csv_content(small_study):
+    st, out, info, _ = small_study
+    assert len(info["computed"]) == 6 and not info["skipped"]
+    rows = _rows(out)
+    assert [c for c in rows[0]] == studymod.RESULT_COLUMNS
+    assert len(rows) == 2 * 3                         # 2 cases x 3 fields, extension air only
+    by = {(int(r["sample"]), r["params"], float(r["H0_A_per_m"])): r for r in rows}
+    for s, p in ((1, "formula"), (4, "fitted")):
+        tip = {h: float(by[s, p, h]["tip_uz_mm"]) for h in (-20e3, 0.0, 20e3)}
+        # remanence along +x: H0 > 0 (up) bends the beam up, H0 < 0 down; gravity alone sags
+        assert tip[20e3] > tip[0.0] > tip[-20e3]
+        assert -12.0 < tip[0.0] < -2.0
+        for h in (-20e3, 0.0, 20e3):
+            r = by[s, p, h]
+            assert r["converged"] == "True" and r["air"] == "extension"
+            assert int(r["load_steps"]) >= 1 and int(r["newton_iterations"]) >= int(r["load_steps"])
+            assert float(r["min_J2"]) > 0
+        # central difference at 0, one-sided at the ends
+        d0 = float(by[s, p, 0.0]["dtip_uz_dH0_mm_per_kA_m"])
+        assert d0 == pytest.approx((tip[20e3] - tip[-20e3]) / 40.0, rel=1e-6)
+        dend = float(by[s, p, 20e3]["dtip_uz_dH0_mm_per_kA_m"])
+        assert dend == pytest.approx((tip[20e3] - tip[0.0]) / 20.0, rel=1e-6)
+    m4 = by[4, "fitted", 0.0]
+    assert float(m4["G_Pa"]) == 1.7e6 and float(m4["chi0"]) == 3.27 and float(m4["Mr_A_per_m"]) == 35e3
+    assert float(by[1, "formula", 0.0]["G_Pa"]) == pytest.approx(438.1e3, rel=1e-3)
+    # the stiffer, heavier sample 4 (fit) sags less than sample 1 under its own weight
+    assert float(m4["tip_uz_mm"]) > float(by[1, "formula", 0.0]["tip_uz_mm"])
+
+
+@pytest.mark.mpi
+def test_case_files_figures_and_summary(small_study):
+    st, out, info, lines = small_study
+    for c in st.cases:
+        for h in st.H0:
+            d = layout.field_dir(out, c, h)
+            top = os.path.join(d, "top_surface.csv")
+            with open(top) as f:
+                assert f.readline().strip() == "x_mm,z_mm"
+                assert len(f.readlines()) >= 61
+            assert os.path.getsize(os.path.join(d, "fields.vtu")) > 10_000
+    figs = sorted(os.listdir(os.path.join(out, "figures")))
+    assert figs == sorted(["contours.png", "tip_vs_H0.png", "material_laws.png",
+                           "strain_s4-fitted-extension_H0_-20000.png", "B_s4-fitted-extension_H0_-20000.png"])
+    for f in figs:
+        p = os.path.join(out, "figures", f)
+        w, h = _png_size(p)
+        assert w >= 600 and h >= 300 and os.path.getsize(p) > 30_000, (f, w, h)
+    text = open(os.path.join(out, "summary.md")).read()
+    for c in st.cases:
+        assert f"| {c.cfg['sample']} | {c.cfg['params']} | extension |" in text
+    for word in ("Wall time", "PETSc", "numba", "h_beam = 1.25", "did not converge", "qualitative findings"):
+        assert word in text, word
+    # progress: one line per case and field, and the final table
+    from mpi4py import MPI
+
+    if MPI.COMM_WORLD.rank == 0:
+        # every case's progress reaches rank 0, also the cases solved on other ranks
+        assert sum(" kA/m: " in ln and " its" in ln for ln in info["progress"]) == 6
+        assert any(ln.startswith("s4-fitted-extension ") and "n.c." not in ln for ln in lines)
+        assert info["distribute"] == ("cases" if MPI.COMM_WORLD.size > 1 else "mesh")
+
+
+@pytest.mark.mpi
+def test_resume_skips_and_force_recomputes(small_study):
+    st, out, info, _ = small_study
+    stamp = os.path.getmtime(layout.field_dir(out, st.cases[0], 0.0) + "/fields.vtu")
+    again = studymod.run(st, petsc.init(), output=out)
+    assert again["computed"] == [] and len(again["skipped"]) == 6
+    assert os.path.getmtime(layout.field_dir(out, st.cases[0], 0.0) + "/fields.vtu") == stamp
+    assert len(_rows(out)) == 6
+    # results of other settings are not overwritten without force (refused before any work) ...
+    spec = cfgmod.load_toml(SMALL)
+    spec["cases"][1]["G"] = 1.8e6
+    changed = studymod.parse(spec)
+    with pytest.raises(cfgmod.ConfigError, match=r"holds results of other settings \(s4-fitted-extension/zero"):
+        studymod.run(changed, petsc.init(), output=out)
+    assert os.path.getmtime(layout.field_dir(out, st.cases[0], 0.0) + "/fields.vtu") == stamp
+    # ... and force recomputes everything
+    res = studymod.run(changed, petsc.init(), output=out, force=True)
+    assert len(res["computed"]) == 6 and res["skipped"] == []
+    assert float([r for r in _rows(out) if r["sample"] == "4"][0]["G_Pa"]) == 1.8e6
+    # a case added to the study is computed, the others are kept
+    spec["cases"][1]["G"] = 1.7e6
+    spec["cases"].append({"sample": 2})
+    forced = studymod.run(studymod.parse(spec), petsc.init(), output=out, force=True)
+    assert len(forced["computed"]) == 9
+    spec["cases"].append({"sample": 3})
+    grown = studymod.run(studymod.parse(spec), petsc.init(), output=out)
+    assert sorted(grown["computed"]) == ["s3-formula-extension/neg", "s3-formula-extension/pos",
+                                         "s3-formula-extension/zero"] and len(grown["skipped"]) == 9
+    assert float([r for r in _rows(out) if r["sample"] == "4"][0]["G_Pa"]) == 1.7e6
+    assert sorted({r["sample"] for r in _rows(out)}) == ["1", "2", "3", "4"]
+
+
+@pytest.mark.parametrize("spec, msg", [
+    ({"H0": [0.0], "cases": [{"sample": 1}], "bogus": 1}, "unknown study key 'bogus'"),
+    ({"H0": [0.0], "cases": [{"sample": 5}]}, "sample = 5"),
+    ({"H0": [0.0, "x"], "cases": [{"sample": 1}]}, "'x' is not a finite number"),
+    ({"H0": [0.0], "cases": [{"sample": 1, "h_beam": 1.0}]}, "cases[0].h_beam: unknown case key"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"H0": 1.0}}, "solve.H0: set by the study"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"hbeam": 1.0}}, "unknown solve key solve.hbeam"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"h_beam": -1.0}}, "h_beam = -1.0"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "air": ["vacuum"]}, "air = ['vacuum']"),
+    ({"H0": [0.0], "cases": [{"sample": 1}, {"sample": 1, "params": "formula"}]}, "appears twice"),
+    ({"H0": [0.0], "cases": [{"sample": 1, "params": "fitted"}]}, "exists for sample 4 only"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"paper": {"h_beam": -1.0}}}, "h_beam = -1.0"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"paper": {"dH0": "x"}}}, "dH0 = 'x': expected a number"),
+    ({"H0": [0.0], "cases": [{"sample": 1}], "figures": {"field_case": {"sample": 4, "H0": 1.0, "z": 1}}},
+     "figures.field_case"),
+])
+def test_schema_errors_are_one_line(spec, msg):
+    with pytest.raises(cfgmod.ConfigError) as e:
+        studymod.parse(spec)
+    assert msg in str(e.value) and "\n" not in str(e.value)
+
+
+def test_cases_are_balanced_over_ranks():
+    st = studymod.load(str(studymod.default_study_file()))
+    assert st.distribute == "cases"
+    for size in (1, 2, 3, 16):
+        parts = studymod._assign(st.cases, size)
+        names = [c.name for p in parts for c in p]
+        assert sorted(names) == sorted(c.name for c in st.cases)          # each case exactly once
+        order = [c.name for c in st.cases]
+        for p in parts:                                                    # study order kept per rank
+            assert [c.name for c in p] == [n for n in order if n in {c.name for c in p}]
+        loads = [sum(studymod._cost_estimate(c) for c in p) for p in parts]
+        assert max(loads) - min(loads) <= max(studymod._cost_estimate(c) for c in st.cases) + 1e-12
+    with pytest.raises(cfgmod.ConfigError, match="distribute = 'ranks'"):
+        studymod.parse({"H0": [0.0], "cases": [{"sample": 1}], "distribute": "ranks"})
+
+
+def test_default_study_file_is_the_paper_study():
+    st = studymod.load(str(studymod.default_study_file()))
+    assert st.output == "out/paper"
+    assert st.H0 == [-40e3, -20e3, 0.0, 20e3, 40e3] and st.air == ["extension", "paper"]
+    assert [c.name for c in st.cases if c.cfg["air"] == "extension"] == [
+        "s1-formula-extension", "s2-formula-extension", "s3-formula-extension", "s4-formula-extension",
+        "s4-fitted-extension"]
+    assert all(c.cfg["A"] == 1e-5 for c in st.cases)
+    # extension: the converged mesh (two-level solve); paper: its whole path on the load-path mesh
+    ext = [c for c in st.cases if c.cfg["air"] == "extension"]
+    assert all(c.cfg["h_beam"] == 0.5 and c.cfg["u_degree"] == 2 and c.cfg["box"] == [240.0, 240.0, 360.0]
+               and c.cfg["path_h_beam"] == 0.5 and problem.two_level(c.cfg) for c in ext)
+    assert all(c.cfg["h_beam"] == 0.5 and c.cfg["u_degree"] == 1 for c in st.cases if c.cfg["air"] == "paper")
+    # [solve.paper] applies to the paper air model only
+    paper = [c for c in st.cases if c.cfg["air"] == "paper"]
+    assert paper and all(c.cfg["dH0_max"] == st.solve_air["paper"]["dH0_max"] for c in paper)
+    assert all(c.cfg["dH0_max"] == cfgmod.KEYS["dH0_max"].default for c in st.cases if c.cfg["air"] == "extension")
+    assert st.cases[0].branches == {"zero": [0.0], "pos": [20e3, 40e3], "neg": [-20e3, -40e3]}
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("solve", [
+    {"h_beam": 0.625},                    # P1 on a finer mesh than the path's
+    {"h_beam": 1.25, "u_degree": 2},      # P2 on the path's mesh (the default study's scheme)
+])
+def test_two_level_study_matches_direct_solves(shared_tmp, solve):
+    """Extension cases by the two-level solve equal the direct path on the study mesh; the paper
+    model is compared with the extension model's P1 load path on its own mesh."""
+    from maepetsc.solve.problem import Cantilever
+
+    spec = {"H0": [-20e3, 0.0], "air": ["extension", "paper"], "cases": [{"sample": 4, "params": "fitted"}],
+            "distribute": "mesh",          # the other mode: each case partitioned over all ranks
+            "solve": dict(solve, box=[20.0, 20.0, 30.0], path_h_beam=1.25,
+                          paper={"h_beam": 1.25, "u_degree": 1, "A": 1e-4})}
+    st = studymod.parse(spec)
+    PETSc = petsc.init()
+    studymod.run(st, PETSc, output=shared_tmp, log=lambda s: None)
+    rows = {(r["air"], float(r["H0_A_per_m"])): r for r in _rows(shared_tmp)}
+    ext = next(c for c in st.cases if c.cfg["air"] == "extension")
+    assert problem.two_level(ext.cfg)
+    direct = Cantilever(ext.cfg, PETSc)
+    direct.solve_gravity()
+    direct.follow_H0([-20e3])
+    from maepetsc.post import quantities
+
+    tip = quantities.state_summary(direct, direct.X)["tip_uz_mm"]
+    assert float(rows[("extension", -20e3)]["tip_uz_mm"]) == pytest.approx(tip, rel=2e-6)
+    summary = open(os.path.join(shared_tmp, "summary.md")).read()
+    assert "*" in summary.split("air model against")[1].split("Cases that did not")[0]
