@@ -264,6 +264,7 @@ SCALING_DEFAULTS = {
 def load_scaling_config(path=None) -> dict:
     """``runs/bench.toml``-style file -> validated config (defaults for missing keys)."""
     from maepetsc.model import config as cfgmod
+    from maepetsc.model import quantity
 
     spec = cfgmod.load_toml(path) if path else {}
     unknown = sorted(set(spec) - set(SCALING_KEYS))
@@ -279,8 +280,13 @@ def load_scaling_config(path=None) -> dict:
         if not ok:
             raise cfgmod.ConfigError(f"{path}: {k} = {v!r}: expected {typ.__name__} ({SCALING_KEYS[k][1]})")
         cfg[k] = dict(cfg[k], **v) if k == "orderings" else v
-    if not cfg["h_beam"] or not all(isinstance(h, (int, float)) and h > 0 for h in cfg["h_beam"]):
-        raise cfgmod.ConfigError(f"{path}: h_beam = {cfg['h_beam']!r}: expected a list of sizes > 0 (mm)")
+    try:
+        sizes = [quantity.length_mm(h) for h in cfg["h_beam"]]
+    except ValueError:
+        sizes = []
+    if not sizes or not all(h > 0 for h in sizes):
+        raise cfgmod.ConfigError(f"{path}: h_beam = {cfg['h_beam']!r}: expected a list of sizes > 0 (mm, or "
+                                 "with a unit: 0.5mm)")
     if not cfg["ranks"] or not all(isinstance(n, int) and n >= 1 for n in cfg["ranks"]):
         raise cfgmod.ConfigError(f"{path}: ranks = {cfg['ranks']!r}: expected a list of integers >= 1")
     if cfg["repeats"] < 1 or cfg["threads"] < 1:
@@ -293,7 +299,7 @@ def load_scaling_config(path=None) -> dict:
     extra = sorted(set(o) - {"h_beam", "ranks", "icntl_7", "parallel", "petsc_orderings"})
     if extra:
         raise cfgmod.ConfigError(f"{path}: orderings: unknown key(s) {extra}")
-    cfg["h_beam"] = [float(h) for h in cfg["h_beam"]]
+    cfg["h_beam"] = sizes
     cfg["path"] = path
     return cfg
 
@@ -543,13 +549,9 @@ def _case_text(case) -> str:
 
 def plot_scaling(res, path) -> None:
     """Log-log time per phase vs dofs (solid: the smallest rank count, dashed: the others) and peak RSS."""
-    import matplotlib
+    from maepetsc.post import plotting
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from maepetsc.post import output as outmod
-
+    plt = plotting.pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [2.2, 1]})
     ranks = sorted({r["ranks"] for r in res["runs"]})
     styles = ["-", "--", ":", "-."]
@@ -586,9 +588,7 @@ def plot_scaling(res, path) -> None:
     ax2.legend(fontsize=8)
     fig.suptitle(f"bench scaling: {_case_text(res['config']['case'])}", fontsize=9)
     fig.tight_layout()
-    with outmod.atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
+    plotting.save(fig, path)
 
 
 def bench_orderings(cfg: dict, output=None, log=print) -> dict:

@@ -1,6 +1,7 @@
 """Subcommand implementations (each returns a process exit code)."""
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -13,11 +14,27 @@ from maepetsc.model import config as cfgmod
 EXIT_OK, EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
 
 
-def _rank0_print(comm):
+def _rank0_print(comm, to_stderr: bool = False):
+    """Print on rank 0 (to stderr when stdout carries the JSON result: ``--json -``)."""
     def p(msg):
         if comm.rank == 0:
-            print(msg, flush=True)
+            print(msg, file=sys.stderr if to_stderr else sys.stdout, flush=True)
     return p
+
+
+def warn_unused_petsc_options(names) -> None:
+    """One warning line naming the command line's PETSc options that nothing read (collective)."""
+    if not names:
+        return
+    from mpi4py import MPI
+
+    from maepetsc.solve import petsc
+
+    unused = petsc.unused_options(names)
+    if unused and MPI.COMM_WORLD.rank == 0:
+        print(f"maepetsc: warning: PETSc option{'s' if len(unused) > 1 else ''} "
+              f"{', '.join('-' + n for n in unused)} {'were' if len(unused) > 1 else 'was'} not used "
+              "(misspelt? not for this command?)", file=sys.stderr, flush=True)
 
 
 def info(args) -> int:
@@ -70,7 +87,15 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
         raise
 
 
+def _mesh_record(mesh, cfg) -> dict:
+    """What the mesh was: the file read (hash, unit) or the generation settings; its size."""
+    src = getattr(mesh, "source", None) or {"file": None, "h_beam_mm": cfg["h_beam"], "h_far_mm": cfg["h_far"],
+                                            "box_mm": cfg["box"]}
+    return dict(src, vertices=mesh.n_vertices, cells=mesh.n_cells)
+
+
 def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
+    from maepetsc.post import output
     from maepetsc.post import perf
     from maepetsc.post import quantities
     from maepetsc.solve import problem
@@ -149,8 +174,11 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         "newton_iterations": iters, "air": cfg["air"],
         "params": {k: case.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
         | {"A": cfg["A"] if cfg["air"] == "paper" else None, "gravity_m_per_s2": 9.81 if cfg["gravity"] else 0.0,
-           "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"],
+           "H0_A_per_m": cfg["H0"], "h_beam_mm": None if cfg.get("mesh") else cfg["h_beam"],
+           "box_mm": None if cfg.get("mesh") else cfg["box"],
            "path_h_beam_mm": cfg["path_h_beam"] if two_level else None},
+        "mesh": _mesh_record(case.mesh, cfg),
+        "versions": output.versions(),
         "timings_s": tm,
         "coarse_path_overlapped_with_mesh": bool(two_level and pre is not None),
         "counts": {"residual_evaluations": case.solver.n_residual, "jacobian_evaluations": case.solver.n_jacobian,
@@ -174,9 +202,9 @@ def solve(args) -> int:
     from maepetsc.solve.continuation import ContinuationError
 
     PETSc = petsc.init()
-    log = _rank0_print(PETSc.COMM_WORLD)
     cfg = solve_config(args)
-    _check_output_dir(cfg, PETSc)
+    log = _rank0_print(PETSc.COMM_WORLD, to_stderr=cfg.get("json") == "-")
+    _check_solve_targets(cfg, PETSc)
     _inject_fault("setup")
     try:
         res = run_solve(cfg, PETSc, log)
@@ -207,32 +235,23 @@ _NOT_SETTINGS = ("output", "json", "write_mesh", "force")
 
 
 def _settings(cfg) -> dict:
-    return {k: v for k, v in cfg.items() if k not in _NOT_SETTINGS}
+    s = {k: v for k, v in cfg.items() if k not in _NOT_SETTINGS}
+    if cfg.get("mesh"):                # a mesh file: the generation keys were not used
+        s.update({k: None for k in cfgmod.MESH_GENERATION_KEYS})
+    return s
 
 
-def _check_output_dir(cfg, PETSc) -> None:
-    """Refuse (before any work) to overwrite ``-o DIR`` holding results of other settings."""
+def _check_solve_targets(cfg, PETSc) -> None:
+    """Refuse (before any work, exit 2) output targets that cannot be written, and ``-o DIR``
+    holding results of other settings or of another command (unless ``force``)."""
+    from maepetsc.post import output
+
     d = cfg.get("output")
-    err = None
-    if d and PETSc.COMM_WORLD.rank == 0 and not cfg["force"]:
-        for sub in ("", "last_converged"):
-            f = os.path.join(d, sub, "result.json")
-            if not os.path.isfile(f):
-                continue
-            try:
-                with open(f) as fh:
-                    old = json.load(fh).get("settings")
-            except (OSError, ValueError):
-                old = None
-            new = json.loads(json.dumps(_settings(cfg)))
-            if old != new:
-                diff = sorted(k for k in set(new) | set(old or {}) if (old or {}).get(k) != new.get(k))
-                err = (f"output directory {d!r} holds results of other settings ({', '.join(diff) or 'unknown'} "
-                       "differ); use --force or another directory")
-                break
-    err = PETSc.COMM_WORLD.tompi4py().bcast(err, root=0)
-    if err:
-        raise cfgmod.ConfigError(err)
+    checks = [lambda: output.check_targets(files=[cfg.get("json"), cfg.get("write_mesh")], dirs=[d])]
+    if d and not cfg["force"]:
+        checks += [lambda sub=sub: output.other_results(os.path.join(d, sub), "solve", _settings(cfg))
+                   for sub in ("", "last_converged")]
+    output.check_on_root(PETSc.COMM_WORLD.tompi4py(), *checks)
 
 
 def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
@@ -263,7 +282,13 @@ def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
         output.write_json(cfg["json"], res)
     if cfg.get("output"):
         output.write_json(os.path.join(d, "result.json"), res)
-        log(f"wrote {d}/fields.vtu, top_surface.csv, result.json")
+        written = [os.path.join(d, f) for f in ("fields.vtu", "result.json")
+                   + (("top_surface.csv",) if res.get("top_surface_mm") is not None else ())]
+        if "failed" not in res:        # an earlier run's files beside these would mislead
+            output.remove_stale(d, ("top_surface.csv", "last_converged/*"), written)
+            with contextlib.suppress(OSError):
+                os.rmdir(os.path.join(d, "last_converged"))
+        log(f"wrote {', '.join(written)} (VTU: model z is its y axis; docs/outputs.md)")
 
 
 def _inject_fault(where: str) -> None:
@@ -290,6 +315,7 @@ def study(args) -> int:
     def opt(name, default):          # `study -o X` or, without a subcommand, `-o X`
         return getattr(args, name, None) or getattr(args, "top_" + name, None) or default
 
+    _check_output_dirs(PETSc, opt("output", None) or spec.output)
     studymod.run(spec, PETSc, output=opt("output", None), force=opt("force", False),
                  log=log, verbose=opt("verbose", False), case_log=lambda s: print(s, flush=True))
     return EXIT_OK
@@ -321,6 +347,7 @@ def convergence(args) -> int:
 
     PETSc = petsc.init()
     spec = conv.load(args.config)
+    _check_output_dirs(PETSc, args.output or spec["output"])
     conv.run(spec, PETSc, output_dir=args.output, log=_rank0_print(PETSc.COMM_WORLD))
     return EXIT_OK
 
@@ -340,9 +367,19 @@ def bench(args) -> int:
             raise cfgmod.ConfigError(f"bench {args.what} launches mpirun itself: run it on one process")
         path = getattr(args, "config", None) or _default_bench_file()
         cfg = benchmod.load_scaling_config(path)
+        from maepetsc.solve import petsc
+
+        _check_output_dirs(petsc.init(), getattr(args, "output", None) or cfg["output"])
         run = benchmod.bench_scaling if args.what == "scaling" else benchmod.bench_orderings
         run(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
     return EXIT_OK
+
+
+def _check_output_dirs(PETSc, *dirs) -> None:
+    """Exit 2 before any work if an output directory cannot be written (checked on rank 0)."""
+    from maepetsc.post import output
+
+    output.check_on_root(PETSc.COMM_WORLD.tompi4py(), lambda: output.check_targets(dirs=dirs))
 
 
 def _default_bench_file() -> str:

@@ -7,12 +7,15 @@ Every ``solve`` option is also a key of the TOML configuration (see :mod:`maepet
 from __future__ import annotations
 
 import argparse
+import difflib
 import os
+import re
 import signal
 import sys
 
 from maepetsc import __version__
 from maepetsc.model import config as cfgmod
+from maepetsc.model.quantity import looks_like_value
 
 # maepetsc's own single-dash options; every other "-xyz" is a PETSc option.
 _OWN_SHORT = {"-h", "-o", "-V"}
@@ -32,9 +35,9 @@ def split_petsc_args(argv: list[str]) -> tuple[list[str], list[str]]:
             ours.extend(argv[i:])
             break
         if a.startswith("-") and not a.startswith("--") and len(a) > 1 and a.split("=")[0] not in _OWN_SHORT \
-                and not _is_number(a):
+                and not looks_like_value(a):
             petsc.append(a)
-            if i + 1 < len(argv) and (not argv[i + 1].startswith("-") or _is_number(argv[i + 1])):
+            if i + 1 < len(argv) and (not argv[i + 1].startswith("-") or looks_like_value(argv[i + 1])):
                 petsc.append(argv[i + 1])
                 i += 1
         else:
@@ -47,13 +50,12 @@ def split_petsc_args(argv: list[str]) -> tuple[list[str], list[str]]:
 
 
 def _attach_negative_values(ours: list[str]) -> list[str]:
-    """``--H0 -40e3`` -> ``--H0=-40e3``: argparse takes '-40e3' (unlike '-40000') for an option."""
-    import re
-
+    """``--H0 -40e3`` -> ``--H0=-40e3`` (also ``-40kA/m``): argparse takes '-40e3' (unlike '-40000')
+    for an option."""
     plain = re.compile(r"^-\d+$|^-\d*\.\d+$")      # what argparse itself accepts as a negative value
     out = []
     for a in ours:
-        if (out and _is_number(a) and a.startswith("-") and not plain.match(a)
+        if (out and looks_like_value(a) and a.startswith("-") and not plain.match(a)
                 and out[-1].startswith("--") and "=" not in out[-1]):
             out[-1] = f"{out[-1]}={a}"
         else:
@@ -61,12 +63,13 @@ def _attach_negative_values(ours: list[str]) -> list[str]:
     return out
 
 
-def _is_number(s: str) -> bool:
+def _number_or_quantity(s: str):
+    """A float, or the string itself when it carries a unit ('-40kA/m', '0.5mm'): config validation
+    (maepetsc.model.quantity) converts it, or refuses it in one line."""
     try:
-        float(s)
-        return True
+        return float(s)
     except ValueError:
-        return False
+        return s
 
 
 def _bool(s: str) -> bool:
@@ -77,24 +80,31 @@ def _bool(s: str) -> bool:
     raise argparse.ArgumentTypeError(f"expected true/false, got {s!r}")
 
 
+_UNIT_HELP = {"field": "; or with a unit: -40kA/m, -50mT (mu0 H)", "length": "; or with a unit: 0.5mm, 1e-3m"}
+
+
 def add_config_options(p: argparse.ArgumentParser, keys) -> None:
     """One ``--key`` option per config key (default None = 'not given', so files can set it)."""
     for k in keys:
         flag = "--" + k.name.replace("_", "-")
-        kw = {"dest": k.name, "default": None, "help": f"{k.help} [config key {k.name}; default {k.default}]"}
+        kw = {"dest": k.name, "default": None,
+              "help": f"{k.help}{_UNIT_HELP.get(k.unit, '')} [config key {k.name}; default {k.default}]"}
+        typ = _number_or_quantity if k.unit else k.type
         if k.type is bool:
             p.add_argument(flag, nargs="?", const=True, type=_bool, metavar="BOOL", **kw)
         elif k.nargs:
-            p.add_argument(flag, nargs=k.nargs, type=k.type, metavar=k.name.upper(), **kw)
+            p.add_argument(flag, nargs=k.nargs, type=typ, metavar=k.name.upper(), **kw)
         elif k.name in ("air",):
             p.add_argument(flag, choices=["extension", "paper"], **kw)
         elif k.name in ("params",):
             p.add_argument(flag, choices=["formula", "fitted"], **kw)
         elif k.name in ("u_degree",):
             p.add_argument(flag, type=int, choices=[1, 2], metavar="{1,2}", **kw)
+        elif k.name in ("mesh_unit",):
+            p.add_argument(flag, choices=["m", "mm"], **kw)
         else:
             short = ["-o"] if k.name == "output" else []
-            p.add_argument(*short, flag, type=k.type, metavar=k.name.upper(), **kw)
+            p.add_argument(*short, flag, type=typ, metavar=k.name.upper(), **kw)
 
 
 def add_study_parser(sub) -> None:
@@ -121,11 +131,74 @@ def add_fit_parsers(sub) -> None:
                         "known parameters plus noise (measurements.csv, truth.json)")
     sy.add_argument("file", help="TOML file with a [synthetic] table and model keys (runs/fit-synthetic.toml)")
     sy.add_argument("-o", "--output", default=None, help="output directory [default: the file's output, out/fit]")
+    sy.add_argument("--force", action="store_true", help="write into an output directory that holds results of "
+                    "other settings")
     sy.add_argument("--debug", action="store_true", help="show tracebacks on errors")
 
 
+def launcher_rank() -> int:
+    """This process's rank as the MPI launcher set it (0 without one); known before MPI starts."""
+    for v in ("OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"):
+        if os.environ.get(v, "").isdigit():
+            return int(os.environ[v])
+    return 0
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with "did you mean" suggestions, its errors printed once under mpirun (rank 0)."""
+
+    def add_argument(self, *a, **kw):
+        action = super().add_argument(*a, **kw)
+        self.__dict__.setdefault("option_names", [])       # the long options, for suggestions
+        self.option_names += [o for o in action.option_strings if o.startswith("--")]
+        return action
+
+    def error(self, message):
+        m = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if m:
+            message += _suggestion(m.group(1), re.findall(r"'([^']*)'", m.group(2)))
+        if launcher_rank() == 0:
+            self.print_usage(sys.stderr)
+            sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.exit(2)
+
+    def unrecognized(self, extra: list[str]):
+        """Exit with this (sub)command's usage, naming the first unknown option and the closest known one."""
+        opt = next((a.split("=")[0] for a in extra if a.startswith("--")), None)
+        hint = _suggestion(opt, self.option_names) if opt else ""
+        self.error(f"unrecognized arguments: {' '.join(extra)}{hint}")
+
+
+def _suggestion(word: str, known) -> str:
+    close = difflib.get_close_matches(word, list(known), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]}?)" if close else ""
+
+
+def dash_option_names(ours: list[str]) -> list[str]:
+    """``--h_beam`` (the TOML spelling) -> ``--h-beam``, for every option (values untouched)."""
+    out = []
+    for i, a in enumerate(ours):
+        if a == "--":
+            return out + ours[i:]
+        if a.startswith("--") and "_" in a.split("=", 1)[0]:
+            name, eq, value = a.partition("=")
+            a = "--" + name[2:].replace("_", "-") + eq + value
+        out.append(a)
+    return out
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    """maepetsc's own arguments (PETSc's split off) as argparse parses them, or exit 2 with the
+    subcommand's usage and a suggestion for an unknown option."""
+    p = build_parser()
+    args, extra = p.parse_known_args(_attach_negative_values(dash_option_names(argv)))
+    if extra:
+        (p.subcommands.get(args.command) or p).unrecognized(extra)
+    return args
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = Parser(
         prog="python -m maepetsc",
         description="Equilibrium shapes of magnetoactive-elastomer cantilevers (finite strain, "
         "plane stress, 2D magnetostatics) with PETSc/MUMPS on MPI. Without a subcommand: "
@@ -165,13 +238,14 @@ def build_parser() -> argparse.ArgumentParser:
                    "[default: the file's output]")
     b.add_argument("--n-elements", type=int, default=200_000)
     b.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    p.subcommands = sub.choices
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ours, petsc_args = split_petsc_args(argv)
-    args = build_parser().parse_args(_attach_negative_values(ours))
+    args = parse_args(ours)
     from maepetsc.solve import petsc
 
     petsc.init(petsc_args)
@@ -182,9 +256,12 @@ def main(argv: list[str] | None = None) -> int:
     # continuation would carry on. Files are written atomically, so none is left half-written.
     previous = signal.signal(signal.SIGINT, _interrupted)
     try:
-        return commands.run(args)
+        rc = commands.run(args)
     finally:
         signal.signal(signal.SIGINT, previous)
+    if rc in (commands.EXIT_OK, commands.EXIT_FAILED):
+        commands.warn_unused_petsc_options(petsc.option_names(petsc_args))
+    return rc
 
 
 def _interrupted(signum, frame):

@@ -41,12 +41,14 @@ class Mesh:
         cells: ``(nc, 3)`` int64 vertex indices, counter-clockwise (positive area).
         region: ``(nc,)`` int8, ``BEAM`` (0) or ``AIR`` (1).
         outer_edges: ``(nb, 2)`` int64 vertex pairs on the outer box boundary.
+        source: where a mesh read from a file came from (file, sha256, unit), else None.
     """
 
     points: np.ndarray
     cells: np.ndarray
     region: np.ndarray
     outer_edges: np.ndarray
+    source: dict | None = None
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=np.float64).reshape(-1, 2)

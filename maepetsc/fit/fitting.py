@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -61,6 +62,7 @@ from maepetsc.model import materials
 from maepetsc.model.config import ConfigError, Key
 from maepetsc.fit.forward import PARAMS, Forward, model_z, sample_cfg
 from maepetsc.fit.laws import fit_laws
+from maepetsc.post import output
 
 SCHEMES = ("joint", "staged")
 ALPHA0_MODES = ("fit", "smoothing", "none")
@@ -80,8 +82,11 @@ FIT_KEYS = [
     Key("xtol", float, 0.05, "stop when every parameter step is below xtol standard deviations (or the misfit "
         "falls by less than xtol^2 s^2)"),
     Key("output", str, DEFAULT_OUTPUT, "output directory: fit.json, report.md, figures"),
-    Key("json", str, None, "also write the estimates (fit.json's content) to this file"),
+    Key("json", str, None, "also write the estimates (fit.json's content) to this file ('-': the standard "
+        "output)"),
+    Key("force", bool, False, "write into an output directory that holds results of other settings"),
 ]
+NOT_INPUTS = ("output", "json", "force")       # fit keys that do not change the results
 FIT_KEY_NAMES = {k.name: k for k in FIT_KEYS}
 # solve keys that apply to a fit (mesh, model, continuation; G/Mr/chi0 are starting or fixed values)
 SOLVE_KEYS_IN_FIT = ("params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "h_beam", "u_degree", "h_far", "box",
@@ -131,7 +136,8 @@ def split_config(raw: dict, source: str = "") -> tuple[dict, dict, dict | None]:
             if s not in materials.SAMPLES:
                 raise ConfigError(f"samples = {fit['samples']!r}: allowed are 1, 2, 3, 4")
     # the solve keys are checked by the solver's own validation (sample 1: every key is legal there)
-    cfgmod.validate(dict(solve, sample=1, params="formula"))     # params = 'fitted': checked per sample
+    valid = cfgmod.validate(dict(solve, sample=1, params="formula"))     # params = 'fitted': checked per sample
+    solve = {k: valid[k] if k != "params" else v for k, v in solve.items()}    # units converted ('0.5mm')
     return fit, solve, synth
 
 
@@ -606,7 +612,7 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
         "samples": {str(r["sample"]): r for r in records},
         "laws": laws,
         "measurements": meas.source,
-        "settings": {"fit": {k: v for k, v in fitcfg.items() if k not in ("output", "json")},
+        "settings": {"fit": {k: v for k, v in fitcfg.items() if k not in NOT_INPUTS},
                      "model": {k: fwd.cfg[k] for k in SOLVE_KEYS_IN_FIT if k not in ("G", "Mr", "chi0")}
                      | {"dofs": fwd.dofs}, "ranks": comm.size},
         "counts": {"newton_iterations": fwd.newton_iterations - c0["newton_iterations"],
@@ -618,6 +624,7 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
     }
     if truth is not None:
         result["truth"] = truth
+    result["versions"] = output.versions()
     return result
 
 
@@ -632,7 +639,6 @@ def public(result: dict) -> dict:
 def write_outputs(result: dict, fitcfg: dict, PETSc, log) -> list:
     """fit.json, report.md and the figures in the output directory; ``json`` too. Rank 0 only."""
     from maepetsc.fit import report
-    from maepetsc.post import output
 
     if PETSc.COMM_WORLD.rank != 0:
         return []
@@ -642,11 +648,38 @@ def write_outputs(result: dict, fitcfg: dict, PETSc, log) -> list:
     pub = public(result)
     output.write_json(os.path.join(d, "fit.json"), pub)
     report.write_report(result, os.path.join(d, "report.md"), paths)
+    # an earlier fit's figures (other samples) must not stay beside these
+    output.remove_stale(os.path.join(d, "figures"), report.FIGURE_PATTERNS,
+                        paths + [os.path.splitext(p)[0] + ".pdf" for p in paths])
     if fitcfg.get("json"):
         output.write_json(fitcfg["json"], pub)
-    log(f"wrote {d}/fit.json, {d}/report.md, {len(paths)} figure(s) in {d}/figures"
+    log(f"wrote {d}/fit.json, {d}/report.md, {len(paths)} figure(s) (PNG and PDF) in {d}/figures"
         + (f", {fitcfg['json']}" if fitcfg.get("json") else ""))
     return [os.path.join(d, "fit.json"), os.path.join(d, "report.md")] + paths
+
+
+def check_output(fitcfg: dict, own: str, inputs: dict, PETSc) -> None:
+    """Before any work (exit 2): the output targets can be written, and the output directory
+    holds no results of other inputs or of another command (``own``: fit or synthetic; the two
+    share a directory) unless ``force``."""
+    d = fitcfg["output"] or DEFAULT_OUTPUT
+    checks = [lambda: output.check_targets(files=[fitcfg.get("json")], dirs=[d])]
+    if not fitcfg.get("force"):
+        share = {"fit": ("synthetic",), "synthetic": ("fit",)}[own]
+        checks.append(lambda: output.other_results(d, own, inputs, share=share, key="inputs"))
+    output.check_on_root(PETSc.COMM_WORLD.tompi4py(), *checks)
+
+
+def _inputs(fitcfg: dict, solve: dict, synth) -> dict:
+    """What determines the results (compared with an output directory's earlier run)."""
+    return {"fit": {k: v for k, v in fitcfg.items() if k not in NOT_INPUTS}, "solve": solve, "synthetic": synth}
+
+
+def _stderr_log(comm):
+    def log(msg):
+        if comm.rank == 0:
+            print(msg, file=sys.stderr, flush=True)
+    return log
 
 
 # --------------------------------------------------------------------------- commands
@@ -675,6 +708,10 @@ def main(args, PETSc, log) -> dict:
 
     fitcfg, solve, synth, source = config_from_args(args)
     comm = PETSc.COMM_WORLD.tompi4py()
+    inputs = _inputs(fitcfg, solve, synth)
+    check_output(fitcfg, "fit", inputs, PETSc)
+    if fitcfg.get("json") == output.STDOUT:      # the standard output carries the JSON
+        log = _stderr_log(comm)
     truth, fwd = None, None
     if synth is not None:
         spec = synthetic.parse(synth, solve)
@@ -702,6 +739,7 @@ def main(args, PETSc, log) -> dict:
     finally:
         if fwd is not None:
             fwd.destroy()
+    result["inputs"] = inputs
     write_outputs(result, fitcfg, PETSc, log)
     return result
 
@@ -710,16 +748,19 @@ def synthetic_main(args, PETSc, log) -> dict:
     """``python -m maepetsc synthetic FILE.toml [-o DIR]``: write DIR/measurements.csv and
     DIR/truth.json from the file's [synthetic] table and model keys."""
     from maepetsc.fit import measurements as measmod
-    from maepetsc.post import output
     from maepetsc.fit import synthetic
 
     raw = cfgmod.load_toml(args.file)
     if getattr(args, "output", None):
         raw["output"] = args.output
+    if getattr(args, "force", False):
+        raw["force"] = True
     fitcfg, solve, synth, = split_config(raw, source=args.file)
     if synth is None:
         raise ConfigError(f"{args.file}: no [synthetic] table")
     spec = synthetic.parse(synth, solve)
+    inputs = {"solve": solve, "synthetic": synth}
+    check_output(dict(fitcfg, json=None), "synthetic", inputs, PETSc)
     fwd = Forward(solve, PETSc, log=log, sample=spec["samples"][0])
     try:
         meas, truth = synthetic.generate(spec, fwd, solve, log)
@@ -729,6 +770,7 @@ def synthetic_main(args, PETSc, log) -> dict:
     if PETSc.COMM_WORLD.rank == 0:
         measmod.write_csv(os.path.join(out, "measurements.csv"), meas.rows(), comments=[
             f"synthetic measurements from {args.file}: sigma = {spec['sigma_mm']:g} mm, seed {spec['seed']}"])
-        output.write_json(os.path.join(out, "truth.json"), dict(truth, model={k: solve[k] for k in solve}))
+        output.write_json(os.path.join(out, "truth.json"), dict(truth, model={k: solve[k] for k in solve},
+                                                                 inputs=inputs, versions=output.versions()))
         log(f"wrote {out}/measurements.csv ({meas.n_points()} points), {out}/truth.json")
     return truth

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from maepetsc.model import quantity
 from maepetsc.model.config import ConfigError
 
 COLUMNS = ("sample", "H0_A_per_m", "x_mm", "z_top_mm")
@@ -38,7 +39,7 @@ SAMPLES = (1, 2, 3, 4)
 X_RANGE_MM = (-A_MM, L_MM + A_MM)      # the laser sees the beam only
 Z_LIMIT_MM = L_MM + A_MM
 H0_MAX_A_PER_M = 1e6
-H0_MIN_NONZERO = 100.0                 # |H0| below this (but not 0) is a kA/m mix-up
+H0_MIN_NONZERO = quantity.TINY_A_PER_M  # |H0| below this (but not 0) is a kA/m mix-up
 
 
 @dataclass
@@ -124,8 +125,7 @@ def read_csv(path: str) -> Measurements:
         if abs(h) > H0_MAX_A_PER_M:
             raise ConfigError(f"{path}:{lineno}: column H0_A_per_m: {h:g} A/m is beyond {H0_MAX_A_PER_M:g} A/m")
         if 0 < abs(h) < H0_MIN_NONZERO:
-            raise ConfigError(f"{path}:{lineno}: column H0_A_per_m: {h:g} A/m is tiny: the field is in A/m "
-                              f"(40 kA/m = 40000), not kA/m")
+            raise ConfigError(f"{path}:{lineno}: column H0_A_per_m: {h:g} A/m is tiny: {quantity.TINY_HINT}")
         x, z = v["x_mm"], v["z_top_mm"]
         if not X_RANGE_MM[0] <= x <= X_RANGE_MM[1]:
             raise ConfigError(f"{path}:{lineno}: column x_mm: {x:g} mm is outside the beam's range "

@@ -6,6 +6,8 @@
    residuals against x;
 2. ``laws.png`` with several samples: G against phi_MS, Mr against phi_MS, chi0 against phi_MS
    (markers with 1-std bars, the laws fitted to them, the paper's laws; figs 6-7).
+
+Each as PNG (200 dpi) with a PDF of the same name beside it.
 """
 from __future__ import annotations
 
@@ -15,15 +17,14 @@ import os
 import numpy as np
 
 from maepetsc.model import materials
+from maepetsc.post import plotting
+
+
+FIGURE_PATTERNS = ("shapes_s*.png", "shapes_s*.pdf", "laws.png", "laws.pdf")   # what figures() writes
 
 
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return plotting.pyplot()
 
 
 FIELD_COLOURS = {-40000: "tab:blue", -20000: "tab:cyan", 0: "black", 20000: "tab:orange", 40000: "tab:red"}
@@ -80,9 +81,7 @@ def shapes(rec: dict, path: str, truth=None) -> str:
     axr.set_ylabel("model - measured (mm)")
     axr.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return plotting.save(fig, path)
 
 
 def _fmt(rec, p):
@@ -146,9 +145,7 @@ def laws(result: dict, path: str) -> str:
         ax.legend(fontsize=7.5, loc="upper left")
     fig.suptitle("material laws from the per-sample estimates (paper figs 6-7)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return plotting.save(fig, path)
 
 
 def write_report(result: dict, path: str, figure_paths=()) -> None:

@@ -32,7 +32,7 @@ from maepetsc.model.config import ConfigError
 SYN_KEYS = {
     "samples": "list of samples (1-4)",
     "truth": "table of tables: true G (Pa), Mr (A/m), chi0 per sample, e.g. [synthetic.truth.2]",
-    "H0": "fields, A/m (list)",
+    "H0": "fields, A/m (list; or with a unit: '-40kA/m')",
     "sigma_mm": "noise standard deviation per point, mm",
     "seed": "random seed (numpy default_rng)",
     "dx_mm": "spacing of the points along x, mm",
@@ -64,10 +64,7 @@ def parse(table: dict, solve: dict) -> dict:
     s = spec["samples"]
     if not isinstance(s, list) or not s or any(isinstance(x, bool) or x not in materials.SAMPLES for x in s):
         raise ConfigError(f"synthetic.samples = {s!r}: expected a list of samples 1-4")
-    h = spec["H0"]
-    if not isinstance(h, list) or not h:
-        raise ConfigError(f"synthetic.H0 = {h!r}: expected a list of fields in A/m")
-    spec["H0"] = sorted({float(_num("H0", x)) for x in h})
+    spec["H0"] = sorted(set(cfgmod.field_list("synthetic.H0", spec["H0"], distinct=False)))
     _num("sigma_mm", spec["sigma_mm"], 0.0)
     _num("seed", spec["seed"], 0, integer=True)
     _num("dx_mm", spec["dx_mm"], 0.0, strict=True)

@@ -1,7 +1,9 @@
 """Run configuration: one schema shared by the command line and TOML files, validated in one place.
 
 Keys and units (the TOML key is the CLI option without ``--``, ``-`` written ``_``):
-lengths of the mesh and box in mm, fields in A/m, moduli in Pa, densities in kg/m^3.
+lengths of the mesh and box in mm, fields in A/m, moduli in Pa, densities in kg/m^3. Fields
+and lengths may carry a unit instead (``-40kA/m``, ``-50mT`` = mu0 H0, ``0.5mm``; see
+:mod:`maepetsc.model.quantity`).
 """
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ import warnings
 from dataclasses import dataclass
 from typing import Any
 
-from maepetsc.model import materials
+from maepetsc.model import materials, quantity
 
 
 @dataclass(frozen=True)
@@ -22,6 +24,7 @@ class Key:
     default: Any
     help: str
     nargs: int | None = None     # list length for list keys
+    unit: str | None = None      # 'field' (A/m) or 'length' (mm): also given with a unit (model/quantity.py)
 
 
 SOLVE_KEYS = [
@@ -29,38 +32,49 @@ SOLVE_KEYS = [
     Key("params", str, None, "material parameters: 'formula' (interpolation laws) or 'fitted' "
         "(the paper's fit, sample 4; the default for sample 4)"),
     Key("G", float, None, "shear modulus override, Pa"),
-    Key("Mr", float, None, "remanent magnetisation override, A/m"),
+    Key("Mr", float, None, "remanent magnetisation override, A/m", unit="field"),
     Key("chi0", float, None, "initial susceptibility override"),
     Key("rho", float, None, "density override, kg/m^3"),
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
-    Key("H0", float, -40e3, "applied field along +z, A/m (positive = up, against gravity)"),
+    Key("H0", float, -40e3, "applied field along +z, A/m (positive = up, against gravity)", unit="field"),
     Key("gravity", bool, True, "include the beam's weight"),
     # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
-    Key("h_beam", float, 0.125, "element size in the beam, mm"),
+    Key("h_beam", float, 0.125, "element size in the beam, mm", unit="length"),
     Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, default) or 2 (P2); "
         "the potential is always P2"),
-    Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)"),
+    Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)", unit="length"),
     Key("box", float, [240.0, 240.0, 360.0], "air box d_left d_right d_z, mm (model.md's reference "
-        "box for cross-checks is 60 60 90)", nargs=3),
+        "box for cross-checks is 60 60 90)", nargs=3, unit="length"),
     Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
     Key("rigid", bool, False, "solve the potential alone on the undeformed body (u = 0)"),
     Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer) instead of building one"),
+    Key("mesh_unit", str, None, "length unit of the mesh file: 'm' or 'mm' (default: read from the beam's "
+        "extent)"),
     Key("write_mesh", str, None, "save the generated mesh to this .msh file"),
     Key("output", str, None, "directory for fields (VTU) and the top surface (CSV)"),
     Key("json", str, None, "write the result as JSON to this file"),
     Key("force", bool, False, "write into an output directory that holds results of other settings"),
-    Key("dH0", float, 5e3, "initial H0 continuation step, A/m"),
-    Key("dH0_max", float, 10e3, "largest H0 step, A/m"),
-    Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m"),
+    Key("dH0", float, 5e3, "initial H0 continuation step, A/m", unit="field"),
+    Key("dH0_max", float, 10e3, "largest H0 step, A/m", unit="field"),
+    Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m", unit="field"),
     Key("gravity_steps", int, 4, "initial number of gravity load steps"),
     Key("path_h_beam", float, 0.5, "follow the load path on a mesh of this h_beam (mm), then correct "
         "on the real mesh by Newton at the final field (extension air only; 0 = follow the path on "
-        "the real mesh)"),
+        "the real mesh)", unit="length"),
 ]
 KEYS = {k.name: k for k in SOLVE_KEYS}
 L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md
+# keys that build a mesh: meaningless (and refused) together with a mesh file
+MESH_GENERATION_KEYS = ("h_beam", "h_far", "box", "path_h_beam")
+# fields whose bare value below 100 A/m (not 0) is refused as a kA/m mix-up
+TINY_REFUSED = ("H0", "Mr")
+
+
+def beam_mm(cfg: dict) -> tuple[float, float]:
+    """Length L and thickness a of the configured beam, mm."""
+    return float(cfg.get("length") or L_MM), float(cfg.get("thickness") or A_MM)
 
 
 class ConfigError(ValueError):
@@ -87,7 +101,12 @@ def _coerce(key: Key, value):
     if key.nargs:
         if not isinstance(value, (list, tuple)) or len(value) != key.nargs:
             raise ConfigError(f"{key.name} = {value!r}: expected {key.nargs} numbers ({key.help})")
-        return [_coerce(Key(key.name, key.type, None, key.help), v) for v in value]
+        return [_coerce(Key(key.name, key.type, None, key.help, unit=key.unit), v) for v in value]
+    if key.unit:
+        try:
+            return quantity.parse(value, key.unit, refuse_tiny=key.name in TINY_REFUSED)
+        except ValueError as e:
+            raise ConfigError(f"{key.name} = {value!r}: {e} ({key.help})") from None
     if key.type is bool:
         if isinstance(value, bool):
             return value
@@ -116,6 +135,7 @@ def validate(cfg: dict) -> dict:
         if name not in KEYS:
             raise ConfigError(f"unknown key {name!r} (allowed: {', '.join(sorted(KEYS))})")
         out[name] = _coerce(KEYS[name], value)
+    _check_mesh_file_keys(cfg, out)
     if out["sample"] not in materials.SAMPLES:
         raise ConfigError(f"sample = {out['sample']!r}: allowed are 1, 2, 3, 4")
     if out["params"] is None:
@@ -150,6 +170,38 @@ def validate(cfg: dict) -> dict:
     if out["air"] == "paper" and not (1e-8 <= out["A"] <= 1e-3):
         warnings.warn(f"A = {out['A']:g} is outside [1e-8, 1e-3]", stacklevel=2)
     return out
+
+
+def field_list(name: str, value, distinct: bool = True) -> list[float]:
+    """A TOML list of fields -> A/m (numbers in A/m or with a unit, e.g. '-40kA/m'); a bare
+    0 < |H| < 100 is refused as kA/m written as A/m."""
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f"{name} = {value!r}: expected a non-empty list of fields in A/m")
+    out = []
+    for v in value:
+        try:
+            out.append(quantity.parse(v, "field", refuse_tiny=True))
+        except quantity.TinyFieldError as e:
+            raise ConfigError(f"{name} = {value!r}: {e}") from None
+        except ValueError as e:
+            raise ConfigError(f"{name} = {value!r}: {v!r} is not a finite number ({e})") from None
+    if distinct and len(set(out)) != len(out):
+        raise ConfigError(f"{name} = {value!r}: values must be distinct")
+    return out
+
+
+def _check_mesh_file_keys(given: dict, out: dict) -> None:
+    """A mesh file excludes the mesh-generation keys; its unit is 'm' or 'mm'."""
+    if out["mesh_unit"] not in (None, "m", "mm"):
+        raise ConfigError(f"mesh_unit = {out['mesh_unit']!r}: allowed are 'm', 'mm'")
+    if not out["mesh"]:
+        if out["mesh_unit"]:
+            raise ConfigError(f"mesh_unit = {out['mesh_unit']!r}: only with a mesh file (mesh = FILE)")
+        return
+    both = [k for k in MESH_GENERATION_KEYS if given.get(k) is not None]
+    if both:
+        raise ConfigError(f"{', '.join(both)} with mesh = {out['mesh']!r}: mesh-generation options do not apply "
+                          "to a mesh file (the file fixes the mesh); give one or the other")
 
 
 def material(cfg: dict) -> dict:

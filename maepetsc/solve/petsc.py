@@ -64,3 +64,32 @@ def has_mumps() -> bool:
         return PETSc.Sys.hasExternalPackage("mumps")
     except AttributeError:  # pragma: no cover
         return True
+
+
+def option_names(petsc_args) -> list[str]:
+    """The option names (without the dash) of command-line PETSc arguments ``-name [value]``."""
+    from maepetsc.model.quantity import looks_like_value
+
+    return [a[1:] for a in petsc_args if a.startswith("-") and len(a) > 1 and not looks_like_value(a)]
+
+
+def unused_options(names) -> list[str]:
+    """Those of ``names`` that no PETSc object read on any rank (PETSc's options-left
+    bookkeeping, PetscOptionsUsed; petsc4py has no binding for it). Collective."""
+    import ctypes
+
+    PETSc = init()
+    try:
+        used_fn = ctypes.CDLL(PETSc.__file__).PetscOptionsUsed   # found in the module's libpetsc
+    except (OSError, AttributeError):  # pragma: no cover - another PETSc build: no report
+        return []
+    used_fn.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.POINTER(ctypes.c_int)]
+    used_fn.restype = ctypes.c_int
+    flags = []
+    for n in names:
+        flag = ctypes.c_int(1)
+        if used_fn(None, n.encode(), ctypes.byref(flag)) != 0:
+            flag.value = 1
+        flags.append(flag.value)
+    every = PETSc.COMM_WORLD.tompi4py().allgather(flags)
+    return [n for i, n in enumerate(names) if not any(f[i] for f in every)]

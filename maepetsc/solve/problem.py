@@ -11,6 +11,7 @@ import numpy as np
 
 from maepetsc.model import config as cfgmod
 from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import usermesh
 from maepetsc.model import units
 from maepetsc.fem.assembly import Assembler
 from maepetsc.solve.continuation import ContinuationError, StepControl, follow_path
@@ -45,7 +46,8 @@ def _build_mesh(cfg):
     err = None
     try:
         if cfg.get("mesh"):
-            m = meshmod.read_mesh(cfg["mesh"])
+            L_mm, a_mm = cfgmod.beam_mm(cfg)
+            m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), L_mm * 1e-3, a_mm * 1e-3)
         else:
             d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
             m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,

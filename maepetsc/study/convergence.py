@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from maepetsc.model import config as cfgmod
-from maepetsc.post import output
+from maepetsc.post import output, plotting
 from maepetsc.post import quantities
 from maepetsc.solve.continuation import ContinuationError
 
@@ -48,9 +48,10 @@ def load(path: str) -> dict:
     if unknown:
         raise cfgmod.ConfigError(f"{path}: unknown key(s) {sorted(unknown)} (allowed: {sorted(TOP_KEYS)})")
     case = dict(spec.get("case", {}))
-    H0 = case.pop("H0", [-40e3, 40e3])
-    if not isinstance(H0, list) or not H0 or not all(isinstance(h, (int, float)) for h in H0):
-        raise cfgmod.ConfigError(f"{path}: case.H0 = {H0!r}: expected a list of fields in A/m")
+    try:
+        H0 = cfgmod.field_list("case.H0", case.pop("H0", [-40e3, 40e3]))
+    except cfgmod.ConfigError as e:
+        raise cfgmod.ConfigError(f"{path}: {e}") from None
     if "u_degree" in case:
         _check_degree(path, "case.u_degree", case["u_degree"], allow_list=False)
     cfgmod.validate(case)   # checks the common keys early
@@ -652,10 +653,7 @@ def _json_keys(report):
 
 
 def plot(report, out_dir) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = plotting.pyplot()
 
     for name, s in report["series"].items():
         if s.get("kind", name) not in ("mesh", "box") or not s["analysis"]:
@@ -673,24 +671,19 @@ def plot(report, out_dir) -> None:
             axes[1].loglog(np.array(a["levels"])[ok], err[ok], "o-", label=f"H0 = {H0 / 1e3:+g} kA/m")
         axes[0].set_xlabel("dofs")
         axes[1].set_xlabel(s["label"])
+        axes[0].set_ylabel("relative error of tip u_z\n(vs Richardson extrapolation)")
         for ax in axes:
-            ax.set_ylabel("relative error of tip u_z vs Richardson extrapolation")
             ax.grid(True, which="both", alpha=0.3)
             if drawn:
                 ax.legend()
         fig.suptitle(f"convergence: {name} series")
         fig.tight_layout()
-        with output.atomic_path(os.path.join(out_dir, f"{name}_convergence.png")) as tmp:
-            fig.savefig(tmp, dpi=110)
-        plt.close(fig)
+        plotting.save(fig, os.path.join(out_dir, f"{name}_convergence.png"))
 
 
 def plot_comparison(comp, ranks, out_dir) -> None:
     """|error| of tip u_z against the common reference vs dofs and vs the level's wall time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = plotting.pyplot()
 
     colours = {1: "tab:blue", 2: "tab:red"}
     styles = [("o", "-"), ("s", "--"), ("^", ":"), ("D", "-."), ("v", "-")]
@@ -717,7 +710,6 @@ def plot_comparison(comp, ranks, out_dir) -> None:
             ax.annotate(f"{100 * thr:g} %", xy=(1.0, 100 * thr), xycoords=("axes fraction", "data"),
                         xytext=(-3, 2), textcoords="offset points", ha="right", va="bottom", fontsize=8,
                         color="0.3")
-        ax.set_ylabel("|relative error of tip u_z| (%)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     from matplotlib import ticker
@@ -731,12 +723,11 @@ def plot_comparison(comp, ranks, out_dir) -> None:
             axis.set_major_formatter(ticker.FuncFormatter(fmt))
             axis.set_minor_formatter(ticker.NullFormatter())
     axes[0].set_xlabel("dofs")
+    axes[0].set_ylabel("|relative error of tip u_z| (%)")
     axes[1].set_xlabel(f"wall time (s, {ranks} rank(s))")
     first = next(iter(comp["fields"].values()))
     ref = ("reference: mesh.reference of the TOML file" if first["user_reference"] else
            f"reference: Richardson extrapolation of the finest three P{comp['base_degree']} levels")
     fig.suptitle(f"tip deflection: {' vs '.join(f'P{d}' for d in comp['degrees'])} displacement; {ref}")
     fig.tight_layout()
-    with output.atomic_path(os.path.join(out_dir, "degree_comparison.png")) as tmp:
-        fig.savefig(tmp, dpi=110)
-    plt.close(fig)
+    plotting.save(fig, os.path.join(out_dir, "degree_comparison.png"))

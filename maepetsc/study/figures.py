@@ -1,11 +1,13 @@
-"""Figures of a study (matplotlib, Agg, PNG), made from the files the study wrote.
+"""Figures of a study (matplotlib, Agg; PNG at 200 dpi and PDF), made from the files the study wrote.
 
 1. ``contours.png``: deformed beam outline per sample for every field (paper figs 8-11 a);
 2. ``tip_vs_H0.png``: tip deflection and d(tip)/dH0 against H0, all samples, both air models
    (figs 8-11 b);
 3. ``strain_<case>.png``: E_xx, E_zz, E_xz on the deformed beam (fig 2);
-4. ``B_<case>.png``: |B|/sqrt(mu0 G) with field lines around the beam (fig 3);
+4. ``B_<case>.png``: |B| in mT with field lines around the beam (fig 3);
 5. ``material_laws.png``: G, Mr, chi0 against phi_MS with the samples (figs 6-7).
+
+Each ``.png`` has a ``.pdf`` (vector) of the same name beside it.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import os
 import numpy as np
 
 from maepetsc.model import materials
+from maepetsc.post import plotting
 
 L_MM, A_MM = 60.0, 5.0
 SAMPLE_COLOURS = {"s1-formula": "tab:blue", "s2-formula": "tab:orange", "s3-formula": "tab:green",
@@ -21,12 +24,7 @@ SAMPLE_COLOURS = {"s1-formula": "tab:blue", "s2-formula": "tab:orange", "s3-form
 
 
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return plotting.pyplot()
 
 
 def _colour(group, i):
@@ -77,12 +75,7 @@ def field_maps(study, out) -> list:
 
 
 def _save(fig, path):
-    from maepetsc.post.output import atomic_path
-
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=130, format="png")
-    _plt().close(fig)
-    return path
+    return plotting.save(fig, path)
 
 
 def _draw_support(ax, zlo, zhi):
@@ -100,9 +93,12 @@ def contours(rows, path):
     n = len(groups)
     ncol = min(n, 3)
     nrow = (n + ncol - 1) // ncol
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 4.4 * nrow), squeeze=False)
     zs = [p[1] for r in rows if r["outline_mm"] for p in r["outline_mm"]]
     zlo, zhi = (min(zs) - 3, max(zs) + 3) if zs else (-40, 40)
+    # panels as tall as the (equal-aspect) data window, plus room for the title and labels
+    width = 5.2
+    height = width * (zhi - zlo) / (L_MM + 16) + 1.1
+    fig, axes = plt.subplots(nrow, ncol, figsize=(width * ncol, height * nrow + 0.5), squeeze=False)
     for ax, g in zip(axes.flat, groups):
         _draw_support(ax, zlo, zhi)
         ax.plot([0, L_MM, L_MM, 0, 0], [-A_MM / 2, -A_MM / 2, A_MM / 2, A_MM / 2, -A_MM / 2], color="0.6",
@@ -220,7 +216,8 @@ def strain_maps(vtu, path, title):
     lo, hi = _window(xy, cells, beam, 4.0)
     tri = mtri.Triangulation(xy[:, 0], xy[:, 1], cells, mask=~beam)
     air = mtri.Triangulation(xy[:, 0], xy[:, 1], cells, mask=beam)
-    fig, axes = plt.subplots(3, 1, figsize=(8, 9.5))
+    panel = 6.4 * (hi[1] - lo[1]) / (hi[0] - lo[0]) + 0.9      # equal aspect, 6.4 in wide plus labels
+    fig, axes = plt.subplots(3, 1, figsize=(8, 3 * panel))
     for ax, k in zip(axes, ("E_xx", "E_zz", "E_xz")):
         v = cd[k]
         vmax = float(np.abs(v[beam]).max()) or 1.0
@@ -254,19 +251,19 @@ def _vertex_average(xy, cells, v):
 
 
 def induction_map(vtu, path, title):
-    """|B| / sqrt(mu0 G) on the deformed mesh, with field lines of B (streamplot of vertex averages)."""
+    """|B| in mT on the deformed mesh, with field lines of B (streamplot of vertex averages)."""
     plt = _plt()
     import matplotlib.tri as mtri
 
     xy, cells, cd = _read_vtu(vtu)
     beam = cd["region"] == 0
-    B = cd["B_over_sqrt_mu0_G"][:, :2]
+    B = cd["B_T"][:, :2] * 1e3
     Bn = np.hypot(B[:, 0], B[:, 1])
     lo, hi = _window(xy, cells, beam, 20.0)
     lo = np.maximum(lo, xy.min(axis=0))
     hi = np.minimum(hi, xy.max(axis=0))
     tri = mtri.Triangulation(xy[:, 0], xy[:, 1], cells)
-    fig, ax = plt.subplots(figsize=(9, 7))
+    fig, ax = plt.subplots(figsize=(9, 9 * (hi[1] - lo[1]) / (hi[0] - lo[0]) + 1.2))
     inside = np.all((xy[cells] >= lo) & (xy[cells] <= hi), axis=(1, 2))
     pc = ax.tripcolor(tri, facecolors=Bn, cmap="viridis", vmin=float(np.percentile(Bn[inside], 0.5)),
                       vmax=float(np.percentile(Bn[inside], 99.5)))
@@ -279,7 +276,7 @@ def induction_map(vtu, path, title):
     ax.streamplot(gx, gz, np.ma.filled(bx, np.nan), np.ma.filled(bz, np.nan), color="w", linewidth=0.6,
                   density=1.6, arrowsize=0.7)
     _outline(ax, xy, cells, beam, colors="r", linewidths=1.0)
-    fig.colorbar(pc, ax=ax, label="|B| / sqrt(mu0 G) (-)", shrink=0.7)
+    fig.colorbar(pc, ax=ax, label="|B| (mT)", shrink=0.9, pad=0.02)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")

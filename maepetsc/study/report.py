@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import datetime
 import os
-import platform
 
 import numpy as np
+
+from maepetsc.post.output import versions
 
 # thresholds for the plain-language checks of the paper's qualitative findings (stated in the report)
 FILLER_SPREAD_SMALL = 0.10     # "almost no effect": spread of tip_uz at +-40 kA/m below 10 % of its mean
@@ -14,17 +15,6 @@ SLOPE_GROWTH = 0.10            # "grows": slope at |H0| = max above the slope at
 
 def _f(v, fmt="{:+.3f}", scale=1.0):
     return "—" if v is None else fmt.format(v * scale)
-
-
-def versions() -> dict:
-    import numba
-    import numpy
-
-    from maepetsc import __version__
-    from maepetsc.solve import petsc
-
-    return {"maepetsc": __version__, "PETSc": petsc.version_string(), "numpy": numpy.__version__,
-            "numba": numba.__version__, "Python": platform.python_version()}
 
 
 def _key(r):

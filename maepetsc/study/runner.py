@@ -26,7 +26,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -121,19 +120,6 @@ def _branches(H0: list) -> dict:
     return out
 
 
-def _number_list(name, value, kind=float) -> list:
-    if not isinstance(value, list) or not value:
-        raise ConfigError(f"{name} = {value!r}: expected a non-empty list")
-    out = []
-    for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ConfigError(f"{name} = {value!r}: {v!r} is not a finite number")
-        out.append(kind(v))
-    if len(set(out)) != len(out):
-        raise ConfigError(f"{name} = {value!r}: values must be distinct")
-    return out
-
-
 def parse(spec: dict, source: str | None = None) -> Study:
     """Validate a study dict (from TOML); raises ConfigError naming the offending key and value."""
     for k in spec:
@@ -147,7 +133,7 @@ def parse(spec: dict, source: str | None = None) -> Study:
         raise ConfigError(f"output = {output!r}: expected a directory name")
     if "H0" not in spec:
         raise ConfigError("study key 'H0' is missing (list of fields in A/m)")
-    H0 = sorted(_number_list("H0", spec["H0"]))
+    H0 = sorted(cfgmod.field_list("H0", spec["H0"]))
     air = spec.get("air", ["extension"])
     if not isinstance(air, list) or not air or len(set(air)) != len(air) or \
             any(a not in ("extension", "paper") for a in air):
@@ -273,7 +259,8 @@ def beam_outline_loop(mesh) -> np.ndarray:
 # --------------------------------------------------------------------------- running
 
 class _Root:
-    """Run a function on rank 0 and re-raise its error on every rank (no deadlock)."""
+    """Run a function on rank 0 and re-raise its error on every rank (no deadlock; CaseError,
+    so that every rank ends with the same exit code instead of aborting the MPI job)."""
 
     def __init__(self, comm):
         self.comm = comm
@@ -287,7 +274,7 @@ class _Root:
                 err = f"{type(e).__name__}: {e}"
         err = self.comm.bcast(err, root=0)
         if err:
-            raise RuntimeError(err)
+            raise CaseError(err)
         return self.comm.bcast(res, root=0)
 
 

@@ -1,0 +1,66 @@
+"""A user's gmsh file as the cantilever's mesh: its length unit, and its beam checked against
+the configured one before any solve.
+
+The unit is ``unit`` ('m' or 'mm') if given, else read from the beam's extent: the one of
+metres and millimetres that makes the beam's length closer (by ratio) to the configured L.
+The beam (cells of group 'beam') must then span x in [0, L] and z in [-a/2, a/2] (model.md:
+clamped at x = 0, mid-plane z = 0) and have a vertex at the tip mid point (L, 0), where the
+tip deflection is measured.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+
+from maepetsc.fem import mesh as meshmod
+
+SCALE_TO_M = {"m": 1.0, "mm": 1e-3}
+REL_TOL = 1e-6          # of L: the beam's extent against the configured geometry
+
+
+def sha256(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def beam_extent(mesh) -> tuple[float, float, float, float]:
+    """(x_min, x_max, z_min, z_max) of the beam's vertices, in the mesh's own unit."""
+    p = mesh.points[np.unique(mesh.cells[mesh.region == meshmod.BEAM])]
+    return float(p[:, 0].min()), float(p[:, 0].max()), float(p[:, 1].min()), float(p[:, 1].max())
+
+
+def guess_unit(length: float, L_m: float) -> str:
+    """'m' or 'mm': the unit in which a beam of ``length`` (file units) is closer to ``L_m``."""
+    if length <= 0:
+        return "m"
+    return min(SCALE_TO_M, key=lambda u: abs(math.log(length * SCALE_TO_M[u] / L_m)))
+
+
+def read(path: str, unit: str | None, L_m: float, a_m: float):
+    """The mesh of ``path`` in metres and its record (file, sha256, unit and whence); raises
+    ValueError (one line naming the file and what was found) if the beam does not fit."""
+    m = meshmod.read_mesh(path)
+    x0, x1, z0, z1 = beam_extent(m)
+    whence = "--mesh-unit" if unit else "read from the beam's extent"
+    unit = unit or guess_unit(x1 - x0, L_m)
+    f = SCALE_TO_M[unit]
+    if f != 1.0:
+        m = meshmod.Mesh(m.points * f, m.cells, m.region, m.outer_edges)
+        x0, x1, z0, z1 = (v * f for v in (x0, x1, z0, z1))
+    tol = REL_TOL * L_m
+    if max(abs(x0), abs(x1 - L_m), abs(z0 + a_m / 2), abs(z1 - a_m / 2)) > tol:
+        raise ValueError(
+            f"{path}: its beam spans x = {x0 * 1e3:.6g}..{x1 * 1e3:.6g} mm, z = {z0 * 1e3:.6g}..{z1 * 1e3:.6g} mm "
+            f"(unit {unit}, {whence}); the configured beam is L = {L_m * 1e3:g} mm long and a = {a_m * 1e3:g} mm "
+            f"thick, clamped at x = 0: x = 0..{L_m * 1e3:g} mm, z = {-a_m * 500:g}..{a_m * 500:g} mm")
+    d = np.hypot(m.points[:, 0] - L_m, m.points[:, 1])
+    if d.min() > 1e-9:
+        raise ValueError(f"{path}: no vertex at the beam's tip mid point (x, z) = ({L_m * 1e3:g}, 0) mm (nearest "
+                         f"{d.min() * 1e3:.3g} mm away): the tip deflection is measured there")
+    m.source = {"file": path, "sha256": sha256(path), "unit": unit, "unit_from": whence}
+    return m
