@@ -249,8 +249,8 @@ def _check_solve_targets(cfg, PETSc) -> None:
     d = cfg.get("output")
     checks = [lambda: output.check_targets(files=[cfg.get("json"), cfg.get("write_mesh")], dirs=[d])]
     if d and not cfg["force"]:
-        checks += [lambda sub=sub: output.other_results(os.path.join(d, sub), "solve", _settings(cfg))
-                   for sub in ("", "last_converged")]
+        checks += [lambda sub=sub: output.other_results(sub, "solve", _settings(cfg))
+                   for sub in (d, os.path.join(d, "last_converged"))]
     output.check_on_root(PETSc.COMM_WORLD.tompi4py(), *checks)
 
 

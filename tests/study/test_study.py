@@ -85,9 +85,10 @@ def test_case_files_figures_and_summary(small_study):
                 assert f.readline().strip() == "x_mm,z_mm"
                 assert len(f.readlines()) >= 61
             assert os.path.getsize(os.path.join(d, "fields.vtu")) > 10_000
-    figs = sorted(os.listdir(os.path.join(out, "figures")))
-    assert figs == sorted(["contours.png", "tip_vs_H0.png", "material_laws.png",
-                           "strain_s4-fitted-extension_H0_-20000.png", "B_s4-fitted-extension_H0_-20000.png"])
+    names = ["contours", "tip_vs_H0", "material_laws", "strain_s4-fitted-extension_H0_-20000",
+             "B_s4-fitted-extension_H0_-20000"]
+    assert sorted(os.listdir(os.path.join(out, "figures"))) == sorted(f"{n}.{e}" for n in names for e in ("png", "pdf"))
+    figs = [f"{n}.png" for n in names]
     for f in figs:
         p = os.path.join(out, "figures", f)
         w, h = _png_size(p)
