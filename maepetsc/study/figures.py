@@ -95,10 +95,11 @@ def contours(rows, path):
     nrow = (n + ncol - 1) // ncol
     zs = [p[1] for r in rows if r["outline_mm"] for p in r["outline_mm"]]
     zlo, zhi = (min(zs) - 3, max(zs) + 3) if zs else (-40, 40)
-    # panels as tall as the (equal-aspect) data window, plus room for the title and labels
+    # panels as tall as the equal-aspect data window (axes about 0.9 in narrower than the
+    # panel: tick labels, z label), plus its title and x label; the suptitle on top
     width = 5.2
-    height = width * (zhi - zlo) / (L_MM + 16) + 1.1
-    fig, axes = plt.subplots(nrow, ncol, figsize=(width * ncol, height * nrow + 0.5), squeeze=False)
+    height = (width - 0.9) * (zhi - zlo) / (L_MM + 16) + 0.9
+    fig, axes = plt.subplots(nrow, ncol, figsize=(width * ncol, height * nrow + 0.4), squeeze=False)
     for ax, g in zip(axes.flat, groups):
         _draw_support(ax, zlo, zhi)
         ax.plot([0, L_MM, L_MM, 0, 0], [-A_MM / 2, -A_MM / 2, A_MM / 2, A_MM / 2, -A_MM / 2], color="0.6",
