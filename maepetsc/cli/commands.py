@@ -52,14 +52,14 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
     """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
     from maepetsc.post import perf
     from maepetsc.solve.continuation import ContinuationError
-    from maepetsc.solve import problem
-    from maepetsc.solve.problem import Cantilever, mesh_and_coarse_path, overlaps_mesh_and_coarse_path
+    from maepetsc.solve import loadpath
+    from maepetsc.solve.problem import Cantilever
 
     perf.begin(PETSc)             # PETSc event log: factorization / triangular-solve times in timings_s
     t0 = time.perf_counter()
     pre = None
-    if problem.two_level(cfg) and overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
-        pre = mesh_and_coarse_path(cfg, PETSc)      # rank 0 meshes while the last rank follows the path
+    if loadpath.two_level(cfg) and loadpath.overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
+        pre = loadpath.mesh_and_coarse_path(cfg, PETSc)   # rank 0 meshes while the last rank follows the path
     case = Cantilever(cfg, PETSc, log=log, mesh=pre["mesh"] if pre else None)
     if pre:
         case.timings["mesh_s"] = pre["mesh_s"]
@@ -73,12 +73,14 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
 def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
     from maepetsc.post import perf
     from maepetsc.post import quantities
-    from maepetsc.solve import problem
+    from maepetsc.solve import loadpath
+    from maepetsc.solve.continuation import ContinuationError
 
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
     steps = iters = 0
-    two_level = problem.two_level(cfg)
+    two_level = loadpath.two_level(cfg)
+    branches = loadpath.branches_of([cfg["H0"]])
     if cfg["rigid"]:
         case.set_load(0.0, cfg["H0"])
         ok, its, reason = case.solver.solve(case.X)
@@ -86,41 +88,34 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
             raise RuntimeError(f"rigid potential solve failed: {reason}")
         steps, iters = 1, its
     elif two_level:
-        from maepetsc.solve.problem import coarse_path_states, correct_at
-
-        from maepetsc.solve.continuation import ContinuationError
-
         t1 = time.perf_counter()
         if pre is not None:                # done already, on the last rank, while rank 0 meshed
             states, reason, coarse_s, coarse_stage_id = pre["states"], pre["reason"], pre["coarse_s"], pre["stage_id"]
         else:
             try:
                 with perf.stage(PETSc, "coarse load path") as coarse_stage:   # the real mesh's events stay
-                    states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]])     # in the main stage
+                    states = loadpath.coarse_path_states(cfg, PETSc, [cfg["H0"]])   # in the main stage
             except ContinuationError as e:
                 states = None
                 reason = f"the coarse load path stopped ({e})"
             coarse_s = time.perf_counter() - t1
             coarse_stage_id = coarse_stage.id
-        ok, its = False, 0
-        if states is not None:
-            ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
-        log(f"load path (P1) on h_beam = {cfg['path_h_beam']} mm: {coarse_s:.2f} s"
-            f"{' (on the last rank while rank 0 built the mesh)' if pre else ''}; "
-            f"Newton on the real mesh from it: {its} its ({'converged' if ok else reason})")
-        steps, iters = 1, its
-        if not ok:
-            log("following the load path on the real mesh instead")
-            two_level = False
-    if not cfg["rigid"] and not two_level:
-        if cfg["gravity"]:
-            s, i, _ = case.solve_gravity()
-            steps, iters = steps + s, iters + i
-            log(f"gravity: {s} step(s), {i} Newton its")
-        if cfg["H0"] != 0.0:
-            _, (s, i, _) = case.follow_H0([cfg["H0"]])
-            steps, iters = steps + s, iters + i
-            log(f"H0 = {cfg['H0']:g} A/m: {s} step(s), {i} Newton its")
+        if states is None:
+            log(f"load path (P1) on h_beam = {cfg['path_h_beam']} mm: {reason}; "
+                "following the load path on the real mesh instead")
+            states = {}
+        res = loadpath.run_branches(case, branches, guesses=states, log=log)
+        steps, iters = res.steps, res.iterations
+        if states:
+            log(f"load path (P1) on h_beam = {cfg['path_h_beam']} mm: {coarse_s:.2f} s"
+                f"{' (on the last rank while rank 0 built the mesh)' if pre else ''}; "
+                f"Newton on the real mesh from it: {iters} its"
+                f"{' (after a continuation on the real mesh)' if res.fallbacks else ''}")
+        two_level = bool(states) and not res.fallbacks
+    else:
+        res = loadpath.run_branches(case, branches)
+        steps, iters = res.steps, res.iterations
+        log(f"gravity and H0 = {cfg['H0']:g} A/m: {steps} step(s), {iters} Newton its")
     t_post = time.perf_counter()
     out = quantities.state_summary(case, case.X)
     raw = out.pop("_raw")
@@ -189,8 +184,8 @@ def solve(args) -> int:
             res = quantities.state_summary(case, case.X)
             raw = res.pop("_raw")
             res.update(failed=str(e), last_converged_load=e.last_t, load=e.load_name, params=case.material)
-            _write_solve_outputs(PETSc, case, res, raw, dict(cfg, json=None,
-                                 output=os.path.join(cfg["output"], "last_converged")), log)
+            _write_solve_outputs(PETSc, case, res, raw,
+                                 cfg.replace(json=None, output=os.path.join(cfg["output"], "last_converged")), log)
         raise
     case = res.pop("_case")
     raw = res.pop("_rawstate")

@@ -18,6 +18,9 @@ import time
 import numpy as np
 
 from maepetsc.model import config as cfgmod
+from maepetsc.post import quantities
+from maepetsc.solve import loadpath
+from maepetsc.solve.problem import Cantilever, make_mesh
 
 PARAMS = ("G", "Mr", "chi0")
 N_TOP_P2 = 481
@@ -32,8 +35,6 @@ class Forward:
     """The FE model on one mesh for any sample and (G, Mr, chi0); all ranks call every method."""
 
     def __init__(self, solve: dict, PETSc, log=None, sample: int = 1):
-        from maepetsc.solve.problem import Cantilever, make_mesh
-
         self.PETSc = PETSc
         self.log = log or (lambda s: None)
         self.cfg = sample_cfg(solve, sample)
@@ -77,50 +78,25 @@ class Forward:
     # -- solves ---------------------------------------------------------------------------
     def paths(self, fields) -> dict:
         """Converged states (Vec copies) at every field of ``fields`` for the current parameters:
-        gravity, then one H0 path per sign (or the two-level solve of the solve keys)."""
-        from maepetsc.solve.problem import coarse_path_states, correct_at, two_level as is_two_level
-
+        the load path of :mod:`maepetsc.solve.loadpath` (two-level if the solve keys say so)."""
         c, cfg = self.case, self.cfg
         t0 = time.perf_counter()
         self.paths_run += 1
         out = {}
-        two_level = is_two_level(cfg)
-        if two_level:
+        guesses = None
+        if loadpath.two_level(cfg):
             G, Mr, chi0 = self.p
-            ccfg = dict(cfg, sample=self.base["sample"], params="formula", G=G, Mr=Mr, chi0=chi0,
-                        rho=self.base["rho"], kappa=self.base["kappa"])
-            states, info = coarse_path_states(ccfg, self.PETSc, sorted(fields))
-            for h in sorted(fields, key=abs):
-                ok, its, reason = correct_at(c, states[h], h)
-                self.newton_iterations += its
-                if not ok:
-                    self.log(f"two-level solve: Newton on the real mesh failed at H0 = {h:g} A/m ({reason}); "
-                             "following the load path on the real mesh instead")
-                    two_level = False
-                    break
-                out[h] = c.X.copy()
-        if not two_level:
-            for v in out.values():
-                v.destroy()
-            out = {}
-            c.X.set(0.0)
-            c.set_load(0.0, 0.0)
-            _, its, _ = c.solve_gravity()
-            self.newton_iterations += its
-            Xg = c.X.copy()
-            if 0.0 in fields:
-                out[0.0] = Xg.copy()
-            for sign in (-1.0, 1.0):
-                path = sorted([h for h in fields if h * sign > 0], key=abs)
-                if not path:
-                    continue
-                Xg.copy(c.X)
-                c.set_load(1.0, 0.0)
-                pts, (_, its, _) = c.follow_H0(path)
-                self.newton_iterations += its
-                for pt in pts:
-                    out[pt.t] = pt.X
-            Xg.destroy()
+            ccfg = cfgmod.validate({**cfg, "sample": self.base["sample"], "params": "formula", "G": G, "Mr": Mr,
+                                    "chi0": chi0, "rho": self.base["rho"], "kappa": self.base["kappa"]})
+            guesses = loadpath.coarse_path_states(ccfg, self.PETSc, sorted(fields))
+        c.X.set(0.0)
+        c.set_load(0.0, 0.0)
+
+        res = loadpath.run_branches(c, loadpath.branches_of(fields), guesses=guesses, increments=False,
+                                    on_point=lambda kind, p: out.__setitem__(p.H0, p.X.copy()), log=self.log)
+        self.newton_iterations += res.iterations
+        if res.fallbacks:
+            self.log(f"two-level solve: {res.fallbacks} field(s) by continuation on the real mesh")
         self.solve_s += time.perf_counter() - t0
         return out
 
@@ -180,7 +156,6 @@ class Forward:
     def sensitivities(self, X, H0, names) -> list:
         """d raw state / d p for p in ``names`` (of G, Mr, chi0) at the converged X (current
         parameters and H0): raw arrays on every rank (the displacement part is d u_bar / d p)."""
-        from maepetsc.post import quantities
 
         t0 = time.perf_counter()
         c = self.case
@@ -220,7 +195,6 @@ class Forward:
     # -- top surface ----------------------------------------------------------------------
     def top_points(self, raw) -> np.ndarray:
         """Deformed top face z = a/2 as a polyline (n, 2) in mm; affine in ``raw``."""
-        from maepetsc.post import quantities
 
         c = self.case
         ell = c.scales.ell_m
@@ -236,7 +210,6 @@ class Forward:
         return self.top_points(draw) - self.top_points(np.zeros_like(draw))
 
     def top_of(self, X):
-        from maepetsc.post import quantities
 
         return self.top_points(quantities.gather_raw(self.case, X))
 

@@ -5,10 +5,12 @@ lengths of the mesh and box in mm, fields in A/m, moduli in Pa, densities in kg/
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import tomllib
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -109,8 +111,10 @@ def _coerce(key: Key, value):
     raise AssertionError(key)
 
 
-def validate(cfg: dict) -> dict:
-    """Complete ``cfg`` with defaults, check types and physics; return the normalised dict."""
+def validate(cfg) -> "SolveConfig":
+    """Complete ``cfg`` (a dict or a :class:`SolveConfig`) with defaults, check types and physics."""
+    if isinstance(cfg, SolveConfig):
+        cfg = cfg.to_dict()
     out = defaults()
     for name, value in cfg.items():
         if name not in KEYS:
@@ -120,39 +124,80 @@ def validate(cfg: dict) -> dict:
         raise ConfigError(f"sample = {out['sample']!r}: allowed are 1, 2, 3, 4")
     if out["params"] is None:
         out["params"] = "fitted" if out["sample"] in materials.FITTED else "formula"
-    if out["params"] not in ("formula", "fitted"):
-        raise ConfigError(f"params = {out['params']!r}: allowed are 'formula', 'fitted'")
-    if out["params"] == "fitted" and out["sample"] not in materials.FITTED:
-        raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {out['sample']}")
-    if out["air"] not in ("extension", "paper"):
-        raise ConfigError(f"air = {out['air']!r}: allowed are 'extension', 'paper'")
-    if out["u_degree"] not in (1, 2):
-        raise ConfigError(f"u_degree = {out['u_degree']!r}: allowed are 1, 2")
-    if out["path_h_beam"] < 0:
-        raise ConfigError(f"path_h_beam = {out['path_h_beam']!r}: must be >= 0 (0 disables the coarse path)")
+    return SolveConfig(**out)
+
+
+def _check(c) -> None:
+    """The checks of a complete config (``SolveConfig.__post_init__``: also after ``replace``)."""
+    if c.sample not in materials.SAMPLES:
+        raise ConfigError(f"sample = {c.sample!r}: allowed are 1, 2, 3, 4")
+    if c.params not in ("formula", "fitted"):
+        raise ConfigError(f"params = {c.params!r}: allowed are 'formula', 'fitted'")
+    if c.params == "fitted" and c.sample not in materials.FITTED:
+        raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {c.sample}")
+    if c.air not in ("extension", "paper"):
+        raise ConfigError(f"air = {c.air!r}: allowed are 'extension', 'paper'")
+    if c.u_degree not in (1, 2):
+        raise ConfigError(f"u_degree = {c.u_degree!r}: allowed are 1, 2")
+    if c.path_h_beam < 0:
+        raise ConfigError(f"path_h_beam = {c.path_h_beam!r}: must be >= 0 (0 disables the coarse path)")
     for name, lo in (("G", 0.0), ("rho", 0.0), ("kappa", 0.0), ("A", 0.0), ("h_beam", 0.0), ("h_far", 0.0),
                      ("dH0", 0.0), ("dH0_max", 0.0), ("dH0_min", 0.0)):
-        if out[name] is not None and out[name] <= lo:
-            raise ConfigError(f"{name} = {out[name]!r}: must be > {lo:g} ({KEYS[name].help})")
-    if out["chi0"] is not None and out["chi0"] < 0:
-        raise ConfigError(f"chi0 = {out['chi0']!r}: must be >= 0")
-    if out["Mr"] is not None and out["Mr"] < 0:
-        raise ConfigError(f"Mr = {out['Mr']!r}: must be >= 0 (the remanence points along +x)")
-    if out["h_beam"] > A_MM:
-        raise ConfigError(f"h_beam = {out['h_beam']!r} mm: must not exceed the beam thickness {A_MM} mm")
-    if any(b <= 0 for b in out["box"]) or out["box"][2] <= A_MM / 2:
-        raise ConfigError(f"box = {out['box']!r} mm: d_left, d_right > 0 and d_z > a/2 = {A_MM / 2} mm "
+        v = getattr(c, name)
+        if v is not None and v <= lo:
+            raise ConfigError(f"{name} = {v!r}: must be > {lo:g} ({KEYS[name].help})")
+    if c.chi0 is not None and c.chi0 < 0:
+        raise ConfigError(f"chi0 = {c.chi0!r}: must be >= 0")
+    if c.Mr is not None and c.Mr < 0:
+        raise ConfigError(f"Mr = {c.Mr!r}: must be >= 0 (the remanence points along +x)")
+    if c.h_beam > A_MM:
+        raise ConfigError(f"h_beam = {c.h_beam!r} mm: must not exceed the beam thickness {A_MM} mm")
+    if any(b <= 0 for b in c.box) or c.box[2] <= A_MM / 2:
+        raise ConfigError(f"box = {c.box!r} mm: d_left, d_right > 0 and d_z > a/2 = {A_MM / 2} mm "
                           "so that the box contains the beam")
-    if out["gravity_steps"] < 1:
-        raise ConfigError(f"gravity_steps = {out['gravity_steps']!r}: must be >= 1")
-    if abs(out["H0"]) > 200e3:
-        warnings.warn(f"H0 = {out['H0']:g} A/m is beyond 200 kA/m, far outside the paper's range", stacklevel=2)
-    if out["air"] == "paper" and not (1e-8 <= out["A"] <= 1e-3):
-        warnings.warn(f"A = {out['A']:g} is outside [1e-8, 1e-3]", stacklevel=2)
-    return out
+    if c.gravity_steps < 1:
+        raise ConfigError(f"gravity_steps = {c.gravity_steps!r}: must be >= 1")
+    if abs(c.H0) > 200e3:
+        warnings.warn(f"H0 = {c.H0:g} A/m is beyond 200 kA/m, far outside the paper's range", stacklevel=4)
+    if c.air == "paper" and not (1e-8 <= c.A <= 1e-3):
+        warnings.warn(f"A = {c.A:g} is outside [1e-8, 1e-3]", stacklevel=4)
 
 
-def material(cfg: dict) -> dict:
+class _ConfigMapping(Mapping):
+    """Read access by key (``cfg["h_beam"]``, ``cfg.get(...)``, ``dict(cfg)``) beside attributes."""
+
+    def __getitem__(self, name):
+        if name not in KEYS:
+            raise KeyError(name)
+        return getattr(self, name)
+
+    def __iter__(self):
+        return iter(KEYS)
+
+    def __len__(self):
+        return len(KEYS)
+
+    def __post_init__(self):
+        _check(self)
+
+    def replace(self, **changes) -> "SolveConfig":
+        """A derived config, validated again (derived keys such as ``params`` keep their value)."""
+        return validate({**self.to_dict(), **changes})
+
+    def to_dict(self) -> dict:
+        """Plain dict (JSON-ready: lists stay lists) for files and hashes."""
+        return {k: (list(v) if isinstance(v, list) else v) for k, v in ((k, getattr(self, k)) for k in KEYS)}
+
+
+# The validated configuration of one solve: one field per key of SOLVE_KEYS (same names and
+# units), frozen; ``dataclasses.replace(cfg, ...)`` and ``cfg.replace(...)`` re-validate.
+SolveConfig = dataclasses.make_dataclass(
+    "SolveConfig", [(k.name, Any, dataclasses.field(default=None)) for k in SOLVE_KEYS],
+    bases=(_ConfigMapping,), frozen=True, eq=True, namespace={"__hash__": None})
+SolveConfig.__doc__ = "Validated solve configuration (SI at the interface: lengths mm, fields A/m, Pa)."
+
+
+def material(cfg) -> dict:
     """SI material of the case: the sample's values with the overrides applied."""
     m = materials.sample_params(cfg["sample"], cfg["params"])
     for k in ("G", "Mr", "chi0", "rho", "kappa"):

@@ -4,9 +4,11 @@
 per event). :func:`stage` runs a block in a named PETSc log stage (the two-level solve puts
 its coarse load path in one, so the events of the real mesh stay in the main stage, and
 ``-log_view`` shows them apart). :func:`events` reads the counts and times of the events
-that matter for a Newton-LU solve: ``MatLUFactorSym`` (MUMPS analysis: ordering and
-symbolic factorization, once per matrix when the pattern is reused), ``MatLUFactorNum``
-(numeric factorization), ``MatSolve`` (triangular solves), each the maximum over the ranks.
+that matter for a Newton solve with a direct factorization: ``MatLUFactorSym`` or
+``MatCholFctrSym`` (MUMPS analysis: ordering and symbolic factorization, once per matrix when
+the pattern is reused), ``MatLUFactorNum`` or ``MatCholFctrNum`` (numeric factorization: LU for
+the extension air model, LDL^T for the paper's), ``MatSolve`` (triangular solves), each summed
+over its events and the maximum over the ranks.
 :func:`mumps_info` reads MUMPS' own statistics (ordering used, entries in the factors,
 memory) from the factored matrix, :func:`peak_rss_MB` the peak resident set of every rank.
 """
@@ -16,15 +18,15 @@ import contextlib
 import resource
 import sys
 
-# phase name -> PETSc event
+# phase name -> PETSc events (summed): LU and Cholesky (LDL^T) factorizations alike
 EVENTS = {
-    "symbolic_factorization": "MatLUFactorSym",
-    "numeric_factorization": "MatLUFactorNum",
-    "triangular_solve": "MatSolve",
-    "pc_setup": "PCSetUp",
-    "ksp_solve": "KSPSolve",
-    "snes_function": "SNESFunctionEval",
-    "snes_jacobian": "SNESJacobianEval",
+    "symbolic_factorization": ("MatLUFactorSym", "MatCholFctrSym"),
+    "numeric_factorization": ("MatLUFactorNum", "MatCholFctrNum"),
+    "triangular_solve": ("MatSolve",),
+    "pc_setup": ("PCSetUp",),
+    "ksp_solve": ("KSPSolve",),
+    "snes_function": ("SNESFunctionEval",),
+    "snes_jacobian": ("SNESJacobianEval",),
 }
 # MUMPS ICNTL(7) / INFOG(7) ordering codes
 ORDERINGS = {0: "AMD", 1: "user", 2: "AMF", 3: "SCOTCH", 4: "PORD", 5: "METIS", 6: "QAMD", 7: "auto"}
@@ -53,9 +55,10 @@ def events(PETSc, comm, stage_id: int = 0) -> dict:
     Collective on ``comm`` (mpi4py): counts and times are the maxima over the ranks.
     """
     out = {}
-    for phase, name in EVENTS.items():
-        info = PETSc.Log.Event(name).getPerfInfo(stage_id)
-        out[phase] = {"event": name, "count": int(info["count"]), "time_s": float(info["time"])}
+    for phase, names in EVENTS.items():
+        infos = [PETSc.Log.Event(name).getPerfInfo(stage_id) for name in names]
+        out[phase] = {"event": "+".join(names), "count": sum(int(i["count"]) for i in infos),
+                      "time_s": sum(float(i["time"]) for i in infos)}
     per_rank = comm.allgather([(d["count"], d["time_s"]) for d in out.values()])
     for k, d in enumerate(out.values()):
         d["count"] = int(max(r[k][0] for r in per_rank))

@@ -20,26 +20,16 @@ from maepetsc.fem.spaces import build_spaces
 L_M, A_M = 0.06, 0.005
 
 
-def two_level(cfg) -> bool:
-    """Whether ``cfg`` is solved by the two-level scheme: the load path with P1 displacement
-    on the ``path_h_beam`` mesh, then Newton on the real mesh (extension air, generated mesh;
-    the real mesh finer, or the same size with P2 displacement)."""
-    return (cfg["air"] == "extension" and not cfg["rigid"] and not cfg.get("mesh")
-            and cfg["path_h_beam"] > 0
-            and (cfg["path_h_beam"] > cfg["h_beam"]
-                 or (cfg.get("u_degree", 1) == 2 and cfg["path_h_beam"] >= cfg["h_beam"])))
-
-
 def make_mesh(cfg, comm):
     """Build (rank 0, gmsh) or read the mesh, and broadcast it to every rank."""
-    m, err = _build_mesh(cfg) if comm.rank == 0 else (None, None)
+    m, err = build_mesh_here(cfg) if comm.rank == 0 else (None, None)
     err = comm.bcast(err, root=0)
     if err:
         raise cfgmod.ConfigError(err)
     return comm.bcast(m, root=0)
 
 
-def _build_mesh(cfg):
+def build_mesh_here(cfg):
     """``(mesh, None)`` built (gmsh) or read on this process alone, or ``(None, error message)``."""
     m = None
     err = None
@@ -166,141 +156,4 @@ class Cantilever:
         self.X.destroy()
 
 
-__all__ = ["Cantilever", "ContinuationError", "make_mesh"]
-
-
-def coarse_path_states(cfg, PETSc, targets, log=None, comm=None):
-    """Follow gravity and the H0 paths (one per sign) on the coarser mesh h_beam = cfg['path_h_beam'].
-
-    Returns ``(states, info)``: ``states[H0] = (mesh, raw_state, n_vertices)`` for every target
-    (initial guesses for :func:`correct_at`) and ``info[H0]`` with the coarse tip (mm), the
-    load steps and Newton iterations from the unloaded state; raises ContinuationError if a
-    coarse path stops.
-    """
-    from maepetsc.post import quantities
-
-    # P1 on the coarse mesh: only a starting point (and, in the study, the paper model's mesh)
-    c = dict(cfg, h_beam=cfg["path_h_beam"], u_degree=1, json=None, output=None, write_mesh=None, mesh=None)
-    case = Cantilever(c, PETSc, log=log, comm=comm)
-    states, info = {}, {}
-    tip = quantities.tip_vertex(case.mesh)
-    g_steps = g_its = 0
-
-    def record(H0, X, steps, its):
-        raw = quantities.gather_raw(case, X)
-        states[H0] = (case.mesh, raw, case.spaces.n_vertices)
-        u = quantities.displacement_m(case, raw)
-        info[H0] = {"tip_ux_mm": float(u[tip, 0] * 1e3), "tip_uz_mm": float(u[tip, 1] * 1e3),
-                    "load_steps": steps, "newton_iterations": its, "h_beam_mm": c["h_beam"],
-                    "u_degree": 1}
-
-    if c["gravity"]:
-        g_steps, g_its, _ = case.solve_gravity()
-    if 0.0 in targets:
-        record(0.0, case.X, g_steps, g_its)
-    for sign in (-1.0, 1.0):
-        path = sorted([h for h in targets if h * sign > 0], key=abs)
-        if not path:
-            continue
-        X0 = case.X.copy()
-        h0 = case.H0
-
-        def keep(pt):
-            record(pt.t, pt.X, g_steps + pt.steps, g_its + pt.iterations)
-            pt.X.destroy()
-
-        case.follow_H0(path, on_point=keep)
-        X0.copy(case.X)                    # back to the gravity state for the other sign
-        case.set_load(case.gravity_factor, h0)
-        X0.destroy()
-    case.destroy()
-    return states, info
-
-
-def correct_at(case, state, H0, prev_state=None) -> tuple[bool, int, str]:
-    """Newton on ``case`` at (full gravity, H0) from ``state`` interpolated onto its mesh.
-
-    With ``prev_state`` (the coarse state of a field at which ``case.X`` is converged) the
-    initial guess is ``case.X`` plus the interpolated coarse increment, X + I(state) -
-    I(prev_state): the coarse mesh's discretisation error largely cancels in the increment
-    (measured, sample 4 fitted, -20 kA/m from the 0 kA/m state: 3 Newton iterations instead
-    of 4). On success ``case.X`` holds the solution; on failure it is unchanged.
-    """
-    t0 = time.perf_counter()
-    Y = _interpolated(case, state)
-    if prev_state is not None:
-        Yp = _interpolated(case, prev_state)
-        Y.axpy(-1.0, Yp)
-        Y.axpy(1.0, case.X)
-        Yp.destroy()
-    case.timings["transfer_s"] = case.timings.get("transfer_s", 0.0) + time.perf_counter() - t0
-    g_old, h_old = case.gravity_factor, case.H0
-    case.set_load(1.0 if case.cfg["gravity"] else 0.0, H0)
-    ok, its, reason = case.solver.solve(Y)
-    if ok:
-        Y.copy(case.X)
-    else:
-        case.set_load(g_old, h_old)
-    Y.destroy()
-    return ok, its, reason
-
-
-def _interpolated(case, state):
-    """A new Vec of ``case`` holding the coarse ``state`` (mesh, raw, n_vertices) interpolated."""
-    from maepetsc.fem.transfer import interpolate_raw, set_state_from_raw
-
-    src_mesh, src_raw, src_nv = state
-    Y = case.X.duplicate()
-    set_state_from_raw(case, interpolate_raw(src_mesh, src_raw, src_nv, case.mesh, case.spaces), vec=Y)
-    return Y
-
-
-# Two-level solve on more than one rank with a large real mesh: rank 0 builds the real mesh
-# (gmsh, one process) while the last rank follows the coarse load path alone, instead of one
-# after the other. Worth it when the real mesh takes longer to build than the coarse path
-# gains from the second rank (0.6-0.9 s at path_h_beam = 0.5 mm). Measured on 2 ranks
-# (bench scaling): 1e6 dofs (h_beam 0.045 mm: gmsh 2.1 s, coarse path 1.8 s alone / 1.25 s on
-# 2 ranks) 15.9 -> 14.6-15.4 s; at h_beam 0.1 mm (mesh 0.5-0.65 s) it lost (coarse path
-# 3.55 s instead of ~2.5 s under load), hence the overlap from h_beam 0.07 mm down only.
-OVERLAP_H_BEAM_MM = 0.07
-
-
-def overlaps_mesh_and_coarse_path(cfg, size: int) -> bool:
-    """Whether :func:`mesh_and_coarse_path` applies to this two-level case on ``size`` ranks."""
-    return size > 1 and not cfg.get("mesh") and cfg["h_beam"] <= OVERLAP_H_BEAM_MM
-
-
-def mesh_and_coarse_path(cfg, PETSc, stage_name="coarse load path"):
-    """The real mesh (built on rank 0) and the coarse path's states (on the last rank), at once.
-
-    Collective on ``PETSc.COMM_WORLD``. Returns a dict: ``mesh`` (every rank), ``mesh_s`` (the
-    build on rank 0), ``states`` (as :func:`coarse_path_states`, or None if the coarse path
-    stopped, then ``reason`` says why), ``coarse_s`` and ``stage_id`` (the PETSc log stage of
-    the coarse path, registered on every rank). Raises ConfigError for an invalid mesh.
-    """
-    comm = PETSc.COMM_WORLD.tompi4py()
-    last = comm.size - 1
-    stage = PETSc.Log.Stage(stage_name)
-    m = err = states = reason = None
-    mesh_s = coarse_s = 0.0
-    if comm.rank == 0:
-        t = time.perf_counter()
-        m, err = _build_mesh(cfg)
-        mesh_s = time.perf_counter() - t
-    if comm.rank == last:
-        t = time.perf_counter()
-        stage.push()
-        try:
-            states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]], comm=PETSc.COMM_SELF)
-        except ContinuationError as e:
-            reason = f"the coarse load path stopped ({e})"
-        finally:
-            stage.pop()
-        coarse_s = time.perf_counter() - t
-    err = comm.bcast(err, root=0)
-    if err:
-        raise cfgmod.ConfigError(err)
-    m, mesh_s = comm.bcast((m, mesh_s), root=0)
-    states, reason, coarse_s = comm.bcast((states, reason, coarse_s), root=last)
-    return {"mesh": m, "mesh_s": mesh_s, "states": states, "reason": reason, "coarse_s": coarse_s,
-            "stage_id": stage.id}
+__all__ = ["Cantilever", "ContinuationError", "build_mesh_here", "make_mesh"]

@@ -28,7 +28,8 @@ import numpy as np
 from maepetsc.model import config as cfgmod
 from maepetsc.post import output
 from maepetsc.post import quantities
-from maepetsc.solve.continuation import ContinuationError
+from maepetsc.solve import loadpath
+from maepetsc.solve.problem import Cantilever
 
 QUANTITIES = ("tip_uz_mm", "tip_ux_mm", "energy_J_per_m")
 SERIES = {
@@ -170,9 +171,6 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
     """
     from mpi4py import MPI
 
-    from maepetsc.solve.problem import Cantilever
-    from maepetsc.fem.transfer import interpolate_raw, set_state_from_raw
-
     mpi = PETSc.COMM_WORLD.tompi4py()
 
     def tmax(t):
@@ -182,53 +180,32 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
     case = Cantilever(cfg, PETSc)
     setup_s = tmax(time.perf_counter() - t0)
     compile_s = tmax(case.timings.get("compile_s", 0.0))
-    g = 1.0 if cfg["gravity"] else 0.0
     results, failure, states = {}, None, {}
-    at_load = False            # case.X holds a converged state at (g, case.H0)
-    for H0 in targets_sorted(H0_targets):
-        t1 = time.perf_counter()
-        reused = False
-        steps = iters = 0
-        if guess is not None and H0 in guess and cfg["air"] != "paper":
-            src_mesh, src_raw, src_nv = guess[H0]
-            h_prev = case.H0
-            Y = case.X.duplicate()
-            set_state_from_raw(case, interpolate_raw(src_mesh, src_raw, src_nv, case.mesh, case.spaces), vec=Y)
-            case.set_load(g, H0)
-            ok, its, reason = case.solver.solve(Y)
-            if ok:
-                Y.copy(case.X)
-                reused, steps, iters = True, 1, its
-            else:
-                case.set_load(g if at_load else 0.0, h_prev if at_load else 0.0)
-                log(f"    reuse failed at H0 = {H0:g} ({reason}); following the load path instead")
-            Y.destroy()
-        if not reused:
-            try:
-                if not at_load:
-                    case.X.set(0.0)
-                    case.set_load(0.0, 0.0)
-                    if cfg["gravity"]:
-                        s_, i_, _ = case.solve_gravity()
-                        steps, iters = steps + s_, iters + i_
-                if H0 != case.H0:
-                    _, (s_, i_, _) = case.follow_H0([H0])
-                    steps, iters = steps + s_, iters + i_
-            except ContinuationError as e:
-                failure = {"H0_target": H0, "last_converged_H0": e.last_t, "message": str(e),
-                           "wall_s": tmax(time.perf_counter() - t0)}
-                log(f"    {e}")
-                break
-        at_load = True
-        summ = quantities.state_summary(case, case.X)
+    targets = targets_sorted(H0_targets)
+    last = {"t": time.perf_counter()}
+
+    def keep(kind, p):
+        summ = quantities.state_summary(case, p.X)
         raw = summ.pop("_raw")
         summ.pop("top_surface_mm")
         now = time.perf_counter()
-        summ.update(dofs=case.dofs, load_steps=steps, newton_iterations=iters, reused=reused,
-                    u_degree=int(cfg.get("u_degree", 1)), wall_s=tmax(now - t0), setup_s=setup_s,
-                    solve_s=tmax(now - t1), compile_s=compile_s)
-        results[H0] = summ
-        states[H0] = (case.mesh, raw, case.spaces.n_vertices)
+        summ.update(dofs=case.dofs, load_steps=p.segment[0], newton_iterations=p.segment[1],
+                    reused=p.from_guess, u_degree=int(cfg.get("u_degree", 1)), wall_s=tmax(now - t0),
+                    setup_s=setup_s, solve_s=tmax(now - last["t"]), compile_s=compile_s)
+        results[p.H0] = summ
+        states[p.H0] = (case.mesh, raw, case.spaces.n_vertices)
+        last["t"] = time.perf_counter()
+
+    def failed(f):
+        nonlocal failure
+        target = next(h for h in targets if h not in results)
+        failure = {"H0_target": target, "last_converged_H0": f.error.last_t, "message": f.message,
+                   "wall_s": tmax(time.perf_counter() - t0)}
+        log(f"    {f.message}")
+
+    use = guess if (guess is not None and cfg["air"] != "paper") else {}
+    loadpath.run_branches(case, {"path": targets}, on_point=keep, on_failure=failed, guesses=use,
+                          increments=False, log=lambda s: log(f"    {s}"))
     case.destroy()
     return results, failure, states
 

@@ -37,6 +37,11 @@ import numpy as np
 from maepetsc import __version__
 from maepetsc.model import config as cfgmod
 from maepetsc.model.config import ConfigError
+from maepetsc.post import output, quantities
+from maepetsc.solve import loadpath, problem
+from maepetsc.solve.continuation import ContinuationError
+from maepetsc.solve.problem import Cantilever
+from maepetsc.study import figures, report
 from maepetsc.study.layout import branch_file, field_dir, read_branch
 
 STUDY_KEYS = {
@@ -75,7 +80,7 @@ class Case:
     """One (sample, params, air) of the study: its validated solve config and branches."""
     name: str
     group: str                       # sample and params, without the air model
-    cfg: dict
+    cfg: cfgmod.SolveConfig
     branches: dict = field(default_factory=dict)   # kind -> list of H0 targets
 
     def branch_hash(self, kind: str) -> str:
@@ -304,7 +309,6 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     rank 0), ``wall_s`` and ``output``. Raises ConfigError (before any work) when ``output``
     holds results of other settings and ``force`` is not set.
     """
-    from maepetsc.solve import problem
 
     t_start = time.perf_counter()
     comm = PETSc.COMM_WORLD.tompi4py()
@@ -372,8 +376,6 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
 def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool):
     """Solve the cases; returns the field maps' paths if a rank drew them already (cases mode:
     the rank that computed the field case, while the others still solve), else None."""
-    from maepetsc.study import figures
-
     if mode == "cases":
         mine = _assign(work, comm.size)[comm.rank]
         err, drawn = None, None
@@ -404,9 +406,7 @@ def _mesh_key(case: Case) -> tuple:
 def _cost_estimate(case: Case) -> float:
     """Relative cost of a case, for balancing whole cases over ranks (measured on the paper study:
     a two-level extension case about 1.3x a paper-model case on the coarse mesh)."""
-    from maepetsc.solve.problem import two_level
-
-    return len(case.branches) * (1.3 if two_level(case.cfg) else 1.0)
+    return len(case.branches) * (1.3 if loadpath.two_level(case.cfg) else 1.0)
 
 
 def _assign(cases: list, size: int) -> list:
@@ -424,12 +424,6 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     """Solve the branches ``kinds`` of ``case`` on the PETSc communicator ``pcomm``; write its files.
 
     ``pool`` holds the Cantilevers built so far; one on the same mesh and air model is reused."""
-    from maepetsc.post import output
-    from maepetsc.post import quantities
-    from maepetsc.solve import problem
-    from maepetsc.solve.continuation import ContinuationError
-    from maepetsc.solve.problem import Cantilever
-
     t0 = time.perf_counter()
     root = _Root(pcomm.tompi4py())
     c = next((p for p in pool if p.mesh is mesh and p.comm == pcomm and p.can_retarget(case.cfg)), None)
@@ -463,132 +457,61 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
             f"tip uz = {s['tip_uz_mm']:+9.4f} mm, min J2 = {s['min_J2']:.3f}")
         return rec
 
-    coarse = None
-    if problem.two_level(case.cfg):
-        from maepetsc.solve.problem import coarse_path_states
-
-        targets = sorted({h for k in kinds for h in (case.branches[k] if k != "zero" else [0.0])} | {0.0})
+    guesses = None
+    two_level = loadpath.two_level(case.cfg)
+    if two_level:
+        targets = sorted({h for k in kinds for h in case.branches[k]} | {0.0})
         try:
-            coarse = coarse_path_states(case.cfg, PETSc, targets, comm=pcomm)
+            guesses = loadpath.coarse_path_states(case.cfg, PETSc, targets, comm=pcomm)
             log(f"{case.name:24s} load paths (P1) on h_beam = {case.cfg['path_h_beam']} mm: "
                 f"{time.perf_counter() - t0:.2f} s; Newton on the study mesh from there")
         except ContinuationError as e:
+            two_level = False
             log(f"{case.name:24s} coarse load path failed ({e}); following the paths on the study mesh")
-    if coarse is not None:
-        return _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, log)
-    try:
-        gs, gi, _ = c.solve_gravity()
-        gravity_error = None
-    except ContinuationError as e:
-        gs = gi = 0
-        gravity_error = f"gravity load: {e}"
-    t_grav = time.perf_counter() - t0
     records = {}
-    Xg = c.X.copy()
-    g_factor = c.gravity_factor
     for kind in kinds:
-        rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
-               "targets": case.branches[kind], "material": mat, "points": [], "failed": None,
-               "dofs": c.dofs, "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells}}
-        tb = time.perf_counter()
-        if gravity_error:
-            rec["failed"] = {"last_H0_A_per_m": None, "message": gravity_error}
-        elif kind == "zero":
-            rec["points"].append(keep(Xg, 0.0, gs, gi, t_grav, (gs, gi)))
+        records[kind] = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg.to_dict(),
+                         "targets": case.branches[kind], "material": mat, "points": [], "failed": None,
+                         "dofs": c.dofs, "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells}}
+        if two_level:
+            records[kind]["two_level"] = {"path_h_beam_mm": case.cfg["path_h_beam"]}
+    started = {"t": time.perf_counter()}
+
+    def on_point(kind, p):
+        r = keep(p.X, p.H0, p.steps, p.iterations, p.wall_s, p.segment)
+        if p.coarse is not None:
+            r["coarse"] = p.coarse
+        records[kind]["points"].append(r)
+        if p.H0 == case.branches[kind][-1]:
+            finish(kind)
+
+    def on_failure(f):
+        rec = records[f.branch]
+        if f.last_H0 is None:
+            rec["failed"] = {"last_H0_A_per_m": None, "message": f.message}
+        elif two_level:
+            rec["failed"] = {"last_H0_A_per_m": f.last_H0, "message": f.message}
         else:
-            Xg.copy(c.X)
-            c.set_load(g_factor, 0.0)
-            last = {"steps": 0, "its": 0, "t": time.perf_counter()}
+            s = quantities.state_summary(c, c.X)          # the last converged state (collective)
+            s.pop("_raw")
+            rec["failed"] = {"last_H0_A_per_m": f.last_H0, "message": f.message,
+                             "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"], "min_J2": s["min_J2"]}
+            log(f"{case.name:24s} branch {f.branch}: NOT CONVERGED beyond H0 = {f.last_H0 / 1e3:+.2f} kA/m "
+                f"(tip uz there {s['tip_uz_mm']:+.3f} mm): {f.message}")
+        finish(f.branch)
 
-            def on_point(pt, rec=rec, last=last):
-                r = keep(pt.X, pt.t, gs + pt.steps, gi + pt.iterations, time.perf_counter() - last["t"],
-                         (pt.steps - last["steps"], pt.iterations - last["its"]))
-                last.update(steps=pt.steps, its=pt.iterations, t=time.perf_counter())
-                pt.X.destroy()
-                rec["points"].append(r)
-            try:
-                c.follow_H0(case.branches[kind], on_point=on_point)
-            except ContinuationError as e:
-                s = quantities.state_summary(c, c.X)
-                s.pop("_raw")
-                rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e),
-                                 "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"],
-                                 "min_J2": s["min_J2"]}
-                log(f"{case.name:24s} branch {kind}: NOT CONVERGED beyond H0 = {e.last_t / 1e3:+.2f} kA/m "
-                    f"(tip uz there {s['tip_uz_mm']:+.3f} mm): {e}")
-        rec["wall_s"] = time.perf_counter() - tb
-        records[kind] = rec
+    def finish(kind):
+        rec = records[kind]
+        rec["wall_s"] = time.perf_counter() - started["t"]
+        started["t"] = time.perf_counter()
         root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
-    Xg.destroy()
-    log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs)")
 
-
-def _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, log):
-    """Each kept field: Newton on the study mesh from the coarse path's state at that field.
-
-    The answer is the study mesh's (same equations, same tolerances); only the starting
-    point comes from the coarse mesh. A field whose Newton solve fails falls back to the
-    continuation on the study mesh from the previous field of its branch.
-    """
-    from maepetsc.solve.continuation import ContinuationError
-    from maepetsc.solve.problem import correct_at
-
-    states, info = coarse
-    g = 1.0 if case.cfg["gravity"] else 0.0
-    X_zero = None                      # the study mesh's gravity state, if computed here
-    for kind in kinds:
-        targets = [0.0] if kind == "zero" else case.branches[kind]
-        rec = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg,
-               "targets": targets, "material": mat, "points": [], "failed": None, "dofs": c.dofs,
-               "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells},
-               "two_level": {"path_h_beam_mm": case.cfg["path_h_beam"]}}
-        tb = time.perf_counter()
-        at = None                      # field at which c.X is converged on this branch
-        if X_zero is not None and kind != "zero":
-            X_zero.copy(c.X)
-            c.set_load(g, 0.0)
-            at = 0.0
-        for H0 in targets:
-            t1 = time.perf_counter()
-            # from the last field of this branch plus the coarse increment, else from the coarse state
-            ok, its, reason = correct_at(c, states[H0], H0, prev_state=states[at] if at is not None else None)
-            steps = 1
-            if not ok:
-                log(f"{case.name:24s} H0 = {H0 / 1e3:+.1f} kA/m: Newton from the coarse state failed "
-                    f"({reason}); continuation on the study mesh")
-                try:
-                    if at is None:
-                        c.X.set(0.0)
-                        c.set_load(0.0, 0.0)
-                        s_, i_, _ = c.solve_gravity()
-                    else:
-                        s_, i_ = 0, 0
-                    if H0 != 0.0:
-                        _, (s2, i2, _) = c.follow_H0([H0])
-                        s_, i_ = s_ + s2, i_ + i2
-                    steps, its = s_, its + i_
-                except ContinuationError as e:
-                    rec["failed"] = {"last_H0_A_per_m": float(e.last_t), "message": str(e)}
-                    break
-            ci = info[H0]
-            r = keep(c.X, H0, ci["load_steps"] + steps, ci["newton_iterations"] + its,
-                     time.perf_counter() - t1, (steps, its))
-            r["coarse"] = ci
-            rec["points"].append(r)
-            at = H0
-            c.set_load(g, H0)
-        if kind == "zero" and rec["points"] and X_zero is None:
-            X_zero = c.X.copy()
-        rec["wall_s"] = time.perf_counter() - tb
-        root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
-    if X_zero is not None:
-        X_zero.destroy()
-    log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs, two-level)")
+    loadpath.run_branches(c, {k: case.branches[k] for k in kinds}, on_point=on_point, on_failure=on_failure,
+                          guesses=guesses, log=lambda s: log(f"{case.name:24s} {s}"))
+    log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs{', two-level' if two_level else ''})")
 
 
 def _write_json_atomic(path, obj):
-    from maepetsc.post import output
-
     output.write_json(path, obj)
 
 
@@ -664,8 +587,6 @@ def write_results_csv(path: str, rows: list) -> None:
 
 
 def _finish(study: Study, out: str, info: dict, t_start: float, log) -> None:
-    from maepetsc.study import figures
-    from maepetsc.study import report
 
     rows, failures = collect(study, out)
     write_results_csv(os.path.join(out, "results.csv"), rows)

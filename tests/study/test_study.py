@@ -10,7 +10,7 @@ import pytest
 
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
-from maepetsc.solve import problem
+from maepetsc.solve import loadpath
 from maepetsc.study import layout
 from maepetsc.study import runner as studymod
 from tests.helpers import DATA
@@ -188,7 +188,7 @@ def test_default_study_file_is_the_paper_study():
     # extension: the converged mesh (two-level solve); paper: its whole path on the load-path mesh
     ext = [c for c in st.cases if c.cfg["air"] == "extension"]
     assert all(c.cfg["h_beam"] == 0.5 and c.cfg["u_degree"] == 2 and c.cfg["box"] == [240.0, 240.0, 360.0]
-               and c.cfg["path_h_beam"] == 0.5 and problem.two_level(c.cfg) for c in ext)
+               and c.cfg["path_h_beam"] == 0.5 and loadpath.two_level(c.cfg) for c in ext)
     assert all(c.cfg["h_beam"] == 0.5 and c.cfg["u_degree"] == 1 for c in st.cases if c.cfg["air"] == "paper")
     # [solve.paper] applies to the paper air model only
     paper = [c for c in st.cases if c.cfg["air"] == "paper"]
@@ -216,7 +216,7 @@ def test_two_level_study_matches_direct_solves(shared_tmp, solve):
     studymod.run(st, PETSc, output=shared_tmp, log=lambda s: None)
     rows = {(r["air"], float(r["H0_A_per_m"])): r for r in _rows(shared_tmp)}
     ext = next(c for c in st.cases if c.cfg["air"] == "extension")
-    assert problem.two_level(ext.cfg)
+    assert loadpath.two_level(ext.cfg)
     direct = Cantilever(ext.cfg, PETSc)
     direct.solve_gravity()
     direct.follow_H0([-20e3])
