@@ -7,6 +7,7 @@ import platform
 import sys
 import time
 import traceback
+from dataclasses import dataclass
 
 from maepetsc.model import config as cfgmod
 
@@ -48,8 +49,17 @@ def solve_config(args) -> dict:
     return cfgmod.validate(cfg)
 
 
-def run_solve(cfg: dict, PETSc, log) -> dict:
-    """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
+@dataclass
+class SolveResult:
+    """One solved case: ``data`` holds the JSON keys of ``solve --json`` (SI/mm), ``case`` the
+    :class:`~maepetsc.solve.problem.Cantilever` at the final state, ``raw`` its gathered dofs."""
+    data: dict
+    case: object
+    raw: object
+
+
+def run_solve(cfg, PETSc, log) -> SolveResult:
+    """Solve one case of ``cfg`` (a validated config): the result at the final H0."""
     from maepetsc.post import perf
     from maepetsc.solve.continuation import ContinuationError
     from maepetsc.solve import loadpath
@@ -117,8 +127,8 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         steps, iters = res.steps, res.iterations
         log(f"gravity and H0 = {cfg['H0']:g} A/m: {steps} step(s), {iters} Newton its")
     t_post = time.perf_counter()
-    out = quantities.state_summary(case, case.X)
-    raw = out.pop("_raw")
+    summary = quantities.state_summary(case, case.X)
+    out = summary.as_dict()
     tm = dict(case.timings)
     tm["postprocess_s"] = time.perf_counter() - t_post
     st = case.solver.timings
@@ -159,9 +169,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         "threads_per_rank": case.mpi.allgather(perf.thread_count()),
         "residual_history": case.solver.history,
     })
-    out["_case"] = case
-    out["_rawstate"] = raw
-    return out
+    return SolveResult(out, case, summary.raw)
 
 
 def solve(args) -> int:
@@ -174,21 +182,20 @@ def solve(args) -> int:
     _check_output_dir(cfg, PETSc)
     _inject_fault("setup")
     try:
-        res = run_solve(cfg, PETSc, log)
+        result = run_solve(cfg, PETSc, log)
     except ContinuationError as e:
         case = getattr(e, "case", None)
         if case is not None and cfg.get("output"):
             # nothing computed is lost: the last converged state goes to DIR/last_converged/
             from maepetsc.post import quantities
 
-            res = quantities.state_summary(case, case.X)
-            raw = res.pop("_raw")
+            s = quantities.state_summary(case, case.X)
+            res, raw = s.as_dict(), s.raw
             res.update(failed=str(e), last_converged_load=e.last_t, load=e.load_name, params=case.material)
             _write_solve_outputs(PETSc, case, res, raw,
                                  cfg.replace(json=None, output=os.path.join(cfg["output"], "last_converged")), log)
         raise
-    case = res.pop("_case")
-    raw = res.pop("_rawstate")
+    case, raw, res = result.case, result.raw, result.data
     tip = ("tip: ux = {:.4f} mm, uz = {:.4f} mm; ".format(res["tip_ux_mm"], res["tip_uz_mm"])
            if res["tip_uz_mm"] is not None else "no tip vertex (L, 0) in this mesh; ")
     log(f"{tip}min J2 = {res['min_J2']:.4f}; {res['load_steps']} steps, {res['newton_iterations']} its, "

@@ -6,6 +6,8 @@ along each top edge.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from maepetsc.fem.assembly import cell_J2
@@ -95,7 +97,25 @@ def _min():
     return MPI.MIN
 
 
-def state_summary(case, X) -> dict:
+@dataclass
+class StateSummary:
+    """What one state amounts to: tip displacement (mm), top surface (mm), energy (J/m), min J2.
+
+    ``raw`` is the gathered dof vector (dimensionless, as :func:`gather_raw`), for the field files;
+    :meth:`as_dict` gives the JSON keys."""
+    tip_ux_mm: float | None
+    tip_uz_mm: float | None
+    top_surface_mm: list | None
+    energy_J_per_m: float
+    min_J2: float
+    raw: np.ndarray = field(repr=False)
+
+    def as_dict(self) -> dict:
+        return {"tip_ux_mm": self.tip_ux_mm, "tip_uz_mm": self.tip_uz_mm, "top_surface_mm": self.top_surface_mm,
+                "energy_J_per_m": self.energy_J_per_m, "min_J2": self.min_J2}
+
+
+def state_summary(case, X) -> StateSummary:
     """Tip displacement, top surface, energy and min J2 of the state X (collective)."""
     raw = gather_raw(case, X)
     u = displacement_m(case, raw)
@@ -105,14 +125,10 @@ def state_summary(case, X) -> dict:
         top = top_surface_p2_mm(case.mesh, case.spaces, raw, case.scales.ell_m)
     else:
         top = top_surface_mm(case.mesh, u)
-    return {
-        "tip_ux_mm": None if v is None else float(u[v, 0] * 1e3),
-        "tip_uz_mm": None if v is None else float(u[v, 1] * 1e3),
-        "top_surface_mm": None if top is None else top.tolist(),
-        "energy_J_per_m": float(energy),
-        "min_J2": float(min_J2(case, X)),
-        "_raw": raw,
-    }
+    return StateSummary(tip_ux_mm=None if v is None else float(u[v, 0] * 1e3),
+                        tip_uz_mm=None if v is None else float(u[v, 1] * 1e3),
+                        top_surface_mm=None if top is None else top.tolist(),
+                        energy_J_per_m=float(energy), min_J2=float(min_J2(case, X)), raw=raw)
 
 
 def fields(case, raw) -> tuple[dict, dict]:

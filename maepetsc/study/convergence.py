@@ -185,8 +185,9 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
     last = {"t": time.perf_counter()}
 
     def keep(kind, p):
-        summ = quantities.state_summary(case, p.X)
-        raw = summ.pop("_raw")
+        s = quantities.state_summary(case, p.X)
+        raw = s.raw
+        summ = s.as_dict()
         summ.pop("top_surface_mm")
         now = time.perf_counter()
         summ.update(dofs=case.dofs, load_steps=p.segment[0], newton_iterations=p.segment[1],

@@ -436,25 +436,25 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
 
     def keep(X, H0, steps, its, wall, seg):
         s = quantities.state_summary(c, X)           # collective
-        raw = s.pop("_raw")
+        raw = s.raw
 
         def write():
             d = field_dir(out, case, H0)
             point, cell = quantities.fields(c, raw)
             output.write_fields_vtu(os.path.join(d, "fields.vtu"), c.mesh, point, cell)
-            if s["top_surface_mm"] is not None:
-                output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), s["top_surface_mm"])
+            if s.top_surface_mm is not None:
+                output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), s.top_surface_mm)
             u_mm = point["u_mm"]
             outline = (c.mesh.points[loop] * 1e3 + u_mm[loop]).round(5)
             return outline.tolist()
         outline = root(write)
-        rec = {"H0_A_per_m": float(H0), "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"],
-               "energy_J_per_m": s["energy_J_per_m"], "min_J2": s["min_J2"], "load_steps": steps,
+        rec = {"H0_A_per_m": float(H0), "tip_ux_mm": s.tip_ux_mm, "tip_uz_mm": s.tip_uz_mm,
+               "energy_J_per_m": s.energy_J_per_m, "min_J2": s.min_J2, "load_steps": steps,
                "newton_iterations": its, "wall_s": wall, "outline_mm": outline,
-               "converged": bool(s["min_J2"] > 0),
+               "converged": bool(s.min_J2 > 0),
                "load_steps_segment": seg[0], "newton_iterations_segment": seg[1]}
         log(f"{case.name:24s} H0 = {H0 / 1e3:+6.1f} kA/m: {seg[0]:3d} steps, {seg[1]:3d} its, {wall:6.2f} s; "
-            f"tip uz = {s['tip_uz_mm']:+9.4f} mm, min J2 = {s['min_J2']:.3f}")
+            f"tip uz = {s.tip_uz_mm:+9.4f} mm, min J2 = {s.min_J2:.3f}")
         return rec
 
     guesses = None
@@ -493,11 +493,10 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
             rec["failed"] = {"last_H0_A_per_m": f.last_H0, "message": f.message}
         else:
             s = quantities.state_summary(c, c.X)          # the last converged state (collective)
-            s.pop("_raw")
             rec["failed"] = {"last_H0_A_per_m": f.last_H0, "message": f.message,
-                             "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"], "min_J2": s["min_J2"]}
+                             "tip_ux_mm": s.tip_ux_mm, "tip_uz_mm": s.tip_uz_mm, "min_J2": s.min_J2}
             log(f"{case.name:24s} branch {f.branch}: NOT CONVERGED beyond H0 = {f.last_H0 / 1e3:+.2f} kA/m "
-                f"(tip uz there {s['tip_uz_mm']:+.3f} mm): {f.message}")
+                f"(tip uz there {s.tip_uz_mm:+.3f} mm): {f.message}")
         finish(f.branch)
 
     def finish(kind):

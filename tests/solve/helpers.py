@@ -24,7 +24,7 @@ def beam_formula_mm(c):
 
 
 def tip_uz_mm(case):
-    return quantities.state_summary(case, case.X)["tip_uz_mm"]
+    return quantities.state_summary(case, case.X).tip_uz_mm
 
 
 def cfg(**kw):

@@ -44,7 +44,7 @@ def test_p2_small_sag_much_closer_to_beam_formula():
         c = cfg(**(SMALL | {"h_beam": 1.0, "u_degree": deg}))
         case = solved_case(c)
         errs[deg] = tip_uz_mm(case) / beam_formula_mm(c) - 1
-        top = quantities.state_summary(case, case.X)["top_surface_mm"]
+        top = quantities.state_summary(case, case.X).top_surface_mm
         assert len(top) >= 61
         case.destroy()
     assert abs(errs[2]) < 0.01, errs

@@ -222,7 +222,7 @@ def test_two_level_study_matches_direct_solves(shared_tmp, solve):
     direct.follow_H0([-20e3])
     from maepetsc.post import quantities
 
-    tip = quantities.state_summary(direct, direct.X)["tip_uz_mm"]
+    tip = quantities.state_summary(direct, direct.X).tip_uz_mm
     assert float(rows[("extension", -20e3)]["tip_uz_mm"]) == pytest.approx(tip, rel=2e-6)
     summary = open(os.path.join(shared_tmp, "summary.md")).read()
     assert "*" in summary.split("air model against")[1].split("Cases that did not")[0]
