@@ -418,7 +418,25 @@ def prepare_fields(meas, sample, alpha_mode) -> list:
     return out
 
 
-def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) -> dict:
+@dataclass
+class SampleFit:
+    """The fit of one sample: ``record`` (its JSON keys in fit.json), the fitted ``fields``
+    (:class:`FieldData`), the model's top surfaces ``tops[H0]`` (mm) and clamp angles ``alpha0[H0]``."""
+    record: dict
+    fields: list
+    tops: dict
+    alpha0: dict
+
+
+@dataclass
+class FitResult:
+    """``data``: the JSON of fit.json (samples, laws, settings, counts, timings); ``samples``:
+    the :class:`SampleFit` of each sample, by its number as a string."""
+    data: dict
+    samples: dict
+
+
+def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) -> SampleFit:
     """Estimate the parameters of one sample; returns the JSON-ready record (and private keys)."""
     t0 = time.perf_counter()
     estimate, scheme, amode = fitcfg["estimate"], fitcfg["scheme"], fitcfg["alpha0"]
@@ -531,14 +549,11 @@ def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) 
     rec["newton_iterations"] = fwd.newton_iterations - its0
     rec["history"] = [dict(h, stage=name) for name, _, r in stages for h in r.history]
     rec["wall_s"] = wall
-    rec["_fields"] = fields
-    rec["_tops"] = tops
-    rec["_alpha0"] = alpha0
     log(f"{tag}: " + ", ".join(_fmt(p, values[p], std.get(p)) for p in PARAMS)
         + f"; rms misfit per field [mm]: " + ", ".join(f"{f.H0 / 1e3:+g} kA/m {rec['misfit_mm'][hkey(f.H0)]:.3f}"
                                                        for f in fields)
         + f"; {iterations} iterations, {rec['newton_iterations']} Newton its, {wall:.1f} s")
-    return rec
+    return SampleFit(rec, fields, tops, alpha0)
 
 
 def _destroy(states):
@@ -560,7 +575,7 @@ def _fmt(p, v, s):
 
 # --------------------------------------------------------------------------- the whole fit
 
-def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fwd=None) -> dict:
+def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fwd=None) -> FitResult:
     """Fit every requested sample of the measurements; returns the result dict (rank 0 writes)."""
     from maepetsc.fit import measurements as measmod
 
@@ -601,9 +616,9 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
     finally:
         if own_fwd:
             fwd.destroy()
-    laws = fit_laws(records) if len(records) >= 2 else {}
+    laws = fit_laws([r.record for r in records]) if len(records) >= 2 else {}
     result = {
-        "samples": {str(r["sample"]): r for r in records},
+        "samples": {str(r.record["sample"]): r.record for r in records},
         "laws": laws,
         "measurements": meas.source,
         "settings": {"fit": {k: v for k, v in fitcfg.items() if k not in ("output", "json")},
@@ -618,18 +633,10 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
     }
     if truth is not None:
         result["truth"] = truth
-    return result
+    return FitResult(result, {str(r.record["sample"]): r for r in records})
 
 
-def public(result: dict) -> dict:
-    """The result without the private (underscore) keys: what goes into fit.json."""
-    out = dict(result)
-    out["samples"] = {k: {kk: vv for kk, vv in r.items() if not kk.startswith("_")}
-                      for k, r in result["samples"].items()}
-    return out
-
-
-def write_outputs(result: dict, fitcfg: dict, PETSc, log) -> list:
+def write_outputs(result: FitResult, fitcfg: dict, PETSc, log) -> list:
     """fit.json, report.md and the figures in the output directory; ``json`` too. Rank 0 only."""
     from maepetsc.fit import report
     from maepetsc.post import output
@@ -639,11 +646,10 @@ def write_outputs(result: dict, fitcfg: dict, PETSc, log) -> list:
     d = fitcfg["output"] or DEFAULT_OUTPUT
     os.makedirs(d, exist_ok=True)
     paths = report.figures(result, os.path.join(d, "figures"))
-    pub = public(result)
-    output.write_json(os.path.join(d, "fit.json"), pub)
-    report.write_report(result, os.path.join(d, "report.md"), paths)
+    output.write_json(os.path.join(d, "fit.json"), result.data)
+    report.write_report(result.data, os.path.join(d, "report.md"), paths)
     if fitcfg.get("json"):
-        output.write_json(fitcfg["json"], pub)
+        output.write_json(fitcfg["json"], result.data)
     log(f"wrote {d}/fit.json, {d}/report.md, {len(paths)} figure(s) in {d}/figures"
         + (f", {fitcfg['json']}" if fitcfg.get("json") else ""))
     return [os.path.join(d, "fit.json"), os.path.join(d, "report.md")] + paths
@@ -667,7 +673,7 @@ def config_from_args(args) -> tuple[dict, dict, dict | None, str]:
     return fitcfg, solve, synth, str(path)
 
 
-def main(args, PETSc, log) -> dict:
+def main(args, PETSc, log) -> FitResult:
     """``python -m maepetsc fit FILE``: fit (generating synthetic measurements first when the
     TOML file has a [synthetic] table), write the outputs; returns the result."""
     from maepetsc.fit import measurements as measmod

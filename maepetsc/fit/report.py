@@ -33,27 +33,30 @@ def _colour(h, i):
     return FIELD_COLOURS.get(int(round(h)), f"C{i % 10}")
 
 
-def figures(result: dict, d: str) -> list:
+def figures(result, d: str) -> list:
+    """The figures of a :class:`~maepetsc.fit.fitting.FitResult` in ``d``: shapes per sample, laws."""
     os.makedirs(d, exist_ok=True)
-    paths = [shapes(r, os.path.join(d, f"shapes_s{r['sample']}.png"), result.get("truth"))
-             for r in result["samples"].values()]
-    if len(result["samples"]) >= 2:
-        paths.append(laws(result, os.path.join(d, "laws.png")))
+    paths = [shapes(s, os.path.join(d, f"shapes_s{s.record['sample']}.png"), result.data.get("truth"))
+             for s in result.samples.values()]
+    if len(result.samples) >= 2:
+        paths.append(laws(result.data, os.path.join(d, "laws.png")))
     return paths
 
 
-def shapes(rec: dict, path: str, truth=None) -> str:
+def shapes(fit, path: str, truth=None) -> str:
+    """Measured and fitted top surfaces of one :class:`~maepetsc.fit.fitting.SampleFit`, residuals below."""
     from maepetsc.fit.names import hkey
     from maepetsc.fit.smoothing import rotate
 
     plt = _plt()
     fig, (ax, axr) = plt.subplots(2, 1, figsize=(8.5, 8.0), height_ratios=[3, 1.3], sharex=True)
-    for i, f in enumerate(rec["_fields"]):
+    rec = fit.record
+    for i, f in enumerate(fit.fields):
         c = _colour(f.H0, i)
-        a0 = rec["_alpha0"].get(f.H0, 0.0)
+        a0 = fit.alpha0.get(f.H0, 0.0)
         xm, zm = rotate(f.x, f.z, -a0)                   # points in the model's frame
         ax.plot(xm, zm, "o", ms=2.6, color=c, alpha=0.55, mew=0, zorder=3)
-        P = rec["_tops"][f.H0]
+        P = fit.tops[f.H0]
         ax.plot(P[:, 0], P[:, 1], "-", color=c, lw=1.2, zorder=2, label=f"{f.H0 / 1e3:+g} kA/m: rms "
                 f"{rec['misfit_mm'][hkey(f.H0)]:.3f} mm")
         xs, zs = f.smooth.top_surface(corrected=True)
