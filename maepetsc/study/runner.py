@@ -14,9 +14,10 @@ and applies to every case (one mesh for the whole study). Example (``runs/paper.
     [figures]
     field_case = { sample = 4, params = "fitted", air = "extension", H0 = -40e3 }
 
-Each case (sample, params, air) is solved once for gravity, then along two continuation
-branches from that state, 0 -> max(H0) and 0 -> min(H0), keeping every requested field on
-the way. A branch is the unit of resume: its results are stored with a hash of its
+Each case (sample, params, air) is solved along the load path of
+:mod:`maepetsc.solve.loadpath`: gravity, then two branches from that state, 0 -> max(H0) and
+0 -> min(H0), keeping every requested field on the way (two-level for the extension air model
+when ``path_h_beam`` is coarser than the study mesh). A branch is the unit of resume: its results are stored with a hash of its
 settings in ``cases/<case>/branch_<kind>.json`` and recomputed only when missing or
 different (or with ``force``). A branch that cannot proceed (ContinuationError) is a
 result too: it is stored with the last field reached and reported, never hidden.
@@ -58,9 +59,7 @@ STUDY_KEYS = {
 }
 DISTRIBUTE = ("cases", "mesh")
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity")
-# per-case or per-path keys the study sets itself, output keys of a single solve, and the
-# two-level solve (path on a coarse mesh) that studies do not use: they follow every path on
-# the study mesh, keeping each field
+# per-case or per-path keys the study sets itself, and output keys of a single solve
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
