@@ -180,6 +180,10 @@ class _ConfigMapping(Mapping):
     def __post_init__(self):
         _check(self)
 
+    def __or__(self, changes) -> "SolveConfig":
+        """``cfg | {"h_beam": 0.5}``: the derived config, validated again (as :meth:`replace`)."""
+        return self.replace(**changes)
+
     def replace(self, **changes) -> "SolveConfig":
         """A derived config, validated again (derived keys such as ``params`` keep their value)."""
         return validate({**self.to_dict(), **changes})
