@@ -8,6 +8,7 @@ import platform
 import sys
 import time
 import traceback
+from dataclasses import dataclass
 
 from maepetsc.model import config as cfgmod
 
@@ -65,18 +66,27 @@ def solve_config(args) -> dict:
     return cfgmod.validate(cfg)
 
 
-def run_solve(cfg: dict, PETSc, log) -> dict:
-    """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
+@dataclass
+class SolveResult:
+    """One solved case: ``data`` holds the JSON keys of ``solve --json`` (SI/mm), ``case`` the
+    :class:`~maepetsc.solve.problem.Cantilever` at the final state, ``raw`` its gathered dofs."""
+    data: dict
+    case: object
+    raw: object
+
+
+def run_solve(cfg, PETSc, log) -> SolveResult:
+    """Solve one case of ``cfg`` (a validated config): the result at the final H0."""
     from maepetsc.post import perf
     from maepetsc.solve.continuation import ContinuationError
-    from maepetsc.solve import problem
-    from maepetsc.solve.problem import Cantilever, mesh_and_coarse_path, overlaps_mesh_and_coarse_path
+    from maepetsc.solve import loadpath
+    from maepetsc.solve.problem import Cantilever
 
     perf.begin(PETSc)             # PETSc event log: factorization / triangular-solve times in timings_s
     t0 = time.perf_counter()
     pre = None
-    if problem.two_level(cfg) and overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
-        pre = mesh_and_coarse_path(cfg, PETSc)      # rank 0 meshes while the last rank follows the path
+    if loadpath.two_level(cfg) and loadpath.overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
+        pre = loadpath.mesh_and_coarse_path(cfg, PETSc)   # rank 0 meshes while the last rank follows the path
     case = Cantilever(cfg, PETSc, log=log, mesh=pre["mesh"] if pre else None)
     if pre:
         case.timings["mesh_s"] = pre["mesh_s"]
@@ -98,12 +108,14 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
     from maepetsc.post import output
     from maepetsc.post import perf
     from maepetsc.post import quantities
-    from maepetsc.solve import problem
+    from maepetsc.solve import loadpath
+    from maepetsc.solve.continuation import ContinuationError
 
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
     steps = iters = 0
-    two_level = problem.two_level(cfg)
+    two_level = loadpath.two_level(cfg)
+    branches = loadpath.branches_of([cfg["H0"]])
     if cfg["rigid"]:
         case.set_load(0.0, cfg["H0"])
         ok, its, reason = case.solver.solve(case.X)
@@ -111,44 +123,37 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
             raise RuntimeError(f"rigid potential solve failed: {reason}")
         steps, iters = 1, its
     elif two_level:
-        from maepetsc.solve.problem import coarse_path_states, correct_at
-
-        from maepetsc.solve.continuation import ContinuationError
-
         t1 = time.perf_counter()
         if pre is not None:                # done already, on the last rank, while rank 0 meshed
             states, reason, coarse_s, coarse_stage_id = pre["states"], pre["reason"], pre["coarse_s"], pre["stage_id"]
         else:
             try:
                 with perf.stage(PETSc, "coarse load path") as coarse_stage:   # the real mesh's events stay
-                    states, _ = coarse_path_states(cfg, PETSc, [cfg["H0"]])     # in the main stage
+                    states = loadpath.coarse_path_states(cfg, PETSc, [cfg["H0"]])   # in the main stage
             except ContinuationError as e:
                 states = None
                 reason = f"the coarse load path stopped ({e})"
             coarse_s = time.perf_counter() - t1
             coarse_stage_id = coarse_stage.id
-        ok, its = False, 0
-        if states is not None:
-            ok, its, reason = correct_at(case, states[cfg["H0"]], cfg["H0"])
-        log(f"load path (P1) on h_beam = {cfg['path_h_beam']} mm: {coarse_s:.2f} s"
-            f"{' (on the last rank while rank 0 built the mesh)' if pre else ''}; "
-            f"Newton on the real mesh from it: {its} its ({'converged' if ok else reason})")
-        steps, iters = 1, its
-        if not ok:
-            log("following the load path on the real mesh instead")
-            two_level = False
-    if not cfg["rigid"] and not two_level:
-        if cfg["gravity"]:
-            s, i, _ = case.solve_gravity()
-            steps, iters = steps + s, iters + i
-            log(f"gravity: {s} step(s), {i} Newton its")
-        if cfg["H0"] != 0.0:
-            _, (s, i, _) = case.follow_H0([cfg["H0"]])
-            steps, iters = steps + s, iters + i
-            log(f"H0 = {cfg['H0']:g} A/m: {s} step(s), {i} Newton its")
+        if states is None:
+            log(f"load path (P1) on h_beam = {cfg['path_h_beam']} mm: {reason}; "
+                "following the load path on the real mesh instead")
+            states = {}
+        res = loadpath.run_branches(case, branches, guesses=states, log=log)
+        steps, iters = res.steps, res.iterations
+        if states:
+            log(f"load path (P1) on h_beam = {cfg['path_h_beam']} mm: {coarse_s:.2f} s"
+                f"{' (on the last rank while rank 0 built the mesh)' if pre else ''}; "
+                f"Newton on the real mesh from it: {iters} its"
+                f"{' (after a continuation on the real mesh)' if res.fallbacks else ''}")
+        two_level = bool(states) and not res.fallbacks
+    else:
+        res = loadpath.run_branches(case, branches)
+        steps, iters = res.steps, res.iterations
+        log(f"gravity and H0 = {cfg['H0']:g} A/m: {steps} step(s), {iters} Newton its")
     t_post = time.perf_counter()
-    out = quantities.state_summary(case, case.X)
-    raw = out.pop("_raw")
+    summary = quantities.state_summary(case, case.X)
+    out = summary.as_dict()
     tm = dict(case.timings)
     tm["postprocess_s"] = time.perf_counter() - t_post
     st = case.solver.timings
@@ -174,8 +179,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         "newton_iterations": iters, "air": cfg["air"],
         "params": {k: case.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
         | {"A": cfg["A"] if cfg["air"] == "paper" else None, "gravity_m_per_s2": 9.81 if cfg["gravity"] else 0.0,
-           "H0_A_per_m": cfg["H0"], "h_beam_mm": None if cfg.get("mesh") else cfg["h_beam"],
-           "box_mm": None if cfg.get("mesh") else cfg["box"],
+           "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"],
            "path_h_beam_mm": cfg["path_h_beam"] if two_level else None},
         "mesh": _mesh_record(case.mesh, cfg),
         "versions": output.versions(),
@@ -192,9 +196,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         "threads_per_rank": case.mpi.allgather(perf.thread_count()),
         "residual_history": case.solver.history,
     })
-    out["_case"] = case
-    out["_rawstate"] = raw
-    return out
+    return SolveResult(out, case, summary.raw)
 
 
 def solve(args) -> int:
@@ -207,21 +209,20 @@ def solve(args) -> int:
     _check_solve_targets(cfg, PETSc)
     _inject_fault("setup")
     try:
-        res = run_solve(cfg, PETSc, log)
+        result = run_solve(cfg, PETSc, log)
     except ContinuationError as e:
         case = getattr(e, "case", None)
         if case is not None and cfg.get("output"):
             # nothing computed is lost: the last converged state goes to DIR/last_converged/
             from maepetsc.post import quantities
 
-            res = quantities.state_summary(case, case.X)
-            raw = res.pop("_raw")
+            s = quantities.state_summary(case, case.X)
+            res, raw = s.as_dict(), s.raw
             res.update(failed=str(e), last_converged_load=e.last_t, load=e.load_name, params=case.material)
-            _write_solve_outputs(PETSc, case, res, raw, dict(cfg, json=None,
-                                 output=os.path.join(cfg["output"], "last_converged")), log)
+            _write_solve_outputs(PETSc, case, res, raw,
+                                 cfg.replace(json=None, output=os.path.join(cfg["output"], "last_converged")), log)
         raise
-    case = res.pop("_case")
-    raw = res.pop("_rawstate")
+    case, raw, res = result.case, result.raw, result.data
     tip = ("tip: ux = {:.4f} mm, uz = {:.4f} mm; ".format(res["tip_ux_mm"], res["tip_uz_mm"])
            if res["tip_uz_mm"] is not None else "no tip vertex (L, 0) in this mesh; ")
     log(f"{tip}min J2 = {res['min_J2']:.4f}; {res['load_steps']} steps, {res['newton_iterations']} its, "
@@ -235,10 +236,7 @@ _NOT_SETTINGS = ("output", "json", "write_mesh", "force")
 
 
 def _settings(cfg) -> dict:
-    s = {k: v for k, v in cfg.items() if k not in _NOT_SETTINGS}
-    if cfg.get("mesh"):                # a mesh file: the generation keys were not used
-        s.update({k: None for k in cfgmod.MESH_GENERATION_KEYS})
-    return s
+    return {k: v for k, v in cfg.items() if k not in _NOT_SETTINGS}
 
 
 def _check_solve_targets(cfg, PETSc) -> None:
