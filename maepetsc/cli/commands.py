@@ -129,6 +129,8 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
     t_post = time.perf_counter()
     summary = quantities.state_summary(case, case.X)
     out = summary.as_dict()
+    if cfg["rigid"]:
+        out.update(quantities.body_means(case, summary.raw))
     tm = dict(case.timings)
     tm["postprocess_s"] = time.perf_counter() - t_post
     st = case.solver.timings

@@ -160,3 +160,16 @@ def fields(case, raw) -> tuple[dict, dict]:
         "lambda": lam, "J2": J2, "region": mesh.region.astype(float),
     }
     return point, cell
+
+
+def body_means(case, raw) -> dict:
+    """Area means of H (A/m) and B (T) over the magnetic body (region 'beam'), [x, z] each.
+
+    P2 potential on affine cells: H and (linear law) B are linear in a cell, so centroid value
+    times area is the cell integral (exact on the reference body).
+    """
+    _, cell = fields(case, raw)
+    body = case.mesh.region == 0
+    area = case.mesh.cell_areas()[body]
+    H, B = ((cell[f][body] * area[:, None]).sum(0) / area.sum() for f in ("H_A_per_m", "B_T"))
+    return {"H_mean_body_A_per_m": H.tolist(), "B_mean_body_T": B.tolist()}

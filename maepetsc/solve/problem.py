@@ -43,7 +43,8 @@ def build_mesh_here(cfg):
                                         h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3)
         meshmod.validate(m)
         beam_v = np.unique(m.cells[m.region == 0])
-        if not (m.points[beam_v, 0] <= 1e-9 * L_M).any():
+        # rigid magnetostatics holds every u dof: any body, no clamp needed
+        if not cfg.get("rigid") and not (m.points[beam_v, 0] <= 1e-9 * L_M).any():
             raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
                              "(model.md: the beam is clamped at x = 0)")
         if cfg.get("write_mesh"):
