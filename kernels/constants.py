@@ -17,6 +17,7 @@ P_A        4      fictitious air stiffness factor (kind AIR_PAPER: A·W(F))
 BEAM = 0        # W(F) - 1/2 (1+chi0) J2 |H|^2 - (R m0).H + gamma u_z
 AIR_EXT = 1     # - 1/2 J2 |H|^2   (mesh motion handled by the motion element)
 AIR_PAPER = 2   # A W(F) - 1/2 J2 |H|^2
+IMAGE = 3       # - 1/2 |grad psi|^2 on the Kelvin image disc (no u, no H0; kernels.image)
 
 # parameter indices
 P_KAPPA = 0
