@@ -8,9 +8,9 @@ circle (docs/far-field.md has the derivation):
     U_ext[ψ] = - ∮_circle ψ H0·n ds - 1/2 ∫_image |∇ψ|²,   n the outward normal of the circle.
 
 An image cell has the 6 P2 ψ dofs of ``kernels.basis`` (no displacement, no H0 in the cell);
-``edge`` (0, 1, 2 for the local edges (0,1), (1,2), (2,0), or -1) is the cell's edge on the
-circle, whose outward normal is that of the image cell (both discs lie inside the circle). The
-P2 ψ restricted to an edge is quadratic: Simpson's rule integrates it exactly.
+``on_circle`` (3,) flags its local edges (0,1), (1,2), (2,0) that lie on the circle, whose
+outward normal is that of the image cell (both discs lie inside the circle). The P2 ψ
+restricted to an edge is quadratic: Simpson's rule integrates it exactly.
 """
 import math
 
@@ -41,31 +41,33 @@ def laplace_cell(xe, Ke):
 
 
 @njit(cache=True)
-def circle_edge_load(xe, edge, H0, be):
-    """be (6,) = ∂/∂ψ of -∮_edge ψ H0·n ds (outward normal of the cell); zero for edge < 0."""
+def circle_edge_load(xe, on_circle, H0, be):
+    """be (6,) = ∂/∂ψ of -∮ ψ H0·n ds over the cell's edges k with ``on_circle[k] != 0``
+    (local edges (0,1), (1,2), (2,0); n the cell's outward normal)."""
     for i in range(6):
         be[i] = 0.0
-    if edge < 0:
-        return
-    a, b, m = _EDGE_NODES[edge]
-    # outward normal times length of a counter-clockwise cell's edge a->b: (t_z, -t_x)
-    tx = xe[b, 0] - xe[a, 0]
-    tz = xe[b, 1] - xe[a, 1]
-    flux = H0[0] * tz - H0[1] * tx
-    be[a] = -flux / 6.0
-    be[b] = -flux / 6.0
-    be[m] = -flux * 2.0 / 3.0
+    for k in range(3):
+        if on_circle[k] == 0:
+            continue
+        a, b, m = _EDGE_NODES[k]
+        # outward normal times length of a counter-clockwise cell's edge a->b: (t_z, -t_x)
+        tx = xe[b, 0] - xe[a, 0]
+        tz = xe[b, 1] - xe[a, 1]
+        flux = H0[0] * tz - H0[1] * tx
+        be[a] -= flux / 6.0
+        be[b] -= flux / 6.0
+        be[m] -= flux * 2.0 / 3.0
 
 
 @njit(cache=True)
-def image_cell(xe, pe, edge, H0, want_jac, re, Ke, be):
+def image_cell(xe, pe, on_circle, H0, want_jac, re, Ke, be):
     """Energy -1/2 ψᵀKψ + b·ψ of one image cell, residual re (6,), Jacobian Ke (6, 6) = -K.
 
     Returns (energy, status)."""
     st = laplace_cell(xe, Ke)
     if st != OK:
         return np.nan, st
-    circle_edge_load(xe, edge, H0, be)
+    circle_edge_load(xe, on_circle, H0, be)
     energy = 0.0
     for i in range(6):
         ki = 0.0
@@ -81,7 +83,7 @@ def image_cell(xe, pe, edge, H0, want_jac, re, Ke, be):
 
 
 @njit(cache=True)
-def assemble_image_cells(xe, pe, edge, H0, rpos, jpos, res, jac, want_jac):
+def assemble_image_cells(xe, pe, on_circle, H0, rpos, jpos, res, jac, want_jac):
     """Image cells (see ``image_cell``) added into res / jac at rpos (ne, 6) / jpos (ne, 6, 6)
     (-1 drops); returns (energy, n_bad, first_bad) like ``kernels.loops.assemble_energy_cells``."""
     re = np.empty(6)
@@ -91,7 +93,7 @@ def assemble_image_cells(xe, pe, edge, H0, rpos, jpos, res, jac, want_jac):
     n_bad = 0
     first_bad = -1
     for e in range(xe.shape[0]):
-        ee, st = image_cell(xe[e], pe[e], edge[e], H0, want_jac, re, Ke, be)
+        ee, st = image_cell(xe[e], pe[e], on_circle[e], H0, want_jac, re, Ke, be)
         if st != OK:
             n_bad += 1
             if first_bad < 0:
@@ -105,7 +107,7 @@ def assemble_image_cells(xe, pe, edge, H0, rpos, jpos, res, jac, want_jac):
 
 
 @njit(cache=True)
-def image_energy(xe, pe, edge, H0):
+def image_energy(xe, pe, on_circle, H0):
     """Energy of the image cells only: (energy, n_bad, first_bad)."""
     re = np.empty(6)
     Ke = np.empty((6, 6))
@@ -114,7 +116,7 @@ def image_energy(xe, pe, edge, H0):
     n_bad = 0
     first_bad = -1
     for e in range(xe.shape[0]):
-        ee, st = image_cell(xe[e], pe[e], edge[e], H0, False, re, Ke, be)
+        ee, st = image_cell(xe[e], pe[e], on_circle[e], H0, False, re, Ke, be)
         if st != OK:
             n_bad += 1
             if first_bad < 0:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernels.image import assemble_image_cells, image_energy
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.fem.sparsity import build_csr, split_blocks
@@ -21,11 +22,13 @@ BEAM, AIR_EXT, AIR_PAPER = 0, 1, 2
 class DofNumbering:
     """Global numbering of the free dofs, contiguous per owning rank."""
 
-    def __init__(self, spaces, cell_part, n_ranks):
+    def __init__(self, spaces, cell_part, n_ranks, image_part=None):
         n_raw = spaces.fixed.size
         owner = np.full(n_raw, n_ranks, dtype=np.int64)
         nd = spaces.cell_dofs.shape[1]
         np.minimum.at(owner, spaces.cell_dofs.ravel(), np.repeat(cell_part.astype(np.int64), nd))
+        if image_part is not None:
+            np.minimum.at(owner, spaces.image.cell_dofs.ravel(), np.repeat(image_part.astype(np.int64), 6))
         free = np.flatnonzero(~spaces.fixed)
         order = free[np.argsort(owner[free], kind="stable")]
         self.global_of_raw = np.full(n_raw, -1, dtype=np.int64)
@@ -71,7 +74,10 @@ class Assembler:
         if cell_part is None:
             cell_part = partition_cells(spaces.cell_edges, comm, PETSc)
         self.cell_part = cell_part
-        num = DofNumbering(spaces, cell_part, size)
+        # Kelvin image cells (psi only, maepetsc.fem.kelvin): few and linear, all on rank 0
+        self.image = getattr(spaces, "image", None)
+        self.image_part = None if self.image is None else np.zeros(len(self.image.cell_dofs), dtype=np.int32)
+        num = DofNumbering(spaces, cell_part, size, self.image_part)
         self.num = num
         self.rstart, self.rend = int(num.ranges[rank]), int(num.ranges[rank + 1])
         self.n_own, self.N = self.rend - self.rstart, num.n_global
@@ -100,6 +106,16 @@ class Assembler:
             nu = self.nu
             rows_m = np.where(own_l[mc, :nu] & motion[mc, :nu], gd_l[mc, :nu] - self.rstart, -1)
             blocks.append((rows_m, gd_l[mc, :nu]))
+        if self.image is not None:
+            gi = num.global_of_raw[self.image.cell_dofs]
+            oi = (gi >= self.rstart) & (gi < self.rend)
+            self.image_cells = np.flatnonzero(oi.any(axis=1))
+            gi_l = gi[self.image_cells]
+            self.rpos_i = np.ascontiguousarray(np.where(oi[self.image_cells], gi_l - self.rstart, -1))
+            blocks.append((self.rpos_i, gi_l))
+            self.xe_i = np.ascontiguousarray(self.image.xe[self.image_cells] / ell_m)
+            self.on_circle_i = np.ascontiguousarray(self.image.on_circle[self.image_cells])
+            self.own_image_mask = self.image_part[self.image_cells] == rank
         indptr, indices, pos = build_csr(self.n_own, blocks)
         self.rpos = np.ascontiguousarray(rows_e)
         self.jpos = pos[0]
@@ -107,6 +123,8 @@ class Assembler:
             self.rpos_m = np.ascontiguousarray(rows_m)
             self.jpos_m = pos[1]
             self.xe_m = np.ascontiguousarray(self.xe[self.motion_cells])
+        if self.image is not None:
+            self.jpos_i = pos[-1]
         # Row scaling of the mesh-motion equations (changes no Newton iterate, only the
         # residual norm): the kernel's stiffness |T|^(1-p) grad N grad N ~ |T|^(-p) spans orders
         # of magnitude (1e4 in the smallest cells of a 0.125 mm mesh for p = 1); multiplying by
@@ -135,7 +153,8 @@ class Assembler:
         # the element loop writes straight into PETSc's storage, no copy, no setValues.
         # Buffer order: the 'diagonal' block (owned columns) then the off-diagonal block; the
         # element-to-CSR positions are remapped to it in place (split_blocks, one Numba pass).
-        positions = [self.jpos] + ([self.jpos_m] if air == "extension" else [])
+        positions = ([self.jpos] + ([self.jpos_m] if air == "extension" else [])
+                     + ([self.jpos_i] if self.image is not None else []))
         perm, self.n_diag, (d_ptr, d_idx), (o_ptr, o_idx) = split_blocks(indptr, indices, self.rstart, self.rend,
                                                                          positions)
         self._motion_vals = perm[self._motion_vals]
@@ -148,10 +167,14 @@ class Assembler:
 
         # ghost gather: global state -> local values of all dofs of the local cells
         needed = np.unique(gd_l[gd_l >= 0])
+        if self.image is not None:
+            needed = np.union1d(needed, gi_l[gi_l >= 0])
         self.needed = needed
         slot = np.full(self.N + 1, len(needed), dtype=np.int64)     # last slot holds 0 (Dirichlet, -1)
         slot[needed] = np.arange(len(needed))
         lidx = slot[gd_l]
+        if self.image is not None:
+            self.lidx_i = slot[gi_l]
         del slot
         self.lidx = lidx
         self._xl = PETSc.Vec().createSeq(len(needed), comm=PETSc.COMM_SELF)
@@ -234,6 +257,11 @@ class Assembler:
                 res[self._motion_rows] *= self.motion_scale
                 if want_jac:
                     self.values[self._motion_vals] *= self.motion_scale
+        if self.image is not None:
+            pi = np.ascontiguousarray(self._xfull[self.lidx_i])
+            _, n_bad_i, _ = assemble_image_cells(self.xe_i, pi, self.on_circle_i, self.H0, self.rpos_i,
+                                                 self.jpos_i, res, self.values, want_jac)
+            n_bad += n_bad_i
         self.last_bad = (n_bad, int(self.cells[first]) if first >= 0 else -1)
         return res, n_bad
 
@@ -255,6 +283,11 @@ class Assembler:
         ue, pe = self.gather(X)
         m = self.own_cell_mask                 # each cell counted once: by its owner
         e, _, _ = self._loop_energy(self._own_xe, ue[m], pe[m], self._own_kind, self.params, self.H0)
+        if self.image is not None:
+            mi = self.own_image_mask
+            pi = np.ascontiguousarray(self._xfull[self.lidx_i][mi])
+            e += image_energy(np.ascontiguousarray(self.xe_i[mi]), pi, np.ascontiguousarray(self.on_circle_i[mi]),
+                              self.H0)[0]
         return self.comm.tompi4py().allreduce(e)
 
     # -- admissibility -----------------------------------------------------------------

@@ -296,7 +296,8 @@ def _check_positive(**kw):
 
 def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_right: float = 0.06,
                     d_z: float = 0.09, h_beam: float = 0.5e-3, h_far: float | None = None,
-                    grading: float = 0.25, structured_beam: bool = True) -> Mesh:
+                    grading: float = 0.25, structured_beam: bool = True,
+                    outer_radius: float | None = None) -> Mesh:
     """Conforming triangle mesh of the beam ``[0, L] x [-a/2, a/2]`` in the air box.
 
     The box is ``[-d_left, L + d_right] x [-d_z, d_z]``; the holder ``x <= 0`` is air
@@ -328,11 +329,20 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
         h_far: element size far from the beam (m), ``>= h_beam``.
         grading: size growth per unit distance from the beam (dimensionless, > 0).
         structured_beam: transfinite (default) or unstructured beam.
+        outer_radius: instead of the box, the air is the disc of this radius (m) centred at
+            ``(L/2, 0)`` (the Kelvin far field, :mod:`maepetsc.fem.kelvin`); the d_* are unused
+            and ``h_far`` defaults to ``outer_radius / 6``.
 
     Returns:
-        The Mesh (physical groups 'beam', 'air', 'outer' = the four box sides).
+        The Mesh (physical groups 'beam', 'air', 'outer' = the four box sides or the circle).
     """
     _check_positive(L=L, a=a, d_left=d_left, d_right=d_right, d_z=d_z, h_beam=h_beam, grading=grading)
+    if outer_radius is not None:
+        _check_positive(outer_radius=outer_radius)
+        if outer_radius <= math.hypot(L / 2, a / 2):
+            raise ValueError(f"outer_radius = {outer_radius!r} m does not contain the beam "
+                             f"(needs > {math.hypot(L / 2, a / 2):.6g} m)")
+        d_z = outer_radius
     if h_far is None:
         h_far = max(d_z / 6.0, h_beam)
     _check_positive(h_far=h_far)
@@ -347,9 +357,12 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
 
     with _gmsh_model("cantilever") as gmsh:
         geo = gmsh.model.geo
-        x0, x1, z0, z1 = -d_left, L + d_right, -d_z, d_z
-        b = [geo.addPoint(x0, z0, 0), geo.addPoint(x1, z0, 0), geo.addPoint(x1, z1, 0), geo.addPoint(x0, z1, 0)]
-        box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
+        if outer_radius is None:
+            x0, x1, z0, z1 = -d_left, L + d_right, -d_z, d_z
+            b = [geo.addPoint(x0, z0, 0), geo.addPoint(x1, z0, 0), geo.addPoint(x1, z1, 0), geo.addPoint(x0, z1, 0)]
+            box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
+        else:
+            box = _circle(geo, L / 2, 0.0, outer_radius)
         p1, p2, p3 = geo.addPoint(0, -a / 2, 0), geo.addPoint(L, -a / 2, 0), geo.addPoint(L, 0, 0)
         p4, p5, p6 = geo.addPoint(L, a / 2, 0), geo.addPoint(0, a / 2, 0), geo.addPoint(0, 0, 0)
         bot, r1, r2 = geo.addLine(p1, p2), geo.addLine(p2, p3), geo.addLine(p3, p4)
@@ -413,8 +426,16 @@ def _snap_beam_grid(mesh: Mesh, L, a, nx, nz, h, structured):
     mesh.cells = _orient_ccw(mesh.points, mesh.cells)
 
 
+def _circle(geo, xc: float, zc: float, R: float) -> list:
+    """Four counter-clockwise arcs of the circle of radius R about (xc, zc) (gmsh geo)."""
+    c = geo.addPoint(xc, zc, 0)
+    q = [geo.addPoint(xc + R, zc, 0), geo.addPoint(xc, zc + R, 0), geo.addPoint(xc - R, zc, 0),
+         geo.addPoint(xc, zc - R, 0)]
+    return [geo.addCircleArc(q[i], c, q[(i + 1) % 4]) for i in range(4)]
+
+
 def disc_mesh(R: float = 0.01, half_box: float = 0.05, h_disc: float | None = None,
-              h_far: float | None = None, grading: float = 0.25) -> Mesh:
+              h_far: float | None = None, grading: float = 0.25, outer_radius: float | None = None) -> Mesh:
     """Disc of radius ``R`` (region 'beam') centred at the origin in the air square
     ``[-half_box, half_box]²`` (region 'air'; its sides are 'outer'); for magnetostatics
     tests (e.g. the uniform field inside a permeable cylinder).
@@ -422,7 +443,11 @@ def disc_mesh(R: float = 0.01, half_box: float = 0.05, h_disc: float | None = No
     Size ``h_disc`` (default ``R/8``) everywhere in the disc, growing outside it linearly
     with the distance ``r - R`` (slope ``grading``) up to ``h_far`` (default
     ``half_box/5``). The circle is a polygon with vertices exactly on it (to round-off).
+    With ``outer_radius`` the air is the annulus R < r < outer_radius instead of the square
+    (its circle is 'outer'; ``half_box`` is unused).
     """
+    if outer_radius is not None:
+        half_box = outer_radius
     h_disc = R / 8 if h_disc is None else h_disc
     h_far = half_box / 5 if h_far is None else h_far
     _check_positive(R=R, half_box=half_box, h_disc=h_disc, h_far=h_far, grading=grading)
@@ -435,12 +460,12 @@ def disc_mesh(R: float = 0.01, half_box: float = 0.05, h_disc: float | None = No
     with _gmsh_model("disc") as gmsh:
         geo = gmsh.model.geo
         s = half_box
-        b = [geo.addPoint(-s, -s, 0), geo.addPoint(s, -s, 0), geo.addPoint(s, s, 0), geo.addPoint(-s, s, 0)]
-        box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
-        c = geo.addPoint(0, 0, 0)
-        q = [geo.addPoint(R, 0, 0), geo.addPoint(0, R, 0), geo.addPoint(-R, 0, 0), geo.addPoint(0, -R, 0)]
-        arcs = [geo.addCircleArc(q[i], c, q[(i + 1) % 4]) for i in range(4)]
-        loop = geo.addCurveLoop(arcs)
+        if outer_radius is None:
+            b = [geo.addPoint(-s, -s, 0), geo.addPoint(s, -s, 0), geo.addPoint(s, s, 0), geo.addPoint(-s, s, 0)]
+            box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
+        else:
+            box = _circle(geo, 0.0, 0.0, outer_radius)
+        loop = geo.addCurveLoop(_circle(geo, 0.0, 0.0, R))
         disc = geo.addPlaneSurface([loop])
         air = geo.addPlaneSurface([geo.addCurveLoop(box), loop])
         geo.synchronize()

@@ -29,6 +29,7 @@ class Spaces:
     motion_row: np.ndarray    # (n_raw,) bool: row is a mesh-motion equation (extension air)
     beam_vertex: np.ndarray   # (nv,) bool: vertex of at least one beam cell
     u_degree: int = 1
+    image: object = None      # Kelvin image disc's dofs (maepetsc.fem.kelvin.ImageDofs) or None
 
     @property
     def n_u_cell(self) -> int:
@@ -47,7 +48,7 @@ class Spaces:
 
     @property
     def n_raw(self) -> int:
-        return self.cell_dofs.max() + 1 if self.cell_dofs.size else 0
+        return int(self.fixed.size)
 
     @property
     def n_edges(self) -> int:

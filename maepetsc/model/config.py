@@ -26,6 +26,8 @@ class Key:
     nargs: int | None = None     # list length for list keys
 
 
+KELVIN_RADIUS_MM = 120.0    # far_field = 'kelvin' without radius
+
 SOLVE_KEYS = [
     Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)"),
     Key("params", str, None, "material parameters: 'formula' (interpolation laws) or 'fitted' "
@@ -44,6 +46,10 @@ SOLVE_KEYS = [
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)"),
     Key("box", float, [240.0, 240.0, 360.0], "air box d_left d_right d_z, mm (model.md's reference "
         "box for cross-checks is 60 60 90)", nargs=3),
+    Key("far_field", str, "box", "far field: 'box' (psi = 0 on the box, default) or 'kelvin' (exact: the "
+        "air is a disc of --radius glued to its Kelvin image, docs/far-field.md)"),
+    Key("radius", float, None, "radius of the air disc around the beam's centre (L/2, 0) for far_field = "
+        f"'kelvin', mm (default {KELVIN_RADIUS_MM:g})"),
     Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
@@ -137,6 +143,15 @@ def _check(c) -> None:
         raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {c.sample}")
     if c.air not in ("extension", "paper"):
         raise ConfigError(f"air = {c.air!r}: allowed are 'extension', 'paper'")
+    if c.far_field not in ("box", "kelvin"):
+        raise ConfigError(f"far_field = {c.far_field!r}: allowed are 'box', 'kelvin'")
+    if c.radius is not None and c.far_field != "kelvin":
+        raise ConfigError(f"radius = {c.radius!r} is for far_field = 'kelvin' only")
+    if c.radius is not None and c.mesh is not None:
+        raise ConfigError(f"radius = {c.radius!r}: a mesh file ({c.mesh}) brings its own outer circle")
+    if c.radius is not None and c.radius <= math.hypot(L_MM / 2, A_MM / 2):
+        raise ConfigError(f"radius = {c.radius!r} mm: the disc centred at ({L_MM / 2:g}, 0) mm must contain the "
+                          f"beam (radius > {math.hypot(L_MM / 2, A_MM / 2):.4g} mm)")
     if c.u_degree not in (1, 2):
         raise ConfigError(f"u_degree = {c.u_degree!r}: allowed are 1, 2")
     if c.path_h_beam < 0:

@@ -10,6 +10,7 @@ import time
 import numpy as np
 
 from maepetsc.model import config as cfgmod
+from maepetsc.fem import kelvin as kelvin_mod
 from maepetsc.fem import mesh as meshmod
 from maepetsc.model import units
 from maepetsc.fem.assembly import Assembler
@@ -34,13 +35,15 @@ def build_mesh_here(cfg):
     m = None
     err = None
     try:
+        kelvin = cfg.get("far_field", "box") == "kelvin"
         if cfg.get("mesh"):
             m = meshmod.read_mesh(cfg["mesh"])
         else:
             d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
             m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,
                                         h_beam=cfg["h_beam"] * 1e-3,
-                                        h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3)
+                                        h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3,
+                                        outer_radius=kelvin_radius_m(cfg) if kelvin else None)
         meshmod.validate(m)
         beam_v = np.unique(m.cells[m.region == 0])
         # rigid magnetostatics holds every u dof: any body, no clamp needed
@@ -48,10 +51,17 @@ def build_mesh_here(cfg):
             raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
                              "(model.md: the beam is clamped at x = 0)")
         if cfg.get("write_mesh"):
-            meshmod.write_mesh(m, cfg["write_mesh"])
+            meshmod.write_mesh(m, cfg["write_mesh"])      # the physical mesh (the image is rebuilt)
+        if kelvin:
+            m = kelvin_mod.kelvin_mesh(m)
     except (ValueError, OSError) as e:
         err = f"{e}"
     return m, err
+
+
+def kelvin_radius_m(cfg) -> float:
+    """Radius of the Kelvin air disc of a generated mesh (m)."""
+    return (cfgmod.KELVIN_RADIUS_MM if cfg.get("radius") is None else cfg["radius"]) * 1e-3
 
 
 class Cantilever:
@@ -73,6 +83,8 @@ class Cantilever:
         t0 = time.perf_counter()
         self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air,
                                    u_degree=cfg.get("u_degree", 1))
+        if cfg.get("far_field", "box") == "kelvin":
+            kelvin_mod.add_image_dofs(self.mesh, self.spaces)
         if cfg["rigid"]:
             self.spaces.fixed[:self.spaces.n_u] = True
             self.spaces.motion_row[:] = False
@@ -106,7 +118,8 @@ class Cantilever:
 
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
-    STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "air", "rigid", "u_degree", "motion_exponent")
+    STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
+                      "motion_exponent")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)

@@ -64,7 +64,8 @@ CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity")
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
-MESH_KEYS = ("mesh", "h_beam", "h_far", "box")
+MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius")
+HASHED_IF_SET = ("far_field", "radius")     # at their defaults, stored results keep their hash
 DEFAULT_OUTPUT = "out/paper"
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
                   "load_steps", "newton_iterations", "dtip_uz_dH0_mm_per_kA_m", "converged", "min_J2",
@@ -103,7 +104,8 @@ class Study:
 
 def settings_hash(cfg: dict, targets: list) -> str:
     """Hash of everything that determines a branch's results."""
-    keep = {k: v for k, v in cfg.items() if k not in NOT_HASHED}
+    keep = {k: v for k, v in cfg.items() if k not in NOT_HASHED
+            and not (k in HASHED_IF_SET and v == cfgmod.KEYS[k].default)}
     blob = json.dumps({"cfg": keep, "targets": [float(t) for t in targets], "maepetsc": __version__},
                       sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]

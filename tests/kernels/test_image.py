@@ -11,9 +11,18 @@ from kernels.image import assemble_image_cells, image_cell, image_energy
 H0 = np.array([0.3, -0.7])
 
 
+def flags(edge):
+    """on_circle flags of the local edge ``edge`` (-1: none; a tuple: several)."""
+    f = np.zeros(3, dtype=np.int8)
+    for k in np.atleast_1d(edge):
+        if k >= 0:
+            f[k] = 1
+    return f
+
+
 def cell(xe, pe, edge, H0, want_jac=True):
     re, Ke, be = np.zeros(6), np.zeros((6, 6)), np.zeros(6)
-    e, st = image_cell(np.asarray(xe, float), np.asarray(pe, float), int(edge), np.asarray(H0, float),
+    e, st = image_cell(np.asarray(xe, float), np.asarray(pe, float), flags(edge), np.asarray(H0, float),
                        want_jac, re, Ke, be)
     return e, re, Ke, st
 
@@ -34,7 +43,7 @@ def test_laplace_part_is_the_air_energy_without_H0_and_u(rng):
         assert np.abs(K @ np.ones(6)).max() < 1e-12 * np.abs(K).max()
 
 
-@pytest.mark.parametrize("edge", [-1, 0, 1, 2])
+@pytest.mark.parametrize("edge", [-1, 0, 1, 2, (0, 2)])
 def test_image_cell_taylor(rng, edge):
     """Residual = gradient of the energy, Jacobian = gradient of the residual (second-order
     remainders); the circle's linear term enters the energy and the residual alike."""
@@ -86,18 +95,20 @@ def test_circle_term_is_the_boundary_integral(rng):
             t2 = xe[b2] - xe[a2]
             ref2 = -(w @ (p2_values(ref_pts[other](t)) @ pe)) * (H0 @ np.array([t2[1], -t2[0]]))
             assert abs(ref2 - ref) > 1e-6 * abs(ref)
+            # two edges on the circle: the terms add
+            assert cell(xe, pe, (edge, other), H0)[0] - e_lap == pytest.approx(ref + ref2, rel=1e-12, abs=1e-14)
 
 
 def test_loops_sum_the_cells_and_flag_bad_geometry(rng):
     cells = [random_cell(rng) for _ in range(4)]
     xe = np.array([c[0] for c in cells])
     pe = np.array([c[2] for c in cells])
-    edge = np.array([-1, 0, 2, 1], dtype=np.int64)
+    edge = np.array([flags(k) for k in (-1, 0, 2, (1, 2))])
     rpos = np.arange(24, dtype=np.int64).reshape(4, 6)
     jpos = np.full((4, 6, 6), -1, dtype=np.int64)
     res = np.zeros(24)
     E, nb, fb = assemble_image_cells(xe, pe, edge, H0, rpos, jpos, res, np.zeros(1), False)
-    ref = [cell(xe[i], pe[i], edge[i], H0) for i in range(4)]
+    ref = [cell(xe[i], pe[i], k, H0) for i, k in enumerate((-1, 0, 2, (1, 2)))]
     assert nb == 0 and fb == -1
     assert E == pytest.approx(sum(r[0] for r in ref), rel=1e-13)
     assert image_energy(xe, pe, edge, H0)[0] == pytest.approx(E, rel=1e-13)
