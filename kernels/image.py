@@ -109,20 +109,6 @@ def assemble_image_cells(xe, pe, on_circle, H0, rpos, jpos, res, jac, want_jac):
 @njit(cache=True)
 def image_energy(xe, pe, on_circle, H0):
     """Energy of the image cells only: (energy, n_bad, first_bad)."""
-    re = np.empty(6)
-    Ke = np.empty((6, 6))
-    be = np.empty(6)
-    energy = 0.0
-    n_bad = 0
-    first_bad = -1
-    for e in range(xe.shape[0]):
-        ee, st = image_cell(xe[e], pe[e], on_circle[e], H0, False, re, Ke, be)
-        if st != OK:
-            n_bad += 1
-            if first_bad < 0:
-                first_bad = e
-            continue
-        energy += ee
-    if n_bad > 0:
-        energy = np.inf
-    return energy, n_bad, first_bad
+    rpos = np.full((xe.shape[0], 6), -1, dtype=np.int64)
+    return assemble_image_cells(xe, pe, on_circle, H0, rpos, np.empty((0, 6, 6), dtype=np.int64),
+                                np.empty(0), np.empty(0), False)

@@ -4,8 +4,9 @@ Used by studies to reuse a converged state of one mesh level as the starting poi
 next (the meshes are not nested). The vertex values of u and psi are interpolated
 linearly on the source mesh; psi at edge midpoints (and u at edge midpoints for a P2
 displacement target) takes the mean of its edge's vertices. A P2 source contributes its
-vertex values only (its edge values are dropped). Points outside the source mesh get 0.
-Only a guess: Newton corrects it.
+vertex values only (its edge values are dropped). Points outside the source mesh get 0, and
+so do a Kelvin image disc's own dofs (:mod:`maepetsc.fem.kelvin`; psi there is linear in the
+state of the circle). Only a guess: Newton corrects it.
 """
 from __future__ import annotations
 
@@ -50,10 +51,10 @@ def interpolate_raw(src_mesh, src_raw, src_nv, dst_mesh, dst_spaces) -> np.ndarr
         ne = len(e)
         out[2 * nv:2 * nv + 2 * ne:2] = 0.5 * (vals[0][e[:, 0]] + vals[0][e[:, 1]])
         out[2 * nv + 1:2 * nv + 2 * ne:2] = 0.5 * (vals[1][e[:, 0]] + vals[1][e[:, 1]])
-        out[po + nv:] = 0.5 * (vals[2][e[:, 0]] + vals[2][e[:, 1]])
+        out[po + nv:po + nv + len(e)] = 0.5 * (vals[2][e[:, 0]] + vals[2][e[:, 1]])
     else:
         out[0:2 * nv:2], out[1:2 * nv:2], out[2 * nv:3 * nv] = vals
-        out[3 * nv:] = 0.5 * (vals[2][e[:, 0]] + vals[2][e[:, 1]])
+        out[3 * nv:3 * nv + len(e)] = 0.5 * (vals[2][e[:, 0]] + vals[2][e[:, 1]])
     out[dst_spaces.fixed] = 0.0
     return out
 
