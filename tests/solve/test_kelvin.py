@@ -149,3 +149,31 @@ def test_kelvin_on_a_mesh_without_a_circle(tmp_path):
     meshmod.write_mesh(meshmod.disc_mesh(R=R0, half_box=R_OUT), f)
     p, _ = run_cli(["solve", "--rigid", "--far-field", "kelvin", "--mesh", str(f)])
     assert p.returncode == 2 and "circle" in one_line(p.stderr), p.stderr
+
+
+def rectangle_mean_Hx(Mr, L=0.06, a=0.005):
+    """Mean H_x over a rigid rectangle L x a magnetised uniformly along x (2D, chi0 = 0): the field
+    of the end faces' charges +-Mr; mean = (Mr / pi) (I(0) - I(L)) / (L a) with
+    I(d) = int_0^a (a - s) ln(d^2 + s^2) ds (I(0) = a^2 ln a - 3 a^2 / 2)."""
+    x, w = np.polynomial.legendre.leggauss(100)
+    s, w = 0.5 * a * (x + 1), 0.5 * a * w
+    I0 = a * a * np.log(a) - 1.5 * a * a
+    IL = np.sum(w * (a - s) * np.log(L * L + s * s))
+    return Mr / np.pi * (I0 - IL) / (L * a)
+
+
+@pytest.mark.mpi
+def test_rigid_remanent_beam_against_the_charged_faces():
+    """The beam itself (rigid, Mr = 35 kA/m, chi0 = 0): mean H_x = -3700.1 A/m (N_x = 0.1057).
+    Measured at h_beam = 1 mm: kelvin R = 60 mm 7.9e-4 (2.2e-5 at 0.25 mm: discretisation), the box
+    of model.md (60 60 90 mm, about the same dofs) 5.0 %."""
+    ex = rectangle_mean_Hx(35e3)
+    assert ex == pytest.approx(-3700.14, abs=0.01)
+    errs = {}
+    for ff, kw in (("kelvin", {"radius": 60.0}), ("box", {"box": [60.0, 60.0, 90.0]})):
+        c = cfg(rigid=True, Mr=35e3, chi0=0.0, H0=0.0, gravity=False, h_beam=1.0, far_field=ff, **kw)
+        case = solved_case(c)
+        H = quantities.body_means(case, quantities.gather_raw(case, case.X))["H_mean_body_A_per_m"]
+        errs[ff] = abs(H[0] - ex) / abs(ex)
+        assert abs(H[1]) < 1e-4 * abs(ex)          # mesh asymmetry: 2e-5 measured
+    assert errs["kelvin"] < 2e-3 and errs["box"] > 0.03, errs
