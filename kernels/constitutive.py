@@ -226,21 +226,10 @@ def polar_rotation(x):
 
 # ---------------------------------------------------------------- magnetic --------
 @njit(cache=True)
-def magnetic_point(x, g, H0, c, m0, order, grad, hess):
-    """Magnetic density -½ c J2 |H|² - (R m0)·H from the direct formula (6-var jets).
-
-    Args:
-        x: F flattened (4,). g: ∇ψ (2,). H0: applied field (2,). c: 1 + χ0 or 1.
-        m0: reference remanence (2,). order: 1 (gradient) or 2 (and Hessian).
-        grad (6,), hess (6, 6): outputs, variables ordered (F11, F12, F21, F22, g1, g2).
-
-    Returns:
-        e (float). The caller guarantees det F > 0.
-    """
+def field_jets(x, g, H0, order, V, G, H):
+    """6-variable jets (F11, F12, F21, F22, g1, g2) of J2 (slot 6), H = H0 - F^(-T) g (slots 11,
+    12) and |H|² (slot 13) in scratch jets of 24 slots (slots 0-10 used on the way)."""
     n = 6
-    V = np.empty(24)
-    G = np.empty((24, n))
-    H = np.empty((24, n, n))
     for i in range(4):
         jvar(V, G, H, i, n, i, x[i], order)
     jvar(V, G, H, 4, n, 4, g[0], order)
@@ -263,6 +252,25 @@ def magnetic_point(x, g, H0, c, m0, order, grad, hess):
     jmul(V, G, H, 11, 11, 13, n, order)
     jmul(V, G, H, 12, 12, 14, n, order)
     jlin(V, G, H, 13, 14, 1.0, 1.0, 0.0, 13, n, order)         # |H|^2
+
+
+@njit(cache=True)
+def magnetic_point(x, g, H0, c, m0, order, grad, hess):
+    """Magnetic density -½ c J2 |H|² - (R m0)·H from the direct formula (6-var jets).
+
+    Args:
+        x: F flattened (4,). g: ∇ψ (2,). H0: applied field (2,). c: 1 + χ0 or 1.
+        m0: reference remanence (2,). order: 1 (gradient) or 2 (and Hessian).
+        grad (6,), hess (6, 6): outputs, variables ordered (F11, F12, F21, F22, g1, g2).
+
+    Returns:
+        e (float). The caller guarantees det F > 0.
+    """
+    n = 6
+    V = np.empty(24)
+    G = np.empty((24, n))
+    H = np.empty((24, n, n))
+    field_jets(x, g, H0, order, V, G, H)
     jmul(V, G, H, 6, 13, 14, n, order)                         # J2 |H|^2
     jlin(V, G, H, 14, 14, -0.5 * c, 0.0, 0.0, 20, n, order)
     if m0[0] != 0.0 or m0[1] != 0.0:
