@@ -88,6 +88,8 @@ def add_config_options(p: argparse.ArgumentParser, keys) -> None:
             p.add_argument(flag, nargs=k.nargs, type=k.type, metavar=k.name.upper(), **kw)
         elif k.name in ("air",):
             p.add_argument(flag, choices=["extension", "paper"], **kw)
+        elif k.name in ("ms_law",):
+            p.add_argument(flag, choices=["linear", "froehlich", "langevin"], **kw)
         elif k.name in ("far_field",):
             p.add_argument(flag, choices=["box", "kelvin"], **kw)
         elif k.name in ("params",):

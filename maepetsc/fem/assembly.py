@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from kernels.image import assemble_image_cells, image_energy
+from kernels.saturation import assemble_saturation_cells
+from kernels.saturation import quadrature as sat_quadrature
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.fem.sparsity import build_csr, split_blocks
@@ -184,6 +186,7 @@ class Assembler:
         self.params = None
         self.H0 = np.zeros(2)
         self.last_bad = (0, -1)
+        self.saturation = None
 
     @property
     def indptr(self):
@@ -228,6 +231,29 @@ class Assembler:
         self.params = np.ascontiguousarray(params, dtype=np.float64)
         self.H0 = np.ascontiguousarray(H0, dtype=np.float64)
 
+    def set_saturation(self, law, chi0, Ms):
+        """A saturating soft-magnetic law (``kernels.saturation``: law code, dimensionless chi0 and
+        Ms) on the beam cells, added to the linear kernels' energy (P1 displacement only)."""
+        if self.u_degree != 1:
+            raise ValueError("a saturating soft-magnetic law needs P1 displacement")
+        if self.saturation is None:
+            b = np.flatnonzero(self.kind == BEAM)
+            self._sat = (b, np.ascontiguousarray(self.xe[b]), np.ascontiguousarray(self.rpos[b]),
+                         np.ascontiguousarray(self.jpos[b]), b[self.own_cell_mask[b]], *sat_quadrature(4))
+        self.saturation = (int(law), float(chi0), float(Ms))
+
+    def _saturation_terms(self, ue, pe, res, want_jac, energy_only=False):
+        b, xe, rpos, jpos, own, w, dN2 = self._sat
+        law, chi0, Ms = self.saturation
+        if energy_only:
+            sel = np.searchsorted(b, own)
+            return assemble_saturation_cells(np.ascontiguousarray(xe[sel]), np.ascontiguousarray(ue[own]),
+                                             np.ascontiguousarray(pe[own]), law, chi0, Ms, self.H0, w, dN2,
+                                             np.full((len(own), 12), -1, dtype=np.int64), jpos[:0], res, self.values,
+                                             False)
+        return assemble_saturation_cells(xe, np.ascontiguousarray(ue[b]), np.ascontiguousarray(pe[b]), law, chi0, Ms,
+                                         self.H0, w, dN2, rpos, jpos, res, self.values, want_jac)
+
     def gather(self, X):
         """Values of the local cells' dofs: (ue (nl, nu), pe (nl, 6)), nu = 6 (P1) or 12 (P2)."""
         if self._scatter is None:
@@ -257,6 +283,8 @@ class Assembler:
                 res[self._motion_rows] *= self.motion_scale
                 if want_jac:
                     self.values[self._motion_vals] *= self.motion_scale
+        if self.saturation is not None:
+            n_bad += self._saturation_terms(ue, pe, res, want_jac)[1]
         if self.image is not None:
             pi = np.ascontiguousarray(self._xfull[self.lidx_i])
             _, n_bad_i, _ = assemble_image_cells(self.xe_i, pi, self.on_circle_i, self.H0, self.rpos_i,
@@ -283,6 +311,8 @@ class Assembler:
         ue, pe = self.gather(X)
         m = self.own_cell_mask                 # each cell counted once: by its owner
         e, _, _ = self._loop_energy(self._own_xe, ue[m], pe[m], self._own_kind, self.params, self.H0)
+        if self.saturation is not None:
+            e += self._saturation_terms(ue, pe, np.zeros(0), False, energy_only=True)[0]
         if self.image is not None:
             mi = self.own_image_mask
             pi = np.ascontiguousarray(self._xfull[self.lidx_i][mi])

@@ -36,6 +36,10 @@ SOLVE_KEYS = [
     Key("Mr", float, None, "remanent magnetisation override, A/m"),
     Key("chi0", float, None, "initial susceptibility override"),
     Key("rho", float, None, "density override, kg/m^3"),
+    Key("ms_law", str, "linear", "soft-magnetic law: 'linear' (chi0, the paper's), 'froehlich' or 'langevin' "
+        "(saturating at Ms, chi0 the initial susceptibility; P1 displacement)"),
+    Key("Ms", float, None, "saturation magnetisation of the soft filler in the composite, A/m (default "
+        "phi_MS x 1.71 MA/m)"),
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
     Key("H0", float, -40e3, "applied field along +z, A/m (positive = up, against gravity)"),
     Key("gravity", bool, True, "include the beam's weight"),
@@ -143,6 +147,14 @@ def _check(c) -> None:
         raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {c.sample}")
     if c.air not in ("extension", "paper"):
         raise ConfigError(f"air = {c.air!r}: allowed are 'extension', 'paper'")
+    if c.ms_law not in ("linear", "froehlich", "langevin"):
+        raise ConfigError(f"ms_law = {c.ms_law!r}: allowed are 'linear', 'froehlich', 'langevin'")
+    if c.Ms is not None and c.Ms <= 0:
+        raise ConfigError(f"Ms = {c.Ms!r}: must be > 0 (A/m)")
+    if c.ms_law != "linear" and c.u_degree != 1:
+        raise ConfigError(f"ms_law = {c.ms_law!r} needs u_degree = 1 (P1 displacement)")
+    if c.ms_law != "linear" and c.Ms is None and materials.SAMPLES[c.sample][1] == 0.0:
+        raise ConfigError(f"ms_law = {c.ms_law!r}: sample {c.sample} has no soft filler (phi_MS = 0); give Ms")
     if c.far_field not in ("box", "kelvin"):
         raise ConfigError(f"far_field = {c.far_field!r}: allowed are 'box', 'kelvin'")
     if c.radius is not None and c.far_field != "kelvin":
@@ -215,7 +227,8 @@ SolveConfig.__doc__ = "Validated solve configuration (SI at the interface: lengt
 def material(cfg) -> dict:
     """SI material of the case: the sample's values with the overrides applied."""
     m = materials.sample_params(cfg["sample"], cfg["params"])
-    for k in ("G", "Mr", "chi0", "rho", "kappa"):
+    for k in ("G", "Mr", "chi0", "rho", "kappa", "Ms"):
         if cfg.get(k) is not None:
             m[k] = cfg[k]
+    m["ms_law"] = cfg.get("ms_law", "linear")
     return m

@@ -13,6 +13,7 @@ RHO_P_SAMPLE1 = 7430.0
 RHO_P_SAMPLE4 = 7560.0
 MU0 = 4e-7 * math.pi   # H/m
 GRAVITY = 9.81         # m/s^2
+MS_IRON_A_PER_M = 1.71e6   # saturation magnetisation of iron (carbonyl iron, the soft filler)
 
 # (phi_MH, phi_MS) of the samples of paper table 1
 SAMPLES = {1: (0.1, 0.0), 2: (0.1, 0.1), 3: (0.1, 0.2), 4: (0.1, 0.3)}
@@ -62,6 +63,7 @@ def sample_params(sample: int, params: str = "formula") -> dict:
         "G": shear_modulus_Pa(phi_MH + phi_MS), "kappa": KAPPA,
         "chi0": susceptibility(phi_MH, phi_MS), "Mr": remanence_A_per_m(phi_MS),
         "rho": density_kg_per_m3(phi_MH, phi_MS),
+        "Ms": MS_IRON_A_PER_M * phi_MS,
     }
     if params == "fitted":
         if sample not in FITTED:

@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 
+from kernels.saturation import LAW_NAMES
 from maepetsc.model import config as cfgmod
 from maepetsc.fem import kelvin as kelvin_mod
 from maepetsc.fem import mesh as meshmod
@@ -112,6 +113,11 @@ class Cantilever:
         A = self.cfg["A"] if self.cfg["air"] == "paper" and not self.cfg["rigid"] else 0.0
         p = units.material_vector(self.scales, m["kappa"], m["chi0"], m["Mr"], m["rho"], A)
         p[units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
+        law = m.get("ms_law", "linear")
+        if law != "linear":
+            # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation cells
+            self.asm.set_saturation(LAW_NAMES.index(law), p[units.CHI0], float(self.scales.field(m["Ms"])))
+            p[units.CHI0] = 0.0
         self.asm.set_load(p, np.array([0.0, float(self.scales.field(H0_A_per_m))]))
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
         self.solver.load = (gravity_factor, H0_A_per_m)
@@ -119,7 +125,7 @@ class Cantilever:
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
     STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
-                      "motion_exponent")
+                      "motion_exponent", "ms_law")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)

@@ -65,7 +65,7 @@ NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh",
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
 MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius")
-HASHED_IF_SET = ("far_field", "radius")     # at their defaults, stored results keep their hash
+HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms")   # at their defaults, stored results keep their hash
 DEFAULT_OUTPUT = "out/paper"
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
                   "load_steps", "newton_iterations", "dtip_uz_dH0_mm_per_kA_m", "converged", "min_J2",

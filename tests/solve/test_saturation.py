@@ -1,0 +1,103 @@
+"""--ms-law froehlich/langevin: a rigid disc of saturating material in a uniform field (exact far
+field), and the cantilever with the laws."""
+import numpy as np
+import pytest
+
+from kernels.saturation import FROEHLICH, LANGEVIN, magnetisation
+from maepetsc.fem import kelvin
+from maepetsc.fem import mesh as meshmod
+from maepetsc.post import quantities
+from tests.helpers import one_line, run_cli
+from tests.solve.helpers import cfg, solved_case
+
+R0 = 0.01
+CHI0 = 3.27
+MS = 0.3 * 1.71e6       # sample 4's phi_MS x iron, A/m
+
+
+@pytest.fixture(scope="module")
+def disc():
+    return kelvin.kelvin_mesh(meshmod.disc_mesh(R=R0, outer_radius=2 * R0, h_disc=R0 / 8, h_far=R0 / 5))
+
+
+def H_inside(law, H0):
+    """Root of H + M(H)/2 = H0 (circular cylinder, demagnetising factor 1/2), by bisection (A/m)."""
+    lo, hi = 0.0, H0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid + 0.5 * MS * magnetisation(law, CHI0, 1.0, mid / MS) > H0:   # M is homogeneous of degree 1 in (h, Ms)
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("law", ["froehlich", "langevin"])
+def test_rigid_saturating_disc(disc, law):
+    """Interior field within 0.5 % of the root of H + M(H)/2 = H0 for H0 = 10 ... 500 kA/m (measured
+    2.9e-5 ... 5.3e-5); the linear law's 2 H0 / (2 + chi0) is 24-42 % (Froehlich) and 8-35 %
+    (Langevin) off at 200-500 kA/m."""
+    code = {"froehlich": FROEHLICH, "langevin": LANGEVIN}[law]
+    for H0 in (10e3, 50e3, 200e3, 500e3):
+        c = cfg(rigid=True, Mr=0.0, chi0=CHI0, H0=H0, gravity=False, far_field="kelvin", ms_law=law, Ms=MS)
+        case = solved_case(c, mesh=disc)
+        Hx, Hz = quantities.body_means(case, quantities.gather_raw(case, case.X))["H_mean_body_A_per_m"]
+        ex = H_inside(code, H0)
+        assert abs(Hz - ex) < 5e-3 * ex and abs(Hx) < 1e-3 * H0, (H0, Hz, ex)
+        lin = 2 * H0 / (2 + CHI0)
+        if H0 >= 500e3:
+            assert abs(lin - ex) > 0.1 * ex          # the test can tell the laws apart
+
+
+@pytest.mark.parametrize("law", ["froehlich", "langevin"])
+def test_assembled_residual_and_jacobian_are_exact(law):
+    """With the saturation cells in the assembly: residual = gradient of the energy and Jacobian =
+    gradient of the residual (Taylor remainders of order 2) at a deformed, magnetised state."""
+    from tests.kernels.helpers import taylor_orders
+
+    # the paper air model: every row is an energy gradient (the extension model's motion rows are not)
+    c = cfg(ms_law=law, h_beam=2.5, box=[20.0, 20.0, 30.0], H0=150e3, air="paper")
+    case = solved_case(cfg(h_beam=2.5, box=[20.0, 20.0, 30.0], H0=0.0, gravity=False))   # its mesh only
+    from maepetsc.solve.problem import Cantilever
+
+    k = Cantilever(c, case.PETSc, mesh=case.mesh)
+    k.set_load(1.0, 150e3)
+    asm = k.asm
+    rng = np.random.default_rng(3)
+    X = asm.create_vec()
+    X.setArray(0.02 * rng.standard_normal(asm.n_own))
+    D = asm.create_vec()
+    D.setArray(rng.standard_normal(asm.n_own))
+    J = asm.create_mat()
+    F = asm.create_vec()
+    asm.residual(X, F)
+    asm.jacobian(X, J)
+    e0, r0 = asm.energy(X), F.copy()
+    JD = asm.create_vec()
+    J.mult(D, JD)
+    Y, FY = asm.create_vec(), asm.create_vec()
+
+    def rem_e(_, eps):
+        X.copy(Y)
+        Y.axpy(eps, D)
+        return abs(asm.energy(Y) - e0 - eps * r0.dot(D))
+
+    def rem_r(_, eps):
+        X.copy(Y)
+        Y.axpy(eps, D)
+        asm.residual(Y, FY)
+        FY.axpy(-1.0, r0)
+        FY.axpy(-eps, JD)
+        return FY.norm()
+
+    for rem in (rem_e, rem_r):
+        o, r = taylor_orders(rem, None, None, eps0=1e-3)
+        assert min(o[-3:]) > 1.9, (o, r)        # the first halving is pre-asymptotic
+
+
+def test_bad_saturation_input():
+    for args, msg in ((["--Ms", "-1"], "Ms = -1"), (["--ms-law", "froehlich", "--sample", "1"], "soft filler"),
+                      (["--ms-law", "langevin", "--u-degree", "2"], "u_degree")):
+        p, _ = run_cli(["solve", *args])
+        assert p.returncode == 2 and msg in one_line(p.stderr), p.stderr
