@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kernels.saturation import magnetisation
 from maepetsc.fem.assembly import cell_J2
 
 N_TOP = 61  # at least this many points on the deformed top surface
@@ -150,6 +151,13 @@ def fields(case, raw) -> tuple[dict, dict]:
     pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
     kind = case.asm_kind_all()
     F, lam, J2, E, H, B, status = cell_fields(xe, ue, pe, kind, case.asm.params, case.asm.H0)
+    if getattr(case.asm, "saturation", None) is not None:
+        # the linear kernels ran with chi0 = 0: add the saturating soft magnetisation M(|H|) H/|H|
+        law, chi0, Ms = case.asm.saturation
+        body = mesh.region == 0
+        h = np.hypot(H[body, 0], H[body, 1])
+        M = np.array([magnetisation(law, chi0, Ms, v) for v in h])
+        B[body] += (M / np.where(h > 0, h, 1.0))[:, None] * H[body]
     u_mm = raw[:2 * nv].reshape(nv, 2) * sc.ell_m * 1e3
     po = 2 * nv if nu == 6 else sp.psi_offset
     psi_A = raw[po:po + nv] * sc.ell_m * sc.H_A_per_m          # psi in A (H = -grad psi)

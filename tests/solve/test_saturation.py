@@ -42,9 +42,12 @@ def test_rigid_saturating_disc(disc, law):
     for H0 in (10e3, 50e3, 200e3, 500e3):
         c = cfg(rigid=True, Mr=0.0, chi0=CHI0, H0=H0, gravity=False, far_field="kelvin", ms_law=law, Ms=MS)
         case = solved_case(c, mesh=disc)
-        Hx, Hz = quantities.body_means(case, quantities.gather_raw(case, case.X))["H_mean_body_A_per_m"]
+        means = quantities.body_means(case, quantities.gather_raw(case, case.X))
+        Hx, Hz = means["H_mean_body_A_per_m"]
         ex = H_inside(code, H0)
         assert abs(Hz - ex) < 5e-3 * ex and abs(Hx) < 1e-3 * H0, (H0, Hz, ex)
+        # B = mu0 (H + M(H)) inside, and by the demagnetisation H + M/2 = H0: B = mu0 (2 H0 - H)
+        assert means["B_mean_body_T"][1] == pytest.approx(4e-7 * np.pi * (2 * H0 - ex), rel=5e-3)
         lin = 2 * H0 / (2 + CHI0)
         if H0 >= 500e3:
             assert abs(lin - ex) > 0.1 * ex          # the test can tell the laws apart
