@@ -159,7 +159,8 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
            "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"],
            "path_h_beam_mm": cfg["path_h_beam"] if two_level else None}
         | ({"ms_law": cfg["ms_law"], "Ms_A_per_m": case.material["Ms"]} if cfg["ms_law"] != "linear" else {})
-        | ({"far_field": "kelvin", "radius_mm": round(float(case.mesh.radius) * 1e3, 6)} if cfg["far_field"] == "kelvin" else {}),
+        | ({"far_field": "kelvin", "radius_mm": round(float(case.mesh.radius) * 1e3, 6)}
+           if cfg["far_field"] == "kelvin" else {}),
         "timings_s": tm,
         "coarse_path_overlapped_with_mesh": bool(two_level and pre is not None),
         "counts": {"residual_evaluations": case.solver.n_residual, "jacobian_evaluations": case.solver.n_jacobian,
