@@ -228,20 +228,22 @@ def test_two_level_study_matches_direct_solves(shared_tmp, solve):
     assert "*" in summary.split("air model against")[1].split("Cases that did not")[0]
 
 
-def test_far_field_keys_at_their_defaults_keep_the_settings_hash():
-    """far_field and radius enter a branch's hash only when set: results stored before these keys
-    existed stay valid; setting them changes the hash."""
+def test_new_keys_at_their_defaults_keep_the_settings_hash():
+    """far_field, radius, ms_law and Ms enter a branch's hash only when set: results stored before
+    these keys existed stay valid; setting them changes the hash."""
     import hashlib
     import json as json_
 
     from maepetsc import __version__
     from maepetsc.model import config as cfgmod
-    from maepetsc.study.runner import NOT_HASHED, settings_hash
+    from maepetsc.study.runner import HASHED_IF_SET, NOT_HASHED, settings_hash
 
     c = cfgmod.validate({})
-    old = {k: v for k, v in c.items() if k not in NOT_HASHED and k not in ("far_field", "radius")}
+    assert set(HASHED_IF_SET) == {"far_field", "radius", "ms_law", "Ms"}
+    old = {k: v for k, v in c.items() if k not in NOT_HASHED and k not in HASHED_IF_SET}
     blob = json_.dumps({"cfg": old, "targets": [40000.0], "maepetsc": __version__}, sort_keys=True)
     assert settings_hash(c, [40000.0]) == hashlib.sha256(blob.encode()).hexdigest()[:16]
     k = c.replace(far_field="kelvin", radius=60.0)
     assert settings_hash(k, [40000.0]) != settings_hash(c, [40000.0])
     assert settings_hash(c.replace(far_field="kelvin"), [40000.0]) != settings_hash(k, [40000.0])
+    assert settings_hash(c.replace(ms_law="froehlich"), [40000.0]) != settings_hash(c, [40000.0])
