@@ -29,6 +29,8 @@ class Key:
     unit: str | None = None      # 'field' (A/m) or 'length' (mm): also given with a unit (model/quantity.py)
 
 
+KELVIN_RADIUS_MM = 120.0    # far_field = 'kelvin' without radius
+
 SOLVE_KEYS = [
     Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)"),
     Key("params", str, None, "material parameters: 'formula' (interpolation laws) or 'fitted' "
@@ -37,6 +39,10 @@ SOLVE_KEYS = [
     Key("Mr", float, None, "remanent magnetisation override, A/m", unit="field"),
     Key("chi0", float, None, "initial susceptibility override"),
     Key("rho", float, None, "density override, kg/m^3"),
+    Key("ms_law", str, "linear", "soft-magnetic law: 'linear' (chi0, the paper's), 'froehlich' or 'langevin' "
+        "(saturating at Ms, chi0 the initial susceptibility; P1 displacement)"),
+    Key("Ms", float, None, "saturation magnetisation of the soft filler in the composite, A/m (default "
+        "phi_MS x 1.71 MA/m)"),
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
     Key("H0", float, -40e3, "applied field along +z, A/m (positive = up, against gravity)", unit="field"),
     Key("gravity", bool, True, "include the beam's weight"),
@@ -47,6 +53,10 @@ SOLVE_KEYS = [
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)", unit="length"),
     Key("box", float, [240.0, 240.0, 360.0], "air box d_left d_right d_z, mm (model.md's reference "
         "box for cross-checks is 60 60 90)", nargs=3, unit="length"),
+    Key("far_field", str, "box", "far field: 'box' (psi = 0 on the box, default) or 'kelvin' (exact: the "
+        "air is a disc of --radius glued to its Kelvin image, docs/far-field.md)"),
+    Key("radius", float, None, "radius of the air disc around the beam's centre (L/2, 0) for far_field = "
+        f"'kelvin', mm (default {KELVIN_RADIUS_MM:g})", unit="length"),
     Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
@@ -173,6 +183,23 @@ def _check(c) -> None:
         raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {c.sample}")
     if c.air not in ("extension", "paper"):
         raise ConfigError(f"air = {c.air!r}: allowed are 'extension', 'paper'")
+    if c.ms_law not in ("linear", "froehlich", "langevin"):
+        raise ConfigError(f"ms_law = {c.ms_law!r}: allowed are 'linear', 'froehlich', 'langevin'")
+    if c.Ms is not None and c.Ms <= 0:
+        raise ConfigError(f"Ms = {c.Ms!r}: must be > 0 (A/m)")
+    if c.ms_law != "linear" and c.u_degree != 1:
+        raise ConfigError(f"ms_law = {c.ms_law!r} needs u_degree = 1 (P1 displacement)")
+    if c.ms_law != "linear" and c.Ms is None and materials.SAMPLES[c.sample][1] == 0.0:
+        raise ConfigError(f"ms_law = {c.ms_law!r}: sample {c.sample} has no soft filler (phi_MS = 0); give Ms")
+    if c.far_field not in ("box", "kelvin"):
+        raise ConfigError(f"far_field = {c.far_field!r}: allowed are 'box', 'kelvin'")
+    if c.radius is not None and c.far_field != "kelvin":
+        raise ConfigError(f"radius = {c.radius!r} is for far_field = 'kelvin' only")
+    if c.radius is not None and c.mesh is not None:
+        raise ConfigError(f"radius = {c.radius!r}: a mesh file ({c.mesh}) brings its own outer circle")
+    if c.radius is not None and c.radius <= math.hypot(L_MM / 2, A_MM / 2):
+        raise ConfigError(f"radius = {c.radius!r} mm: the disc centred at ({L_MM / 2:g}, 0) mm must contain the "
+                          f"beam (radius > {math.hypot(L_MM / 2, A_MM / 2):.4g} mm)")
     if c.u_degree not in (1, 2):
         raise ConfigError(f"u_degree = {c.u_degree!r}: allowed are 1, 2")
     if c.path_h_beam is not None and c.path_h_beam < 0:
@@ -258,7 +285,8 @@ def field_list(name: str, value, distinct: bool = True) -> list[float]:
 def material(cfg) -> dict:
     """SI material of the case: the sample's values with the overrides applied."""
     m = materials.sample_params(cfg["sample"], cfg["params"])
-    for k in ("G", "Mr", "chi0", "rho", "kappa"):
+    for k in ("G", "Mr", "chi0", "rho", "kappa", "Ms"):
         if cfg.get(k) is not None:
             m[k] = cfg[k]
+    m["ms_law"] = cfg.get("ms_law", "linear")
     return m

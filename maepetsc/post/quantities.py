@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kernels.saturation import magnetisation
 from maepetsc.fem.assembly import cell_J2
 
 N_TOP = 61  # at least this many points on the deformed top surface
@@ -150,6 +151,13 @@ def fields(case, raw) -> tuple[dict, dict]:
     pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
     kind = case.asm_kind_all()
     F, lam, J2, E, H, B, status = cell_fields(xe, ue, pe, kind, case.asm.params, case.asm.H0)
+    if getattr(case.asm, "saturation", None) is not None:
+        # the linear kernels ran with chi0 = 0: add the saturating soft magnetisation M(|H|) H/|H|
+        law, chi0, Ms = case.asm.saturation
+        body = mesh.region == 0
+        h = np.hypot(H[body, 0], H[body, 1])
+        M = np.array([magnetisation(law, chi0, Ms, v) for v in h])
+        B[body] += (M / np.where(h > 0, h, 1.0))[:, None] * H[body]
     u_mm = raw[:2 * nv].reshape(nv, 2) * sc.ell_m * 1e3
     po = 2 * nv if nu == 6 else sp.psi_offset
     psi_A = raw[po:po + nv] * sc.ell_m * sc.H_A_per_m          # psi in A (H = -grad psi)
@@ -160,3 +168,16 @@ def fields(case, raw) -> tuple[dict, dict]:
         "lambda": lam, "J2": J2, "region": mesh.region.astype(float),
     }
     return point, cell
+
+
+def body_means(case, raw) -> dict:
+    """Area means of H (A/m) and B (T) over the magnetic body (region 'beam'), [x, z] each.
+
+    P2 potential on affine cells: H and (linear law) B are linear in a cell, so centroid value
+    times area is the cell integral (exact on the reference body).
+    """
+    _, cell = fields(case, raw)
+    body = case.mesh.region == 0
+    area = case.mesh.cell_areas()[body]
+    H, B = ((cell[f][body] * area[:, None]).sum(0) / area.sum() for f in ("H_A_per_m", "B_T"))
+    return {"H_mean_body_A_per_m": H.tolist(), "B_mean_body_T": B.tolist()}

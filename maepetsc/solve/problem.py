@@ -9,7 +9,9 @@ import time
 
 import numpy as np
 
+from kernels.saturation import LAW_NAMES
 from maepetsc.model import config as cfgmod
+from maepetsc.fem import kelvin as kelvin_mod
 from maepetsc.fem import mesh as meshmod
 from maepetsc.fem import usermesh
 from maepetsc.model import units
@@ -35,6 +37,7 @@ def build_mesh_here(cfg):
     m = None
     err = None
     try:
+        kelvin = cfg.get("far_field", "box") == "kelvin"
         if cfg.get("mesh"):
             L_mm, a_mm = cfgmod.beam_mm(cfg)
             m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), L_mm * 1e-3, a_mm * 1e-3)
@@ -42,17 +45,26 @@ def build_mesh_here(cfg):
             d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
             m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,
                                         h_beam=cfg["h_beam"] * 1e-3,
-                                        h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3)
+                                        h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3,
+                                        outer_radius=kelvin_radius_m(cfg) if kelvin else None)
         meshmod.validate(m)
         beam_v = np.unique(m.cells[m.region == 0])
-        if not (m.points[beam_v, 0] <= 1e-9 * L_M).any():
+        # rigid magnetostatics holds every u dof: any body, no clamp needed
+        if not cfg.get("rigid") and not (m.points[beam_v, 0] <= 1e-9 * L_M).any():
             raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
                              "(model.md: the beam is clamped at x = 0)")
         if cfg.get("write_mesh"):
-            meshmod.write_mesh(m, cfg["write_mesh"])
+            meshmod.write_mesh(m, cfg["write_mesh"])      # the physical mesh (the image is rebuilt)
+        if kelvin:
+            m = kelvin_mod.kelvin_mesh(m)
     except (ValueError, OSError) as e:
         err = f"{e}"
     return m, err
+
+
+def kelvin_radius_m(cfg) -> float:
+    """Radius of the Kelvin air disc of a generated mesh (m)."""
+    return (cfgmod.KELVIN_RADIUS_MM if cfg.get("radius") is None else cfg["radius"]) * 1e-3
 
 
 class Cantilever:
@@ -74,6 +86,8 @@ class Cantilever:
         t0 = time.perf_counter()
         self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air,
                                    u_degree=cfg.get("u_degree", 1))
+        if cfg.get("far_field", "box") == "kelvin":
+            kelvin_mod.add_image_dofs(self.mesh, self.spaces)
         if cfg["rigid"]:
             self.spaces.fixed[:self.spaces.n_u] = True
             self.spaces.motion_row[:] = False
@@ -101,13 +115,19 @@ class Cantilever:
         A = self.cfg["A"] if self.cfg["air"] == "paper" and not self.cfg["rigid"] else 0.0
         p = units.material_vector(self.scales, m["kappa"], m["chi0"], m["Mr"], m["rho"], A)
         p[units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
+        law = m.get("ms_law", "linear")
+        if law != "linear":
+            # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation cells
+            self.asm.set_saturation(LAW_NAMES.index(law), p[units.CHI0], float(self.scales.field(m["Ms"])))
+            p[units.CHI0] = 0.0
         self.asm.set_load(p, np.array([0.0, float(self.scales.field(H0_A_per_m))]))
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
         self.solver.load = (gravity_factor, H0_A_per_m)
 
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
-    STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "air", "rigid", "u_degree", "motion_exponent")
+    STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
+                      "motion_exponent", "ms_law")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)
