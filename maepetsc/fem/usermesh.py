@@ -41,9 +41,10 @@ def guess_unit(length: float, L_m: float) -> str:
     return min(SCALE_TO_M, key=lambda u: abs(math.log(length * SCALE_TO_M[u] / L_m)))
 
 
-def read(path: str, unit: str | None, L_m: float, a_m: float):
+def read(path: str, unit: str | None, L_m: float, a_m: float, check_beam: bool = True):
     """The mesh of ``path`` in metres and its record (file, sha256, unit and whence); raises
-    ValueError (one line naming the file and what was found) if the beam does not fit."""
+    ValueError (one line naming the file and what was found) if the beam does not fit (with
+    ``check_beam``; rigid magnetostatics takes any body)."""
     m = meshmod.read_mesh(path)
     x0, x1, z0, z1 = beam_extent(m)
     whence = "--mesh-unit" if unit else "read from the beam's extent"
@@ -53,13 +54,13 @@ def read(path: str, unit: str | None, L_m: float, a_m: float):
         m = meshmod.Mesh(m.points * f, m.cells, m.region, m.outer_edges)
         x0, x1, z0, z1 = (v * f for v in (x0, x1, z0, z1))
     tol = REL_TOL * L_m
-    if max(abs(x0), abs(x1 - L_m), abs(z0 + a_m / 2), abs(z1 - a_m / 2)) > tol:
+    if check_beam and max(abs(x0), abs(x1 - L_m), abs(z0 + a_m / 2), abs(z1 - a_m / 2)) > tol:
         raise ValueError(
             f"{path}: its beam spans x = {x0 * 1e3:.6g}..{x1 * 1e3:.6g} mm, z = {z0 * 1e3:.6g}..{z1 * 1e3:.6g} mm "
             f"(unit {unit}, {whence}); the configured beam is L = {L_m * 1e3:g} mm long and a = {a_m * 1e3:g} mm "
             f"thick, clamped at x = 0: x = 0..{L_m * 1e3:g} mm, z = {-a_m * 500:g}..{a_m * 500:g} mm")
     d = np.hypot(m.points[:, 0] - L_m, m.points[:, 1])
-    if d.min() > 1e-9:
+    if check_beam and d.min() > 1e-9:
         raise ValueError(f"{path}: no vertex at the beam's tip mid point (x, z) = ({L_m * 1e3:g}, 0) mm (nearest "
                          f"{d.min() * 1e3:.3g} mm away): the tip deflection is measured there")
     m.source = {"file": path, "sha256": sha256(path), "unit": unit, "unit_from": whence}

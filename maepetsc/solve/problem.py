@@ -40,7 +40,8 @@ def build_mesh_here(cfg):
         kelvin = cfg.get("far_field", "box") == "kelvin"
         if cfg.get("mesh"):
             L_mm, a_mm = cfgmod.beam_mm(cfg)
-            m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), L_mm * 1e-3, a_mm * 1e-3)
+            m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), L_mm * 1e-3, a_mm * 1e-3,
+                              check_beam=not cfg.get("rigid"))
         else:
             d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
             m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,

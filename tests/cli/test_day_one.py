@@ -404,7 +404,15 @@ def test_unknown_options_get_the_subcommands_usage_and_a_suggestion(argv, words,
         assert "did you mean" not in err                       # nothing close: no suggestion
 
 
+def _choices(name):
+    """The choices of ``solve --NAME`` in the parser, or None."""
+    sub = next(a for a in parser.build_parser()._actions if a.dest == "command").choices["solve"]
+    return next((a.choices for a in sub._actions if a.dest == name), None)
+
+
 def _value_for(k):
+    if _choices(k.name):
+        return [str(list(_choices(k.name))[-1])]
     if k.type is bool:
         return ["true"]
     if k.nargs:
