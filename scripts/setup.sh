@@ -5,8 +5,9 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${MAEPETSC_VENV:-$ROOT/.venv}"
-# libopenblas0-serial: MUMPS factorizations 2.3x faster than with the reference BLAS (measured)
-DEB_PKGS=(python3-petsc4py python3-petsc4py-real python3-mpi4py python3-venv python3-dev openmpi-bin libopenblas0-serial)
+# libopenblas0-serial: MUMPS factorizations 2.3x faster than with the reference BLAS (measured);
+# python3-slepc4py: SLEPc 3.18 for the modal analysis (python -m maepetsc modes)
+DEB_PKGS=(python3-petsc4py python3-petsc4py-real python3-slepc4py python3-slepc4py-real python3-mpi4py python3-venv python3-dev openmpi-bin libopenblas0-serial)
 STAMP="$VENV/.maepetsc-setup"
 HASH="$(cat "$ROOT/pyproject.toml" "$ROOT/scripts/setup.sh" | sha256sum | cut -c1-16)"
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernels.constants import P_A, P_CHI0, P_GAMMA, P_MR
+from kernels.mass import assemble_mass_cells, mass_reference
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.fem.sparsity import build_csr, split_blocks
@@ -182,17 +184,21 @@ class Assembler:
         v.set(0.0)
         return v
 
-    def create_mat(self):
-        """The Jacobian matrix, sharing ``self.values`` (one matrix per assembler)."""
+    def create_mat(self, values=None):
+        """The Jacobian matrix, sharing ``self.values`` (one matrix per assembler); with
+        ``values`` (length ``nnz_local``, e.g. :meth:`mass_values`) a matrix of the same pattern,
+        layout and partition sharing that array instead."""
         PETSc = self.PETSc
         size = ((self.n_own, self.N), (self.n_own, self.N))
+        values = self.values if values is None else values
+        assert values.shape == (self.nnz_local,) and values.dtype == np.float64
         # PETSc only reads the diagonal block's arrays (shared by every matrix, no copy) but
         # renumbers the off-diagonal column indices in place: each matrix gets its own copy
-        d = (self._d_ptr, self._d_idx, self.values[:self.n_diag])
+        d = (self._d_ptr, self._d_idx, values[:self.n_diag])
         if self.comm.size == 1:
             A = PETSc.Mat().createAIJWithArrays(size=size, csr=d, comm=self.comm)
         else:
-            o = (self._o_ptr.copy(), self._o_idx.copy(), self.values[self.n_diag:])
+            o = (self._o_ptr.copy(), self._o_idx.copy(), values[self.n_diag:])
             A = PETSc.Mat().createAIJWithArrays(size=size, csr=(d, o), comm=self.comm)
         A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
         A.assemble()
@@ -249,6 +255,40 @@ class Assembler:
         """Fill the matrix from :meth:`create_mat` (its values are ours) and mark it changed."""
         self.evaluate(X, True)
         J.assemble()
+
+    # -- dynamics (modal analysis) ----------------------------------------------------------
+    def _beam_u_positions(self):
+        """Local beam cells and the positions of their u-u entries, (nb, nu, nu)."""
+        beam = np.flatnonzero(self.kind == BEAM)
+        nu = self.nu
+        return beam, np.ascontiguousarray(self.jpos[beam, :nu, :nu])
+
+    def mass_values(self):
+        """Values (for :meth:`create_mat`) of the beam's consistent mass matrix, dimensionless:
+        density 1 in the beam (the density unit is the beam's), 0 in the air (massless)."""
+        beam, jpos = self._beam_u_positions()
+        vals = np.zeros(self.nnz_local)
+        n_bad = assemble_mass_cells(self.xe[beam], np.ones(len(beam)), mass_reference(self.u_degree), jpos, vals)
+        assert n_bad == 0, "degenerate beam cell in the mass matrix"
+        return vals
+
+    def elastic_values(self, X):
+        """Values (for :meth:`create_mat`) of the beam's elastic tangent d^2/du^2 of ∫_beam W(F)
+        at the state X: the u-u block of the beam cells' Hessian without field, remanence,
+        susceptibility and gravity (the Kelvin-Voigt damping matrix is tau times it)."""
+        beam, juu = self._beam_u_positions()
+        nb, nu, nd = len(beam), self.nu, self.nd
+        jpos = np.full((nb, nd, nd), -1, dtype=np.int64)
+        jpos[:, :nu, :nu] = juu
+        ue, _ = self.gather(X)
+        p = np.array(self.params, dtype=np.float64)
+        p[[P_CHI0, P_MR, P_GAMMA, P_A]] = 0.0
+        vals = np.zeros(self.nnz_local)
+        _, n_bad, _ = self._loop_assemble(self.xe[beam], np.ascontiguousarray(ue[beam]), np.zeros((nb, 6)),
+                                          self.kind[beam], p, np.zeros(2), np.full((nb, nd), -1, dtype=np.int64),
+                                          jpos, np.zeros(self.n_own), vals, True)
+        assert n_bad == 0, "inadmissible beam cell in the elastic tangent"
+        return vals
 
     def energy(self, X):
         """Total energy of the state (dimensionless, per unit width), summed over the ranks."""

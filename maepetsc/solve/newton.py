@@ -237,13 +237,8 @@ class NewtonSolver:
         return False, its, self._failure(reason)
 
     def _mumps_options(self) -> dict:
-        """This solver's MUMPS defaults not given by the user: the ordering ``PARALLEL_ORDERING``
-        (ICNTL(7)) on more than one rank; no scaling (ICNTL(8) = 0) for the unsymmetric LU."""
-        want = {}
-        if self.asm.comm.size > 1:
-            want["mat_mumps_icntl_7"] = PARALLEL_ORDERING
-        if not self.symmetric:
-            want["mat_mumps_icntl_8"] = LU_SCALING
+        """This solver's MUMPS defaults (:func:`mumps_defaults`) not given by the user."""
+        want = mumps_defaults(self.asm.comm.size, self.symmetric)
         if self._user_mumps is None:
             opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
             self._user_mumps = {k for k in ("mat_mumps_icntl_7", "mat_mumps_icntl_8") if opts.hasName(k)}
@@ -291,6 +286,17 @@ class NewtonSolver:
         self.snes.destroy()
         self.J.destroy()
         self.F.destroy()
+
+
+def mumps_defaults(n_ranks: int, symmetric: bool) -> dict:
+    """The project's MUMPS options (without prefix): the ordering ``PARALLEL_ORDERING``
+    (ICNTL(7)) on more than one rank; no scaling (ICNTL(8) = ``LU_SCALING``) for an unsymmetric LU."""
+    want = {}
+    if n_ranks > 1:
+        want["mat_mumps_icntl_7"] = PARALLEL_ORDERING
+    if not symmetric:
+        want["mat_mumps_icntl_8"] = LU_SCALING
+    return want
 
 
 def _land():

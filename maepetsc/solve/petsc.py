@@ -1,7 +1,8 @@
-"""Locate Debian's PETSc and initialise petsc4py with the PETSc options of the command line.
+"""Locate Debian's PETSc (and SLEPc) and initialise petsc4py with the PETSc options of the command line.
 
 Debian's petsc4py lives under ``$PETSC_DIR/lib/python3/dist-packages`` and its ``.pth``
-file only knows ``/usr/lib/petsc`` (unset on Debian 12), so we find the directory here.
+file only knows ``/usr/lib/petsc`` (unset on Debian 12), so we find the directory here;
+slepc4py (``python3-slepc4py``, for the modal analysis) likewise under ``$SLEPC_DIR``.
 """
 from __future__ import annotations
 
@@ -50,6 +51,42 @@ def init(petsc_args: list[str] | None = None):
     from petsc4py import PETSc
 
     return PETSc
+
+
+_SLEPC_CANDIDATES = (
+    "/usr/lib/slepcdir/slepc3.18/x86_64-linux-gnu-real",
+    "/usr/lib/slepcdir/slepc-real",
+    "/usr/lib/slepc",
+)
+SLEPC_MISSING = ("SLEPc for Python not found: install Debian's python3-slepc4py "
+                 "(apt-get install -y python3-slepc4py; scripts/setup.sh does) or set SLEPC_DIR")
+
+
+def find_slepc_dir() -> str | None:
+    """SLEPC_DIR: the environment's, else Debian's real-number SLEPc 3.x build, else None."""
+    env = os.environ.get("SLEPC_DIR")
+    if env:
+        return env
+    for d in list(_SLEPC_CANDIDATES) + sorted(glob.glob("/usr/lib/slepcdir/slepc3.*/*-real"), reverse=True):
+        if os.path.isdir(os.path.join(d, "lib", "python3", "dist-packages", "slepc4py")):
+            return d
+    return None
+
+
+def init_slepc():
+    """``SLEPc`` of slepc4py on the initialised PETSc (see :func:`init`); RuntimeError with
+    :data:`SLEPC_MISSING` when slepc4py is not installed."""
+    init()
+    d = find_slepc_dir()
+    if d is not None:
+        site = os.path.join(d, "lib", "python3", "dist-packages")
+        if site not in sys.path:
+            sys.path.append(site)
+    try:
+        from slepc4py import SLEPc
+    except ImportError:
+        raise RuntimeError(SLEPC_MISSING) from None
+    return SLEPc
 
 
 def version_string() -> str:

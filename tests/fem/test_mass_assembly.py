@@ -1,0 +1,67 @@
+"""The assembled mass matrix (Assembler.mass_values): the Jacobian's layout, beam-only, any ranks."""
+import numpy as np
+import pytest
+
+from kernels.mass import mass_reference
+from maepetsc.fem import mesh as meshmod
+from maepetsc.fem.assembly import Assembler
+from maepetsc.fem.spaces import build_spaces
+from maepetsc.solve import petsc
+
+PETSc = petsc.init()
+ELL = 0.01
+
+
+@pytest.fixture(scope="module")
+def small_mesh():
+    return meshmod.cantilever_mesh(h_beam=1.25e-3, d_left=0.01, d_right=0.01, d_z=0.01)
+
+
+def _global_vec(asm, raw):
+    """A Vec of the assembler holding the raw-numbered values ``raw`` (free dofs only)."""
+    v = asm.create_vec()
+    own = asm.num.raw_of_global[asm.rstart:asm.rend]
+    v.setArray(raw[own])
+    return v
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("air,u_degree", [("extension", 1), ("paper", 1), ("extension", 2)])
+def test_mass_matrix_translation_and_pattern(small_mesh, air, u_degree):
+    """t^T M t for unit translations equals rho * (free beam mass) summed cell by cell in raw
+    numbering on one process; M is symmetric, zero outside the beam's u rows, and shares the
+    Jacobian's pattern (same nonzero count)."""
+    sp = build_spaces(small_mesh, air=air, u_degree=u_degree)
+    asm = Assembler(small_mesh, sp, ELL, PETSc.COMM_WORLD, PETSc, air=air)
+    M = asm.create_mat(asm.mass_values())
+    J = asm.create_mat()
+    assert M.getInfo()["nz_used"] == J.getInfo()["nz_used"]
+    m_ref = mass_reference(u_degree)
+    nu = 6 if u_degree == 1 else 12
+    beam = small_mesh.region == 0
+    cd = sp.cell_dofs[beam, :nu]
+    xe = small_mesh.points[small_mesh.cells[beam]] / ELL
+    d1, d2 = xe[:, 1] - xe[:, 0], xe[:, 2] - xe[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    for c in range(2):
+        t = np.zeros(sp.fixed.size)
+        t[:sp.n_u][c::2] = 1.0
+        t[sp.fixed] = 0.0
+        tv = _global_vec(asm, t)
+        y = tv.duplicate()
+        M.mult(tv, y)
+        tc = t[cd[:, c::2]]                                    # (nb, nodes)
+        expected = float(np.sum(det * np.einsum("ea,ab,eb->e", tc, m_ref, tc)))
+        assert tv.dot(y) == pytest.approx(expected, rel=1e-12)
+        assert expected > 0.9 * np.sum(det) / 2                 # most of the beam is free
+        # no mass outside the beam's displacement rows
+        rows = np.zeros(sp.fixed.size)
+        rows[np.unique(cd)] = 1.0
+        outside = _global_vec(asm, 1.0 - rows)
+        yy = y.copy()
+        yy.pointwiseMult(yy, outside)
+        assert yy.norm() == 0.0
+    # symmetric in value (the extension model's pattern is not: compare M - M^T)
+    D = M.transpose(PETSc.Mat())
+    D.axpy(-1.0, M, structure=PETSc.Mat.Structure.DIFFERENT_NONZERO_PATTERN)
+    assert D.norm(PETSc.NormType.INFINITY) <= 1e-15 * M.norm(PETSc.NormType.INFINITY)
