@@ -40,16 +40,25 @@ def info(args) -> int:
 
 
 def solve_config(args) -> dict:
+    return config_with(args)[0]
+
+
+def config_with(args, keys=()) -> tuple[dict, dict]:
+    """The validated solve config and the values of a subcommand's own ``keys`` (config.Key),
+    each from the TOML file ``args.config`` overridden by the command line."""
     cfg = cfgmod.load_toml(args.config) if getattr(args, "config", None) else {}
-    for k in cfgmod.SOLVE_KEYS:
+    cfg, extra = cfgmod.split_keys(cfg, keys)
+    for k in cfgmod.SOLVE_KEYS + list(keys):
         v = getattr(args, k.name, None)
         if v is not None:
-            cfg[k.name] = v
-    return cfgmod.validate(cfg)
+            (extra if k in keys else cfg)[k.name] = v
+    return cfgmod.validate(cfg), extra
 
 
-def run_solve(cfg: dict, PETSc, log) -> dict:
-    """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm)."""
+def run_solve(cfg: dict, PETSc, log, on_case=None) -> dict:
+    """Solve one case of ``cfg``; returns the result dict of the final H0 (SI/mm). ``on_case``
+    (if given) sees the new Cantilever before anything is solved (e.g. to check settings
+    that need the mesh)."""
     from maepetsc.post import perf
     from maepetsc.solve.continuation import ContinuationError
     from maepetsc.solve import problem
@@ -63,6 +72,8 @@ def run_solve(cfg: dict, PETSc, log) -> dict:
     case = Cantilever(cfg, PETSc, log=log, mesh=pre["mesh"] if pre else None)
     if pre:
         case.timings["mesh_s"] = pre["mesh_s"]
+    if on_case is not None:
+        on_case(case)
     try:
         return _run_solve_case(case, cfg, PETSc, log, t0, pre)
     except ContinuationError as e:
@@ -235,8 +246,9 @@ def _check_output_dir(cfg, PETSc) -> None:
         raise cfgmod.ConfigError(err)
 
 
-def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
-    """JSON result and the -o directory (fields.vtu, top_surface.csv, result.json); rank 0 writes."""
+def _write_solve_outputs(PETSc, case, res, raw, cfg, log, extra=None):
+    """JSON result and the -o directory (fields.vtu, top_surface.csv, result.json); rank 0 writes.
+    ``extra(d)`` writes more files into the directory d before the JSON files and returns their names."""
     from maepetsc.post import output
     from maepetsc.post import quantities
 
@@ -251,6 +263,7 @@ def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
         output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
         if res.get("top_surface_mm") is not None:
             output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
+        written = extra(d) if extra is not None else []
     if "timings_s" in res:
         from maepetsc.post import perf
 
@@ -263,7 +276,60 @@ def _write_solve_outputs(PETSc, case, res, raw, cfg, log):
         output.write_json(cfg["json"], res)
     if cfg.get("output"):
         output.write_json(os.path.join(d, "result.json"), res)
-        log(f"wrote {d}/fields.vtu, top_surface.csv, result.json")
+        log(f"wrote {d}/fields.vtu, top_surface.csv, {''.join(f + ', ' for f in written)}result.json")
+
+
+def modes(args) -> int:
+    """``modes [CONFIG.toml] [solve options] [--n-modes N] [--eta ETA]``: the equilibrium (the
+    one load path of ``solve``), then its natural frequencies, mode shapes and Q (solve.modes)."""
+    from maepetsc.solve import modes as modesmod
+    from maepetsc.solve import petsc
+
+    PETSc = petsc.init()
+    log = _rank0_print(PETSc.COMM_WORLD)
+    cfg, mcfg = config_with(args, cfgmod.MODE_KEYS)
+    cfgmod.validate_modes(mcfg)
+    if cfg["rigid"]:
+        raise cfgmod.ConfigError("rigid = true: the body does not deform, it has no modes")
+    try:
+        petsc.init_slepc()
+    except RuntimeError as e:
+        raise cfgmod.ConfigError(str(e)) from None
+    settings = dict(cfg, **mcfg)
+    _check_output_dir(settings, PETSc)
+
+    def check(case):
+        try:
+            modesmod.check_n_modes(mcfg["n_modes"], modesmod.mass_rank(case.spaces, case.mesh))
+        except ValueError as e:
+            raise cfgmod.ConfigError(str(e)) from None
+
+    res = run_solve(cfg, PETSc, log, on_case=check)
+    case = res.pop("_case")
+    raw = res.pop("_rawstate")
+    log(f"equilibrium at H0 = {cfg['H0']:g} A/m: tip uz = {res['tip_uz_mm']:.4f} mm, "
+        f"{res['timings_s']['total_s']:.2f} s")
+    mr = modesmod.modal_analysis(case, mcfg["n_modes"], mcfg["eta"], log=log)
+    for k, m in enumerate(mr.modes):
+        q = f", f_damped = {m.f_damped_Hz:.4f} Hz, Q = {m.Q:.4g}" if m.Q is not None else ""
+        log(f"mode {k + 1}: {m.f_Hz:10.4f} Hz  {m.kind:<10s} residual {m.residual:.1e}"
+            f"{' COMPLEX' if m.complex else ''}{q}")
+    tm = res["timings_s"]
+    log(f"modal analysis ({mr.problem_type}, {mr.info['numeric_factorizations']} numeric factorization(s)): "
+        f"{mr.timings_s['modes_s']:.2f} s; equilibrium {tm['total_s']:.2f} s")
+    res.update(mr.to_json())
+    res["timings_s"] = dict(tm, equilibrium_s=tm["total_s"], modes_s=mr.timings_s["modes_s"], modes=mr.timings_s)
+
+    def write_modes(d):
+        from maepetsc.post import modeplots
+
+        modeplots.write_modes_vtu(os.path.join(d, "modes.vtu"), case, raw, mr.modes)
+        modeplots.plot_modes(os.path.join(d, "modes.png"), case, raw, mr.modes)
+        return ["modes.vtu", "modes.png"]
+
+    _write_solve_outputs(PETSc, case, res, raw, settings, log, extra=write_modes)
+    case.destroy()
+    return EXIT_OK
 
 
 def _inject_fault(where: str) -> None:
@@ -365,11 +431,13 @@ def run(args) -> int:
     from maepetsc.study.runner import CaseError
 
     comm = MPI.COMM_WORLD
+    from maepetsc.solve.modes import ModalError
+
     commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench,
-                "fit": fit, "synthetic": synthetic}
+                "fit": fit, "synthetic": synthetic, "modes": modes}
     # errors raised on every rank alike: (message prefix, exit code)
     collective = {cfgmod.ConfigError: ("", EXIT_USAGE), ContinuationError: ("continuation failed: ", EXIT_FAILED),
-                  CaseError: ("", EXIT_FAILED)}
+                  CaseError: ("", EXIT_FAILED), ModalError: ("modal analysis failed: ", EXIT_FAILED)}
     try:
         return commands[cmd](args)
     except tuple(collective) as e:

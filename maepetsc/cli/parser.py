@@ -146,6 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("config", nargs="?", help="TOML file with solve keys (command-line options override it)")
     s.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     add_config_options(s, cfgmod.SOLVE_KEYS)
+    md = sub.add_parser("modes", help="natural frequencies, mode shapes and quality factors about the "
+                        "equilibrium of one case (SLEPc; -eps_*/-st_*/-pep_* options pass through)")
+    md.add_argument("config", nargs="?", help="TOML file with solve and modes keys (command-line options override it)")
+    md.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    add_config_options(md, cfgmod.SOLVE_KEYS + cfgmod.MODE_KEYS)
     add_study_parser(sub)
     add_fit_parsers(sub)
     cv = sub.add_parser("convergence", help="mesh / air-box / air-model convergence study of a TOML file "

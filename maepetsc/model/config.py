@@ -60,6 +60,12 @@ SOLVE_KEYS = [
         "the real mesh)"),
 ]
 KEYS = {k.name: k for k in SOLVE_KEYS}
+# the modal analysis' own keys (``modes`` subcommand; CLI options and TOML keys like SOLVE_KEYS)
+MODE_KEYS = [
+    Key("n_modes", int, 6, "number of modes, the lowest frequencies"),
+    Key("eta", float, 0.0, "Kelvin-Voigt viscosity of the matrix, Pa s (0: undamped); "
+        "relaxation time eta/G"),
+]
 L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md
 
 
@@ -150,6 +156,25 @@ def validate(cfg: dict) -> dict:
     if out["air"] == "paper" and not (1e-8 <= out["A"] <= 1e-3):
         warnings.warn(f"A = {out['A']:g} is outside [1e-8, 1e-3]", stacklevel=2)
     return out
+
+
+def split_keys(cfg: dict, keys) -> tuple[dict, dict]:
+    """``(cfg without keys, {key: coerced value or default})`` for the extra ``keys`` of a subcommand."""
+    rest = dict(cfg)
+    out = {}
+    for k in keys:
+        v = rest.pop(k.name, None)
+        out[k.name] = k.default if v is None else _coerce(k, v)
+    return rest, out
+
+
+def validate_modes(m: dict) -> dict:
+    """Check the MODE_KEYS values (the upper bound of n_modes needs the mesh: solve.modes)."""
+    if m["n_modes"] < 1:
+        raise ConfigError(f"n_modes = {m['n_modes']!r}: must be >= 1")
+    if m["eta"] < 0:
+        raise ConfigError(f"eta = {m['eta']!r} Pa s: must be >= 0")
+    return m
 
 
 def material(cfg: dict) -> dict:

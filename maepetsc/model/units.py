@@ -3,6 +3,9 @@
 Length unit ell = 2a, stress unit G (of the beam): u_bar = u/ell, H_bar = H sqrt(mu0/G),
 M_bar likewise, psi_bar = psi sqrt(mu0)/(ell sqrt(G)), gravity number rho g ell / G,
 energy per unit width E_bar = E / (G ell^2), B_bar = B / sqrt(mu0 G).
+Dynamics (modal analysis, ring-down): density unit rho of the beam, time unit
+t0 = ell sqrt(rho/G); omega = omega_bar / t0, a viscosity eta has the relaxation time
+tau = eta/G, tau_bar = tau / t0.
 """
 from __future__ import annotations
 
@@ -40,6 +43,21 @@ class Scales:
 
     def field(self, H_A_per_m):
         return np.asarray(H_A_per_m) / self.H_A_per_m
+
+
+def time_unit_s(sc: Scales, rho_kg_per_m3: float) -> float:
+    """t0 = ell sqrt(rho/G): the dimensionless K phi = omega_bar^2 M phi (M of unit density)."""
+    return sc.ell_m * math.sqrt(float(rho_kg_per_m3) / sc.G_Pa)
+
+
+def frequency_Hz(sc: Scales, rho_kg_per_m3: float, omega_bar):
+    """f = omega_bar / (2 pi t0), Hz (array-like)."""
+    return np.asarray(omega_bar) / (2.0 * math.pi * time_unit_s(sc, rho_kg_per_m3))
+
+
+def relaxation_time(sc: Scales, rho_kg_per_m3: float, eta_Pa_s: float) -> float:
+    """Kelvin-Voigt relaxation time tau = eta/G, dimensionless (in units of t0)."""
+    return float(eta_Pa_s) / sc.G_Pa / time_unit_s(sc, rho_kg_per_m3)
 
 
 def scales_for(G_Pa: float, a_m: float) -> Scales:

@@ -21,6 +21,8 @@ EVENTS = {
     "symbolic_factorization": "MatLUFactorSym",
     "numeric_factorization": "MatLUFactorNum",
     "triangular_solve": "MatSolve",
+    "cholesky_symbolic_factorization": "MatCholFctrSym",
+    "cholesky_numeric_factorization": "MatCholFctrNum",
     "pc_setup": "PCSetUp",
     "ksp_solve": "KSPSolve",
     "snes_function": "SNESFunctionEval",

@@ -1,0 +1,416 @@
+"""Modal analysis about a converged equilibrium: natural frequencies, mode shapes, quality factors.
+
+The tangent J = dR/dX of the equilibrium X* (the Newton Jacobian, with every load of the
+state) and the beam's consistent mass M (:meth:`maepetsc.fem.assembly.Assembler.mass_values`:
+unit density in the beam; the air, the potential and the mesh motion are massless and follow
+quasi-statically) give, in the units of :mod:`maepetsc.model.units`,
+
+    J phi = omega^2 M phi                                     (undamped, SLEPc EPS)
+    (lambda^2 M + lambda C + J) phi = 0,  C = tau K_el          (Kelvin-Voigt, SLEPc PEP)
+
+with K_el the beam's elastic tangent (:meth:`Assembler.elastic_values`) and tau = eta/G.
+M is singular (its rank is the number of free beam displacement dofs, :func:`mass_rank`):
+the massless rows are algebraic and the pencil has infinite eigenvalues. Shift-and-invert
+about a target near 0 maps them to theta = 1/(lambda - target) = 0, the far end of the
+spectrum the Krylov solver looks for, so they never enter the wanted set; the residual of
+every pair is computed here on all rows (docs/modes.md). The paper air model's J is
+symmetric (GHEP, MUMPS LDL^T), the extension model's is not (PGNHEP, LU): eigenvalues may
+then be complex, and any with |Im|/|lambda| above ``IMAG_REL_TOL`` is reported as such.
+
+SLEPc options pass through: ``-eps_*`` / ``-st_*`` for the undamped problem (e.g.
+``-eps_target``, ``-eps_tol``, ``-st_ksp_type``, ``-st_mat_mumps_icntl_14``), ``-pep_*``
+(and the PEP's ``-pep_st_*``) for the damped one.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from maepetsc.model import units
+from maepetsc.post import quantities
+from maepetsc.solve.newton import mumps_defaults
+
+DEFAULT_N_MODES = 6
+IMAG_REL_TOL = 1e-8
+EIGEN_TOL = 1e-10          # SLEPc's relative convergence tolerance (-eps_tol / -pep_tol override)
+CLASSIFY_BINS = 40         # cross-sections along the beam for the mode classification
+
+
+class ModalError(RuntimeError):
+    """The eigen-solver did not deliver the requested modes (raised on every rank alike)."""
+
+
+@dataclass
+class Eigen:
+    """One eigenpair (dimensionless): ``value`` omega_bar^2 (EPS) or lambda_bar (PEP), the
+    real and imaginary parts of the vector (PETSc Vecs) and the relative residual."""
+    value: complex
+    vr: object
+    vi: object
+    residual: float
+    error_estimate: float
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One mode in SI: ``f_Hz`` from the real part of omega^2 (negative: a divergent, unstable
+    direction), ``kind`` ('bending 1', 'axial 1', ...), ``imag_rel`` = |Im omega^2| / |omega^2|,
+    ``residual`` = ||J phi - omega^2 M phi|| / ||J phi||; damped: the PEP's frequency
+    ``f_damped_Hz`` = |Im lambda| / 2 pi, ``Q`` = |lambda| / (2 |Re lambda|), its residual."""
+    omega2: complex
+    f_Hz: float
+    kind: str
+    imag_rel: float
+    residual: float
+    shape: np.ndarray = field(repr=False)     # raw dofs (every rank): max beam |u| = 1
+    f_damped_Hz: float | None = None
+    Q: float | None = None
+    residual_damped: float | None = None
+
+    @property
+    def complex(self) -> bool:
+        return self.imag_rel > IMAG_REL_TOL
+
+    def to_json(self) -> dict:
+        return {"f_Hz": self.f_Hz, "kind": self.kind, "imag_rel": self.imag_rel, "residual": self.residual,
+                "complex": self.complex, "omega2_re": self.omega2.real, "omega2_im": self.omega2.imag,
+                "f_damped_Hz": self.f_damped_Hz, "Q": self.Q, "residual_damped": self.residual_damped}
+
+
+@dataclass
+class ModalResult:
+    modes: list
+    problem_type: str
+    eta_Pa_s: float
+    time_unit_s: float
+    mass_rank: int
+    info: dict
+    timings_s: dict
+
+    def to_json(self) -> dict:
+        damped = self.eta_Pa_s > 0
+        return {"frequencies_Hz": [m.f_Hz for m in self.modes],
+                "quality_factors": [m.Q for m in self.modes] if damped else None,
+                "modes": [m.to_json() for m in self.modes],
+                "modal": {"n_modes": len(self.modes), "eta_Pa_s": self.eta_Pa_s,
+                          "problem_type": self.problem_type, "time_unit_s": self.time_unit_s,
+                          "mass_rank": self.mass_rank, **self.info}}
+
+
+def mass_rank(spaces, mesh) -> int:
+    """Rank of M: the free displacement dofs of beam cells (the most modes a mesh can give)."""
+    nu = spaces.n_u_cell
+    d = np.unique(spaces.cell_dofs[np.asarray(mesh.region) == 0][:, :nu])
+    return int(np.count_nonzero(~spaces.fixed[d]))
+
+
+@contextlib.contextmanager
+def _mumps_defaults(PETSc, prefix: str, n_ranks: int, symmetric: bool):
+    """The project's MUMPS defaults under ``prefix`` while the block runs, never over a user's."""
+    opts = PETSc.Options()
+    mine = {prefix + k: v for k, v in mumps_defaults(n_ranks, symmetric).items() if not opts.hasName(prefix + k)}
+    for k, v in mine.items():
+        opts[k] = v
+    try:
+        yield
+    finally:
+        for k in mine:
+            opts.delValue(k)
+
+
+class ModalProblem:
+    """J, M (and C = tau K_el) of one state on an assembler; the eigen-solves on them.
+
+    Args:
+        asm: the :class:`maepetsc.fem.assembly.Assembler` (its load set to the state's).
+        X: the state (PETSc Vec).
+        J: the assembler's Jacobian matrix (:meth:`Assembler.create_mat`); overwritten with J(X).
+        symmetric: J symmetric (paper air model): GHEP and LDL^T; else PGNHEP and LU.
+        tau: dimensionless Kelvin-Voigt relaxation time (0: no damping matrix).
+        ksp: a direct solver for J (e.g. the Newton solver's, with MUMPS' analysis of J's
+            pattern done), or None: a new one with the options prefix ``st_``.
+    """
+
+    def __init__(self, asm, X, J, symmetric: bool, SLEPc, tau: float = 0.0, ksp=None):
+        self.asm, self.X, self.J, self.symmetric, self.SLEPc = asm, X, J, symmetric, SLEPc
+        self.PETSc = asm.PETSc
+        self.timings = {}
+        t = time.perf_counter()
+        asm.jacobian(X, J)
+        self.timings["jacobian_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        self._mvals = asm.mass_values()
+        self.M = asm.create_mat(self._mvals)
+        self.M.assemble()
+        self.C = None
+        if tau > 0.0:
+            self._cvals = asm.elastic_values(X) * tau
+            self.C = asm.create_mat(self._cvals)
+            self.C.assemble()
+        self.timings["mass_s"] = time.perf_counter() - t
+        self._work = [asm.create_vec() for _ in range(4)]
+        # One linear solver for every shift-and-invert: with the target 0 the operator is J
+        # itself, factored once for the undamped and the damped problem. Given the Newton
+        # solver's KSP, its MUMPS analysis of J's pattern is reused too (numeric factorization only).
+        self.own_ksp = ksp is None
+        if ksp is None:
+            PETSc = self.PETSc
+            ksp = PETSc.KSP().create(comm=asm.comm)
+            ksp.setOptionsPrefix("st_")
+            ksp.setType("preonly")
+            pc = ksp.getPC()
+            pc.setType("cholesky" if symmetric else "lu")
+            pc.setFactorSolverType("mumps")
+            ksp.setFromOptions()
+        self.ksp = ksp
+        self._solvers = []
+
+    # -- residuals ---------------------------------------------------------------------------
+    def residual(self, coeffs, mats, vr, vi) -> float:
+        """||sum_k c_k A_k x|| / sum_k |c_k| ||A_k x|| for x = vr + i vi, complex c_k."""
+        sr, si, yr, yi = self._work
+        sr.set(0.0)
+        si.set(0.0)
+        den = 0.0
+        for c, A in zip(coeffs, mats):
+            A.mult(vr, yr)
+            A.mult(vi, yi)
+            sr.axpy(c.real, yr)
+            sr.axpy(-c.imag, yi)
+            si.axpy(c.real, yi)
+            si.axpy(c.imag, yr)
+            den += abs(c) * math.hypot(yr.norm(), yi.norm())
+        num = math.hypot(sr.norm(), si.norm())
+        return num / den if den > 0 else num
+
+    # -- solvers -----------------------------------------------------------------------------
+    def _configure_st(self, st):
+        """Shift-and-invert on the one factorization of this problem (:attr:`ksp`)."""
+        st.setType("sinvert")
+        st.setMatStructure(self.PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        st.setKSP(self.ksp)
+
+    def undamped(self, n: int, target: float = 0.0) -> tuple[list, dict]:
+        """The ``n`` eigenpairs of J phi = omega^2 M phi nearest ``target`` (-eps_target
+        overrides), sorted by the real part; ``(pairs, info)``."""
+        SLEPc, PETSc = self.SLEPc, self.PETSc
+        eps = SLEPc.EPS().create(comm=self.asm.comm)
+        eps.setOperators(self.J, self.M)
+        E = SLEPc.EPS
+        eps.setProblemType(E.ProblemType.GHEP if self.symmetric else E.ProblemType.PGNHEP)
+        eps.setDimensions(nev=n)
+        eps.setTarget(target)
+        eps.setWhichEigenpairs(E.Which.TARGET_MAGNITUDE)
+        eps.setTolerances(tol=EIGEN_TOL)
+        self._configure_st(eps.getST())
+        eps.setFromOptions()
+        st_prefix = self.ksp.getOptionsPrefix() or ""
+        t = time.perf_counter()
+        with _mumps_defaults(PETSc, st_prefix, self.asm.comm.size, self.symmetric):
+            eps.solve()
+        solve_s = time.perf_counter() - t
+        nconv = eps.getConverged()
+        info = {"solver": eps.getType(), "converged": nconv, "iterations": eps.getIterationNumber(),
+                "target": complex(eps.getTarget()).real, "tol": eps.getTolerances()[0],
+                "ncv": eps.getDimensions()[1]}
+        pairs = []
+        for i in range(nconv):
+            vr, vi = self.asm.create_vec(), self.asm.create_vec()
+            lam = complex(eps.getEigenpair(i, vr, vi))
+            res = self.residual([1.0 + 0j, -lam], [self.J, self.M], vr, vi)
+            pairs.append(Eigen(lam, vr, vi, res, eps.getErrorEstimate(i)))
+        self._solvers.append(eps)      # destroying it now would reset the shared KSP's factorization
+        self.timings["eigen_solve_s"] = solve_s
+        pairs.sort(key=lambda p: (p.value.real, p.value.imag))
+        return pairs, info
+
+    def damped(self, n: int, target: float = 0.0) -> tuple[list, dict]:
+        """The eigenvalues of (lambda^2 M + lambda C + J) x = 0 nearest ``target``: ``2 n``
+        of them (conjugate pairs); those with Im >= 0 returned, ascending in |lambda|."""
+        assert self.C is not None, "no damping matrix (tau = 0)"
+        SLEPc, PETSc = self.SLEPc, self.PETSc
+        pep = SLEPc.PEP().create(comm=self.asm.comm)
+        pep.setOperators([self.J, self.C, self.M])
+        pep.setProblemType(SLEPc.PEP.ProblemType.GENERAL)
+        pep.setDimensions(nev=2 * n)
+        pep.setTarget(target)
+        pep.setWhichEigenpairs(SLEPc.PEP.Which.TARGET_MAGNITUDE)
+        pep.setTolerances(tol=EIGEN_TOL)
+        self._configure_st(pep.getST())
+        pep.setFromOptions()
+        st_prefix = self.ksp.getOptionsPrefix() or ""
+        t = time.perf_counter()
+        with _mumps_defaults(PETSc, st_prefix, self.asm.comm.size, self.symmetric):
+            pep.solve()
+        self.timings["damped_solve_s"] = time.perf_counter() - t
+        nconv = pep.getConverged()
+        info = {"solver": pep.getType(), "converged": nconv, "iterations": pep.getIterationNumber()}
+        pairs = []
+        for i in range(nconv):
+            vr, vi = self.asm.create_vec(), self.asm.create_vec()
+            lam = complex(pep.getEigenpair(i, vr, vi))
+            if lam.imag < 0:
+                vr.destroy()
+                vi.destroy()
+                continue
+            res = self.residual([1.0 + 0j, lam, lam * lam], [self.J, self.C, self.M], vr, vi)
+            pairs.append(Eigen(lam, vr, vi, res, pep.getErrorEstimate(i)))
+        self._solvers.append(pep)
+        pairs.sort(key=lambda p: abs(p.value))
+        return pairs, info
+
+    def destroy(self):
+        for e in self._solvers:
+            e.destroy()
+        if self.own_ksp:
+            self.ksp.destroy()
+        for v in self._work:
+            v.destroy()
+        self.M.destroy()
+        if self.C is not None:
+            self.C.destroy()
+
+
+def check_n_modes(n_modes: int, rank: int) -> None:
+    """ValueError unless 1 <= n_modes <= rank (the modes the mesh can give)."""
+    if not isinstance(n_modes, int) or isinstance(n_modes, bool) or n_modes < 1:
+        raise ValueError(f"n_modes = {n_modes!r}: must be an integer >= 1")
+    if n_modes > rank:
+        raise ValueError(f"n_modes = {n_modes}: the mesh's beam has only {rank} free displacement dofs "
+                         f"(at most {rank} modes)")
+
+
+def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, log=None) -> ModalResult:
+    """Modes of the converged state ``case.X`` of a :class:`maepetsc.solve.problem.Cantilever`
+    (collective). Raises ValueError for bad ``n_modes``/``eta_Pa_s``, ModalError if SLEPc does
+    not converge the requested pairs."""
+    log = log or (lambda s: None)
+    if case.cfg.get("rigid"):
+        raise ValueError("rigid = true: the body does not deform, it has no modes")
+    if eta_Pa_s < 0 or not math.isfinite(eta_Pa_s):
+        raise ValueError(f"eta = {eta_Pa_s!r} Pa s: must be >= 0")
+    rank = mass_rank(case.spaces, case.mesh)
+    check_n_modes(n_modes, rank)
+    from maepetsc.solve import petsc
+    from maepetsc.post import perf
+
+    SLEPc = petsc.init_slepc()
+    perf.begin(case.PETSc)
+    t0 = time.perf_counter()
+    m = case.material
+    t_unit = units.time_unit_s(case.scales, m["rho"])
+    tau = units.relaxation_time(case.scales, m["rho"], eta_Pa_s)
+    with perf.stage(case.PETSc, "modal analysis") as stage:
+        # the Newton solver's LU/LDL^T (MUMPS' analysis of J's pattern reused) unless the user
+        # configures the eigen-solver's own (-st_ksp_*, -st_pc_*, -st_mat_*)
+        own = any(k.startswith(("st_ksp_", "st_pc_", "st_mat_")) for k in case.PETSc.Options().getAll())
+        prob = ModalProblem(case.asm, case.X, case.solver.J, case.solver.symmetric, SLEPc, tau=tau,
+                            ksp=None if own else case.solver.snes.getKSP())
+        case.solver.jacobian_overwritten()
+        pairs, info = prob.undamped(n_modes)
+        if len(pairs) < n_modes:
+            prob.destroy()
+            raise ModalError(f"SLEPc converged {len(pairs)} of {n_modes} eigenpairs "
+                             f"({info['iterations']} iterations; see -eps_max_it, -eps_ncv)")
+        pairs = pairs[:n_modes]
+        damped = None
+        if tau > 0:
+            damped, dinfo = prob.damped(n_modes)
+            info["damped"] = dinfo
+    ev = perf.events(case.PETSc, case.mpi, stage.id)
+    raw_eq = quantities.gather_raw(case, case.X)
+    modes = []
+    for k, p in enumerate(pairs):
+        shape = normalised_shape(case, quantities.gather_raw(case, p.vr))
+        lam = p.value
+        f = float(np.sign(lam.real) * units.frequency_Hz(case.scales, m["rho"], math.sqrt(abs(lam.real))))
+        extra = {}
+        if damped is not None:
+            d = _matching(damped, lam)
+            if d is not None:
+                mu = d.value
+                extra = {"f_damped_Hz": float(units.frequency_Hz(case.scales, m["rho"], abs(mu.imag))),
+                         "Q": float(abs(mu) / (2.0 * abs(mu.real))) if mu.real != 0 else math.inf,
+                         "residual_damped": d.residual}
+        modes.append(Mode(omega2=lam, f_Hz=f, kind=classify(case, raw_eq, shape), imag_rel=_imag_rel(lam),
+                          residual=p.residual, shape=shape, **extra))
+        if modes[-1].complex:
+            log(f"mode {k + 1}: complex eigenvalue omega^2 = {lam.real:.6e} {lam.imag:+.3e}i "
+                f"(|Im|/|omega^2| = {modes[-1].imag_rel:.2e})")
+    for p in pairs + (damped or []):
+        p.vr.destroy()
+        p.vi.destroy()
+    tm = dict(prob.timings)
+    prob.destroy()
+    tm["modes_s"] = time.perf_counter() - t0
+    for phase in ("symbolic_factorization", "numeric_factorization", "triangular_solve"):
+        both = [ev[phase]] + ([ev["cholesky_" + phase]] if "cholesky_" + phase in ev else [])
+        tm[phase + "_s"] = sum(e["time_s"] for e in both)
+        info[phase + "s"] = sum(e["count"] for e in both)
+    info["factorization_reused_from_newton"] = not own
+    return ModalResult(modes=modes, problem_type="GHEP" if case.solver.symmetric else "PGNHEP",
+                       eta_Pa_s=float(eta_Pa_s), time_unit_s=t_unit, mass_rank=rank, info=info, timings_s=tm)
+
+
+def _imag_rel(z: complex) -> float:
+    return abs(z.imag) / abs(z) if z != 0 else 0.0
+
+
+def _matching(damped: list, omega2: complex):
+    """The damped eigenpair whose |lambda|^2 is nearest omega^2 (equal for C = tau J)."""
+    if not damped:
+        return None
+    return min(damped, key=lambda d: abs(abs(d.value) ** 2 - omega2.real))
+
+
+def normalised_shape(case, raw) -> np.ndarray:
+    """The raw mode scaled to a largest beam-vertex displacement of 1, its largest displacement
+    component positive (a mode's sign and size are arbitrary)."""
+    nv = case.spaces.n_vertices
+    u = raw[:2 * nv].reshape(nv, 2)[case.spaces.beam_vertex]
+    mag = np.hypot(u[:, 0], u[:, 1])
+    i = int(np.argmax(mag))
+    if mag[i] == 0:
+        return raw
+    c = int(np.argmax(np.abs(u[i])))
+    return raw * (np.sign(u[i, c]) / mag[i])
+
+
+def section_means(case, raw_eq, shape, n_bins: int = CLASSIFY_BINS):
+    """Along the beam (reference x in ``n_bins`` cross-sections): the mode's section-mean
+    displacement projected on the deformed centre line's tangent (axial) and normal
+    (transverse), each (n_bins,), from the beam vertices."""
+    nv = case.spaces.n_vertices
+    bv = np.flatnonzero(case.spaces.beam_vertex)
+    P = case.mesh.points[bv] / case.scales.ell_m
+    ueq = raw_eq[:2 * nv].reshape(nv, 2)[bv]
+    phi = shape[:2 * nv].reshape(nv, 2)[bv]
+    x = P[:, 0]
+    edges = np.linspace(x.min(), x.max(), n_bins + 1)
+    b = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, n_bins - 1)
+    cnt = np.bincount(b, minlength=n_bins)
+    keep = cnt > 0
+
+    def mean(v):
+        return np.bincount(b, weights=v, minlength=n_bins)[keep] / cnt[keep]
+
+    cx, cz = mean(P[:, 0] + ueq[:, 0]), mean(P[:, 1] + ueq[:, 1])
+    tx, tz = np.gradient(cx), np.gradient(cz)
+    tn = np.hypot(tx, tz)
+    tx, tz = tx / tn, tz / tn
+    px, pz = mean(phi[:, 0]), mean(phi[:, 1])
+    return px * tx + pz * tz, -px * tz + pz * tx
+
+
+def classify(case, raw_eq, shape) -> str:
+    """'bending k' or 'axial k': the larger of the section-mean transverse and axial motions
+    along the deformed centre line, k = 1 + its sign changes along the beam."""
+    axial, transverse = section_means(case, raw_eq, shape)
+    a, t = float(np.sum(axial ** 2)), float(np.sum(transverse ** 2))
+    name, v = ("bending", transverse) if t >= a else ("axial", axial)
+    s = np.sign(v[np.abs(v) > 0.02 * np.abs(v).max()])
+    return f"{name} {1 + int(np.count_nonzero(s[1:] != s[:-1]))}"
