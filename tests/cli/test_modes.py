@@ -1,0 +1,87 @@
+"""`python -m maepetsc modes`: JSON keys, output files, SLEPc options, bad input."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+from tests.helpers import ENV, one_line, run_cli, serial_only
+
+SMALL = ["--sample", "4", "--H0", "-20000", "--h-beam", "1.25", "--box", "20", "20", "30"]
+
+
+@pytest.fixture(scope="module")
+def damped(tmp_path_factory):
+    d = tmp_path_factory.mktemp("modes")
+    p, _ = run_cli(["modes", *SMALL, "--eta", "10", "--n-modes", "4", "--json", str(d / "r.json"),
+                    "-o", str(d / "out"), "-eps_tol", "1e-9"])
+    assert p.returncode == 0, p.stderr
+    return d, json.load(open(d / "r.json")), p
+
+
+@serial_only
+def test_json_keys_and_outputs(damped):
+    import meshio
+
+    d, res, p = damped
+    for k in ("tip_uz_mm", "H0_A_per_m", "dofs", "params", "frequencies_Hz", "quality_factors", "modes", "modal"):
+        assert k in res, k
+    f = res["frequencies_Hz"]
+    assert len(f) == 4 and f == sorted(f) and f[0] > 0
+    assert len(res["quality_factors"]) == 4 and all(q > 1 for q in res["quality_factors"])
+    for m in res["modes"]:
+        for k in ("f_Hz", "kind", "imag_rel", "residual"):
+            assert k in m, k
+        assert m["residual"] < 1e-8
+    assert res["modes"][0]["kind"] == "bending 1" and res["modes"][1]["kind"] == "bending 2"
+    assert res["modal"]["tol"] == 1e-9                     # -eps_tol reached SLEPc
+    assert res["modal"]["factorization_reused_from_newton"] and res["modal"]["symbolic_factorizations"] == 0
+    tm = res["timings_s"]
+    assert tm["equilibrium_s"] > 0 and 0 < tm["modes_s"] < tm["equilibrium_s"]
+    assert "mode 1:" in p.stdout and "modal analysis" in p.stdout
+    m = meshio.read(d / "out" / "modes.vtu")
+    assert {"u_mm", "mode_1", "mode_4"} <= set(m.point_data)
+    assert np.linalg.norm(m.point_data["mode_1"], axis=1).max() == pytest.approx(1.0, rel=1e-12)
+    assert os.path.getsize(d / "out" / "modes.png") > 10_000
+    assert json.load(open(d / "out" / "result.json"))["settings"]["eta"] == 10.0
+
+
+@serial_only
+def test_two_ranks_own_factorization_same_frequencies(damped, tmp_path):
+    """2 ranks, the eigen-solver's own LU (-st_pc_type lu): the same undamped frequencies."""
+    _, res, _ = damped
+    p, _ = run_cli(["modes", *SMALL, "--n-modes", "4", "--json", str(tmp_path / "r.json"), "-st_pc_type", "lu"], n=2)
+    assert p.returncode == 0, p.stderr
+    other = json.load(open(tmp_path / "r.json"))
+    assert other["ranks"] == 2 and not other["modal"]["factorization_reused_from_newton"]
+    assert other["quality_factors"] is None
+    np.testing.assert_allclose(other["frequencies_Hz"], res["frequencies_Hz"], rtol=1e-8)
+
+
+@serial_only
+@pytest.mark.parametrize("args,code,message", [
+    (["--n-modes", "0"], 2, "n_modes = 0: must be >= 1"),
+    (["--n-modes", "100000"], 2, "at most 144 modes"),
+    (["--eta", "-1"], 2, "eta = -1.0 Pa s: must be >= 0"),
+    (["--rigid"], 2, "no modes"),
+    (["-snes_max_it", "1", "--dH0-min", "5000"], 3, "continuation failed: no convergence beyond"),
+])
+def test_bad_input(args, code, message, tmp_path):
+    out = tmp_path / "out"
+    p, _ = run_cli(["modes", "--sample", "4", "--h-beam", "2.5", "--box", "20", "20", "30", *args, "-o", str(out)])
+    assert p.returncode == code, p.stderr
+    assert message in one_line(p.stderr)
+    assert not out.exists()                                  # nothing (half-)written
+
+
+@serial_only
+def test_slepc_missing_says_how_to_install(tmp_path):
+    p, _ = run_cli(["modes", "--h-beam", "2.5"], env=dict(ENV, SLEPC_DIR=str(tmp_path)))
+    assert p.returncode == 2
+    assert "apt-get install -y python3-slepc4py" in one_line(p.stderr)
+
+
+@serial_only
+def test_bad_input_on_two_ranks_does_not_hang():
+    p, t = run_cli(["modes", "--h-beam", "2.5", "--box", "20", "20", "30", "--n-modes", "100000"], n=2, timeout=120)
+    assert p.returncode == 2 and "at most" in one_line(p.stderr)
