@@ -279,28 +279,28 @@ def _write_solve_outputs(PETSc, case, res, raw, cfg, log, extra=None):
         log(f"wrote {d}/fields.vtu, top_surface.csv, {''.join(f + ', ' for f in written)}result.json")
 
 
-def modes(args) -> int:
-    """``modes [CONFIG.toml] [solve options] [--n-modes N] [--eta ETA]``: the equilibrium (the
-    one load path of ``solve``), then its natural frequencies, mode shapes and Q (solve.modes)."""
+def _equilibrium_and_modes(args, keys, n_modes=None):
+    """``modes`` and ``ringdown``: the config and its checks, the equilibrium (the one load path
+    of ``solve``) and its modes. Returns ``(PETSc, log, cfg, extra, res, case, raw, modal)``."""
     from maepetsc.solve import modes as modesmod
     from maepetsc.solve import petsc
 
     PETSc = petsc.init()
     log = _rank0_print(PETSc.COMM_WORLD)
-    cfg, mcfg = config_with(args, cfgmod.MODE_KEYS)
-    cfgmod.validate_modes(mcfg)
+    cfg, extra = config_with(args, keys)
+    cfgmod.validate_modes(extra)
+    n_modes = extra["n_modes"] if n_modes is None else n_modes
     if cfg["rigid"]:
         raise cfgmod.ConfigError("rigid = true: the body does not deform, it has no modes")
     try:
         petsc.init_slepc()
     except RuntimeError as e:
         raise cfgmod.ConfigError(str(e)) from None
-    settings = dict(cfg, **mcfg)
-    _check_output_dir(settings, PETSc)
+    _check_output_dir(dict(cfg, **extra), PETSc)
 
     def check(case):
         try:
-            modesmod.check_n_modes(mcfg["n_modes"], modesmod.mass_rank(case.spaces, case.mesh))
+            modesmod.check_n_modes(n_modes, modesmod.mass_rank(case.spaces, case.mesh))
         except ValueError as e:
             raise cfgmod.ConfigError(str(e)) from None
 
@@ -309,7 +309,7 @@ def modes(args) -> int:
     raw = res.pop("_rawstate")
     log(f"equilibrium at H0 = {cfg['H0']:g} A/m: tip uz = {res['tip_uz_mm']:.4f} mm, "
         f"{res['timings_s']['total_s']:.2f} s")
-    mr = modesmod.modal_analysis(case, mcfg["n_modes"], mcfg["eta"], log=log)
+    mr = modesmod.modal_analysis(case, n_modes, extra["eta"], log=log)
     for k, m in enumerate(mr.modes):
         q = f", f_damped = {m.f_damped_Hz:.4f} Hz, Q = {m.Q:.4g}" if m.Q is not None else ""
         log(f"mode {k + 1}: {m.f_Hz:10.4f} Hz  {m.kind:<10s} residual {m.residual:.1e}"
@@ -319,6 +319,13 @@ def modes(args) -> int:
         f"{mr.timings_s['modes_s']:.2f} s; equilibrium {tm['total_s']:.2f} s")
     res.update(mr.to_json())
     res["timings_s"] = dict(tm, equilibrium_s=tm["total_s"], modes_s=mr.timings_s["modes_s"], modes=mr.timings_s)
+    return PETSc, log, cfg, extra, res, case, raw, mr
+
+
+def modes(args) -> int:
+    """``modes [CONFIG.toml] [solve options] [--n-modes N] [--eta ETA]``: the equilibrium, then
+    its natural frequencies, mode shapes and Q (solve.modes)."""
+    PETSc, log, cfg, extra, res, case, raw, mr = _equilibrium_and_modes(args, cfgmod.MODE_KEYS)
 
     def write_modes(d):
         from maepetsc.post import modeplots
@@ -327,7 +334,41 @@ def modes(args) -> int:
         modeplots.plot_modes(os.path.join(d, "modes.png"), case, raw, mr.modes)
         return ["modes.vtu", "modes.png"]
 
-    _write_solve_outputs(PETSc, case, res, raw, settings, log, extra=write_modes)
+    _write_solve_outputs(PETSc, case, res, raw, dict(cfg, **extra), log, extra=write_modes)
+    case.destroy()
+    return EXIT_OK
+
+
+def ringdown(args) -> int:
+    """``ringdown [CONFIG.toml] [solve options] [--eta ETA] [--periods N] [--steps-per-period N]
+    [--tip-mm D]``: the equilibrium, its first mode, then the free oscillation after a released
+    tip displacement (solve.ringdown) and its frequency and Q against the mode's."""
+    from maepetsc.solve import ringdown as rdmod
+    from maepetsc.solve.modes import ModalError
+
+    PETSc, log, cfg, extra, res, case, raw, mr = _equilibrium_and_modes(args, cfgmod.RINGDOWN_KEYS, n_modes=1)
+    m1 = mr.modes[0]
+    f_ref = m1.f_damped_Hz if m1.f_damped_Hz is not None else m1.f_Hz
+    if not f_ref > 0:
+        raise ModalError(f"the first mode does not oscillate (f = {f_ref:g} Hz): no ring-down")
+    period = 1.0 / f_ref
+    rd = rdmod.ringdown(case, extra["eta"], period / extra["steps_per_period"], extra["periods"] * period,
+                        tip_mm=extra["tip_mm"], t_skip_s=period, log=log)
+    res.update(rd.to_json())
+    res["ringdown_vs_modal"] = {"f_modal_Hz": f_ref, "Q_modal": m1.Q, "f_rel_diff": rd.f_Hz / f_ref - 1.0,
+                                "Q_rel_diff": (rd.Q / m1.Q - 1.0) if (rd.Q and m1.Q) else None}
+    log(f"ring-down vs mode 1: f {100 * res['ringdown_vs_modal']['f_rel_diff']:+.3f} %"
+        + (f", Q {100 * res['ringdown_vs_modal']['Q_rel_diff']:+.2f} %" if rd.Q and m1.Q else ""))
+    res["timings_s"] = dict(res["timings_s"], ringdown_s=rd.timings_s["ringdown_s"])
+
+    def write_signal(d):
+        from maepetsc.post import modeplots, output
+
+        output.write_columns_csv(os.path.join(d, "ringdown.csv"), {"t_s": rd.t_s, "tip_duz_mm": rd.tip_duz_mm})
+        modeplots.plot_ringdown(os.path.join(d, "ringdown.png"), rd, f_ref, m1.Q)
+        return ["ringdown.csv", "ringdown.png"]
+
+    _write_solve_outputs(PETSc, case, res, raw, dict(cfg, **extra), log, extra=write_signal)
     case.destroy()
     return EXIT_OK
 
@@ -432,12 +473,14 @@ def run(args) -> int:
 
     comm = MPI.COMM_WORLD
     from maepetsc.solve.modes import ModalError
+    from maepetsc.solve.ringdown import RingdownError
 
     commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench,
-                "fit": fit, "synthetic": synthetic, "modes": modes}
+                "fit": fit, "synthetic": synthetic, "modes": modes, "ringdown": ringdown}
     # errors raised on every rank alike: (message prefix, exit code)
     collective = {cfgmod.ConfigError: ("", EXIT_USAGE), ContinuationError: ("continuation failed: ", EXIT_FAILED),
-                  CaseError: ("", EXIT_FAILED), ModalError: ("modal analysis failed: ", EXIT_FAILED)}
+                  CaseError: ("", EXIT_FAILED), ModalError: ("modal analysis failed: ", EXIT_FAILED),
+                  RingdownError: ("ring-down failed: ", EXIT_FAILED)}
     try:
         return commands[cmd](args)
     except tuple(collective) as e:

@@ -151,6 +151,11 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("config", nargs="?", help="TOML file with solve and modes keys (command-line options override it)")
     md.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     add_config_options(md, cfgmod.SOLVE_KEYS + cfgmod.MODE_KEYS)
+    rd = sub.add_parser("ringdown", help="free oscillation after a released tip displacement about the equilibrium "
+                        "(PETSc TS alpha2; -ts_* options pass through): tip signal, frequency and Q vs the first mode")
+    rd.add_argument("config", nargs="?", help="TOML file with solve and ring-down keys (command-line options override it)")
+    rd.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    add_config_options(rd, cfgmod.SOLVE_KEYS + cfgmod.RINGDOWN_KEYS)
     add_study_parser(sub)
     add_fit_parsers(sub)
     cv = sub.add_parser("convergence", help="mesh / air-box / air-model convergence study of a TOML file "

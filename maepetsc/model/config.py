@@ -61,10 +61,14 @@ SOLVE_KEYS = [
 ]
 KEYS = {k.name: k for k in SOLVE_KEYS}
 # the modal analysis' own keys (``modes`` subcommand; CLI options and TOML keys like SOLVE_KEYS)
-MODE_KEYS = [
-    Key("n_modes", int, 6, "number of modes, the lowest frequencies"),
-    Key("eta", float, 0.0, "Kelvin-Voigt viscosity of the matrix, Pa s (0: undamped); "
-        "relaxation time eta/G"),
+ETA_KEY = Key("eta", float, 0.0, "Kelvin-Voigt viscosity of the matrix, Pa s (0: undamped); relaxation time eta/G")
+MODE_KEYS = [Key("n_modes", int, 6, "number of modes, the lowest frequencies"), ETA_KEY]
+# the ring-down's own keys (``ringdown`` subcommand)
+RINGDOWN_KEYS = [
+    ETA_KEY,
+    Key("periods", float, 12.0, "length of the ring-down in periods of the first mode"),
+    Key("steps_per_period", int, 40, "time steps per period of the first mode"),
+    Key("tip_mm", float, 0.2, "initial tip displacement (static response to a tip force), mm"),
 ]
 L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md
 
@@ -169,11 +173,17 @@ def split_keys(cfg: dict, keys) -> tuple[dict, dict]:
 
 
 def validate_modes(m: dict) -> dict:
-    """Check the MODE_KEYS values (the upper bound of n_modes needs the mesh: solve.modes)."""
-    if m["n_modes"] < 1:
+    """Check MODE_KEYS / RINGDOWN_KEYS values (the upper bound of n_modes needs the mesh: solve.modes)."""
+    if m.get("n_modes", 1) < 1:
         raise ConfigError(f"n_modes = {m['n_modes']!r}: must be >= 1")
     if m["eta"] < 0:
         raise ConfigError(f"eta = {m['eta']!r} Pa s: must be >= 0")
+    if m.get("periods", 3.0) < 3.0:
+        raise ConfigError(f"periods = {m['periods']!r}: must be >= 3 (the first period is skipped in the analysis)")
+    if m.get("steps_per_period", 8) < 8:
+        raise ConfigError(f"steps_per_period = {m['steps_per_period']!r}: must be >= 8")
+    if m.get("tip_mm", 1.0) <= 0:
+        raise ConfigError(f"tip_mm = {m['tip_mm']!r}: must be > 0")
     return m
 
 

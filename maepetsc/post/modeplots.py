@@ -1,4 +1,5 @@
-"""Mode shapes for ParaView (VTU) and a figure of the first modes about the equilibrium.
+"""Mode shapes for ParaView (VTU), a figure of the first modes about the equilibrium, and the
+ring-down's tip signal.
 
 Each mode is normalised to a largest beam displacement of 1 (``maepetsc.solve.modes``);
 the VTU writes it as ``mode_K`` (dimensionless, vertex values, point data next to the
@@ -62,6 +63,32 @@ def plot_modes(path: str, case, raw_eq, modes, n: int = FIGURE_MODES) -> None:
     H0 = case.H0
     fig.suptitle(f"modes about the equilibrium at H0 = {H0 / 1e3:g} kA/m (grey), "
                  f"{FIGURE_AMPLITUDE_MM:g} mm amplitude", fontsize=9)
+    fig.tight_layout()
+    with output.atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=130, format="png")
+    plt.close(fig)
+
+
+def plot_ringdown(path: str, rd, f_modal_Hz: float, Q_modal: float | None) -> None:
+    """The tip signal of a ring-down (:class:`maepetsc.solve.ringdown.Ringdown`) with the
+    envelope exp(-pi f t / Q) of the first mode's Q, frequencies and Q in the title."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 3.2))
+    ax.plot(rd.t_s, rd.tip_duz_mm, lw=0.9, label="tip u_z - equilibrium")
+    if Q_modal:
+        a0 = np.abs(rd.tip_duz_mm).max()
+        env = a0 * np.exp(-np.pi * f_modal_Hz * rd.t_s / Q_modal)
+        ax.plot(rd.t_s, env, "k--", lw=0.7, label=f"modal envelope (Q = {Q_modal:.4g})")
+        ax.plot(rd.t_s, -env, "k--", lw=0.7)
+    q = f", Q = {rd.Q:.4g}" if rd.Q else ""
+    ax.set_title(f"ring-down: f = {rd.f_Hz:.5g} Hz{q}; first mode {f_modal_Hz:.5g} Hz", fontsize=9)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("tip displacement (mm)")
+    ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     with output.atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=130, format="png")

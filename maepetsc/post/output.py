@@ -64,6 +64,13 @@ def write_top_surface_csv(path: str, top_mm) -> None:
         np.savetxt(tmp, np.asarray(top_mm), delimiter=",", header="x_mm,z_mm", comments="", fmt="%.9g")
 
 
+def write_columns_csv(path: str, columns: dict) -> None:
+    """Equal-length columns ``{name: values}`` as CSV with a header row."""
+    with atomic_path(path) as tmp:
+        np.savetxt(tmp, np.column_stack([np.asarray(v, dtype=float) for v in columns.values()]), delimiter=",",
+                   header=",".join(columns), comments="", fmt="%.10g")
+
+
 def write_fields_vtu(path: str, mesh, point_data: dict, cell_data: dict) -> None:
     """Reference mesh (mm) with point and cell fields; warp by ``u_mm`` in ParaView to deform."""
     import meshio

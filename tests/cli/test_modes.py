@@ -85,3 +85,28 @@ def test_slepc_missing_says_how_to_install(tmp_path):
 def test_bad_input_on_two_ranks_does_not_hang():
     p, t = run_cli(["modes", "--h-beam", "2.5", "--box", "20", "20", "30", "--n-modes", "100000"], n=2, timeout=120)
     assert p.returncode == 2 and "at most" in one_line(p.stderr)
+
+
+@serial_only
+def test_ringdown_outputs(tmp_path):
+    out = tmp_path / "out"
+    p, _ = run_cli(["ringdown", "--sample", "4", "--H0", "-20000", "--h-beam", "2.5", "--box", "20", "20", "30",
+                    "--eta", "900", "--periods", "6", "--json", str(tmp_path / "r.json"), "-o", str(out)])
+    assert p.returncode == 0, p.stderr
+    res = json.load(open(tmp_path / "r.json"))
+    cmp = res["ringdown_vs_modal"]
+    assert abs(cmp["f_rel_diff"]) < 0.01 and abs(cmp["Q_rel_diff"]) < 0.05
+    assert res["steps"] == 240 and res["timings_s"]["ringdown_s"] > 0 and len(res["frequencies_Hz"]) == 1
+    sig = np.loadtxt(out / "ringdown.csv", delimiter=",", skiprows=1)
+    assert sig.shape == (241, 2) and sig[0, 1] == pytest.approx(0.2, rel=1e-8)
+    assert os.path.getsize(out / "ringdown.png") > 10_000
+    assert "ring-down vs mode 1" in p.stdout
+
+
+@serial_only
+@pytest.mark.parametrize("args,message", [(["--periods", "1"], "periods = 1.0: must be >= 3"),
+                                          (["--tip-mm", "0"], "tip_mm = 0.0: must be > 0"),
+                                          (["--steps-per-period", "4"], "steps_per_period = 4: must be >= 8")])
+def test_ringdown_bad_input(args, message):
+    p, _ = run_cli(["ringdown", "--h-beam", "2.5", *args])
+    assert p.returncode == 2 and message in one_line(p.stderr)
