@@ -264,7 +264,12 @@ class ModalProblem:
         return pairs, info
 
     def destroy(self):
+        # detach the shared KSP first: destroying an ST resets its KSP, which would throw away the
+        # Newton solver's MUMPS analysis (the next Newton solve would redo it)
         for e in self._solvers:
+            dummy = self.PETSc.KSP().create(comm=self.asm.comm)
+            e.getST().setKSP(dummy)
+            dummy.destroy()
             e.destroy()
         if self.own_ksp:
             self.ksp.destroy()
@@ -284,10 +289,11 @@ def check_n_modes(n_modes: int, rank: int) -> None:
                          f"(at most {rank} modes)")
 
 
-def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, log=None) -> ModalResult:
-    """Modes of the converged state ``case.X`` of a :class:`maepetsc.solve.problem.Cantilever`
-    (collective). Raises ValueError for bad ``n_modes``/``eta_Pa_s``, ModalError if SLEPc does
-    not converge the requested pairs."""
+def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, log=None, X=None) -> ModalResult:
+    """Modes of the converged state ``X`` (default ``case.X``) of a
+    :class:`maepetsc.solve.problem.Cantilever` at its current load (collective). Raises
+    ValueError for bad ``n_modes``/``eta_Pa_s``, ModalError if SLEPc does not converge the
+    requested pairs."""
     log = log or (lambda s: None)
     if case.cfg.get("rigid"):
         raise ValueError("rigid = true: the body does not deform, it has no modes")
@@ -308,7 +314,8 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
         # the Newton solver's LU/LDL^T (MUMPS' analysis of J's pattern reused) unless the user
         # configures the eigen-solver's own (-st_ksp_*, -st_pc_*, -st_mat_*)
         own = any(k.startswith(("st_ksp_", "st_pc_", "st_mat_")) for k in case.PETSc.Options().getAll())
-        prob = ModalProblem(case.asm, case.X, case.solver.J, case.solver.symmetric, SLEPc, tau=tau,
+        X = case.X if X is None else X
+        prob = ModalProblem(case.asm, X, case.solver.J, case.solver.symmetric, SLEPc, tau=tau,
                             ksp=None if own else case.solver.snes.getKSP())
         case.solver.jacobian_overwritten()
         pairs, info = prob.undamped(n_modes)
@@ -322,7 +329,7 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
             damped, dinfo = prob.damped(n_modes)
             info["damped"] = dinfo
     ev = perf.events(case.PETSc, case.mpi, stage.id)
-    raw_eq = quantities.gather_raw(case, case.X)
+    raw_eq = quantities.gather_raw(case, X)
     modes = []
     for k, p in enumerate(pairs):
         shape = normalised_shape(case, quantities.gather_raw(case, p.vr))
@@ -354,6 +361,19 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
     info["factorization_reused_from_newton"] = not own
     return ModalResult(modes=modes, problem_type="GHEP" if case.solver.symmetric else "PGNHEP",
                        eta_Pa_s=float(eta_Pa_s), time_unit_s=t_unit, mass_rank=rank, info=info, timings_s=tm)
+
+
+def bending_frequencies(case, X=None, n: int = 2) -> tuple[list, float]:
+    """The first ``n`` bending frequencies (Hz) of the converged state (collective) and the time
+    taken; None where a mode is missing (fewer bending modes among the lowest n + 1, or no SLEPc).
+    The hook of the studies (columns f1_Hz, f2_Hz)."""
+    t = time.perf_counter()
+    try:
+        r = modal_analysis(case, min(n + 1, mass_rank(case.spaces, case.mesh)), X=X)
+    except (ModalError, RuntimeError):
+        return [None] * n, time.perf_counter() - t
+    f = [m.f_Hz for m in r.modes if m.kind.startswith("bending ")][:n]
+    return f + [None] * (n - len(f)), time.perf_counter() - t
 
 
 def _imag_rel(z: complex) -> float:

@@ -5,7 +5,11 @@
    (figs 8-11 b);
 3. ``strain_<case>.png``: E_xx, E_zz, E_xz on the deformed beam (fig 2);
 4. ``B_<case>.png``: |B|/sqrt(mu0 G) with field lines around the beam (fig 3);
-5. ``material_laws.png``: G, Mr, chi0 against phi_MS with the samples (figs 6-7).
+5. ``material_laws.png``: G, Mr, chi0 against phi_MS with the samples (figs 6-7);
+6. ``f1_vs_H0.png``: the first two bending frequencies against H0, every case (``f1_Hz``,
+   ``f2_Hz`` of results.csv, :func:`maepetsc.solve.modes.bending_frequencies`);
+7. ``tuning_<sample>-<params>.png``: one sample's tuning curve f1(H0), both air models, with
+   its zero-field value and the field-free Euler-Bernoulli frequency marked.
 """
 from __future__ import annotations
 
@@ -47,6 +51,9 @@ def make_all(study, out, rows, failures=(), field_paths=None) -> list:
              tip_vs_H0(rows, os.path.join(d, "tip_vs_H0.png"), failures)]
     paths += field_maps(study, out) if field_paths is None else list(field_paths)
     paths.append(material_laws(os.path.join(d, "material_laws.png")))
+    if any(r.get("f1_Hz") is not None for r in rows):
+        paths.append(frequencies_vs_H0(rows, os.path.join(d, "f1_vs_H0.png")))
+        paths += tuning_curves(study, rows, d)
     return paths
 
 
@@ -139,6 +146,72 @@ def contours(rows, path):
     fig.suptitle("Deformed cantilever outlines (remanence along +x, H0 along +z, gravity along -z)")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _frequency_rows(rows, group, air, key="f1_Hz"):
+    rr = sorted((r for r in rows if r["group"] == group and r["air"] == air and r["converged"]
+                 and r.get(key) is not None), key=lambda r: r["H0_A_per_m"])
+    return [r["H0_A_per_m"] / 1e3 for r in rr], [r[key] for r in rr]
+
+
+def frequencies_vs_H0(rows, path):
+    """(a) f1 and (b) f2 (first two bending frequencies) against H0, every case and air model."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    for ax, key, title in zip(axes, ("f1_Hz", "f2_Hz"), ("(a) first bending mode", "(b) second bending mode")):
+        for i, g in enumerate(groups):
+            for air in ("extension", "paper"):
+                H, f = _frequency_rows(rows, g, air, key)
+                if H:
+                    ext = air == "extension"
+                    ax.plot(H, f, color=_colour(g, i), marker="o", ls="-" if ext else "--",
+                            mfc=_colour(g, i) if ext else "none", lw=1.6 if ext else 1.0,
+                            label=f"{_label(g)}, {air} air")
+        ax.set_xlabel("H0 (kA/m)")
+        ax.set_ylabel("frequency (Hz)")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.text(0.5, 0.005, "modal analysis about each equilibrium (gravity and field); solid/filled: extension "
+             "air, dashed/open: paper air model", ha="center", fontsize=8)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return _save(fig, path)
+
+
+def tuning_curves(study, rows, d) -> list:
+    """One figure per sample: f1(H0) for each air model, the zero-field f1 (gravity only) and the
+    field-free, gravity-free Euler-Bernoulli frequency (E of the small-strain law) as lines."""
+    from maepetsc.model import beam, config
+
+    plt = _plt()
+    paths = []
+    for i, g in enumerate(dict.fromkeys(r["group"] for r in rows)):
+        case = next(c for c in study.cases if c.group == g)
+        m = config.material(case.cfg)
+        f_eb = beam.euler_bernoulli_Hz(beam.plane_stress_E(m["G"], m["kappa"]), m["rho"], L_MM * 1e-3,
+                                       A_MM * 1e-3, n=1)[0]
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        for air in ("extension", "paper"):
+            H, f = _frequency_rows(rows, g, air)
+            if not H:
+                continue
+            ext = air == "extension"
+            ax.plot(H, f, color=_colour(g, i), marker="o", ls="-" if ext else "--", mfc=_colour(g, i) if ext else "none",
+                    label=f"{air} air")
+            if 0.0 in H:
+                f0 = f[H.index(0.0)]
+                ax.axhline(f0, color=_colour(g, i), lw=0.7, ls=":" if ext else "-.",
+                           label=f"zero field, {air} air: {f0:.3f} Hz")
+        ax.axhline(f_eb, color="k", lw=0.8, ls="--", label=f"Euler-Bernoulli, no field, no gravity: {f_eb:.3f} Hz")
+        ax.set_xlabel("H0 (kA/m)")
+        ax.set_ylabel("first bending frequency f1 (Hz)")
+        ax.set_title(f"{_label(g)}: field tuning of the first mode", fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        paths.append(_save(fig, os.path.join(d, f"tuning_{g}.png")))
+    return paths
 
 
 def tip_vs_H0(rows, path, failures=()):

@@ -226,6 +226,7 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
                      f"the magnitude |tip u_z| changes by {100 * min(mags):+.2f} % "
                      f"to {100 * max(mags):+.2f} % (negative: the paper's elastic air makes the beam deflect less).")
             L.append("")
+    L += _frequency_section(rows)
     L += ["## Cases that did not converge", ""]
     if failures:
         L += ["| case | branch | last requested field reached (kA/m) | last converged H0 (kA/m) | tip u_z there (mm) "
@@ -259,6 +260,30 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "w") as fh:
             fh.write("\n".join(L))
+
+
+def _frequency_section(rows) -> list:
+    """Markdown: the first two bending frequencies per case and field, and the tuning range of f1."""
+    rr = [r for r in rows if r.get("f1_Hz") is not None]
+    if not rr:
+        return []
+    Hs = sorted({r["H0_A_per_m"] for r in rows})
+    L = ["## Natural frequencies", "",
+         "First two bending frequencies f1 / f2 (Hz) of the modal analysis about each converged equilibrium "
+         "(gravity and field; `python -m maepetsc modes` for one case, docs/modes.md); columns `f1_Hz`, "
+         "`f2_Hz` of results.csv; figures `f1_vs_H0.png`, `tuning_<case>.png`.", "",
+         "| case | air | " + " | ".join(f"{h / 1e3:+g} kA/m" for h in Hs) + " | f1 range over H0 |",
+         "|---|---|" + "---|" * len(Hs) + "---|"]
+    for key in dict.fromkeys((r["group"], r["air"]) for r in rows):
+        by = {r["H0_A_per_m"]: r for r in rows if (r["group"], r["air"]) == key}
+        cells = [f"{by[h]['f1_Hz']:.3f} / {by[h]['f2_Hz']:.2f}" if by.get(h) and by[h].get("f1_Hz") is not None
+                 and by[h].get("f2_Hz") is not None else "—" for h in Hs]
+        f1 = [by[h]["f1_Hz"] for h in Hs if by.get(h) and by[h].get("f1_Hz") is not None]
+        zero = by.get(0.0, {}).get("f1_Hz")
+        rng = (f"{min(f1):.3f} - {max(f1):.3f} Hz" + (f" ({100 * (max(f1) - min(f1)) / zero:.1f} % of f1(0))"
+                                                      if zero else "")) if f1 else "—"
+        L.append(f"| {key[0]} | {key[1]} | " + " | ".join(cells) + f" | {rng} |")
+    return L + [""]
 
 
 def _ranks():

@@ -63,7 +63,7 @@ MESH_KEYS = ("mesh", "h_beam", "h_far", "box")
 DEFAULT_OUTPUT = "out/paper"
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
                   "load_steps", "newton_iterations", "dtip_uz_dH0_mm_per_kA_m", "converged", "min_J2",
-                  "G_Pa", "Mr_A_per_m", "chi0", "rho"]
+                  "G_Pa", "Mr_A_per_m", "chi0", "rho", "f1_Hz", "f2_Hz"]
 
 
 class CaseError(RuntimeError):
@@ -241,7 +241,7 @@ def _branch_state(out: str, case: Case, kind: str) -> str:
     if rec.get("hash") != case.branch_hash(kind):
         return "other"
     # the field files must still be there
-    ok = all(os.path.isfile(os.path.join(field_dir(out, case, p["H0_A_per_m"]), "fields.vtu"))
+    ok = all(os.path.isfile(os.path.join(field_dir(out, case, p["H0_A_per_m"]), "fields.vtu")) and "f1_Hz" in p
              for p in rec.get("points", []))
     return "current" if ok else "missing"
 
@@ -428,6 +428,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     from maepetsc.post import quantities
     from maepetsc.solve import problem
     from maepetsc.solve.continuation import ContinuationError
+    from maepetsc.solve.modes import bending_frequencies
     from maepetsc.solve.problem import Cantilever
 
     t0 = time.perf_counter()
@@ -443,6 +444,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     def keep(X, H0, steps, its, wall, seg):
         s = quantities.state_summary(c, X)           # collective
         raw = s.pop("_raw")
+        (f1, f2), modes_s = bending_frequencies(c, X)   # collective; X is c's state at its load
 
         def write():
             d = field_dir(out, case, H0)
@@ -458,9 +460,11 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
                "energy_J_per_m": s["energy_J_per_m"], "min_J2": s["min_J2"], "load_steps": steps,
                "newton_iterations": its, "wall_s": wall, "outline_mm": outline,
                "converged": bool(s["min_J2"] > 0),
-               "load_steps_segment": seg[0], "newton_iterations_segment": seg[1]}
+               "load_steps_segment": seg[0], "newton_iterations_segment": seg[1],
+               "f1_Hz": f1, "f2_Hz": f2, "modes_s": modes_s}
         log(f"{case.name:24s} H0 = {H0 / 1e3:+6.1f} kA/m: {seg[0]:3d} steps, {seg[1]:3d} its, {wall:6.2f} s; "
-            f"tip uz = {s['tip_uz_mm']:+9.4f} mm, min J2 = {s['min_J2']:.3f}")
+            f"tip uz = {s['tip_uz_mm']:+9.4f} mm, min J2 = {s['min_J2']:.3f}, f1 = {_hz(f1)}, f2 = {_hz(f2)} "
+            f"({modes_s:.2f} s)")
         return rec
 
     coarse = None
@@ -521,6 +525,10 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
         root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
     Xg.destroy()
     log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs)")
+
+
+def _hz(f) -> str:
+    return "n/a" if f is None else f"{f:.4g} Hz"
 
 
 def _run_case_two_level(case, kinds, c, coarse, keep, root, out, mat, mesh, t0, log):
@@ -633,6 +641,7 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "wall_s": p["wall_s"] if p else None, "outline_mm": p["outline_mm"] if p else None,
                 "h_beam_mm": case.cfg["h_beam"], "box_mm": case.cfg["box"], "u_degree": case.cfg["u_degree"],
                 "coarse": p.get("coarse") if p else None,
+                "f1_Hz": p.get("f1_Hz") if p else None, "f2_Hz": p.get("f2_Hz") if p else None,
             })
     return rows, failures
 

@@ -72,6 +72,17 @@ def test_results_csv_content(small_study):
     assert float(by[1, "formula", 0.0]["G_Pa"]) == pytest.approx(438.1e3, rel=1e-3)
     # the stiffer, heavier sample 4 (fit) sags less than sample 1 under its own weight
     assert float(m4["tip_uz_mm"]) > float(by[1, "formula", 0.0]["tip_uz_mm"])
+    # first two bending frequencies at every field (the modal hook): near the field-free
+    # Euler-Bernoulli value at 0 (this coarse P1 mesh is stiff in bending), f2 / f1 near its 6.27
+    # (measured 5.59 - 6.33)
+    from maepetsc.model import beam
+    for s, p in ((1, "formula"), (4, "fitted")):
+        r = by[s, p, 0.0]
+        E = beam.plane_stress_E(float(r["G_Pa"]), 150.0)
+        f_eb = beam.euler_bernoulli_Hz(E, float(r["rho"]), 0.06, 0.005, n=1)[0]
+        assert abs(float(r["f1_Hz"]) / f_eb - 1) < 0.15     # measured 1.074, 1.067
+        for h in (-20e3, 0.0, 20e3):
+            assert 5.0 < float(by[s, p, h]["f2_Hz"]) / float(by[s, p, h]["f1_Hz"]) < 7.5
 
 
 @pytest.mark.mpi
@@ -86,7 +97,8 @@ def test_case_files_figures_and_summary(small_study):
                 assert len(f.readlines()) >= 61
             assert os.path.getsize(os.path.join(d, "fields.vtu")) > 10_000
     figs = sorted(os.listdir(os.path.join(out, "figures")))
-    assert figs == sorted(["contours.png", "tip_vs_H0.png", "material_laws.png",
+    assert figs == sorted(["contours.png", "tip_vs_H0.png", "material_laws.png", "f1_vs_H0.png",
+                           "tuning_s1-formula.png", "tuning_s4-fitted.png",
                            "strain_s4-fitted-extension_H0_-20000.png", "B_s4-fitted-extension_H0_-20000.png"])
     for f in figs:
         p = os.path.join(out, "figures", f)
