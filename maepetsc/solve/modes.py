@@ -133,14 +133,18 @@ class ModalProblem:
         tau: dimensionless Kelvin-Voigt relaxation time (0: no damping matrix).
         ksp: a direct solver for J (e.g. the Newton solver's, with MUMPS' analysis of J's
             pattern done), or None: a new one with the options prefix ``st_``.
+        assembled: J's values are J(X) already (the Newton solver's last evaluation was at X).
     """
 
-    def __init__(self, asm, X, J, symmetric: bool, SLEPc, tau: float = 0.0, ksp=None):
+    def __init__(self, asm, X, J, symmetric: bool, SLEPc, tau: float = 0.0, ksp=None, assembled=False):
         self.asm, self.X, self.J, self.symmetric, self.SLEPc = asm, X, J, symmetric, SLEPc
         self.PETSc = asm.PETSc
         self.timings = {}
         t = time.perf_counter()
-        asm.jacobian(X, J)
+        if assembled:
+            J.assemble()               # the values are J(X) already; a new matrix state all the same
+        else:
+            asm.jacobian(X, J)
         self.timings["jacobian_s"] = time.perf_counter() - t
         t = time.perf_counter()
         self._mvals = asm.mass_values()
@@ -194,15 +198,16 @@ class ModalProblem:
         st.setMatStructure(self.PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
         st.setKSP(self.ksp)
 
-    def undamped(self, n: int, target: float = 0.0) -> tuple[list, dict]:
+    def undamped(self, n: int, target: float = 0.0, ncv: int | None = None) -> tuple[list, dict]:
         """The ``n`` eigenpairs of J phi = omega^2 M phi nearest ``target`` (-eps_target
-        overrides), sorted by the real part; ``(pairs, info)``."""
+        overrides), sorted by the real part; ``(pairs, info)``. ``ncv``: Krylov subspace size
+        (default SLEPc's, max(2n, n + 15); -eps_ncv overrides)."""
         SLEPc, PETSc = self.SLEPc, self.PETSc
         eps = SLEPc.EPS().create(comm=self.asm.comm)
         eps.setOperators(self.J, self.M)
         E = SLEPc.EPS
         eps.setProblemType(E.ProblemType.GHEP if self.symmetric else E.ProblemType.PGNHEP)
-        eps.setDimensions(nev=n)
+        eps.setDimensions(nev=n, ncv=ncv if ncv is not None else PETSc.DECIDE)
         eps.setTarget(target)
         eps.setWhichEigenpairs(E.Which.TARGET_MAGNITUDE)
         eps.setTolerances(tol=EIGEN_TOL)
@@ -217,15 +222,15 @@ class ModalProblem:
         info = {"solver": eps.getType(), "converged": nconv, "iterations": eps.getIterationNumber(),
                 "target": complex(eps.getTarget()).real, "tol": eps.getTolerances()[0],
                 "ncv": eps.getDimensions()[1]}
+        values = [complex(eps.getEigenvalue(i)) for i in range(nconv)]
         pairs = []
-        for i in range(nconv):
+        for i in sorted(range(nconv), key=lambda i: (values[i].real, values[i].imag))[:n]:
             vr, vi = self.asm.create_vec(), self.asm.create_vec()
             lam = complex(eps.getEigenpair(i, vr, vi))
             res = self.residual([1.0 + 0j, -lam], [self.J, self.M], vr, vi)
             pairs.append(Eigen(lam, vr, vi, res, eps.getErrorEstimate(i)))
-        self._solvers.append(eps)      # destroying it now would reset the shared KSP's factorization
+        self._solvers.append(eps)      # destroyed with the problem (see destroy)
         self.timings["eigen_solve_s"] = solve_s
-        pairs.sort(key=lambda p: (p.value.real, p.value.imag))
         return pairs, info
 
     def damped(self, n: int, target: float = 0.0) -> tuple[list, dict]:
@@ -289,7 +294,8 @@ def check_n_modes(n_modes: int, rank: int) -> None:
                          f"(at most {rank} modes)")
 
 
-def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, log=None, X=None) -> ModalResult:
+def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, log=None, X=None,
+                   ncv: int | None = None) -> ModalResult:
     """Modes of the converged state ``X`` (default ``case.X``) of a
     :class:`maepetsc.solve.problem.Cantilever` at its current load (collective). Raises
     ValueError for bad ``n_modes``/``eta_Pa_s``, ModalError if SLEPc does not converge the
@@ -316,9 +322,10 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
         own = any(k.startswith(("st_ksp_", "st_pc_", "st_mat_")) for k in case.PETSc.Options().getAll())
         X = case.X if X is None else X
         prob = ModalProblem(case.asm, X, case.solver.J, case.solver.symmetric, SLEPc, tau=tau,
-                            ksp=None if own else case.solver.snes.getKSP())
+                            ksp=None if own else case.solver.snes.getKSP(),
+                            assembled=case.solver.jacobian_current_at(X))
         case.solver.jacobian_overwritten()
-        pairs, info = prob.undamped(n_modes)
+        pairs, info = prob.undamped(n_modes, ncv=ncv)
         if len(pairs) < n_modes:
             prob.destroy()
             raise ModalError(f"SLEPc converged {len(pairs)} of {n_modes} eigenpairs "
@@ -368,11 +375,17 @@ def bending_frequencies(case, X=None, n: int = 2) -> tuple[list, float]:
     taken; None where a mode is missing (fewer bending modes among the lowest n + 1, or no SLEPc).
     The hook of the studies (columns f1_Hz, f2_Hz)."""
     t = time.perf_counter()
-    try:
-        r = modal_analysis(case, min(n + 1, mass_rank(case.spaces, case.mesh)), X=X)
-    except (ModalError, RuntimeError):
-        return [None] * n, time.perf_counter() - t
-    f = [m.f_Hz for m in r.modes if m.kind.startswith("bending ")][:n]
+    f = []
+    for k in (n, n + 2):              # the lowest n are the bending modes but in odd cases
+        try:
+            # a small Krylov space: half the triangular solves of SLEPc's default (measured,
+            # sample 4 fitted, P2 at h_beam 0.5 mm, n = 2: 11 instead of 24, the same frequencies)
+            r = modal_analysis(case, min(k, mass_rank(case.spaces, case.mesh)), X=X, ncv=4 * k)
+        except (ModalError, RuntimeError):
+            break
+        f = [m.f_Hz for m in r.modes if m.kind.startswith("bending ")][:n]
+        if len(f) == n:
+            break
     return f + [None] * (n - len(f)), time.perf_counter() - t
 
 

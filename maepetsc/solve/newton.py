@@ -138,8 +138,7 @@ class NewtonSolver:
 
     def _jacobian(self, snes, X, J, P):
         t = time.perf_counter()
-        if self._fused_at is not None and (self._fused_at == (X.handle, X.stateGet())
-                                           or X.equal(self._fused_x)):
+        if self.jacobian_current_at(X):
             P.assemble()               # values already written by the last residual evaluation
             self.n_fused_reused += 1
         else:
@@ -196,6 +195,12 @@ class NewtonSolver:
             Y.scale(s)
             return True
         return False
+
+    def jacobian_current_at(self, X) -> bool:
+        """Whether the matrix values are already the Jacobian at X: the last residual evaluation
+        (with full Newton steps, the one that met the convergence test) was at X and filled them."""
+        return self._fused_at is not None and (self._fused_at == (X.handle, X.stateGet())
+                                               or X.equal(self._fused_x))
 
     def jacobian_overwritten(self):
         """The matrix values were replaced outside SNES (e.g. a Jacobian assembled for

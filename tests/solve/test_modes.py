@@ -222,3 +222,20 @@ def test_frequency_units_in_one_place():
     w2 = beam.EB_ROOTS[0] ** 4 * E * 0.005 ** 2 * sc.ell_m ** 2 / (12 * m["G"] * 0.06 ** 4)
     f = units.frequency_Hz(sc, m["rho"], math.sqrt(w2))
     assert f == pytest.approx(beam.euler_bernoulli_Hz(E, m["rho"], 0.06, 0.005, n=1)[0], rel=1e-12)
+
+
+def test_newton_jacobian_reused_only_when_current():
+    """Right after a converged Newton solve the matrix already holds J(X*) (the fused last
+    evaluation): the modes from it equal those of a fresh assembly; after another state's
+    Newton solve (another load) it is current at the new state only."""
+    case = solved_case(cfg(sample=4, params="fitted", H0=-10e3, h_beam=2.5), comm=PETSc.COMM_SELF)
+    assert case.solver.jacobian_current_at(case.X)
+    f_reused = [m.f_Hz for m in modes.modal_analysis(case, 3).modes]
+    assert not case.solver.jacobian_current_at(case.X)          # the modal analysis marked it
+    f_fresh = [m.f_Hz for m in modes.modal_analysis(case, 3).modes]
+    np.testing.assert_allclose(f_reused, f_fresh, rtol=1e-12)
+    X_old = case.X.copy()
+    case.follow_H0([-12e3])
+    assert case.solver.jacobian_current_at(case.X) and not case.solver.jacobian_current_at(X_old)
+    X_old.destroy()
+    case.destroy()
