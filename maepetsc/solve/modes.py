@@ -233,15 +233,16 @@ class ModalProblem:
         self.timings["eigen_solve_s"] = solve_s
         return pairs, info
 
-    def damped(self, n: int, target: float = 0.0) -> tuple[list, dict]:
-        """The eigenvalues of (lambda^2 M + lambda C + J) x = 0 nearest ``target``: ``2 n``
-        of them (conjugate pairs); those with Im >= 0 returned, ascending in |lambda|."""
+    def damped(self, omega2: list, target: float = 0.0) -> tuple[list, dict]:
+        """For each undamped eigenvalue in ``omega2``, the eigenpair of (lambda^2 M + lambda C + J)
+        x = 0 with Im lambda >= 0 whose |lambda|^2 is nearest it (equal for C = tau J), or None;
+        ``2 len(omega2)`` eigenvalues nearest ``target`` are computed (conjugate pairs)."""
         assert self.C is not None, "no damping matrix (tau = 0)"
         SLEPc, PETSc = self.SLEPc, self.PETSc
         pep = SLEPc.PEP().create(comm=self.asm.comm)
         pep.setOperators([self.J, self.C, self.M])
         pep.setProblemType(SLEPc.PEP.ProblemType.GENERAL)
-        pep.setDimensions(nev=2 * n)
+        pep.setDimensions(nev=2 * len(omega2))
         pep.setTarget(target)
         pep.setWhichEigenpairs(SLEPc.PEP.Which.TARGET_MAGNITUDE)
         pep.setTolerances(tol=EIGEN_TOL)
@@ -254,18 +255,19 @@ class ModalProblem:
         self.timings["damped_solve_s"] = time.perf_counter() - t
         nconv = pep.getConverged()
         info = {"solver": pep.getType(), "converged": nconv, "iterations": pep.getIterationNumber()}
+        values = [complex(pep.getEigenpair(i)) for i in range(nconv)]
+        upper = [i for i in range(nconv) if values[i].imag >= 0]
         pairs = []
-        for i in range(nconv):
+        for w2 in omega2:
+            if not upper:
+                pairs.append(None)
+                continue
+            i = min(upper, key=lambda i: abs(abs(values[i]) ** 2 - w2.real))
             vr, vi = self.asm.create_vec(), self.asm.create_vec()
             lam = complex(pep.getEigenpair(i, vr, vi))
-            if lam.imag < 0:
-                vr.destroy()
-                vi.destroy()
-                continue
             res = self.residual([1.0 + 0j, lam, lam * lam], [self.J, self.C, self.M], vr, vi)
             pairs.append(Eigen(lam, vr, vi, res, pep.getErrorEstimate(i)))
         self._solvers.append(pep)
-        pairs.sort(key=lambda p: abs(p.value))
         return pairs, info
 
     def destroy(self):
@@ -333,7 +335,7 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
         pairs = pairs[:n_modes]
         damped = None
         if tau > 0:
-            damped, dinfo = prob.damped(n_modes)
+            damped, dinfo = prob.damped([p.value for p in pairs])
             info["damped"] = dinfo
     ev = perf.events(case.PETSc, case.mpi, stage.id)
     raw_eq = quantities.gather_raw(case, X)
@@ -344,7 +346,7 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
         f = float(np.sign(lam.real) * units.frequency_Hz(case.scales, m["rho"], math.sqrt(abs(lam.real))))
         extra = {}
         if damped is not None:
-            d = _matching(damped, lam)
+            d = damped[k]
             if d is not None:
                 mu = d.value
                 extra = {"f_damped_Hz": float(units.frequency_Hz(case.scales, m["rho"], abs(mu.imag))),
@@ -355,7 +357,7 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
         if modes[-1].complex:
             log(f"mode {k + 1}: complex eigenvalue omega^2 = {lam.real:.6e} {lam.imag:+.3e}i "
                 f"(|Im|/|omega^2| = {modes[-1].imag_rel:.2e})")
-    for p in pairs + (damped or []):
+    for p in pairs + [d for d in damped or [] if d is not None]:
         p.vr.destroy()
         p.vi.destroy()
     tm = dict(prob.timings)
@@ -391,13 +393,6 @@ def bending_frequencies(case, X=None, n: int = 2) -> tuple[list, float]:
 
 def _imag_rel(z: complex) -> float:
     return abs(z.imag) / abs(z) if z != 0 else 0.0
-
-
-def _matching(damped: list, omega2: complex):
-    """The damped eigenpair whose |lambda|^2 is nearest omega^2 (equal for C = tau J)."""
-    if not damped:
-        return None
-    return min(damped, key=lambda d: abs(abs(d.value) ** 2 - omega2.real))
 
 
 def normalised_shape(case, raw) -> np.ndarray:
