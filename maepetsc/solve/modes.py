@@ -198,6 +198,21 @@ class ModalProblem:
         st.setMatStructure(self.PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
         st.setKSP(self.ksp)
 
+    def _solve(self, solver, which, target: float) -> float:
+        """Target, tolerance and shift-and-invert of an EPS or a PEP, the options database, the
+        solve (with the project's MUMPS defaults); the solver is kept until :meth:`destroy`.
+        Returns the seconds taken by the solve."""
+        solver.setTarget(target)
+        solver.setWhichEigenpairs(which.TARGET_MAGNITUDE)
+        solver.setTolerances(tol=EIGEN_TOL)
+        self._configure_st(solver.getST())
+        solver.setFromOptions()
+        self._solvers.append(solver)
+        t = time.perf_counter()
+        with _mumps_defaults(self.PETSc, self.ksp.getOptionsPrefix() or "", self.asm.comm.size, self.symmetric):
+            solver.solve()
+        return time.perf_counter() - t
+
     def undamped(self, n: int, target: float = 0.0, ncv: int | None = None) -> tuple[list, dict]:
         """The ``n`` eigenpairs of J phi = omega^2 M phi nearest ``target`` (-eps_target
         overrides), sorted by the real part; ``(pairs, info)``. ``ncv``: Krylov subspace size
@@ -208,16 +223,7 @@ class ModalProblem:
         E = SLEPc.EPS
         eps.setProblemType(E.ProblemType.GHEP if self.symmetric else E.ProblemType.PGNHEP)
         eps.setDimensions(nev=n, ncv=ncv if ncv is not None else PETSc.DECIDE)
-        eps.setTarget(target)
-        eps.setWhichEigenpairs(E.Which.TARGET_MAGNITUDE)
-        eps.setTolerances(tol=EIGEN_TOL)
-        self._configure_st(eps.getST())
-        eps.setFromOptions()
-        st_prefix = self.ksp.getOptionsPrefix() or ""
-        t = time.perf_counter()
-        with _mumps_defaults(PETSc, st_prefix, self.asm.comm.size, self.symmetric):
-            eps.solve()
-        solve_s = time.perf_counter() - t
+        self.timings["eigen_solve_s"] = self._solve(eps, E.Which, target)
         nconv = eps.getConverged()
         info = {"solver": eps.getType(), "converged": nconv, "iterations": eps.getIterationNumber(),
                 "target": complex(eps.getTarget()).real, "tol": eps.getTolerances()[0],
@@ -229,8 +235,6 @@ class ModalProblem:
             lam = complex(eps.getEigenpair(i, vr, vi))
             res = self.residual([1.0 + 0j, -lam], [self.J, self.M], vr, vi)
             pairs.append(Eigen(lam, vr, vi, res, eps.getErrorEstimate(i)))
-        self._solvers.append(eps)      # destroyed with the problem (see destroy)
-        self.timings["eigen_solve_s"] = solve_s
         return pairs, info
 
     def damped(self, omega2: list, target: float = 0.0) -> tuple[list, dict]:
@@ -238,21 +242,12 @@ class ModalProblem:
         x = 0 with Im lambda >= 0 whose |lambda|^2 is nearest it (equal for C = tau J), or None;
         ``2 len(omega2)`` eigenvalues nearest ``target`` are computed (conjugate pairs)."""
         assert self.C is not None, "no damping matrix (tau = 0)"
-        SLEPc, PETSc = self.SLEPc, self.PETSc
+        SLEPc = self.SLEPc
         pep = SLEPc.PEP().create(comm=self.asm.comm)
         pep.setOperators([self.J, self.C, self.M])
         pep.setProblemType(SLEPc.PEP.ProblemType.GENERAL)
         pep.setDimensions(nev=2 * len(omega2))
-        pep.setTarget(target)
-        pep.setWhichEigenpairs(SLEPc.PEP.Which.TARGET_MAGNITUDE)
-        pep.setTolerances(tol=EIGEN_TOL)
-        self._configure_st(pep.getST())
-        pep.setFromOptions()
-        st_prefix = self.ksp.getOptionsPrefix() or ""
-        t = time.perf_counter()
-        with _mumps_defaults(PETSc, st_prefix, self.asm.comm.size, self.symmetric):
-            pep.solve()
-        self.timings["damped_solve_s"] = time.perf_counter() - t
+        self.timings["damped_solve_s"] = self._solve(pep, SLEPc.PEP.Which, target)
         nconv = pep.getConverged()
         info = {"solver": pep.getType(), "converged": nconv, "iterations": pep.getIterationNumber()}
         values = [complex(pep.getEigenpair(i)) for i in range(nconv)]
@@ -267,7 +262,6 @@ class ModalProblem:
             lam = complex(pep.getEigenpair(i, vr, vi))
             res = self.residual([1.0 + 0j, lam, lam * lam], [self.J, self.C, self.M], vr, vi)
             pairs.append(Eigen(lam, vr, vi, res, pep.getErrorEstimate(i)))
-        self._solvers.append(pep)
         return pairs, info
 
     def destroy(self):

@@ -17,15 +17,23 @@ _CANDIDATES = (
 )
 
 
+def _find_dir(env: str, candidates, pattern: str, package: str) -> str | None:
+    """$env, else the first of ``candidates`` and ``pattern``'s matches (newest first) that holds
+    ``lib/python3/dist-packages/<package>``, else None."""
+    if os.environ.get(env):
+        return os.environ[env]
+    for d in list(candidates) + sorted(glob.glob(pattern), reverse=True):
+        if os.path.isdir(os.path.join(d, "lib", "python3", "dist-packages", package)):
+            return d
+    return None
+
+
 def find_petsc_dir() -> str:
     """Return PETSC_DIR: the environment's, else Debian's real-number PETSc 3.x build."""
-    env = os.environ.get("PETSC_DIR")
-    if env:
-        return env
-    for d in list(_CANDIDATES) + sorted(glob.glob("/usr/lib/petscdir/petsc3.*/*-real"), reverse=True):
-        if os.path.isdir(os.path.join(d, "lib", "python3", "dist-packages", "petsc4py")):
-            return d
-    raise RuntimeError("PETSc not found: install Debian's python3-petsc4py (scripts/setup.sh) or set PETSC_DIR")
+    d = _find_dir("PETSC_DIR", _CANDIDATES, "/usr/lib/petscdir/petsc3.*/*-real", "petsc4py")
+    if d is None:
+        raise RuntimeError("PETSc not found: install Debian's python3-petsc4py (scripts/setup.sh) or set PETSC_DIR")
+    return d
 
 
 def _ensure_path() -> None:
@@ -64,13 +72,7 @@ SLEPC_MISSING = ("SLEPc for Python not found: install Debian's python3-slepc4py 
 
 def find_slepc_dir() -> str | None:
     """SLEPC_DIR: the environment's, else Debian's real-number SLEPc 3.x build, else None."""
-    env = os.environ.get("SLEPC_DIR")
-    if env:
-        return env
-    for d in list(_SLEPC_CANDIDATES) + sorted(glob.glob("/usr/lib/slepcdir/slepc3.*/*-real"), reverse=True):
-        if os.path.isdir(os.path.join(d, "lib", "python3", "dist-packages", "slepc4py")):
-            return d
-    return None
+    return _find_dir("SLEPC_DIR", _SLEPC_CANDIDATES, "/usr/lib/slepcdir/slepc3.*/*-real", "slepc4py")
 
 
 def init_slepc():
