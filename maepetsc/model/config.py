@@ -77,6 +77,16 @@ SOLVE_KEYS = [
         "the real mesh)", unit="length"),
 ]
 KEYS = {k.name: k for k in SOLVE_KEYS}
+# the modal analysis' own keys (``modes`` subcommand; CLI options and TOML keys like SOLVE_KEYS)
+ETA_KEY = Key("eta", float, 0.0, "Kelvin-Voigt viscosity of the matrix, Pa s (0: undamped); relaxation time eta/G")
+MODE_KEYS = [Key("n_modes", int, 6, "number of modes, the lowest frequencies"), ETA_KEY]
+# the ring-down's own keys (``ringdown`` subcommand)
+RINGDOWN_KEYS = [
+    ETA_KEY,
+    Key("periods", float, 12.0, "length of the ring-down in periods of the first mode"),
+    Key("steps_per_period", int, 40, "time steps per period of the first mode"),
+    Key("tip_mm", float, 0.2, "initial tip displacement (static response to a tip force), mm"),
+]
 L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md
 # keys that build a mesh: refused together with a mesh file, and None in its config
 MESH_GENERATION_KEYS = ("h_beam", "h_far", "box", "path_h_beam")
@@ -280,6 +290,31 @@ def field_list(name: str, value, distinct: bool = True) -> list[float]:
     if distinct and len(set(out)) != len(out):
         raise ConfigError(f"{name} = {value!r}: values must be distinct")
     return out
+
+
+def split_keys(cfg: dict, keys) -> tuple[dict, dict]:
+    """``(cfg without keys, {key: coerced value or default})`` for the extra ``keys`` of a subcommand."""
+    rest = dict(cfg)
+    out = {}
+    for k in keys:
+        v = rest.pop(k.name, None)
+        out[k.name] = k.default if v is None else _coerce(k, v)
+    return rest, out
+
+
+def validate_modes(m: dict) -> dict:
+    """Check MODE_KEYS / RINGDOWN_KEYS values (the upper bound of n_modes needs the mesh: solve.modes)."""
+    if m.get("n_modes", 1) < 1:
+        raise ConfigError(f"n_modes = {m['n_modes']!r}: must be >= 1")
+    if m["eta"] < 0:
+        raise ConfigError(f"eta = {m['eta']!r} Pa s: must be >= 0")
+    if m.get("periods", 3.0) < 3.0:
+        raise ConfigError(f"periods = {m['periods']!r}: must be >= 3 (the first period is skipped in the analysis)")
+    if m.get("steps_per_period", 8) < 8:
+        raise ConfigError(f"steps_per_period = {m['steps_per_period']!r}: must be >= 8")
+    if m.get("tip_mm", 1.0) <= 0:
+        raise ConfigError(f"tip_mm = {m['tip_mm']!r}: must be > 0")
+    return m
 
 
 def material(cfg) -> dict:
