@@ -325,7 +325,7 @@ def _equilibrium_and_modes(args, keys, n_modes=None):
         petsc.init_slepc()
     except RuntimeError as e:
         raise cfgmod.ConfigError(str(e)) from None
-    _check_output_dir(dict(cfg, **extra), PETSc)
+    _check_solve_targets(dict(cfg, **extra), PETSc)
 
     def check(case):
         try:
