@@ -214,12 +214,18 @@ class Guesses(dict):
         self.info = info or {}
 
 
+# PETSc options prefix of the coarse path's solver: ``-coarse_snes_monitor``, ``-coarse_snes_rtol``,
+# ``-coarse_mat_mumps_icntl_7`` tune it alone (unprefixed options tune the case's own solver)
+COARSE_PREFIX = "coarse_"
+
+
 def coarse_path_states(cfg, PETSc, targets, log=None, comm=None) -> Guesses:
     """The direct load path for ``targets`` (A/m) on the coarse mesh h_beam = ``cfg['path_h_beam']``,
-    P1 displacement: the guesses of the two-level scheme. Raises ContinuationError if it stops."""
+    P1 displacement, solver options prefix ``COARSE_PREFIX``: the guesses of the two-level scheme.
+    Raises ContinuationError if it stops."""
     c = cfgmod.validate({**cfg, "h_beam": cfg["path_h_beam"], "u_degree": 1, "json": None, "output": None,
                          "write_mesh": None, "mesh": None})
-    case = Cantilever(c, PETSc, log=log, comm=comm)
+    case = Cantilever(c, PETSc, log=log, comm=comm, options_prefix=COARSE_PREFIX)
     out = Guesses()
     tip = quantities.tip_vertex(case.mesh)
 

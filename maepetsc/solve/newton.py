@@ -1,7 +1,12 @@
 """PETSc SNES for one load state: Newton (newtonls) with full steps, MUMPS LU or LDL^T.
 
-Defaults (all overridable from the command line, e.g. ``-snes_linesearch_type l2``,
-``-pc_factor_mat_solver_type superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor``):
+Each solver has an options prefix (``""`` for a case's own solver, ``"coarse_"`` for the coarse
+load path of the two-level solve, see :mod:`maepetsc.solve.loadpath`). Its defaults are pushed
+under that prefix only for its ``setFromOptions`` and only where the user set nothing, then
+removed; its MUMPS ICNTLs are set on its factor matrix. So every default is overridable from the
+command line for one solver, e.g. ``-snes_linesearch_type l2``, ``-pc_factor_mat_solver_type
+superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor`` (the case's solver) or
+``-coarse_snes_monitor``, ``-coarse_snes_max_it 20`` (the coarse path's):
 
 * ``newtonls`` with the ``basic`` line search (full Newton steps) and a domain pre-check.
   The energy is a saddle point (minimum in u, maximum in psi), so an energy-based line
@@ -72,12 +77,9 @@ class NewtonSolver:
         PETSc = asm.PETSc
         self.asm = asm
         self.PETSc = PETSc
+        self.prefix = prefix
         # every equation comes from the energy U only with the paper air model (model.md)
         self.symmetric = asm.air == "paper"
-        opts = PETSc.Options(prefix)
-        for k, v in DEFAULT_OPTIONS.items():
-            if not opts.hasName(k):
-                opts[k] = v
         self.F = asm.create_vec()
         self.J = asm.create_mat()
         snes = PETSc.SNES().create(comm=asm.comm)
@@ -93,23 +95,36 @@ class NewtonSolver:
         pc = ksp.getPC()
         pc.setType("cholesky" if self.symmetric else "lu")
         pc.setFactorSolverType("mumps")
-        snes.setFromOptions()
-        if not opts.hasName("snes_convergence_test"):
-            snes.setConvergenceTest(self._converged)
+        # This solver's defaults go into the options database under its prefix only where the
+        # user gave none, for setFromOptions alone, and are removed again (as DOLFINx's
+        # NonlinearProblem does with petsc_options): the user's options always win, and no
+        # other solver (another prefix, or a later one) sees them.
+        opts = PETSc.Options(prefix)
+        pushed = [k for k in DEFAULT_OPTIONS if not opts.hasName(k)]
+        for k in pushed:
+            opts[k] = DEFAULT_OPTIONS[k]
+        try:
+            snes.setFromOptions()
+            custom_test = opts.hasName("snes_convergence_test")
             self._divtol = opts.getReal("snes_divergence_tolerance", 1e4)
+            linesearch = opts.getString("snes_linesearch_type")
+        finally:
+            for k in pushed:
+                opts.delValue(k)
+        if not custom_test:
+            snes.setConvergenceTest(self._converged)
         self._stagnated = None         # iteration at which the last solve was stopped as stagnating
         self.snes = snes
         # With full Newton steps the Jacobian is always wanted at the point of the last
         # residual, so both come from one element loop (the Jacobian callback then only
         # marks the matrix changed); with a searching line search they stay separate.
-        self.fused = opts.getString("snes_linesearch_type", "basic") == "basic"
+        self.fused = linesearch == "basic"
         self._fused_at = None
         # The line search evaluates F at its work vector W and then copies W into X, so the
         # Jacobian is asked for at another Vec (and state) than the last residual: the point of
         # the last fused evaluation is kept (a copy, O(n)) and compared by value.
         self._fused_x = None
         self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
-        self._user_mumps = None        # the MUMPS ICNTLs the user gave (known at the first solve)
         self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0}
         self.n_residual = 0
         self.n_jacobian = 0
@@ -119,6 +134,7 @@ class NewtonSolver:
         from maepetsc.solve.faults import from_env
 
         self._fault = from_env()   # TEST-ONLY fault injection (MAEPETSC_INJECT_FAULT); None normally
+        self._set_factor_options()
 
     # -- callbacks ------------------------------------------------------------------------
     def _function(self, snes, X, F):
@@ -216,18 +232,10 @@ class NewtonSolver:
         if self._fault is not None:
             self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)
-        # MUMPS defaults of this solver, set only while it runs (the options database is global;
-        # MUMPS reads it at its analysis and factorizations) and never over a user's
-        opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
-        mumps = self._mumps_options()
-        for k, v in mumps.items():
-            opts[k] = v
         try:
             self.snes.solve(None, X)
         finally:
             self.timings["solve_s"] += time.perf_counter() - t
-            for k in mumps:
-                opts.delValue(k)
         r, _ = self.snes.getConvergenceHistory()
         self.history = list(np.asarray(r, dtype=float))
         reason = self.snes.getConvergedReason()
@@ -236,18 +244,29 @@ class NewtonSolver:
             return True, its, _reason_name(self.PETSc, reason)
         return False, its, self._failure(reason)
 
-    def _mumps_options(self) -> dict:
-        """This solver's MUMPS defaults not given by the user: the ordering ``PARALLEL_ORDERING``
-        (ICNTL(7)) on more than one rank; no scaling (ICNTL(8) = 0) for the unsymmetric LU."""
+    def mumps_icntl(self) -> dict:
+        """This solver's MUMPS ICNTLs: the ordering ``PARALLEL_ORDERING`` (ICNTL(7)) on more than
+        one rank; no scaling (ICNTL(8) = 0) for the unsymmetric LU."""
         want = {}
         if self.asm.comm.size > 1:
-            want["mat_mumps_icntl_7"] = PARALLEL_ORDERING
+            want[7] = PARALLEL_ORDERING
         if not self.symmetric:
-            want["mat_mumps_icntl_8"] = LU_SCALING
-        if self._user_mumps is None:
-            opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
-            self._user_mumps = {k for k in ("mat_mumps_icntl_7", "mat_mumps_icntl_8") if opts.hasName(k)}
-        return {k: v for k, v in want.items() if k not in self._user_mumps}
+            want[8] = LU_SCALING
+        return want
+
+    def _set_factor_options(self):
+        """Put :meth:`mumps_icntl` on this solver's factor matrix (made now if need be), once per
+        factor. PETSc reads ``-<prefix>mat_mumps_icntl_N`` at the analysis, after these values, so
+        the user's options win; nothing enters the options database."""
+        ksp = self.snes.getKSP()
+        pc = ksp.getPC()
+        if pc.getType() not in ("lu", "cholesky") or pc.getFactorSolverType() != "mumps":
+            return
+        ksp.setOperators(self.J, self.J)
+        pc.setFactorSetUpSolverType()
+        F = pc.getFactorMatrix()
+        for icntl, value in self.mumps_icntl().items():
+            F.setMumpsIcntl(icntl, value)
 
     def _failure(self, reason: int) -> str:
         """``SNES_REASON: what happened`` for a failed solve (the same string on every rank).
@@ -265,6 +284,7 @@ class NewtonSolver:
         infog1 = _mumps_infog1(pc)
         if (infog1 is not None and infog1 < 0) or reason == C.DIVERGED_LINEAR_SOLVE:
             pc.reset()
+            self._set_factor_options()      # the reset dropped the factor and its ICNTLs
         if reason == C.DIVERGED_LINEAR_SOLVE:
             if infog1 is not None and infog1 < 0:
                 return f"{name}: MUMPS factorization failed: {mumps_error(infog1)}"

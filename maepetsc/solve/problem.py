@@ -54,9 +54,10 @@ def build_mesh_here(cfg):
 
 
 class Cantilever:
-    """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``."""
+    """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``;
+    ``options_prefix`` is its solver's PETSc options prefix (see :class:`NewtonSolver`)."""
 
-    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None):
+    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, options_prefix=""):
         self.cfg = cfg
         self.PETSc = PETSc
         self.comm = comm if comm is not None else PETSc.COMM_WORLD
@@ -81,7 +82,7 @@ class Cantilever:
                              air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
                              cell_part=cell_part)
         self.timings["distribution_s"] = time.perf_counter() - t0
-        self.solver = NewtonSolver(self.asm)
+        self.solver = NewtonSolver(self.asm, prefix=options_prefix)
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
         self.H0 = 0.0
