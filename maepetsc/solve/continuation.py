@@ -13,6 +13,11 @@ import time
 from dataclasses import dataclass, field
 
 
+# secant: X + s (X - X_prev) / (t - t_prev); tangent: X + s dX/dt (the Newton solver's tangent);
+# quadratic: the parabola through X_prev with X and dX/dt at t; none: X
+PREDICTORS = ("secant", "tangent", "quadratic", "none")
+
+
 class ContinuationError(RuntimeError):
     """The path could not proceed; ``last_t`` is the last converged load, ``X`` its state."""
 
@@ -44,7 +49,7 @@ class PathPoint:
 
 
 def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_point=None, log=None,
-                predictor="secant", name="t"):
+                predictor=None, name="t"):
     """Continue from the converged state ``X`` at ``t_start`` through every value of ``targets``.
 
     Args:
@@ -60,11 +65,17 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
     """
     if not targets:
         return [], (0, 0, 0)
+    predictor = predictor or getattr(solver, "predictor", "secant")
+    if predictor not in PREDICTORS:
+        raise ValueError(f"predictor {predictor!r}: one of {', '.join(PREDICTORS)}")
     sign = 1.0 if targets[-1] >= t_start else -1.0
     t_cur, X_prev, t_prev = t_start, None, None
     dt = ctrl.dt_initial
     points, steps, iters, rejected = [], 0, 0, 0
     X_try = X.duplicate()
+    use_tangent = predictor in ("tangent", "quadratic")
+    V = X.duplicate() if use_tangent else None          # dX/dt at t_cur, if have_V
+    have_V = use_tangent and solver.tangent(X, set_load, t_cur, dt, V)
     t0 = time.perf_counter()
     for target in targets:
         while abs(target - t_cur) > 1e-12 * max(1.0, abs(target)):
@@ -72,8 +83,18 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
             if abs(target - t_new) < 0.25 * dt:          # avoid a sliver step before a target
                 t_new = target
             X.copy(X_try)
-            if predictor == "secant" and X_prev is not None:
-                w = (t_new - t_cur) / (t_cur - t_prev)
+            s = t_new - t_cur
+            if have_V:
+                X_try.axpy(s, V)
+                if predictor == "quadratic" and X_prev is not None:
+                    # X(t_cur + s) = X + V s + c s^2 through X_prev at s = hp
+                    hp = t_prev - t_cur
+                    c = (s / hp) ** 2
+                    X_try.axpy(c, X_prev)
+                    X_try.axpy(-c, X)
+                    X_try.axpy(-c * hp, V)
+            elif predictor != "none" and X_prev is not None:
+                w = s / (t_cur - t_prev)
                 X_try.axpy(w, X)
                 X_try.axpy(-w, X_prev)
             set_load(t_new)
@@ -87,6 +108,8 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                 X_try.copy(X)
                 t_cur = t_new
                 steps += 1
+                if use_tangent:
+                    have_V = solver.tangent(X, set_load, t_cur, dt, V)
                 if log:
                     log(f"  step {steps:3d}: {name} = {t_new:+.6g}  {its:2d} Newton its")
                 if its <= ctrl.easy_iterations:
@@ -101,6 +124,8 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                 if dt < ctrl.dt_min or steps + rejected > ctrl.max_steps:
                     set_load(t_cur)
                     X_try.destroy()
+                    if V is not None:
+                        V.destroy()
                     raise ContinuationError(
                         f"no convergence beyond {name} = {t_cur:.6g} (last converged) towards {target:.6g} "
                         f"(last failure {reason}; step {dt:.3g} < minimum {ctrl.dt_min:.3g})", t_cur, X, name)
@@ -109,7 +134,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         points.append(pt)
         if on_point:
             on_point(pt)
-    X_try.destroy()
-    if X_prev is not None:
-        X_prev.destroy()
+    for v in (X_try, X_prev, V):
+        if v is not None:
+            v.destroy()
     return points, (steps, iters, rejected)

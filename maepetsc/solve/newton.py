@@ -62,6 +62,9 @@ DEFAULT_OPTIONS = {
     "snes_stol": 1e-14,
     "snes_max_it": 12,
 }
+# continuation predictor of this solver's load paths (maepetsc.solve.continuation.PREDICTORS),
+# -<prefix>continuation_predictor overrides it
+PREDICTOR = "secant"
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
 # MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
 # motion rows scaled (assembly.py), and MUMPS' automatic scaling (77) is recomputed at every
@@ -108,6 +111,7 @@ class NewtonSolver:
             custom_test = opts.hasName("snes_convergence_test")
             self._divtol = opts.getReal("snes_divergence_tolerance", 1e4)
             linesearch = opts.getString("snes_linesearch_type")
+            self.predictor = opts.getString("continuation_predictor", PREDICTOR)
         finally:
             for k in pushed:
                 opts.delValue(k)
@@ -125,7 +129,12 @@ class NewtonSolver:
         # the last fused evaluation is kept (a copy, O(n)) and compared by value.
         self._fused_x = None
         self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
-        self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0}
+        self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0, "tangent_s": 0.0}
+        self.n_tangent = 0             # tangents dX/dt computed with the factor in hand
+        self._factor_ok = False        # the factor is of J near the last converged state
+        self._conv_x = None            # the last converged state (a copy) and its load
+        self._conv_load = None
+        self._work = None              # two residual vectors for dR/dt
         self.n_residual = 0
         self.n_jacobian = 0
         self.history = []          # residual norms of the last solve
@@ -241,8 +250,45 @@ class NewtonSolver:
         reason = self.snes.getConvergedReason()
         its = self.snes.getIterationNumber()
         if reason > 0:
+            # the factor is of J at the last Newton iterate but one (its = 0: the earlier one's)
+            self._factor_ok = self._factor_ok or its > 0
+            if self._conv_x is None:
+                self._conv_x = X.duplicate()
+            X.copy(self._conv_x)
+            self._conv_load = self.load
             return True, its, _reason_name(self.PETSc, reason)
+        self._factor_ok = False
+        self._conv_load = None
         return False, its, self._failure(reason)
+
+    def tangent(self, X, set_load, t, h, out) -> bool:
+        """``out`` = dX/dt = -J^-1 dR/dt at the state ``X`` converged by the last solve at load
+        ``t`` (``set_load(t)`` puts it in), with the factor in hand: J of that solve's last Newton
+        step, one triangular solve, no factorization. dR/dt is the central difference over
+        t +- h, exact to round-off for any h: R is affine in the gravity factor (gamma u_z) and
+        quadratic in H0 (H = H0 - F^-T grad psi, model.md). Returns False (``out`` untouched)
+        when there is no such factor (no converged solve at X, or a failed solve since)."""
+        if not (self._factor_ok and self._conv_load == self.load and X.equal(self._conv_x)):
+            return False
+        t0 = time.perf_counter()
+        if self._work is None:
+            self._work = (self.F.duplicate(), self.F.duplicate())
+        rp, rm = self._work
+        set_load(t + h)
+        bad = self.asm.residual(X, rp)
+        set_load(t - h)
+        bad += self.asm.residual(X, rm)
+        set_load(t)
+        bad = self.asm.comm.tompi4py().allreduce(bad)
+        if bad:
+            self.timings["tangent_s"] += time.perf_counter() - t0
+            return False
+        rp.axpy(-1.0, rm)
+        rp.scale(-0.5 / h)
+        self.snes.getKSP().getPC().getFactorMatrix().solve(rp, out)
+        self.n_tangent += 1
+        self.timings["tangent_s"] += time.perf_counter() - t0
+        return True
 
     def mumps_icntl(self) -> dict:
         """This solver's MUMPS ICNTLs: the ordering ``PARALLEL_ORDERING`` (ICNTL(7)) on more than
@@ -306,8 +352,9 @@ class NewtonSolver:
         return name
 
     def destroy(self):
-        if self._fused_x is not None:
-            self._fused_x.destroy()
+        for v in (self._fused_x, self._conv_x, *(self._work or ())):
+            if v is not None:
+                v.destroy()
         self.snes.destroy()
         self.J.destroy()
         self.F.destroy()
