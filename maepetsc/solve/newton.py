@@ -64,7 +64,7 @@ DEFAULT_OPTIONS = {
 }
 # continuation predictor of this solver's load paths (maepetsc.solve.continuation.PREDICTORS),
 # -<prefix>continuation_predictor overrides it
-PREDICTOR = "secant"
+PREDICTOR = "tangent"
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
 # MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
 # motion rows scaled (assembly.py), and MUMPS' automatic scaling (77) is recomputed at every
