@@ -151,6 +151,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         "counts": {"residual_evaluations": case.solver.n_residual, "jacobian_evaluations": case.solver.n_jacobian,
                    "fused_residual_jacobian": case.solver.fused,
                    "jacobians_from_the_residual_loop": getattr(case.solver, "n_fused_reused", 0),
+                   "tangent_solves": case.solver.n_tangent, "krylov_iterations": case.solver.n_krylov,
                    **{phase: ev[phase]["count"] for phase in ("symbolic_factorization", "numeric_factorization",
                                                               "triangular_solve")},
                    **({"coarse_path": coarse_counts} if two_level else {})},

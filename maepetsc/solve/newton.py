@@ -65,6 +65,13 @@ DEFAULT_OPTIONS = {
 # continuation predictor of this solver's load paths (maepetsc.solve.continuation.PREDICTORS),
 # -<prefix>continuation_predictor overrides it
 PREDICTOR = "tangent"
+# Reused factorizations (-<prefix>newton_refactor_its N, N > 0): GMRES on the current Jacobian,
+# preconditioned by the factor in hand, which is redone only when the last GMRES solve took more
+# than N iterations, the residual fell less than REFACTOR_STALL in the last Newton step, or after
+# a failed solve. 0 (the default): a factorization per Newton iteration, preonly.
+REFACTOR_ITS = 0
+REFACTOR_STALL = 0.5
+KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-8, 30
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
 # MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
 # motion rows scaled (assembly.py), and MUMPS' automatic scaling (77) is recomputed at every
@@ -83,18 +90,31 @@ class NewtonSolver:
         self.prefix = prefix
         # every equation comes from the energy U only with the paper air model (model.md)
         self.symmetric = asm.air == "paper"
+        opts = PETSc.Options(prefix)
+        self.refactor_its = opts.getInt("newton_refactor_its", REFACTOR_ITS)
         self.F = asm.create_vec()
         self.J = asm.create_mat()
+        # reused factorizations: the factor is of P, a second matrix on the same values whose
+        # state (hence PETSc's refactorization) changes only when P.assemble() is called
+        self.P = asm.create_mat() if self.refactor_its > 0 else self.J
         snes = PETSc.SNES().create(comm=asm.comm)
         snes.setOptionsPrefix(prefix)
         snes.setFunction(self._function, self.F)
-        snes.setJacobian(self._jacobian, self.J, self.J)
+        snes.setJacobian(self._jacobian, self.J, self.P)
         snes.setLineSearchPreCheck(self._precheck)
         # direct solve, set before setFromOptions so that -ksp_type/-pc_type/... override it:
         # LDL^T (MUMPS sym = 2) for the paper model's symmetric indefinite Jacobian, LU for
         # the extension model's unsymmetric one
         ksp = snes.getKSP()
-        ksp.setType("preonly")
+        if self.refactor_its > 0:
+            ksp.setType("gmres")
+            ksp.setGMRESRestart(KRYLOV_MAX_IT)
+            ksp.setTolerances(rtol=KRYLOV_RTOL, max_it=KRYLOV_MAX_IT)
+            # a GMRES solve that did not converge is an inexact Newton step, then a refactorization
+            # (not a failed load step); a failed factorization still ends the solve (_refactor_now)
+            snes.setMaxLinearSolveFailures(1000)
+        else:
+            ksp.setType("preonly")
         pc = ksp.getPC()
         pc.setType("cholesky" if self.symmetric else "lu")
         pc.setFactorSolverType("mumps")
@@ -102,7 +122,6 @@ class NewtonSolver:
         # user gave none, for setFromOptions alone, and are removed again (as DOLFINx's
         # NonlinearProblem does with petsc_options): the user's options always win, and no
         # other solver (another prefix, or a later one) sees them.
-        opts = PETSc.Options(prefix)
         pushed = [k for k in DEFAULT_OPTIONS if not opts.hasName(k)]
         for k in pushed:
             opts[k] = DEFAULT_OPTIONS[k]
@@ -131,6 +150,9 @@ class NewtonSolver:
         self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
         self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0, "tangent_s": 0.0}
         self.n_tangent = 0             # tangents dX/dt computed with the factor in hand
+        self.n_krylov = 0              # Krylov iterations (reused factorizations)
+        self.n_refactor = 0            # factorizations asked for (reused factorizations)
+        self._have_factor = False      # reused factorizations: a factor worth reusing is in hand
         self._factor_ok = False        # the factor is of J near the last converged state
         self._conv_x = None            # the last converged state (a copy) and its load
         self._conv_load = None
@@ -165,14 +187,27 @@ class NewtonSolver:
         t = time.perf_counter()
         if self._fused_at is not None and (self._fused_at == (X.handle, X.stateGet())
                                            or X.equal(self._fused_x)):
-            P.assemble()               # values already written by the last residual evaluation
+            J.assemble()               # values already written by the last residual evaluation
             self.n_fused_reused += 1
         else:
-            self.asm.jacobian(X, P)
+            self.asm.jacobian(X, J)
         if self._fault is not None:
-            self._fault.jacobian(self, P)
+            self._fault.jacobian(self, J)
+        if P is not J and self._refactor_now():
+            P.assemble()               # new state: PETSc refactors P (its values are J's)
         self.timings["jacobian_s"] += time.perf_counter() - t
         self.n_jacobian += 1
+
+    def _refactor_now(self) -> bool:
+        """Reused factorizations: whether this Newton iteration refactors (see ``REFACTOR_ITS``)."""
+        f = getattr(self, "_fnorms", [])
+        stalled = len(f) >= 2 and f[-1] > REFACTOR_STALL * f[-2]
+        ksp = self.snes.getKSP()
+        slow = ksp.getIterationNumber() > self.refactor_its or ksp.getConvergedReason() < 0
+        refactor = not self._have_factor or slow or stalled
+        self._have_factor = True
+        self.n_refactor += refactor
+        return refactor
 
     def _converged(self, snes, it, norms):
         """PETSc's default test (SNESConvergedDefault: atol, rtol, stol, divergence tolerance,
@@ -249,6 +284,8 @@ class NewtonSolver:
         self.history = list(np.asarray(r, dtype=float))
         reason = self.snes.getConvergedReason()
         its = self.snes.getIterationNumber()
+        if self.P is not self.J:       # (preonly counts one iteration per solve)
+            self.n_krylov += self.snes.getLinearSolveIterations()
         if reason > 0:
             # the factor is of J at the last Newton iterate but one (its = 0: the earlier one's)
             self._factor_ok = self._factor_ok or its > 0
@@ -258,6 +295,7 @@ class NewtonSolver:
             self._conv_load = self.load
             return True, its, _reason_name(self.PETSc, reason)
         self._factor_ok = False
+        self._have_factor = False      # the factor may be of a state far off the path
         self._conv_load = None
         return False, its, self._failure(reason)
 
@@ -285,7 +323,17 @@ class NewtonSolver:
             return False
         rp.axpy(-1.0, rm)
         rp.scale(-0.5 / h)
-        self.snes.getKSP().getPC().getFactorMatrix().solve(rp, out)
+        if self.P is self.J:
+            self.snes.getKSP().getPC().getFactorMatrix().solve(rp, out)
+        else:
+            # GMRES on J(X) (the values of the last, fused, residual evaluation at X), the factor
+            # in hand as preconditioner; P's state is unchanged, so nothing is refactored
+            ksp = self.snes.getKSP()
+            ksp.solve(rp, out)
+            self.n_krylov += ksp.getIterationNumber()
+            if ksp.getConvergedReason() < 0:
+                self.timings["tangent_s"] += time.perf_counter() - t0
+                return False
         self.n_tangent += 1
         self.timings["tangent_s"] += time.perf_counter() - t0
         return True
@@ -308,7 +356,7 @@ class NewtonSolver:
         pc = ksp.getPC()
         if pc.getType() not in ("lu", "cholesky") or pc.getFactorSolverType() != "mumps":
             return
-        ksp.setOperators(self.J, self.J)
+        ksp.setOperators(self.J, self.P)
         pc.setFactorSetUpSolverType()
         F = pc.getFactorMatrix()
         for icntl, value in self.mumps_icntl().items():
@@ -356,6 +404,8 @@ class NewtonSolver:
             if v is not None:
                 v.destroy()
         self.snes.destroy()
+        if self.P is not self.J:
+            self.P.destroy()
         self.J.destroy()
         self.F.destroy()
 

@@ -1,4 +1,6 @@
 """Shared set-up for solver tests: small configs, cases on a given communicator."""
+import contextlib
+
 import numpy as np
 
 from maepetsc.model import config
@@ -53,3 +55,16 @@ def observed_orders(history):
     r = np.asarray(history, dtype=float)
     r = r[r > 0]
     return [np.log(r[k + 1] / r[k]) / np.log(r[k] / r[k - 1]) for k in range(1, len(r) - 1)]
+
+
+@contextlib.contextmanager
+def user_options(**kw):
+    """PETSc options as the user would give them on the command line, removed afterwards."""
+    opts = PETSc.Options()
+    for k, v in kw.items():
+        opts[k] = v
+    try:
+        yield
+    finally:
+        for k in kw:
+            opts.delValue(k)

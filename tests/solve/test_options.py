@@ -1,30 +1,15 @@
 """Each Newton solver's PETSc options prefix: defaults only under it and only while it is set up,
 the user's options win, the coarse path tuned apart from the case's own solver."""
-import contextlib
-
 import pytest
 
 from maepetsc.solve import newton
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.loadpath import COARSE_PREFIX, coarse_path_states
 from maepetsc.solve.problem import Cantilever
-from tests.solve.helpers import PETSc, cfg
+from tests.solve.helpers import PETSc, cfg, user_options
 
 # sample 4 fitted, a small two-level case (path mesh 1 mm under a 0.8 mm case mesh)
 C = dict(sample=4, params="fitted", H0=-10e3, h_beam=0.8, path_h_beam=1.0)
-
-
-@contextlib.contextmanager
-def user_options(**kw):
-    """Options as the user would give them on the command line, removed afterwards."""
-    opts = PETSc.Options()
-    for k, v in kw.items():
-        opts[k] = v
-    try:
-        yield
-    finally:
-        for k in kw:
-            opts.delValue(k)
 
 
 def factor_icntl(solver, i):
