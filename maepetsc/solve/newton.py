@@ -62,9 +62,10 @@ DEFAULT_OPTIONS = {
     "snes_stol": 1e-14,
     "snes_max_it": 12,
 }
-# continuation predictor of this solver's load paths (maepetsc.solve.continuation.PREDICTORS),
-# -<prefix>continuation_predictor overrides it
-PREDICTOR = "tangent"
+# continuation predictor of this solver's load paths (maepetsc.solve.continuation.PREDICTORS) per
+# air model; -<prefix>continuation_predictor overrides it. The paper model stays with the linear
+# tangent: with the quadratic one it reached another equilibrium (docs/numerics.md, predictor)
+PREDICTOR = {"extension": "quadratic", "paper": "tangent"}
 # Reused factorizations (-<prefix>newton_refactor_its N, N > 0): GMRES on the current Jacobian,
 # preconditioned by the factor in hand, which is redone only when the last GMRES solve took more
 # than N iterations, the residual fell less than REFACTOR_STALL in the last Newton step, or after
@@ -130,7 +131,7 @@ class NewtonSolver:
             custom_test = opts.hasName("snes_convergence_test")
             self._divtol = opts.getReal("snes_divergence_tolerance", 1e4)
             linesearch = opts.getString("snes_linesearch_type")
-            self.predictor = opts.getString("continuation_predictor", PREDICTOR)
+            self.predictor = opts.getString("continuation_predictor", PREDICTOR[asm.air])
         finally:
             for k in pushed:
                 opts.delValue(k)
