@@ -3,11 +3,11 @@
 A path follows one scalar load parameter ``t`` (the gravity factor, or H0) from a
 converged state through a monotone list of target values.  Each step predicts the next
 state (model.md numerical notes: a bare Newton step from the last state can raise the
-residual by 1e3-1e4), by default along the tangent dX/dt = -J^-1 dR/dt, computed after each
-accepted step with the factor the solve leaves (:meth:`NewtonSolver.tangent`), then corrects
-with Newton (predictors: ``PREDICTORS``; docs/numerics.md, continuation, for the iterations of
-each). Steps grow after easy solves, halve after a failed one; below ``dt_min`` the path stops
-with :class:`ContinuationError` naming the last converged load.
+residual by 1e3-1e4) from the tangent dX/dt = -J^-1 dR/dt, computed after each accepted
+step with the factor the solve leaves (:meth:`NewtonSolver.tangent`), then corrects with
+Newton (``PREDICTORS``; docs/numerics.md, predictor, for the iterations of each). Steps grow
+after easy solves, halve after a failed one; below ``dt_min`` the path stops with
+:class:`ContinuationError` naming the last converged load.
 """
 from __future__ import annotations
 
