@@ -112,7 +112,7 @@ class NewtonSolver:
             ksp.setGMRESRestart(KRYLOV_MAX_IT)
             ksp.setTolerances(rtol=KRYLOV_RTOL, max_it=KRYLOV_MAX_IT)
             # a GMRES solve that did not converge is an inexact Newton step, then a refactorization
-            # (not a failed load step); a failed factorization still ends the solve (_refactor_now)
+            # (not a failed load step); a failed factorization still ends the solve (_converged)
             snes.setMaxLinearSolveFailures(1000)
         else:
             ksp.setType("preonly")
@@ -154,6 +154,7 @@ class NewtonSolver:
         self.n_krylov = 0              # Krylov iterations (reused factorizations)
         self.n_refactor = 0            # factorizations asked for (reused factorizations)
         self._have_factor = False      # reused factorizations: a factor worth reusing is in hand
+        self._pc_failed = PETSc.KSP.ConvergedReason.DIVERGED_PCSETUP_FAILED
         self._factor_ok = False        # the factor is of J near the last converged state
         self._conv_x = None            # the last converged state (a copy) and its load
         self._conv_load = None
@@ -225,6 +226,8 @@ class NewtonSolver:
             return C.CONVERGED_FNORM_ABS
         if it == 0:
             return C.ITERATING
+        if self.P is not self.J and snes.getKSP().getConvergedReason() == self._pc_failed:
+            return C.DIVERGED_LINEAR_SOLVE   # reused factorizations: a failed factorization
         f0 = self._fnorms[0]
         if fnorm <= rtol * f0:
             return C.CONVERGED_FNORM_RELATIVE
