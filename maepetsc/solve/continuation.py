@@ -51,7 +51,7 @@ class PathPoint:
 
 
 def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_point=None, log=None,
-                predictor=None, name="t"):
+                predictor=None, name="t", tangent=None):
     """Continue from the converged state ``X`` at ``t_start`` through every value of ``targets``.
 
     Args:
@@ -62,6 +62,8 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         on_point: called with each :class:`PathPoint` as it is reached.
         log: callable taking one string per accepted/rejected step (rank 0 prints).
         name: what ``t`` is, for messages (e.g. ``"H0 (A/m)"``).
+        tangent: dX/dt at ``t_start`` (a Vec, copied), instead of the solver's tangent from the
+            factor in hand (which needs the last solve to have converged at ``X``).
     Returns:
         list of PathPoint, one per target, and the totals ``(steps, iterations, rejected)``.
     """
@@ -77,7 +79,11 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
     X_try = X.duplicate()
     use_tangent = predictor in ("tangent", "quadratic")
     V = X.duplicate() if use_tangent else None          # dX/dt at t_cur, if have_V
-    have_V = use_tangent and solver.tangent(X, set_load, t_cur, dt, V)
+    if use_tangent and tangent is not None:
+        tangent.copy(V)
+        have_V = True
+    else:
+        have_V = use_tangent and solver.tangent(X, set_load, t_cur, dt, V)
     t0 = time.perf_counter()
     for target in targets:
         while abs(target - t_cur) > 1e-12 * max(1.0, abs(target)):

@@ -116,6 +116,12 @@ def _direct(case, branches, on_point, on_failure, res):
     t_grav = time.perf_counter() - t0
     g = case.gravity_factor
     Xg = case.X.copy() if len(branches) > 1 else None
+    # dX/dH0 at the gravity state, for every branch: a branch's path does not depend on the
+    # branches solved before it (the factor in hand would be the previous branch's)
+    Vg = case.X.duplicate()
+    if not case.H0_tangent(Vg):
+        Vg.destroy()
+        Vg = None
     try:
         for i, (kind, targets) in enumerate(branches.items()):
             if kind == "zero":
@@ -139,15 +145,16 @@ def _direct(case, branches, on_point, on_failure, res):
                 pt.X.destroy()
                 last["t"] = time.perf_counter()
             try:
-                pts, (s, its, _) = case.follow_H0(targets, on_point=keep)
+                pts, (s, its, _) = case.follow_H0(targets, on_point=keep, tangent=Vg)
                 res.steps += s
                 res.iterations += its
             except ContinuationError as e:
                 res.failed[kind] = f = Failure(kind, float(e.last_t), str(e), e)
                 on_failure(f)
     finally:
-        if Xg is not None:
-            Xg.destroy()
+        for v in (Xg, Vg):
+            if v is not None:
+                v.destroy()
 
 
 def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res, log):

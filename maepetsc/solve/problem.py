@@ -137,13 +137,19 @@ class Cantilever:
             p.X.destroy()
         return totals
 
-    def follow_H0(self, targets_A_per_m, on_point=None):
-        """Stage 2: H0 from the current value through ``targets`` (monotone, one sign), kept states."""
+    def follow_H0(self, targets_A_per_m, on_point=None, tangent=None):
+        """Stage 2: H0 from the current value through ``targets`` (monotone, one sign), kept states;
+        ``tangent``: dX/dH0 at the start (see :meth:`H0_tangent`), else the solver's own."""
         c = self.cfg
         ctrl = StepControl(dt_initial=c["dH0"], dt_min=c["dH0_min"], dt_max=c["dH0_max"])
         g = self.gravity_factor
         return follow_path(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, list(targets_A_per_m),
-                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)")
+                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)", tangent=tangent)
+
+    def H0_tangent(self, out) -> bool:
+        """``out`` = dX/dH0 at the current state, converged by the last solve (False if it was not)."""
+        g = self.gravity_factor
+        return self.solver.tangent(self.X, lambda h: self.set_load(g, h), self.H0, self.cfg["dH0"], out)
 
     def asm_kind_all(self):
         """Cell kind (0 beam, 1 air extension, 2 air paper) of every mesh cell."""

@@ -125,7 +125,7 @@ def test_bad_mesh_files(which, message, tmp_path_factory):
 def test_forced_divergence_keeps_the_last_converged_state(tmp_path):
     out = tmp_path / "out"
     p, _ = _run(["solve", "--sample", "4", "--H0", "-40000", *SMALL, "--dH0-min", "4000", "--path-h-beam", "0",
-                 "-o", str(out), "-snes_max_it", "3"])
+                 "-o", str(out), "-snes_max_it", "3", "-continuation_predictor", "secant"])
     assert p.returncode == 3
     line = _one_line(p.stderr)
     assert "continuation failed" in line and "last converged" in line

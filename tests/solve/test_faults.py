@@ -24,7 +24,13 @@ from tests.helpers import ENV, one_line as _one_line, run_cli as _run, serial_on
 
 BASE = ["solve", "--h-beam", "1", "--box", "30", "30", "45", "--path-h-beam", "0"]
 BASE_ENV = {k: v for k, v in ENV.items() if k != faults.ENV}
-BT = ["-snes_linesearch_type", "bt", "-snes_linesearch_minlambda", "0.09", "--dH0", "40000", "--dH0-max", "40000"]
+# the line-search faults are provoked on the secant predictor's path (the first H0 step of 40 kA/m
+# from the gravity state unpredicted); the tangent's prediction avoids the line-search failure
+BT = ["-snes_linesearch_type", "bt", "-snes_linesearch_minlambda", "0.09", "--dH0", "40000", "--dH0-max", "40000",
+      "-continuation_predictor", "secant"]
+# tips of a path that recovered from a fault against the reference path: the solver's tolerance
+# (measured up to 2.3e-8 mm, the steps after the fault differ)
+TIP_TOL_MM = 6e-8
 OOM9 = "MUMPS factorization failed: out of memory (INFOG(1) = -9"
 OOM19 = "MUMPS factorization failed: out of memory (INFOG(1) = -19"
 SINGULAR = "MUMPS factorization failed: singular matrix (INFOG(1) = -10"
@@ -77,7 +83,7 @@ def test_solver_fault(ranks, fault, extra, rc, text, last, tmp_path, reference_t
         assert rejected, p.stdout                 # the fault happened, and its step was cut
         res = json.load(open(out / "result.json"))
         ux, uz = reference_tip
-        assert abs(res["tip_uz_mm"] - uz) < 1e-8 and abs(res["tip_ux_mm"] - ux) < 1e-8
+        assert abs(res["tip_uz_mm"] - uz) < TIP_TOL_MM and abs(res["tip_ux_mm"] - ux) < TIP_TOL_MM
         assert not (out / "last_converged").exists()
         return
     line = _one_line(p.stderr)
