@@ -2,15 +2,22 @@
 
 A path follows one scalar load parameter ``t`` (the gravity factor, or H0) from a
 converged state through a monotone list of target values.  Each step predicts the next
-state by secant extrapolation along the path (model.md numerical notes: a bare Newton
-step from the last state can raise the residual by 1e3-1e4), then corrects with Newton.
-Steps grow after easy solves, halve after a failed one; below ``dt_min`` the path stops
-with :class:`ContinuationError` naming the last converged load.
+state (model.md numerical notes: a bare Newton step from the last state can raise the
+residual by 1e3-1e4) from the tangent dX/dt = -J^-1 dR/dt, computed after each accepted
+step with the factor the solve leaves (:meth:`NewtonSolver.tangent`), then corrects with
+Newton (``PREDICTORS``; docs/numerics.md, predictor, for the iterations of each). Steps grow
+after easy solves, halve after a failed one; below ``dt_min`` the path stops with
+:class:`ContinuationError` naming the last converged load.
 """
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+
+
+# secant: X + s (X - X_prev) / (t - t_prev); tangent: X + s dX/dt (the Newton solver's tangent);
+# quadratic: the parabola through X_prev with X and dX/dt at t; none: X
+PREDICTORS = ("secant", "tangent", "quadratic", "none")
 
 
 class ContinuationError(RuntimeError):
@@ -44,7 +51,7 @@ class PathPoint:
 
 
 def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_point=None, log=None,
-                predictor="secant", name="t"):
+                predictor=None, name="t", tangent=None):
     """Continue from the converged state ``X`` at ``t_start`` through every value of ``targets``.
 
     Args:
@@ -55,16 +62,28 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         on_point: called with each :class:`PathPoint` as it is reached.
         log: callable taking one string per accepted/rejected step (rank 0 prints).
         name: what ``t`` is, for messages (e.g. ``"H0 (A/m)"``).
+        tangent: dX/dt at ``t_start`` (a Vec, copied), instead of the solver's tangent from the
+            factor in hand (which needs the last solve to have converged at ``X``).
     Returns:
         list of PathPoint, one per target, and the totals ``(steps, iterations, rejected)``.
     """
     if not targets:
         return [], (0, 0, 0)
+    predictor = predictor or getattr(solver, "predictor", "secant")
+    if predictor not in PREDICTORS:
+        raise ValueError(f"predictor {predictor!r}: one of {', '.join(PREDICTORS)}")
     sign = 1.0 if targets[-1] >= t_start else -1.0
     t_cur, X_prev, t_prev = t_start, None, None
     dt = ctrl.dt_initial
     points, steps, iters, rejected = [], 0, 0, 0
     X_try = X.duplicate()
+    use_tangent = predictor in ("tangent", "quadratic")
+    V = X.duplicate() if use_tangent else None          # dX/dt at t_cur, if have_V
+    if use_tangent and tangent is not None:
+        tangent.copy(V)
+        have_V = True
+    else:
+        have_V = use_tangent and solver.tangent(X, set_load, t_cur, dt, V)
     t0 = time.perf_counter()
     for target in targets:
         while abs(target - t_cur) > 1e-12 * max(1.0, abs(target)):
@@ -72,8 +91,18 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
             if abs(target - t_new) < 0.25 * dt:          # avoid a sliver step before a target
                 t_new = target
             X.copy(X_try)
-            if predictor == "secant" and X_prev is not None:
-                w = (t_new - t_cur) / (t_cur - t_prev)
+            s = t_new - t_cur
+            if have_V:
+                X_try.axpy(s, V)
+                if predictor == "quadratic" and X_prev is not None:
+                    # X(t_cur + s) = X + V s + c s^2 through X_prev at s = hp
+                    hp = t_prev - t_cur
+                    c = (s / hp) ** 2
+                    X_try.axpy(c, X_prev)
+                    X_try.axpy(-c, X)
+                    X_try.axpy(-c * hp, V)
+            elif predictor != "none" and X_prev is not None:
+                w = s / (t_cur - t_prev)
                 X_try.axpy(w, X)
                 X_try.axpy(-w, X_prev)
             set_load(t_new)
@@ -87,6 +116,8 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                 X_try.copy(X)
                 t_cur = t_new
                 steps += 1
+                if use_tangent:
+                    have_V = solver.tangent(X, set_load, t_cur, dt, V)
                 if log:
                     log(f"  step {steps:3d}: {name} = {t_new:+.6g}  {its:2d} Newton its")
                 if its <= ctrl.easy_iterations:
@@ -101,6 +132,8 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                 if dt < ctrl.dt_min or steps + rejected > ctrl.max_steps:
                     set_load(t_cur)
                     X_try.destroy()
+                    if V is not None:
+                        V.destroy()
                     raise ContinuationError(
                         f"no convergence beyond {name} = {t_cur:.6g} (last converged) towards {target:.6g} "
                         f"(last failure {reason}; step {dt:.3g} < minimum {ctrl.dt_min:.3g})", t_cur, X, name)
@@ -109,7 +142,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         points.append(pt)
         if on_point:
             on_point(pt)
-    X_try.destroy()
-    if X_prev is not None:
-        X_prev.destroy()
+    for v in (X_try, X_prev, V):
+        if v is not None:
+            v.destroy()
     return points, (steps, iters, rejected)

@@ -1,7 +1,12 @@
 """PETSc SNES for one load state: Newton (newtonls) with full steps, MUMPS LU or LDL^T.
 
-Defaults (all overridable from the command line, e.g. ``-snes_linesearch_type l2``,
-``-pc_factor_mat_solver_type superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor``):
+Each solver has an options prefix (``""`` for a case's own solver, ``"coarse_"`` for the coarse
+load path of the two-level solve, see :mod:`maepetsc.solve.loadpath`). Its defaults are pushed
+under that prefix only for its ``setFromOptions`` and only where the user set nothing, then
+removed; its MUMPS ICNTLs are set on its factor matrix. So every default is overridable from the
+command line for one solver, e.g. ``-snes_linesearch_type l2``, ``-pc_factor_mat_solver_type
+superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor`` (the case's solver) or
+``-coarse_snes_monitor``, ``-coarse_snes_max_it 20`` (the coarse path's):
 
 * ``newtonls`` with the ``basic`` line search (full Newton steps) and a domain pre-check.
   The energy is a saddle point (minimum in u, maximum in psi), so an energy-based line
@@ -57,6 +62,17 @@ DEFAULT_OPTIONS = {
     "snes_stol": 1e-14,
     "snes_max_it": 12,
 }
+# continuation predictor of this solver's load paths (maepetsc.solve.continuation.PREDICTORS) per
+# air model; -<prefix>continuation_predictor overrides it. The paper model stays with the linear
+# tangent: with the quadratic one it reached another equilibrium (docs/numerics.md, predictor)
+PREDICTOR = {"extension": "quadratic", "paper": "tangent"}
+# Reused factorizations (-<prefix>newton_refactor_its N, N > 0): GMRES on the current Jacobian,
+# preconditioned by the factor in hand, which is redone only when the last GMRES solve took more
+# than N iterations, the residual fell less than REFACTOR_STALL in the last Newton step, or after
+# a failed solve. 0 (the default): a factorization per Newton iteration, preonly.
+REFACTOR_ITS = 0
+REFACTOR_STALL = 0.5
+KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-8, 30
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
 # MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
 # motion rows scaled (assembly.py), and MUMPS' automatic scaling (77) is recomputed at every
@@ -72,45 +88,77 @@ class NewtonSolver:
         PETSc = asm.PETSc
         self.asm = asm
         self.PETSc = PETSc
+        self.prefix = prefix
         # every equation comes from the energy U only with the paper air model (model.md)
         self.symmetric = asm.air == "paper"
         opts = PETSc.Options(prefix)
-        for k, v in DEFAULT_OPTIONS.items():
-            if not opts.hasName(k):
-                opts[k] = v
+        self.refactor_its = opts.getInt("newton_refactor_its", REFACTOR_ITS)
         self.F = asm.create_vec()
         self.J = asm.create_mat()
+        # reused factorizations: the factor is of P, a second matrix on the same values whose
+        # state (hence PETSc's refactorization) changes only when P.assemble() is called
+        self.P = asm.create_mat() if self.refactor_its > 0 else self.J
         snes = PETSc.SNES().create(comm=asm.comm)
         snes.setOptionsPrefix(prefix)
         snes.setFunction(self._function, self.F)
-        snes.setJacobian(self._jacobian, self.J, self.J)
+        snes.setJacobian(self._jacobian, self.J, self.P)
         snes.setLineSearchPreCheck(self._precheck)
         # direct solve, set before setFromOptions so that -ksp_type/-pc_type/... override it:
         # LDL^T (MUMPS sym = 2) for the paper model's symmetric indefinite Jacobian, LU for
         # the extension model's unsymmetric one
         ksp = snes.getKSP()
-        ksp.setType("preonly")
+        if self.refactor_its > 0:
+            ksp.setType("gmres")
+            ksp.setGMRESRestart(KRYLOV_MAX_IT)
+            ksp.setTolerances(rtol=KRYLOV_RTOL, max_it=KRYLOV_MAX_IT)
+            # a GMRES solve that did not converge is an inexact Newton step, then a refactorization
+            # (not a failed load step); a failed factorization still ends the solve (_converged)
+            snes.setMaxLinearSolveFailures(1000)
+        else:
+            ksp.setType("preonly")
         pc = ksp.getPC()
         pc.setType("cholesky" if self.symmetric else "lu")
         pc.setFactorSolverType("mumps")
-        snes.setFromOptions()
-        if not opts.hasName("snes_convergence_test"):
-            snes.setConvergenceTest(self._converged)
+        # This solver's defaults go into the options database under its prefix only where the
+        # user gave none, for setFromOptions alone, and are removed again (as DOLFINx's
+        # NonlinearProblem does with petsc_options): the user's options always win, and no
+        # other solver (another prefix, or a later one) sees them.
+        pushed = [k for k in DEFAULT_OPTIONS if not opts.hasName(k)]
+        for k in pushed:
+            opts[k] = DEFAULT_OPTIONS[k]
+        try:
+            snes.setFromOptions()
+            custom_test = opts.hasName("snes_convergence_test")
             self._divtol = opts.getReal("snes_divergence_tolerance", 1e4)
+            linesearch = opts.getString("snes_linesearch_type")
+            self.predictor = opts.getString("continuation_predictor", PREDICTOR[asm.air])
+        finally:
+            for k in pushed:
+                opts.delValue(k)
+        if not custom_test:
+            snes.setConvergenceTest(self._converged)
         self._stagnated = None         # iteration at which the last solve was stopped as stagnating
         self.snes = snes
         # With full Newton steps the Jacobian is always wanted at the point of the last
         # residual, so both come from one element loop (the Jacobian callback then only
         # marks the matrix changed); with a searching line search they stay separate.
-        self.fused = opts.getString("snes_linesearch_type", "basic") == "basic"
+        self.fused = linesearch == "basic"
         self._fused_at = None
         # The line search evaluates F at its work vector W and then copies W into X, so the
         # Jacobian is asked for at another Vec (and state) than the last residual: the point of
         # the last fused evaluation is kept (a copy, O(n)) and compared by value.
         self._fused_x = None
         self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
-        self._user_mumps = None        # the MUMPS ICNTLs the user gave (known at the first solve)
-        self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0}
+        self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0, "tangent_s": 0.0}
+        self.n_tangent = 0             # tangents dX/dt computed with the factor in hand
+        self.n_krylov = 0              # Krylov iterations (reused factorizations)
+        self.n_refactor = 0            # factorizations asked for (reused factorizations)
+        self._have_factor = False      # reused factorizations: a factor worth reusing is in hand
+        self._pc_failed = PETSc.KSP.ConvergedReason.DIVERGED_PCSETUP_FAILED
+        self._factor_ok = False        # the factor is of J near the last converged state
+        self._conv_x = None            # the last converged state (a copy) and its load
+        self._conv_load = None
+        self._work = None              # two residual vectors for dR/dt
         self.n_residual = 0
         self.n_jacobian = 0
         self.history = []          # residual norms of the last solve
@@ -119,6 +167,7 @@ class NewtonSolver:
         from maepetsc.solve.faults import from_env
 
         self._fault = from_env()   # TEST-ONLY fault injection (MAEPETSC_INJECT_FAULT); None normally
+        self._set_factor_options()
 
     # -- callbacks ------------------------------------------------------------------------
     def _function(self, snes, X, F):
@@ -139,14 +188,27 @@ class NewtonSolver:
     def _jacobian(self, snes, X, J, P):
         t = time.perf_counter()
         if self.jacobian_current_at(X):
-            P.assemble()               # values already written by the last residual evaluation
+            J.assemble()               # values already written by the last residual evaluation
             self.n_fused_reused += 1
         else:
-            self.asm.jacobian(X, P)
+            self.asm.jacobian(X, J)
         if self._fault is not None:
-            self._fault.jacobian(self, P)
+            self._fault.jacobian(self, J)
+        if P is not J and self._refactor_now():
+            P.assemble()               # new state: PETSc refactors P (its values are J's)
         self.timings["jacobian_s"] += time.perf_counter() - t
         self.n_jacobian += 1
+
+    def _refactor_now(self) -> bool:
+        """Reused factorizations: whether this Newton iteration refactors (see ``REFACTOR_ITS``)."""
+        f = getattr(self, "_fnorms", [])
+        stalled = len(f) >= 2 and f[-1] > REFACTOR_STALL * f[-2]
+        ksp = self.snes.getKSP()
+        slow = ksp.getIterationNumber() > self.refactor_its or ksp.getConvergedReason() < 0
+        refactor = not self._have_factor or slow or stalled
+        self._have_factor = True
+        self.n_refactor += refactor
+        return refactor
 
     def _converged(self, snes, it, norms):
         """PETSc's default test (SNESConvergedDefault: atol, rtol, stol, divergence tolerance,
@@ -163,6 +225,8 @@ class NewtonSolver:
             return C.CONVERGED_FNORM_ABS
         if it == 0:
             return C.ITERATING
+        if self.P is not self.J and snes.getKSP().getConvergedReason() == self._pc_failed:
+            return C.DIVERGED_LINEAR_SOLVE   # reused factorizations: a failed factorization
         f0 = self._fnorms[0]
         if fnorm <= rtol * f0:
             return C.CONVERGED_FNORM_RELATIVE
@@ -221,33 +285,85 @@ class NewtonSolver:
         if self._fault is not None:
             self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)
-        # MUMPS defaults of this solver, set only while it runs (the options database is global;
-        # MUMPS reads it at its analysis and factorizations) and never over a user's
-        opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
-        mumps = self._mumps_options()
-        for k, v in mumps.items():
-            opts[k] = v
         try:
             self.snes.solve(None, X)
         finally:
             self.timings["solve_s"] += time.perf_counter() - t
-            for k in mumps:
-                opts.delValue(k)
         r, _ = self.snes.getConvergenceHistory()
         self.history = list(np.asarray(r, dtype=float))
         reason = self.snes.getConvergedReason()
         its = self.snes.getIterationNumber()
+        if self.P is not self.J:       # (preonly counts one iteration per solve)
+            self.n_krylov += self.snes.getLinearSolveIterations()
         if reason > 0:
+            # the factor is of J at the last Newton iterate but one (its = 0: the earlier one's)
+            self._factor_ok = self._factor_ok or its > 0
+            if self._conv_x is None:
+                self._conv_x = X.duplicate()
+            X.copy(self._conv_x)
+            self._conv_load = self.load
             return True, its, _reason_name(self.PETSc, reason)
+        self._factor_ok = False
+        self._have_factor = False      # the factor may be of a state far off the path
+        self._conv_load = None
         return False, its, self._failure(reason)
 
-    def _mumps_options(self) -> dict:
-        """This solver's MUMPS defaults (:func:`mumps_defaults`) not given by the user."""
-        want = mumps_defaults(self.asm.comm.size, self.symmetric)
-        if self._user_mumps is None:
-            opts = self.PETSc.Options(self.snes.getOptionsPrefix() or "")
-            self._user_mumps = {k for k in ("mat_mumps_icntl_7", "mat_mumps_icntl_8") if opts.hasName(k)}
-        return {k: v for k, v in want.items() if k not in self._user_mumps}
+    def tangent(self, X, set_load, t, h, out) -> bool:
+        """``out`` = dX/dt = -J^-1 dR/dt at the state ``X`` converged by the last solve at load
+        ``t`` (``set_load(t)`` puts it in), with the factor in hand: J of that solve's last Newton
+        step, one triangular solve, no factorization. dR/dt is the central difference over
+        t +- h, exact to round-off for any h: R is affine in the gravity factor (gamma u_z) and
+        quadratic in H0 (H = H0 - F^-T grad psi, model.md). Returns False (``out`` untouched)
+        when there is no such factor (no converged solve at X, or a failed solve since)."""
+        if not (self._factor_ok and self._conv_load == self.load and X.equal(self._conv_x)):
+            return False
+        t0 = time.perf_counter()
+        if self._work is None:
+            self._work = (self.F.duplicate(), self.F.duplicate())
+        rp, rm = self._work
+        set_load(t + h)
+        bad = self.asm.residual(X, rp)
+        set_load(t - h)
+        bad += self.asm.residual(X, rm)
+        set_load(t)
+        bad = self.asm.comm.tompi4py().allreduce(bad)
+        if bad:
+            self.timings["tangent_s"] += time.perf_counter() - t0
+            return False
+        rp.axpy(-1.0, rm)
+        rp.scale(-0.5 / h)
+        if self.P is self.J:
+            self.snes.getKSP().getPC().getFactorMatrix().solve(rp, out)
+        else:
+            # GMRES on J(X) (the values of the last, fused, residual evaluation at X), the factor
+            # in hand as preconditioner; P's state is unchanged, so nothing is refactored
+            ksp = self.snes.getKSP()
+            ksp.solve(rp, out)
+            self.n_krylov += ksp.getIterationNumber()
+            if ksp.getConvergedReason() < 0:
+                self.timings["tangent_s"] += time.perf_counter() - t0
+                return False
+        self.n_tangent += 1
+        self.timings["tangent_s"] += time.perf_counter() - t0
+        return True
+
+    def mumps_icntl(self) -> dict:
+        """This solver's MUMPS ICNTLs (:func:`mumps_defaults`) as {N: value} of ICNTL(N)."""
+        return {int(k.rsplit("_", 1)[1]): v for k, v in mumps_defaults(self.asm.comm.size, self.symmetric).items()}
+
+    def _set_factor_options(self):
+        """Put :meth:`mumps_icntl` on this solver's factor matrix (made now if need be), once per
+        factor. PETSc reads ``-<prefix>mat_mumps_icntl_N`` at the analysis, after these values, so
+        the user's options win; nothing enters the options database."""
+        ksp = self.snes.getKSP()
+        pc = ksp.getPC()
+        if pc.getType() not in ("lu", "cholesky") or pc.getFactorSolverType() != "mumps":
+            return
+        ksp.setOperators(self.J, self.P)
+        pc.setFactorSetUpSolverType()
+        F = pc.getFactorMatrix()
+        for icntl, value in self.mumps_icntl().items():
+            F.setMumpsIcntl(icntl, value)
 
     def _failure(self, reason: int) -> str:
         """``SNES_REASON: what happened`` for a failed solve (the same string on every rank).
@@ -265,6 +381,7 @@ class NewtonSolver:
         infog1 = _mumps_infog1(pc)
         if (infog1 is not None and infog1 < 0) or reason == C.DIVERGED_LINEAR_SOLVE:
             pc.reset()
+            self._set_factor_options()      # the reset dropped the factor and its ICNTLs
         if reason == C.DIVERGED_LINEAR_SOLVE:
             if infog1 is not None and infog1 < 0:
                 return f"{name}: MUMPS factorization failed: {mumps_error(infog1)}"
@@ -286,9 +403,12 @@ class NewtonSolver:
         return name
 
     def destroy(self):
-        if self._fused_x is not None:
-            self._fused_x.destroy()
+        for v in (self._fused_x, self._conv_x, *(self._work or ())):
+            if v is not None:
+                v.destroy()
         self.snes.destroy()
+        if self.P is not self.J:
+            self.P.destroy()
         self.J.destroy()
         self.F.destroy()
 

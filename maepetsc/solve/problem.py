@@ -69,9 +69,10 @@ def kelvin_radius_m(cfg) -> float:
 
 
 class Cantilever:
-    """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``."""
+    """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``;
+    ``options_prefix`` is its solver's PETSc options prefix (see :class:`NewtonSolver`)."""
 
-    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None):
+    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, options_prefix=""):
         self.cfg = cfg
         self.PETSc = PETSc
         self.comm = comm if comm is not None else PETSc.COMM_WORLD
@@ -98,7 +99,7 @@ class Cantilever:
                              air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
                              cell_part=cell_part)
         self.timings["distribution_s"] = time.perf_counter() - t0
-        self.solver = NewtonSolver(self.asm)
+        self.solver = NewtonSolver(self.asm, prefix=options_prefix)
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
         self.H0 = 0.0
@@ -159,13 +160,19 @@ class Cantilever:
             p.X.destroy()
         return totals
 
-    def follow_H0(self, targets_A_per_m, on_point=None):
-        """Stage 2: H0 from the current value through ``targets`` (monotone, one sign), kept states."""
+    def follow_H0(self, targets_A_per_m, on_point=None, tangent=None):
+        """Stage 2: H0 from the current value through ``targets`` (monotone, one sign), kept states;
+        ``tangent``: dX/dH0 at the start (see :meth:`H0_tangent`), else the solver's own."""
         c = self.cfg
         ctrl = StepControl(dt_initial=c["dH0"], dt_min=c["dH0_min"], dt_max=c["dH0_max"])
         g = self.gravity_factor
         return follow_path(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, list(targets_A_per_m),
-                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)")
+                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)", tangent=tangent)
+
+    def H0_tangent(self, out) -> bool:
+        """``out`` = dX/dH0 at the current state, converged by the last solve (False if it was not)."""
+        g = self.gravity_factor
+        return self.solver.tangent(self.X, lambda h: self.set_load(g, h), self.H0, self.cfg["dH0"], out)
 
     def asm_kind_all(self):
         """Cell kind (0 beam, 1 air extension, 2 air paper) of every mesh cell."""
