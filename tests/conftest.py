@@ -2,8 +2,14 @@
 
 Tests marked ``@pytest.mark.mpi`` must pass on any number of ranks.  The ordinary
 (1-rank) run executes them too, and ``tests/test_mpi_launcher.py`` re-runs exactly those
-under ``mpirun -n 2``.  Under mpirun only the ``mpi`` tests are collected, and each test's
-outcome is combined over the ranks, so a failure on one rank fails the test on all.
+under ``mpirun -n 2``.  Under mpirun only the ``mpi`` tests are collected, and the outcome
+of each phase (setup, call, teardown) is combined over the ranks: a failure or an error on
+one rank fails that phase on all, so every rank skips the test body alike and no rank is
+left waiting in a collective the others never enter.
+
+A test marked ``mpi`` takes the ``comm`` fixture, and only such a test may take it: a test
+that loses its marker, or a 2-rank test that does not say so, errors in its set-up instead
+of silently dropping out of the 2-rank run.
 """
 import os
 import sys
@@ -20,6 +26,7 @@ _petsc.init([])
 from mpi4py import MPI  # noqa: E402
 
 COMM = MPI.COMM_WORLD
+_RANK_OF_OUTCOME = {"passed": 0, "skipped": 1, "failed": 2}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -32,22 +39,32 @@ def pytest_collection_modifyitems(config, items):
     items[:] = keep
 
 
+def pytest_runtest_setup(item):
+    if item.get_closest_marker("mpi") is not None and "comm" not in item.fixturenames:
+        pytest.fail("marked mpi but does not take the comm fixture (tests/conftest.py)", pytrace=False)
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     outcome = yield
-    if COMM.size == 1 or call.when != "call":
+    if COMM.size == 1:
         return
     rep = outcome.get_result()
-    failed_here = 1 if rep.failed else 0
-    failed_anywhere = COMM.allreduce(failed_here, op=MPI.MAX)
-    if failed_anywhere and not rep.failed:
+    here = _RANK_OF_OUTCOME[rep.outcome]
+    worst = COMM.allreduce(here, op=MPI.MAX)
+    if worst > here:
+        # a skip on some ranks only is a failure too: the ranks would part ways
+        what = "failed" if worst == 2 else "was skipped"
         rep.outcome = "failed"
-        rep.longrepr = f"failed on another rank (this is rank {COMM.rank} of {COMM.size})"
+        rep.longrepr = f"{call.when} {what} on another rank (this is rank {COMM.rank} of {COMM.size})"
 
 
 @pytest.fixture
-def comm():
-    """The world communicator (mpi4py)."""
+def comm(request):
+    """The world communicator (mpi4py); for tests marked ``mpi`` only."""
+    if request.node.get_closest_marker("mpi") is None:
+        pytest.fail("takes the comm fixture but is not marked @pytest.mark.mpi: it would not run on 2 ranks",
+                    pytrace=False)
     return COMM
 
 

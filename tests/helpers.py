@@ -4,6 +4,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 from mpi4py import MPI
 
@@ -29,3 +30,14 @@ def run_cli(args, timeout=180, env=None, n=None):
     t0 = time.perf_counter()
     p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout, env=env or ENV)
     return p, time.perf_counter() - t0
+
+
+def assert_partitioned(cell_part, comm, beam=None):
+    """On more than one rank: the cells (and the beam's cells, ``beam`` a mask) are split over
+    every rank, none holding less than a third of its share; nothing to check on one rank."""
+    if comm.size == 1:
+        return
+    part = np.asarray(cell_part)
+    for sel in ([slice(None)] + ([np.asarray(beam, dtype=bool)] if beam is not None else [])):
+        counts = np.bincount(part[sel], minlength=comm.size)
+        assert len(counts) == comm.size and counts.min() > counts.sum() / comm.size / 3, counts

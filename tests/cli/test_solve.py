@@ -1,4 +1,4 @@
-"""`python -m maepetsc solve`: JSON content, output files, mesh round trip, bad input."""
+"""`python -m maepetsc solve`: JSON content, output files, mesh round trip (bad input: tests/cli/test_bad_input.py)."""
 import json
 import os
 import subprocess
@@ -61,28 +61,6 @@ def test_mesh_round_trip_gives_the_same_answer(solved, tmp_path):
     r = run("solve", "--sample", "4", "--H0", "40000", "--mesh", str(d / "m.msh"), "--json", str(tmp_path / "r.json"))
     assert r.returncode == 0, r.stderr
     assert json.load(open(tmp_path / "r.json"))["tip_uz_mm"] == pytest.approx(res["tip_uz_mm"], rel=1e-10)
-
-
-@pytest.mark.parametrize("args, message", [
-    (["--sample", "7"], "sample"),
-    (["--params", "fitted", "--sample", "2"], "fitted"),
-    (["--G", "-1"], "G = -1"),
-    (["--h-beam", "6"], "h_beam"),
-    (["--box", "10", "10", "2"], "box"),
-    (["--mesh", "/nonexistent/m.msh"], "m.msh"),
-])
-def test_bad_input_one_line_error(args, message):
-    r = run("solve", *args, timeout=120)
-    assert r.returncode == 2, (r.returncode, r.stderr)
-    lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and message in lines[0], r.stderr
-
-
-def test_unknown_toml_key(tmp_path):
-    f = tmp_path / "c.toml"
-    f.write_text("sample = 4\nh_bem = 1.0\n")
-    r = run("solve", str(f), timeout=60)
-    assert r.returncode == 2 and "h_bem" in r.stderr
 
 
 def test_two_level_solve_gives_the_real_mesh_answer(tmp_path):

@@ -7,6 +7,7 @@ from maepetsc.solve import petsc
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.spaces import build_spaces
 from tests.fem import mock_loops
+from tests.helpers import assert_partitioned
 
 PETSc = petsc.init()
 
@@ -58,16 +59,15 @@ def test_parallel_solution_equals_serial(small_mesh, air, comm):
     raw1 = _raw(asm1, X1)
     assert np.abs(raw).max() > 1e-3
     np.testing.assert_allclose(raw, raw1, rtol=1e-10, atol=1e-12 * np.abs(raw1).max())
-    if comm.size > 1:
-        counts = np.bincount(asm.cell_part, minlength=comm.size)
-        assert counts.min() > 0.3 * counts.mean()       # a real partition, roughly balanced
+    assert_partitioned(asm.cell_part, comm, beam=small_mesh.region == 0)
 
 
 @pytest.mark.mpi
-def test_jacobian_pattern_is_exact_and_complete(small_mesh):
+def test_jacobian_pattern_is_exact_and_complete(small_mesh, comm):
     """Every stored entry is hit by some element (no over-allocation); no insertion outside it."""
     sp = build_spaces(small_mesh, air="extension")
     asm = Assembler(small_mesh, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="extension", loops=mock_loops)
+    assert_partitioned(asm.cell_part, comm, beam=small_mesh.region == 0)
     hit = np.zeros(asm.nnz_local, dtype=bool)
     hit[asm.jpos[asm.jpos >= 0]] = True
     hit[asm.jpos_m[asm.jpos_m >= 0]] = True

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from maepetsc.solve.problem import Cantilever
+from tests.helpers import assert_partitioned
 from tests.solve.helpers import PETSc, cfg
 
 
@@ -44,10 +45,11 @@ def _orders(case, fused):
     ("extension", 1.0, 1, False), ("extension", 2.0, 1, True), ("paper", 1.0, 1, False),
     ("extension", 1.0, 2, True), ("paper", 1.0, 2, False),
 ])
-def test_assembled_jacobian_is_the_derivative_of_the_residual(air, p, u_degree, fused):
+def test_assembled_jacobian_is_the_derivative_of_the_residual(air, p, u_degree, fused, comm):
     c = cfg(sample=4, params="fitted", h_beam=2.5, box=[10.0, 10.0, 10.0], air=air, motion_exponent=p,
             u_degree=u_degree)
     case = Cantilever(c, PETSc)
+    assert_partitioned(case.asm.cell_part, comm, beam=case.mesh.region == 0)
     case.set_load(1.0, -30e3)
     orders, errs = _orders(case, fused)
     assert min(orders) > 1.9, (orders, errs)

@@ -219,12 +219,15 @@ def test_uniaxial_plane_stress_against_1d_solution(s):
     assert abs(P[1, 1]) < 1e-10 * max(1.0, abs(P11_ref))   # lateral stress free
     assert abs(P[0, 1]) < 1e-14 and abs(P[1, 0]) < 1e-14
     assert abs(P[0, 0] - P11_ref) < 1e-10 * max(1.0, abs(P11_ref))
-    # small strain: Young's modulus of the nearly incompressible law is ~3 G
-    if s == 1.0:
-        assert abs(P11_ref) < 1e-12
-    tE, PE = _uniaxial_reference(1 + 1e-6, KAPPA)
-    E = PE / 1e-6
-    assert abs(E - 9 * KAPPA / (3 * KAPPA + 1)) < 1e-4
+
+
+def test_small_strain_young_modulus():
+    """The kernel's condensed tangent at F = I, uniaxial in-plane stress (F22 free): E / G =
+    9 kappa / (3 kappa + 1), the modulus the beam-theory references take (tests/solve/helpers.py)."""
+    _, P, T, lam, st = elastic_energy(np.eye(2), KAPPA)
+    assert st == OK and np.abs(P).max() < 1e-14 and abs(lam - 1) < 1e-14
+    E = T[0, 0] - T[0, 3] * T[3, 0] / T[3, 3]
+    assert abs(E / (9 * KAPPA / (3 * KAPPA + 1)) - 1) < 1e-12, E
 
 
 # ------------------------------------------------------------------ bad states

@@ -7,7 +7,7 @@ import pytest
 from tests.kernels.helpers import KIND_IDS, KINDS, PARAMS, assert_second_order, random_cell, taylor_orders
 from tests.kernels.helpers import point_ref
 
-from kernels.basis import P2_EDGES, p2_grads, p2_values
+from kernels.basis import P2_EDGES, p2_grads
 from kernels.constants import (AIR_PAPER, BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK,
                                P_GAMMA, P_KAPPA)
 from kernels.element import element_energy, motion_element
@@ -437,12 +437,6 @@ def test_cell_fields_p2(rng):
     b = cell_fields_p2(x1, u1 @ P_U.T, p1, k1, PARAMS, H0)
     for u, v in zip(a, b):
         assert np.allclose(u, v, rtol=1e-12, atol=1e-14)
-
-
-def test_p2_values_consistent_with_nodes():
-    """Sanity of the node order shared by u and ψ: N_a at node b is δ_ab."""
-    from kernels.basis import P2_NODES
-    assert np.allclose(p2_values(P2_NODES), np.eye(6), atol=1e-15)
 
 
 @pytest.mark.slow

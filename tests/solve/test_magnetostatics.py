@@ -6,7 +6,7 @@ import pytest
 
 from maepetsc.fem import mesh as meshmod
 from maepetsc.post import quantities
-from tests.helpers import one_line, run_cli, serial_only
+from tests.helpers import assert_partitioned, one_line, run_cli, serial_only
 from tests.solve.helpers import cfg, solved_case
 
 R = 0.01        # disc radius, m
@@ -39,10 +39,11 @@ TRUNC = 2 * (R / B_HALF) ** 2
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("chi0", [1.0, 3.27])
-def test_linear_disc_in_uniform_field(disc, chi0):
+def test_linear_disc_in_uniform_field(disc, chi0, comm):
     H0 = 20e3
     c = cfg(rigid=True, Mr=0.0, chi0=chi0, H0=H0, gravity=False)
     case = solved_case(c, mesh=disc)
+    assert_partitioned(case.asm.cell_part, comm, beam=disc.region == 0)
     Hm, H = interior_H(case)
     exact = 2 * H0 / (2 + chi0)
     pert = abs(H0 - exact)
@@ -53,10 +54,11 @@ def test_linear_disc_in_uniform_field(disc, chi0):
 
 
 @pytest.mark.mpi
-def test_remanent_disc_demagnetising_field(disc):
+def test_remanent_disc_demagnetising_field(disc, comm):
     Mr = 30e3
     c = cfg(rigid=True, Mr=Mr, chi0=0.0, H0=0.0, gravity=False)
     case = solved_case(c, mesh=disc)
+    assert_partitioned(case.asm.cell_part, comm, beam=disc.region == 0)
     Hm, _ = interior_H(case)
     exact = -Mr / 2
     assert abs(Hm[1]) < 0.005 * Mr

@@ -4,7 +4,8 @@ import pytest
 
 from maepetsc.fem import mesh as meshmod
 from maepetsc.post import quantities
-from tests.solve.helpers import A, L, SMALL, PETSc, beam_formula_mm, cfg, observed_orders, solved_case, tip_uz_mm
+from tests.helpers import assert_partitioned
+from tests.solve.helpers import SMALL, PETSc, beam_formula_mm, cfg, observed_orders, solved_case, tip_uz_mm
 
 
 
@@ -27,7 +28,7 @@ def beam_only(mesh):
 
 
 @pytest.mark.mpi
-def test_small_gravity_sag_matches_beam_formula():
+def test_small_gravity_sag_matches_beam_formula(comm):
     """Sag of 6 um (rho = 1 kg/m^3): geometric nonlinearity is negligible, the error is P1 bending.
 
     Measured against this formula: -7.3% (h = 1 mm), -2.8% (0.5), -1.09% (0.25), -0.64% (0.125),
@@ -36,7 +37,12 @@ def test_small_gravity_sag_matches_beam_formula():
     halving h reduces the error at least 2x.
     """
     ref = beam_formula_mm(cfg(**SMALL))
-    e = [tip_uz_mm(solved_case(cfg(**(SMALL | {"h_beam": h})))) / ref - 1 for h in (0.5, 0.25)]
+    e = []
+    for h in (0.5, 0.25):
+        case = solved_case(cfg(**(SMALL | {"h_beam": h})))
+        assert_partitioned(case.asm.cell_part, comm, beam=case.mesh.region == 0)
+        e.append(tip_uz_mm(case) / ref - 1)
+        case.destroy()
     assert e[0] < 0 and e[1] < 0            # P1 is too stiff
     assert abs(e[1]) < 0.016, e
     assert abs(e[1]) < 0.5 * abs(e[0]), e
@@ -53,22 +59,31 @@ def test_extension_air_adds_no_stiffness():
 
 
 def test_paper_air_stiffens_the_beam():
-    """The paper model's A W air is a real stiffness: the sag shrinks, by more for larger A."""
-    base = tip_uz_mm(solved_case(cfg(**SMALL)))
-    s4 = tip_uz_mm(solved_case(cfg(**SMALL, air="paper", A=1e-4)))
-    s5 = tip_uz_mm(solved_case(cfg(**SMALL, air="paper", A=1e-5)))
-    assert abs(s4) < abs(s5) < abs(base)
+    """The paper model's A W air is a stiffness in parallel with the beam's: in the linear regime
+    (6 um sag) the stiffening s(A) = tip_extension / tip_paper - 1 is proportional to A.
+
+    model.md (independent implementation, reference box 60 60 90): about 7% at A = 1e-5.
+    Measured here (h_beam 1 mm): 7.45% (7.75% at 0.5 mm, 7.86% at 0.25 mm), s(1e-4) / s(1e-5)
+    = 10.07; the box matters (10.2% in the box 30 30 45). Asserted: 7% +- 1.5% (2x the
+    distance of the 0.5 mm value from 7%) and the ratio 10 +- 0.25 (3x its distance from 10).
+    """
+    c = dict(SMALL, h_beam=1.0, box=[60.0, 60.0, 90.0])
+    base = tip_uz_mm(solved_case(cfg(**c)))
+    s = {A: base / tip_uz_mm(solved_case(cfg(**c, air="paper", A=A))) - 1 for A in (1e-5, 1e-4)}
+    assert abs(s[1e-5] - 0.07) < 0.015, s
+    assert abs(s[1e-4] / s[1e-5] - 10.0) < 0.25, s
 
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("H0", [40e3, -40e3])
-def test_newton_converges_quadratically_sample4(H0):
+def test_newton_converges_quadratically_sample4(H0, comm):
     """Near the solution (the converged state at H0, load moved by 0.2%) the residual
     falls quadratically: measured 1.8e-4 -> 3.5e-6 -> 9e-12 (order 3.3). Farther away
     (whole continuation steps) the residual norm is not monotone: the tip-corner mode
     zig-zags once (see the solver module notes), so those histories do not show the order."""
     c = cfg(sample=4, params="fitted", H0=H0, h_beam=1.0)
     case = solved_case(c)
+    assert_partitioned(case.asm.cell_part, comm, beam=case.mesh.region == 0)
     case.set_load(1.0, 1.002 * H0)
     ok, its, reason = case.solver.solve(case.X)
     hist = case.solver.history
@@ -83,30 +98,33 @@ def test_newton_converges_quadratically_sample4(H0):
 def test_one_and_two_ranks_agree(comm):
     c = cfg(sample=4, params="fitted", H0=-20e3, h_beam=1.0)
     world = solved_case(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     a, b = tip_uz_mm(world), tip_uz_mm(self_)
     assert abs(a / b - 1) < 1e-8, (a, b, comm.size)
 
 
 def test_mesh_motion_stiffening_does_not_change_the_tip():
-    """Sample 4 fitted, -40 kA/m, h_beam 0.5 mm, default box: stiffening exponents p = 1 and
-    p = 2 give tips 7.6e-5 apart (measured); assert < 1e-3. (p = 0, no stiffening, lets the
-    air cells at the tip shear to J2 = 0.08 by -14 kA/m and the path stops near -15 kA/m.)"""
+    """Sample 4 fitted, -40 kA/m, h_beam 0.5 mm, box 60 60 90 (model.md's reference box):
+    stiffening exponents p = 1 and p = 2 give tips 7.6e-5 apart (measured); assert < 2.5e-4.
+    (p = 0, no stiffening, lets the air cells at the tip shear to J2 = 0.08 by -14 kA/m and the
+    path stops near -15 kA/m.)"""
     tips = []
     for p in (1.0, 2.0):
         c = cfg(sample=4, params="fitted", H0=-40e3, h_beam=0.5, box=[60.0, 60.0, 90.0], motion_exponent=p)
         case = solved_case(c)
         tips.append(tip_uz_mm(case))
         assert quantities.min_J2(case, case.X) > 0.3
-    assert abs(tips[0] / tips[1] - 1) < 1e-3, tips
+    assert abs(tips[0] / tips[1] - 1) < 2.5e-4, tips
 
 
 @pytest.mark.mpi
-def test_retargeted_case_equals_a_new_one():
+def test_retargeted_case_equals_a_new_one(comm):
     """A Cantilever reused for another material (studies do this) gives the new case's answer."""
     c1 = cfg(sample=1, H0=20e3, h_beam=1.25)
     c4 = cfg(sample=4, params="fitted", H0=20e3, h_beam=1.25, dH0=10e3)
     fresh = solved_case(c4)
+    assert_partitioned(fresh.asm.cell_part, comm, beam=fresh.mesh.region == 0)
     reused = solved_case(c1, mesh=fresh.mesh)
     tip1 = tip_uz_mm(reused)
     assert reused.can_retarget(c4) and not reused.can_retarget(cfg(sample=4, h_beam=1.0))

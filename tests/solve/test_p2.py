@@ -5,6 +5,7 @@ import pytest
 from maepetsc.post import quantities
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.solve.problem import Cantilever
+from tests.helpers import assert_partitioned
 from tests.solve.helpers import SMALL, PETSc, beam_formula_mm, cfg, solved_case, tip_uz_mm
 
 # Richardson extrapolation of P1 at h_beam 0.125, 0.0625, 0.03125 mm (up to 2e6 dofs), model.md's
@@ -55,6 +56,7 @@ def test_p2_small_sag_much_closer_to_beam_formula():
 def test_p2_one_and_two_ranks_agree(comm):
     c = cfg(sample=4, params="fitted", H0=-20e3, h_beam=1.25, box=[20.0, 20.0, 30.0], u_degree=2)
     world = solved_case(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     a, b = tip_uz_mm(world), tip_uz_mm(self_)
     assert abs(a / b - 1) < 1e-8, (a, b, comm.size)

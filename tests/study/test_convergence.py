@@ -41,18 +41,20 @@ def test_quick_study_on_two_ranks(tmp_path):
     a = mesh["analysis"]["-20000.0"]["tip_uz_mm"]
     d = np.abs(a["differences"])
     assert len(a["values"]) == 3 and d[1] < d[0]                # refinement converges
-    assert np.isfinite(a["order"]) and 0.5 < a["order"] < 4.0
+    assert np.isfinite(a["order"]) and 1.0 < a["order"] < 1.7      # measured 1.34 (P1 in bending, model.md)
     assert np.isfinite(a["extrapolated"]) and abs(a["extrapolated"]) > abs(a["values"][-1])  # P1 too stiff
     errs = np.abs(np.array(a["values"]) - a["extrapolated"])
     assert np.all(np.diff(errs) < 0)
     assert any(r["reused"] for r in mesh["rows"])               # states reused across levels
     ext = [r for r in rep["series"]["extension"]["rows"] if r["converged"]]
+    # motion exponents 1 and 2: measured 5.9e-4 apart on this coarse mesh and small box
     assert len(ext) == 2 and abs(ext[0]["tip_uz_mm"] / ext[1]["tip_uz_mm"] - 1) < 2e-3
     paper = rep["series"]["paper"]["rows"]
-    assert len(paper) == 2
-    conv = [r for r in paper if r["converged"]]
-    if len(conv) == 2:                                          # stiffer air, smaller deflection
-        assert abs(conv[0]["tip_uz_mm"]) < abs(conv[1]["tip_uz_mm"])
+    assert [r["converged"] for r in paper] == [True, True], paper
+    # stiffer air, smaller deflection: A = 1e-4, 1e-5 and no elastic air (the extension model on
+    # the same mesh and box); measured -4.20, -8.80, -10.06 mm
+    tips = [abs(r["tip_uz_mm"]) for r in paper] + [abs(ext[0]["tip_uz_mm"])]
+    assert tips[0] < tips[1] < tips[2], tips
     md = open(out / "report.md").read()
     assert "observed orders" in md and "Series `paper`" in md
     assert (out / "mesh_convergence.png").stat().st_size > 10_000

@@ -3,6 +3,7 @@
 Marked ``mpi``: runs on 1 rank here and on 2 ranks through tests/test_mpi_launcher.py.
 """
 import csv
+import json
 import os
 import struct
 
@@ -12,8 +13,11 @@ from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
 from maepetsc.solve import loadpath
 from maepetsc.study import layout
+from maepetsc.post import quantities
 from maepetsc.study import runner as studymod
-from tests.helpers import DATA
+from maepetsc.solve.problem import Cantilever
+from tests.helpers import DATA, assert_partitioned
+from tests.solve.helpers import beam_formula_mm
 
 SMALL = os.path.join(DATA, "study_small.toml")
 
@@ -28,6 +32,27 @@ def _png_size(path):
         head = f.read(24)
     assert head[:8] == b"\x89PNG\r\n\x1a\n", path
     return struct.unpack(">II", head[16:24])
+
+
+_DIRECT = {}          # (config, fields) -> tips: the same reference solves serve several tests
+
+
+def _direct_tips_mm(cfg, fields, PETSc, comm):
+    """{H0: tip u_z} of a Cantilever solved directly (gravity, then H0 along ``fields``, one sign),
+    partitioned over all ranks."""
+    key = (json.dumps(cfg.to_dict(), sort_keys=True), tuple(fields))
+    if key not in _DIRECT:
+        case = Cantilever(cfg, PETSc)
+        assert_partitioned(case.asm.cell_part, comm, beam=case.mesh.region == 0)
+        case.solve_gravity()
+        tips = {}
+        for H0 in fields:
+            if H0:
+                case.follow_H0([H0])
+            tips[H0] = quantities.state_summary(case, case.X).tip_uz_mm
+        case.destroy()
+        _DIRECT[key] = tips
+    return _DIRECT[key]
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +70,7 @@ def small_study(tmp_path_factory):
 
 
 @pytest.mark.mpi
-def test_results_csv_content(small_study):
+def test_results_csv_content(small_study, comm):
     st, out, info, _ = small_study
     assert len(info["computed"]) == 6 and not info["skipped"]
     rows = _rows(out)
@@ -56,7 +81,6 @@ def test_results_csv_content(small_study):
         tip = {h: float(by[s, p, h]["tip_uz_mm"]) for h in (-20e3, 0.0, 20e3)}
         # remanence along +x: H0 > 0 (up) bends the beam up, H0 < 0 down; gravity alone sags
         assert tip[20e3] > tip[0.0] > tip[-20e3]
-        assert -12.0 < tip[0.0] < -2.0
         for h in (-20e3, 0.0, 20e3):
             r = by[s, p, h]
             assert r["converged"] == "True" and r["air"] == "extension"
@@ -83,10 +107,23 @@ def test_results_csv_content(small_study):
         assert abs(float(r["f1_Hz"]) / f_eb - 1) < 0.15     # measured 1.074, 1.067
         for h in (-20e3, 0.0, 20e3):
             assert 5.0 < float(by[s, p, h]["f2_Hz"]) / float(by[s, p, h]["f1_Hz"]) < 7.5
+    # gravity against eq. 1 (beam_formula_mm): measured -13.9% (sample 1) and -13.1% (sample 4),
+    # P1 at h_beam 1.25 mm being 11.8% too stiff and the sag 14% of L; asserted -13.5% +- 4%
+    for c in st.cases:
+        tip0 = float(by[c.cfg["sample"], c.cfg["params"], 0.0]["tip_uz_mm"])
+        assert abs(tip0 / beam_formula_mm(c.cfg) - 1 + 0.135) < 0.04, (c.name, tip0, beam_formula_mm(c.cfg))
+    # the study's load paths (each case on one rank if there are two) give what a Cantilever
+    # solved directly gives (partitioned over all ranks)
+    PETSc = petsc.init()
+    for c, H0 in ((st.cases[0], 20e3), (st.cases[1], -20e3)):
+        direct = _direct_tips_mm(c.cfg, [0.0, H0], PETSc, comm)
+        for h in (0.0, H0):
+            r = by[c.cfg["sample"], c.cfg["params"], h]
+            assert float(r["tip_uz_mm"]) == pytest.approx(direct[h], rel=2e-6), (c.name, h, direct)
 
 
 @pytest.mark.mpi
-def test_case_files_figures_and_summary(small_study):
+def test_case_files_figures_and_summary(small_study, comm):
     st, out, info, lines = small_study
     for c in st.cases:
         for h in st.H0:
@@ -110,17 +147,15 @@ def test_case_files_figures_and_summary(small_study):
     for word in ("Wall time", "PETSc", "numba", "h_beam = 1.25", "did not converge", "qualitative findings"):
         assert word in text, word
     # progress: one line per case and field, and the final table
-    from mpi4py import MPI
-
-    if MPI.COMM_WORLD.rank == 0:
+    if comm.rank == 0:
         # every case's progress reaches rank 0, also the cases solved on other ranks
         assert sum(" kA/m: " in ln and " its" in ln for ln in info["progress"]) == 6
         assert any(ln.startswith("s4-fitted-extension ") and "n.c." not in ln for ln in lines)
-        assert info["distribute"] == ("cases" if MPI.COMM_WORLD.size > 1 else "mesh")
+        assert info["distribute"] == ("cases" if comm.size > 1 else "mesh")
 
 
 @pytest.mark.mpi
-def test_resume_skips_and_force_recomputes(small_study):
+def test_resume_skips_and_force_recomputes(small_study, comm):
     st, out, info, _ = small_study
     stamp = os.path.getmtime(layout.field_dir(out, st.cases[0], 0.0) + "/fields.vtu")
     again = studymod.run(st, petsc.init(), output=out)
@@ -214,30 +249,38 @@ def test_default_study_file_is_the_paper_study():
     {"h_beam": 0.625},                    # P1 on a finer mesh than the path's
     {"h_beam": 1.25, "u_degree": 2},      # P2 on the path's mesh (the default study's scheme)
 ])
-def test_two_level_study_matches_direct_solves(shared_tmp, solve):
-    """Extension cases by the two-level solve equal the direct path on the study mesh; the paper
-    model is compared with the extension model's P1 load path on its own mesh."""
-    from maepetsc.solve.problem import Cantilever
-
+def test_two_level_study_matches_direct_solves(shared_tmp, solve, comm):
+    """Every row equals a direct solve: extension cases (two-level) the path on the study mesh,
+    paper cases the path on their own mesh; the summary compares the paper model with the
+    extension model's P1 load path on that mesh (marked *), which equals a direct P1 solve there."""
     spec = {"H0": [-20e3, 0.0], "air": ["extension", "paper"], "cases": [{"sample": 4, "params": "fitted"}],
             "distribute": "mesh",          # the other mode: each case partitioned over all ranks
             "solve": dict(solve, box=[20.0, 20.0, 30.0], path_h_beam=1.25,
                           paper={"h_beam": 1.25, "u_degree": 1, "A": 1e-4})}
     st = studymod.parse(spec)
     PETSc = petsc.init()
-    studymod.run(st, PETSc, output=shared_tmp, log=lambda s: None)
+    info = studymod.run(st, PETSc, output=shared_tmp, log=lambda s: None)
+    assert info["distribute"] == "mesh"
     rows = {(r["air"], float(r["H0_A_per_m"])): r for r in _rows(shared_tmp)}
-    ext = next(c for c in st.cases if c.cfg["air"] == "extension")
-    assert loadpath.two_level(ext.cfg)
-    direct = Cantilever(ext.cfg, PETSc)
-    direct.solve_gravity()
-    direct.follow_H0([-20e3])
-    from maepetsc.post import quantities
-
-    tip = quantities.state_summary(direct, direct.X).tip_uz_mm
-    assert float(rows[("extension", -20e3)]["tip_uz_mm"]) == pytest.approx(tip, rel=2e-6)
+    ext, paper = (next(c for c in st.cases if c.cfg["air"] == a) for a in ("extension", "paper"))
+    assert loadpath.two_level(ext.cfg) and not loadpath.two_level(paper.cfg)
+    path_cfg = ext.cfg | {"h_beam": ext.cfg["path_h_beam"], "u_degree": 1}
+    fields = [0.0, -20e3]
+    direct = {a: _direct_tips_mm(c.cfg, fields, PETSc, comm) for a, c in (("extension", ext), ("paper", paper))}
+    for a in ("extension", "paper"):
+        for h in fields:
+            assert float(rows[(a, h)]["tip_uz_mm"]) == pytest.approx(direct[a][h], rel=2e-6), (a, h, direct)
+    path = _direct_tips_mm(path_cfg, fields, PETSc, comm)
+    assert abs(path[-20e3] / direct["extension"][-20e3] - 1) > 0.01        # the P1 path mesh differs
     summary = open(os.path.join(shared_tmp, "summary.md")).read()
-    assert "*" in summary.split("air model against")[1].split("Cases that did not")[0]
+    table = summary.split("air model against")[1].split("Cases that did not")[0]
+    for h in fields:
+        line = next(ln for ln in table.splitlines() if ln.startswith(f"| s4-fitted | {h / 1e3:+g} |"))
+        cells = [x.strip() for x in line.strip("|").split("|")]
+        assert cells[2].endswith("*") and float(cells[2][:-1]) == pytest.approx(path[h], abs=6e-4), (line, path)
+        assert float(cells[3]) == pytest.approx(direct["paper"][h], abs=6e-4), (line, direct)
+        rel = (direct["paper"][h] - path[h]) / abs(path[h])
+        assert float(cells[4].rstrip(" %")) == pytest.approx(100 * rel, abs=0.006), (line, rel)
 
 
 def test_new_keys_at_their_defaults_keep_the_settings_hash():
