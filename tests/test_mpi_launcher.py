@@ -36,11 +36,11 @@ def collected_mpi_tests(path):
 
 
 def summaries(out):
-    """The final pytest line of every rank, as {outcome word: count}."""
+    """The final pytest line of every rank, as {outcome: count} (warnings left out)."""
     res = []
     for line in out.splitlines():
         if re.search(r"\d+ (passed|failed|error|errors|skipped|deselected)\b.* in [\d.]+s", line):
-            res.append({w: int(n) for n, w in re.findall(r"(\d+) (\w+)", line)})
+            res.append({w: int(n) for n, w in re.findall(r"(\d+) (\w+)", line) if not w.startswith("warning")})
     return res
 
 
@@ -54,7 +54,7 @@ def test_mpi_marked_tests_pass_on_two_ranks():
     assert len(lines) == 2, out[-4000:]                     # one summary per rank
     for s in lines:
         assert s.get("passed") == len(expected), (s, len(expected), out[-4000:])
-        assert not set(s) - {"passed", "deselected", "warnings", "warning"}, (s, out[-4000:])
+        assert not set(s) - {"passed", "deselected"}, (s, out[-4000:])
     print(out[-3000:])
 
 

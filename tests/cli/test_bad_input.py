@@ -147,21 +147,27 @@ def test_error_on_rank_1_only_ends_both_ranks(tmp_path):
 
 @serial_only
 def test_killed_study_resumes(tmp_path):
-    """SIGKILL during a study, then the same command: it completes, no temporary file is left,
-    the results equal those of an uninterrupted run."""
+    """SIGKILL once the first branch is stored (before the study ends), then the same command:
+    it computes only the branches not stored, leaves no temporary file, and its results equal
+    those of an uninterrupted run."""
     study = os.path.join(ROOT, "tests", "data", "study_small.toml")
     out = tmp_path / "study"
     cmd = [sys.executable, "-m", "maepetsc", "study", study, "-o", str(out)]
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def stored():
+        return sorted(out.glob("cases/*/branch_*.json"))
     t0 = time.perf_counter()
-    # wait until the first case's files appear, then kill
-    while time.perf_counter() - t0 < 120 and not (out / "cases").exists():
-        time.sleep(0.2)
-    time.sleep(0.5)
+    while time.perf_counter() - t0 < 120 and not stored() and proc.poll() is None:
+        time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL            # killed, not finished
+    done = stored()
+    assert 1 <= len(done) < 6 and not (out / "results.csv").exists(), done
     p, _ = _run(["study", study, "-o", str(out)], timeout=300)
     assert p.returncode == 0, p.stdout + p.stderr
+    assert f"{6 - len(done)} branch(es) to compute, {len(done)} up to date" in p.stdout, p.stdout
     leftovers = [os.path.join(r, f) for r, _, fs in os.walk(out) for f in fs if ".tmp" in f]
     assert not leftovers, leftovers
     ref = tmp_path / "ref"

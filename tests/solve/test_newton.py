@@ -106,7 +106,7 @@ def test_one_and_two_ranks_agree(comm):
 
 def test_mesh_motion_stiffening_does_not_change_the_tip():
     """Sample 4 fitted, -40 kA/m, h_beam 0.5 mm, box 60 60 90 (model.md's reference box):
-    stiffening exponents p = 1 and p = 2 give tips 7.6e-5 apart (measured); assert < 2.5e-4.
+    stiffening exponents p = 1 and p = 2 give tips 7.8e-5 apart (measured); assert < 2.5e-4.
     (p = 0, no stiffening, lets the air cells at the tip shear to J2 = 0.08 by -14 kA/m and the
     path stops near -15 kA/m.)"""
     tips = []
