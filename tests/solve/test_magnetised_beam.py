@@ -76,7 +76,7 @@ def test_small_field_tip_matches_the_cantilever_under_a_distributed_couple():
     for sign in (1, -1):
         c = beam_case(sign * H0, 1.25)
         case = solved_case(c)
-        tips[sign] = quantities.state_summary(case, case.X)["tip_uz_mm"]
+        tips[sign] = quantities.state_summary(case, case.X).tip_uz_mm
         case.destroy()
     m, EI = couple_per_length(c, H0)
     ref_mm = 1e3 * m * L ** 3 / (3 * EI)
@@ -96,8 +96,8 @@ def test_large_field_tip_matches_the_elastica():
         c = beam_case(H0, h, dH0=10e3, dH0_max=20e3)
         case = solved_case(c)
         s = quantities.state_summary(case, case.X)
-        tips.append(np.array([s["tip_ux_mm"], s["tip_uz_mm"]]))
-        assert s["min_J2"] > 0.3
+        tips.append(np.array([s.tip_ux_mm, s.tip_uz_mm]))
+        assert s.min_J2 > 0.3
         case.destroy()
     ux, uz = tips[1] + (tips[1] - tips[0]) / 3
     m, EI = couple_per_length(c, H0)
