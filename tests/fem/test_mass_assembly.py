@@ -7,6 +7,7 @@ from maepetsc.fem import mesh as meshmod
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.solve import petsc
+from tests.helpers import assert_partitioned
 
 PETSc = petsc.init()
 ELL = 0.01
@@ -27,12 +28,13 @@ def _global_vec(asm, raw):
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("air,u_degree", [("extension", 1), ("paper", 1), ("extension", 2)])
-def test_mass_matrix_translation_and_pattern(small_mesh, air, u_degree):
+def test_mass_matrix_translation_and_pattern(small_mesh, air, u_degree, comm):
     """t^T M t for unit translations equals rho * (free beam mass) summed cell by cell in raw
     numbering on one process; M is symmetric, zero outside the beam's u rows, and shares the
     Jacobian's pattern (same nonzero count)."""
     sp = build_spaces(small_mesh, air=air, u_degree=u_degree)
     asm = Assembler(small_mesh, sp, ELL, PETSc.COMM_WORLD, PETSc, air=air)
+    assert_partitioned(asm.cell_part, comm, beam=small_mesh.region == 0)
     M = asm.create_mat(asm.mass_values())
     J = asm.create_mat()
     assert M.getInfo()["nz_used"] == J.getInfo()["nz_used"]

@@ -45,7 +45,7 @@ def exact(name):
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("name", list(CASES))
-def test_disc_interior_field_kelvin_vs_box(meshes, name):
+def test_disc_interior_field_kelvin_vs_box(meshes, name, comm):
     """Measured (h_disc = R0/8): kelvin 1.8e-5 / 2.6e-5 of the scale (H0, Mr), the box of the same
     size 15 % / 21 %: the Kelvin error is the discretisation's, no truncation left."""
     H_ex, _, _ = exact(name)
@@ -89,7 +89,7 @@ def exterior_errors(m, name):
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("name", list(CASES))
-def test_exterior_potential_is_the_2d_dipole(meshes, name):
+def test_exterior_potential_is_the_2d_dipole(meshes, name, comm):
     """psi outside the disc = K A/pi (d.x)/r^2 (A the disc's area), on the image disc the linear
     K A/(pi R^2) (d.xi). Measured (h_disc = R0/8, h = R0/5 on the circle): 4.4e-4 of K R0 in the
     physical air, 8e-4 on the image disc; halving h: 1.1e-4 and 2.0e-4 (order 2), the interior
@@ -163,7 +163,7 @@ def rectangle_mean_Hx(Mr, L=0.06, a=0.005):
 
 
 @pytest.mark.mpi
-def test_rigid_remanent_beam_against_the_charged_faces():
+def test_rigid_remanent_beam_against_the_charged_faces(comm):
     """The beam itself (rigid, Mr = 35 kA/m, chi0 = 0): mean H_x = -3700.1 A/m (N_x = 0.1057).
     Measured at h_beam = 1 mm: kelvin R = 60 mm 7.9e-4 (2.2e-5 at 0.25 mm: discretisation), the box
     of model.md (60 60 90 mm, about the same dofs) 5.0 %."""

@@ -12,6 +12,7 @@ from maepetsc.model import beam, units
 from maepetsc.model.config import material
 from maepetsc.post import quantities
 from maepetsc.solve import modes
+from tests.helpers import assert_partitioned
 from tests.solve.helpers import PETSc, cfg, solved_case
 
 
@@ -57,7 +58,7 @@ def test_field_free_beam_against_timoshenko_and_the_bar():
 
 
 @pytest.mark.mpi
-def test_free_beam_has_three_rigid_modes():
+def test_free_beam_has_three_rigid_modes(comm):
     """Nothing clamped (the holder released): two translations and the rotation have omega^2 =
     0 (to round-off, relative to the first flexible mode), their shapes are rigid motions, and
     the next mode is a flexible one; target below 0 because J itself is singular."""
@@ -192,6 +193,7 @@ def test_one_and_two_ranks_agree(comm, air):
     """Sample 4 fitted at -20 kA/m with gravity: frequencies on all ranks and on one agree to 1e-8."""
     c = cfg(sample=4, params="fitted", H0=-20e3, h_beam=1.0, air=air)
     world = solved_case(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     fw = [m.f_Hz for m in modes.modal_analysis(world, 6).modes]
     fs = [m.f_Hz for m in modes.modal_analysis(self_, 6).modes]

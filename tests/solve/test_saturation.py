@@ -34,7 +34,7 @@ def H_inside(law, H0):
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("law", ["froehlich", "langevin"])
-def test_rigid_saturating_disc(disc, law):
+def test_rigid_saturating_disc(disc, law, comm):
     """Interior field within 0.5 % of the root of H + M(H)/2 = H0 for H0 = 10 ... 500 kA/m (measured
     2.9e-5 ... 5.3e-5); the linear law's 2 H0 / (2 + chi0) is 24-42 % (Froehlich) and 8-35 %
     (Langevin) off at 200-500 kA/m."""
