@@ -30,8 +30,9 @@ and are checked against each other in the tests.
 
 >>> import numpy as np
 >>> from kernels.constants import BEAM
+>>> from kernels.constants import param_row
 >>> e, grad, hess, st = point_energy(np.eye(2), np.zeros(2), np.zeros(2),
-...                                  np.array([150.0, 0.5, 0.0, 0.0, 1e-5]), BEAM)
+...                                  param_row(150.0, 0.5, 0.0, 0.0, 1e-5), BEAM)
 >>> abs(e) < 1e-14, float(abs(grad).max()) < 1e-13, st
 (True, True, 0)
 """
@@ -41,7 +42,7 @@ import numpy as np
 from numba import njit
 
 from .constants import (AIR_EXT, AIR_PAPER, BEAM, LAMBDA_NOT_CONVERGED, NONPOSITIVE_J2,
-                        NOT_FINITE, OK, P_A, P_CHI0, P_KAPPA, P_MR)
+                        NOT_FINITE, OK, P_A, P_CHI0, P_GR, P_KAPPA, P_MR, P_MRZ, checked_row)
 from .jets import jab, jfun, jlin, jmul, jscale, jvar
 
 _M = -2.0 / 3.0
@@ -365,10 +366,10 @@ def magnetic_coefficients(x, c, m0, H0, order, V, G, H):
 # ---------------------------------------------------------------- combined --------
 @njit(cache=True)
 def kind_coefficients(kind, params):
-    """(c, m0x, m0y, elastic factor) of a cell kind: beam (1+χ0, Mr, 0, 1), air ext
+    """(c, m0x, m0y, elastic factor) of a cell kind: beam (1+χ0, Mr_x, Mr_z, G_r), air ext
     (1, 0, 0, 0), air paper (1, 0, 0, A)."""
     if kind == BEAM:
-        return 1.0 + params[P_CHI0], params[P_MR], 0.0, 1.0
+        return 1.0 + params[P_CHI0], params[P_MR], params[P_MRZ], params[P_GR]
     if kind == AIR_PAPER:
         return 1.0, 0.0, 0.0, params[P_A]
     return 1.0, 0.0, 0.0, 0.0
@@ -378,7 +379,7 @@ def kind_coefficients(kind, params):
 def point_energy_into(x, g, H0, params, kind, order, grad, hess):
     """Energy density of a cell kind at one point (no gravity: that is on u, see element).
 
-    beam: W(F) - ½(1+χ0) J2|H|² - (R m0)·H, m0 = (Mr, 0); air ext: -½ J2 |H|²;
+    beam: G_r W(F) - ½(1+χ0) J2|H|² - (R m0)·H, m0 = (Mr_x, Mr_z); air ext: -½ J2 |H|²;
     air paper: A W(F) - ½ J2 |H|². Outputs grad (6,), hess (6, 6) in the variables
     (F11, F12, F21, F22, g1, g2). Returns (e, status); on a bad status e, grad and hess
     are NaN (never silently: the status says so).
@@ -431,7 +432,7 @@ def point_energy(F, g, H0, params, kind):
     grad = np.zeros(6)
     hess = np.zeros((6, 6))
     e, st = point_energy_into(x, np.asarray(g, dtype=np.float64), np.asarray(H0, dtype=np.float64),
-                              np.asarray(params, dtype=np.float64), int(kind), 2, grad, hess)
+                              checked_row(params), int(kind), 2, grad, hess)
     return e, grad, hess, st
 
 

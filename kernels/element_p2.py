@@ -47,7 +47,7 @@ from numba import njit
 
 from .basis import p2_grads
 from .constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_CHI0,
-                        P_GAMMA, P_KAPPA, P_MR)
+                        P_GAMMA, P_KAPPA, P_MR, P_MRZ, checked_row)
 from .constitutive import (JA, JB0, JB1, JG00, JG01, JG11, N_JETS, elastic_point,
                            kind_coefficients, magnetic_coefficients, polar_rotation,
                            solve_lambda)
@@ -295,7 +295,7 @@ def element_energy_p2(xe, ue, pe, kind, params, H0, want_jac=True, degree=QUAD_D
     Ke = np.zeros((N_DOF, N_DOF))
     e, st = energy_cell_p2(np.asarray(xe, dtype=np.float64), np.asarray(ue, dtype=np.float64),
                            np.asarray(pe, dtype=np.float64), int(kind),
-                           np.asarray(params, dtype=np.float64), np.asarray(H0, dtype=np.float64),
+                           checked_row(params), np.asarray(H0, dtype=np.float64),
                            bool(want_jac), qw, qdN, re, Ke, *make_scratch_p2())
     return e, re, Ke, st
 
@@ -432,10 +432,11 @@ def fields_cell_p2(xe, ue, pe, kind, params, H0, Fo, Eo, Ho, Bo):
     Ho[1] = H0[1] - (-x[1] * g0 + x[0] * g1) / J2
     if kind == BEAM:
         cR, sR = polar_rotation(x)
-        Mr = params[P_MR]
+        m0x = params[P_MR]
+        m0z = params[P_MRZ]
         chi0 = params[P_CHI0]
-        Bo[0] = (1.0 + chi0) * Ho[0] + cR * Mr / J2
-        Bo[1] = (1.0 + chi0) * Ho[1] + sR * Mr / J2
+        Bo[0] = (1.0 + chi0) * Ho[0] + (cR * m0x - sR * m0z) / J2
+        Bo[1] = (1.0 + chi0) * Ho[1] + (sR * m0x + cR * m0z) / J2
     else:
         Bo[0] = Ho[0]
         Bo[1] = Ho[1]

@@ -3,14 +3,17 @@
 Single-threaded (MPI ranks are the parallelism), ``@njit(cache=True)``. The contract
 the assembly layer relies on:
 
-``assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, want_jac)
+``assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac)
 -> (energy, n_bad, first_bad)``
 
 - ``xe`` (ne, 3, 2) float64 reference vertices (dimensionless, counter-clockwise);
   ``ue`` (ne, 6) displacement dofs (ux0, uz0, ux1, uz1, ux2, uz2); ``pe`` (ne, 6)
   potential dofs (P2 order of ``kernels.basis``);
 - ``kind`` (ne,) int32: 0 beam, 1 air (magnetic only), 2 air paper (A W + magnetic);
-- ``params`` (N_PARAMS,) float64 ``[kappa, chi0, Mr, gamma, A]`` (``kernels.constants``);
+- ``prow`` (ne,) int32: the row of ``params`` of each cell;
+- ``params`` (n_rows, N_PARAMS) float64, rows ``[kappa, chi0, Mr_x, gamma, A, Mr_z, G_ratio]``
+  (``kernels.constants``): a table of materials and remanence vectors (one row per distinct
+  combination; the paper's case has one row);
 - ``H0`` (2,) float64;
 - ``rpos`` (ne, 12) int64: position in ``res`` of each element row (-1 drops it);
   ``jpos`` (ne, 12, 12) int64: position in ``jac`` (CSR data) of each (row, col) (-1 drops);
@@ -25,10 +28,10 @@ the assembly layer relies on:
 mesh-motion element (``kernels.element.motion_cell``), 6 u-dofs, ``rpos6`` (ne, 6),
 ``jpos6`` (ne, 6, 6).
 
-``energy_cells(xe, ue, pe, kind, params, H0) -> (energy, n_bad, first_bad)``: energy
+``energy_cells(xe, ue, pe, kind, prow, params, H0) -> (energy, n_bad, first_bad)``: energy
 only (cheap line-search evaluations; the residual is computed but not stored).
 
-``cell_fields(xe, ue, pe, kind, params, H0) -> (F, lam, J2, E, H, B, status)``:
+``cell_fields(xe, ue, pe, kind, prow, params, H0) -> (F, lam, J2, E, H, B, status)``:
 centroid fields per cell, shapes (ne, 2, 2), (ne,), (ne,), (ne, 2, 2), (ne, 2),
 (ne, 2), (ne,) int32 (see ``kernels.element.fields_cell``).
 """
@@ -41,7 +44,7 @@ from .scatter import scatter_add
 
 
 @njit(cache=True)
-def assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, want_jac):
+def assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac):
     """See the module docstring."""
     ne = xe.shape[0]
     V, G, H, dW, d2W, x, dN, m0, s, rF, KFF, KFp, T = make_scratch()
@@ -51,7 +54,7 @@ def assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, wa
     n_bad = 0
     first_bad = -1
     for e in range(ne):
-        ee, st = energy_cell(xe[e], ue[e], pe[e], kind[e], params, H0, want_jac, re, Ke,
+        ee, st = energy_cell(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, want_jac, re, Ke,
                              V, G, H, dW, d2W, x, dN, m0, s, rF, KFF, KFp, T)
         if st == OK:
             tot = 0.0
@@ -72,7 +75,7 @@ def assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, wa
 
 
 @njit(cache=True)
-def energy_cells(xe, ue, pe, kind, params, H0):
+def energy_cells(xe, ue, pe, kind, prow, params, H0):
     """Energy only: (energy, n_bad, first_bad), energy = +inf if a cell is bad."""
     ne = xe.shape[0]
     V, G, H, dW, d2W, x, dN, m0, s, rF, KFF, KFp, T = make_scratch()
@@ -82,7 +85,7 @@ def energy_cells(xe, ue, pe, kind, params, H0):
     n_bad = 0
     first_bad = -1
     for e in range(ne):
-        ee, st = energy_cell(xe[e], ue[e], pe[e], kind[e], params, H0, False, re, Ke,
+        ee, st = energy_cell(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, False, re, Ke,
                              V, G, H, dW, d2W, x, dN, m0, s, rF, KFF, KFp, T)
         if st != OK:
             n_bad += 1
@@ -113,7 +116,7 @@ def assemble_motion_cells(xe, ue, p_exp, rpos6, jpos6, res, jac, want_jac):
 
 
 @njit(cache=True)
-def cell_fields(xe, ue, pe, kind, params, H0):
+def cell_fields(xe, ue, pe, kind, prow, params, H0):
     """Centroid fields per cell: (F, lam, J2, E, H, B, status)."""
     ne = xe.shape[0]
     F = np.empty((ne, 2, 2))
@@ -124,6 +127,6 @@ def cell_fields(xe, ue, pe, kind, params, H0):
     J2 = np.empty(ne)
     status = np.empty(ne, dtype=np.int32)
     for e in range(ne):
-        lam[e], J2[e], status[e] = fields_cell(xe[e], ue[e], pe[e], kind[e], params, H0,
+        lam[e], J2[e], status[e] = fields_cell(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0,
                                                F[e], E[e], Hf[e], B[e])
     return F, lam, J2, E, Hf, B, status

@@ -5,13 +5,13 @@ compiled call per assembly, contributions ADDED to ``res``/``jac``, -1 in a posi
 array drops that entry, bad cells add nothing), with 18-dof energy cells and 12-dof
 motion cells:
 
-``assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, want_jac,
+``assemble_energy_cells_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac,
 degree=4) -> (energy, n_bad, first_bad)``
 
 - ``xe`` (ne, 3, 2) float64 reference vertices (counter-clockwise, straight-sided);
   ``ue`` (ne, 12) displacement dofs (ux0, uz0, …, ux5, uz5) at the P2 nodes (vertices,
   then midpoints of the edges (0, 1), (1, 2), (2, 0)); ``pe`` (ne, 6) potential dofs;
-- ``kind`` (ne,) int32, ``params`` (N_PARAMS,), ``H0`` (2,) as for P1;
+- ``kind`` (ne,) int32, ``prow`` (ne,) int32, ``params`` (n_rows, N_PARAMS), ``H0`` (2,) as for P1;
 - ``rpos`` (ne, 18) int64, ``jpos`` (ne, 18, 18) int64: element order 12 u then 6 ψ;
 - ``degree``: quadrature degree (4 — the 6-point default — or 6, the 12-point rule;
   see ``kernels.element_p2``);
@@ -22,13 +22,13 @@ degree=4) -> (energy, n_bad, first_bad)``
   (det F <= 0 at any quadrature point, λ solve failure, non-finite values, bad
   reference geometry) and the index of the first one (-1 if none).
 
-``energy_cells_p2(xe, ue, pe, kind, params, H0, degree=4) -> (energy, n_bad, first_bad)``.
+``energy_cells_p2(xe, ue, pe, kind, prow, params, H0, degree=4) -> (energy, n_bad, first_bad)``.
 
 ``assemble_motion_cells_p2(xe, ue, p_exp, rpos12, jpos12, res, jac, want_jac) -> n_bad``:
 P2 mesh motion (``motion_cell_p2``), ``ue`` (ne, 12), ``rpos12`` (ne, 12),
 ``jpos12`` (ne, 12, 12).
 
-``cell_fields_p2(xe, ue, pe, kind, params, H0) -> (F, lam, J2, E, H, B, status)``: centroid
+``cell_fields_p2(xe, ue, pe, kind, prow, params, H0) -> (F, lam, J2, E, H, B, status)``: centroid
 fields, shapes as ``kernels.loops.cell_fields``.
 
 ``min_J2_p2(xe, ue, degree=4) -> (ne,)``: the smallest det F over the quadrature points
@@ -47,7 +47,7 @@ from .scatter import scatter_add
 
 
 @njit(cache=True)
-def assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, want_jac,
+def assemble_energy_cells_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac,
                              degree=QUAD_DEGREE_P2, fold=None, fold_weight=0.5):
     """See the module docstring."""
     ne = xe.shape[0]
@@ -59,7 +59,7 @@ def assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac,
     n_bad = 0
     first_bad = -1
     for e in range(ne):
-        ee, st = energy_cell_p2(xe[e], ue[e], pe[e], kind[e], params, H0, want_jac, qw, qdN,
+        ee, st = energy_cell_p2(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, want_jac, qw, qdN,
                                 re, Ke, V, G, H, dW, d2W, x, g, dN, m0, y, hy, T)
         if st != OK:
             n_bad += 1
@@ -76,7 +76,7 @@ def assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac,
 
 
 @njit(cache=True)
-def energy_cells_p2(xe, ue, pe, kind, params, H0, degree=QUAD_DEGREE_P2):
+def energy_cells_p2(xe, ue, pe, kind, prow, params, H0, degree=QUAD_DEGREE_P2):
     """Energy only: (energy, n_bad, first_bad), energy = +inf if a cell is bad."""
     ne = xe.shape[0]
     qw, qdN = select_rule(degree)
@@ -87,7 +87,7 @@ def energy_cells_p2(xe, ue, pe, kind, params, H0, degree=QUAD_DEGREE_P2):
     n_bad = 0
     first_bad = -1
     for e in range(ne):
-        ee, st = energy_cell_p2(xe[e], ue[e], pe[e], kind[e], params, H0, False, qw, qdN,
+        ee, st = energy_cell_p2(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, False, qw, qdN,
                                 re, Ke, V, G, H, dW, d2W, x, g, dN, m0, y, hy, T)
         if st != OK:
             n_bad += 1
@@ -118,7 +118,7 @@ def assemble_motion_cells_p2(xe, ue, p_exp, rpos12, jpos12, res, jac, want_jac):
 
 
 @njit(cache=True)
-def cell_fields_p2(xe, ue, pe, kind, params, H0):
+def cell_fields_p2(xe, ue, pe, kind, prow, params, H0):
     """Centroid fields per P2 cell: (F, lam, J2, E, H, B, status)."""
     ne = xe.shape[0]
     F = np.empty((ne, 2, 2))
@@ -129,7 +129,7 @@ def cell_fields_p2(xe, ue, pe, kind, params, H0):
     J2 = np.empty(ne)
     status = np.empty(ne, dtype=np.int32)
     for e in range(ne):
-        lam[e], J2[e], status[e] = fields_cell_p2(xe[e], ue[e], pe[e], kind[e], params, H0,
+        lam[e], J2[e], status[e] = fields_cell_p2(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0,
                                                   F[e], E[e], Hf[e], B[e])
     return F, lam, J2, E, Hf, B, status
 

@@ -15,11 +15,13 @@ import time
 
 import numpy as np
 
+from kernels.constants import param_row
+
 from maepetsc.bench.random_cells import random_triangles
 
 
 def random_cells(n_elements, seed=0):
-    """Random admissible cells: (xe, ue, pe, kind, params, H0)."""
+    """Random admissible cells: (xe, ue, pe, kind, prow, params, H0)."""
     rng = np.random.default_rng(seed)
     ne = int(n_elements)
     xe, sc = random_triangles(rng, ne)
@@ -29,9 +31,10 @@ def random_cells(n_elements, seed=0):
     ue = (np.einsum("eij,eaj->eai", D, xe) + t).reshape(ne, 6)
     pe = rng.standard_normal((ne, 6)) * sc[:, None]
     kind = (np.arange(ne) % 3).astype(np.int32)
-    params = np.array([150.0, 1.6, 0.06, 0.003, 1e-5])
+    params = param_row(150.0, 1.6, 0.06, 0.003, 1e-5)[None]
+    prow = np.zeros(ne, dtype=np.int32)
     H0 = np.array([0.0, 0.05])
-    return xe, ue, pe, kind, params, H0
+    return xe, ue, pe, kind, prow, params, H0
 
 
 def bench_kernels(n_elements=200_000, repeats=3):
@@ -48,7 +51,7 @@ def bench_kernels(n_elements=200_000, repeats=3):
     from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
 
     ne = int(n_elements)
-    xe, ue, pe, kind, params, H0 = random_cells(ne)
+    xe, ue, pe, kind, prow, params, H0 = random_cells(ne)
     rpos = np.arange(12 * ne, dtype=np.int64).reshape(ne, 12)
     jpos = np.arange(144 * ne, dtype=np.int64).reshape(ne, 12, 12)
     res = np.zeros(12 * ne)
@@ -56,11 +59,11 @@ def bench_kernels(n_elements=200_000, repeats=3):
 
     t0 = time.perf_counter()
     sl = slice(0, 3)
-    assemble_energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, rpos[sl], jpos[sl],
+    assemble_energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl],
                           res, jac, True)
-    assemble_energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, rpos[sl], jpos[sl],
+    assemble_energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl],
                           res, jac, False)
-    energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], params, H0)
+    energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0)
     compile_s = time.perf_counter() - t0
 
     def best(fn):
@@ -72,13 +75,13 @@ def bench_kernels(n_elements=200_000, repeats=3):
             ts.append(time.perf_counter() - t)
         return min(ts), out
 
-    t_full, out = best(lambda: assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos,
+    t_full, out = best(lambda: assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos,
                                                      res, jac, True))
     if out[1] != 0:
         raise RuntimeError(f"bench_kernels: {out[1]} bad cells in the random set")
-    t_res, _ = best(lambda: assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos,
+    t_res, _ = best(lambda: assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos,
                                                   res, jac, False))
-    t_en, _ = best(lambda: energy_cells(xe, ue, pe, kind, params, H0))
+    t_en, _ = best(lambda: energy_cells(xe, ue, pe, kind, prow, params, H0))
     return {
         "elements_per_second": ne / t_full,
         "residual_only_elements_per_second": ne / t_res,

@@ -19,11 +19,13 @@ import time
 import numpy as np
 
 from kernels.basis import P2_EDGES, P2_NODES
+from kernels.constants import param_row
 from maepetsc.bench.random_cells import random_triangles
 
 
 def random_cells_p2(n_elements, seed=0, curvature=0.1):
-    """Random admissible curved P2 cells: (xe, ue (ne, 12), pe (ne, 6), kind, params, H0)."""
+    """Random admissible curved P2 cells: (xe, ue (ne, 12), pe (ne, 6), kind, prow, params, H0),
+    one parameter row."""
     rng = np.random.default_rng(seed)
     ne = int(n_elements)
     xe, sc = random_triangles(rng, ne)
@@ -39,9 +41,10 @@ def random_cells_p2(n_elements, seed=0, curvature=0.1):
     ue = (np.einsum("eij,eaj->eai", D, xn) + t + np.einsum("eik,eak->eai", Q, quad)).reshape(ne, 12)
     pe = rng.standard_normal((ne, 6)) * sc[:, None]
     kind = (np.arange(ne) % 3).astype(np.int32)
-    params = np.array([150.0, 1.6, 0.06, 0.003, 1e-5])
+    params = param_row(150.0, 1.6, 0.06, 0.003, 1e-5)[None]
+    prow = np.zeros(ne, dtype=np.int32)
     H0 = np.array([0.0, 0.05])
-    return xe, ue, pe, kind, params, H0
+    return xe, ue, pe, kind, prow, params, H0
 
 
 def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
@@ -53,7 +56,7 @@ def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
 
     degree = QUAD_DEGREE_P2 if degree is None else int(degree)
     ne = int(n_elements)
-    xe, ue, pe, kind, params, H0 = random_cells_p2(ne)
+    xe, ue, pe, kind, prow, params, H0 = random_cells_p2(ne)
     rpos = np.arange(18 * ne, dtype=np.int64).reshape(ne, 18)
     jpos = np.arange(324 * ne, dtype=np.int64).reshape(ne, 18, 18)
     res = np.zeros(18 * ne)
@@ -61,11 +64,11 @@ def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
 
     t0 = time.perf_counter()
     sl = slice(0, 3)
-    assemble_energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, rpos[sl], jpos[sl],
+    assemble_energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl],
                              res, jac, True, degree)
-    assemble_energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, rpos[sl], jpos[sl],
+    assemble_energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl],
                              res, jac, False, degree)
-    energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], params, H0, degree)
+    energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, degree)
     compile_s = time.perf_counter() - t0
 
     def best(fn):
@@ -78,13 +81,13 @@ def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
             ts.append(time.perf_counter() - t)
         return min(ts), out
 
-    t_full, out = best(lambda: assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos,
+    t_full, out = best(lambda: assemble_energy_cells_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos,
                                                         res, jac, True, degree))
     if out[1] != 0:
         raise RuntimeError(f"bench_kernels_p2: {out[1]} bad cells in the random set")
-    t_res, _ = best(lambda: assemble_energy_cells_p2(xe, ue, pe, kind, params, H0, rpos, jpos,
+    t_res, _ = best(lambda: assemble_energy_cells_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos,
                                                      res, jac, False, degree))
-    t_en, _ = best(lambda: energy_cells_p2(xe, ue, pe, kind, params, H0, degree))
+    t_en, _ = best(lambda: energy_cells_p2(xe, ue, pe, kind, prow, params, H0, degree))
     return {
         "elements_per_second": ne / t_full,
         "residual_only_elements_per_second": ne / t_res,
@@ -131,7 +134,7 @@ def quadrature_sensitivity(h_values=(0.25, 0.125, 0.0625), radii=(3.0, 1.0), n_s
     from kernels.loops_p2 import energy_cells_p2
     from kernels.quadrature import composite_triangle_rule
 
-    params = np.array([150.0, 1.6, 0.06, 0.003, 1e-5])
+    params = param_row(150.0, 1.6, 0.06, 0.003, 1e-5)[None]
     H0 = np.array([0.0, 0.05])
     rule = composite_triangle_rule(6, n_sub)
     rows = []
@@ -140,9 +143,10 @@ def quadrature_sensitivity(h_values=(0.25, 0.125, 0.0625), radii=(3.0, 1.0), n_s
             xe = beam_segment_mesh(h)
             ue, pe = bending_state(xe, rho)
             kind = np.zeros(len(xe), dtype=np.int32)
-            e4 = energy_cells_p2(xe, ue, pe, kind, params, H0, 4)[0]
-            e6 = energy_cells_p2(xe, ue, pe, kind, params, H0, 6)[0]
-            ref = sum(element_energy_p2(xe[e], ue[e], pe[e], 0, params, H0, False, rule=rule)[0]
+            prow = np.zeros(len(xe), dtype=np.int32)
+            e4 = energy_cells_p2(xe, ue, pe, kind, prow, params, H0, 4)[0]
+            e6 = energy_cells_p2(xe, ue, pe, kind, prow, params, H0, 6)[0]
+            ref = sum(element_energy_p2(xe[e], ue[e], pe[e], 0, params[0], H0, False, rule=rule)[0]
                       for e in range(len(xe)))
             rows.append({"rho": rho, "h": h, "n_cells": len(xe), "energy_ref": ref,
                          "rel_err_deg4": abs(e4 - ref) / abs(ref), "rel_err_deg6": abs(e6 - ref) / abs(ref)})

@@ -80,6 +80,8 @@ def _bool(s: str) -> bool:
 def add_config_options(p: argparse.ArgumentParser, keys) -> None:
     """One ``--key`` option per config key (default None = 'not given', so files can set it)."""
     for k in keys:
+        if k.type is list:
+            continue                 # TOML tables ([[remanence]], [[region]]): no option
         flag = "--" + k.name.replace("_", "-")
         kw = {"dest": k.name, "default": None, "help": f"{k.help} [config key {k.name}; default {k.default}]"}
         if k.type is bool:

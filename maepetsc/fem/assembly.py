@@ -88,6 +88,7 @@ class Assembler:
         self.kind = np.where(region == 0, BEAM, AIR_EXT if air == "extension" else AIR_PAPER).astype(np.int32)
         self._own_xe = np.ascontiguousarray(self.xe[self.own_cell_mask])
         self._own_kind = np.ascontiguousarray(self.kind[self.own_cell_mask])
+        self.set_cell_rows(np.zeros(mesh.n_cells, dtype=np.int32))
 
         # which rows come from the energy, which from the mesh motion
         motion = spaces.motion_row[cd[local]]
@@ -201,9 +202,15 @@ class Assembler:
 
     # -- state -----------------------------------------------------------------------
     def set_load(self, params, H0):
-        """Dimensionless material vector (see :mod:`maepetsc.model.units`) and applied field (2,)."""
-        self.params = np.ascontiguousarray(params, dtype=np.float64)
+        """Dimensionless parameter table (n_rows, N_PARAMS), or one row for every cell (see
+        :mod:`maepetsc.model.units`, ``kernels.constants``), and the applied field (2,)."""
+        self.params = np.ascontiguousarray(np.atleast_2d(params), dtype=np.float64)
         self.H0 = np.ascontiguousarray(H0, dtype=np.float64)
+
+    def set_cell_rows(self, cell_row):
+        """The row of the parameter table of every mesh cell, (nc,) (default: all 0)."""
+        self.prow = np.ascontiguousarray(np.asarray(cell_row)[self.cells], dtype=np.int32)
+        self._own_prow = np.ascontiguousarray(self.prow[self.own_cell_mask])
 
     def gather(self, X):
         """Values of the local cells' dofs: (ue (nl, nu), pe (nl, 6)), nu = 6 (P1) or 12 (P2)."""
@@ -224,7 +231,7 @@ class Assembler:
         if want_jac:
             self.values[:] = 0.0
         fold = {} if self.fold is None else {"fold": self.fold, "fold_weight": FOLD_WEIGHT}
-        _, n_bad, first = self._loop_assemble(self.xe, ue, pe, self.kind, self.params, self.H0,
+        _, n_bad, first = self._loop_assemble(self.xe, ue, pe, self.kind, self.prow, self.params, self.H0,
                                               self.rpos, self.jpos, res, self.values, want_jac, **fold)
         if self.air == "extension":
             um = np.ascontiguousarray(ue[self.motion_cells])
@@ -254,7 +261,8 @@ class Assembler:
         """Total energy of the state (dimensionless, per unit width), summed over the ranks."""
         ue, pe = self.gather(X)
         m = self.own_cell_mask                 # each cell counted once: by its owner
-        e, _, _ = self._loop_energy(self._own_xe, ue[m], pe[m], self._own_kind, self.params, self.H0)
+        e, _, _ = self._loop_energy(self._own_xe, ue[m], pe[m], self._own_kind, self._own_prow, self.params,
+                                    self.H0)
         return self.comm.tompi4py().allreduce(e)
 
     # -- admissibility -----------------------------------------------------------------

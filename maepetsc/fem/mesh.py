@@ -5,7 +5,9 @@ in SI units (metres) with the plane coordinates ``(x, z)``, each cell flagged be
 or air (1), and the edges of the outer box boundary (physical curve group ``'outer'``).
 
 Physical groups (in files and in the meshes built here): surfaces ``'beam'`` and
-``'air'``, curves ``'outer'``; tag numbers do not matter, names do.
+``'air'``, curves ``'outer'``; tag numbers do not matter, names do. A file may split the
+beam into more surface groups ``'beam_2'``, ``'beam_3'``, ... (parts of other materials):
+all are beam cells, and ``Mesh.beam_group`` says which group each cell is in.
 
 Example:
     >>> m = cantilever_mesh(h_beam=1e-3)
@@ -41,18 +43,27 @@ class Mesh:
         cells: ``(nc, 3)`` int64 vertex indices, counter-clockwise (positive area).
         region: ``(nc,)`` int8, ``BEAM`` (0) or ``AIR`` (1).
         outer_edges: ``(nb, 2)`` int64 vertex pairs on the outer box boundary.
+        beam_group: ``(nc,)`` int8, index in ``group_names`` of a beam cell's group (0:
+            ``'beam'``; air cells 0 too).
+        group_names: names of the beam groups, ``('beam',)`` unless a file has more.
     """
 
     points: np.ndarray
     cells: np.ndarray
     region: np.ndarray
     outer_edges: np.ndarray
+    beam_group: np.ndarray | None = None
+    group_names: tuple = ("beam",)
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=np.float64).reshape(-1, 2)
         self.cells = np.ascontiguousarray(self.cells, dtype=np.int64).reshape(-1, 3)
         self.region = np.ascontiguousarray(self.region, dtype=np.int8).reshape(-1)
         self.outer_edges = np.ascontiguousarray(self.outer_edges, dtype=np.int64).reshape(-1, 2)
+        if self.beam_group is None:
+            self.beam_group = np.zeros(len(self.cells), dtype=np.int8)
+        self.beam_group = np.ascontiguousarray(self.beam_group, dtype=np.int8).reshape(-1)
+        self.group_names = tuple(self.group_names)
 
     @property
     def n_vertices(self) -> int:
@@ -272,7 +283,7 @@ def _extract(gmsh) -> Mesh:
     return _compact(tags, coords, np.concatenate(cells), np.concatenate(region), np.concatenate(edges))
 
 
-def _compact(tags, coords, cells, region, edges) -> Mesh:
+def _compact(tags, coords, cells, region, edges, beam_group=None, group_names=("beam",)) -> Mesh:
     """Renumber node tags to 0..n-1 (ascending tag order), dropping unused nodes."""
     order = np.argsort(tags, kind="stable")
     tags, coords = tags[order], coords[order]
@@ -285,7 +296,7 @@ def _compact(tags, coords, cells, region, edges) -> Mesh:
     e = np.searchsorted(used, edges)
     if len(edges) and (np.any(e >= len(used)) or np.any(used[np.minimum(e, len(used) - 1)] != edges)):
         raise ValueError("mesh: 'outer' edges refer to nodes that no triangle uses")
-    return Mesh(pts, _orient_ccw(pts, c), region, e)
+    return Mesh(pts, _orient_ccw(pts, c), region, e, beam_group, group_names)
 
 
 def _check_positive(**kw):
@@ -296,7 +307,7 @@ def _check_positive(**kw):
 
 def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_right: float = 0.06,
                     d_z: float = 0.09, h_beam: float = 0.5e-3, h_far: float | None = None,
-                    grading: float = 0.25, structured_beam: bool = True) -> Mesh:
+                    grading: float = 0.25, structured_beam: bool = True, x_lines=(), z_lines=()) -> Mesh:
     """Conforming triangle mesh of the beam ``[0, L] x [-a/2, a/2]`` in the air box.
 
     The box is ``[-d_left, L + d_right] x [-d_z, d_z]``; the holder ``x <= 0`` is air
@@ -313,6 +324,11 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
     With ``structured_beam=False`` the beam is two unstructured (Frontal-Delaunay)
     halves sharing the mid line ``z = 0``; its boundary keeps the same node spacing.
     Either way the top face ``z = a/2`` carries ``nx + 1`` vertices.
+
+    ``x_lines`` / ``z_lines`` (m): interior lines x = const in (0, L), z = const in (-a/2, a/2)
+    that must be mesh lines (boundaries of remanence segments and material regions). With
+    any, the structured beam is a lattice of transfinite patches between the lines (and
+    z = 0), each with ``round(width/h_beam)`` (at least 1) by ``ceil(height/h_beam)`` cells.
 
     Air: Frontal-Delaunay with a background field ``Threshold(Distance(beam boundary))``:
     size ``h_beam`` at the beam growing linearly with slope ``grading`` (size increase
@@ -344,6 +360,10 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
     nz = max(2, 2 * math.ceil(round(a / h_beam, 9) / 2))
     if nx > 20000 or nz > 2000:
         raise ValueError(f"h_beam = {h_beam!r} is too small for this beam ({nx} x {nz} cells)")
+    if len(x_lines) or len(z_lines):
+        if not structured_beam:
+            raise ValueError("interior mesh lines need the structured beam")
+        return _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines)
 
     with _gmsh_model("cantilever") as gmsh:
         geo = gmsh.model.geo
@@ -370,40 +390,95 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
             gmsh.model.mesh.setTransfiniteCurve(c, nz // 2 + 1)
         if structured_beam:
             gmsh.model.mesh.setTransfiniteSurface(beam[0], "AlternateLeft", [p1, p2, p4, p5])
-        gmsh.model.addPhysicalGroup(2, beam, name="beam")
-        gmsh.model.addPhysicalGroup(2, [air], name="air")
-        gmsh.model.addPhysicalGroup(1, box, name=OUTER)
-
-        fld = gmsh.model.mesh.field
-        dist = fld.add("Distance")
-        fld.setNumbers(dist, "CurvesList", ring)
-        fld.setNumber(dist, "Sampling", max(20, nx + 1))
-        thr = fld.add("Threshold")
-        fld.setNumber(thr, "InField", dist)
-        fld.setNumber(thr, "SizeMin", h_beam)
-        fld.setNumber(thr, "SizeMax", h_far)
-        fld.setNumber(thr, "DistMin", 0.0)
-        fld.setNumber(thr, "DistMax", max((h_far - h_beam) / grading, 1e-300))
-        fld.setAsBackgroundMesh(thr)
-        gmsh.option.setNumber("Mesh.MeshSizeMax", h_far)
-        gmsh.model.mesh.generate(2)
-        mesh = _extract(gmsh)
-    _snap_beam_grid(mesh, L, a, nx, nz, h_beam, structured_beam)
+        mesh = _generate(gmsh, beam, air, box, ring, nx, h_beam, h_far, grading)
+    xg = np.linspace(0.0, L, nx + 1)
+    zg = np.linspace(-a / 2, a / 2, nz + 1)
+    _snap_beam_grid(mesh, xg, 0.5 * (zg - zg[::-1]), h_beam, structured_beam)
     return mesh
 
 
-def _snap_beam_grid(mesh: Mesh, L, a, nx, nz, h, structured):
-    """Put beam vertices that gmsh placed on the grid ``x_i = L i/nx``, ``z_j`` (uniform,
-    exactly antisymmetric, ``z = 0`` and ``±a/2`` exact) exactly there: gmsh's transfinite
-    interpolation is off by ~1e-14 m. In the unstructured beam only the boundary and mid
-    line vertices are grid points."""
-    xg = np.linspace(0.0, L, nx + 1)
-    zg = np.linspace(-a / 2, a / 2, nz + 1)
-    zg = 0.5 * (zg - zg[::-1])
+def _generate(gmsh, beam, air, box, ring, nx, h_beam, h_far, grading) -> Mesh:
+    """Physical groups, the air's size field (h_beam at the beam's boundary ``ring``, growing
+    with ``grading`` up to h_far), the 2D mesh of the synchronised model, extracted."""
+    gmsh.model.addPhysicalGroup(2, beam, name="beam")
+    gmsh.model.addPhysicalGroup(2, [air], name="air")
+    gmsh.model.addPhysicalGroup(1, box, name=OUTER)
+    fld = gmsh.model.mesh.field
+    dist = fld.add("Distance")
+    fld.setNumbers(dist, "CurvesList", [abs(c) for c in ring])
+    fld.setNumber(dist, "Sampling", max(20, nx + 1))
+    thr = fld.add("Threshold")
+    fld.setNumber(thr, "InField", dist)
+    fld.setNumber(thr, "SizeMin", h_beam)
+    fld.setNumber(thr, "SizeMax", h_far)
+    fld.setNumber(thr, "DistMin", 0.0)
+    fld.setNumber(thr, "DistMax", max((h_far - h_beam) / grading, 1e-300))
+    fld.setAsBackgroundMesh(thr)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", h_far)
+    gmsh.model.mesh.generate(2)
+    return _extract(gmsh)
+
+
+def _breaks(lo, hi, lines, h, n_of):
+    """Grid of [lo, hi] with the interior ``lines``: (break points, cells per interval, grid)."""
+    tol = 1e-9 * (hi - lo)
+    b = [lo] + sorted(float(v) for v in lines if lo + tol < v < hi - tol) + [hi]
+    b = [v for k, v in enumerate(b) if k == 0 or v - b[k - 1] > tol]
+    b[-1] = hi
+    n = [n_of(b[k + 1] - b[k]) for k in range(len(b) - 1)]
+    grid = np.concatenate([np.linspace(b[k], b[k + 1], n[k] + 1)[(1 if k else 0):] for k in range(len(n))])
+    return b, n, grid
+
+
+def _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines) -> Mesh:
+    """:func:`cantilever_mesh` with interior lines: the beam a lattice of transfinite patches."""
+    xb, nxs, xg = _breaks(0.0, L, x_lines, h_beam, lambda w: max(1, int(round(w / h_beam))))
+    zb, nzs, zg = _breaks(-a / 2, a / 2, list(z_lines) + [0.0], h_beam,
+                          lambda w: max(1, math.ceil(round(w / h_beam, 9))))
+    ni, nj = len(nxs), len(nzs)
+    with _gmsh_model("cantilever") as gmsh:
+        geo = gmsh.model.geo
+        x0, x1, z0, z1 = -d_left, L + d_right, -d_z, d_z
+        b = [geo.addPoint(x0, z0, 0), geo.addPoint(x1, z0, 0), geo.addPoint(x1, z1, 0), geo.addPoint(x0, z1, 0)]
+        box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
+        P = [[geo.addPoint(xb[i], zb[j], 0) for j in range(nj + 1)] for i in range(ni + 1)]
+        Hl = [[geo.addLine(P[i][j], P[i + 1][j]) for j in range(nj + 1)] for i in range(ni)]
+        Vl = [[geo.addLine(P[i][j], P[i][j + 1]) for j in range(nj)] for i in range(ni + 1)]
+        ring = ([Hl[i][0] for i in range(ni)] + [Vl[ni][j] for j in range(nj)]
+                + [-Hl[i][nj] for i in reversed(range(ni))] + [-Vl[0][j] for j in reversed(range(nj))])
+        air = geo.addPlaneSurface([geo.addCurveLoop(box), geo.addCurveLoop(ring)])
+        beam = [[geo.addPlaneSurface([geo.addCurveLoop([Hl[i][j], Vl[i + 1][j], -Hl[i][j + 1], -Vl[i][j]])])
+                 for j in range(nj)] for i in range(ni)]
+        geo.synchronize()
+        for i in range(ni):
+            for j in range(nj + 1):
+                gmsh.model.mesh.setTransfiniteCurve(Hl[i][j], nxs[i] + 1)
+        for i in range(ni + 1):
+            for j in range(nj):
+                gmsh.model.mesh.setTransfiniteCurve(Vl[i][j], nzs[j] + 1)
+        for i in range(ni):
+            for j in range(nj):
+                gmsh.model.mesh.setTransfiniteSurface(beam[i][j], "AlternateLeft",
+                                                      [P[i][j], P[i + 1][j], P[i + 1][j + 1], P[i][j + 1]])
+        mesh = _generate(gmsh, [s for col in beam for s in col], air, box, ring, sum(nxs), h_beam, h_far, grading)
+    _snap_beam_grid(mesh, xg, zg, h_beam, True)
+    return mesh
+
+
+def _nearest(grid, v):
+    k = np.clip(np.searchsorted(grid, v), 1, len(grid) - 1)
+    return np.where(np.abs(v - grid[k - 1]) <= np.abs(grid[k] - v), k - 1, k)
+
+
+def _snap_beam_grid(mesh: Mesh, xg, zg, h, structured):
+    """Put beam vertices that gmsh placed on the grid ``xg`` x ``zg`` (sorted; the default grid
+    is uniform, exactly antisymmetric in z, ``z = 0`` and ``±a/2`` exact) exactly there: gmsh's
+    transfinite interpolation is off by ~1e-14 m. In the unstructured beam only the boundary and
+    mid line vertices are grid points."""
     v = np.unique(mesh.cells[mesh.region == BEAM])
     x, z = mesh.points[v, 0], mesh.points[v, 1]
-    i = np.clip(np.rint(x / L * nx).astype(np.int64), 0, nx)
-    j = np.clip(np.rint((z + a / 2) / a * nz).astype(np.int64), 0, nz)
+    i = _nearest(xg, x)
+    j = _nearest(zg, z)
     tol = 1e-6 * h
     on = (np.abs(x - xg[i]) < tol) & (np.abs(z - zg[j]) < tol)
     if structured and not on.all():
@@ -490,16 +565,19 @@ def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
     if missing:
         raise ValueError(f"{path}: missing physical group(s) {missing} (found {sorted(fd)}); "
                          "need surfaces 'beam', 'air' and curves 'outer'")
-    for n, dim in (("beam", 2), ("air", 2), (OUTER, 1)):
+    groups = ["beam"] + sorted((n for n in fd if n.startswith("beam_") and fd[n][1] == 2),
+                               key=lambda n: (len(n), n))
+    for n, dim in [(g, 2) for g in groups] + [("air", 2), (OUTER, 1)]:
         if fd[n][1] != dim:
             raise ValueError(f"{path}: physical group '{n}' has dimension {fd[n][1]}, expected {dim}")
     phys = m.cell_data.get("gmsh:physical")
     if phys is None:
         raise ValueError(f"{path}: no physical tags on the elements")
-    tag_region = {fd["beam"][0]: BEAM, fd["air"][0]: AIR}
+    tag_region = {fd["air"][0]: AIR} | {fd[g][0]: BEAM for g in groups}
+    tag_group = {fd[g][0]: k for k, g in enumerate(groups)}
     blocks = [(b.type, getattr(b, "dim", None), b.data, np.asarray(t))
               for b, t in zip(m.cells, phys)]
-    cells, region, edges = [], [], []
+    cells, region, edges, group = [], [], [], []
     for typ, dim, data, tags in blocks:  # surfaces first: their errors matter most
         if dim != 2:
             continue
@@ -512,6 +590,7 @@ def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
                              "only linear triangles (gmsh type 2) are supported")
         cells.append(data[sel])
         region.append(np.array([tag_region[t] for t in tags[sel]], np.int8))
+        group.append(np.array([tag_group.get(t, 0) for t in tags[sel]], np.int8))
     for typ, dim, data, tags in blocks:
         sel = tags == fd[OUTER][0]
         if dim != 1 or not sel.any():
@@ -527,7 +606,7 @@ def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
     if pts.shape[1] > 2 and np.any(pts[:, 2] != 0):
         raise ValueError(f"{path}: nodes with non-zero third coordinate; expected a plane (x, z) mesh")
     mesh = _compact(np.arange(len(pts), dtype=np.int64), pts[:, :2], np.concatenate(cells),
-                    np.concatenate(region), np.concatenate(edges))
+                    np.concatenate(region), np.concatenate(edges), np.concatenate(group), groups)
     if check:
         try:
             validate(mesh)
@@ -538,16 +617,17 @@ def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
 
 def write_mesh(mesh: Mesh, path: str | os.PathLike) -> None:
     """Write ``mesh`` as a gmsh 2.2 ASCII ``.msh`` file with physical groups 'outer'
-    (curves, tag 1), 'beam' (tag 2) and 'air' (tag 3).
+    (curves, tag 1), 'beam' (tag 2) and 'air' (tag 3), and further beam groups (tags 4, ...).
 
     Coordinates are written as Python's shortest round-trip ``repr``, so ``read_mesh``
     returns identical arrays; gmsh opens the file as a discrete model.
     """
     P, C, R, E = mesh.points, mesh.cells, mesh.region, mesh.outer_edges
     nv, nc, ne = len(P), len(C), len(E)
+    extra = [f'2 {_TAG_AIR + k} "{g}"' for k, g in enumerate(mesh.group_names[1:], start=1)]
     lines = ["$MeshFormat", "2.2 0 8", "$EndMeshFormat",
-             "$PhysicalNames", "3",
-             f'1 {_TAG_OUTER} "outer"', f'2 {_TAG_BEAM} "beam"', f'2 {_TAG_AIR} "air"',
+             "$PhysicalNames", str(3 + len(extra)),
+             f'1 {_TAG_OUTER} "outer"', f'2 {_TAG_BEAM} "beam"', f'2 {_TAG_AIR} "air"', *extra,
              "$EndPhysicalNames", "$Nodes", str(nv)]
     idx = np.arange(1, nv + 1)
     lines += [f"{i} {x!r} {z!r} 0" for i, x, z in zip(idx.tolist(), P[:, 0].tolist(), P[:, 1].tolist())]
@@ -555,7 +635,8 @@ def write_mesh(mesh: Mesh, path: str | os.PathLike) -> None:
     # element: id type ntags phys elementary nodes...  (elementary = physical here)
     for k, (i, j) in enumerate((E + 1).tolist(), start=1):
         lines.append(f"{k} 1 2 {_TAG_OUTER} {_TAG_OUTER} {i} {j}")
-    tag = np.where(R == BEAM, _TAG_BEAM, _TAG_AIR).tolist()
+    g = mesh.beam_group.astype(np.int64)
+    tag = np.where(R == BEAM, np.where(g > 0, _TAG_AIR + g, _TAG_BEAM), _TAG_AIR).tolist()
     for k, ((i, j, l), t) in enumerate(zip((C + 1).tolist(), tag), start=ne + 1):
         lines.append(f"{k} 2 2 {t} {t} {i} {j} {l}")
     lines += ["$EndElements", ""]

@@ -59,6 +59,7 @@ from maepetsc.fit.names import JSON_NAMES, hkey
 from maepetsc.model import config as cfgmod
 from maepetsc.model import materials
 from maepetsc.model.config import ConfigError, Key
+from maepetsc.model.geometry import Beam, beam_of
 from maepetsc.fit.forward import PARAMS, Forward, model_z, sample_cfg
 from maepetsc.fit.laws import fit_laws
 
@@ -86,7 +87,7 @@ FIT_KEY_NAMES = {k.name: k for k in FIT_KEYS}
 # solve keys that apply to a fit (mesh, model, continuation; G/Mr/chi0 are starting or fixed values)
 SOLVE_KEYS_IN_FIT = ("params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "h_beam", "u_degree", "h_far", "box",
                      "air", "A", "motion_exponent", "mesh", "dH0", "dH0_max", "dH0_min", "gravity_steps",
-                     "path_h_beam")
+                     "path_h_beam", "length", "thickness", "H0_angle", "Mr_angle")
 SOLVE_KEYS = [cfgmod.KEYS[k] for k in SOLVE_KEYS_IN_FIT]
 # Levenberg-Marquardt damping relative to diag(J^T J): small, because the estimates are strongly
 # correlated (G-Mr ~ 0.9) and a damping comparable to the smallest eigenvalue of the correlation
@@ -399,7 +400,7 @@ def check_request(sample: int, fields: list, estimate: list, scheme: str):
         raise ConfigError(f"sample {sample}: nothing to estimate")
 
 
-def prepare_fields(meas, sample, alpha_mode) -> list:
+def prepare_fields(meas, sample, alpha_mode, beam=Beam()) -> list:
     """Smoothing of every field (eqs. 22-23) and the points the model is compared with."""
     from maepetsc.fit.smoothing import SmoothingError, fit_shape
 
@@ -407,7 +408,7 @@ def prepare_fields(meas, sample, alpha_mode) -> list:
     for h in meas.fields(sample):
         x, z = meas.points(sample, h)
         try:
-            sm = fit_shape(x, z)
+            sm = fit_shape(x, z, L=beam.L_mm, a=beam.a_mm)
         except SmoothingError as e:
             raise ConfigError(f"{meas.source}: sample {sample}, H0 = {h:g} A/m: {e}") from None
         if alpha_mode == "smoothing":
@@ -422,7 +423,7 @@ def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) 
     """Estimate the parameters of one sample; returns the JSON-ready record (and private keys)."""
     t0 = time.perf_counter()
     estimate, scheme, amode = fitcfg["estimate"], fitcfg["scheme"], fitcfg["alpha0"]
-    fields = prepare_fields(meas, sample, amode)
+    fields = prepare_fields(meas, sample, amode, fwd.case.beam)
     fwd.set_sample(sample, solve)
     start = dict(zip(PARAMS, fwd.p))
     its0 = fwd.newton_iterations
@@ -566,12 +567,13 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
 
     comm = PETSc.COMM_WORLD.tompi4py()
     t0 = time.perf_counter()
+    beam = beam_of(cfgmod.validate(solve))
     meas = measurements
     if meas is None:
         err, meas = None, None
         if comm.rank == 0:
             try:
-                meas = measmod.read_csv(fitcfg["measurements"])
+                meas = measmod.read_csv(fitcfg["measurements"], beam)
             except ConfigError as e:
                 err = str(e)
         err = comm.bcast(err, root=0)
@@ -586,7 +588,7 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
     for s in samples:
         check_request(s, meas.fields(s), fitcfg["estimate"], fitcfg["scheme"])
         sample_cfg(solve, s)                               # e.g. params = 'fitted' for sample 2
-        prepare_fields(meas, s, fitcfg["alpha0"])          # the smoothing errors before any solve
+        prepare_fields(meas, s, fitcfg["alpha0"], beam)    # the smoothing errors before any solve
     own_fwd = fwd is None
     if own_fwd:
         fwd = Forward(solve, PETSc, log=log, sample=samples[0])

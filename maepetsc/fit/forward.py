@@ -32,6 +32,7 @@ class Forward:
     """The FE model on one mesh for any sample and (G, Mr, chi0); all ranks call every method."""
 
     def __init__(self, solve: dict, PETSc, log=None, sample: int = 1):
+        from maepetsc.post import quantities
         from maepetsc.solve.problem import Cantilever, make_mesh
 
         self.PETSc = PETSc
@@ -45,9 +46,7 @@ class Forward:
         c = self.case
         own = c.asm.num.raw_of_global[c.asm.rstart:c.asm.rend]
         self.psi_own = own >= c.spaces.psi_offset
-        p = c.mesh.points
-        on = np.flatnonzero((np.abs(p[:, 1] - 2.5e-3) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= 0.06 + 1e-12))
-        self.top_vertices = on[np.argsort(p[on, 0])]
+        self.top_vertices = quantities.top_vertices(c.mesh, c.beam)
         self.u_degree = int(getattr(c.spaces, "u_degree", 1))
         self.base = None          # the sample's SI material (rho, kappa, ...)
         self.p = None             # current (G, Mr, chi0)
@@ -225,7 +224,7 @@ class Forward:
         c = self.case
         ell = c.scales.ell_m
         if self.u_degree == 2:
-            return quantities.top_surface_p2_mm(c.mesh, c.spaces, raw, ell, n=N_TOP_P2)
+            return quantities.top_surface_p2_mm(c.mesh, c.spaces, raw, ell, c.beam, n=N_TOP_P2)
         nv = c.spaces.n_vertices
         v = self.top_vertices
         u = raw[:2 * nv].reshape(nv, 2)[v] * ell

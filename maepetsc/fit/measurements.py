@@ -10,11 +10,12 @@ Format (one measured point per row; UTF-8, comma separated)::
 
 * ``sample``: the cantilever, 1-4 (model.md / paper table 1, which fixes phi_MH, phi_MS and the
   density).
-* ``H0_A_per_m``: the applied field along +z (up) in A/m: ``-40000``, not ``-40`` (kA/m).
+* ``H0_A_per_m``: the applied field in A/m (along +z, up, or the run's ``H0_angle``): ``-40000``,
+  not ``-40`` (kA/m).
 * ``x_mm``: horizontal position of the laser spot in mm, from the clamp (the support face is
   x = 0, the beam points to +x).
 * ``z_top_mm``: height of the beam's upper surface there, in mm, in the frame of model.md:
-  the undeformed upper surface is ``z = a/2 = 2.5 mm``, +z is up.
+  the undeformed upper surface is ``z = a/2`` (2.5 mm for the 5 mm beam), +z is up.
 
 The header names the four columns (any order; the units are part of the names). Repeated
 measurements of one sample and field (the paper measured six times) are simply more rows;
@@ -30,13 +31,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from maepetsc.model.config import ConfigError
+from maepetsc.model.geometry import Beam
 
 COLUMNS = ("sample", "H0_A_per_m", "x_mm", "z_top_mm")
 HEADER = ",".join(COLUMNS)
-L_MM, A_MM = 60.0, 5.0
 SAMPLES = (1, 2, 3, 4)
-X_RANGE_MM = (-A_MM, L_MM + A_MM)      # the laser sees the beam only
-Z_LIMIT_MM = L_MM + A_MM
 H0_MAX_A_PER_M = 1e6
 H0_MIN_NONZERO = 100.0                 # |H0| below this (but not 0) is a kA/m mix-up
 
@@ -82,8 +81,11 @@ def _number(path, lineno, col, text):
     return v
 
 
-def read_csv(path: str) -> Measurements:
-    """Read and check a measurement file (see the module doc); raises ConfigError."""
+def read_csv(path: str, beam: Beam = Beam()) -> Measurements:
+    """Read and check a measurement file (see the module doc) of ``beam``; raises ConfigError."""
+    L_MM, A_MM = beam.L_mm, beam.a_mm
+    X_RANGE_MM = (-A_MM, L_MM + A_MM)      # the laser sees the beam only
+    Z_LIMIT_MM = L_MM + A_MM
     try:
         with open(path, newline="", encoding="utf-8") as f:
             lines = f.read().splitlines()

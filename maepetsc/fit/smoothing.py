@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-L_MM, A_MM = 60.0, 5.0
+from maepetsc.model.geometry import LENGTH_MM as L_MM, THICKNESS_MM as A_MM   # defaults: the paper's beam
 N_COEF = 5                     # alpha0, k1, k2, k3, k4
 N_INTERVALS = 600              # arc-length intervals of the curve (3-point Gauss in each)
 _G3 = (np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)]), np.array([5.0, 8.0, 5.0]) / 9.0)

@@ -12,7 +12,7 @@ import warnings
 from dataclasses import dataclass
 from typing import Any
 
-from maepetsc.model import materials
+from maepetsc.model import geometry, materials, regions
 
 
 @dataclass(frozen=True)
@@ -33,20 +33,31 @@ SOLVE_KEYS = [
     Key("chi0", float, None, "initial susceptibility override"),
     Key("rho", float, None, "density override, kg/m^3"),
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
-    Key("H0", float, -40e3, "applied field along +z, A/m (positive = up, against gravity)"),
+    Key("H0", float, -40e3, "applied field along the direction H0_angle (default +z), A/m (positive = up, "
+        "against gravity, at the default angle)"),
+    Key("H0_angle", float, 90.0, "direction of the applied field, degrees from +x towards +z (90: vertical)"),
+    Key("Mr_angle", float, 0.0, "direction of the remanence in the reference configuration, degrees from +x "
+        "towards +z (0: along the beam, away from the support)"),
+    Key("remanence", list, None, "TOML only: [[remanence]] segments x_mm = [x0, x1], angle_deg, Mr (A/m, "
+        "optional) tiling the beam (docs/cantilevers.md)"),
+    Key("region", list, None, "TOML only: [[region]] boxes x_mm, z_mm (or a user mesh's group) with a sample "
+        "and/or G, kappa, chi0, Mr, rho (docs/cantilevers.md)"),
+    Key("length", float, geometry.LENGTH_MM, "beam length L, mm"),
+    Key("thickness", float, geometry.THICKNESS_MM, "beam thickness a, mm"),
     Key("gravity", bool, True, "include the beam's weight"),
     # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
     Key("h_beam", float, 0.125, "element size in the beam, mm"),
     Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, default) or 2 (P2); "
         "the potential is always P2"),
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)"),
-    Key("box", float, [240.0, 240.0, 360.0], "air box d_left d_right d_z, mm (model.md's reference "
-        "box for cross-checks is 60 60 90)", nargs=3),
+    Key("box", float, None, "air box d_left d_right d_z, mm (default 4L 4L 6L: 240 240 360 for the 60 mm "
+        "beam; model.md's reference box for cross-checks is L L 1.5L)", nargs=3),
     Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
     Key("rigid", bool, False, "solve the potential alone on the undeformed body (u = 0)"),
-    Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer) instead of building one"),
+    Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer; more beam groups beam_2, "
+        "... with [[region]] group = ...) instead of building one"),
     Key("write_mesh", str, None, "save the generated mesh to this .msh file"),
     Key("output", str, None, "directory for fields (VTU) and the top surface (CSV)"),
     Key("json", str, None, "write the result as JSON to this file"),
@@ -60,7 +71,8 @@ SOLVE_KEYS = [
         "the real mesh)"),
 ]
 KEYS = {k.name: k for k in SOLVE_KEYS}
-L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md
+# keys of general cantilevers: at their defaults (the paper's beam) they change nothing
+GENERAL_KEYS = ("H0_angle", "Mr_angle", "remanence", "region", "length", "thickness")
 
 
 class ConfigError(ValueError):
@@ -102,6 +114,8 @@ def _coerce(key: Key, value):
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key.name} = {value!r}: expected an integer ({key.help})")
         return value
+    if key.type is list:
+        return value            # TOML tables, checked by maepetsc.model.regions
     if key.type is str:
         if not isinstance(value, str):
             raise ConfigError(f"{key.name} = {value!r}: expected a string ({key.help})")
@@ -137,12 +151,22 @@ def validate(cfg: dict) -> dict:
     if out["chi0"] is not None and out["chi0"] < 0:
         raise ConfigError(f"chi0 = {out['chi0']!r}: must be >= 0")
     if out["Mr"] is not None and out["Mr"] < 0:
-        raise ConfigError(f"Mr = {out['Mr']!r}: must be >= 0 (the remanence points along +x)")
-    if out["h_beam"] > A_MM:
-        raise ConfigError(f"h_beam = {out['h_beam']!r} mm: must not exceed the beam thickness {A_MM} mm")
-    if any(b <= 0 for b in out["box"]) or out["box"][2] <= A_MM / 2:
-        raise ConfigError(f"box = {out['box']!r} mm: d_left, d_right > 0 and d_z > a/2 = {A_MM / 2} mm "
+        raise ConfigError(f"Mr = {out['Mr']!r}: must be >= 0 (Mr_angle sets the direction)")
+    L, a = out["length"], out["thickness"]
+    for name in ("length", "thickness"):
+        if out[name] <= 0:
+            raise ConfigError(f"{name} = {out[name]!r} mm: must be > 0")
+    if a >= L:
+        raise ConfigError(f"thickness = {a!r} mm: must be below the length {L!r} mm")
+    if out["h_beam"] > a:
+        raise ConfigError(f"h_beam = {out['h_beam']!r} mm: must not exceed the beam thickness {a:g} mm")
+    if out["box"] is None:
+        out["box"] = geometry.Beam(L_m=L * 1e-3, a_m=a * 1e-3).default_box_mm()
+    if any(b <= 0 for b in out["box"]) or out["box"][2] <= a / 2:
+        raise ConfigError(f"box = {out['box']!r} mm: d_left, d_right > 0 and d_z > a/2 = {a / 2:g} mm "
                           "so that the box contains the beam")
+    out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)
+    out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     if out["gravity_steps"] < 1:
         raise ConfigError(f"gravity_steps = {out['gravity_steps']!r}: must be >= 1")
     if abs(out["H0"]) > 200e3:

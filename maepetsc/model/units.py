@@ -13,8 +13,8 @@ import numpy as np
 
 from maepetsc.model.materials import GRAVITY, MU0
 
-# order of the dimensionless material vector passed to the kernels
-KAPPA, CHI0, MR, GAMMA, A_AIR = range(5)
+# order of the dimensionless parameter rows passed to the kernels (kernels.constants)
+KAPPA, CHI0, MR, GAMMA, A_AIR, MR_Z, G_RATIO = range(7)
 
 
 @dataclass(frozen=True)
@@ -47,12 +47,25 @@ def scales_for(G_Pa: float, a_m: float) -> Scales:
 
 
 def material_vector(sc: Scales, kappa: float, chi0: float, Mr_A_per_m: float, rho_kg_per_m3: float,
-                    A: float, gravity: float = GRAVITY) -> np.ndarray:
-    """Dimensionless [kappa, chi0, Mr_bar, gamma, A] for the kernels."""
-    v = np.zeros(5)
-    v[KAPPA] = kappa
-    v[CHI0] = chi0
-    v[MR] = Mr_A_per_m / sc.H_A_per_m
-    v[GAMMA] = rho_kg_per_m3 * gravity * sc.ell_m / sc.G_Pa
-    v[A_AIR] = A
+                    A: float, gravity: float = GRAVITY, Mr_z_A_per_m: float = 0.0,
+                    G_Pa: float | None = None) -> np.ndarray:
+    """Dimensionless [kappa, chi0, Mr_x_bar, gamma, A, Mr_z_bar, G/G_unit] for the kernels:
+    ``Mr_A_per_m`` is the x component of the reference remanence, ``G_Pa`` the material's shear
+    modulus (default: the stress unit's)."""
+    return param_table(sc, kappa, chi0, Mr_A_per_m, Mr_z_A_per_m, rho_kg_per_m3,
+                       sc.G_Pa if G_Pa is None else G_Pa, A, gravity)[0]
+
+
+def param_table(sc: Scales, kappa, chi0, Mr_x_A_per_m, Mr_z_A_per_m, rho_kg_per_m3, G_Pa, A: float,
+                gravity: float = GRAVITY) -> np.ndarray:
+    """(n_rows, 7) dimensionless parameter rows from per-row SI arrays (or scalars)."""
+    n = np.broadcast(np.asarray(kappa), np.asarray(Mr_x_A_per_m), np.asarray(G_Pa)).size
+    v = np.zeros((n, 7))
+    v[:, KAPPA] = kappa
+    v[:, CHI0] = chi0
+    v[:, MR] = np.asarray(Mr_x_A_per_m) / sc.H_A_per_m
+    v[:, GAMMA] = np.asarray(rho_kg_per_m3) * gravity * sc.ell_m / sc.G_Pa
+    v[:, A_AIR] = A
+    v[:, MR_Z] = np.asarray(Mr_z_A_per_m) / sc.H_A_per_m
+    v[:, G_RATIO] = np.asarray(G_Pa) / sc.G_Pa
     return v

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from maepetsc.fem.assembly import cell_J2
+from maepetsc.model.geometry import Beam
 
 N_TOP = 61  # at least this many points on the deformed top surface
 
@@ -31,38 +32,46 @@ def displacement_m(case, raw) -> np.ndarray:
     return raw[:2 * nv].reshape(nv, 2) * case.scales.ell_m
 
 
-def tip_vertex(mesh, L=0.06):
+def tip_vertex(mesh, beam=Beam()):
     """Vertex at the tip mid point (L, 0), or None if the mesh has none (e.g. a disc mesh)."""
-    d = np.hypot(mesh.points[:, 0] - L, mesh.points[:, 1])
+    d = np.hypot(mesh.points[:, 0] - beam.L_m, mesh.points[:, 1])
     v = int(np.argmin(d))
     return v if d[v] <= 1e-9 else None
 
 
-def top_surface_mm(mesh, u_m, L=0.06, a=0.005, n=N_TOP):
+def top_vertices(mesh, beam=Beam()):
+    """Vertices of the undeformed top face z = a/2, 0 <= x <= L, sorted by x."""
+    p = mesh.points
+    on = np.flatnonzero((np.abs(p[:, 1] - beam.top_m) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= beam.L_m + 1e-12))
+    return on[np.argsort(p[on, 0], kind="stable")]
+
+
+def top_surface_mm(mesh, u_m, beam=Beam(), n=N_TOP):
     """Deformed image of the top face z = a/2: (max(n, vertices), 2) points [x, z] in mm.
 
     The P1 displacement is linear along each boundary edge, so sampling between the face's
     vertices is exact for the discrete field.
     """
     p = mesh.points
-    on = np.flatnonzero((np.abs(p[:, 1] - a / 2) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= L + 1e-12))
+    on = top_vertices(mesh, beam)
     if len(on) < 2:
         return None         # not a cantilever mesh
-    on = on[np.argsort(p[on, 0])]
-    xs = np.linspace(0.0, L, max(n, len(on)))
+    xs = np.linspace(0.0, beam.L_m, max(n, len(on)))
     X = np.interp(xs, p[on, 0], p[on, 0] + u_m[on, 0])
     Z = np.interp(xs, p[on, 0], p[on, 1] + u_m[on, 1])
     return np.stack([X, Z], axis=1) * 1e3
 
 
-def top_surface_p2_mm(mesh, spaces, raw, ell_m, L=0.06, a=0.005, n=N_TOP):
+def top_surface_p2_mm(mesh, spaces, raw, ell_m, beam=Beam(), n=N_TOP):
     """Deformed top face z = a/2 of a P2 displacement: (max(n, 2 edges + 1), 2) points [x, z], mm.
 
     The displacement is quadratic along each top edge (vertex, midpoint, vertex): the samples,
     equally spaced in the reference x, evaluate that quadratic exactly.
     """
     p = mesh.points
-    on = (np.abs(p[:, 1] - a / 2) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= L + 1e-12)
+    L, a = beam.L_m, beam.a_m
+    on = np.zeros(len(p), dtype=bool)
+    on[top_vertices(mesh, beam)] = True
     e = spaces.edges
     te = np.flatnonzero(on[e[:, 0]] & on[e[:, 1]])
     if len(te) < 1:
@@ -99,12 +108,12 @@ def state_summary(case, X) -> dict:
     """Tip displacement, top surface, energy and min J2 of the state X (collective)."""
     raw = gather_raw(case, X)
     u = displacement_m(case, raw)
-    v = tip_vertex(case.mesh)
+    v = tip_vertex(case.mesh, case.beam)
     energy = case.asm.energy(X) * case.scales.energy_J_per_m
     if getattr(case.spaces, "u_degree", 1) == 2:
-        top = top_surface_p2_mm(case.mesh, case.spaces, raw, case.scales.ell_m)
+        top = top_surface_p2_mm(case.mesh, case.spaces, raw, case.scales.ell_m, case.beam)
     else:
-        top = top_surface_mm(case.mesh, u)
+        top = top_surface_mm(case.mesh, u, case.beam)
     return {
         "tip_ux_mm": None if v is None else float(u[v, 0] * 1e3),
         "tip_uz_mm": None if v is None else float(u[v, 1] * 1e3),
@@ -133,7 +142,7 @@ def fields(case, raw) -> tuple[dict, dict]:
     ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :nu]])
     pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
     kind = case.asm_kind_all()
-    F, lam, J2, E, H, B, status = cell_fields(xe, ue, pe, kind, case.asm.params, case.asm.H0)
+    F, lam, J2, E, H, B, status = cell_fields(xe, ue, pe, kind, case.cell_row, case.asm.params, case.asm.H0)
     u_mm = raw[:2 * nv].reshape(nv, 2) * sc.ell_m * 1e3
     po = 2 * nv if nu == 6 else sp.psi_offset
     psi_A = raw[po:po + nv] * sc.ell_m * sc.H_A_per_m          # psi in A (H = -grad psi)

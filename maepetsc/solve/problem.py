@@ -11,13 +11,11 @@ import numpy as np
 
 from maepetsc.model import config as cfgmod
 from maepetsc.fem import mesh as meshmod
-from maepetsc.model import units
+from maepetsc.model import geometry, regions, units
 from maepetsc.fem.assembly import Assembler
 from maepetsc.solve.continuation import ContinuationError, StepControl, follow_path
 from maepetsc.solve.newton import NewtonSolver
 from maepetsc.fem.spaces import build_spaces
-
-L_M, A_M = 0.06, 0.005
 
 
 def two_level(cfg) -> bool:
@@ -44,16 +42,20 @@ def _build_mesh(cfg):
     m = None
     err = None
     try:
+        beam = geometry.beam_of(cfg)
         if cfg.get("mesh"):
             m = meshmod.read_mesh(cfg["mesh"])
+            regions.check_groups(cfg.get("region"), m.group_names, cfg["mesh"])
         else:
             d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
-            m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,
+            m = meshmod.cantilever_mesh(L=beam.L_m, a=beam.a_m, d_left=d_left, d_right=d_right, d_z=d_z,
                                         h_beam=cfg["h_beam"] * 1e-3,
-                                        h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3)
+                                        h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3,
+                                        x_lines=[x * 1e-3 for x in beam.x_lines_mm],
+                                        z_lines=[z * 1e-3 for z in beam.z_lines_mm])
         meshmod.validate(m)
         beam_v = np.unique(m.cells[m.region == 0])
-        if not (m.points[beam_v, 0] <= 1e-9 * L_M).any():
+        if not (m.points[beam_v, 0] <= 1e-9 * beam.L_m).any():
             raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
                              "(model.md: the beam is clamped at x = 0)")
         if cfg.get("write_mesh"):
@@ -64,10 +66,15 @@ def _build_mesh(cfg):
 
 
 class Cantilever:
-    """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``."""
+    """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``.
 
-    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None):
+    ``remanence``: optional function of the reference position, ``f(x_m, z_m) -> (Mr_x, Mr_z)``
+    in A/m (arrays of the beam cells' centroids), replacing the config's remanence.
+    """
+
+    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, remanence=None):
         self.cfg = cfg
+        self.beam = geometry.beam_of(cfg)
         self.PETSc = PETSc
         self.comm = comm if comm is not None else PETSc.COMM_WORLD
         self.mpi = self.comm.tompi4py()
@@ -76,8 +83,7 @@ class Cantilever:
         t0 = time.perf_counter()
         self.mesh = mesh if mesh is not None else make_mesh(cfg, self.mpi)
         self.timings["mesh_s"] = time.perf_counter() - t0
-        self.material = cfgmod.material(cfg)
-        self.scales = units.scales_for(self.material["G"], A_M)
+        self.scales = units.scales_for(cfgmod.material(cfg)["G"], self.beam.a_m)   # ell = 2a: set_material
         air = cfg["air"]
         t0 = time.perf_counter()
         self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air,
@@ -91,6 +97,13 @@ class Cantilever:
                              air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
                              cell_part=cell_part)
         self.timings["distribution_s"] = time.perf_counter() - t0
+        m = self.mesh
+        self.rows = regions.CellRows(cfg, m.points[m.cells].mean(axis=1), m.region == meshmod.BEAM,
+                                     group=getattr(m, "beam_group", None), group_names=getattr(m, "group_names", None),
+                                     function=remanence)
+        self.cell_row = self.rows.cell_row
+        self.asm.set_cell_rows(self.cell_row)
+        self.set_material(cfgmod.material(cfg))
         self.solver = NewtonSolver(self.asm)
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
@@ -105,17 +118,25 @@ class Cantilever:
         return self.asm.N
 
     def set_load(self, gravity_factor: float, H0_A_per_m: float):
-        m = self.material
+        """The load (gravity factor in [0, 1], H0 in A/m along ``H0_angle``) and the current
+        materials as the kernels' parameter table."""
         A = self.cfg["A"] if self.cfg["air"] == "paper" and not self.cfg["rigid"] else 0.0
-        p = units.material_vector(self.scales, m["kappa"], m["chi0"], m["Mr"], m["rho"], A)
-        p[units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
-        self.asm.set_load(p, np.array([0.0, float(self.scales.field(H0_A_per_m))]))
+        mats = self.materials
+        mi, m0 = self.rows.row_values(mats, self.cfg.get("Mr_angle", 0.0))
+        col = {k: np.array([mats[i][k] for i in mi], dtype=float) for k in ("kappa", "chi0", "rho", "G")}
+        p = units.param_table(self.scales, col["kappa"], col["chi0"], m0[:, 0], m0[:, 1], col["rho"], col["G"], A)
+        p[:, units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
+        h = float(self.scales.field(H0_A_per_m))
+        # exact components at multiples of 90 degrees (geometry.direction): no -0.0 or 6e-17 terms
+        H0 = np.array([h * d if d != 0.0 else 0.0 for d in geometry.direction(self.cfg.get("H0_angle", 90.0))])
+        self.asm.set_load(p, H0)
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
         self.solver.load = (gravity_factor, H0_A_per_m)
 
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
-    STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "air", "rigid", "u_degree", "motion_exponent")
+    STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "air", "rigid", "u_degree", "motion_exponent",
+                      "length", "thickness", "remanence", "region")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)
@@ -134,7 +155,8 @@ class Cantilever:
         """Another material (SI dict of :func:`maepetsc.model.config.material`), same state; it takes
         effect at the next ``set_load``. The dimensionless unknowns scale with G (units.py)."""
         self.material = material
-        self.scales = units.scales_for(material["G"], A_M)
+        self.materials = [material] + [regions.region_material(material, r) for r in self.cfg.get("region") or ()]
+        self.scales = units.scales_for(material["G"], self.beam.a_m)
 
     def solve_gravity(self):
         """Stage 1: the beam's weight, H0 = 0 (a no-op without gravity)."""
@@ -183,7 +205,7 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None):
     c = dict(cfg, h_beam=cfg["path_h_beam"], u_degree=1, json=None, output=None, write_mesh=None, mesh=None)
     case = Cantilever(c, PETSc, log=log, comm=comm)
     states, info = {}, {}
-    tip = quantities.tip_vertex(case.mesh)
+    tip = quantities.tip_vertex(case.mesh, case.beam)
     g_steps = g_its = 0
 
     def record(H0, X, steps, its):

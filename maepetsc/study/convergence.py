@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from maepetsc.model import config as cfgmod
+from maepetsc.model import geometry
 from maepetsc.post import output
 from maepetsc.post import quantities
 from maepetsc.solve.continuation import ContinuationError
@@ -33,7 +34,7 @@ from maepetsc.solve.continuation import ContinuationError
 QUANTITIES = ("tip_uz_mm", "tip_ux_mm", "energy_J_per_m")
 SERIES = {
     "mesh": ("h_beam", "element size in the beam, mm"),
-    "box": ("scale", "air box scale factor (x model.md's 60 60 90 mm)"),
+    "box": ("scale", "air box scale factor (x model.md's reference box L L 1.5L: 60 60 90 mm for the 60 mm beam)"),
     "extension": ("motion_exponent", "mesh-motion stiffening exponent p"),
     "paper": ("A", "fictitious air stiffness A of the paper model"),
 }
@@ -147,7 +148,7 @@ def level_config(spec, name, value) -> dict:
     if name == "mesh":
         c["h_beam"] = value
     elif name == "box":
-        box = c.get("box", [60.0, 60.0, 90.0])
+        box = c.get("box") or geometry.beam_of(cfgmod.validate(c)).reference_box_mm()
         c["box"] = [b * value for b in box]
     elif name == "extension":
         c["air"] = "extension"

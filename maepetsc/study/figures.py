@@ -14,8 +14,7 @@ import os
 import numpy as np
 
 from maepetsc.model import materials
-
-L_MM, A_MM = 60.0, 5.0
+from maepetsc.model.geometry import LENGTH_MM, THICKNESS_MM
 SAMPLE_COLOURS = {"s1-formula": "tab:blue", "s2-formula": "tab:orange", "s3-formula": "tab:green",
                   "s4-formula": "tab:red", "s4-fitted": "tab:purple"}
 
@@ -104,6 +103,8 @@ def contours(rows, path):
     zs = [p[1] for r in rows if r["outline_mm"] for p in r["outline_mm"]]
     zlo, zhi = (min(zs) - 3, max(zs) + 3) if zs else (-40, 40)
     for ax, g in zip(axes.flat, groups):
+        first = next(r for r in rows if r["group"] == g)
+        L_MM, A_MM = first.get("length_mm", LENGTH_MM), first.get("thickness_mm", THICKNESS_MM)
         _draw_support(ax, zlo, zhi)
         ax.plot([0, L_MM, L_MM, 0, 0], [-A_MM / 2, -A_MM / 2, A_MM / 2, A_MM / 2, -A_MM / 2], color="0.6",
                 lw=0.8, ls=":", label="undeformed")

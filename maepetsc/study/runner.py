@@ -59,7 +59,7 @@ CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity")
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
-MESH_KEYS = ("mesh", "h_beam", "h_far", "box")
+MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "length", "thickness", "remanence", "region")
 DEFAULT_OUTPUT = "out/paper"
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
                   "load_steps", "newton_iterations", "dtip_uz_dH0_mm_per_kA_m", "converged", "min_J2",
@@ -98,7 +98,9 @@ class Study:
 
 def settings_hash(cfg: dict, targets: list) -> str:
     """Hash of everything that determines a branch's results."""
-    keep = {k: v for k, v in cfg.items() if k not in NOT_HASHED}
+    # keys added after a study's results were stored leave its hash as it was at their defaults
+    keep = {k: v for k, v in cfg.items() if k not in NOT_HASHED
+            and not (k in cfgmod.GENERAL_KEYS and v == cfgmod.KEYS[k].default)}
     blob = json.dumps({"cfg": keep, "targets": [float(t) for t in targets], "maepetsc": __version__},
                       sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -632,6 +634,7 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "G_Pa": mat["G"], "Mr_A_per_m": mat["Mr"], "chi0": mat["chi0"], "rho": mat["rho"],
                 "wall_s": p["wall_s"] if p else None, "outline_mm": p["outline_mm"] if p else None,
                 "h_beam_mm": case.cfg["h_beam"], "box_mm": case.cfg["box"], "u_degree": case.cfg["u_degree"],
+                "length_mm": case.cfg["length"], "thickness_mm": case.cfg["thickness"],
                 "coarse": p.get("coarse") if p else None,
             })
     return rows, failures

@@ -42,6 +42,13 @@ CONFIG_CASES = [
     (["--dH0-min", "-1"], "dH0_min"),
     (["--gravity-steps", "0"], "gravity_steps"),
     (["--path-h-beam", "-1"], "path_h_beam"),
+    (["--length", "0"], "length = 0.0 mm: must be > 0"),
+    (["--length", "-40"], "length = -40.0 mm: must be > 0"),
+    (["--thickness", "-1"], "thickness = -1.0 mm: must be > 0"),
+    (["--length", "4", "--thickness", "5", "--h-beam", "1"], "must be below the length"),
+    (["--thickness", "2", "--h-beam", "3"], "beam thickness 2 mm"),
+    (["--H0-angle", "nan"], "H0_angle = nan: must be finite"),
+    (["--Mr-angle", "inf"], "Mr_angle = inf: must be finite"),
 ]
 
 
@@ -61,6 +68,24 @@ TOML_CASES = [
     ("box = [1, 2]\n", "expected 3 numbers"),
     ("h_beam = [1.0\n", "not valid TOML"),
     (None, "not found"),
+    ("H0_angle = nan\n", "H0_angle = nan: must be finite"),
+    ("[[remanence]]\nx_mm = [0, 30]\nangle_deg = 0\n[[remanence]]\nx_mm = [25, 60]\nangle_deg = 180\n",
+     "overlap"),
+    ("[[remanence]]\nx_mm = [0, 30]\n[[remanence]]\nx_mm = [31, 60]\n", "leave a gap (30, 31) mm"),
+    ("[[remanence]]\nx_mm = [0, 50]\n", "leave [50, 60] mm uncovered"),
+    ("[[remanence]]\nx_mm = [0, 70]\n", "outside the beam [0, 60] mm"),
+    ("length = 40\n[[remanence]]\nx_mm = [0, 60]\n", "outside the beam [0, 40] mm"),
+    ("[[remanence]]\nx_mm = [0, 60]\nangle_deg = inf\n", "remanence[0].angle_deg = inf: expected a finite"),
+    ("[[remanence]]\nx_mm = [0, 60]\nangle = 90\n", "unknown key remanence[0].angle"),
+    ("[[remanence]]\nx_mm = [0, 60]\nMr = -1\n", "remanence[0].Mr = -1: must be >= 0"),
+    ("[[remanence]]\nangle_deg = 90\n", "remanence[0]: x_mm = [x0, x1] is missing"),
+    ("[[region]]\nz_mm = [0, 2.5]\n", "region[0]: no material"),
+    ("[[region]]\nz_mm = [0, 2.5]\nsample = 1\nthickness = 1\n", "unknown key region[0].thickness"),
+    ("[[region]]\nz_mm = [0, 3.5]\nsample = 1\n", "outside the beam [-2.5, 2.5] mm"),
+    ("[[region]]\nz_mm = [0, 2.5]\nsample = 1\n[[region]]\nz_mm = [-1, 1]\nG = 1e5\n", "overlaps region[0]"),
+    ("[[region]]\nz_mm = [0, 2.5]\nsample = 9\n", "region[0].sample = 9"),
+    ("[[region]]\ngroup = 'beam_2'\nsample = 1\n", "groups name parts of a user mesh"),
+    ("remanence = 3\n", "expected [[remanence]] tables"),
 ]
 
 

@@ -1,7 +1,7 @@
 """A simple stand-in for kernels.loops with the same contract (tests of the parallel layer).
 
 Energy per cell: 0.5*|grad u|^2 + 0.5*|grad psi_lin|^2 (P1 part of psi only, plus a small
-mass term on all psi dofs) - params[3] * mean(u_z) * area: linear, SPD, easy to check.
+mass term on all psi dofs) - params[prow, 3] * mean(u_z) * area: linear, SPD, easy to check.
 """
 import numba
 import numpy as np
@@ -38,11 +38,11 @@ def _element(x, params):
 
 
 @numba.njit(cache=True)
-def assemble_energy_cells(xe, ue, pe, kind, params, H0, rpos, jpos, res, jac, want_jac):
+def assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac):
     energy = 0.0
     x = np.empty(12)
     for e in range(xe.shape[0]):
-        K, f, area = _element(xe[e], params)
+        K, f, area = _element(xe[e], params[prow[e]])
         x[:6] = ue[e]
         x[6:] = pe[e]
         r = f.copy()

@@ -3,12 +3,25 @@ import math
 
 import numpy as np
 
-from kernels.constants import AIR_EXT, BEAM
+from kernels.constants import AIR_EXT, BEAM, param_row
 from kernels.constitutive import solve_lambda
 
-# [kappa, chi0, Mr, gamma, A] (kernels.constants) — sample-4-like, dimensionless
-PARAMS = np.array([150.0, 1.6, 0.3, 0.05, 1e-2])
+# [kappa, chi0, Mr_x, gamma, A, Mr_z, G_ratio] (kernels.constants) — sample-4-like, dimensionless,
+# with a remanence off the beam axis and a material stiffer than the stress unit
+PARAMS = param_row(150.0, 1.6, 0.3, 0.05, 1e-2, Mr_z=-0.25, G_ratio=1.3)
+# the paper's case: remanence along x, the reference material
+PARAMS_PAPER = param_row(150.0, 1.6, 0.3, 0.05, 1e-2)
 KINDS = (0, 1, 2)
+
+
+def param_table(rng, ne):
+    """Per-cell material and remanence: a table of rows (PARAMS, PARAMS_PAPER and a row with a
+    remanence at a random angle, another chi0 and G ratio) and a row for each of ne cells (every
+    row on cells of every kind of the batches, kinds cycling 0, 1, 2)."""
+    th = rng.uniform(-np.pi, np.pi)
+    other = param_row(120.0, 0.4, 0.2 * np.cos(th), 0.02, 1e-2, Mr_z=0.2 * np.sin(th), G_ratio=0.6)
+    table = np.array([PARAMS, PARAMS_PAPER, other])
+    return ((np.arange(ne) // 3) % len(table)).astype(np.int32), table
 KIND_IDS = ("beam", "air_ext", "air_paper")
 
 
@@ -72,11 +85,11 @@ def e_mag_ref(F, g, H0, c, m0):
 
 def point_ref(F, g, H0, params, kind):
     """Point energy of a cell kind from the reference formulas (model.md)."""
-    kappa, chi0, Mr, _, A = params
+    kappa, chi0, Mr, _, A, Mr_z, G_ratio = params
     lam, st = solve_lambda(np.linalg.det(F), np.sum(F * F), kappa)
     W = W_el_ref(F, lam, kappa)
     if kind == BEAM:
-        return W + e_mag_ref(F, g, H0, 1.0 + chi0, np.array([Mr, 0.0]))
+        return G_ratio * W + e_mag_ref(F, g, H0, 1.0 + chi0, np.array([Mr, Mr_z]))
     if kind == AIR_EXT:
         return e_mag_ref(F, g, H0, 1.0, np.zeros(2))
     return A * W + e_mag_ref(F, g, H0, 1.0, np.zeros(2))

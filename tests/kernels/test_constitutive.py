@@ -7,7 +7,7 @@ from tests.kernels.helpers import (KIND_IDS, KINDS, PARAMS, W_el_ref, assert_sec
                                    taylor_orders)
 
 from kernels.constants import (AIR_EXT, AIR_PAPER, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK,
-                               P_A, P_CHI0, P_KAPPA, P_MR)
+                               P_A, P_CHI0, P_GR, P_KAPPA, P_MR, P_MRZ)
 from kernels.constitutive import (elastic_energy, magnetic_energy, phi_lambda, point_energy,
                                   solve_lambda)
 
@@ -113,7 +113,7 @@ def test_lambda_solve_robust_over_wide_range(rng):
 def test_stress_free_reference_state(kind):
     """F = I, g = 0, H0 = 0: energy and the whole gradient vanish when Mr = 0."""
     p = PARAMS.copy()
-    p[P_MR] = 0.0
+    p[P_MR] = p[P_MRZ] = 0.0
     e, grad, hess, st = point_energy(np.eye(2), np.zeros(2), np.zeros(2), p, kind)
     assert st == OK
     assert abs(e) < 1e-14 and np.abs(grad).max() < 1e-13
@@ -127,7 +127,7 @@ def test_remanence_at_reference_state():
     e, grad, hess, st = point_energy(np.eye(2), np.zeros(2), np.zeros(2), PARAMS, BEAM)
     assert st == OK and abs(e) < 1e-14
     assert np.abs(grad[:4]).max() < 1e-13
-    assert np.allclose(grad[4:], [PARAMS[P_MR], 0.0], atol=1e-14)
+    assert np.allclose(grad[4:], [PARAMS[P_MR], PARAMS[P_MRZ]], atol=1e-14)
 
 
 # ------------------------------------------------------------------ objectivity
@@ -170,13 +170,13 @@ def test_magnetic_objectivity(rng):
 
 
 def test_point_energy_beam_uses_material_remanence(rng):
-    """point_energy (beam) = magnetic_energy with m0 = (Mr, 0) and c = 1 + χ0, plus W."""
+    """point_energy (beam) = magnetic_energy with m0 = (Mr_x, Mr_z) and c = 1 + χ0, plus G_r W."""
     F = random_F(rng)
     g, H0 = rng.standard_normal(2), rng.standard_normal(2)
     e = point_energy(F, g, H0, PARAMS, BEAM)[0]
-    em = magnetic_energy(F, g, H0, 1 + PARAMS[P_CHI0], [PARAMS[P_MR], 0.0])[0]
+    em = magnetic_energy(F, g, H0, 1 + PARAMS[P_CHI0], [PARAMS[P_MR], PARAMS[P_MRZ]])[0]
     W = elastic_energy(F, KAPPA)[0]
-    assert abs(e - (em + W)) < 1e-13
+    assert abs(e - (em + PARAMS[P_GR] * W)) < 1e-13
     e2 = point_energy(F, g, H0, PARAMS, AIR_PAPER)[0]
     assert abs(e2 - (magnetic_energy(F, g, H0, 1.0, [0.0, 0.0])[0] + PARAMS[P_A] * W)) < 1e-13
 
@@ -241,3 +241,26 @@ def test_bad_states_are_flagged(kind):
     assert solve_lambda(0.0, 2.0, KAPPA)[1] == NONPOSITIVE_J2
     assert solve_lambda(np.nan, 2.0, KAPPA)[1] == NOT_FINITE
     assert elastic_energy(Fneg, KAPPA)[4] == NONPOSITIVE_J2
+
+
+def test_remanence_direction_rotates_with_the_problem(rng):
+    """A remanence m0 at an angle to the beam: e(QFQᵀ, Qg, QH0) with m0 -> Q m0 in the
+    parameter row equals e(F, g, H0) (rotation of the whole problem), through point_energy's
+    row (Mr_x, Mr_z), for the beam kind; a row that keeps m0 unrotated breaks it."""
+    for _ in range(4):
+        F = random_F(rng, 0.4)
+        g, H0 = rng.standard_normal(2), rng.standard_normal(2)
+        Q = rot(rng.uniform(-np.pi, np.pi))
+        p = PARAMS.copy()
+        q = PARAMS.copy()
+        q[P_MR], q[P_MRZ] = Q @ PARAMS[[P_MR, P_MRZ]]
+        e0 = point_energy(F, g, H0, p, BEAM)[0]
+        e1 = point_energy(Q @ F @ Q.T, Q @ g, Q @ H0, q, BEAM)[0]
+        assert abs(e1 - e0) < 1e-12 * max(1, abs(e0))
+        e_wrong = point_energy(Q @ F @ Q.T, Q @ g, Q @ H0, p, BEAM)[0]
+        assert abs(e_wrong - e0) > 1e-6
+
+
+def test_short_parameter_row_is_refused():
+    with pytest.raises(ValueError, match="expected one row"):
+        point_energy(np.eye(2), np.zeros(2), np.zeros(2), PARAMS[:5], BEAM)

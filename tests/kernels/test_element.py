@@ -5,7 +5,7 @@ from tests.kernels.helpers import KIND_IDS, KINDS, PARAMS, assert_second_order, 
 
 from kernels.basis import p1_grads, p2_grads
 from kernels.constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_GAMMA,
-                               P_MR)
+                               P_MR, P_MRZ)
 from kernels.constitutive import point_energy
 from kernels.element import (MOTION_LAMBDA, MOTION_MU, element_energy, element_energy_quadrature,
                              motion_element)
@@ -88,7 +88,7 @@ def test_element_residual_vanishes_at_rest(rng, kind):
     """u = 0, ψ = 0, H0 = 0, Mr = 0, gamma = 0: zero energy and residual. With gravity
     only the u_z rows are loaded, by gamma |T| / 3 each."""
     p = PARAMS.copy()
-    p[P_MR] = 0.0
+    p[P_MR] = p[P_MRZ] = 0.0
     p[P_GAMMA] = 0.0
     xe, _, _ = random_cell(rng)
     e, r, K, st = element_energy(xe, np.zeros(6), np.zeros(6), kind, p, np.zeros(2))

@@ -4,12 +4,13 @@ from math import factorial
 
 import numpy as np
 import pytest
-from tests.kernels.helpers import KIND_IDS, KINDS, PARAMS, assert_second_order, random_cell, taylor_orders
+from tests.kernels.helpers import (KIND_IDS, KINDS, PARAMS, assert_second_order, param_table, random_cell,
+                                   taylor_orders)
 from tests.kernels.helpers import point_ref
 
 from kernels.basis import P2_EDGES, p2_grads, p2_values
 from kernels.constants import (AIR_PAPER, BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK,
-                               P_GAMMA, P_KAPPA)
+                               P_GAMMA, P_KAPPA, P_MR, P_MRZ)
 from kernels.element import element_energy, motion_element
 from kernels.element_p2 import (MOTION_LAMBDA, MOTION_MU, QUAD_DEGREE_P2, element_energy_p2,
                                 motion_element_p2)
@@ -197,7 +198,7 @@ def test_jacobian_symmetric_p2(rng, kind):
 def test_gravity_load_p2(rng):
     """u = 0, ψ = 0, H0 = 0, Mr = 0: only gravity, on the edge u_z dofs by γ|T|/3."""
     p = PARAMS.copy()
-    p[2] = 0.0
+    p[P_MR] = p[P_MRZ] = 0.0
     xe, _, _ = random_cell(rng)
     area = 0.5 * _jac_map(xe)[1]
     for kind in KINDS:
@@ -318,7 +319,8 @@ def _batch(rng, ne=12):
     ue = np.array([c[1] for c in cells])
     pe = np.array([c[2] for c in cells])
     kind = (np.arange(ne) % 3).astype(np.int32)
-    return xe, ue, pe, kind
+    prow, table = param_table(rng, ne)
+    return xe, ue, pe, kind, prow, table
 
 
 def _positions(rng, ne, nrow, n=60, drop=0.1):
@@ -330,20 +332,22 @@ def _positions(rng, ne, nrow, n=60, drop=0.1):
 
 
 def test_energy_loop_equals_elements(rng):
-    xe, ue, pe, kind = _batch(rng)
+    """Per-cell rows of the parameter table (material, remanence vector) reach each cell."""
+    xe, ue, pe, kind, prow, table = _batch(rng)
+    assert len(set(prow[kind == 0])) == 3
     ne = len(kind)
     rpos, jpos, n = _positions(rng, ne, 18)
     for degree in (4, 6):
         res = np.zeros(n)
         jac = np.zeros(n * n)
-        args = (xe, ue, pe, kind, PARAMS, H0, rpos, jpos, res, jac, True)
+        args = (xe, ue, pe, kind, prow, table, H0, rpos, jpos, res, jac, True)
         e, n_bad, first = assemble_energy_cells_p2(*args) if degree == 4 else assemble_energy_cells_p2(*args, 6)
         assert n_bad == 0 and first == -1
         res_ref = np.zeros(n)
         jac_ref = np.zeros((n, n))
         e_ref = 0.0
         for c in range(ne):
-            ee, r, K, st = element_energy_p2(xe[c], ue[c], pe[c], kind[c], PARAMS, H0, True, degree)
+            ee, r, K, st = element_energy_p2(xe[c], ue[c], pe[c], kind[c], table[prow[c]], H0, True, degree)
             e_ref += ee
             keep = rpos[c] >= 0
             np.add.at(res_ref, rpos[c][keep], r[keep])
@@ -351,43 +355,43 @@ def test_energy_loop_equals_elements(rng):
         assert abs(e - e_ref) <= 1e-13 * abs(e_ref)
         assert np.allclose(res, res_ref, rtol=1e-13, atol=1e-15)
         assert np.allclose(jac.reshape(n, n), jac_ref, rtol=1e-13, atol=1e-15)
-        assert energy_cells_p2(xe, ue, pe, kind, PARAMS, H0, degree)[0] == pytest.approx(e_ref, rel=1e-13)
+        assert energy_cells_p2(xe, ue, pe, kind, prow, table, H0, degree)[0] == pytest.approx(e_ref, rel=1e-13)
     # residual only: the Jacobian is not touched; residual identical
     res2 = np.zeros(n)
     jac2 = np.zeros(n * n)
-    assemble_energy_cells_p2(xe, ue, pe, kind, PARAMS, H0, rpos, jpos, res2, jac2, False)
+    assemble_energy_cells_p2(xe, ue, pe, kind, prow, table, H0, rpos, jpos, res2, jac2, False)
     res1 = np.zeros(n)
-    assemble_energy_cells_p2(xe, ue, pe, kind, PARAMS, H0, rpos, jpos, res1, np.zeros(n * n), True)
+    assemble_energy_cells_p2(xe, ue, pe, kind, prow, table, H0, rpos, jpos, res1, np.zeros(n * n), True)
     assert np.all(jac2 == 0) and np.array_equal(res1, res2)
     # all -1: nothing is written
     res3 = np.zeros(n)
     jac3 = np.zeros(n * n)
-    assemble_energy_cells_p2(xe, ue, pe, kind, PARAMS, H0, np.full_like(rpos, -1), np.full_like(jpos, -1),
+    assemble_energy_cells_p2(xe, ue, pe, kind, prow, table, H0, np.full_like(rpos, -1), np.full_like(jpos, -1),
                              res3, jac3, True)
     assert np.all(res3 == 0) and np.all(jac3 == 0)
 
 
 def test_energy_loop_bad_cells(rng):
-    xe, ue, pe, kind = _batch(rng, 6)
+    xe, ue, pe, kind, prow, table = _batch(rng, 6)
     rpos, jpos, n = _positions(rng, 6, 18, drop=0.0)
     ub = ue.copy()
     ub[2, 8:10] = 3.0 * (xe[2].mean(axis=0) - 0.5 * (xe[2, 1] + xe[2, 2]))
     ub[4, 0] = np.nan
     res = np.zeros(n)
     jac = np.zeros(n * n)
-    e, n_bad, first = assemble_energy_cells_p2(xe, ub, pe, kind, PARAMS, H0, rpos, jpos, res, jac, True)
+    e, n_bad, first = assemble_energy_cells_p2(xe, ub, pe, kind, prow, table, H0, rpos, jpos, res, jac, True)
     assert e == np.inf and n_bad == 2 and first == 2
     good = np.array([0, 1, 3, 5])
     res_g = np.zeros(n)
     jac_g = np.zeros(n * n)
-    assemble_energy_cells_p2(xe[good], ub[good], pe[good], kind[good], PARAMS, H0, rpos[good], jpos[good],
+    assemble_energy_cells_p2(xe[good], ub[good], pe[good], kind[good], prow[good], table, H0, rpos[good], jpos[good],
                              res_g, jac_g, True)
     assert np.array_equal(res, res_g) and np.array_equal(jac, jac_g)
-    assert energy_cells_p2(xe, ub, pe, kind, PARAMS, H0)[1:] == (2, 2)
+    assert energy_cells_p2(xe, ub, pe, kind, prow, table, H0)[1:] == (2, 2)
 
 
 def test_motion_loop_p2(rng):
-    xe, ue, _, _ = _batch(rng, 8)
+    xe, ue = _batch(rng, 8)[:2]
     rows, jpos, n = _positions(rng, 8, 12)
     res = np.zeros(n)
     jac = np.zeros(n * n)
@@ -410,13 +414,13 @@ def test_motion_loop_p2(rng):
 
 
 def test_cell_fields_p2(rng):
-    xe, ue, pe, kind = _batch(rng, 6)
-    F, lam, J2, E, Hf, B, status = cell_fields_p2(xe, ue, pe, kind, PARAMS, H0)
+    xe, ue, pe, kind, prow, table = _batch(rng, 6)
+    F, lam, J2, E, Hf, B, status = cell_fields_p2(xe, ue, pe, kind, prow, table, H0)
     assert F.shape == (6, 2, 2) and E.shape == (6, 2, 2) and Hf.shape == (6, 2) and B.shape == (6, 2)
     assert lam.shape == (6,) and J2.shape == (6,) and status.dtype == np.int32 and np.all(status == OK)
     c = np.array([[1 / 3, 1 / 3]])
-    chi0, Mr = PARAMS[1], PARAMS[2]
     for e in range(6):
+        chi0, m0 = table[prow[e], 1], table[prow[e], [P_MR, P_MRZ]]
         Fr, g = _F_g_at(xe[e], ue[e], pe[e], c)
         assert np.allclose(F[e], Fr[0], atol=1e-13) and abs(J2[e] - np.linalg.det(Fr[0])) < 1e-13
         assert np.allclose(E[e], 0.5 * (Fr[0].T @ Fr[0] - np.eye(2)), atol=1e-13)
@@ -424,7 +428,8 @@ def test_cell_fields_p2(rng):
         assert np.allclose(Hf[e], Hr, atol=1e-12)
         if kind[e] == BEAM:
             a, b = F[e, 0, 0] + F[e, 1, 1], F[e, 1, 0] - F[e, 0, 1]
-            assert np.allclose(B[e], (1 + chi0) * Hr + Mr * np.array([a, b]) / np.hypot(a, b) / J2[e], atol=1e-12)
+            Rm0 = np.array([[a, -b], [b, a]]) @ m0 / np.hypot(a, b)
+            assert np.allclose(B[e], (1 + chi0) * Hr + Rm0 / J2[e], atol=1e-12)
         else:
             assert np.array_equal(B[e], Hf[e])
     # linear P2 state: the same as the P1 fields
@@ -433,8 +438,8 @@ def test_cell_fields_p2(rng):
     u1 = np.array([random_cell(rng)[1] * 0.5 for _ in range(3)])
     p1 = rng.standard_normal((3, 6))
     k1 = np.zeros(3, dtype=np.int32)
-    a = cell_fields(x1, u1, p1, k1, PARAMS, H0)
-    b = cell_fields_p2(x1, u1 @ P_U.T, p1, k1, PARAMS, H0)
+    a = cell_fields(x1, u1, p1, k1, k1, PARAMS[None], H0)
+    b = cell_fields_p2(x1, u1 @ P_U.T, p1, k1, k1, PARAMS[None], H0)
     for u, v in zip(a, b):
         assert np.allclose(u, v, rtol=1e-12, atol=1e-14)
 
