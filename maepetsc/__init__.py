@@ -2,6 +2,7 @@
 
 Finite-strain, plane-stress, 2D magnetoelasticity (see ``docs``/model.md), solved with
 PETSc SNES + MUMPS on MPI-partitioned gmsh meshes; element kernels in ``kernels``.
+Python API: :func:`maepetsc.solve`, :class:`maepetsc.Model` (:mod:`maepetsc.api`).
 """
 import os as _os
 
@@ -16,3 +17,15 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_
            "SCOTCH_PTHREAD_NUMBER"):
     _os.environ.setdefault(_v, "1")
 del _v
+
+
+from maepetsc import solve  # noqa: E402  (callable: maepetsc.solve(**keys) is maepetsc.api.solve)
+
+
+def __getattr__(name):
+    # the API classes on first use: importing maepetsc must not start PETSc (the CLI sets its options first)
+    if name in ("Model", "Result"):
+        from maepetsc import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'maepetsc' has no attribute {name!r}")

@@ -150,7 +150,9 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         "params": {k: case.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
         | {"A": cfg["A"] if cfg["air"] == "paper" else None, "gravity_m_per_s2": 9.81 if cfg["gravity"] else 0.0,
            "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"],
-           "path_h_beam_mm": cfg["path_h_beam"] if two_level else None},
+           "path_h_beam_mm": cfg["path_h_beam"] if two_level else None, "length_mm": cfg["length"],
+           "thickness_mm": cfg["thickness"], "H0_angle_deg": cfg["H0_angle"], "Mr_angle_deg": cfg["Mr_angle"]},
+        "region_materials": case.materials[1:] or None,
         "timings_s": tm,
         "coarse_path_overlapped_with_mesh": bool(two_level and pre is not None),
         "counts": {"residual_evaluations": case.solver.n_residual, "jacobian_evaluations": case.solver.n_jacobian,

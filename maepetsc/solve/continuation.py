@@ -44,7 +44,7 @@ class PathPoint:
 
 
 def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_point=None, log=None,
-                predictor="secant", name="t"):
+                predictor="secant", name="t", on_step=None):
     """Continue from the converged state ``X`` at ``t_start`` through every value of ``targets``.
 
     Args:
@@ -53,6 +53,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         set_load: callable ``set_load(t)`` that puts load ``t`` into the assembler.
         targets: increasing or decreasing list of loads to reach exactly (and keep).
         on_point: called with each :class:`PathPoint` as it is reached.
+        on_step: called as ``on_step(t, X, iterations)`` after every accepted step (X converged at t).
         log: callable taking one string per accepted/rejected step (rank 0 prints).
         name: what ``t`` is, for messages (e.g. ``"H0 (A/m)"``).
     Returns:
@@ -89,6 +90,8 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                 steps += 1
                 if log:
                     log(f"  step {steps:3d}: {name} = {t_new:+.6g}  {its:2d} Newton its")
+                if on_step:
+                    on_step(t_new, X, its)
                 if its <= ctrl.easy_iterations:
                     dt = min(ctrl.dt_max, dt * ctrl.grow)
             else:

@@ -168,13 +168,14 @@ class Cantilever:
             p.X.destroy()
         return totals
 
-    def follow_H0(self, targets_A_per_m, on_point=None):
-        """Stage 2: H0 from the current value through ``targets`` (monotone, one sign), kept states."""
+    def follow_H0(self, targets_A_per_m, on_point=None, on_step=None):
+        """Stage 2: H0 from the current value through ``targets`` (monotone, one sign), kept states;
+        ``on_step(H0, X, iterations)`` after every accepted step."""
         c = self.cfg
         ctrl = StepControl(dt_initial=c["dH0"], dt_min=c["dH0_min"], dt_max=c["dH0_max"])
         g = self.gravity_factor
         return follow_path(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, list(targets_A_per_m),
-                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)")
+                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)", on_step=on_step)
 
     def asm_kind_all(self):
         """Cell kind (0 beam, 1 air extension, 2 air paper) of every mesh cell."""

@@ -51,3 +51,20 @@ def test_assembled_jacobian_is_the_derivative_of_the_residual(air, p, u_degree, 
     case.set_load(1.0, -30e3)
     orders, errs = _orders(case, fused)
     assert min(orders) > 1.9, (orders, errs)
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("u_degree", [1, 2])
+def test_programmed_layered_jacobian_is_the_derivative_of_the_residual(u_degree):
+    """Per-cell parameter rows: two remanence segments at angles, a softer bottom layer, a field
+    at 30 degrees, on a 40 x 4 mm beam."""
+    c = cfg(sample=4, params="fitted", h_beam=2.0, box=[10.0, 10.0, 10.0], u_degree=u_degree, length=40.0,
+            thickness=4.0, H0_angle=30.0,
+            remanence=[{"x_mm": [0.0, 18.0], "angle_deg": 60.0}, {"x_mm": [18.0, 40.0], "angle_deg": 200.0,
+                                                                 "Mr": 20e3}],
+            region=[{"z_mm": [-2.0, 0.0], "G": 5e5, "chi0": 0.5, "rho": 1200.0}])
+    case = Cantilever(c, PETSc)
+    assert case.rows.n_rows >= 4
+    case.set_load(1.0, -30e3)
+    orders, errs = _orders(case, False)
+    assert min(orders) > 1.9, (orders, errs)
