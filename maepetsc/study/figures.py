@@ -5,7 +5,9 @@
    (figs 8-11 b);
 3. ``strain_<case>.png``: E_xx, E_zz, E_xz on the deformed beam (fig 2);
 4. ``B_<case>.png``: |B|/sqrt(mu0 G) with field lines around the beam (fig 3);
-5. ``material_laws.png``: G, Mr, chi0 against phi_MS with the samples (figs 6-7).
+5. ``material_laws.png``: G, Mr, chi0 against phi_MS with the samples (figs 6-7);
+6. ``angle_sweep.png`` (studies with an ``H0_angle`` list): per case the outlines at the largest
+   field for every field angle, and the tip angle against the field angle.
 """
 from __future__ import annotations
 
@@ -33,8 +35,11 @@ def _colour(group, i):
 
 
 def _label(group):
-    s, p = group.split("-", 1)
-    return f"sample {s[1:]} ({p})"
+    s, _, p = group.partition("-")
+    if not (s[:1] == "s" and s[1:].isdigit() and p):
+        return group                          # a named case
+    p, _, ang = p.partition("-a")
+    return f"sample {s[1:]} ({p})" + (f", field at {ang} deg" if ang else "")
 
 
 def make_all(study, out, rows, failures=(), field_paths=None) -> list:
@@ -46,7 +51,52 @@ def make_all(study, out, rows, failures=(), field_paths=None) -> list:
              tip_vs_H0(rows, os.path.join(d, "tip_vs_H0.png"), failures)]
     paths += field_maps(study, out) if field_paths is None else list(field_paths)
     paths.append(material_laws(os.path.join(d, "material_laws.png")))
+    if len({r["H0_angle_deg"] for r in rows}) > 1:
+        paths.append(angle_sweep(rows, os.path.join(d, "angle_sweep.png")))
     return paths
+
+
+def angle_sweep(rows, path):
+    """Outlines at the largest |H0| per field angle (one panel per case), and the tip angle
+    (slope of the top surface at the free end) against the field angle."""
+    plt = _plt()
+    fams = list(dict.fromkeys(r["family"] for r in rows))
+    hmax = max(rows, key=lambda r: abs(r["H0_A_per_m"]))["H0_A_per_m"]
+    angles = sorted({r["H0_angle_deg"] for r in rows})
+    cmap = plt.get_cmap("viridis")
+    n = len(fams) + 1
+    ncol = min(n, 3)
+    nrow = (n + ncol - 1) // ncol
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 4.2 * nrow), squeeze=False)
+    for ax, fam in zip(axes.flat, fams):
+        for r in rows:
+            if r["family"] != fam or r["H0_A_per_m"] != hmax or not r["outline_mm"]:
+                continue
+            o = np.asarray(r["outline_mm"])
+            k = angles.index(r["H0_angle_deg"]) / max(1, len(angles) - 1)
+            ax.plot(o[:, 0], o[:, 1], color=cmap(k), lw=1.2, ls="-" if r["converged"] else ":",
+                    label=f"{r['H0_angle_deg']:g} deg")
+        ax.set_title(f"{_label(fam)}, H0 = {hmax / 1e3:+g} kA/m")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("z (mm)")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, title="field angle", title_fontsize=7, loc="best")
+    ax = list(axes.flat)[len(fams)]
+    for i, fam in enumerate(fams):
+        rr = sorted((r for r in rows if r["family"] == fam and r["H0_A_per_m"] == hmax and r["converged"]
+                     and r["tip_angle_deg"] is not None), key=lambda r: r["H0_angle_deg"])
+        ax.plot([r["H0_angle_deg"] for r in rr], [r["tip_angle_deg"] for r in rr], "o-", color=f"C{i % 10}",
+                label=_label(fam))
+    ax.set_xlabel("field angle (deg from +x towards +z)")
+    ax.set_ylabel("tip angle (deg)")
+    ax.set_title(f"tip rotation at H0 = {hmax / 1e3:+g} kA/m")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def field_case_of(study):

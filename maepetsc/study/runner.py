@@ -44,7 +44,10 @@ STUDY_KEYS = {
     "output": "output directory (default out/paper; the command line's -o overrides it)",
     "H0": "applied fields to keep, A/m (list; 0 = the gravity state)",
     "air": "air models to run (list of 'extension', 'paper')",
-    "cases": "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, gravity}",
+    "cases": "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, gravity; name, "
+             "Mr_angle, remanence, region, length, thickness for other cantilevers}",
+    "H0_angle": "field directions, degrees from +x towards +z (list; default the solve key, 90): every case "
+                "at every angle",
     "solve": "table of solve keys applied to every case (mesh, box, continuation, A, ...); sub-tables "
              "[solve.extension] / [solve.paper] for one air model",
     "figures": "table: field_case = {sample, params, air, H0} for the strain and field maps",
@@ -52,7 +55,8 @@ STUDY_KEYS = {
                   "or 'mesh' (every case partitioned over all ranks, for meshes too large for one rank)",
 }
 DISTRIBUTE = ("cases", "mesh")
-CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity")
+CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
+             "region", "length", "thickness")
 # per-case or per-path keys the study sets itself, output keys of a single solve, and the
 # two-level solve (path on a coarse mesh) that studies do not use: they follow every path on
 # the study mesh, keeping each field
@@ -61,6 +65,7 @@ NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
 MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "length", "thickness", "remanence", "region")
 DEFAULT_OUTPUT = "out/paper"
+GENERAL_COLUMNS = ["case", "H0_angle_deg", "tip_angle_deg"]   # studies of named cases or field angles
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
                   "load_steps", "newton_iterations", "dtip_uz_dH0_mm_per_kA_m", "converged", "min_J2",
                   "G_Pa", "Mr_A_per_m", "chi0", "rho"]
@@ -74,9 +79,10 @@ class CaseError(RuntimeError):
 class Case:
     """One (sample, params, air) of the study: its validated solve config and branches."""
     name: str
-    group: str                       # sample and params, without the air model
+    group: str                       # sample and params (or the case's name), without the air model
     cfg: dict
     branches: dict = field(default_factory=dict)   # kind -> list of H0 targets
+    family: str = ""                 # the group without the field angle of an H0_angle list
 
     def branch_hash(self, kind: str) -> str:
         return settings_hash(self.cfg, self.branches[kind])
@@ -171,6 +177,12 @@ def parse(spec: dict, source: str | None = None) -> Study:
         raise ConfigError(f"cases = {raw_cases!r}: expected a non-empty list of tables {{sample = N, ...}}")
     cases, names = [], set()
     branches = _branches(H0)
+    angles = [None]
+    if "H0_angle" in spec:
+        angles = _number_list("H0_angle", spec["H0_angle"] if isinstance(spec["H0_angle"], list)
+                              else [spec["H0_angle"]])
+        if "H0_angle" in solve or any("H0_angle" in t for t in per_air.values()):
+            raise ConfigError("H0_angle is a study key here (a list of angles): not also in [solve]")
     for i, c in enumerate(raw_cases):
         for k in c:
             if k not in CASE_KEYS:
@@ -178,17 +190,24 @@ def parse(spec: dict, source: str | None = None) -> Study:
                                   "mesh and solver keys go into [solve])")
         if "sample" not in c:
             raise ConfigError(f"cases[{i}] = {c!r}: 'sample' is missing")
+        label = c.get("name")
+        if label is not None and (not isinstance(label, str) or not label.replace("-", "").replace("_", "").isalnum()):
+            raise ConfigError(f"cases[{i}].name = {label!r}: expected a name of letters, digits, '-' and '_'")
+        keys = {k: v for k, v in c.items() if k != "name"}
         for a in air:
-            try:
-                cfg = cfgmod.validate({**solve, **per_air.get(a, {}), **c, "air": a, "H0": 0.0})
-            except ConfigError as e:
-                raise ConfigError(f"cases[{i}]: {e}") from None
-            group = _case_name(cfg["sample"], cfg["params"])
-            name = f"{group}-{a}"
-            if name in names:
-                raise ConfigError(f"cases[{i}] = {c!r}: case {name!r} appears twice")
-            names.add(name)
-            cases.append(Case(name=name, group=group, cfg=cfg, branches=dict(branches)))
+            for ang in angles:
+                try:
+                    cfg = cfgmod.validate({**solve, **per_air.get(a, {}), **keys, "air": a, "H0": 0.0,
+                                           **({} if ang is None else {"H0_angle": ang})})
+                except ConfigError as e:
+                    raise ConfigError(f"cases[{i}]: {e}") from None
+                family = label or _case_name(cfg["sample"], cfg["params"])
+                group = family if ang is None else f"{family}-a{ang:g}"
+                name = f"{group}-{a}"
+                if name in names:
+                    raise ConfigError(f"cases[{i}] = {c!r}: case {name!r} appears twice (give it a name)")
+                names.add(name)
+                cases.append(Case(name=name, group=group, cfg=cfg, branches=dict(branches), family=family))
     figs = spec.get("figures", {})
     if not isinstance(figs, dict) or any(k != "field_case" for k in figs):
         raise ConfigError(f"figures = {figs!r}: allowed key is field_case = {{sample, params, air, H0}}")
@@ -456,7 +475,10 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
             outline = (c.mesh.points[loop] * 1e3 + u_mm[loop]).round(5)
             return outline.tolist()
         outline = root(write)
+        top = s["top_surface_mm"]
         rec = {"H0_A_per_m": float(H0), "tip_ux_mm": s["tip_ux_mm"], "tip_uz_mm": s["tip_uz_mm"],
+               "tip_angle_deg": None if top is None else math.degrees(math.atan2(top[-1][1] - top[-2][1],
+                                                                                top[-1][0] - top[-2][0])),
                "energy_J_per_m": s["energy_J_per_m"], "min_J2": s["min_J2"], "load_steps": steps,
                "newton_iterations": its, "wall_s": wall, "outline_mm": outline,
                "converged": bool(s["min_J2"] > 0),
@@ -636,6 +658,8 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "h_beam_mm": case.cfg["h_beam"], "box_mm": case.cfg["box"], "u_degree": case.cfg["u_degree"],
                 "length_mm": case.cfg["length"], "thickness_mm": case.cfg["thickness"],
                 "coarse": p.get("coarse") if p else None,
+                "family": case.family or case.group, "H0_angle_deg": case.cfg["H0_angle"],
+                "tip_angle_deg": p.get("tip_angle_deg") if p else None,
             })
     return rows, failures
 
@@ -654,16 +678,16 @@ def _path_slopes(H, tip) -> dict:
     return out
 
 
-def write_results_csv(path: str, rows: list) -> None:
+def write_results_csv(path: str, rows: list, columns=RESULT_COLUMNS) -> None:
     from maepetsc.post.output import atomic_path
 
     with atomic_path(path) as tmp:
         with open(tmp, "w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(RESULT_COLUMNS)
+            w.writerow(columns)
             for r in rows:
                 w.writerow(["" if r[k] is None else (f"{r[k]:.9g}" if isinstance(r[k], float) else r[k])
-                            for k in RESULT_COLUMNS])
+                            for k in columns])
 
 
 def _finish(study: Study, out: str, info: dict, t_start: float, log) -> None:
@@ -671,7 +695,9 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log) -> None:
     from maepetsc.study import report
 
     rows, failures = collect(study, out)
-    write_results_csv(os.path.join(out, "results.csv"), rows)
+    general = any(c.group != _case_name(c.cfg["sample"], c.cfg["params"]) for c in study.cases)
+    write_results_csv(os.path.join(out, "results.csv"), rows,
+                      RESULT_COLUMNS + (GENERAL_COLUMNS if general else []))
     t0 = time.perf_counter()
     figs = figures.make_all(study, out, rows, failures, field_paths=info.get("field_paths"))
     t_fig = time.perf_counter() - t0
