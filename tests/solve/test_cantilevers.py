@@ -50,7 +50,7 @@ def _elastica_tip_mm(c, phi_M):
 
 
 ELASTICA_CASES = {
-    # L, a (mm), H0 (A/m), H0_angle, Mr_angle: q = 1.9, 1.4 (a negative H0), 1.2
+    # L, a (mm), H0 (A/m), H0_angle, Mr_angle: q = 1.93, -0.87 (a negative H0), 1.39
     "L40-a2-vertical": (40.0, 2.0, 20e3, 90.0, 0.0),
     "L30-a2.5-field-at-315-negative": (30.0, 2.5, -25e3, 315.0, 0.0),
     "L36-a3-across-thickness-45": (36.0, 3.0, 40e3, 45.0, 90.0),
