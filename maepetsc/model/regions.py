@@ -49,19 +49,25 @@ def _interval(error, where, name, v, lo, hi, unit="mm"):
     return [min(max(a, lo), hi), min(max(b, lo), hi)]
 
 
+def _tables(error, name, value, allowed, hint):
+    """(where, table) of an array of TOML tables ``[[name]]`` whose keys are all ``allowed``."""
+    if not isinstance(value, list) or not value or not all(isinstance(t, dict) for t in value):
+        raise error(f"{name} = {value!r}: expected [[{name}]] tables with {hint}")
+    for i, t in enumerate(value):
+        where = f"{name}[{i}]"
+        for k in t:
+            if k not in allowed:
+                raise error(f"unknown key {where}.{k} (allowed: {', '.join(allowed)})")
+        yield where, t
+
+
 def check_remanence(value, L_mm: float, Mr_angle: float, error=ValueError) -> list | None:
     """Normalised ``[[remanence]]`` segments (sorted by x; ``angle_deg`` defaults to
     ``Mr_angle``, ``Mr`` to None = the material's) or None; they must tile [0, L]."""
     if value is None:
         return None
-    if not isinstance(value, list) or not value or not all(isinstance(s, dict) for s in value):
-        raise error(f"remanence = {value!r}: expected [[remanence]] tables with x_mm = [x0, x1], angle_deg")
     segs = []
-    for i, s in enumerate(value):
-        where = f"remanence[{i}]"
-        for k in s:
-            if k not in REMANENCE_KEYS:
-                raise error(f"unknown key {where}.{k} (allowed: {', '.join(REMANENCE_KEYS)})")
+    for where, s in _tables(error, "remanence", value, REMANENCE_KEYS, "x_mm = [x0, x1], angle_deg"):
         if "x_mm" not in s:
             raise error(f"{where}: x_mm = [x0, x1] is missing")
         seg = {"x_mm": _interval(error, where, "x_mm", s["x_mm"], 0.0, L_mm),
@@ -93,14 +99,8 @@ def check_regions(value, L_mm: float, a_mm: float, user_mesh: bool, error=ValueE
     (generated mesh) or distinct ``group`` names (user mesh); each with a material."""
     if value is None:
         return None
-    if not isinstance(value, list) or not value or not all(isinstance(r, dict) for r in value):
-        raise error(f"region = {value!r}: expected [[region]] tables with x_mm, z_mm and a sample or parameters")
     out = []
-    for i, r in enumerate(value):
-        where = f"region[{i}]"
-        for k in r:
-            if k not in REGION_KEYS:
-                raise error(f"unknown key {where}.{k} (allowed: {', '.join(REGION_KEYS)})")
+    for where, r in _tables(error, "region", value, REGION_KEYS, "x_mm, z_mm and a sample or parameters"):
         if "sample" not in r and not any(k in r for k in MATERIAL_KEYS):
             raise error(f"{where}: no material (give a sample = 1-4 and/or {', '.join(MATERIAL_KEYS)})")
         reg = {"sample": r.get("sample"), "params": r.get("params")}
