@@ -5,14 +5,15 @@
 >>> r.tip_mm, r.top_surface_mm.shape                                        # doctest: +SKIP
 (array([-0.53...,  3.4...]), (61, 2))
 
-:func:`solve` is one case. :class:`Model` keeps the mesh, the assembler, the solver and the
-converged states between solves: ``Model(...).sweep([10e3, 20e3, 40e3])`` follows one load
-path through the fields (per sign, from the gravity state), and a new ``H0_angle`` restarts
-from the gravity state on the same mesh. Keys and units are those of
-:mod:`maepetsc.model.config` (SI, mm for lengths); ``remanence`` may be a function of the
-reference position, ``f(x_m, z_m) -> (Mr_x, Mr_z)`` in A/m, evaluated at the beam cells'
-centroids. The load path is followed on the model's own mesh (no coarse path: choose
-``h_beam`` accordingly). Collective on the MPI communicator (default: all ranks).
+:func:`solve` is one case. :class:`Model` keeps the mesh, the assembler and the solver
+between solves: ``Model(...).sweep([10e3, 20e3, 40e3])`` follows one load path through the
+fields (per sign, from the gravity state), ``sweep(..., H0_angle=45)`` the same at another
+field direction on the same mesh. The load path is the command line's
+(:mod:`maepetsc.solve.loadpath`, two-level with the default ``path_h_beam``). Keys and units
+are those of :mod:`maepetsc.model.config` (SI, mm for lengths); ``remanence`` may be a
+function of the reference position, ``f(x_m, z_m) -> (Mr_x, Mr_z)`` in A/m, evaluated at the
+beam cells' centroids (the load path is then followed on the model's own mesh). Collective
+on the MPI communicator (default: all ranks).
 """
 from __future__ import annotations
 
@@ -37,9 +38,11 @@ class Result:
         cell_data: centroid fields per cell: ``B_T``, ``H_A_per_m`` (nc, 2), ``E_xx``, ``E_zz``,
             ``E_xz``, ``lambda``, ``J2``, ``region``.
         mesh: the reference mesh (:class:`maepetsc.fem.mesh.Mesh`, metres).
-        load_path: every accepted continuation step of the solve that reached this state:
-            dicts ``H0_A_per_m``, ``tip_ux_mm``, ``tip_uz_mm``, ``newton_iterations``.
-        load_steps, newton_iterations: totals from the gravity state (gravity included).
+        load_path: the accepted continuation steps on this model's mesh from the gravity state to
+            this field (none when reached by Newton from a coarse path's state): dicts
+            ``H0_A_per_m``, ``tip_ux_mm``, ``tip_uz_mm``, ``newton_iterations``.
+        load_steps, newton_iterations: totals from the unloaded state (gravity and a coarse path
+            included), as ``solve --json``.
         config: the validated keys.
     """
 
@@ -85,66 +88,40 @@ class Model:
         from maepetsc.solve import petsc
         from maepetsc.solve.problem import Cantilever
 
-        PETSc = petsc.init()
+        self.PETSc = petsc.init()
         keys.pop("H0", None)
         self.cfg = cfgmod.validate(keys)
-        self.case = Cantilever(self.cfg, PETSc, log=log, comm=comm, remanence=remanence)
-        self._gravity = None             # (state, steps, iterations) at full gravity, H0 = 0
-        self._totals = (0, 0)            # steps and iterations from the gravity state to case.X
+        self.remanence = remanence
+        self.log = log
+        self.case = Cantilever(self.cfg, self.PETSc, log=log, comm=comm, remanence=remanence)
 
-    # -- state ------------------------------------------------------------------------
-    def _from_gravity(self):
-        c = self.case
-        if self._gravity is None:
-            c.X.set(0.0)
-            c.set_load(0.0, 0.0)
-            steps, its, _ = c.solve_gravity()
-            self._gravity = (c.X.copy(), steps, its)
-        X, steps, its = self._gravity
-        X.copy(c.X)
-        c.set_load(1.0, 0.0)               # solve_gravity ends at the full factor
-        self._totals = (steps, its)
-
-    def _set_angle(self, H0_angle):
-        if H0_angle is not None and float(H0_angle) != self.case.cfg["H0_angle"]:
-            cfg = cfgmod.validate(dict(self.cfg, H0_angle=H0_angle))
-            self.cfg = cfg
-            self.case.cfg = dict(self.case.cfg, H0_angle=cfg["H0_angle"])
-            self._from_gravity()
-
-    # -- solves -----------------------------------------------------------------------
     def solve(self, H0, H0_angle=None) -> Result:
-        """The state at ``H0`` (A/m): continued from the current state when H0 is on the same side
-        of 0 as it, else from the gravity state."""
+        """The state at ``H0`` (A/m), from the gravity state, on this model's mesh."""
         return self.sweep([H0], H0_angle)[0]
 
     def sweep(self, fields, H0_angle=None) -> list:
-        """States at every field of ``fields`` (A/m, any order), one continuation path per sign;
-        returns the results in the order of ``fields``."""
-        self._set_angle(H0_angle)
-        if self._gravity is None:
-            self._from_gravity()
-        out = {}
-        for sign in (-1.0, 1.0):
-            path = sorted({float(h) for h in fields if h * sign > 0}, key=abs)
-            if not path:
-                continue
-            if self.case.H0 * sign <= 0 or abs(self.case.H0) > abs(path[0]):
-                self._from_gravity()
-            out.update(self._follow(path))
-        if any(h == 0 for h in fields):
-            self._from_gravity()
-            out[0.0] = self._result([])
-        return [out[float(h)] for h in fields]
-
-    def _follow(self, path) -> dict:
+        """States at every field of ``fields`` (A/m, any order): the load path of the command line
+        (:mod:`maepetsc.solve.loadpath`: gravity, then one continuation branch per sign through
+        the fields; with the two-level keys, Newton from the coarse path's states, unless the
+        remanence is a function). Returns the results in the order of ``fields``."""
         from maepetsc.post import quantities
+        from maepetsc.solve import loadpath
 
+        if H0_angle is not None:
+            self.cfg = self.cfg.replace(H0_angle=H0_angle)
         c = self.case
-        steps0, its0 = self._totals
+        c.cfg = self.cfg                   # H0_angle is read at every set_load
+        c.X.set(0.0)
+        c.set_load(0.0, 0.0)
+        targets = sorted({float(h) for h in fields})
+        guesses = None
+        if loadpath.two_level(self.cfg) and self.remanence is None:
+            guesses = loadpath.coarse_path_states(self.cfg, self.PETSc, targets, comm=c.comm)
         trail, out = [], {}
 
         def on_step(h, X, its):
+            if trail and trail[-1]["H0_A_per_m"] * h < 0:
+                trail.clear()              # the other branch, from the gravity state
             raw = quantities.gather_raw(c, X)
             u = quantities.displacement_m(c, raw)
             v = quantities.tip_vertex(c.mesh, c.beam)
@@ -152,34 +129,31 @@ class Model:
                           "tip_ux_mm": None if v is None else float(u[v, 0] * 1e3),
                           "tip_uz_mm": None if v is None else float(u[v, 1] * 1e3)})
 
-        def on_point(pt):
-            self._totals = (steps0 + pt.steps, its0 + pt.iterations)
-            out[pt.t] = self._result(list(trail), pt.X)
-            pt.X.destroy()
+        def on_point(kind, p):
+            out[p.H0] = self._result(p, [t for t in trail if t["H0_A_per_m"] * p.H0 > 0
+                                         and abs(t["H0_A_per_m"]) <= abs(p.H0)])
 
-        c.follow_H0(path, on_point=on_point, on_step=on_step)
-        return out
+        loadpath.run_branches(c, loadpath.branches_of(targets), on_point=on_point, guesses=guesses,
+                              on_step=on_step, log=self.log)
+        return [out[float(h)] for h in fields]
 
-    def _result(self, trail, X=None) -> Result:
+    def _result(self, p, trail) -> Result:
         from maepetsc.post import quantities
 
         c = self.case
-        s = quantities.state_summary(c, c.X if X is None else X)
-        raw = s.pop("_raw")
-        point, cell = quantities.fields(c, raw)
-        top = s["top_surface_mm"]
-        return Result(H0_A_per_m=float(c.H0), H0_angle_deg=c.cfg["H0_angle"],
-                      tip_mm=np.array([np.nan if s["tip_ux_mm"] is None else s["tip_ux_mm"],
-                                       np.nan if s["tip_uz_mm"] is None else s["tip_uz_mm"]]),
+        s = quantities.state_summary(c, p.X)
+        point, cell = quantities.fields(c, s.raw)
+        top = s.top_surface_mm
+        nan = float("nan")
+        return Result(H0_A_per_m=float(p.H0), H0_angle_deg=self.cfg["H0_angle"],
+                      tip_mm=np.array([nan if s.tip_ux_mm is None else s.tip_ux_mm,
+                                       nan if s.tip_uz_mm is None else s.tip_uz_mm]),
                       top_surface_mm=None if top is None else np.asarray(top),
-                      energy_J_per_m=s["energy_J_per_m"], min_J2=s["min_J2"], point_data=point, cell_data=cell,
-                      mesh=c.mesh, load_path=trail, load_steps=self._totals[0],
-                      newton_iterations=self._totals[1], config=dict(c.cfg, H0=float(c.H0)))
+                      energy_J_per_m=s.energy_J_per_m, min_J2=s.min_J2, point_data=point, cell_data=cell,
+                      mesh=c.mesh, load_path=list(trail), load_steps=p.steps, newton_iterations=p.iterations,
+                      config=self.cfg.replace(H0=float(p.H0)))
 
     def close(self):
-        if self._gravity is not None:
-            self._gravity[0].destroy()
-            self._gravity = None
         self.case.destroy()
 
     def __enter__(self):

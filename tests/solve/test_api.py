@@ -30,7 +30,7 @@ def test_solve_equals_the_command_line(tmp_path):
 
 def test_model_sweep_reuses_the_state():
     """One path through 10, 20 kA/m (and one for -10) gives the states of separate solves to the
-    Newton tolerance; a later solve continues from the current state, a new angle restarts."""
+    Newton tolerance; another H0_angle on the same model."""
     with maepetsc.Model(**SMALL) as m:
         rs = m.sweep([20e3, -10e3, 10e3])
         assert [r.H0_A_per_m for r in rs] == [20e3, -10e3, 10e3]
@@ -38,8 +38,9 @@ def test_model_sweep_reuses_the_state():
         assert abs(rs[0].tip_uz_mm / single.tip_uz_mm - 1) < 1e-7
         path = [p["H0_A_per_m"] for p in rs[0].load_path]      # one path: 20 kA/m through 10 kA/m
         assert 10e3 in path and len(rs[2].load_path) < len(path)
-        again = m.solve(30e3)                                 # from the current state (20 kA/m)
-        assert again.load_path[0]["H0_A_per_m"] > 20e3
-        turned = m.solve(20e3, H0_angle=60.0)                 # a new angle: from the gravity state
-        assert turned.H0_angle_deg == 60.0 and turned.load_path[0]["H0_A_per_m"] < 20e3
+        assert all(p["H0_A_per_m"] < 0 for p in rs[1].load_path)
+        turned = m.solve(20e3, H0_angle=60.0)
+        assert turned.H0_angle_deg == 60.0 and turned.config["H0_angle"] == 60.0
         assert abs(turned.tip_uz_mm - rs[0].tip_uz_mm) > 0.1
+        again = m.solve(20e3, H0_angle=90.0)                  # back: the first state again
+        assert abs(again.tip_uz_mm / rs[0].tip_uz_mm - 1) < 1e-7

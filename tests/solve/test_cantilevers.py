@@ -29,7 +29,7 @@ def _tip_mm(c, **kw):
     case = solved_case(c, **kw)
     s = quantities.state_summary(case, case.X)
     case.destroy()
-    return np.array([s["tip_ux_mm"], s["tip_uz_mm"]])
+    return np.array([s.tip_ux_mm, s.tip_uz_mm])
 
 
 def _extrapolated_tip_mm(c):
@@ -94,10 +94,10 @@ def test_vertical_field_is_exact_at_the_default_angle():
     case.set_load(1.0, -30e3)
     h = float(case.scales.field(-30e3))
     assert case.asm.H0.tolist() == [0.0, h]
-    case.cfg = dict(c, H0_angle=270.0)
+    case.cfg = c.replace(H0_angle=270.0)
     case.set_load(1.0, 30e3)
     assert case.asm.H0.tolist() == [0.0, h]
-    case.cfg = dict(c, H0_angle=45.0)
+    case.cfg = c.replace(H0_angle=45.0)
     case.set_load(1.0, 30e3)
     assert np.allclose(case.asm.H0, -h * np.array([1.0, 1.0]) / math.sqrt(2), rtol=1e-15)
     case.destroy()
@@ -137,7 +137,7 @@ def test_remanence_function_equals_the_segments():
         case.follow_H0([20e3])
         s = quantities.state_summary(case, case.X)
         case.destroy()
-        tips.append(np.array([s["tip_ux_mm"], s["tip_uz_mm"]]))
+        tips.append(np.array([s.tip_ux_mm, s.tip_uz_mm]))
     a, b = tips
     assert np.abs(a - b).max() < 1e-7 * np.abs(a).max(), (a, b)
 
@@ -148,8 +148,8 @@ def test_programmed_beam_one_and_two_ranks_agree(comm):
     c = _cfg(40.0, 2.0, 15e3, 80.0, h=1.0, remanence=segs, box=[40.0, 40.0, 60.0])
     world = solved_case(c)
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
-    a = quantities.state_summary(world, world.X)
-    b = quantities.state_summary(self_, self_.X)
+    a = quantities.state_summary(world, world.X).as_dict()
+    b = quantities.state_summary(self_, self_.X).as_dict()
     for k in ("tip_ux_mm", "tip_uz_mm"):
         assert abs(a[k] / b[k] - 1) < 1e-8, (k, a[k], b[k], comm.size)
     world.destroy()

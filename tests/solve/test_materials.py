@@ -15,9 +15,7 @@ BILAYER = [{"z_mm": [0.0, 2.5], "sample": 4, "params": "formula", "Mr": 0.0, "rh
 
 def _summary(c, **kw):
     case = solved_case(c, **kw)
-    s = quantities.state_summary(case, case.X)
-    s.pop("_raw")
-    return case, s
+    return case, quantities.state_summary(case, case.X).as_dict()
 
 
 def _layered_formula_mm(c, layers):
