@@ -86,6 +86,8 @@ _UNIT_HELP = {"field": "; or with a unit: -40kA/m, -50mT (mu0 H)", "length": "; 
 def add_config_options(p: argparse.ArgumentParser, keys) -> None:
     """One ``--key`` option per config key (default None = 'not given', so files can set it)."""
     for k in keys:
+        if k.type is list:
+            continue                 # TOML tables ([[remanence]], [[region]]): no option
         flag = "--" + k.name.replace("_", "-")
         kw = {"dest": k.name, "default": None,
               "help": f"{k.help}{_UNIT_HELP.get(k.unit, '')} [config key {k.name}; default {k.default}]"}

@@ -9,6 +9,7 @@ tip deflection is measured.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 
@@ -51,7 +52,7 @@ def read(path: str, unit: str | None, L_m: float, a_m: float, check_beam: bool =
     unit = unit or guess_unit(x1 - x0, L_m)
     f = SCALE_TO_M[unit]
     if f != 1.0:
-        m = meshmod.Mesh(m.points * f, m.cells, m.region, m.outer_edges)
+        m = dataclasses.replace(m, points=m.points * f)
         x0, x1, z0, z1 = (v * f for v in (x0, x1, z0, z1))
     tol = REL_TOL * L_m
     if check_beam and max(abs(x0), abs(x1 - L_m), abs(z0 + a_m / 2), abs(z1 - a_m / 2)) > tol:

@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from maepetsc.model import materials, quantity
+from maepetsc.model import geometry, materials, quantity, regions
 
 
 @dataclass(frozen=True)
@@ -44,15 +44,25 @@ SOLVE_KEYS = [
     Key("Ms", float, None, "saturation magnetisation of the soft filler in the composite, A/m (default "
         "phi_MS x 1.71 MA/m)"),
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
-    Key("H0", float, -40e3, "applied field along +z, A/m (positive = up, against gravity)", unit="field"),
+    Key("H0", float, -40e3, "applied field along the direction H0_angle (default +z), A/m (positive = up, "
+        "against gravity, at the default angle)", unit="field"),
+    Key("H0_angle", float, 90.0, "direction of the applied field, degrees from +x towards +z (90: vertical)"),
+    Key("Mr_angle", float, 0.0, "direction of the remanence in the reference configuration, degrees from +x "
+        "towards +z (0: along the beam, away from the support)"),
+    Key("remanence", list, None, "TOML only: [[remanence]] segments x_mm = [x0, x1], angle_deg, Mr (A/m, "
+        "optional) tiling the beam (docs/cantilevers.md)"),
+    Key("region", list, None, "TOML only: [[region]] boxes x_mm, z_mm (or a user mesh's group) with a sample "
+        "and/or G, kappa, chi0, Mr, rho (docs/cantilevers.md)"),
+    Key("length", float, geometry.LENGTH_MM, "beam length L, mm", unit="length"),
+    Key("thickness", float, geometry.THICKNESS_MM, "beam thickness a, mm", unit="length"),
     Key("gravity", bool, True, "include the beam's weight"),
     # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
     Key("h_beam", float, 0.125, "element size in the beam, mm", unit="length"),
     Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, default) or 2 (P2); "
         "the potential is always P2"),
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)", unit="length"),
-    Key("box", float, [240.0, 240.0, 360.0], "air box d_left d_right d_z, mm (model.md's reference "
-        "box for cross-checks is 60 60 90)", nargs=3, unit="length"),
+    Key("box", float, None, "air box d_left d_right d_z, mm (default 4L 4L 6L: 240 240 360 for the 60 mm "
+        "beam; model.md's reference box for cross-checks is L L 1.5L)", nargs=3, unit="length"),
     Key("far_field", str, "box", "far field: 'box' (psi = 0 on the box, default) or 'kelvin' (exact: the "
         "air is a disc of --radius glued to its Kelvin image, docs/far-field.md)"),
     Key("radius", float, None, "radius of the air disc around the beam's centre (L/2, 0) for far_field = "
@@ -61,7 +71,8 @@ SOLVE_KEYS = [
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
     Key("rigid", bool, False, "solve the potential alone on the undeformed body (u = 0)"),
-    Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer) instead of building one"),
+    Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer; more beam groups beam_2, "
+        "... with [[region]] group = ...) instead of building one"),
     Key("mesh_unit", str, None, "length unit of the mesh file: 'm' or 'mm' (default: read from the beam's "
         "extent)"),
     Key("write_mesh", str, None, "save the generated mesh to this .msh file"),
@@ -87,7 +98,7 @@ RINGDOWN_KEYS = [
     Key("steps_per_period", int, 40, "time steps per period of the first mode"),
     Key("tip_mm", float, 0.2, "initial tip displacement (static response to a tip force), mm"),
 ]
-L_MM, A_MM = 60.0, 5.0   # beam length and thickness of model.md
+L_MM, A_MM = geometry.LENGTH_MM, geometry.THICKNESS_MM   # the paper's beam (model.md)
 # keys that build a mesh: refused together with a mesh file, and None in its config
 MESH_GENERATION_KEYS = ("h_beam", "h_far", "box", "path_h_beam")
 # fields whose bare value below 100 A/m (not 0) is refused as a kA/m mix-up
@@ -97,6 +108,8 @@ TINY_REFUSED = ("H0", "Mr")
 def beam_mm(cfg) -> tuple[float, float]:
     """Length L and thickness a of the configured beam, mm."""
     return float(cfg.get("length") or L_MM), float(cfg.get("thickness") or A_MM)
+# keys of general cantilevers: at their defaults (the paper's beam) they change nothing
+GENERAL_KEYS = ("H0_angle", "Mr_angle", "remanence", "region", "length", "thickness")
 
 
 class ConfigError(ValueError):
@@ -143,6 +156,8 @@ def _coerce(key: Key, value):
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key.name} = {value!r}: expected an integer ({key.help})")
         return value
+    if key.type is list:
+        return value            # TOML tables, checked by maepetsc.model.regions
     if key.type is str:
         if not isinstance(value, str):
             raise ConfigError(f"{key.name} = {value!r}: expected a string ({key.help})")
@@ -163,8 +178,22 @@ def validate(cfg) -> "SolveConfig":
         raise ConfigError(f"sample = {out['sample']!r}: allowed are 1, 2, 3, 4")
     if out["params"] is None:
         out["params"] = "fitted" if out["sample"] in materials.FITTED else "formula"
+    _check_beam(out["length"], out["thickness"])
+    L, a = out["length"], out["thickness"]
+    if out["box"] is None:
+        out["box"] = geometry.Beam(L_m=L * 1e-3, a_m=a * 1e-3).default_box_mm()
+    out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)
+    out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     _mesh_file_keys(cfg, out)
     return SolveConfig(**out)
+
+
+def _check_beam(L, a) -> None:
+    for name, v in (("length", L), ("thickness", a)):
+        if v <= 0:
+            raise ConfigError(f"{name} = {v!r} mm: must be > 0")
+    if a >= L:
+        raise ConfigError(f"thickness = {a!r} mm: must be below the length {L!r} mm")
 
 
 def _mesh_file_keys(given, out: dict) -> None:
@@ -207,9 +236,9 @@ def _check(c) -> None:
         raise ConfigError(f"radius = {c.radius!r} is for far_field = 'kelvin' only")
     if c.radius is not None and c.mesh is not None:
         raise ConfigError(f"radius = {c.radius!r}: a mesh file ({c.mesh}) brings its own outer circle")
-    if c.radius is not None and c.radius <= math.hypot(L_MM / 2, A_MM / 2):
-        raise ConfigError(f"radius = {c.radius!r} mm: the disc centred at ({L_MM / 2:g}, 0) mm must contain the "
-                          f"beam (radius > {math.hypot(L_MM / 2, A_MM / 2):.4g} mm)")
+    if c.radius is not None and c.radius <= math.hypot(c.length / 2, c.thickness / 2):
+        raise ConfigError(f"radius = {c.radius!r} mm: the disc centred at ({c.length / 2:g}, 0) mm must contain the "
+                          f"beam (radius > {math.hypot(c.length / 2, c.thickness / 2):.4g} mm)")
     if c.u_degree not in (1, 2):
         raise ConfigError(f"u_degree = {c.u_degree!r}: allowed are 1, 2")
     if c.path_h_beam is not None and c.path_h_beam < 0:
@@ -222,12 +251,17 @@ def _check(c) -> None:
     if c.chi0 is not None and c.chi0 < 0:
         raise ConfigError(f"chi0 = {c.chi0!r}: must be >= 0")
     if c.Mr is not None and c.Mr < 0:
-        raise ConfigError(f"Mr = {c.Mr!r}: must be >= 0 (the remanence points along +x)")
-    if c.h_beam is not None and c.h_beam > A_MM:
-        raise ConfigError(f"h_beam = {c.h_beam!r} mm: must not exceed the beam thickness {A_MM} mm")
-    if c.box is not None and (any(b <= 0 for b in c.box) or c.box[2] <= A_MM / 2):
-        raise ConfigError(f"box = {c.box!r} mm: d_left, d_right > 0 and d_z > a/2 = {A_MM / 2} mm "
+        raise ConfigError(f"Mr = {c.Mr!r}: must be >= 0 (Mr_angle sets the direction)")
+    _check_beam(c.length, c.thickness)
+    a = c.thickness
+    if c.h_beam is not None and c.h_beam > a:
+        raise ConfigError(f"h_beam = {c.h_beam!r} mm: must not exceed the beam thickness {a:g} mm")
+    if c.box is not None and (any(b <= 0 for b in c.box) or c.box[2] <= a / 2):
+        raise ConfigError(f"box = {c.box!r} mm: d_left, d_right > 0 and d_z > a/2 = {a / 2:g} mm "
                           "so that the box contains the beam")
+    # the segments and regions as given (validate normalised them; dataclasses.replace does not)
+    regions.check_remanence(c.remanence, c.length, c.Mr_angle, ConfigError)
+    regions.check_regions(c.region, c.length, a, bool(c.mesh), ConfigError)
     if c.gravity_steps < 1:
         raise ConfigError(f"gravity_steps = {c.gravity_steps!r}: must be >= 1")
     if abs(c.H0) > 200e3:

@@ -51,7 +51,7 @@ class PathPoint:
 
 
 def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_point=None, log=None,
-                predictor=None, name="t", tangent=None):
+                predictor=None, name="t", tangent=None, on_step=None):
     """Continue from the converged state ``X`` at ``t_start`` through every value of ``targets``.
 
     Args:
@@ -60,6 +60,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         set_load: callable ``set_load(t)`` that puts load ``t`` into the assembler.
         targets: increasing or decreasing list of loads to reach exactly (and keep).
         on_point: called with each :class:`PathPoint` as it is reached.
+        on_step: called as ``on_step(t, X, iterations)`` after every accepted step (X converged at t).
         log: callable taking one string per accepted/rejected step (rank 0 prints).
         name: what ``t`` is, for messages (e.g. ``"H0 (A/m)"``).
         tangent: dX/dt at ``t_start`` (a Vec, copied), instead of the solver's tangent from the
@@ -120,6 +121,8 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                     have_V = solver.tangent(X, set_load, t_cur, dt, V)
                 if log:
                     log(f"  step {steps:3d}: {name} = {t_new:+.6g}  {its:2d} Newton its")
+                if on_step:
+                    on_step(t_new, X, its)
                 if its <= ctrl.easy_iterations:
                     dt = min(ctrl.dt_max, dt * ctrl.grow)
             else:

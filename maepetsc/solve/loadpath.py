@@ -87,24 +87,25 @@ def _raise(failure: Failure):
 
 
 def run_branches(case, branches: dict, on_point=None, on_failure=_raise, guesses=None, increments=True,
-                 log=None) -> PathResult:
+                 log=None, on_step=None) -> PathResult:
     """Solve ``case`` (a :class:`Cantilever`) along ``branches`` (see :func:`branches_of`).
 
     ``guesses[H0] = (mesh, raw, n_vertices)`` (or None: the direct scheme); ``info`` of a guess may
     be given as ``guesses.info[H0]`` (see :class:`Guesses`). ``on_point(branch, Point)`` is called
     for every kept field, ``on_failure(Failure)`` for a branch that stops (default: raise).
     ``increments``: start a correction from the previous kept field plus the guesses' increment.
+    ``on_step(H0, X, iterations)``: after every accepted continuation step in H0.
     """
     log = log or (lambda s: None)
     res = PathResult()
     if guesses is None:
-        _direct(case, branches, on_point, on_failure, res)
+        _direct(case, branches, on_point, on_failure, res, on_step)
     else:
-        _from_guesses(case, branches, on_point, on_failure, guesses, increments, res, log)
+        _from_guesses(case, branches, on_point, on_failure, guesses, increments, res, log, on_step)
     return res
 
 
-def _direct(case, branches, on_point, on_failure, res):
+def _direct(case, branches, on_point, on_failure, res, on_step=None):
     t0 = time.perf_counter()
     try:
         gs, gi, _ = case.solve_gravity()
@@ -145,7 +146,7 @@ def _direct(case, branches, on_point, on_failure, res):
                 pt.X.destroy()
                 last["t"] = time.perf_counter()
             try:
-                pts, (s, its, _) = case.follow_H0(targets, on_point=keep, tangent=Vg)
+                pts, (s, its, _) = case.follow_H0(targets, on_point=keep, tangent=Vg, on_step=on_step)
                 res.steps += s
                 res.iterations += its
             except ContinuationError as e:
@@ -157,7 +158,7 @@ def _direct(case, branches, on_point, on_failure, res):
                 v.destroy()
 
 
-def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res, log):
+def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res, log, on_step=None):
     info = getattr(guesses, "info", None) or {}
     g = 1.0 if case.cfg["gravity"] else 0.0
     X_zero = None                      # the case's gravity state, once computed
@@ -187,7 +188,7 @@ def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res
                             case.set_load(0.0, 0.0)
                             s_, i_, _ = case.solve_gravity()
                         if H0 != case.H0:
-                            _, (s2, i2, _) = case.follow_H0([H0])
+                            _, (s2, i2, _) = case.follow_H0([H0], on_step=on_step)
                             s_, i_ = s_ + s2, i_ + i2
                         steps, its = s_, its + i_
                     except ContinuationError as e:
@@ -234,7 +235,7 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None) -> Guesses:
                          "write_mesh": None, "mesh": None})
     case = Cantilever(c, PETSc, log=log, comm=comm, options_prefix=COARSE_PREFIX)
     out = Guesses()
-    tip = quantities.tip_vertex(case.mesh)
+    tip = quantities.tip_vertex(case.mesh, case.beam)
 
     def record(kind, p):
         raw = quantities.gather_raw(case, p.X)

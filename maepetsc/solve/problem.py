@@ -14,13 +14,11 @@ from maepetsc.model import config as cfgmod
 from maepetsc.fem import kelvin as kelvin_mod
 from maepetsc.fem import mesh as meshmod
 from maepetsc.fem import usermesh
-from maepetsc.model import units
+from maepetsc.model import geometry, regions, units
 from maepetsc.fem.assembly import Assembler
 from maepetsc.solve.continuation import ContinuationError, StepControl, follow_path
 from maepetsc.solve.newton import NewtonSolver
 from maepetsc.fem.spaces import build_spaces
-
-L_M, A_M = 0.06, 0.005
 
 
 def make_mesh(cfg, comm):
@@ -38,20 +36,22 @@ def build_mesh_here(cfg):
     err = None
     try:
         kelvin = cfg.get("far_field", "box") == "kelvin"
+        beam = geometry.beam_of(cfg)
         if cfg.get("mesh"):
-            L_mm, a_mm = cfgmod.beam_mm(cfg)
-            m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), L_mm * 1e-3, a_mm * 1e-3,
-                              check_beam=not cfg.get("rigid"))
+            m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), beam.L_m, beam.a_m, check_beam=not cfg.get("rigid"))
+            regions.check_groups(cfg.get("region"), m.group_names, cfg["mesh"])
         else:
             d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
-            m = meshmod.cantilever_mesh(L=L_M, a=A_M, d_left=d_left, d_right=d_right, d_z=d_z,
+            m = meshmod.cantilever_mesh(L=beam.L_m, a=beam.a_m, d_left=d_left, d_right=d_right, d_z=d_z,
                                         h_beam=cfg["h_beam"] * 1e-3,
                                         h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3,
-                                        outer_radius=kelvin_radius_m(cfg) if kelvin else None)
+                                        outer_radius=kelvin_radius_m(cfg) if kelvin else None,
+                                        x_lines=[x * 1e-3 for x in beam.x_lines_mm],
+                                        z_lines=[z * 1e-3 for z in beam.z_lines_mm])
         meshmod.validate(m)
         beam_v = np.unique(m.cells[m.region == 0])
         # rigid magnetostatics holds every u dof: any body, no clamp needed
-        if not cfg.get("rigid") and not (m.points[beam_v, 0] <= 1e-9 * L_M).any():
+        if not cfg.get("rigid") and not (m.points[beam_v, 0] <= 1e-9 * beam.L_m).any():
             raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
                              "(model.md: the beam is clamped at x = 0)")
         if cfg.get("write_mesh"):
@@ -70,10 +70,16 @@ def kelvin_radius_m(cfg) -> float:
 
 class Cantilever:
     """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``;
-    ``options_prefix`` is its solver's PETSc options prefix (see :class:`NewtonSolver`)."""
+    ``options_prefix`` is its solver's PETSc options prefix (see :class:`NewtonSolver`).
 
-    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, options_prefix=""):
+    ``remanence``: optional function of the reference position, ``f(x_m, z_m) -> (Mr_x, Mr_z)``
+    in A/m (arrays of the beam cells' centroids), replacing the config's remanence.
+    """
+
+    def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, remanence=None,
+                 options_prefix=""):
         self.cfg = cfg
+        self.beam = geometry.beam_of(cfg)
         self.PETSc = PETSc
         self.comm = comm if comm is not None else PETSc.COMM_WORLD
         self.mpi = self.comm.tompi4py()
@@ -82,8 +88,7 @@ class Cantilever:
         t0 = time.perf_counter()
         self.mesh = mesh if mesh is not None else make_mesh(cfg, self.mpi)
         self.timings["mesh_s"] = time.perf_counter() - t0
-        self.material = cfgmod.material(cfg)
-        self.scales = units.scales_for(self.material["G"], A_M)
+        self.scales = units.scales_for(cfgmod.material(cfg)["G"], self.beam.a_m)   # ell = 2a: set_material
         air = cfg["air"]
         t0 = time.perf_counter()
         self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air,
@@ -99,6 +104,13 @@ class Cantilever:
                              air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
                              cell_part=cell_part)
         self.timings["distribution_s"] = time.perf_counter() - t0
+        m = self.mesh
+        self.rows = regions.CellRows(cfg, m.points[m.cells].mean(axis=1), m.region == meshmod.BEAM,
+                                     group=getattr(m, "beam_group", None), group_names=getattr(m, "group_names", None),
+                                     function=remanence)
+        self.cell_row = self.rows.cell_row
+        self.asm.set_cell_rows(self.cell_row)
+        self.set_material(cfgmod.material(cfg))
         self.solver = NewtonSolver(self.asm, prefix=options_prefix)
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
@@ -113,23 +125,32 @@ class Cantilever:
         return self.asm.N
 
     def set_load(self, gravity_factor: float, H0_A_per_m: float):
-        m = self.material
+        """The load (gravity factor in [0, 1], H0 in A/m along ``H0_angle``) and the current
+        materials as the kernels' parameter table."""
         A = self.cfg["A"] if self.cfg["air"] == "paper" and not self.cfg["rigid"] else 0.0
-        p = units.material_vector(self.scales, m["kappa"], m["chi0"], m["Mr"], m["rho"], A)
-        p[units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
-        law = m.get("ms_law", "linear")
+        mats = self.materials
+        mi, m0 = self.rows.row_values(mats, self.cfg.get("Mr_angle", 0.0))
+        col = {k: np.array([mats[i][k] for i in mi], dtype=float) for k in ("kappa", "chi0", "rho", "G")}
+        p = units.param_table(self.scales, col["kappa"], col["chi0"], m0[:, 0], m0[:, 1], col["rho"], col["G"], A)
+        p[:, units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
+        law = self.material.get("ms_law", "linear")
         if law != "linear":
-            # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation cells
-            self.asm.set_saturation(LAW_NAMES.index(law), p[units.CHI0], float(self.scales.field(m["Ms"])))
-            p[units.CHI0] = 0.0
-        self.asm.set_load(p, np.array([0.0, float(self.scales.field(H0_A_per_m))]))
+            # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation
+            # cells; one soft material (config: no [[region]] with a saturating law)
+            self.asm.set_saturation(LAW_NAMES.index(law), float(p[:, units.CHI0].max()),
+                                    float(self.scales.field(self.material["Ms"])))
+            p[:, units.CHI0] = 0.0
+        h = float(self.scales.field(H0_A_per_m))
+        # exact components at multiples of 90 degrees (geometry.direction): no -0.0 or 6e-17 terms
+        H0 = np.array([h * d if d != 0.0 else 0.0 for d in geometry.direction(self.cfg.get("H0_angle", 90.0))])
+        self.asm.set_load(p, H0)
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
         self.solver.load = (gravity_factor, H0_A_per_m)
 
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
     STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
-                      "motion_exponent", "ms_law")
+                      "motion_exponent", "ms_law", "length", "thickness", "remanence", "region")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)
@@ -148,7 +169,8 @@ class Cantilever:
         """Another material (SI dict of :func:`maepetsc.model.config.material`), same state; it takes
         effect at the next ``set_load``. The dimensionless unknowns scale with G (units.py)."""
         self.material = material
-        self.scales = units.scales_for(material["G"], A_M)
+        self.materials = [material] + [regions.region_material(material, r) for r in self.cfg.get("region") or ()]
+        self.scales = units.scales_for(material["G"], self.beam.a_m)
 
     def solve_gravity(self):
         """Stage 1: the beam's weight, H0 = 0 (a no-op without gravity)."""
@@ -160,14 +182,16 @@ class Cantilever:
             p.X.destroy()
         return totals
 
-    def follow_H0(self, targets_A_per_m, on_point=None, tangent=None):
+    def follow_H0(self, targets_A_per_m, on_point=None, tangent=None, on_step=None):
         """Stage 2: H0 from the current value through ``targets`` (monotone, one sign), kept states;
-        ``tangent``: dX/dH0 at the start (see :meth:`H0_tangent`), else the solver's own."""
+        ``tangent``: dX/dH0 at the start (see :meth:`H0_tangent`), else the solver's own;
+        ``on_step(H0, X, iterations)`` after every accepted step."""
         c = self.cfg
         ctrl = StepControl(dt_initial=c["dH0"], dt_min=c["dH0_min"], dt_max=c["dH0_max"])
         g = self.gravity_factor
         return follow_path(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, list(targets_A_per_m),
-                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)", tangent=tangent)
+                           ctrl, on_point=on_point, log=self.log, name="H0 (A/m)", tangent=tangent,
+                           on_step=on_step)
 
     def H0_tangent(self, out) -> bool:
         """``out`` = dX/dH0 at the current state, converged by the last solve (False if it was not)."""

@@ -10,6 +10,8 @@
    ``f2_Hz`` of results.csv, :func:`maepetsc.solve.modes.bending_frequencies`);
 7. ``tuning_<sample>-<params>.png``: one sample's tuning curve f1(H0), both air models, with
    its zero-field value and the field-free Euler-Bernoulli frequency marked.
+8. ``angle_sweep.png`` (studies with an ``H0_angle`` list): per case the outlines at the largest
+   field for every field angle, and the tip angle against the field angle.
 
 Each ``.png`` has a ``.pdf`` (vector) of the same name beside it.
 """
@@ -20,9 +22,8 @@ import os
 import numpy as np
 
 from maepetsc.model import materials
+from maepetsc.model.geometry import LENGTH_MM, THICKNESS_MM
 from maepetsc.post import plotting
-
-L_MM, A_MM = 60.0, 5.0
 SAMPLE_COLOURS = {"s1-formula": "tab:blue", "s2-formula": "tab:orange", "s3-formula": "tab:green",
                   "s4-formula": "tab:red", "s4-fitted": "tab:purple"}
 
@@ -36,8 +37,11 @@ def _colour(group, i):
 
 
 def _label(group):
-    s, p = group.split("-", 1)
-    return f"sample {s[1:]} ({p})"
+    s, _, p = group.partition("-")
+    if not (s[:1] == "s" and s[1:].isdigit() and p):
+        return group                          # a named case
+    p, _, ang = p.partition("-a")
+    return f"sample {s[1:]} ({p})" + (f", field at {ang} deg" if ang else "")
 
 
 def make_all(study, out, rows, failures=(), field_paths=None) -> list:
@@ -52,7 +56,52 @@ def make_all(study, out, rows, failures=(), field_paths=None) -> list:
     if any(r.get("f1_Hz") is not None for r in rows):
         paths.append(frequencies_vs_H0(rows, os.path.join(d, "f1_vs_H0.png")))
         paths += tuning_curves(study, rows, d)
+    if len({r["H0_angle_deg"] for r in rows}) > 1:
+        paths.append(angle_sweep(rows, os.path.join(d, "angle_sweep.png")))
     return paths
+
+
+def angle_sweep(rows, path):
+    """Outlines at the largest |H0| per field angle (one panel per case), and the tip angle
+    (slope of the top surface at the free end) against the field angle."""
+    plt = _plt()
+    fams = list(dict.fromkeys(r["family"] for r in rows))
+    hmax = max(rows, key=lambda r: abs(r["H0_A_per_m"]))["H0_A_per_m"]
+    angles = sorted({r["H0_angle_deg"] for r in rows})
+    cmap = plt.get_cmap("viridis")
+    n = len(fams) + 1
+    ncol = min(n, 3)
+    nrow = (n + ncol - 1) // ncol
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 4.2 * nrow), squeeze=False)
+    for ax, fam in zip(axes.flat, fams):
+        for r in rows:
+            if r["family"] != fam or r["H0_A_per_m"] != hmax or not r["outline_mm"]:
+                continue
+            o = np.asarray(r["outline_mm"])
+            k = angles.index(r["H0_angle_deg"]) / max(1, len(angles) - 1)
+            ax.plot(o[:, 0], o[:, 1], color=cmap(k), lw=1.2, ls="-" if r["converged"] else ":",
+                    label=f"{r['H0_angle_deg']:g} deg")
+        ax.set_title(f"{_label(fam)}, H0 = {hmax / 1e3:+g} kA/m")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("z (mm)")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, title="field angle", title_fontsize=7, loc="best")
+    ax = list(axes.flat)[len(fams)]
+    for i, fam in enumerate(fams):
+        rr = sorted((r for r in rows if r["family"] == fam and r["H0_A_per_m"] == hmax and r["converged"]
+                     and r["tip_angle_deg"] is not None), key=lambda r: r["H0_angle_deg"])
+        ax.plot([r["H0_angle_deg"] for r in rr], [r["tip_angle_deg"] for r in rr], "o-", color=f"C{i % 10}",
+                label=_label(fam))
+    ax.set_xlabel("field angle (deg from +x towards +z)")
+    ax.set_ylabel("tip angle (deg)")
+    ax.set_title(f"tip rotation at H0 = {hmax / 1e3:+g} kA/m")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def field_case_of(study):
@@ -105,11 +154,14 @@ def contours(rows, path):
     # panels as tall as the equal-aspect data window (axes about 0.9 in narrower than the
     # panel: tick labels, z label), plus its title and x label; the suptitle on top
     width = 5.2
-    height = (width - 0.9) * (zhi - zlo) / (L_MM + 16) + 0.9
+    L_max = max(r.get("length_mm") or LENGTH_MM for r in rows)
+    height = (width - 0.9) * (zhi - zlo) / (L_max + 16) + 0.9
     fig, axes = plt.subplots(nrow, ncol, figsize=(width * ncol, height * nrow + 0.4), squeeze=False)
     for ax, g in zip(axes.flat, groups):
+        first = next(r for r in rows if r["group"] == g)
+        L_b, a_b = first.get("length_mm", LENGTH_MM), first.get("thickness_mm", THICKNESS_MM)
         _draw_support(ax, zlo, zhi)
-        ax.plot([0, L_MM, L_MM, 0, 0], [-A_MM / 2, -A_MM / 2, A_MM / 2, A_MM / 2, -A_MM / 2], color="0.6",
+        ax.plot([0, L_b, L_b, 0, 0], [-a_b / 2, -a_b / 2, a_b / 2, a_b / 2, -a_b / 2], color="0.6",
                 lw=0.8, ls=":", label="undeformed")
         for r in rows:
             if r["group"] != g or not r["outline_mm"]:
@@ -133,7 +185,7 @@ def contours(rows, path):
         ax.set_title(_label(g))
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("z (mm)")
-        ax.set_xlim(-8, L_MM + 8)
+        ax.set_xlim(-8, L_b + 8)
         ax.set_ylim(zlo, zhi)
         ax.set_aspect("equal")
         ax.grid(alpha=0.3)
@@ -186,8 +238,8 @@ def tuning_curves(study, rows, d) -> list:
     for i, g in enumerate(dict.fromkeys(r["group"] for r in rows)):
         case = next(c for c in study.cases if c.group == g)
         m = config.material(case.cfg)
-        f_eb = beam.euler_bernoulli_Hz(beam.plane_stress_E(m["G"], m["kappa"]), m["rho"], L_MM * 1e-3,
-                                       A_MM * 1e-3, n=1)[0]
+        f_eb = beam.euler_bernoulli_Hz(beam.plane_stress_E(m["G"], m["kappa"]), m["rho"], case.cfg["length"] * 1e-3,
+                                       case.cfg["thickness"] * 1e-3, n=1)[0]
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
         for air in ("extension", "paper"):
             H, f = _frequency_rows(rows, g, air)
