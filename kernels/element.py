@@ -147,6 +147,11 @@ def energy_cell(xe, ue, pe, kind, params, H0, want_jac, re, Ke,
         W, lam, st = elastic_point(x, params[P_KAPPA], order, dW, d2W)
         if st != OK:
             return np.nan, st
+    else:
+        # no elastic energy (extension air): dW, d2W enter below times sW = 0 and must not
+        # hold the scratch's stale or uninitialised values (0 * NaN = NaN)
+        dW[:] = 0.0
+        d2W[:, :] = 0.0
     # magnetic coefficient jets α, β, Γ over F
     magnetic_coefficients(x, c, m0, H0, order, V, G, H)
 

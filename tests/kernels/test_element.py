@@ -171,3 +171,24 @@ def test_point_energy_gradient_is_piola_B(rng):
     grad = point_energy(Fo, g, H0, PARAMS, BEAM)[1]
     assert np.allclose(grad[4:], J2 * np.linalg.inv(Fo) @ Bo, atol=1e-12)
     assert abs(J2 - np.linalg.det(Fo)) < 1e-14
+
+
+def test_air_cell_ignores_stale_elastic_scratch(rng):
+    """An extension-air cell (no elastic energy) gives the same residual and Jacobian whatever its
+    scratch arrays held before: the batched loops reuse one scratch for all cells (NaN control)."""
+    from kernels.constants import AIR_EXT
+    from kernels.element import checked_row, energy_cell, make_scratch
+
+    xe, ue, pe = random_cell(rng)
+    H0 = np.array([0.1, 0.3])
+    out = []
+    for fill in (0.0, np.nan):
+        scratch = make_scratch()
+        for a in scratch:
+            a.fill(fill)
+        re, Ke = np.zeros(12), np.zeros((12, 12))
+        e, st = energy_cell(xe, ue, pe, AIR_EXT, checked_row(PARAMS), H0, True, re, Ke, *scratch)
+        assert st == OK
+        out.append((e, re.copy(), Ke.copy()))
+    assert np.isfinite(out[1][1]).all() and np.isfinite(out[1][2]).all()
+    assert out[0][0] == out[1][0] and np.array_equal(out[0][1], out[1][1]) and np.array_equal(out[0][2], out[1][2])
