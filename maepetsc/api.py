@@ -41,8 +41,8 @@ class Result:
         load_path: the accepted continuation steps on this model's mesh from the gravity state to
             this field (none when reached by Newton from a coarse path's state): dicts
             ``H0_A_per_m``, ``tip_ux_mm``, ``tip_uz_mm``, ``newton_iterations``.
-        load_steps, newton_iterations: totals from the unloaded state (gravity and a coarse path
-            included), as ``solve --json``.
+        load_steps, newton_iterations: totals from the unloaded state, gravity and a coarse path
+            included (as the study's ``results.csv``; ``solve --json`` counts the real mesh's only).
         config: the validated keys.
     """
 
