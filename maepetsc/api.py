@@ -23,6 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from maepetsc.model import config as cfgmod
+from maepetsc.post import output, quantities
+from maepetsc.solve import loadpath, petsc
+from maepetsc.solve.problem import Cantilever
 
 
 @dataclass
@@ -76,8 +79,6 @@ class Result:
 
     def write_vtu(self, path: str) -> None:
         """The fields as a VTU file (mm; warp by ``u_mm`` in ParaView), as ``solve -o`` writes."""
-        from maepetsc.post import output
-
         output.write_fields_vtu(path, self.mesh, self.point_data, self.cell_data)
 
 
@@ -85,9 +86,6 @@ class Model:
     """A cantilever kept between solves (see the module docstring); close it, or use ``with``."""
 
     def __init__(self, remanence=None, comm=None, log=None, **keys):
-        from maepetsc.solve import petsc
-        from maepetsc.solve.problem import Cantilever
-
         self.PETSc = petsc.init()
         keys.pop("H0", None)
         self.cfg = cfgmod.validate(keys)
@@ -104,9 +102,6 @@ class Model:
         (:mod:`maepetsc.solve.loadpath`: gravity, then one continuation branch per sign through
         the fields; with the two-level keys, Newton from the coarse path's states, unless the
         remanence is a function). Returns the results in the order of ``fields``."""
-        from maepetsc.post import quantities
-        from maepetsc.solve import loadpath
-
         if H0_angle is not None:
             self.cfg = self.cfg.replace(H0_angle=H0_angle)
         c = self.case
@@ -138,8 +133,6 @@ class Model:
         return [out[float(h)] for h in fields]
 
     def _result(self, p, trail) -> Result:
-        from maepetsc.post import quantities
-
         c = self.case
         s = quantities.state_summary(c, p.X)
         point, cell = quantities.fields(c, s.raw)

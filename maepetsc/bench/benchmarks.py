@@ -16,8 +16,14 @@ import time
 import numpy as np
 
 from kernels.constants import param_row
-
+from kernels.loops import assemble_energy_cells, energy_cells
+from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
+from maepetsc import __version__
 from maepetsc.bench.random_cells import random_triangles
+from maepetsc.model import config as cfgmod, quantity
+from maepetsc.post import output as outmod, plotting
+from maepetsc.post.perf import ORDERINGS, PARALLEL_ORDERINGS
+from maepetsc.solve import petsc
 
 
 def random_cells(n_elements, seed=0):
@@ -47,9 +53,6 @@ def bench_kernels(n_elements=200_000, repeats=3):
         ``quadrature_points`` (of the equivalent exact rule; the kernel integrates the
         cell with exact moments, see ``kernels.element``), ``kinds``.
     """
-    from kernels.loops import assemble_energy_cells, energy_cells
-    from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
-
     ne = int(n_elements)
     xe, ue, pe, kind, prow, params, H0 = random_cells(ne)
     rpos = np.arange(12 * ne, dtype=np.int64).reshape(ne, 12)
@@ -266,9 +269,6 @@ SCALING_DEFAULTS = {
 
 def load_scaling_config(path=None) -> dict:
     """``runs/bench.toml``-style file -> validated config (defaults for missing keys)."""
-    from maepetsc.model import config as cfgmod
-    from maepetsc.model import quantity
-
     spec = cfgmod.load_toml(path) if path else {}
     unknown = sorted(set(spec) - set(SCALING_KEYS))
     if unknown:
@@ -362,8 +362,6 @@ def _machine() -> dict:
             mem = round(int(f.readline().split()[1]) / 1024 ** 2, 1)
     except (OSError, ValueError, IndexError):
         pass
-    from maepetsc import __version__
-    from maepetsc.solve import petsc
 
     return {"cores": os.cpu_count(), "memory_GB": mem, "cpu": platform.processor() or platform.machine(),
             "python": platform.python_version(), "petsc": petsc.version_string(), "maepetsc": __version__,
@@ -441,7 +439,6 @@ def bench_scaling(cfg: dict, output=None, log=print) -> dict:
     res["targets"] = _targets(res)
     res["machine"]["load_average_at_end"] = load_average()
     res["wall_s"] = time.perf_counter() - t_start
-    from maepetsc.post import output as outmod
 
     outmod.write_json(os.path.join(out, "bench.json"), res)
     with outmod.atomic_path(os.path.join(out, "bench.md")) as tmp:
@@ -552,8 +549,6 @@ def _case_text(case) -> str:
 
 def plot_scaling(res, path) -> None:
     """Log-log time per phase vs dofs (solid: the smallest rank count, dashed: the others) and peak RSS."""
-    from maepetsc.post import plotting
-
     plt = plotting.pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [2.2, 1]})
     ranks = sorted({r["ranks"] for r in res["runs"]})
@@ -615,8 +610,6 @@ def bench_orderings(cfg: dict, output=None, log=print) -> dict:
             variants.append((n, f"PETSc ordering {v} (ICNTL(7)=1)", ["-pc_factor_mat_ordering_type", str(v)]))
         if n > 1:
             for v in o["parallel"]:
-                from maepetsc.post.perf import PARALLEL_ORDERINGS
-
                 variants.append((n, f"ICNTL(28)=2, ICNTL(29)={v} ({PARALLEL_ORDERINGS.get(v, v)})",
                                  ["-mat_mumps_icntl_28", "2", "-mat_mumps_icntl_29", str(v)]))
     res = {"benchmark": "orderings", "h_beam_mm": h, "case": cfg["case"], "machine": _machine(), "runs": [],
@@ -641,7 +634,6 @@ def bench_orderings(cfg: dict, output=None, log=print) -> dict:
             f"{p['symbolic_factorization']:.2f} s, factorization {row['numeric_factorization_each_s']:.3f} s each "
             f"(x{nn}), factor entries {mu.get('factor_entries', 0):,}, MUMPS {mu.get('memory_MB_max_rank')} MB/rank, "
             f"total {p['total']:.2f} s; load {row['load_average_before'][:1]}")
-    from maepetsc.post import output as outmod
 
     outmod.write_json(os.path.join(out, "orderings.json"), res)
     lines = [f"# bench orderings: {_case_text(cfg['case'])}, h_beam {h} mm", "",
@@ -671,8 +663,6 @@ def bench_orderings(cfg: dict, output=None, log=print) -> dict:
 
 
 def _ordering_name(v):
-    from maepetsc.post.perf import ORDERINGS
-
     return ORDERINGS.get(int(v), str(v))
 
 

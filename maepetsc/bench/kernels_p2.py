@@ -20,6 +20,9 @@ import numpy as np
 
 from kernels.basis import P2_EDGES, P2_NODES
 from kernels.constants import param_row
+from kernels.element_p2 import element_energy_p2, QUAD_DEGREE_P2, rule_p2
+from kernels.loops_p2 import assemble_energy_cells_p2, energy_cells_p2
+from kernels.quadrature import composite_triangle_rule
 from maepetsc.bench.random_cells import random_triangles
 
 
@@ -51,9 +54,6 @@ def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
     """Time the P2 loops. Returns a dict with ``elements_per_second`` (residual +
     Jacobian), ``residual_only_elements_per_second``, ``energy_only_elements_per_second``,
     ``compile_s`` (first calls), ``n_elements``, ``quadrature_points``, ``degree``."""
-    from kernels.element_p2 import QUAD_DEGREE_P2, rule_p2
-    from kernels.loops_p2 import assemble_energy_cells_p2, energy_cells_p2
-
     degree = QUAD_DEGREE_P2 if degree is None else int(degree)
     ne = int(n_elements)
     xe, ue, pe, kind, prow, params, H0 = random_cells_p2(ne)
@@ -130,10 +130,6 @@ def bending_state(xe, rho):
 def quadrature_sensitivity(h_values=(0.25, 0.125, 0.0625), radii=(3.0, 1.0), n_sub=4):
     """Relative quadrature error of the beam energy of a bending P2 state (see module
     docstring): list of dicts (rho, h, n_cells, energy_ref, rel_err_deg4, rel_err_deg6)."""
-    from kernels.element_p2 import element_energy_p2
-    from kernels.loops_p2 import energy_cells_p2
-    from kernels.quadrature import composite_triangle_rule
-
     params = param_row(150.0, 1.6, 0.06, 0.003, 1e-5)[None]
     H0 = np.array([0.0, 0.05])
     rule = composite_triangle_rule(6, n_sub)

@@ -10,7 +10,18 @@ import time
 import traceback
 from dataclasses import dataclass
 
+from maepetsc import __version__
+from maepetsc.bench import benchmarks as benchmod
+from maepetsc.fit import fitting as fitmod
 from maepetsc.model import config as cfgmod
+from maepetsc.post import modeplots, output, perf, quantities
+from maepetsc.solve import loadpath, modes as modesmod, petsc, ringdown as rdmod
+from maepetsc.solve.continuation import ContinuationError
+from maepetsc.solve.modes import ModalError
+from maepetsc.solve.problem import Cantilever
+from maepetsc.solve.ringdown import RingdownError
+from maepetsc.study import convergence as conv, runner as studymod
+from maepetsc.study.runner import CaseError
 
 EXIT_OK, EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
 
@@ -29,7 +40,6 @@ def warn_unused_petsc_options(names) -> None:
         return
     from mpi4py import MPI
 
-    from maepetsc.solve import petsc
 
     unused = petsc.unused_options(names)
     if unused and MPI.COMM_WORLD.rank == 0:
@@ -41,8 +51,6 @@ def warn_unused_petsc_options(names) -> None:
 def info(args) -> int:
     from mpi4py import MPI
 
-    from maepetsc import __version__
-    from maepetsc.solve import petsc
 
     PETSc = petsc.init()
     comm = PETSc.COMM_WORLD
@@ -86,11 +94,6 @@ def run_solve(cfg, PETSc, log, on_case=None) -> SolveResult:
     """Solve one case of ``cfg`` (a validated config): the result at the final H0. ``on_case``
     (if given) sees the new Cantilever before anything is solved (e.g. to check settings
     that need the mesh)."""
-    from maepetsc.post import perf
-    from maepetsc.solve.continuation import ContinuationError
-    from maepetsc.solve import loadpath
-    from maepetsc.solve.problem import Cantilever
-
     perf.begin(PETSc)             # PETSc event log: factorization / triangular-solve times in timings_s
     t0 = time.perf_counter()
     pre = None
@@ -116,12 +119,6 @@ def _mesh_record(mesh, cfg) -> dict:
 
 
 def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
-    from maepetsc.post import output
-    from maepetsc.post import perf
-    from maepetsc.post import quantities
-    from maepetsc.solve import loadpath
-    from maepetsc.solve.continuation import ContinuationError
-
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
     steps = iters = 0
@@ -219,9 +216,6 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
 
 
 def solve(args) -> int:
-    from maepetsc.solve import petsc
-    from maepetsc.solve.continuation import ContinuationError
-
     PETSc = petsc.init()
     cfg = solve_config(args)
     log = _rank0_print(PETSc.COMM_WORLD, to_stderr=cfg.get("json") == "-")
@@ -233,7 +227,6 @@ def solve(args) -> int:
         case = getattr(e, "case", None)
         if case is not None and cfg.get("output"):
             # nothing computed is lost: the last converged state goes to DIR/last_converged/
-            from maepetsc.post import quantities
 
             s = quantities.state_summary(case, case.X)
             res, raw = s.as_dict(), s.raw
@@ -261,8 +254,6 @@ def _settings(cfg) -> dict:
 def _check_solve_targets(cfg, PETSc) -> None:
     """Refuse (before any work, exit 2) output targets that cannot be written, and ``-o DIR``
     holding results of other settings or of another command (unless ``force``)."""
-    from maepetsc.post import output
-
     d = cfg.get("output")
     checks = [lambda: output.check_targets(files=[cfg.get("json"), cfg.get("write_mesh")], dirs=[d])]
     if d and not cfg["force"]:
@@ -274,9 +265,6 @@ def _check_solve_targets(cfg, PETSc) -> None:
 def _write_solve_outputs(PETSc, case, res, raw, cfg, log, extra=None):
     """JSON result and the -o directory (fields.vtu, top_surface.csv, result.json); rank 0 writes.
     ``extra(d)`` writes more files into the directory d before the JSON files and returns their names."""
-    from maepetsc.post import output
-    from maepetsc.post import quantities
-
     if PETSc.COMM_WORLD.rank != 0:
         return
     res = dict(res, settings=_settings(cfg))
@@ -290,8 +278,6 @@ def _write_solve_outputs(PETSc, case, res, raw, cfg, log, extra=None):
             output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res["top_surface_mm"])
         more = extra(d) if extra is not None else []
     if "timings_s" in res:
-        from maepetsc.post import perf
-
         res["timings_s"] = dict(res["timings_s"], output_s=time.perf_counter() - t0)
         if res.get("peak_rss_MB_per_rank"):
             rss = list(res["peak_rss_MB_per_rank"])
@@ -314,9 +300,6 @@ def _write_solve_outputs(PETSc, case, res, raw, cfg, log, extra=None):
 def _equilibrium_and_modes(args, keys, n_modes=None):
     """``modes`` and ``ringdown``: the config and its checks, the equilibrium (the one load path
     of ``solve``) and its modes. Returns ``(PETSc, log, cfg, extra, res, case, raw, modal)``."""
-    from maepetsc.solve import modes as modesmod
-    from maepetsc.solve import petsc
-
     PETSc = petsc.init()
     log = _rank0_print(PETSc.COMM_WORLD)
     cfg, extra = config_with(args, keys)
@@ -359,8 +342,6 @@ def modes(args) -> int:
     PETSc, log, cfg, extra, res, case, raw, mr = _equilibrium_and_modes(args, cfgmod.MODE_KEYS)
 
     def write_modes(d):
-        from maepetsc.post import modeplots
-
         modeplots.write_modes_vtu(os.path.join(d, "modes.vtu"), case, raw, mr.modes)
         modeplots.plot_modes(os.path.join(d, "modes.png"), case, raw, mr.modes)
         return ["modes.vtu", "modes.png"]
@@ -374,9 +355,6 @@ def ringdown(args) -> int:
     """``ringdown [CONFIG.toml] [solve options] [--eta ETA] [--periods N] [--steps-per-period N]
     [--tip-mm D]``: the equilibrium, its first mode, then the free oscillation after a released
     tip displacement (solve.ringdown) and its frequency and Q against the mode's."""
-    from maepetsc.solve import ringdown as rdmod
-    from maepetsc.solve.modes import ModalError
-
     PETSc, log, cfg, extra, res, case, raw, mr = _equilibrium_and_modes(args, cfgmod.RINGDOWN_KEYS, n_modes=1)
     m1 = mr.modes[0]
     f_ref = m1.f_damped_Hz if m1.f_damped_Hz is not None else m1.f_Hz
@@ -393,8 +371,6 @@ def ringdown(args) -> int:
     res["timings_s"] = dict(res["timings_s"], ringdown_s=rd.timings_s["ringdown_s"])
 
     def write_signal(d):
-        from maepetsc.post import modeplots, output
-
         output.write_columns_csv(os.path.join(d, "ringdown.csv"), {"t_s": rd.t_s, "tip_duz_mm": rd.tip_duz_mm})
         modeplots.plot_ringdown(os.path.join(d, "ringdown.png"), rd, f_ref, m1.Q)
         return ["ringdown.csv", "ringdown.png"]
@@ -418,9 +394,6 @@ def _inject_fault(where: str) -> None:
 
 def study(args) -> int:
     """``study [FILE] [-o DIR] [--force]``; also the no-argument default (runs/paper.toml)."""
-    from maepetsc.solve import petsc
-    from maepetsc.study import runner as studymod
-
     PETSc = petsc.init()
     log = _rank0_print(PETSc.COMM_WORLD)
     path = getattr(args, "config", None) or str(studymod.default_study_file())
@@ -436,9 +409,6 @@ def study(args) -> int:
 
 def fit(args) -> int:
     """``fit FILE [options]``: material parameters from measured shapes (maepetsc.fit.fitting)."""
-    from maepetsc.fit import fitting as fitmod
-    from maepetsc.solve import petsc
-
     PETSc = petsc.init()
     fitmod.main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
     return EXIT_OK
@@ -446,18 +416,12 @@ def fit(args) -> int:
 
 def synthetic(args) -> int:
     """``synthetic FILE.toml [-o DIR]``: synthetic measurements (maepetsc.fit.synthetic)."""
-    from maepetsc.fit import fitting as fitmod
-    from maepetsc.solve import petsc
-
     PETSc = petsc.init()
     fitmod.synthetic_main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
     return EXIT_OK
 
 
 def convergence(args) -> int:
-    from maepetsc.study import convergence as conv
-    from maepetsc.solve import petsc
-
     PETSc = petsc.init()
     spec = conv.load(args.config)
     _check_output_dirs(PETSc, args.output or spec["output"])
@@ -466,8 +430,6 @@ def convergence(args) -> int:
 
 
 def bench(args) -> int:
-    from maepetsc.bench import benchmarks as benchmod
-
     if args.what == "kernels":
         print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements), indent=1))
     elif args.what == "solve":
@@ -480,7 +442,6 @@ def bench(args) -> int:
             raise cfgmod.ConfigError(f"bench {args.what} launches mpirun itself: run it on one process")
         path = getattr(args, "config", None) or _default_bench_file()
         cfg = benchmod.load_scaling_config(path)
-        from maepetsc.solve import petsc
 
         _check_output_dirs(petsc.init(), getattr(args, "output", None) or cfg["output"])
         run = benchmod.bench_scaling if args.what == "scaling" else benchmod.bench_orderings
@@ -490,8 +451,6 @@ def bench(args) -> int:
 
 def _check_output_dirs(PETSc, *dirs) -> None:
     """Exit 2 before any work if an output directory cannot be written (checked on rank 0)."""
-    from maepetsc.post import output
-
     output.check_on_root(PETSc.COMM_WORLD.tompi4py(), lambda: output.check_targets(dirs=dirs))
 
 
@@ -511,12 +470,8 @@ def run(args) -> int:
     debug = getattr(args, "debug", False)
     from mpi4py import MPI
 
-    from maepetsc.solve.continuation import ContinuationError
-    from maepetsc.study.runner import CaseError
 
     comm = MPI.COMM_WORLD
-    from maepetsc.solve.modes import ModalError
-    from maepetsc.solve.ringdown import RingdownError
 
     commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench,
                 "fit": fit, "synthetic": synthetic, "modes": modes, "ringdown": ringdown}

@@ -14,8 +14,10 @@ import signal
 import sys
 
 from maepetsc import __version__
+from maepetsc.fit import fitting as fitmod
 from maepetsc.model import config as cfgmod
 from maepetsc.model.quantity import looks_like_value
+from maepetsc.solve import petsc
 
 # maepetsc's own single-dash options; every other "-xyz" is a PETSc option.
 _OWN_SHORT = {"-h", "-o", "-V"}
@@ -125,8 +127,6 @@ def add_study_parser(sub) -> None:
 
 def add_fit_parsers(sub) -> None:
     """``fit FILE`` and ``synthetic FILE.toml`` (see :mod:`maepetsc.fit.fitting`, :mod:`maepetsc.fit.synthetic`)."""
-    from maepetsc.fit import fitting as fitmod
-
     f = sub.add_parser("fit", help="estimate G, Mr, chi0 per sample from measured top surfaces (CSV), with the FE "
                        "model in the loop; laws across samples; a TOML file may generate synthetic data first")
     f.add_argument("file", help="measurement CSV (sample,H0_A_per_m,x_mm,z_top_mm) or a TOML file of fit keys "
@@ -262,9 +262,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ours, petsc_args = split_petsc_args(argv)
     args = parse_args(ours)
-    from maepetsc.solve import petsc
 
     petsc.init(petsc_args)
+    # imported after PETSc has its options (start-up order): the subcommands' modules are not
+    # needed for --help, --version and argument errors, which stay fast
     from maepetsc.cli import commands
 
     # Ctrl-C (SIGINT, which mpirun forwards to every rank) ends the process at once: raised

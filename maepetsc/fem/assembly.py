@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels.image import assemble_image_cells, image_energy
-from kernels.saturation import assemble_saturation_cells
-from kernels.saturation import quadrature as sat_quadrature
 from kernels.constants import P_A, P_CHI0, P_GAMMA, P_MR
+from kernels.image import assemble_image_cells, image_energy
+from kernels.loops_p2 import min_J2_p2
 from kernels.mass import assemble_mass_cells, mass_reference
+from kernels.saturation import assemble_saturation_cells, quadrature as sat_quadrature
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.fem.sparsity import build_csr, split_blocks
@@ -373,8 +373,6 @@ class Assembler:
         """Per local cell the smallest det(I + grad u): P1 one value per cell, P2 the minimum over
         the energy's quadrature points (``kernels.loops_p2.min_J2_p2``)."""
         if self.u_degree == 2:
-            from kernels.loops_p2 import min_J2_p2
-
             return min_J2_p2(self.xe, np.ascontiguousarray(ue))
         return cell_J2(self.xe, ue)
 

@@ -53,9 +53,9 @@ class Mesh:
     cells: np.ndarray
     region: np.ndarray
     outer_edges: np.ndarray
-    source: dict | None = None
     beam_group: np.ndarray | None = None
     group_names: tuple = ("beam",)
+    source: dict | None = None
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=np.float64).reshape(-1, 2)

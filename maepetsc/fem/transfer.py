@@ -12,14 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from maepetsc.fem.spaces import unique_edges
+
 
 def _src_psi_offset(src_mesh, src_raw, src_nv) -> int:
     """Raw dof of psi at vertex 0 of a source state: 2 nv (P1 u, 3 nv + ne dofs) or 2 nv + 2 ne (P2 u)."""
     n = len(src_raw)
     ne = n - 3 * src_nv
     if ne > 0 and ne % 3 == 0:
-        from maepetsc.fem.spaces import unique_edges
-
         n_edges = len(unique_edges(np.asarray(src_mesh.cells, dtype=np.int64))[0])
         if n == 3 * src_nv + 3 * n_edges:
             return 2 * src_nv + 2 * n_edges

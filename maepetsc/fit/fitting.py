@@ -56,14 +56,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from maepetsc.fit.names import JSON_NAMES, hkey
-from maepetsc.model import config as cfgmod
-from maepetsc.model import materials
+from maepetsc.fit import measurements as measmod, report, synthetic
+from maepetsc.fit.forward import Forward, model_z, PARAMS, sample_cfg
+from maepetsc.fit.laws import fit_laws
+from maepetsc.fit.names import hkey, JSON_NAMES
+from maepetsc.fit.smoothing import fit_shape, SmoothingError
+from maepetsc.model import config as cfgmod, materials
 from maepetsc.model.config import ConfigError, Key
 from maepetsc.model.geometry import Beam, beam_of
-from maepetsc.fit.forward import PARAMS, Forward, model_z, sample_cfg
-from maepetsc.fit.laws import fit_laws
-from maepetsc.post import output
+from maepetsc.post import output, quantities
+from maepetsc.solve.continuation import ContinuationError
 
 SCHEMES = ("joint", "staged")
 ALPHA0_MODES = ("fit", "smoothing", "none")
@@ -232,7 +234,6 @@ class Problem:
                     Y.destroy()
                 return None
             new[f.H0] = X
-            from maepetsc.post import quantities
 
             raw = quantities.gather_raw(fwd.case, X)
             P = fwd.top_points(raw)
@@ -294,8 +295,6 @@ class Problem:
         for X in states.values():
             X.destroy()
         if ev is None:
-            from maepetsc.solve.continuation import ContinuationError
-
             raise ContinuationError(f"{self.tag}: the model could not be solved at the starting parameters", None)
         r, J, states, info = ev
         p_states = info["p"]
@@ -408,8 +407,6 @@ def check_request(sample: int, fields: list, estimate: list, scheme: str):
 
 def prepare_fields(meas, sample, alpha_mode, beam=Beam()) -> list:
     """Smoothing of every field (eqs. 22-23) and the points the model is compared with."""
-    from maepetsc.fit.smoothing import SmoothingError, fit_shape
-
     out = []
     for h in meas.fields(sample):
         x, z = meas.points(sample, h)
@@ -584,8 +581,6 @@ def _fmt(p, v, s):
 
 def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fwd=None) -> FitResult:
     """Fit every requested sample of the measurements; returns the result dict (rank 0 writes)."""
-    from maepetsc.fit import measurements as measmod
-
     comm = PETSc.COMM_WORLD.tompi4py()
     t0 = time.perf_counter()
     beam = beam_of(cfgmod.validate(solve))
@@ -647,8 +642,6 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
 
 def write_outputs(result: FitResult, fitcfg: dict, PETSc, log) -> list:
     """fit.json, report.md and the figures in the output directory; ``json`` too. Rank 0 only."""
-    from maepetsc.fit import report
-
     if PETSc.COMM_WORLD.rank != 0:
         return []
     d = fitcfg["output"] or DEFAULT_OUTPUT
@@ -711,9 +704,6 @@ def config_from_args(args) -> tuple[dict, dict, dict | None, str]:
 def main(args, PETSc, log) -> FitResult:
     """``python -m maepetsc fit FILE``: fit (generating synthetic measurements first when the
     TOML file has a [synthetic] table), write the outputs; returns the result."""
-    from maepetsc.fit import measurements as measmod
-    from maepetsc.fit import synthetic
-
     fitcfg, solve, synth, source = config_from_args(args)
     comm = PETSc.COMM_WORLD.tompi4py()
     inputs = _inputs(fitcfg, solve, synth)
@@ -755,9 +745,6 @@ def main(args, PETSc, log) -> FitResult:
 def synthetic_main(args, PETSc, log) -> dict:
     """``python -m maepetsc synthetic FILE.toml [-o DIR]``: write DIR/measurements.csv and
     DIR/truth.json from the file's [synthetic] table and model keys."""
-    from maepetsc.fit import measurements as measmod
-    from maepetsc.fit import synthetic
-
     raw = cfgmod.load_toml(args.file)
     if getattr(args, "output", None):
         raw["output"] = args.output

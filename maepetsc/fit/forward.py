@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from maepetsc.fit.smoothing import rotate
 from maepetsc.model import config as cfgmod
 from maepetsc.post import quantities
 from maepetsc.solve import loadpath
@@ -221,8 +222,6 @@ def model_z(P, x, alpha0=0.0, dP=(), want_alpha=False):
 
     Linear between the polyline's points, continued along the end segments outside its x range.
     """
-    from maepetsc.fit.smoothing import rotate
-
     Xr, Zr = rotate(P[:, 0], P[:, 1], alpha0)
     dXs = np.diff(Xr)
     if np.any(dXs <= 0):

@@ -33,6 +33,7 @@ import numpy as np
 from maepetsc.model import quantity
 from maepetsc.model.config import ConfigError
 from maepetsc.model.geometry import Beam
+from maepetsc.post.output import atomic_path
 
 COLUMNS = ("sample", "H0_A_per_m", "x_mm", "z_top_mm")
 HEADER = ",".join(COLUMNS)
@@ -152,8 +153,6 @@ def read_csv(path: str, beam: Beam = Beam()) -> Measurements:
 
 def write_csv(path: str, rows, comments=()) -> None:
     """Write rows ``(sample, H0_A_per_m, x_mm, z_top_mm)`` in the format above (atomically)."""
-    from maepetsc.post.output import atomic_path
-
     with atomic_path(path) as tmp:
         with open(tmp, "w", newline="", encoding="utf-8") as f:
             for c in comments:

@@ -16,8 +16,12 @@ import os
 
 import numpy as np
 
+from maepetsc.fit.forward import model_z
+from maepetsc.fit.names import hkey, JSON_NAMES
+from maepetsc.fit.smoothing import rotate
 from maepetsc.model import materials
 from maepetsc.post import plotting
+from maepetsc.post.output import atomic_path
 
 
 FIGURE_PATTERNS = ("shapes_s*.png", "shapes_s*.pdf", "laws.png", "laws.pdf")   # what figures() writes
@@ -46,9 +50,6 @@ def figures(result, d: str) -> list:
 
 def shapes(fit, path: str, truth=None) -> str:
     """Measured and fitted top surfaces of one :class:`~maepetsc.fit.fitting.SampleFit`, residuals below."""
-    from maepetsc.fit.names import hkey
-    from maepetsc.fit.smoothing import rotate
-
     plt = _plt()
     fig, (ax, axr) = plt.subplots(2, 1, figsize=(8.5, 8.0), height_ratios=[3, 1.3], sharex=True)
     rec = fit.record
@@ -62,7 +63,6 @@ def shapes(fit, path: str, truth=None) -> str:
                 f"{rec['misfit_mm'][hkey(f.H0)]:.3f} mm")
         xs, zs = f.smooth.top_surface(corrected=True)
         ax.plot(xs, zs, ":", color=c, lw=1.4)
-        from maepetsc.fit.forward import model_z
 
         r = model_z(P, f.x, a0)[0] - f.z
         axr.plot(f.x, r, ".", ms=2.5, color=c, alpha=0.6)
@@ -88,8 +88,6 @@ def shapes(fit, path: str, truth=None) -> str:
 
 
 def _fmt(rec, p):
-    from maepetsc.fit.names import JSON_NAMES
-
     v, s = rec[JSON_NAMES[p]], rec[JSON_NAMES[p] + "_std"]
     if p == "G":
         return f"G = {v / 1e3:.1f}" + (f" ± {s / 1e3:.1f}" if s is not None else " (fixed)") + " kPa"
@@ -152,9 +150,6 @@ def laws(result: dict, path: str) -> str:
 
 
 def write_report(result: dict, path: str, figure_paths=()) -> None:
-    from maepetsc.fit.names import JSON_NAMES, hkey
-    from maepetsc.post.output import atomic_path
-
     lines = ["# Fit of material parameters to measured shapes", ""]
     st = result["settings"]
     f = st["fit"]

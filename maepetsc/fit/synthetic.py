@@ -25,8 +25,11 @@ import math
 
 import numpy as np
 
-from maepetsc.model import config as cfgmod
-from maepetsc.model import materials
+from maepetsc.fit.forward import model_z
+from maepetsc.fit.measurements import Measurements
+from maepetsc.fit.names import hkey
+from maepetsc.fit.smoothing import rotate
+from maepetsc.model import config as cfgmod, materials
 from maepetsc.model.config import ConfigError
 
 SYN_KEYS = {
@@ -92,11 +95,6 @@ def generate(spec: dict, fwd, solve: dict, log):
     """(Measurements, truth dict): the model's top surfaces at the true parameters, each field
     rotated about the clamp by a random alpha0, sampled at the laser positions, plus noise.
     Every rank computes the same (collective solves, the same seed)."""
-    from maepetsc.fit.names import hkey
-    from maepetsc.fit.forward import model_z
-    from maepetsc.fit.measurements import Measurements
-    from maepetsc.fit.smoothing import rotate
-
     rng = np.random.default_rng(spec["seed"])
     data, truth = {}, {"samples": {}}
     for smp in spec["samples"]:

@@ -17,7 +17,9 @@ import tempfile
 
 import numpy as np
 
+from maepetsc import __version__
 from maepetsc.model.config import ConfigError
+from maepetsc.solve import petsc
 
 STDOUT = "-"
 # the record file of each command's output directory (its "settings" tell whose results they are)
@@ -144,8 +146,6 @@ def versions() -> dict:
     """Versions of maepetsc and the libraries that determine its results."""
     import numba
 
-    from maepetsc import __version__
-    from maepetsc.solve import petsc
 
     return {"maepetsc": __version__, "PETSc": petsc.version_string(), "numpy": np.__version__,
             "numba": numba.__version__, "Python": platform.python_version()}

@@ -12,6 +12,8 @@ from __future__ import annotations
 import os
 import sys
 
+from maepetsc.post.output import atomic_path
+
 DPI = 200
 FORMATS = ("png", "pdf")
 
@@ -42,8 +44,6 @@ def pyplot():
 def save(fig, path: str) -> str:
     """Write ``fig`` as ``path`` (PNG, 200 dpi) and the same name with ``.pdf`` (vector), each
     atomically and cropped to its content; close it; return ``path``."""
-    from maepetsc.post.output import atomic_path
-
     stem = os.path.splitext(path)[0]
     for fmt in FORMATS:
         with atomic_path(f"{stem}.{fmt}") as tmp:

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kernels.loops import cell_fields
+from kernels.loops_p2 import cell_fields_p2
 from kernels.saturation import magnetisation
 from maepetsc.fem.assembly import cell_J2
 from maepetsc.model.geometry import Beam
@@ -151,15 +153,12 @@ def fields(case, raw) -> tuple[dict, dict]:
     sp, mesh, sc = case.spaces, case.mesh, case.scales
     nv = sp.n_vertices
     nu = sp.cell_dofs.shape[1] - 6
-    if nu == 12:
-        from kernels.loops_p2 import cell_fields_p2 as cell_fields
-    else:
-        from kernels.loops import cell_fields
+    cell_fields_of = cell_fields_p2 if nu == 12 else cell_fields
     xe = np.ascontiguousarray(mesh.points[mesh.cells] / sc.ell_m)
     ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :nu]])
     pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
     kind = case.asm_kind_all()
-    F, lam, J2, E, H, B, status = cell_fields(xe, ue, pe, kind, case.cell_row, case.asm.params, case.asm.H0)
+    F, lam, J2, E, H, B, status = cell_fields_of(xe, ue, pe, kind, case.cell_row, case.asm.params, case.asm.H0)
     if getattr(case.asm, "saturation", None) is not None:
         # the linear kernels ran with chi0 = 0: add the saturating soft magnetisation M(|H|) H/|H|
         law, chi0, Ms = case.asm.saturation

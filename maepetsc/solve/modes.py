@@ -31,7 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from maepetsc.model import units
-from maepetsc.post import quantities
+from maepetsc.post import perf, quantities
+from maepetsc.solve import petsc
 from maepetsc.solve.newton import mumps_defaults
 
 DEFAULT_N_MODES = 6
@@ -303,8 +304,6 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
         raise ValueError(f"eta = {eta_Pa_s!r} Pa s: must be >= 0")
     rank = mass_rank(case.spaces, case.mesh)
     check_n_modes(n_modes, rank)
-    from maepetsc.solve import petsc
-    from maepetsc.post import perf
 
     SLEPc = petsc.init_slepc()
     perf.begin(case.PETSc)

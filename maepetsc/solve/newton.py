@@ -44,6 +44,8 @@ import time
 
 import numpy as np
 
+from maepetsc.solve.faults import from_env
+
 J2_FRACTION = 0.05
 # Stagnation: from iteration STAGNATION_FROM on, a solve whose best residual norm of the last
 # STAGNATION_WINDOW iterations is not STAGNATION_FACTOR below the best one before them has
@@ -164,7 +166,6 @@ class NewtonSolver:
         self.history = []          # residual norms of the last solve
         self.load = (0.0, 0.0)     # (gravity factor, H0 in A/m), set by the problem's set_load
         self._max_bad = 0          # most inadmissible local cells in one residual of the current solve
-        from maepetsc.solve.faults import from_env
 
         self._fault = from_env()   # TEST-ONLY fault injection (MAEPETSC_INJECT_FAULT); None normally
         self._set_factor_options()

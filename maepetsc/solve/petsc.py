@@ -10,6 +10,8 @@ import glob
 import os
 import sys
 
+from maepetsc.model.quantity import looks_like_value
+
 _CANDIDATES = (
     "/usr/lib/petscdir/petsc3.18/x86_64-linux-gnu-real",
     "/usr/lib/petscdir/petsc-real",
@@ -107,8 +109,6 @@ def has_mumps() -> bool:
 
 def option_names(petsc_args) -> list[str]:
     """The option names (without the dash) of command-line PETSc arguments ``-name [value]``."""
-    from maepetsc.model.quantity import looks_like_value
-
     return [a[1:] for a in petsc_args if a.startswith("-") and len(a) > 1 and not looks_like_value(a)]
 
 

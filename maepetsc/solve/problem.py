@@ -10,15 +10,12 @@ import time
 import numpy as np
 
 from kernels.saturation import LAW_NAMES
-from maepetsc.model import config as cfgmod
-from maepetsc.fem import kelvin as kelvin_mod
-from maepetsc.fem import mesh as meshmod
-from maepetsc.fem import usermesh
-from maepetsc.model import geometry, regions, units
-from maepetsc.fem.assembly import Assembler
-from maepetsc.solve.continuation import ContinuationError, StepControl, follow_path
-from maepetsc.solve.newton import NewtonSolver
+from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod, usermesh
+from maepetsc.fem.assembly import AIR_EXT, AIR_PAPER, Assembler, BEAM
 from maepetsc.fem.spaces import build_spaces
+from maepetsc.model import config as cfgmod, geometry, regions, units
+from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
+from maepetsc.solve.newton import NewtonSolver
 
 
 def make_mesh(cfg, comm):
@@ -200,8 +197,6 @@ class Cantilever:
 
     def asm_kind_all(self):
         """Cell kind (0 beam, 1 air extension, 2 air paper) of every mesh cell."""
-        from maepetsc.fem.assembly import AIR_EXT, AIR_PAPER, BEAM
-
         air = AIR_PAPER if (self.cfg["air"] == "paper" or self.cfg["rigid"]) else AIR_EXT
         return np.where(self.mesh.region == 0, BEAM, air).astype(np.int32)
 

@@ -21,9 +21,10 @@ import os
 
 import numpy as np
 
-from maepetsc.model import materials
+from maepetsc.model import beam, config, materials
 from maepetsc.model.geometry import LENGTH_MM, THICKNESS_MM
 from maepetsc.post import plotting
+from maepetsc.study.layout import field_dir
 SAMPLE_COLOURS = {"s1-formula": "tab:blue", "s2-formula": "tab:orange", "s3-formula": "tab:green",
                   "s4-formula": "tab:red", "s4-fitted": "tab:purple"}
 
@@ -116,8 +117,6 @@ def field_case_of(study):
 def field_maps(study, out) -> list:
     """Strain maps and |B| with field lines of the field case (paper figs 2-3), if its fields
     file exists; returns the paths written."""
-    from maepetsc.study.layout import field_dir
-
     case, fc = field_case_of(study), study.field_case
     vtu = None if case is None else os.path.join(field_dir(out, case, fc["H0"]), "fields.vtu")
     if not (vtu and os.path.isfile(vtu)):
@@ -231,8 +230,6 @@ def frequencies_vs_H0(rows, path):
 def tuning_curves(study, rows, d) -> list:
     """One figure per sample: f1(H0) for each air model, the zero-field f1 (gravity only) and the
     field-free, gravity-free Euler-Bernoulli frequency (E of the small-strain law) as lines."""
-    from maepetsc.model import beam, config
-
     plt = _plt()
     paths = []
     for i, g in enumerate(dict.fromkeys(r["group"] for r in rows)):

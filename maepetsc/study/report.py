@@ -6,7 +6,8 @@ import os
 
 import numpy as np
 
-from maepetsc.post.output import versions
+from maepetsc.post.output import atomic_path, versions
+from maepetsc.study.layout import read_branch
 
 # thresholds for the plain-language checks of the paper's qualitative findings (stated in the report)
 FILLER_SPREAD_SMALL = 0.10     # "almost no effect": spread of tip_uz at +-40 kA/m below 10 % of its mean
@@ -126,16 +127,12 @@ def _slope_check(rows, Hmax):
 
 
 def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
-    from maepetsc.post.output import atomic_path
-
     c0 = study.cases[0].cfg
     v = versions()
     Hmax = max(abs(h) for h in study.H0)
     dofs, meshinfo = {}, None
     degrees = {c.cfg["air"]: c.cfg.get("u_degree", 1) for c in study.cases}
     for c in study.cases:
-        from maepetsc.study.layout import read_branch
-
         for k in c.branches:
             rec = read_branch(out, c, k)
             if rec:

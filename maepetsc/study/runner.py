@@ -44,6 +44,9 @@ from maepetsc.solve.modes import bending_frequencies
 from maepetsc.solve.problem import Cantilever
 from maepetsc.study import figures, report
 from maepetsc.study.layout import branch_file, field_dir, read_branch
+import maepetsc
+from maepetsc.post.output import remove_stale_temporaries
+from maepetsc.post.output import atomic_path
 
 STUDY_KEYS = {
     "title": "a title for the report",
@@ -240,8 +243,6 @@ def load(path: str) -> Study:
 
 def default_study_file() -> Path:
     """``runs/paper.toml`` next to the package (the project is installed editable)."""
-    import maepetsc
-
     return Path(maepetsc.__file__).resolve().parent.parent / "runs" / "paper.toml"
 
 
@@ -324,7 +325,6 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     root = _Root(comm)
     log = log or (lambda s: None)
     out = output or study.output
-    from maepetsc.post.output import remove_stale_temporaries
 
     stale = root(remove_stale_temporaries, out)
     if stale:
@@ -597,8 +597,6 @@ def _path_slopes(H, tip) -> dict:
 
 
 def write_results_csv(path: str, rows: list, columns=RESULT_COLUMNS) -> None:
-    from maepetsc.post.output import atomic_path
-
     with atomic_path(path) as tmp:
         with open(tmp, "w", newline="") as f:
             w = csv.writer(f)
