@@ -11,32 +11,28 @@ superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor`` (the case's solver) or
 * ``newtonls`` with the ``basic`` line search (full Newton steps) and a domain pre-check.
   The energy is a saddle point (minimum in u, maximum in psi), so an energy-based line
   search does not apply, and a residual-norm search stalls: with K = 150 G the full Newton
-  step raises ||F|| at the second iteration (2e-5 -> 4e-5) and then converges quadratically
-  (-> 2e-9 -> 1e-12), while ``bt`` cuts it to lambda ~ 0.1 and crawls (model.md numerical
-  notes say the same). Measured, sample 4 fitted, H0 = -40 kA/m, h_beam 1 mm, box 30 30 45:
-  basic 8 load steps / 35 Newton its / 2.0 s; bt 13 / 95 / 5.5 s; l2 10 / 74 / 10 s.
-  Globalisation comes from the load continuation (predictor, step halving) instead;
+  step raises ||F|| once and then converges quadratically, while ``bt`` cuts it to
+  lambda ~ 0.1 and crawls (model.md numerical notes say the same; measurements in
+  docs/numerics.md). Globalisation comes from the load continuation (predictor, step halving) instead;
   ``-snes_linesearch_type bt`` restores backtracking.
 * The pre-check shortens any Newton step that would make a cell inadmissible:
   det F must stay above ``J2_FRACTION`` of its current value in every cell
   (fraction-to-the-boundary rule), so steps that invert cells are never tried, let alone accepted.
 * ``preonly`` with MUMPS: ``lu`` for the extension model's unsymmetric Jacobian, ``cholesky``
   (MUMPS LDL^T, sym = 2) for the paper model's symmetric indefinite one (every equation comes
-  from U; measured, sample 1, h_beam 0.5 mm, 51 factorizations: 2.17 s instead of 3.38 s, the
-  same Newton path); ``-pc_type lu`` overrides. MUMPS' analysis (ordering and symbolic
+  from U; faster factorizations on the same Newton path, docs/numerics.md); ``-pc_type lu``
+  overrides. MUMPS' analysis (ordering and symbolic
   factorization) is done once per matrix and reused by every Newton step and load step (the
   pattern never changes); only numeric factorizations repeat.
 * Convergence: PETSc's default test (``-snes_atol``, ``-snes_rtol``, ``-snes_stol``,
-  ``-snes_divergence_tolerance``) plus a stagnation stop (``STAGNATION_*``): the paper model's
-  failed solves used all 12 iterations, now 5-6 (sample 1, -40 kA/m: 104 factorizations
-  instead of 151, the same accepted steps and breakdown field).
+  ``-snes_divergence_tolerance``) plus a stagnation stop (``STAGNATION_*``): a failed solve
+  ends after 5-6 iterations instead of 12, with the same accepted steps (docs/numerics.md).
 * Fill-reducing ordering (``python -m maepetsc bench orderings``, sample 4 fitted, -40 kA/m):
   on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD; Debian's MUMPS has no
   sequential METIS/SCOTCH, and no PT-SCOTCH/ParMETIS for ICNTL(28) = 2) has the least fill;
-  on more ranks AMF (``PARALLEL_ORDERING``) is the default: at 1e6 dofs on 2 ranks it has 18 %
-  fewer factor entries than PORD, its analysis takes 0.9 s instead of 2.3 s and a
-  factorization 2.4 s instead of 3.1 s (solve 14.6 s instead of 18.2 s); at 1e5 and 5e5 dofs
-  13 % faster. ``-mat_mumps_icntl_7 N`` overrides it.
+  on more ranks AMF (``PARALLEL_ORDERING``) is the default: less fill and faster analysis and
+  factorizations than PORD from 1e5 dofs up (docs/performance.md, orderings).
+  ``-mat_mumps_icntl_7 N`` overrides it.
 """
 from __future__ import annotations
 
@@ -49,12 +45,9 @@ from maepetsc.solve.faults import from_env
 J2_FRACTION = 0.05
 # Stagnation: from iteration STAGNATION_FROM on, a solve whose best residual norm of the last
 # STAGNATION_WINDOW iterations is not STAGNATION_FACTOR below the best one before them has
-# left Newton's basin (measured with -snes_monitor on sample 1's paper-model path and sample
-# 4's extension path: the failed solves wander at 1e-3 - 1e-5 for all 12 iterations, the
-# converged ones fall by more than 10x every 3 iterations); it is stopped there instead of at
-# -snes_max_it, and the continuation cuts the step sooner. Over the default study the tips are
-# unchanged; two extension load paths took one step more, one took one fewer.
-# ``-snes_convergence_test default`` restores PETSc's test.
+# left Newton's basin (failed solves wander at 1e-3 - 1e-5, converged ones fall by more than 10x
+# every 3 iterations: docs/numerics.md); it is stopped there instead of at -snes_max_it, and the
+# continuation cuts the step sooner. ``-snes_convergence_test default`` restores PETSc's test.
 STAGNATION_FROM, STAGNATION_WINDOW, STAGNATION_FACTOR = 5, 3, 0.1
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
@@ -77,9 +70,8 @@ REFACTOR_STALL = 0.5
 KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-8, 30
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
 # MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
-# motion rows scaled (assembly.py), and MUMPS' automatic scaling (77) is recomputed at every
-# numeric factorization: measured, sample 4 fitted, h_beam 0.5 mm, -40 kA/m, 36 factorizations,
-# three alternating runs: 2.80 s with it, 2.34 s without; the same Newton iterations and tips.
+# motion rows scaled (assembly.py), and MUMPS' automatic scaling (77), recomputed at every
+# numeric factorization, only costs time (docs/numerics.md: the same iterations and tips).
 LU_SCALING = 0
 
 
