@@ -21,6 +21,7 @@ from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
 from maepetsc import __version__
 from maepetsc.bench.random_cells import random_triangles
 from maepetsc.model import config as cfgmod, quantity
+from maepetsc.model.config import Key
 from maepetsc.post import output as outmod, plotting
 from maepetsc.post.perf import ORDERINGS, PARALLEL_ORDERINGS
 from maepetsc.solve import petsc
@@ -242,47 +243,31 @@ PHASES = {
 }
 PLOT_PHASES = ("total", "mesh", "distribution", "coarse_path", "assembly", "symbolic_factorization",
                "numeric_factorization", "triangular_solve", "output")
-SCALING_KEYS = {
-    "output": (str, "output directory (bench.json, bench.md, bench.png, runs/)"),
-    "h_beam": (list, "element sizes in the beam, mm (dofs grow about as h_beam^-1.8)"),
-    "ranks": (list, "MPI rank counts of every size"),
-    "repeats": (int, "runs of every configuration; the fastest is kept"),
-    "write_fields": (bool, "write the fields (-o DIR) to time the output"),
-    "keep_fields": (bool, "keep the fields.vtu files of the runs"),
-    "threads": (int, "BLAS/OpenMP/Numba threads per rank"),
-    "timeout_s": (float, "time limit of one run, s"),
-    "petsc_options": (list, "PETSc options of every run, e.g. ['-mat_mumps_icntl_7', '5']"),
-    "mpirun": (list, "MPI launcher command (the rank count follows as -n R)"),
-    "case": (dict, "solve keys of the case (sample, params, H0, box, path_h_beam, ...)"),
-    "orderings": (dict, "bench orderings: h_beam, ranks, icntl_7 (MUMPS sequential orderings), "
-                        "parallel (ICNTL(29) values run with ICNTL(28) = 2 on more than 1 rank), "
-                        "petsc_orderings (PETSc's -pc_factor_mat_ordering_type, given to MUMPS as ICNTL(7) = 1)"),
-}
-SCALING_DEFAULTS = {
-    "output": "out/bench", "h_beam": [0.45, 0.16], "ranks": [1, 2], "repeats": 1, "write_fields": True,
-    "keep_fields": False, "threads": 1, "timeout_s": 7200.0, "petsc_options": [], "mpirun": ["mpirun"],
-    "case": dict(SOLVE_CASE),
-    "orderings": {"h_beam": 0.16, "ranks": [1, 2], "icntl_7": [0, 2, 3, 4, 5, 6, 7], "parallel": [1, 2],
-                  "petsc_orderings": []},
-}
+ORDERINGS_DEFAULT = {"h_beam": 0.16, "ranks": [1, 2], "icntl_7": [0, 2, 3, 4, 5, 6, 7], "parallel": [1, 2],
+                     "petsc_orderings": []}
+SCALING_KEYS = [
+    Key("output", str, "out/bench", "output directory (bench.json, bench.md, bench.png, runs/)"),
+    Key("h_beam", list, [0.45, 0.16], "element sizes in the beam, mm (dofs grow about as h_beam^-1.8)"),
+    Key("ranks", list, [1, 2], "MPI rank counts of every size"),
+    Key("repeats", int, 1, "runs of every configuration; the fastest is kept"),
+    Key("write_fields", bool, True, "write the fields (-o DIR) to time the output"),
+    Key("keep_fields", bool, False, "keep the fields.vtu files of the runs"),
+    Key("threads", int, 1, "BLAS/OpenMP/Numba threads per rank"),
+    Key("timeout_s", float, 7200.0, "time limit of one run, s"),
+    Key("petsc_options", list, [], "PETSc options of every run, e.g. ['-mat_mumps_icntl_7', '5']"),
+    Key("mpirun", list, ["mpirun"], "MPI launcher command (the rank count follows as -n R)"),
+    Key("case", dict, dict(SOLVE_CASE), "solve keys of the case (sample, params, H0, box, path_h_beam, ...)"),
+    Key("orderings", dict, ORDERINGS_DEFAULT, "bench orderings: h_beam, ranks, icntl_7 (MUMPS sequential "
+        "orderings), parallel (ICNTL(29) values run with ICNTL(28) = 2 on more than 1 rank), petsc_orderings "
+        "(PETSc's -pc_factor_mat_ordering_type, given to MUMPS as ICNTL(7) = 1)"),
+]
 
 
 def load_scaling_config(path=None) -> dict:
     """``runs/bench.toml``-style file -> validated config (defaults for missing keys)."""
     spec = cfgmod.load_toml(path) if path else {}
-    unknown = sorted(set(spec) - set(SCALING_KEYS))
-    if unknown:
-        raise cfgmod.ConfigError(f"{path}: unknown key(s) {unknown} (allowed: {sorted(SCALING_KEYS)})")
-    cfg = {k: (dict(v) if isinstance(v, dict) else list(v) if isinstance(v, list) else v)
-           for k, v in SCALING_DEFAULTS.items()}
-    for k, v in spec.items():
-        typ = SCALING_KEYS[k][0]
-        ok = isinstance(v, typ) and not (typ in (int, float) and isinstance(v, bool))
-        if typ is float and isinstance(v, int) and not isinstance(v, bool):
-            v, ok = float(v), True
-        if not ok:
-            raise cfgmod.ConfigError(f"{path}: {k} = {v!r}: expected {typ.__name__} ({SCALING_KEYS[k][1]})")
-        cfg[k] = dict(cfg[k], **v) if k == "orderings" else v
+    cfg = cfgmod.check_table(SCALING_KEYS, spec, source=str(path))
+    cfg["orderings"] = dict(ORDERINGS_DEFAULT, **cfg["orderings"])
     try:
         sizes = [quantity.length_mm(h) for h in cfg["h_beam"]]
     except ValueError:

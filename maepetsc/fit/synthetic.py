@@ -30,50 +30,38 @@ from maepetsc.fit.measurements import Measurements
 from maepetsc.fit.names import hkey
 from maepetsc.fit.smoothing import rotate
 from maepetsc.model import config as cfgmod, materials
-from maepetsc.model.config import ConfigError
+from maepetsc.model.config import ConfigError, Key
 
-SYN_KEYS = {
-    "samples": "list of samples (1-4)",
-    "truth": "table of tables: true G (Pa), Mr (A/m), chi0 per sample, e.g. [synthetic.truth.2]",
-    "H0": "fields, A/m (list; or with a unit: '-40kA/m')",
-    "sigma_mm": "noise standard deviation per point, mm",
-    "seed": "random seed (numpy default_rng)",
-    "dx_mm": "spacing of the points along x, mm",
-    "x_start_mm": "first x position, mm",
-    "repeats": "measurements per field",
-    "alpha0_deg_std": "standard deviation of a random clamp rotation per field, degrees",
-}
-DEFAULTS = {"samples": [4], "truth": {}, "H0": [-40e3, -20e3, 0.0, 20e3, 40e3], "sigma_mm": 0.2, "seed": 1,
-            "dx_mm": 1.0, "x_start_mm": 0.5, "repeats": 1, "alpha0_deg_std": 0.0}
+SYN_KEYS = [
+    Key("samples", list, [4], "list of samples (1-4)"),
+    Key("truth", dict, {}, "table of tables: true G (Pa), Mr (A/m), chi0 per sample, e.g. [synthetic.truth.2]"),
+    Key("H0", list, [-40e3, -20e3, 0.0, 20e3, 40e3], "fields, A/m (list; or with a unit: '-40kA/m')"),
+    Key("sigma_mm", float, 0.2, "noise standard deviation per point, mm"),
+    Key("seed", int, 1, "random seed (numpy default_rng)"),
+    Key("dx_mm", float, 1.0, "spacing of the points along x, mm"),
+    Key("x_start_mm", float, 0.5, "first x position, mm"),
+    Key("repeats", int, 1, "measurements per field"),
+    Key("alpha0_deg_std", float, 0.0, "standard deviation of a random clamp rotation per field, degrees"),
+]
+HELP = {k.name: k.help for k in SYN_KEYS}
 
 
-def _num(name, v, lo=None, strict=False, integer=False):
-    ok_type = isinstance(v, int) if integer else isinstance(v, (int, float))
-    if isinstance(v, bool) or not ok_type or (not integer and not math.isfinite(v)):
-        raise ConfigError(f"synthetic.{name} = {v!r}: expected {'an integer' if integer else 'a number'} "
-                          f"({SYN_KEYS[name]})")
-    if lo is not None and (v <= lo if strict else v < lo):
-        raise ConfigError(f"synthetic.{name} = {v!r}: must be {'>' if strict else '>='} {lo:g} ({SYN_KEYS[name]})")
-    return v
+def _at_least(spec, name, lo, strict=False):
+    v = spec[name]
+    if v <= lo if strict else v < lo:
+        raise ConfigError(f"synthetic.{name} = {v!r}: must be {'>' if strict else '>='} {lo:g} ({HELP[name]})")
 
 
 def parse(table: dict, solve: dict) -> dict:
     """Validated ``[synthetic]`` spec with the true parameters of every sample."""
-    spec = dict(DEFAULTS)
-    for k, v in table.items():
-        if k not in SYN_KEYS:
-            raise ConfigError(f"unknown key synthetic.{k!r} (allowed: {', '.join(SYN_KEYS)})")
-        spec[k] = v
+    spec = cfgmod.check_table(SYN_KEYS, table, where="synthetic.")
     s = spec["samples"]
     if not isinstance(s, list) or not s or any(isinstance(x, bool) or x not in materials.SAMPLES for x in s):
         raise ConfigError(f"synthetic.samples = {s!r}: expected a list of samples 1-4")
     spec["H0"] = sorted(set(cfgmod.field_list("synthetic.H0", spec["H0"], distinct=False)))
-    _num("sigma_mm", spec["sigma_mm"], 0.0)
-    _num("seed", spec["seed"], 0, integer=True)
-    _num("dx_mm", spec["dx_mm"], 0.0, strict=True)
-    _num("x_start_mm", spec["x_start_mm"], 0.0)
-    _num("repeats", spec["repeats"], 1, integer=True)
-    _num("alpha0_deg_std", spec["alpha0_deg_std"], 0.0)
+    for name, lo, strict in (("sigma_mm", 0.0, False), ("seed", 0, False), ("dx_mm", 0.0, True),
+                             ("x_start_mm", 0.0, False), ("repeats", 1, False), ("alpha0_deg_std", 0.0, False)):
+        _at_least(spec, name, lo, strict)
     truth = spec["truth"]
     if not isinstance(truth, dict):
         raise ConfigError(f"synthetic.truth = {truth!r}: expected tables [synthetic.truth.N]")

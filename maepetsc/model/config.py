@@ -156,13 +156,36 @@ def _coerce(key: Key, value):
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key.name} = {value!r}: expected an integer ({key.help})")
         return value
-    if key.type is list:
-        return value            # TOML tables, checked by maepetsc.model.regions
+    if key.type in (list, dict):
+        if not isinstance(value, key.type):
+            raise ConfigError(f"{key.name} = {value!r}: expected a {'list' if key.type is list else 'table'} "
+                              f"({key.help})")
+        return value            # the owner of the key checks the entries
     if key.type is str:
         if not isinstance(value, str):
             raise ConfigError(f"{key.name} = {value!r}: expected a string ({key.help})")
         return value
     raise AssertionError(key)
+
+
+def check_table(keys, table: dict, where: str = "", source: str = "", label: str = "key") -> dict:
+    """A table of one of the project's TOML files against its schema ``keys`` (a list of
+    :class:`Key`): unknown keys refused with the allowed ones, values coerced as the solve keys
+    are (types, units, fixed-length lists), defaults filled in. ``where`` prefixes the key names
+    in messages (``synthetic.``), ``source`` names the file."""
+    known = {k.name: k for k in keys}
+    head = f"{source}: " if source else ""
+    unknown = [k for k in table if k not in known]
+    if unknown:
+        raise ConfigError(f"{head}unknown {label} {where}{unknown[0]!r} (allowed: {', '.join(known)})")
+    out = {k.name: (list(k.default) if isinstance(k.default, list) else dict(k.default)
+                    if isinstance(k.default, dict) else k.default) for k in keys}
+    for name, value in table.items():
+        try:
+            out[name] = _coerce(known[name], value)
+        except ConfigError as e:
+            raise ConfigError(f"{head}{where}{e}") from None
+    return out
 
 
 def validate(cfg) -> "SolveConfig":

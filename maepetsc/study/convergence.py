@@ -25,10 +25,9 @@ import time
 
 import numpy as np
 
-from maepetsc.model import config as cfgmod
-from maepetsc.model import geometry
-from maepetsc.post import output, plotting
-from maepetsc.post import quantities
+from maepetsc.model import config as cfgmod, geometry
+from maepetsc.model.config import Key
+from maepetsc.post import output, plotting, quantities
 from maepetsc.solve import loadpath
 from maepetsc.solve.problem import Cantilever
 
@@ -39,17 +38,18 @@ SERIES = {
     "extension": ("motion_exponent", "mesh-motion stiffening exponent p"),
     "paper": ("A", "fictitious air stiffness A of the paper model"),
 }
-TOP_KEYS = {"output", "case", *SERIES}
+# the convergence file's schema (cfgmod.check_table): the case and one table per series
+TOP_KEYS = [Key("output", str, "out/convergence", "output directory"),
+            Key("case", dict, {}, "solve keys of the case; H0 a list of fields (A/m)")] + [
+    Key(name, dict, None, f"series of {help_}") for name, (_, help_) in SERIES.items()]
 DEGREES = (1, 2)
 THRESHOLDS = (5e-3, 1e-3)     # relative tip errors whose cost the degree comparison reports
 
 
 def load(path: str) -> dict:
-    spec = cfgmod.load_toml(path)
-    unknown = set(spec) - TOP_KEYS
-    if unknown:
-        raise cfgmod.ConfigError(f"{path}: unknown key(s) {sorted(unknown)} (allowed: {sorted(TOP_KEYS)})")
-    case = dict(spec.get("case", {}))
+    spec = {k: v for k, v in cfgmod.check_table(TOP_KEYS, cfgmod.load_toml(path), source=path).items()
+            if v is not None}
+    case = dict(spec["case"])
     try:
         H0 = cfgmod.field_list("case.H0", case.pop("H0", [-40e3, 40e3]))
     except cfgmod.ConfigError as e:

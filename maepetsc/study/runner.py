@@ -27,6 +27,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
+import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -36,7 +37,7 @@ import numpy as np
 
 from maepetsc import __version__
 from maepetsc.model import config as cfgmod
-from maepetsc.model.config import ConfigError
+from maepetsc.model.config import ConfigError, Key
 from maepetsc.post import output, quantities
 from maepetsc.solve import loadpath, problem
 from maepetsc.solve.continuation import ContinuationError
@@ -48,21 +49,22 @@ import maepetsc
 from maepetsc.post.output import remove_stale_temporaries
 from maepetsc.post.output import atomic_path
 
-STUDY_KEYS = {
-    "title": "a title for the report",
-    "output": "output directory (default out/paper; the command line's -o overrides it)",
-    "H0": "applied fields to keep, A/m (list; 0 = the gravity state)",
-    "air": "air models to run (list of 'extension', 'paper')",
-    "cases": "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, gravity; name, "
-             "Mr_angle, remanence, region, length, thickness for other cantilevers}",
-    "H0_angle": "field directions, degrees from +x towards +z (list; default the solve key, 90): every case "
-                "at every angle",
-    "solve": "table of solve keys applied to every case (mesh, box, continuation, A, ...); sub-tables "
-             "[solve.extension] / [solve.paper] for one air model",
-    "figures": "table: field_case = {sample, params, air, H0} for the strain and field maps",
-    "distribute": "how ranks share the work: 'cases' (default: whole cases per rank, each on one rank) "
-                  "or 'mesh' (every case partitioned over all ranks, for meshes too large for one rank)",
-}
+# the study file's schema: types and defaults checked by cfgmod.check_table, the entries by parse()
+STUDY_KEYS = [
+    Key("title", str, "maepetsc study", "a title for the report"),
+    Key("output", str, "out/paper", "output directory (default out/paper; the command line's -o overrides it)"),
+    Key("H0", list, None, "applied fields to keep, A/m (list; 0 = the gravity state)"),
+    Key("air", list, ["extension"], "air models to run (list of 'extension', 'paper')"),
+    Key("cases", list, None, "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, "
+        "gravity; name, Mr_angle, remanence, region, length, thickness for other cantilevers}"),
+    Key("H0_angle", list, None, "field directions, degrees from +x towards +z (list; default the solve key, "
+        "90): every case at every angle"),
+    Key("solve", dict, {}, "table of solve keys applied to every case (mesh, box, continuation, A, ...); "
+        "sub-tables [solve.extension] / [solve.paper] for one air model"),
+    Key("figures", dict, {}, "table: field_case = {sample, params, air, H0} for the strain and field maps"),
+    Key("distribute", str, "cases", "how ranks share the work: 'cases' (default: whole cases per rank, each on "
+        "one rank) or 'mesh' (every case partitioned over all ranks, for meshes too large for one rank)"),
+]
 DISTRIBUTE = ("cases", "mesh")
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
              "region", "length", "thickness")
@@ -139,26 +141,20 @@ def _branches(H0: list) -> dict:
 
 def parse(spec: dict, source: str | None = None) -> Study:
     """Validate a study dict (from TOML); raises ConfigError naming the offending key and value."""
-    for k in spec:
-        if k not in STUDY_KEYS:
-            raise ConfigError(f"unknown study key {k!r} (allowed: {', '.join(sorted(STUDY_KEYS))})")
-    title = spec.get("title", "maepetsc study")
-    if not isinstance(title, str):
-        raise ConfigError(f"title = {title!r}: expected a string")
-    output = spec.get("output", DEFAULT_OUTPUT)
-    if not isinstance(output, str) or not output:
+    if isinstance(spec.get("H0_angle"), (int, float)) and not isinstance(spec["H0_angle"], bool):
+        spec = dict(spec, H0_angle=[spec["H0_angle"]])          # one angle may be given bare
+    spec = cfgmod.check_table(STUDY_KEYS, spec, label="study key")
+    title = spec["title"]
+    output = spec["output"]
+    if not output:
         raise ConfigError(f"output = {output!r}: expected a directory name")
-    if "H0" not in spec:
+    if spec["H0"] is None:
         raise ConfigError("study key 'H0' is missing (list of fields in A/m)")
     H0 = sorted(cfgmod.field_list("H0", spec["H0"]))
-    air = spec.get("air", ["extension"])
-    if not isinstance(air, list) or not air or len(set(air)) != len(air) or \
-            any(a not in ("extension", "paper") for a in air):
+    air = spec["air"]
+    if not air or len(set(air)) != len(air) or any(a not in ("extension", "paper") for a in air):
         raise ConfigError(f"air = {air!r}: expected a list of distinct 'extension', 'paper'")
-    solve = spec.get("solve", {})
-    if not isinstance(solve, dict):
-        raise ConfigError(f"solve = {solve!r}: expected a table of solve keys")
-    solve = dict(solve)
+    solve = dict(spec["solve"])
     per_air = {a: solve.pop(a) for a in ("extension", "paper") if isinstance(solve.get(a), dict)}
     _check_solve_keys(solve, "solve")
     for a, t in per_air.items():
@@ -167,15 +163,14 @@ def parse(spec: dict, source: str | None = None) -> Study:
             cfgmod.validate({**solve, **t, "air": a})
         except ConfigError as e:
             raise ConfigError(f"solve.{a}: {e}") from None
-    raw_cases = spec.get("cases")
+    raw_cases = spec["cases"]
     if not isinstance(raw_cases, list) or not raw_cases or not all(isinstance(c, dict) for c in raw_cases):
         raise ConfigError(f"cases = {raw_cases!r}: expected a non-empty list of tables {{sample = N, ...}}")
     cases, names = [], set()
     branches = _branches(H0)
     angles = [None]
-    if "H0_angle" in spec:
-        angles = _number_list("H0_angle", spec["H0_angle"] if isinstance(spec["H0_angle"], list)
-                              else [spec["H0_angle"]])
+    if spec["H0_angle"] is not None:
+        angles = _number_list("H0_angle", spec["H0_angle"])
         if "H0_angle" in solve or any("H0_angle" in t for t in per_air.values()):
             raise ConfigError("H0_angle is a study key here (a list of angles): not also in [solve]")
     for i, c in enumerate(raw_cases):
@@ -203,8 +198,8 @@ def parse(spec: dict, source: str | None = None) -> Study:
                     raise ConfigError(f"cases[{i}] = {c!r}: case {name!r} appears twice (give it a name)")
                 names.add(name)
                 cases.append(Case(name=name, group=group, cfg=cfg, branches=dict(branches), family=family))
-    figs = spec.get("figures", {})
-    if not isinstance(figs, dict) or any(k != "field_case" for k in figs):
+    figs = spec["figures"]
+    if any(k != "field_case" for k in figs):
         raise ConfigError(f"figures = {figs!r}: allowed key is field_case = {{sample, params, air, H0}}")
     fc = figs.get("field_case", {"sample": 4, "params": "fitted", "air": "extension", "H0": -40e3})
     if not isinstance(fc, dict) or set(fc) - set(FIGURE_KEYS) or "sample" not in fc or "H0" not in fc:
@@ -216,7 +211,7 @@ def parse(spec: dict, source: str | None = None) -> Study:
     except ConfigError as e:
         raise ConfigError(f"figures.field_case: {e}") from None
     fc = {"sample": fcfg["sample"], "params": fcfg["params"], "air": fcfg["air"], "H0": fcfg["H0"]}
-    distribute = spec.get("distribute", "cases")
+    distribute = spec["distribute"]
     if distribute not in DISTRIBUTE:
         raise ConfigError(f"distribute = {distribute!r}: expected one of {', '.join(map(repr, DISTRIBUTE))}")
     return Study(title=title, output=output, H0=H0, air=list(air), cases=cases, solve=solve, solve_air=per_air,
