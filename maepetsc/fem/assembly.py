@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels.constants import P_A, P_CHI0, P_GAMMA, P_MR
+from kernels.constants import P_A, P_CHI0, P_GAMMA, P_GR, P_MR, P_MRZ
 from kernels.image import assemble_image_cells, image_energy
 from kernels.loops_p2 import min_J2_p2
 from kernels.mass import assemble_mass_cells, mass_reference
@@ -326,29 +326,40 @@ class Assembler:
         nu = self.nu
         return beam, np.ascontiguousarray(self.jpos[beam, :nu, :nu])
 
+    def set_densities(self, rho_rows):
+        """Density of every row of the parameter table relative to the beam's reference material
+        (the density unit), for :meth:`mass_values`."""
+        self.rho_rows = np.asarray(rho_rows, dtype=np.float64)
+
     def mass_values(self):
         """Values (for :meth:`create_mat`) of the beam's consistent mass matrix, dimensionless:
-        density 1 in the beam (the density unit is the beam's), 0 in the air (massless)."""
+        density 1 for the reference material (the density unit is the beam's), each region's
+        relative density (:meth:`set_densities`), 0 in the air (massless)."""
         beam, jpos = self._beam_u_positions()
         vals = np.zeros(self.nnz_local)
-        n_bad = assemble_mass_cells(self.xe[beam], np.ones(len(beam)), mass_reference(self.u_degree), jpos, vals)
+        rho = getattr(self, "rho_rows", None)
+        rel = np.ones(len(beam)) if rho is None else np.ascontiguousarray(rho[self.prow[beam]])
+        n_bad = assemble_mass_cells(self.xe[beam], rel, mass_reference(self.u_degree), jpos, vals)
         assert n_bad == 0, "degenerate beam cell in the mass matrix"
         return vals
 
     def elastic_values(self, X):
         """Values (for :meth:`create_mat`) of the beam's elastic tangent d^2/du^2 of ∫_beam W(F)
         at the state X: the u-u block of the beam cells' Hessian without field, remanence,
-        susceptibility and gravity (the Kelvin-Voigt damping matrix is tau times it)."""
+        susceptibility and gravity (the Kelvin-Voigt damping matrix is tau times it), every region
+        with the reference shear modulus: one viscosity eta for all materials gives the damping
+        stress eta * rate whatever a region's G, i.e. (eta / G_ref) times this tangent."""
         beam, juu = self._beam_u_positions()
         nb, nu, nd = len(beam), self.nu, self.nd
         jpos = np.full((nb, nd, nd), -1, dtype=np.int64)
         jpos[:, :nu, :nu] = juu
         ue, _ = self.gather(X)
         p = np.array(self.params, dtype=np.float64)
-        p[[P_CHI0, P_MR, P_GAMMA, P_A]] = 0.0
+        p[:, [P_CHI0, P_MR, P_MRZ, P_GAMMA, P_A]] = 0.0
+        p[:, P_GR] = 1.0
         vals = np.zeros(self.nnz_local)
         _, n_bad, _ = self._loop_assemble(self.xe[beam], np.ascontiguousarray(ue[beam]), np.zeros((nb, 6)),
-                                          self.kind[beam], p, np.zeros(2), np.full((nb, nd), -1, dtype=np.int64),
+                                          self.kind[beam], np.ascontiguousarray(self.prow[beam]), p, np.zeros(2), np.full((nb, nd), -1, dtype=np.int64),
                                           jpos, np.zeros(self.n_own), vals, True)
         assert n_bad == 0, "inadmissible beam cell in the elastic tangent"
         return vals

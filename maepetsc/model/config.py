@@ -156,11 +156,12 @@ def _coerce(key: Key, value):
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key.name} = {value!r}: expected an integer ({key.help})")
         return value
-    if key.type in (list, dict):
-        if not isinstance(value, key.type):
-            raise ConfigError(f"{key.name} = {value!r}: expected a {'list' if key.type is list else 'table'} "
-                              f"({key.help})")
-        return value            # the owner of the key checks the entries
+    if key.type is list:
+        return value            # lists and arrays of tables: their owner checks them (messages of its own)
+    if key.type is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{key.name} = {value!r}: expected a table ({key.help})")
+        return value
     if key.type is str:
         if not isinstance(value, str):
             raise ConfigError(f"{key.name} = {value!r}: expected a string ({key.help})")

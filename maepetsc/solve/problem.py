@@ -141,6 +141,7 @@ class Cantilever:
         # exact components at multiples of 90 degrees (geometry.direction): no -0.0 or 6e-17 terms
         H0 = np.array([h * d if d != 0.0 else 0.0 for d in geometry.direction(self.cfg.get("H0_angle", 90.0))])
         self.asm.set_load(p, H0)
+        self.asm.set_densities(col["rho"] / self.material["rho"])
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
         self.solver.load = (gravity_factor, H0_A_per_m)
 

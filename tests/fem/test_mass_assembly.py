@@ -67,3 +67,30 @@ def test_mass_matrix_translation_and_pattern(small_mesh, air, u_degree, comm):
     D = M.transpose(PETSc.Mat())
     D.axpy(-1.0, M, structure=PETSc.Mat.Structure.DIFFERENT_NONZERO_PATTERN)
     assert D.norm(PETSc.NormType.INFINITY) <= 1e-15 * M.norm(PETSc.NormType.INFINITY)
+
+
+
+def test_region_densities_enter_the_mass():
+    """A bilayer whose upper half is three times as dense: the free x-translation mass t^T M t is
+    twice the one-material beam's ((1 + 3) / 2; the clamp's missing share is the same in both
+    halves of the symmetric mesh); the one-material beam is the negative control."""
+    from maepetsc.model.config import material
+    from maepetsc.solve.problem import Cantilever
+    from tests.solve.helpers import cfg
+
+    c0 = cfg(sample=1, H0=0.0, gravity=False, h_beam=1.25, box=[10.0, 10.0, 10.0])
+    rho = material(c0)["rho"]
+    masses = []
+    for c in (c0, c0.replace(region=[{"z_mm": [0.0, 2.5], "rho": 3.0 * rho}])):
+        case = Cantilever(c, PETSc, comm=PETSc.COMM_SELF)
+        asm, sp = case.asm, case.spaces
+        M = asm.create_mat(asm.mass_values())
+        ux = np.zeros(sp.fixed.size)
+        ux[0:2 * sp.n_vertices:2] = 1.0
+        ux[sp.fixed] = 0.0
+        v = _global_vec(asm, ux)
+        Mv = v.duplicate()
+        M.mult(v, Mv)
+        masses.append(v.dot(Mv))
+        case.destroy()
+    assert abs(masses[1] / masses[0] - 2.0) < 1e-6, masses

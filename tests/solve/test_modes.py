@@ -66,8 +66,9 @@ def test_free_beam_has_three_rigid_modes(comm):
     sp = build_spaces(mesh, clamp_x_m=-1.0, air="extension")
     sc = units.scales_for(1e5, 0.005)
     asm = Assembler(mesh, sp, sc.ell_m, PETSc.COMM_WORLD, PETSc, air="extension")
-    asm.set_load(units.material_vector(sc, 150.0, 0.0, 0.0, 1000.0, 0.0) * np.array([1, 1, 1, 0, 1]),
-                 np.zeros(2))
+    p = units.material_vector(sc, 150.0, 0.0, 0.0, 1000.0, 0.0)
+    p[units.GAMMA] = 0.0                                       # no gravity
+    asm.set_load(p, np.zeros(2))
     X, J = asm.create_vec(), asm.create_mat()
     prob = modes.ModalProblem(asm, X, J, False, slepc())
     pairs, info = prob.undamped(5, target=-1e-2)
