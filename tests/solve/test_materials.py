@@ -99,7 +99,7 @@ def test_user_mesh_groups_map_to_materials(tmp_path):
     assert back.group_names == ("beam", "beam_2") and np.array_equal(back.beam_group, grouped.beam_group)
     reg = [dict(BILAYER[0], group="beam_2")]
     reg[0].pop("z_mm")
-    c = config.validate(dict(SILICONE, sample=1, H0=0.0, path_h_beam=0.0, mesh=str(path), region=reg))
+    c = config.validate(dict(SILICONE, sample=1, H0=0.0, mesh=str(path), region=reg))
     cb, b = _summary(c)
     assert abs(a["tip_uz_mm"] / b["tip_uz_mm"] - 1) < 1e-10, (a["tip_uz_mm"], b["tip_uz_mm"])
     ca.destroy()
