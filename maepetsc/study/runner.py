@@ -139,6 +139,17 @@ def _branches(H0: list) -> dict:
     return out
 
 
+def _number_list(name, value) -> list:
+    """A non-empty list of distinct finite numbers (e.g. field angles in degrees)."""
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f"{name} = {value!r}: expected a non-empty list")
+    if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value):
+        raise ConfigError(f"{name} = {value!r}: expected finite numbers")
+    if len(set(value)) != len(value):
+        raise ConfigError(f"{name} = {value!r}: values must be distinct")
+    return [float(v) for v in value]
+
+
 def parse(spec: dict, source: str | None = None) -> Study:
     """Validate a study dict (from TOML); raises ConfigError naming the offending key and value."""
     if isinstance(spec.get("H0_angle"), (int, float)) and not isinstance(spec["H0_angle"], bool):
