@@ -268,6 +268,9 @@ def load_scaling_config(path=None) -> dict:
     spec = cfgmod.load_toml(path) if path else {}
     cfg = cfgmod.check_table(SCALING_KEYS, spec, source=str(path))
     cfg["orderings"] = dict(ORDERINGS_DEFAULT, **cfg["orderings"])
+    for k in (k for k in SCALING_KEYS if k.type is list):
+        if not isinstance(cfg[k.name], list):
+            raise cfgmod.ConfigError(f"{path}: {k.name} = {cfg[k.name]!r}: expected a list ({k.help})")
     try:
         sizes = [quantity.length_mm(h) for h in cfg["h_beam"]]
     except ValueError:
