@@ -57,7 +57,7 @@ def test_assembled_jacobian_is_the_derivative_of_the_residual(air, p, u_degree, 
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("u_degree", [1, 2])
-def test_programmed_layered_jacobian_is_the_derivative_of_the_residual(u_degree):
+def test_programmed_layered_jacobian_is_the_derivative_of_the_residual(u_degree, comm):
     """Per-cell parameter rows: two remanence segments at angles, a softer bottom layer, a field
     at 30 degrees, on a 40 x 4 mm beam."""
     c = cfg(sample=4, params="fitted", h_beam=2.0, box=[10.0, 10.0, 10.0], u_degree=u_degree, length=40.0,

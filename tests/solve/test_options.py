@@ -18,7 +18,7 @@ def factor_icntl(solver, i):
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("prefix", ["", COARSE_PREFIX])
-def test_defaults_apply_under_the_prefix_and_leave_the_database(prefix):
+def test_defaults_apply_under_the_prefix_and_leave_the_database(prefix, comm):
     case = Cantilever(cfg(**C), PETSc, options_prefix=prefix)
     try:
         snes = case.solver.snes
@@ -35,7 +35,7 @@ def test_defaults_apply_under_the_prefix_and_leave_the_database(prefix):
 
 
 @pytest.mark.mpi
-def test_the_users_option_wins_and_stays():
+def test_the_users_option_wins_and_stays(comm):
     with user_options(snes_rtol=1e-6, coarse_snes_max_it=3):
         main = Cantilever(cfg(**C), PETSc)
         coarse = Cantilever(cfg(**C), PETSc, options_prefix=COARSE_PREFIX)
@@ -51,7 +51,7 @@ def test_the_users_option_wins_and_stays():
 
 
 @pytest.mark.mpi
-def test_a_coarse_option_stops_only_the_coarse_path():
+def test_a_coarse_option_stops_only_the_coarse_path(comm):
     """-coarse_snes_max_it 0 stops the coarse path, not the case's solver; -snes_max_it 0 the
     reverse (negative control of both)."""
     c = cfg(**C)
@@ -77,7 +77,7 @@ def test_a_coarse_option_stops_only_the_coarse_path():
 
 
 @pytest.mark.mpi
-def test_mumps_icntls_on_the_factor_per_prefix():
+def test_mumps_icntls_on_the_factor_per_prefix(comm):
     """ICNTL(8) = 0 (no scaling) on the extension model's LU, ICNTL(7) = PARALLEL_ORDERING on more
     than one rank; a prefixed user option changes only its solver's factor."""
     c = cfg(**C)

@@ -25,7 +25,7 @@ def path(c, **options):
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("air", ["extension", "paper"])
-def test_reused_factorizations_reach_the_same_tip(air):
+def test_reused_factorizations_reach_the_same_tip(air, comm):
     """Exact Newton: one factorization per iteration and no Krylov iterations (the control);
     with reuse fewer factorizations than Newton iterations and the tip to the solver's tolerance
     (measured differences below 1e-8 mm)."""

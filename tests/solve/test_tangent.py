@@ -20,7 +20,7 @@ def residual_norm(case, X):
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("load", ["H0", "gravity"])
-def test_tangent_predicts_to_second_order(load):
+def test_tangent_predicts_to_second_order(load, comm):
     """||R(X + s dX/dt, t + s)|| falls 4x when s halves; the zero predictor (negative control)
     2x. dR/dt by central differences over h = 1 and h = 5000 A/m (0.5 in gravity) agree to
     round-off: R is quadratic in H0 and affine in the gravity factor."""
@@ -58,7 +58,7 @@ def test_tangent_predicts_to_second_order(load):
 
 
 @pytest.mark.mpi
-def test_no_tangent_without_a_converged_factor():
+def test_no_tangent_without_a_converged_factor(comm):
     case = Cantilever(cfg(**C), PETSc)
     try:
         V = case.X.duplicate()
@@ -76,7 +76,7 @@ def test_no_tangent_without_a_converged_factor():
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("predictor", PREDICTORS)
-def test_every_predictor_reaches_the_same_state(predictor):
+def test_every_predictor_reaches_the_same_state(predictor, comm):
     """The same tip to the solver's tolerance (-snes_rtol 1e-10 on the residual; measured
     differences ~1e-9 mm); the tangent predictors need no more Newton iterations than secant."""
     c = cfg(**C)
