@@ -125,7 +125,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
     two_level = loadpath.two_level(cfg)
     branches = loadpath.branches_of([cfg["H0"]])
     if cfg["rigid"]:
-        case.set_load(0.0, cfg["H0"])
+        case.set_load(1.0, cfg["H0"])       # u = 0: the factor only switches the magnets on
         ok, its, reason = case.solver.solve(case.X)
         if not ok:
             raise RuntimeError(f"rigid potential solve failed: {reason}")

@@ -23,6 +23,14 @@ from maepetsc.fem.sparsity import build_csr, split_blocks
 BEAM, AIR_EXT, AIR_PAPER = 0, 1, 2
 
 
+def cell_kinds(region, air: str) -> np.ndarray:
+    """Kernel kind of cells of the mesh regions ``region`` (0 beam, 1 air, 2 magnet): a magnet is a
+    BEAM cell (its own parameter row; all its u dofs are fixed, so only its magnetic energy acts)."""
+    region = np.asarray(region)
+    air_kind = AIR_EXT if air == "extension" else AIR_PAPER
+    return np.where((region == 0) | (region == 2), BEAM, air_kind).astype(np.int32)
+
+
 class DofNumbering:
     """Global numbering of the free dofs, contiguous per owning rank."""
 
@@ -95,7 +103,7 @@ class Assembler:
         gd_l = gd[local]
         self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, 3, 2)
         region = np.asarray(mesh.region)[local]
-        self.kind = np.where(region == 0, BEAM, AIR_EXT if air == "extension" else AIR_PAPER).astype(np.int32)
+        self.kind = cell_kinds(region, air)
         self._own_xe = np.ascontiguousarray(self.xe[self.own_cell_mask])
         self._own_kind = np.ascontiguousarray(self.kind[self.own_cell_mask])
         self.set_cell_rows(np.zeros(mesh.n_cells, dtype=np.int32))
@@ -105,7 +113,7 @@ class Assembler:
         own_l = owned[local]
         rows_e = np.where(own_l & ~motion, gd_l - self.rstart, -1)
         blocks = [(rows_e, gd_l)]
-        self.motion_cells = np.flatnonzero(region != 0) if air == "extension" else np.zeros(0, np.int64)
+        self.motion_cells = np.flatnonzero(region == 1) if air == "extension" else np.zeros(0, np.int64)
         if air == "extension":
             mc = self.motion_cells
             nu = self.nu
@@ -140,7 +148,7 @@ class Assembler:
         self.motion_scale = 1.0
         self._motion_rows = np.zeros(0, dtype=np.int64)
         self._motion_vals = np.zeros(0, dtype=np.int64)
-        c_ = mesh.cells[np.asarray(mesh.region) != 0]
+        c_ = mesh.cells[np.asarray(mesh.region) == 1]
         if air == "extension" and self.motion_exponent != 0.0 and len(c_):
             p_ = mesh.points / ell_m
             d1, d2 = p_[c_[:, 1]] - p_[c_[:, 0]], p_[c_[:, 2]] - p_[c_[:, 0]]

@@ -127,7 +127,8 @@ def kelvin_mesh(m: meshmod.Mesh, h_image: float | None = None, rtol: float = 1e-
     ipts = coords[interior]
     allp = np.concatenate([m.points, ipts])
     icells = meshmod._orient_ccw(allp, icells)
-    return KelvinMesh(m.points, m.cells, m.region, m.outer_edges, image_points=ipts, image_cells=icells,
+    return KelvinMesh(m.points, m.cells, m.region, m.outer_edges, m.beam_group, m.group_names, m.source, m.magnet,
+                      m.magnet_names, image_points=ipts, image_cells=icells,
                       image_centre=int(combined[np.flatnonzero(tags == ctr_tag)[0]]), centre=c, radius=R)
 
 

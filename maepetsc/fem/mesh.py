@@ -1,13 +1,16 @@
 """Triangle meshes: build (gmsh), read, write (gmsh ``.msh``) and validate.
 
 One job: hand the rest of maepetsc a conforming, counter-clockwise, linear triangle mesh
-in SI units (metres) with the plane coordinates ``(x, z)``, each cell flagged beam (0)
-or air (1), and the edges of the outer box boundary (physical curve group ``'outer'``).
+in SI units (metres) with the plane coordinates ``(x, z)``, each cell flagged beam (0),
+air (1) or magnet (2, a fixed magnetic body: :mod:`maepetsc.model.magnets`), and the edges of
+the outer box boundary (physical curve group ``'outer'``).
 
 Physical groups (in files and in the meshes built here): surfaces ``'beam'`` and
 ``'air'``, curves ``'outer'``; tag numbers do not matter, names do. A file may split the
 beam into more surface groups ``'beam_2'``, ``'beam_3'``, ... (parts of other materials):
-all are beam cells, and ``Mesh.beam_group`` says which group each cell is in.
+all are beam cells, and ``Mesh.beam_group`` says which group each cell is in. Magnets are
+surface groups of their own (``Mesh.magnet``: the magnet of each cell, -1 outside magnets;
+generated meshes name them ``magnet_0``, ...; a file's are read by the names asked for).
 
 Example:
     >>> m = cantilever_mesh(h_beam=1e-3)
@@ -25,8 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from maepetsc.model.magnets import group_name
+
 BEAM = 0
 AIR = 1
+MAGNET = 2
 REGION_NAMES = {"beam": BEAM, "air": AIR}
 OUTER = "outer"
 
@@ -41,12 +47,14 @@ class Mesh:
     Attributes:
         points: ``(nv, 2)`` float64 vertex coordinates in metres, columns ``(x, z)``.
         cells: ``(nc, 3)`` int64 vertex indices, counter-clockwise (positive area).
-        region: ``(nc,)`` int8, ``BEAM`` (0) or ``AIR`` (1).
+        region: ``(nc,)`` int8, ``BEAM`` (0), ``AIR`` (1) or ``MAGNET`` (2).
         outer_edges: ``(nb, 2)`` int64 vertex pairs on the outer box boundary.
         source: where a mesh read from a file came from (file, sha256, unit), else None.
         beam_group: ``(nc,)`` int8, index in ``group_names`` of a beam cell's group (0:
             ``'beam'``; air cells 0 too).
         group_names: names of the beam groups, ``('beam',)`` unless a file has more.
+        magnet: ``(nc,)`` int16, index in ``magnet_names`` of a magnet cell's magnet, -1 elsewhere.
+        magnet_names: the magnets' surface groups, ``()`` without magnets.
     """
 
     points: np.ndarray
@@ -56,6 +64,8 @@ class Mesh:
     beam_group: np.ndarray | None = None
     group_names: tuple = ("beam",)
     source: dict | None = None
+    magnet: np.ndarray | None = None
+    magnet_names: tuple = ()
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=np.float64).reshape(-1, 2)
@@ -66,6 +76,10 @@ class Mesh:
             self.beam_group = np.zeros(len(self.cells), dtype=np.int8)
         self.beam_group = np.ascontiguousarray(self.beam_group, dtype=np.int8).reshape(-1)
         self.group_names = tuple(self.group_names)
+        if self.magnet is None:
+            self.magnet = np.full(len(self.cells), -1, dtype=np.int16)
+        self.magnet = np.ascontiguousarray(self.magnet, dtype=np.int16).reshape(-1)
+        self.magnet_names = tuple(self.magnet_names)
 
     @property
     def n_vertices(self) -> int:
@@ -96,8 +110,9 @@ class Mesh:
 
     def summary(self) -> str:
         nb = int(np.count_nonzero(self.region == BEAM))
+        nm = int(np.count_nonzero(self.region == MAGNET))
         return (f"{self.n_vertices} vertices, {self.n_cells} cells ({nb} beam, "
-                f"{self.n_cells - nb} air), {len(self.outer_edges)} outer edges, "
+                f"{self.n_cells - nb - nm} air{f', {nm} magnet' if nm else ''}), {len(self.outer_edges)} outer edges, "
                 f"h in [{self.h_min:.3g}, {self.h_max:.3g}] m")
 
 
@@ -140,7 +155,8 @@ def _edge_keys(edges: np.ndarray, nv: int) -> np.ndarray:
 def validate(mesh: Mesh, *, require_air: bool = True) -> None:
     """Check the mesh; raise ``ValueError`` with one line naming the first problem found.
 
-    Checks: array shapes, finite coordinates, indices in range, region flags in {0, 1},
+    Checks: array shapes, finite coordinates, indices in range, region flags in {0, 1, 2}
+    (2 exactly where ``magnet`` names a magnet),
     beam cells present (air cells too unless ``require_air=False``), no repeated vertex
     in a cell, no degenerate (area <= 1e-12 h²) or inverted (clockwise) cells, no unused
     vertices, no edge shared by more than two cells, outer edges present, every outer
@@ -160,9 +176,13 @@ def validate(mesh: Mesh, *, require_air: bool = True) -> None:
     nv = len(P)
     if C.min() < 0 or C.max() >= nv:
         raise ValueError(f"mesh: cell vertex indices outside [0, {nv})")
-    badr = ~np.isin(R, (BEAM, AIR))
+    badr = ~np.isin(R, (BEAM, AIR, MAGNET))
     if badr.any():
-        raise ValueError(f"mesh: region flags must be 0 (beam) or 1 (air); cell {np.flatnonzero(badr)[0]} has {R[badr][0]}")
+        raise ValueError(f"mesh: region flags must be 0 (beam), 1 (air) or 2 (magnet); cell {np.flatnonzero(badr)[0]} "
+                         f"has {R[badr][0]}")
+    if mesh.magnet.shape != R.shape or np.any((R == MAGNET) != (mesh.magnet >= 0)) \
+            or np.any(mesh.magnet >= len(mesh.magnet_names)):
+        raise ValueError("mesh: the magnet index of the cells does not match their region flags 2 (magnet)")
     if not np.any(R == BEAM):
         raise ValueError("mesh: no beam cells (region 'beam' missing)")
     if require_air and not np.any(R == AIR):
@@ -261,11 +281,13 @@ def _gmsh_model(name: str):
                 gmsh.option.setNumber(k, v)
 
 
-def _extract(gmsh) -> Mesh:
-    """Read the current gmsh model's mesh into a Mesh via its physical groups."""
+def _extract(gmsh, magnet_names=()) -> Mesh:
+    """Read the current gmsh model's mesh into a Mesh via its physical groups (surface groups
+    ``magnet_names`` as magnets)."""
     groups = {gmsh.model.getPhysicalName(d, t): (d, t) for d, t in gmsh.model.getPhysicalGroups()}
-    cells, region, edges = [], [], []
-    for name, flag in REGION_NAMES.items():
+    cells, region, edges, magnet = [], [], [], []
+    named = [(n, f, -1) for n, f in REGION_NAMES.items()] + [(n, MAGNET, k) for k, n in enumerate(magnet_names)]
+    for name, flag, k in named:
         d, t = groups[name]
         for ent in gmsh.model.getEntitiesForPhysicalGroup(d, t):
             types, _, nodes = gmsh.model.mesh.getElements(2, ent)
@@ -273,6 +295,7 @@ def _extract(gmsh) -> Mesh:
                 assert ty == 2, f"gmsh produced element type {ty} in '{name}'"
                 cells.append(np.asarray(nd, np.int64).reshape(-1, 3))
                 region.append(np.full(len(cells[-1]), flag, np.int8))
+                magnet.append(np.full(len(cells[-1]), k, np.int16))
     d, t = groups[OUTER]
     for ent in gmsh.model.getEntitiesForPhysicalGroup(d, t):
         types, _, nodes = gmsh.model.mesh.getElements(1, ent)
@@ -282,10 +305,12 @@ def _extract(gmsh) -> Mesh:
     tags, coords, _ = gmsh.model.mesh.getNodes()
     tags = np.asarray(tags, np.int64)
     coords = np.asarray(coords, np.float64).reshape(-1, 3)[:, :2]
-    return _compact(tags, coords, np.concatenate(cells), np.concatenate(region), np.concatenate(edges))
+    return _compact(tags, coords, np.concatenate(cells), np.concatenate(region), np.concatenate(edges),
+                    magnet=np.concatenate(magnet), magnet_names=magnet_names)
 
 
-def _compact(tags, coords, cells, region, edges, beam_group=None, group_names=("beam",)) -> Mesh:
+def _compact(tags, coords, cells, region, edges, beam_group=None, group_names=("beam",), magnet=None,
+             magnet_names=()) -> Mesh:
     """Renumber node tags to 0..n-1 (ascending tag order), dropping unused nodes."""
     order = np.argsort(tags, kind="stable")
     tags, coords = tags[order], coords[order]
@@ -298,7 +323,8 @@ def _compact(tags, coords, cells, region, edges, beam_group=None, group_names=("
     e = np.searchsorted(used, edges)
     if len(edges) and (np.any(e >= len(used)) or np.any(used[np.minimum(e, len(used) - 1)] != edges)):
         raise ValueError("mesh: 'outer' edges refer to nodes that no triangle uses")
-    return Mesh(pts, _orient_ccw(pts, c), region, e, beam_group, group_names)
+    return Mesh(pts, _orient_ccw(pts, c), region, e, beam_group, group_names, magnet=magnet,
+                magnet_names=magnet_names)
 
 
 def _check_positive(**kw):
@@ -310,7 +336,7 @@ def _check_positive(**kw):
 def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_right: float = 0.06,
                     d_z: float = 0.09, h_beam: float = 0.5e-3, h_far: float | None = None,
                     grading: float = 0.25, structured_beam: bool = True,
-                    outer_radius: float | None = None, x_lines=(), z_lines=()) -> Mesh:
+                    outer_radius: float | None = None, x_lines=(), z_lines=(), magnets=()) -> Mesh:
     """Conforming triangle mesh of the beam ``[0, L] x [-a/2, a/2]`` in the air box.
 
     The box is ``[-d_left, L + d_right] x [-d_z, d_z]``; the holder ``x <= 0`` is air
@@ -336,6 +362,10 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
     Air: Frontal-Delaunay with a background field ``Threshold(Distance(beam boundary))``:
     size ``h_beam`` at the beam growing linearly with slope ``grading`` (size increase
     per unit distance) up to ``h_far`` (default ``d_z / 6``).
+
+    Magnets (``magnets``: rectangles ``(x0, z0, x1, z1)`` in m, in the air, apart from the beam and
+    from each other) are holes of the air meshed as surface groups ``magnet_0``, ...; the size
+    field measures the distance from their boundaries too (``h_beam`` there, the same grading).
 
     Deterministic (one thread, fixed seed): equal inputs give identical arrays.
 
@@ -378,7 +408,8 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
                              "boundaries) is not supported: use far_field = 'box'")
         if not structured_beam:
             raise ValueError("interior mesh lines need the structured beam")
-        return _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines)
+        return _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines,
+                                        magnets)
 
     with _gmsh_model("cantilever") as gmsh:
         geo = gmsh.model.geo
@@ -394,7 +425,8 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
         top, l2, l1 = geo.addLine(p4, p5), geo.addLine(p5, p6), geo.addLine(p6, p1)
         ring = [bot, r1, r2, top, l2, l1]
         beam_loop = geo.addCurveLoop(ring)
-        air = geo.addPlaneSurface([geo.addCurveLoop(box), beam_loop])
+        mags = _magnet_rectangles(geo, magnets)
+        air = geo.addPlaneSurface([geo.addCurveLoop(box), beam_loop] + mags[0])
         if structured_beam:
             beam = [geo.addPlaneSurface([beam_loop])]
         else:
@@ -408,22 +440,38 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
             gmsh.model.mesh.setTransfiniteCurve(c, nz // 2 + 1)
         if structured_beam:
             gmsh.model.mesh.setTransfiniteSurface(beam[0], "AlternateLeft", [p1, p2, p4, p5])
-        mesh = _generate(gmsh, beam, air, box, ring, nx, h_beam, h_far, grading)
+        mesh = _generate(gmsh, beam, air, box, ring, nx, h_beam, h_far, grading, mags)
     xg = np.linspace(0.0, L, nx + 1)
     zg = np.linspace(-a / 2, a / 2, nz + 1)
     _snap_beam_grid(mesh, xg, 0.5 * (zg - zg[::-1]), h_beam, structured_beam)
     return mesh
 
 
-def _generate(gmsh, beam, air, box, ring, nx, h_beam, h_far, grading) -> Mesh:
-    """Physical groups, the air's size field (h_beam at the beam's boundary ``ring``, growing
-    with ``grading`` up to h_far), the 2D mesh of the synchronised model, extracted."""
+def _magnet_rectangles(geo, rects) -> tuple:
+    """(curve loops, surfaces, curves) of rectangular magnets ``(x0, z0, x1, z1)`` (m), gmsh geo."""
+    loops, surfs, curves = [], [], []
+    for x0, z0, x1, z1 in rects:
+        p = [geo.addPoint(x0, z0, 0), geo.addPoint(x1, z0, 0), geo.addPoint(x1, z1, 0), geo.addPoint(x0, z1, 0)]
+        c = [geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4)]
+        loops.append(geo.addCurveLoop(c))
+        surfs.append(geo.addPlaneSurface([loops[-1]]))
+        curves += c
+    return loops, surfs, curves
+
+
+def _generate(gmsh, beam, air, box, ring, nx, h_beam, h_far, grading, mags=((), (), ())) -> Mesh:
+    """Physical groups, the air's size field (h_beam at the beam's boundary ``ring`` and the
+    magnets' ``mags`` of :func:`_magnet_rectangles`, growing with ``grading`` up to h_far), the
+    2D mesh of the synchronised model, extracted."""
     gmsh.model.addPhysicalGroup(2, beam, name="beam")
     gmsh.model.addPhysicalGroup(2, [air], name="air")
     gmsh.model.addPhysicalGroup(1, box, name=OUTER)
+    names = [group_name(k) for k in range(len(mags[1]))]
+    for name, surf in zip(names, mags[1]):
+        gmsh.model.addPhysicalGroup(2, [surf], name=name)
     fld = gmsh.model.mesh.field
     dist = fld.add("Distance")
-    fld.setNumbers(dist, "CurvesList", [abs(c) for c in ring])
+    fld.setNumbers(dist, "CurvesList", [abs(c) for c in ring] + list(mags[2]))
     fld.setNumber(dist, "Sampling", max(20, nx + 1))
     thr = fld.add("Threshold")
     fld.setNumber(thr, "InField", dist)
@@ -434,7 +482,7 @@ def _generate(gmsh, beam, air, box, ring, nx, h_beam, h_far, grading) -> Mesh:
     fld.setAsBackgroundMesh(thr)
     gmsh.option.setNumber("Mesh.MeshSizeMax", h_far)
     gmsh.model.mesh.generate(2)
-    return _extract(gmsh)
+    return _extract(gmsh, names)
 
 
 def _breaks(lo, hi, lines, h, n_of):
@@ -448,7 +496,8 @@ def _breaks(lo, hi, lines, h, n_of):
     return b, n, grid
 
 
-def _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines) -> Mesh:
+def _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines,
+                             magnets=()) -> Mesh:
     """:func:`cantilever_mesh` with interior lines: the beam a lattice of transfinite patches."""
     xb, nxs, xg = _breaks(0.0, L, x_lines, h_beam, lambda w: max(1, int(round(w / h_beam))))
     zb, nzs, zg = _breaks(-a / 2, a / 2, list(z_lines) + [0.0], h_beam,
@@ -464,7 +513,8 @@ def _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading,
         Vl = [[geo.addLine(P[i][j], P[i][j + 1]) for j in range(nj)] for i in range(ni + 1)]
         ring = ([Hl[i][0] for i in range(ni)] + [Vl[ni][j] for j in range(nj)]
                 + [-Hl[i][nj] for i in reversed(range(ni))] + [-Vl[0][j] for j in reversed(range(nj))])
-        air = geo.addPlaneSurface([geo.addCurveLoop(box), geo.addCurveLoop(ring)])
+        mags = _magnet_rectangles(geo, magnets)
+        air = geo.addPlaneSurface([geo.addCurveLoop(box), geo.addCurveLoop(ring)] + mags[0])
         beam = [[geo.addPlaneSurface([geo.addCurveLoop([Hl[i][j], Vl[i + 1][j], -Hl[i][j + 1], -Vl[i][j]])])
                  for j in range(nj)] for i in range(ni)]
         geo.synchronize()
@@ -478,7 +528,8 @@ def _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading,
             for j in range(nj):
                 gmsh.model.mesh.setTransfiniteSurface(beam[i][j], "AlternateLeft",
                                                       [P[i][j], P[i + 1][j], P[i + 1][j + 1], P[i][j + 1]])
-        mesh = _generate(gmsh, [s for col in beam for s in col], air, box, ring, sum(nxs), h_beam, h_far, grading)
+        mesh = _generate(gmsh, [s for col in beam for s in col], air, box, ring, sum(nxs), h_beam, h_far, grading,
+                         mags)
     _snap_beam_grid(mesh, xg, zg, h_beam, True)
     return mesh
 
@@ -563,14 +614,15 @@ def disc_mesh(R: float = 0.01, half_box: float = 0.05, h_disc: float | None = No
 
 # --------------------------------------------------------------------------- file I/O
 
-def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
+def read_mesh(path: str | os.PathLike, check: bool = True, magnet_groups=()) -> Mesh:
     """Read a gmsh ``.msh`` file (format 2.2 or 4.x, ASCII or binary) via meshio.
 
     Needs physical groups named 'beam' and 'air' (surfaces) and 'outer' (curves); tag
     numbers do not matter. Triangles are reoriented counter-clockwise; nodes no triangle
     uses are dropped (the others keep their order); point elements and line elements
     outside 'outer' are ignored. Only linear triangles are accepted in 'beam'/'air'.
-    With ``check`` (default) the result is passed through :func:`validate`.
+    With ``check`` (default) the result is passed through :func:`validate`. The surface groups
+    ``magnet_groups`` (names) are read as magnets (region ``MAGNET``, ``Mesh.magnet`` their index).
 
     Raises:
         FileNotFoundError: no file at ``path``.
@@ -597,17 +649,22 @@ def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
                          "need surfaces 'beam', 'air' and curves 'outer'")
     groups = ["beam"] + sorted((n for n in fd if n.startswith("beam_") and fd[n][1] == 2),
                                key=lambda n: (len(n), n))
-    for n, dim in [(g, 2) for g in groups] + [("air", 2), (OUTER, 1)]:
+    absent = [g for g in magnet_groups if g not in fd]
+    if absent:
+        raise ValueError(f"{path}: no physical group {absent[0]!r} for [[magnet]] group = {absent[0]!r} "
+                         f"(the file has {', '.join(sorted(fd))})")
+    for n, dim in [(g, 2) for g in groups + list(magnet_groups)] + [("air", 2), (OUTER, 1)]:
         if fd[n][1] != dim:
             raise ValueError(f"{path}: physical group '{n}' has dimension {fd[n][1]}, expected {dim}")
     phys = m.cell_data.get("gmsh:physical")
     if phys is None:
         raise ValueError(f"{path}: no physical tags on the elements")
-    tag_region = {fd["air"][0]: AIR} | {fd[g][0]: BEAM for g in groups}
+    tag_region = {fd["air"][0]: AIR} | {fd[g][0]: BEAM for g in groups} | {fd[g][0]: MAGNET for g in magnet_groups}
     tag_group = {fd[g][0]: k for k, g in enumerate(groups)}
+    tag_magnet = {fd[g][0]: k for k, g in enumerate(magnet_groups)}
     blocks = [(b.type, getattr(b, "dim", None), b.data, np.asarray(t))
               for b, t in zip(m.cells, phys)]
-    cells, region, edges, group = [], [], [], []
+    cells, region, edges, group, magnet = [], [], [], [], []
     for typ, dim, data, tags in blocks:  # surfaces first: their errors matter most
         if dim != 2:
             continue
@@ -621,6 +678,7 @@ def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
         cells.append(data[sel])
         region.append(np.array([tag_region[t] for t in tags[sel]], np.int8))
         group.append(np.array([tag_group.get(t, 0) for t in tags[sel]], np.int8))
+        magnet.append(np.array([tag_magnet.get(t, -1) for t in tags[sel]], np.int16))
     for typ, dim, data, tags in blocks:
         sel = tags == fd[OUTER][0]
         if dim != 1 or not sel.any():
@@ -636,7 +694,8 @@ def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
     if pts.shape[1] > 2 and np.any(pts[:, 2] != 0):
         raise ValueError(f"{path}: nodes with non-zero third coordinate; expected a plane (x, z) mesh")
     mesh = _compact(np.arange(len(pts), dtype=np.int64), pts[:, :2], np.concatenate(cells),
-                    np.concatenate(region), np.concatenate(edges), np.concatenate(group), groups)
+                    np.concatenate(region), np.concatenate(edges), np.concatenate(group), groups,
+                    np.concatenate(magnet), tuple(magnet_groups))
     if check:
         try:
             validate(mesh)
@@ -647,7 +706,8 @@ def read_mesh(path: str | os.PathLike, check: bool = True) -> Mesh:
 
 def write_mesh(mesh: Mesh, path: str | os.PathLike) -> None:
     """Write ``mesh`` as a gmsh 2.2 ASCII ``.msh`` file with physical groups 'outer'
-    (curves, tag 1), 'beam' (tag 2) and 'air' (tag 3), and further beam groups (tags 4, ...).
+    (curves, tag 1), 'beam' (tag 2) and 'air' (tag 3), further beam groups (tags 4, ...), then
+    the magnets' groups.
 
     Coordinates are written as Python's shortest round-trip ``repr``, so ``read_mesh``
     returns identical arrays; gmsh opens the file as a discrete model.
@@ -655,6 +715,8 @@ def write_mesh(mesh: Mesh, path: str | os.PathLike) -> None:
     P, C, R, E = mesh.points, mesh.cells, mesh.region, mesh.outer_edges
     nv, nc, ne = len(P), len(C), len(E)
     extra = [f'2 {_TAG_AIR + k} "{g}"' for k, g in enumerate(mesh.group_names[1:], start=1)]
+    mag0 = _TAG_AIR + len(mesh.group_names)          # tag of magnet 0
+    extra += [f'2 {mag0 + k} "{g}"' for k, g in enumerate(mesh.magnet_names)]
     lines = ["$MeshFormat", "2.2 0 8", "$EndMeshFormat",
              "$PhysicalNames", str(3 + len(extra)),
              f'1 {_TAG_OUTER} "outer"', f'2 {_TAG_BEAM} "beam"', f'2 {_TAG_AIR} "air"', *extra,
@@ -666,7 +728,8 @@ def write_mesh(mesh: Mesh, path: str | os.PathLike) -> None:
     for k, (i, j) in enumerate((E + 1).tolist(), start=1):
         lines.append(f"{k} 1 2 {_TAG_OUTER} {_TAG_OUTER} {i} {j}")
     g = mesh.beam_group.astype(np.int64)
-    tag = np.where(R == BEAM, np.where(g > 0, _TAG_AIR + g, _TAG_BEAM), _TAG_AIR).tolist()
+    tag = np.where(R == BEAM, np.where(g > 0, _TAG_AIR + g, _TAG_BEAM), _TAG_AIR)
+    tag = np.where(R == MAGNET, mag0 + mesh.magnet.astype(np.int64), tag).tolist()
     for k, ((i, j, l), t) in enumerate(zip((C + 1).tolist(), tag), start=ne + 1):
         lines.append(f"{k} 2 2 {t} {t} {i} {j} {l}")
     lines += ["$EndElements", ""]

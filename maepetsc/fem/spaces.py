@@ -81,8 +81,8 @@ def unique_edges(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree: int = 1) -> Spaces:
     """Dof maps and boundary conditions of model.md for a :class:`maepetsc.fem.mesh.Mesh`.
 
-    u = 0 at every vertex with x <= clamp_x_m (the holder) and on 'outer'; psi = 0 on 'outer'
-    (its vertices and edges).  With ``air == "extension"`` the free u dofs of vertices that
+    u = 0 at every vertex with x <= clamp_x_m (the holder), on 'outer' and on every node of a
+    magnet cell (region 2: fixed bodies); psi = 0 on 'outer' (its vertices and edges).  With ``air == "extension"`` the free u dofs of vertices that
     touch no beam cell are mesh-motion rows.  ``u_degree = 2``: P2 displacement (see the module
     docstring); an edge node is clamped if its midpoint has x <= clamp_x_m (both vertices do) or
     the edge is on 'outer', and its u dofs are mesh-motion rows if the edge belongs to no beam cell.
@@ -113,7 +113,9 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree:
         outer_e = np.isin(edges[:, 0] * nv + edges[:, 1], oe[:, 0] * nv + oe[:, 1])
     tol = 1e-9 * max(1.0, float(np.ptp(mesh.points[:, 0])))
     clamped_v = np.flatnonzero(mesh.points[:, 0] <= clamp_x_m + tol)
-    for v in (outer_v, clamped_v):
+    magnet_c = np.asarray(mesh.region) == 2
+    magnet_v = np.unique(cells[magnet_c])
+    for v in (outer_v, clamped_v, magnet_v):
         fixed[2 * v] = True
         fixed[2 * v + 1] = True
     fixed[po + outer_v] = True
@@ -123,6 +125,9 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree:
         clamped_e = np.flatnonzero((xmid <= clamp_x_m + tol) | outer_e)
         fixed[2 * nv + 2 * clamped_e] = True
         fixed[2 * nv + 2 * clamped_e + 1] = True
+        magnet_e = np.unique(cell_edges[magnet_c])
+        fixed[2 * nv + 2 * magnet_e] = True
+        fixed[2 * nv + 2 * magnet_e + 1] = True
 
     beam_cells = np.asarray(mesh.region) == 0
     beam_vertex = np.zeros(nv, dtype=bool)

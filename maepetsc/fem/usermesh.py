@@ -42,11 +42,12 @@ def guess_unit(length: float, L_m: float) -> str:
     return min(SCALE_TO_M, key=lambda u: abs(math.log(length * SCALE_TO_M[u] / L_m)))
 
 
-def read(path: str, unit: str | None, L_m: float, a_m: float, check_beam: bool = True):
+def read(path: str, unit: str | None, L_m: float, a_m: float, check_beam: bool = True, magnet_groups=()):
     """The mesh of ``path`` in metres and its record (file, sha256, unit and whence); raises
     ValueError (one line naming the file and what was found) if the beam does not fit (with
-    ``check_beam``; rigid magnetostatics takes any body)."""
-    m = meshmod.read_mesh(path)
+    ``check_beam``; rigid magnetostatics takes any body). ``magnet_groups``: the surface groups
+    read as magnets (:func:`maepetsc.fem.mesh.read_mesh`)."""
+    m = meshmod.read_mesh(path, magnet_groups=magnet_groups)
     x0, x1, z0, z1 = beam_extent(m)
     whence = "--mesh-unit" if unit else "read from the beam's extent"
     unit = unit or guess_unit(x1 - x0, L_m)

@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from maepetsc.model import geometry, materials, quantity, regions
+from maepetsc.model import geometry, magnets, materials, quantity, regions
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,8 @@ SOLVE_KEYS = [
         "optional) tiling the beam (docs/cantilevers.md)"),
     Key("region", list, None, "TOML only: [[region]] boxes x_mm, z_mm (or a user mesh's group) with a sample "
         "and/or G, kappa, chi0, Mr, rho (docs/cantilevers.md)"),
+    Key("magnet", list, None, "TOML only: [[magnet]] fixed magnetic bodies center_mm = [x, z], size_mm = [w, h] "
+        "(or a user mesh's group), Mr_A_per_m, angle_deg, chi0 (docs/magnets.md)"),
     Key("length", float, geometry.LENGTH_MM, "beam length L, mm", unit="length"),
     Key("thickness", float, geometry.THICKNESS_MM, "beam thickness a, mm", unit="length"),
     Key("gravity", bool, True, "include the beam's weight"),
@@ -109,7 +111,7 @@ def beam_mm(cfg) -> tuple[float, float]:
     """Length L and thickness a of the configured beam, mm."""
     return float(cfg.get("length") or L_MM), float(cfg.get("thickness") or A_MM)
 # keys of general cantilevers: at their defaults (the paper's beam) they change nothing
-GENERAL_KEYS = ("H0_angle", "Mr_angle", "remanence", "region", "length", "thickness")
+GENERAL_KEYS = ("H0_angle", "Mr_angle", "remanence", "region", "length", "thickness", "magnet")
 
 
 class ConfigError(ValueError):
@@ -209,6 +211,7 @@ def validate(cfg) -> "SolveConfig":
     out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     _mesh_file_keys(cfg, out)
+    out["magnet"] = _check_magnets(out)
     return SolveConfig(**out)
 
 
@@ -234,6 +237,15 @@ def _mesh_file_keys(given, out: dict) -> None:
         raise ConfigError(f"{', '.join(both)} with mesh = {out['mesh']!r}: mesh-generation options do not apply "
                           "to a mesh file (the file fixes the mesh); give one or the other")
     out.update({k: None for k in MESH_GENERATION_KEYS})
+
+
+def _check_magnets(c) -> list | None:
+    """The [[magnet]] tables of a complete config (dict or SolveConfig), normalised; their places
+    checked against the beam and the box or the Kelvin disc of a generated mesh."""
+    kelvin = c["far_field"] == "kelvin" and not c["mesh"]
+    return magnets.check_magnets(c["magnet"], c["length"], c["thickness"], bool(c["mesh"]),
+                                 box_mm=c["box"], radius_mm=(c["radius"] or KELVIN_RADIUS_MM) if kelvin else None,
+                                 error=ConfigError)
 
 
 def _check(c) -> None:
@@ -286,6 +298,10 @@ def _check(c) -> None:
     # the segments and regions as given (validate normalised them; dataclasses.replace does not)
     regions.check_remanence(c.remanence, c.length, c.Mr_angle, ConfigError)
     regions.check_regions(c.region, c.length, a, bool(c.mesh), ConfigError)
+    _check_magnets(c)
+    if c.magnet and c.ms_law != "linear":
+        raise ConfigError(f"ms_law = {c.ms_law!r} with [[magnet]]: the saturating law is for the beam alone; "
+                          "use ms_law = 'linear'")
     if c.gravity_steps < 1:
         raise ConfigError(f"gravity_steps = {c.gravity_steps!r}: must be >= 1")
     if abs(c.H0) > 200e3:

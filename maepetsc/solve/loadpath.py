@@ -160,7 +160,7 @@ def _direct(case, branches, on_point, on_failure, res, on_step=None):
 
 def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res, log, on_step=None):
     info = getattr(guesses, "info", None) or {}
-    g = 1.0 if case.cfg["gravity"] else 0.0
+    g = 1.0                            # the end of stage 1 (gravity, if on, and the magnets)
     X_zero = None                      # the case's gravity state, once computed
     try:
         for kind, targets in branches.items():
@@ -268,7 +268,7 @@ def correct_at(case, state, H0, prev_state=None) -> tuple[bool, int, str]:
         Yp.destroy()
     case.timings["transfer_s"] = case.timings.get("transfer_s", 0.0) + time.perf_counter() - t0
     g_old, h_old = case.gravity_factor, case.H0
-    case.set_load(1.0 if case.cfg["gravity"] else 0.0, H0)
+    case.set_load(1.0, H0)               # set_load ignores the factor's gravity part without gravity
     ok, its, reason = case.solver.solve(Y)
     if ok:
         Y.copy(case.X)

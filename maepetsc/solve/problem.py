@@ -11,9 +11,9 @@ import numpy as np
 
 from kernels.saturation import LAW_NAMES
 from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod, usermesh
-from maepetsc.fem.assembly import AIR_EXT, AIR_PAPER, Assembler, BEAM
+from maepetsc.fem.assembly import Assembler, cell_kinds
 from maepetsc.fem.spaces import build_spaces
-from maepetsc.model import config as cfgmod, geometry, regions, units
+from maepetsc.model import config as cfgmod, geometry, magnets, regions, units
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
 from maepetsc.solve.newton import NewtonSolver
 
@@ -35,7 +35,8 @@ def build_mesh_here(cfg):
         kelvin = cfg.get("far_field", "box") == "kelvin"
         beam = geometry.beam_of(cfg)
         if cfg.get("mesh"):
-            m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), beam.L_m, beam.a_m, check_beam=not cfg.get("rigid"))
+            m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), beam.L_m, beam.a_m, check_beam=not cfg.get("rigid"),
+                              magnet_groups=magnets.group_names(cfg.get("magnet")))
             regions.check_groups(cfg.get("region"), m.group_names, cfg["mesh"])
         else:
             d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
@@ -44,7 +45,8 @@ def build_mesh_here(cfg):
                                         h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3,
                                         outer_radius=kelvin_radius_m(cfg) if kelvin else None,
                                         x_lines=[x * 1e-3 for x in beam.x_lines_mm],
-                                        z_lines=[z * 1e-3 for z in beam.z_lines_mm])
+                                        z_lines=[z * 1e-3 for z in beam.z_lines_mm],
+                                        magnets=magnets.rectangles_m(cfg.get("magnet")))
         meshmod.validate(m)
         beam_v = np.unique(m.cells[m.region == 0])
         # rigid magnetostatics holds every u dof: any body, no clamp needed
@@ -106,6 +108,14 @@ class Cantilever:
                                      group=getattr(m, "beam_group", None), group_names=getattr(m, "group_names", None),
                                      function=remanence)
         self.cell_row = self.rows.cell_row
+        n_mag = int(m.magnet.max()) + 1 if m.n_cells else 0
+        if n_mag > len(cfg.get("magnet") or ()):
+            raise ValueError(f"the mesh has {n_mag} magnet(s), the configuration {len(cfg.get('magnet') or ())} "
+                             "[[magnet]] table(s)")
+        if cfg.get("magnet"):
+            # the magnets' rows follow the beam's: row n_rows + k for magnet k
+            self.cell_row = np.where(m.region == meshmod.MAGNET, self.rows.n_rows + m.magnet, self.cell_row)
+            self.cell_row = self.cell_row.astype(np.int32)
         self.asm.set_cell_rows(self.cell_row)
         self.set_material(cfgmod.material(cfg))
         self.solver = NewtonSolver(self.asm, prefix=options_prefix)
@@ -123,11 +133,20 @@ class Cantilever:
 
     def set_load(self, gravity_factor: float, H0_A_per_m: float):
         """The load (gravity factor in [0, 1], H0 in A/m along ``H0_angle``) and the current
-        materials as the kernels' parameter table."""
+        materials as the kernels' parameter table. The magnets' remanence ramps with the gravity
+        factor (stage 1 applies the weight and the magnets together; without gravity, the magnets
+        alone); their susceptibility does not."""
         A = self.cfg["A"] if self.cfg["air"] == "paper" and not self.cfg["rigid"] else 0.0
         mats = self.materials
         mi, m0 = self.rows.row_values(mats, self.cfg.get("Mr_angle", 0.0))
         col = {k: np.array([mats[i][k] for i in mi], dtype=float) for k in ("kappa", "chi0", "rho", "G")}
+        mags = self.cfg.get("magnet")
+        if mags:
+            n = len(mags)
+            m0 = np.concatenate([m0, magnets.remanence_A_per_m(mags, gravity_factor)])
+            add = {"kappa": self.material["kappa"], "rho": 0.0, "G": self.material["G"]}
+            col = {k: np.concatenate([v, np.array([m["chi0"] for m in mags]) if k == "chi0" else np.full(n, add[k])])
+                   for k, v in col.items()}
         p = units.param_table(self.scales, col["kappa"], col["chi0"], m0[:, 0], m0[:, 1], col["rho"], col["G"], A)
         p[:, units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
         law = self.material.get("ms_law", "linear")
@@ -148,7 +167,7 @@ class Cantilever:
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
     STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
-                      "motion_exponent", "ms_law", "length", "thickness", "remanence", "region")
+                      "motion_exponent", "ms_law", "length", "thickness", "remanence", "region", "magnet")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)
@@ -197,9 +216,8 @@ class Cantilever:
         return self.solver.tangent(self.X, lambda h: self.set_load(g, h), self.H0, self.cfg["dH0"], out)
 
     def asm_kind_all(self):
-        """Cell kind (0 beam, 1 air extension, 2 air paper) of every mesh cell."""
-        air = AIR_PAPER if (self.cfg["air"] == "paper" or self.cfg["rigid"]) else AIR_EXT
-        return np.where(self.mesh.region == 0, BEAM, air).astype(np.int32)
+        """Cell kind (0 beam and magnets, 1 air extension, 2 air paper) of every mesh cell."""
+        return cell_kinds(self.mesh.region, "paper" if (self.cfg["air"] == "paper" or self.cfg["rigid"]) else "extension")
 
     def destroy(self):
         self.solver.destroy()

@@ -39,7 +39,7 @@ def solved_case(c, comm=None, mesh=None):
     """Gravity then H0 (if non-zero) on ``comm`` (default world); returns the case."""
     case = Cantilever(c, PETSc, comm=comm, mesh=mesh)
     if c["rigid"]:
-        case.set_load(0.0, c["H0"])
+        case.set_load(1.0, c["H0"])
         ok, its, reason = case.solver.solve(case.X)
         assert ok, reason
         return case
