@@ -36,14 +36,14 @@ def cfg(**kw):
 
 
 def solved_case(c, comm=None, mesh=None):
-    """Gravity then H0 (if non-zero) on ``comm`` (default world); returns the case."""
+    """Gravity (and magnets) then H0 (if non-zero) on ``comm`` (default world); returns the case."""
     case = Cantilever(c, PETSc, comm=comm, mesh=mesh)
     if c["rigid"]:
         case.set_load(1.0, c["H0"])
         ok, its, reason = case.solver.solve(case.X)
         assert ok, reason
         return case
-    if c["gravity"]:
+    if c["gravity"] or c["magnet"]:          # stage 1: the weight and the magnets
         case.solve_gravity()
     if c["H0"]:
         case.follow_H0([c["H0"]])
