@@ -12,6 +12,8 @@
    its zero-field value and the field-free Euler-Bernoulli frequency marked.
 8. ``angle_sweep.png`` (studies with an ``H0_angle`` list): per case the outlines at the largest
    field for every field angle, and the tip angle against the field angle.
+9. ``magnet_gap.png`` (studies with a ``magnet_gap_mm`` list): tip u_z and the first bending
+   frequency (u_x without frequencies) against the gap between the beam and its magnet.
 
 Each ``.png`` has a ``.pdf`` (vector) of the same name beside it.
 """
@@ -59,7 +61,40 @@ def make_all(study, out, rows, failures=(), field_paths=None) -> list:
         paths += tuning_curves(study, rows, d)
     if len({r["H0_angle_deg"] for r in rows}) > 1:
         paths.append(angle_sweep(rows, os.path.join(d, "angle_sweep.png")))
+    if any(r.get("magnet_gap_mm") is not None for r in rows):
+        paths.append(magnet_gap(rows, os.path.join(d, "magnet_gap.png")))
     return paths
+
+
+def magnet_gap(rows, path):
+    """Tip u_z (left) and f1 (right; tip u_x if no frequencies) against the magnet gap (log scale),
+    one line per case family and field; cases that did not converge are left out."""
+    plt = _plt()
+    right = "f1_Hz" if any(r.get("f1_Hz") is not None for r in rows) else "tip_ux_mm"
+    gaps = sorted({r["magnet_gap_mm"] for r in rows})
+    fig, axes = plt.subplots(1, 2, figsize=(10.4, 4.2))
+    lines = list(dict.fromkeys((r["family"], r["H0_angle_deg"], r["H0_A_per_m"]) for r in rows))
+    angles = {a for _, a, _ in lines}
+    fields = {h for _, _, h in lines}
+    for i, (fam, ang, h) in enumerate(lines):
+        rr = sorted((r for r in rows if (r["family"], r["H0_angle_deg"], r["H0_A_per_m"]) == (fam, ang, h)
+                     and r["converged"]), key=lambda r: r["magnet_gap_mm"])
+        label = _label(fam) + (f", H0 = {h / 1e3:+g} kA/m" if len(fields) > 1 else "") + \
+            (f", field at {ang:g} deg" if len(angles) > 1 else "")
+        for ax, k in zip(axes, ("tip_uz_mm", right)):
+            rk = [r for r in rr if r.get(k) is not None]
+            ax.plot([r["magnet_gap_mm"] for r in rk], [r[k] for r in rk], "o-", color=f"C{i % 10}", label=label)
+    for ax, k in zip(axes, ("tip u_z (mm)", "first bending frequency f1 (Hz)" if right == "f1_Hz" else "tip u_x (mm)")):
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(gaps, [f"{g:g}" for g in gaps])
+        ax.set_xlabel("gap between the beam and the magnet (mm)")
+        ax.set_ylabel(k)
+        ax.grid(alpha=0.3, which="both")
+    axes[0].axhline(0.0, color="0.5", lw=0.8)
+    axes[0].legend(fontsize=7)
+    axes[0].set_title("tip deflection against the magnet gap")
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def angle_sweep(rows, path):

@@ -214,6 +214,7 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
                      f"to {100 * max(mags):+.2f} % (negative: the paper's elastic air makes the beam deflect less).")
             L.append("")
     L += _frequency_section(rows)
+    L += _magnet_gap_section(rows)
     L += ["## Cases that did not converge", ""]
     if failures:
         L += ["| case | branch | last requested field reached (kA/m) | last converged H0 (kA/m) | tip u_z there (mm) "
@@ -247,6 +248,23 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "w") as fh:
             fh.write("\n".join(L))
+
+
+def _magnet_gap_section(rows) -> list:
+    """Tip against the magnet gap (studies with a ``magnet_gap_mm`` list), or nothing."""
+    rr = [r for r in rows if r.get("magnet_gap_mm") is not None]
+    if not rr:
+        return []
+    L = ["## Tip against the magnet gap", "",
+         "The gap is the distance from the beam's bottom face z = -a/2 to the top of its magnet "
+         "(figures/magnet_gap.png).", "",
+         "| case | H0 (kA/m) | gap (mm) | tip u_x (mm) | tip u_z (mm) | f1 (Hz) | min J2 | converged |",
+         "|---|---|---|---|---|---|---|---|"]
+    for r in sorted(rr, key=lambda r: (r["family"], r["H0_angle_deg"], r["H0_A_per_m"], r["magnet_gap_mm"])):
+        L.append(f"| {r['family']} | {r['H0_A_per_m'] / 1e3:+g} | {r['magnet_gap_mm']:g} | {_f(r['tip_ux_mm'], '{:+.4f}')} | "
+                 f"{_f(r['tip_uz_mm'], '{:+.4f}')} | {_f(r.get('f1_Hz'), '{:.3f}')} | {_f(r['min_J2'], '{:.3f}')} | "
+                 f"{'yes' if r['converged'] else '**no**'} |")
+    return L + [""]
 
 
 def _frequency_section(rows) -> list:

@@ -56,9 +56,11 @@ STUDY_KEYS = [
     Key("H0", list, None, "applied fields to keep, A/m (list; 0 = the gravity state)"),
     Key("air", list, ["extension"], "air models to run (list of 'extension', 'paper')"),
     Key("cases", list, None, "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, "
-        "gravity; name, Mr_angle, remanence, region, length, thickness for other cantilevers}"),
+        "gravity; name, Mr_angle, remanence, region, magnet, length, thickness for other cantilevers}"),
     Key("H0_angle", list, None, "field directions, degrees from +x towards +z (list; default the solve key, "
         "90): every case at every angle"),
+    Key("magnet_gap_mm", list, None, "gaps between the beam's bottom face and the top of its [[magnet]] "
+        "rectangles, mm (list): every case at every gap, its magnets moved vertically (docs/magnets.md)"),
     Key("solve", dict, {}, "table of solve keys applied to every case (mesh, box, continuation, A, ...); "
         "sub-tables [solve.extension] / [solve.paper] for one air model"),
     Key("figures", dict, {}, "table: field_case = {sample, params, air, H0} for the strain and field maps"),
@@ -67,12 +69,13 @@ STUDY_KEYS = [
 ]
 DISTRIBUTE = ("cases", "mesh")
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
-             "region", "length", "thickness")
+             "region", "magnet", "length", "thickness")
 # per-case or per-path keys the study sets itself, and output keys of a single solve
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
-MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region")
+MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region",
+             "magnet")
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
 HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms") + cfgmod.GENERAL_KEYS
 DEFAULT_OUTPUT = "out/paper"
@@ -94,6 +97,7 @@ class Case:
     cfg: cfgmod.SolveConfig
     branches: dict = field(default_factory=dict)   # kind -> list of H0 targets
     family: str = ""                 # the group without the field angle of an H0_angle list
+    gap_mm: float | None = None      # the magnet gap of a magnet_gap_mm list
 
     def branch_hash(self, kind: str) -> str:
         return settings_hash(self.cfg, self.branches[kind])
@@ -150,6 +154,23 @@ def _number_list(name, value) -> list:
     return [float(v) for v in value]
 
 
+def at_gap(keys: dict, solve: dict, gap_mm: float, where: str) -> dict:
+    """``keys`` with the case's (else [solve]'s) built-in magnets moved vertically together so that
+    the top of the highest is ``gap_mm`` below the beam's bottom face z = -a/2."""
+    mags = keys.get("magnet", solve.get("magnet"))
+    if not isinstance(mags, list) or not mags or not all(isinstance(m, dict) and "center_mm" in m for m in mags):
+        raise ConfigError(f"{where}: magnet_gap_mm needs [[magnet]] rectangles (center_mm, size_mm) in the case "
+                          "or in [solve]")
+    a = float(keys.get("thickness", solve.get("thickness", cfgmod.A_MM)))
+    try:
+        top = max(float(m["center_mm"][1]) + 0.5 * float(m["size_mm"][1]) for m in mags)
+    except (KeyError, TypeError, IndexError, ValueError):
+        raise ConfigError(f"{where}: magnet = {mags!r}: expected center_mm = [x, z], size_mm = [w, h]") from None
+    dz = -a / 2 - gap_mm - top
+    moved = [dict(m, center_mm=[m["center_mm"][0], m["center_mm"][1] + dz]) for m in mags]
+    return {**keys, "magnet": moved}
+
+
 def parse(spec: dict, source: str | None = None) -> Study:
     """Validate a study dict (from TOML); raises ConfigError naming the offending key and value."""
     if isinstance(spec.get("H0_angle"), (int, float)) and not isinstance(spec["H0_angle"], bool):
@@ -184,6 +205,11 @@ def parse(spec: dict, source: str | None = None) -> Study:
         angles = _number_list("H0_angle", spec["H0_angle"])
         if "H0_angle" in solve or any("H0_angle" in t for t in per_air.values()):
             raise ConfigError("H0_angle is a study key here (a list of angles): not also in [solve]")
+    gaps = [None]
+    if spec["magnet_gap_mm"] is not None:
+        gaps = _number_list("magnet_gap_mm", spec["magnet_gap_mm"])
+        if min(gaps) <= 0:
+            raise ConfigError(f"magnet_gap_mm = {spec['magnet_gap_mm']!r}: gaps must be > 0 mm")
     for i, c in enumerate(raw_cases):
         for k in c:
             if k not in CASE_KEYS:
@@ -197,18 +223,22 @@ def parse(spec: dict, source: str | None = None) -> Study:
         keys = {k: v for k, v in c.items() if k != "name"}
         for a in air:
             for ang in angles:
-                try:
-                    cfg = cfgmod.validate({**solve, **per_air.get(a, {}), **keys, "air": a, "H0": 0.0,
-                                           **({} if ang is None else {"H0_angle": ang})})
-                except ConfigError as e:
-                    raise ConfigError(f"cases[{i}]: {e}") from None
-                family = label or _case_name(cfg["sample"], cfg["params"])
-                group = family if ang is None else f"{family}-a{ang:g}"
-                name = f"{group}-{a}"
-                if name in names:
-                    raise ConfigError(f"cases[{i}] = {c!r}: case {name!r} appears twice (give it a name)")
-                names.add(name)
-                cases.append(Case(name=name, group=group, cfg=cfg, branches=dict(branches), family=family))
+                for gap in gaps:
+                    kg = keys if gap is None else at_gap(keys, solve, gap, f"cases[{i}]")
+                    try:
+                        cfg = cfgmod.validate({**solve, **per_air.get(a, {}), **kg, "air": a, "H0": 0.0,
+                                               **({} if ang is None else {"H0_angle": ang})})
+                    except ConfigError as e:
+                        raise ConfigError(f"cases[{i}]{'' if gap is None else f' at magnet gap {gap:g} mm'}: {e}") \
+                            from None
+                    family = label or _case_name(cfg["sample"], cfg["params"])
+                    group = (family if ang is None else f"{family}-a{ang:g}") + ("" if gap is None else f"-g{gap:g}")
+                    name = f"{group}-{a}"
+                    if name in names:
+                        raise ConfigError(f"cases[{i}] = {c!r}: case {name!r} appears twice (give it a name)")
+                    names.add(name)
+                    cases.append(Case(name=name, group=group, cfg=cfg, branches=dict(branches), family=family,
+                                      gap_mm=gap))
     figs = spec["figures"]
     if any(k != "field_case" for k in figs):
         raise ConfigError(f"figures = {figs!r}: allowed key is field_case = {{sample, params, air, H0}}")
@@ -583,7 +613,7 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "coarse": p.get("coarse") if p else None,
                 "f1_Hz": p.get("f1_Hz") if p else None, "f2_Hz": p.get("f2_Hz") if p else None,
                 "family": case.family or case.group, "H0_angle_deg": case.cfg["H0_angle"],
-                "tip_angle_deg": p.get("tip_angle_deg") if p else None,
+                "tip_angle_deg": p.get("tip_angle_deg") if p else None, "magnet_gap_mm": case.gap_mm,
             })
     return rows, failures
 
@@ -616,8 +646,9 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log) -> None:
 
     rows, failures = collect(study, out)
     general = any(c.group != _case_name(c.cfg["sample"], c.cfg["params"]) for c in study.cases)
+    gaps = ["magnet_gap_mm"] if any(c.gap_mm is not None for c in study.cases) else []
     write_results_csv(os.path.join(out, "results.csv"), rows,
-                      RESULT_COLUMNS + (GENERAL_COLUMNS if general else []))
+                      RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps)
     t0 = time.perf_counter()
     figs = figures.make_all(study, out, rows, failures, field_paths=info.get("field_paths"))
     t_fig = time.perf_counter() - t0
