@@ -70,3 +70,20 @@ def test_programmed_layered_jacobian_is_the_derivative_of_the_residual(u_degree,
     case.set_load(1.0, -30e3)
     orders, errs = _orders(case, False)
     assert min(orders) > 1.9, (orders, errs)
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("air, u_degree", [("extension", 1), ("extension", 2), ("paper", 1)])
+def test_jacobian_with_magnets_is_the_derivative_of_the_residual(air, u_degree, comm):
+    """Two magnets (one remanent, one soft) in the air: their cells' rows, fixed nodes and the mesh
+    motion around them."""
+    c = cfg(sample=4, params="fitted", h_beam=2.5, box=[15.0, 15.0, 15.0], air=air, u_degree=u_degree,
+            magnet=[{"center_mm": [55.0, -6.0], "size_mm": [6.0, 4.0], "Mr_A_per_m": 2e5, "angle_deg": 70.0},
+                    {"center_mm": [30.0, 7.0], "size_mm": [8.0, 3.0], "chi0": 2.0}])
+    case = Cantilever(c, PETSc)
+    assert case.rows.n_rows == 1 and case.asm.params is not None
+    assert set(np.unique(case.cell_row)) == {0, 1, 2}
+    case.set_load(1.0, -30e3)
+    assert case.asm.params.shape[0] == 3
+    orders, errs = _orders(case, False)
+    assert min(orders) > 1.9, (orders, errs)
