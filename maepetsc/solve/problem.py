@@ -190,11 +190,12 @@ class Cantilever:
         self.scales = units.scales_for(material["G"], self.beam.a_m)
 
     def solve_gravity(self):
-        """Stage 1: the beam's weight, H0 = 0 (a no-op without gravity)."""
+        """Stage 1: the beam's weight and the magnets' remanence, H0 = 0 (a no-op without either)."""
         n = self.cfg["gravity_steps"]
         ctrl = StepControl(dt_initial=1.0 / n, dt_min=1e-3, dt_max=1.0)
+        name = "load factor (gravity and magnets)" if self.cfg.get("magnet") else "gravity factor"
         pts, totals = follow_path(self.solver, self.X, lambda t: self.set_load(t, 0.0), 0.0, [1.0], ctrl,
-                                  log=self.log, name="gravity factor")
+                                  log=self.log, name=name)
         for p in pts:
             p.X.destroy()
         return totals
