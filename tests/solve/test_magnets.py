@@ -65,7 +65,7 @@ def test_remanent_disc_magnet_is_a_2d_dipole(tmp_path):
 
 SOFT = dict(sample=1, Mr=0.0, chi0=3.27, H0=0.0, gravity=False)
 GAP = 3.0                                   # mm between the beam's face and the magnet
-MAG_MR = 20e3                               # A/m: the soft beam snaps onto the magnet from about 35 kA/m
+MAG_MR = 20e3                               # A/m: the soft beam snaps onto the magnet from about 33 kA/m
 
 
 def mirrored_tips(tmp_path, top, bottom, h=1.0):
