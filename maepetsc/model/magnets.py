@@ -19,6 +19,7 @@ import numpy as np
 
 from maepetsc.model import quantity
 from maepetsc.model.geometry import direction
+from maepetsc.model.regions import _finite, _tables      # the [[...]] tables' shared checks
 
 MAGNET_KEYS = ("center_mm", "size_mm", "group", "Mr_A_per_m", "angle_deg", "chi0")
 RESERVED_GROUPS = ("beam", "air", "outer")
@@ -27,12 +28,6 @@ RESERVED_GROUPS = ("beam", "air", "outer")
 def group_name(i: int) -> str:
     """Physical group of the built-in magnet i in generated meshes and ``--write-mesh`` files."""
     return f"magnet_{i}"
-
-
-def _finite(error, where, name, v) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise error(f"{where}.{name} = {v!r}: expected a finite number")
-    return float(v)
 
 
 def _pair(error, where, name, v, what) -> list:
@@ -64,15 +59,8 @@ def check_magnets(value, L_mm: float, a_mm: float, user_mesh: bool, box_mm=None,
     """
     if value is None:
         return None
-    if not isinstance(value, list) or not value or not all(isinstance(t, dict) for t in value):
-        raise error(f"magnet = {value!r}: expected [[magnet]] tables with center_mm, size_mm, Mr_A_per_m, "
-                    "angle_deg")
     out = []
-    for i, t in enumerate(value):
-        where = f"magnet[{i}]"
-        for k in t:
-            if k not in MAGNET_KEYS:
-                raise error(f"unknown key {where}.{k} (allowed: {', '.join(MAGNET_KEYS)})")
+    for where, t in _tables(error, "magnet", value, MAGNET_KEYS, "center_mm, size_mm, Mr_A_per_m, angle_deg"):
         m = {"angle_deg": _finite(error, where, "angle_deg", t.get("angle_deg", 0.0)),
              "chi0": _finite(error, where, "chi0", t.get("chi0", 0.0))}
         try:
