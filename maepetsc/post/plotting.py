@@ -16,6 +16,7 @@ from maepetsc.post.output import atomic_path
 
 DPI = 200
 FORMATS = ("png", "pdf")
+PAD_INCHES = 0.06
 
 
 def _own_mpl_toolkits(matplotlib) -> None:
@@ -45,8 +46,10 @@ def save(fig, path: str) -> str:
     """Write ``fig`` as ``path`` (PNG, 200 dpi) and the same name with ``.pdf`` (vector), each
     atomically and cropped to its content; close it; return ``path``."""
     stem = os.path.splitext(path)[0]
+    # the tight box once for both formats (savefig's "tight" draws the figure an extra time each)
+    bbox = fig.get_tightbbox(fig.canvas.get_renderer()).padded(PAD_INCHES)
     for fmt in FORMATS:
         with atomic_path(f"{stem}.{fmt}") as tmp:
-            fig.savefig(tmp, format=fmt, dpi=DPI, bbox_inches="tight", pad_inches=0.06)
+            fig.savefig(tmp, format=fmt, dpi=DPI, bbox_inches=bbox)
     pyplot().close(fig)
     return path

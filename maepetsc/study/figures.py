@@ -18,6 +18,8 @@ Each ``.png`` has a ``.pdf`` (vector) of the same name beside it.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -45,21 +47,43 @@ def _label(group):
     return f"sample {s[1:]} ({p})" + (f", field at {ang} deg" if ang else "")
 
 
-def make_all(study, out, rows, failures=(), field_paths=None) -> list:
-    """Write every figure into ``out/figures``; returns the paths written. ``field_paths``: the
-    field case's maps drawn already (:func:`field_maps`), else they are drawn here."""
+@dataclass(frozen=True)
+class Job:
+    """One figure to draw: ``draw()`` writes it and returns its path; ``cost_s`` is a rough
+    drawing time (PNG + PDF, measured on the paper study) used to share the figures over ranks."""
+    name: str
+    cost_s: float
+    draw: Callable[[], str] = field(repr=False)
+
+
+def jobs(study, out, rows, failures=()) -> list:
+    """The study's figures, in their order, each as a :class:`Job` writing into ``out/figures``."""
     d = os.path.join(out, "figures")
     os.makedirs(d, exist_ok=True)
-    paths = [contours(rows, os.path.join(d, "contours.png")),
-             tip_vs_H0(rows, os.path.join(d, "tip_vs_H0.png"), failures)]
-    paths += field_maps(study, out) if field_paths is None else list(field_paths)
-    paths.append(material_laws(os.path.join(d, "material_laws.png")))
+
+    def job(name, cost_s, fn, *args):
+        return Job(name, cost_s, lambda: fn(*args))
+
+    todo = [job("contours", 1.5, contours, rows, os.path.join(d, "contours.png")),
+            job("tip_vs_H0", 0.8, tip_vs_H0, rows, os.path.join(d, "tip_vs_H0.png"), failures)]
+    fm = field_map_inputs(study, out)
+    if fm is not None:
+        vtu, tag, title = fm
+        todo += [job("strain", 3.0, strain_maps, vtu, os.path.join(d, f"strain_{tag}.png"), title),
+                 job("B", 2.0, induction_map, vtu, os.path.join(d, f"B_{tag}.png"), title)]
+    todo.append(job("material_laws", 0.7, material_laws, os.path.join(d, "material_laws.png")))
     if any(r.get("f1_Hz") is not None for r in rows):
-        paths.append(frequencies_vs_H0(rows, os.path.join(d, "f1_vs_H0.png")))
-        paths += tuning_curves(study, rows, d)
+        todo.append(job("f1_vs_H0", 0.7, frequencies_vs_H0, rows, os.path.join(d, "f1_vs_H0.png")))
+        todo += [job(f"tuning_{g}", 0.35, tuning_curve, study, rows, g, i, os.path.join(d, f"tuning_{g}.png"))
+                 for i, g in enumerate(dict.fromkeys(r["group"] for r in rows))]
     if len({r["H0_angle_deg"] for r in rows}) > 1:
-        paths.append(angle_sweep(rows, os.path.join(d, "angle_sweep.png")))
-    return paths
+        todo.append(job("angle_sweep", 1.0, angle_sweep, rows, os.path.join(d, "angle_sweep.png")))
+    return todo
+
+
+def make_all(study, out, rows, failures=()) -> list:
+    """Write every figure into ``out/figures`` (one process); returns the paths written."""
+    return [j.draw() for j in jobs(study, out, rows, failures)]
 
 
 def angle_sweep(rows, path):
@@ -114,19 +138,15 @@ def field_case_of(study):
                  and c.cfg["air"] == fc["air"]), None)
 
 
-def field_maps(study, out) -> list:
-    """Strain maps and |B| with field lines of the field case (paper figs 2-3), if its fields
-    file exists; returns the paths written."""
+def field_map_inputs(study, out):
+    """(fields.vtu, file tag, title) of the ``[figures] field_case`` if its fields file exists, else None."""
     case, fc = field_case_of(study), study.field_case
     vtu = None if case is None else os.path.join(field_dir(out, case, fc["H0"]), "fields.vtu")
     if not (vtu and os.path.isfile(vtu)):
-        return []
-    d = os.path.join(out, "figures")
-    os.makedirs(d, exist_ok=True)
+        return None
     tag = f"{case.name}_H0_{fc['H0']:.0f}"
     title = f"{_label(case.group)}, {fc['air']} air, H0 = {fc['H0'] / 1e3:+g} kA/m"
-    return [strain_maps(vtu, os.path.join(d, f"strain_{tag}.png"), title),
-            induction_map(vtu, os.path.join(d, f"B_{tag}.png"), title)]
+    return vtu, tag, title
 
 
 def _save(fig, path):
@@ -227,37 +247,34 @@ def frequencies_vs_H0(rows, path):
     return _save(fig, path)
 
 
-def tuning_curves(study, rows, d) -> list:
-    """One figure per sample: f1(H0) for each air model, the zero-field f1 (gravity only) and the
-    field-free, gravity-free Euler-Bernoulli frequency (E of the small-strain law) as lines."""
+def tuning_curve(study, rows, g, i, path):
+    """Case group ``g``'s (colour ``i``) f1(H0) for each air model, the zero-field f1 (gravity only)
+    and the field-free, gravity-free Euler-Bernoulli frequency (E of the small-strain law) as lines."""
     plt = _plt()
-    paths = []
-    for i, g in enumerate(dict.fromkeys(r["group"] for r in rows)):
-        case = next(c for c in study.cases if c.group == g)
-        m = config.material(case.cfg)
-        f_eb = beam.euler_bernoulli_Hz(beam.plane_stress_E(m["G"], m["kappa"]), m["rho"], case.cfg["length"] * 1e-3,
-                                       case.cfg["thickness"] * 1e-3, n=1)[0]
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-        for air in ("extension", "paper"):
-            H, f = _frequency_rows(rows, g, air)
-            if not H:
-                continue
-            ext = air == "extension"
-            ax.plot(H, f, color=_colour(g, i), marker="o", ls="-" if ext else "--", mfc=_colour(g, i) if ext else "none",
-                    label=f"{air} air")
-            if 0.0 in H:
-                f0 = f[H.index(0.0)]
-                ax.axhline(f0, color=_colour(g, i), lw=0.7, ls=":" if ext else "-.",
-                           label=f"zero field, {air} air: {f0:.3f} Hz")
-        ax.axhline(f_eb, color="k", lw=0.8, ls="--", label=f"Euler-Bernoulli, no field, no gravity: {f_eb:.3f} Hz")
-        ax.set_xlabel("H0 (kA/m)")
-        ax.set_ylabel("first bending frequency f1 (Hz)")
-        ax.set_title(f"{_label(g)}: field tuning of the first mode", fontsize=10)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        paths.append(_save(fig, os.path.join(d, f"tuning_{g}.png")))
-    return paths
+    case = next(c for c in study.cases if c.group == g)
+    m = config.material(case.cfg)
+    f_eb = beam.euler_bernoulli_Hz(beam.plane_stress_E(m["G"], m["kappa"]), m["rho"], case.cfg["length"] * 1e-3,
+                                   case.cfg["thickness"] * 1e-3, n=1)[0]
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for air in ("extension", "paper"):
+        H, f = _frequency_rows(rows, g, air)
+        if not H:
+            continue
+        ext = air == "extension"
+        ax.plot(H, f, color=_colour(g, i), marker="o", ls="-" if ext else "--", mfc=_colour(g, i) if ext else "none",
+                label=f"{air} air")
+        if 0.0 in H:
+            f0 = f[H.index(0.0)]
+            ax.axhline(f0, color=_colour(g, i), lw=0.7, ls=":" if ext else "-.",
+                       label=f"zero field, {air} air: {f0:.3f} Hz")
+    ax.axhline(f_eb, color="k", lw=0.8, ls="--", label=f"Euler-Bernoulli, no field, no gravity: {f_eb:.3f} Hz")
+    ax.set_xlabel("H0 (kA/m)")
+    ax.set_ylabel("first bending frequency f1 (Hz)")
+    ax.set_title(f"{_label(g)}: field tuning of the first mode", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def tip_vs_H0(rows, path, failures=()):
@@ -344,8 +361,9 @@ def strain_maps(vtu, path, title):
     for ax, k in zip(axes, ("E_xx", "E_zz", "E_xz")):
         v = cd[k]
         vmax = float(np.abs(v[beam]).max()) or 1.0
-        ax.triplot(air, color="0.8", lw=0.2)
-        pc = ax.tripcolor(tri, facecolors=v, cmap="RdBu_r", vmin=-vmax, vmax=vmax)
+        # mesh-sized artists as images in the PDF too (tens of thousands of paths otherwise)
+        ax.triplot(air, color="0.8", lw=0.2, rasterized=True)
+        pc = ax.tripcolor(tri, facecolors=v, cmap="RdBu_r", vmin=-vmax, vmax=vmax, rasterized=True)
         _outline(ax, xy, cells, beam, colors="k", linewidths=0.6)
         fig.colorbar(pc, ax=ax, label=f"{k} (-)", shrink=0.9)
         ax.set_xlim(lo[0], hi[0])
@@ -389,7 +407,7 @@ def induction_map(vtu, path, title):
     fig, ax = plt.subplots(figsize=(9, 9 * (hi[1] - lo[1]) / (hi[0] - lo[0]) + 1.2))
     inside = np.all((xy[cells] >= lo) & (xy[cells] <= hi), axis=(1, 2))
     pc = ax.tripcolor(tri, facecolors=Bn, cmap="viridis", vmin=float(np.percentile(Bn[inside], 0.5)),
-                      vmax=float(np.percentile(Bn[inside], 99.5)))
+                      vmax=float(np.percentile(Bn[inside], 99.5)), rasterized=True)
     Bv = _vertex_average(xy, cells, B)
     gx = np.linspace(lo[0], hi[0], 220)
     gz = np.linspace(lo[1], hi[1], 220)

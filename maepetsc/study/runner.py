@@ -370,7 +370,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
 
     pool = []                       # Cantilevers reused across cases with the same mesh and air model
     try:
-        field_paths = _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
+        _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
     finally:
         for c in pool:
             c.destroy()
@@ -381,37 +381,36 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     skipped = [f"{c.name}/{k}" for c in study.cases for k in c.branches if k not in todo[c.name]]
     wall = time.perf_counter() - t_start
     info = {"computed": computed, "skipped": skipped, "solve_wall_s": wall, "output": out,
-            "distribute": mode, "ranks": comm.size, "field_paths": field_paths}
-    root(_finish, study, out, info, t_start, log)
+            "distribute": mode, "ranks": comm.size}
+    _finish(study, out, info, t_start, log, comm)
     info["wall_s"] = time.perf_counter() - t_start
     info["progress"] = lines
     return info
 
 
 def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool):
-    """Solve the cases; returns the field maps' paths if a rank drew them already (cases mode:
-    the rank that computed the field case, while the others still solve), else None."""
+    """Solve the cases: whole cases per rank (``cases``) or each case on all ranks (``mesh``)."""
     if mode == "cases":
         mine = _assign(work, comm.size)[comm.rank]
-        err, drawn = None, None
+        err = None
         try:
             for case in mine:
                 _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
                           PETSc.COMM_SELF, pool)
-                if case is figures.field_case_of(study):
-                    drawn = figures.field_maps(study, out)
         except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
             err = f"rank {comm.rank}: {type(e).__name__}: {e}"
-        results = comm.allgather((err, drawn))
-        errs = [e for e, _ in results if e]
-        if errs:
-            raise CaseError("; ".join(errs))
-        return next((d for _, d in results if d is not None), None)
+        _raise_any(comm, err)
     else:
         for case in work:
             _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
                       PETSc.COMM_WORLD, pool)
-        return None
+
+
+def _raise_any(comm, err) -> None:
+    """Collective: CaseError on every rank if any rank's ``err`` is set."""
+    errs = [e for e in comm.allgather(err) if e]
+    if errs:
+        raise CaseError("; ".join(errs))
 
 
 def _mesh_key(case: Case) -> tuple:
@@ -424,15 +423,19 @@ def _cost_estimate(case: Case) -> float:
     return len(case.branches) * (1.3 if loadpath.two_level(case.cfg) else 1.0)
 
 
-def _assign(cases: list, size: int) -> list:
-    """Cases per rank: longest estimated first onto the least loaded rank; study order kept per rank."""
+def _balance(costs: list, size: int) -> list:
+    """Indices per rank: longest first onto the least loaded rank; ascending within a rank."""
     load, parts = [0.0] * size, [[] for _ in range(size)]
-    order = sorted(range(len(cases)), key=lambda i: -_cost_estimate(cases[i]))
-    for i in order:
+    for i in sorted(range(len(costs)), key=lambda i: -costs[i]):
         r = min(range(size), key=lambda k: (load[k], k))
-        load[r] += _cost_estimate(cases[i])
+        load[r] += costs[i]
         parts[r].append(i)
-    return [[cases[i] for i in sorted(p)] for p in parts]
+    return [sorted(p) for p in parts]
+
+
+def _assign(cases: list, size: int) -> list:
+    """Cases per rank by their estimated cost; study order kept per rank."""
+    return [[cases[i] for i in p] for p in _balance([_cost_estimate(c) for c in cases], size)]
 
 
 def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose: bool, pcomm, pool: list):
@@ -612,19 +615,41 @@ def write_results_csv(path: str, rows: list, columns=RESULT_COLUMNS) -> None:
                             for k in columns])
 
 
-def _finish(study: Study, out: str, info: dict, t_start: float, log) -> None:
-
-    rows, failures = collect(study, out)
+def _finish(study: Study, out: str, info: dict, t_start: float, log, comm) -> None:
+    """Collective: results.csv and the report on rank 0, the figures shared over the ranks."""
+    root = _Root(comm)
+    rows, failures = root(collect, study, out)
     general = any(c.group != _case_name(c.cfg["sample"], c.cfg["params"]) for c in study.cases)
-    write_results_csv(os.path.join(out, "results.csv"), rows,
-                      RESULT_COLUMNS + (GENERAL_COLUMNS if general else []))
+    root(write_results_csv, os.path.join(out, "results.csv"), rows,
+         RESULT_COLUMNS + (GENERAL_COLUMNS if general else []))
     t0 = time.perf_counter()
-    figs = figures.make_all(study, out, rows, failures, field_paths=info.get("field_paths"))
+    figs = draw_figures(study, out, rows, failures, comm)
     t_fig = time.perf_counter() - t0
     info["figures"] = figs
-    info["wall_s"] = time.perf_counter() - t_start
-    report.write_summary(os.path.join(out, "summary.md"), study, out, rows, failures, info, t_fig)
-    for line in report.terminal_table(study, rows, failures):
-        log(line)
-    log(f"wrote {out}/results.csv, summary.md, {len(figs)} figures; {len(info['computed'])} branch(es) "
-        f"computed, {len(info['skipped'])} up to date; wall time {info['wall_s']:.1f} s")
+
+    def report_and_log():
+        info["wall_s"] = time.perf_counter() - t_start
+        report.write_summary(os.path.join(out, "summary.md"), study, out, rows, failures, info, t_fig)
+        for line in report.terminal_table(study, rows, failures):
+            log(line)
+        log(f"wrote {out}/results.csv, summary.md, {len(figs)} figures; {len(info['computed'])} branch(es) "
+            f"computed, {len(info['skipped'])} up to date; wall time {info['wall_s']:.1f} s")
+    root(report_and_log)
+
+
+def draw_figures(study: Study, out: str, rows: list, failures: list, comm) -> list:
+    """Collective: the study's figures (:func:`maepetsc.study.figures.jobs`) drawn on all ranks,
+    balanced by their estimated cost; the paths written, in the figures' order, on every rank."""
+    todo = figures.jobs(study, out, rows, failures)
+    mine = _balance([j.cost_s for j in todo], comm.size)[comm.rank]
+    drawn, err = {}, None
+    try:
+        for i in mine:
+            drawn[i] = todo[i].draw()
+    except Exception as e:  # noqa: BLE001 - reported on every rank below
+        err = f"rank {comm.rank}: figure {todo[i].name}: {type(e).__name__}: {e}"
+    _raise_any(comm, err)
+    paths = {}
+    for part in comm.allgather(drawn):
+        paths.update(part)
+    return [paths[i] for i in sorted(paths)]
