@@ -200,16 +200,19 @@ def validate(cfg) -> "SolveConfig":
         out[name] = _coerce(KEYS[name], value)
     if out["sample"] not in materials.SAMPLES:
         raise ConfigError(f"sample = {out['sample']!r}: allowed are 1, 2, 3, 4")
+    derived = []                # keys the user left unset, filled from others (re-derived by replace)
     if out["params"] is None:
         out["params"] = "fitted" if out["sample"] in materials.FITTED else "formula"
+        derived.append("params")
     _check_beam(out["length"], out["thickness"])
     L, a = out["length"], out["thickness"]
-    if out["box"] is None:
+    if out["box"] is None and not out["mesh"]:
         out["box"] = geometry.Beam(L_m=L * 1e-3, a_m=a * 1e-3).default_box_mm()
+        derived.append("box")
     out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     _mesh_file_keys(cfg, out)
-    return SolveConfig(**out)
+    return SolveConfig(**out, derived=tuple(derived))
 
 
 def _check_beam(L, a) -> None:
@@ -316,8 +319,13 @@ class _ConfigMapping(Mapping):
         return self.replace(**changes)
 
     def replace(self, **changes) -> "SolveConfig":
-        """A derived config, validated again (derived keys such as ``params`` keep their value)."""
-        return validate({**self.to_dict(), **changes})
+        """A derived config, validated again; keys that were filled from others (``params`` from
+        ``sample``, the default ``box`` from the beam) are filled again unless given
+        (``dataclasses.replace`` keeps them as they are)."""
+        base = self.to_dict()
+        for k in self.derived:
+            base[k] = None
+        return validate({**base, **changes})
 
     def to_dict(self) -> dict:
         """Plain dict (JSON-ready: lists stay lists) for files and hashes."""
@@ -327,7 +335,8 @@ class _ConfigMapping(Mapping):
 # The validated configuration of one solve: one field per key of SOLVE_KEYS (same names and
 # units), frozen; ``dataclasses.replace(cfg, ...)`` and ``cfg.replace(...)`` re-validate.
 SolveConfig = dataclasses.make_dataclass(
-    "SolveConfig", [(k.name, Any, dataclasses.field(default=None)) for k in SOLVE_KEYS],
+    "SolveConfig", [(k.name, Any, dataclasses.field(default=None)) for k in SOLVE_KEYS]
+    + [("derived", tuple, dataclasses.field(default=(), compare=False, repr=False))],
     bases=(_ConfigMapping,), frozen=True, eq=True, namespace={"__hash__": None})
 SolveConfig.__doc__ = "Validated solve configuration (SI at the interface: lengths mm, fields A/m, Pa)."
 
