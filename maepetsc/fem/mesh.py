@@ -373,21 +373,14 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
     if nx > 20000 or nz > 2000:
         raise ValueError(f"h_beam = {h_beam!r} is too small for this beam ({nx} x {nz} cells)")
     if len(x_lines) or len(z_lines):
-        if outer_radius is not None:
-            raise ValueError("far_field = 'kelvin' with interior beam lines ([[remanence]] or [[region]] "
-                             "boundaries) is not supported: use far_field = 'box'")
         if not structured_beam:
             raise ValueError("interior mesh lines need the structured beam")
-        return _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines)
+        return _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines,
+                                        outer_radius)
 
     with _gmsh_model("cantilever") as gmsh:
         geo = gmsh.model.geo
-        if outer_radius is None:
-            x0, x1, z0, z1 = -d_left, L + d_right, -d_z, d_z
-            b = [geo.addPoint(x0, z0, 0), geo.addPoint(x1, z0, 0), geo.addPoint(x1, z1, 0), geo.addPoint(x0, z1, 0)]
-            box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
-        else:
-            box = _circle(geo, L / 2, 0.0, outer_radius)
+        box = _outer_curves(geo, L, d_left, d_right, d_z, outer_radius)
         p1, p2, p3 = geo.addPoint(0, -a / 2, 0), geo.addPoint(L, -a / 2, 0), geo.addPoint(L, 0, 0)
         p4, p5, p6 = geo.addPoint(L, a / 2, 0), geo.addPoint(0, a / 2, 0), geo.addPoint(0, 0, 0)
         bot, r1, r2 = geo.addLine(p1, p2), geo.addLine(p2, p3), geo.addLine(p3, p4)
@@ -413,6 +406,15 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
     zg = np.linspace(-a / 2, a / 2, nz + 1)
     _snap_beam_grid(mesh, xg, 0.5 * (zg - zg[::-1]), h_beam, structured_beam)
     return mesh
+
+
+def _outer_curves(geo, L, d_left, d_right, d_z, outer_radius) -> list:
+    """The air's outer boundary: the box's four sides, or the circle of ``outer_radius`` about (L/2, 0)."""
+    if outer_radius is not None:
+        return _circle(geo, L / 2, 0.0, outer_radius)
+    x0, x1, z0, z1 = -d_left, L + d_right, -d_z, d_z
+    b = [geo.addPoint(x0, z0, 0), geo.addPoint(x1, z0, 0), geo.addPoint(x1, z1, 0), geo.addPoint(x0, z1, 0)]
+    return [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
 
 
 def _generate(gmsh, beam, air, box, ring, nx, h_beam, h_far, grading) -> Mesh:
@@ -448,7 +450,8 @@ def _breaks(lo, hi, lines, h, n_of):
     return b, n, grid
 
 
-def _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines) -> Mesh:
+def _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading, x_lines, z_lines,
+                             outer_radius=None) -> Mesh:
     """:func:`cantilever_mesh` with interior lines: the beam a lattice of transfinite patches."""
     xb, nxs, xg = _breaks(0.0, L, x_lines, h_beam, lambda w: max(1, int(round(w / h_beam))))
     zb, nzs, zg = _breaks(-a / 2, a / 2, list(z_lines) + [0.0], h_beam,
@@ -456,9 +459,7 @@ def _patched_cantilever_mesh(L, a, d_left, d_right, d_z, h_beam, h_far, grading,
     ni, nj = len(nxs), len(nzs)
     with _gmsh_model("cantilever") as gmsh:
         geo = gmsh.model.geo
-        x0, x1, z0, z1 = -d_left, L + d_right, -d_z, d_z
-        b = [geo.addPoint(x0, z0, 0), geo.addPoint(x1, z0, 0), geo.addPoint(x1, z1, 0), geo.addPoint(x0, z1, 0)]
-        box = [geo.addLine(b[i], b[(i + 1) % 4]) for i in range(4)]
+        box = _outer_curves(geo, L, d_left, d_right, d_z, outer_radius)
         P = [[geo.addPoint(xb[i], zb[j], 0) for j in range(nj + 1)] for i in range(ni + 1)]
         Hl = [[geo.addLine(P[i][j], P[i + 1][j]) for j in range(nj + 1)] for i in range(ni)]
         Vl = [[geo.addLine(P[i][j], P[i][j + 1]) for j in range(nj)] for i in range(ni + 1)]

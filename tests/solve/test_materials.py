@@ -73,6 +73,24 @@ def test_equal_materials_equal_one_material():
     cb.destroy()
 
 
+def test_regions_with_the_kelvin_far_field():
+    """[[region]] lines with far_field = 'kelvin': the patched beam inside the air disc (its outer
+    boundary the circle), and two regions of one material = the one-material beam on that mesh."""
+    base = dict(sample=4, params="fitted", H0=-20e3, h_beam=1.25, far_field="kelvin", radius=40.0,
+                path_h_beam=0.0)
+    two = config.validate(dict(base, region=[{"x_mm": [0.0, 30.0], "z_mm": [0.0, 2.5], "sample": 4,
+                                              "params": "fitted"}]))
+    ca, a = _summary(two)
+    m = ca.mesh
+    r = np.hypot(m.points[m.outer_edges.ravel(), 0] - 30e-3, m.points[m.outer_edges.ravel(), 1])
+    assert np.allclose(r, 40e-3, rtol=1e-9), (r.min(), r.max())
+    cb, b = _summary(config.validate(base), mesh=ca.mesh)
+    for k in ("tip_ux_mm", "tip_uz_mm", "energy_J_per_m"):
+        assert abs(a[k] - b[k]) <= 1e-10 * abs(b[k]), (k, a[k], b[k])
+    ca.destroy()
+    cb.destroy()
+
+
 def test_region_boundaries_are_mesh_lines():
     c = config.validate(dict(h_beam=1.25, box=[20.0, 20.0, 30.0],
                              region=[{"x_mm": [12.3, 40.0], "z_mm": [-1.1, 2.5], "G": 1e6}]))
