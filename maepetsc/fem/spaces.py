@@ -82,10 +82,11 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree:
     """Dof maps and boundary conditions of model.md for a :class:`maepetsc.fem.mesh.Mesh`.
 
     u = 0 at every vertex with x <= clamp_x_m (the holder), on 'outer' and on every node of a
-    magnet cell (region 2: fixed bodies); psi = 0 on 'outer' (its vertices and edges).  With ``air == "extension"`` the free u dofs of vertices that
-    touch no beam cell are mesh-motion rows.  ``u_degree = 2``: P2 displacement (see the module
-    docstring); an edge node is clamped if its midpoint has x <= clamp_x_m (both vertices do) or
-    the edge is on 'outer', and its u dofs are mesh-motion rows if the edge belongs to no beam cell.
+    magnet cell (region 2: fixed bodies); psi = 0 on 'outer' (its vertices and edges).  With
+    ``air == "extension"`` the free u dofs of vertices that touch no beam cell are mesh-motion rows.
+    ``u_degree = 2``: P2 displacement (see the module docstring); an edge node is clamped if its
+    midpoint has x <= clamp_x_m (both vertices do) or the edge is on 'outer', and its u dofs are
+    mesh-motion rows if the edge belongs to no beam cell.
     """
     if u_degree not in (1, 2):
         raise ValueError(f"u_degree = {u_degree!r}: allowed are 1, 2")

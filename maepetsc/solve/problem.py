@@ -218,7 +218,8 @@ class Cantilever:
 
     def asm_kind_all(self):
         """Cell kind (0 beam and magnets, 1 air extension, 2 air paper) of every mesh cell."""
-        return cell_kinds(self.mesh.region, "paper" if (self.cfg["air"] == "paper" or self.cfg["rigid"]) else "extension")
+        paper = self.cfg["air"] == "paper" or self.cfg["rigid"]
+        return cell_kinds(self.mesh.region, "paper" if paper else "extension")
 
     def destroy(self):
         self.solver.destroy()

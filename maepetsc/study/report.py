@@ -261,7 +261,8 @@ def _magnet_gap_section(rows) -> list:
          "| case | H0 (kA/m) | gap (mm) | tip u_x (mm) | tip u_z (mm) | f1 (Hz) | min J2 | converged |",
          "|---|---|---|---|---|---|---|---|"]
     for r in sorted(rr, key=lambda r: (r["family"], r["H0_angle_deg"], r["H0_A_per_m"], r["magnet_gap_mm"])):
-        L.append(f"| {r['family']} | {r['H0_A_per_m'] / 1e3:+g} | {r['magnet_gap_mm']:g} | {_f(r['tip_ux_mm'], '{:+.4f}')} | "
+        L.append(f"| {r['family']} | {r['H0_A_per_m'] / 1e3:+g} | {r['magnet_gap_mm']:g} | "
+                 f"{_f(r['tip_ux_mm'], '{:+.4f}')} | "
                  f"{_f(r['tip_uz_mm'], '{:+.4f}')} | {_f(r.get('f1_Hz'), '{:.3f}')} | {_f(r['min_J2'], '{:.3f}')} | "
                  f"{'yes' if r['converged'] else '**no**'} |")
     return L + [""]
