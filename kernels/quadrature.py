@@ -87,3 +87,55 @@ def composite_triangle_rule(degree, n):
                 P.append(o + h * (np.array([1.0, 1.0]) - pts))      # inverted
                 W.append(h * h * w)
     return np.concatenate(P), np.concatenate(W)
+
+
+# ---------------------------------------------------------------- tetrahedra -------
+# Reference tet (0,0,0), (1,0,0), (0,1,0), (0,0,1), volume 1/6; points given by barycentric
+# orbits. Degree 2: the 4-point rule a = (5 - sqrt 5)/20 (Keast 1986, rule 2). Degree 5:
+# the 14-point rule with positive weights of Walkington ("Quadrature on simplices of
+# arbitrary dimension", 2000) / Keast 1986: two orbits (a, a, a, 1 - 3a) and the orbit of the
+# six permutations of (b, b, 1/2 - b, 1/2 - b); the values below re-solve its six symmetric
+# moment equations by Newton in double precision (all monomials of degree <= 5 exact to 3e-17).
+_T5_A = (0.0927352503108908, 0.31088591926330156)
+_T5_W = (0.012248840519393565, 0.018781320953002528)
+_T5_B = 0.04550370412565183
+_T5_WB = 0.007091003462847039
+TET_DEGREES = (1, 2, 5)
+
+
+def tet_rule(degree=2):
+    """Points (nq, 3) and weights (nq,) on the reference tet, exact up to total degree
+    ``degree`` (1: centroid; 2: 4 points; 3 to 5: the 14-point degree-5 rule);
+    ``weights.sum() == 1/6``."""
+    if degree <= 1:
+        return np.full((1, 3), 0.25), np.array([1.0 / 6.0])
+    if degree == 2:
+        a = (5.0 - np.sqrt(5.0)) / 20.0
+        bary = [_orbit4(a)]
+        return _tet_points(np.concatenate(bary)), np.full(4, 1.0 / 24.0)
+    if degree <= 5:
+        bary = [_orbit4(_T5_A[0]), _orbit4(_T5_A[1]), _orbit6(_T5_B)]
+        w = [_T5_W[0]] * 4 + [_T5_W[1]] * 4 + [_T5_WB] * 6
+        return _tet_points(np.concatenate(bary)), np.array(w)
+    raise ValueError(f"tet_rule: degree={degree!r} not available (max 5)")
+
+
+def _orbit4(a):
+    L = np.full((4, 4), a)
+    L[np.arange(4), np.arange(4)] = 1.0 - 3.0 * a
+    return L
+
+
+def _orbit6(b):
+    rows = []
+    for i in range(4):
+        for j in range(i + 1, 4):
+            r = np.full(4, 0.5 - b)
+            r[[i, j]] = b
+            rows.append(r)
+    return np.array(rows)
+
+
+def _tet_points(bary):
+    """Cartesian reference points (barycentric L1, L2, L3 are x, y, z)."""
+    return np.ascontiguousarray(bary[:, 1:4])
