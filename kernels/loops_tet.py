@@ -66,3 +66,144 @@ centroid: F, J = det F, Green-Lagrange E, H = H0 - F^-T ∇ψ, B̄ = H̄ + M̄ w
 M = χ0 H + R m0 / J in the beam.
 ``min_J_tet_p2(xe, ue, degree=5) -> (ne,)``: smallest det F over the quadrature points.
 """
+import numpy as np
+from numba import njit
+
+from .constants import OK
+from .element_tet import (N_DOF_TET, N_DOF_TET_P2, N_U_TET, N_U_TET_P2, QUAD_DEGREE_TET,
+                          QUAD_DEGREE_TET_P2, energy_cell_tet, fields_cell_tet, fold_midside_rows_tet,
+                          make_scratch_tet, min_J_cell_tet_p2, motion_cell_tet, select_rule_tet)
+from .mass_tet import assemble_mass_cells_tet  # noqa: F401  (part of this module's contract)
+from .scatter import scatter_add
+
+
+@njit(cache=True)
+def _assemble(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac, degree, p2u,
+              fold, fold_weight, store):
+    ne = xe.shape[0]
+    qw, qdN = select_rule_tet(degree)
+    scratch = make_scratch_tet()
+    n = N_DOF_TET_P2 if p2u else N_DOF_TET
+    re = np.empty(n)
+    Ke = np.empty((n, n)) if want_jac else np.empty((1, 1))
+    energy = 0.0
+    n_bad = 0
+    first_bad = -1
+    for e in range(ne):
+        ee, st = energy_cell_tet(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, want_jac, qw, qdN,
+                                 p2u, re, Ke, scratch)
+        if st != OK:
+            n_bad += 1
+            if first_bad < 0:
+                first_bad = e
+            continue
+        energy += ee
+        if store:
+            if fold is not None:
+                fold_midside_rows_tet(re, Ke, fold[e], fold_weight, want_jac)
+            scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
+    if n_bad > 0:
+        energy = np.inf
+    return energy, n_bad, first_bad
+
+
+@njit(cache=True)
+def assemble_energy_cells_tet(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac):
+    """P1-u tets; see the module docstring."""
+    return _assemble(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac,
+                     QUAD_DEGREE_TET, False, None, 0.0, True)
+
+
+@njit(cache=True)
+def assemble_energy_cells_tet_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac,
+                                 degree=QUAD_DEGREE_TET_P2, fold=None, fold_weight=0.5):
+    """P2-u tets; see the module docstring."""
+    return _assemble(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac,
+                     degree, True, fold, fold_weight, True)
+
+
+@njit(cache=True)
+def energy_cells_tet(xe, ue, pe, kind, prow, params, H0):
+    """Energy only (P1 u): (energy, n_bad, first_bad)."""
+    dummy = np.empty((1, 1), dtype=np.int64)
+    return _assemble(xe, ue, pe, kind, prow, params, H0, dummy, np.empty((1, 1, 1), dtype=np.int64),
+                     np.empty(1), np.empty(1), False, QUAD_DEGREE_TET, False, None, 0.0, False)
+
+
+@njit(cache=True)
+def energy_cells_tet_p2(xe, ue, pe, kind, prow, params, H0, degree=QUAD_DEGREE_TET_P2):
+    """Energy only (P2 u): (energy, n_bad, first_bad)."""
+    dummy = np.empty((1, 1), dtype=np.int64)
+    return _assemble(xe, ue, pe, kind, prow, params, H0, dummy, np.empty((1, 1, 1), dtype=np.int64),
+                     np.empty(1), np.empty(1), False, degree, True, None, 0.0, False)
+
+
+@njit(cache=True)
+def _motion(xe, ue, p_exp, rpos, jpos, res, jac, want_jac, p2u):
+    ne = xe.shape[0]
+    n = N_U_TET_P2 if p2u else N_U_TET
+    re = np.empty(n)
+    Ke = np.empty((n, n))
+    G = np.empty((3, 3))
+    dN = np.empty((10, 3))
+    n_bad = 0
+    for e in range(ne):
+        st = motion_cell_tet(xe[e], ue[e], p_exp, p2u, re, Ke, G, dN)
+        if st != OK:
+            n_bad += 1
+            continue
+        scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
+    return n_bad
+
+
+@njit(cache=True)
+def assemble_motion_cells_tet(xe, ue, p_exp, rpos12, jpos12, res, jac, want_jac):
+    """P1 mesh-motion rows: res[rpos12] += K_e u_e, jac[jpos12] += K_e. Returns n_bad."""
+    return _motion(xe, ue, p_exp, rpos12, jpos12, res, jac, want_jac, False)
+
+
+@njit(cache=True)
+def assemble_motion_cells_tet_p2(xe, ue, p_exp, rpos30, jpos30, res, jac, want_jac):
+    """P2 mesh-motion rows: res[rpos30] += K_e u_e, jac[jpos30] += K_e. Returns n_bad."""
+    return _motion(xe, ue, p_exp, rpos30, jpos30, res, jac, want_jac, True)
+
+
+@njit(cache=True)
+def _fields(xe, ue, pe, kind, prow, params, H0, p2u):
+    ne = xe.shape[0]
+    F = np.empty((ne, 3, 3))
+    E = np.empty((ne, 3, 3))
+    Hf = np.empty((ne, 3))
+    B = np.empty((ne, 3))
+    J = np.empty(ne)
+    status = np.empty(ne, dtype=np.int32)
+    for e in range(ne):
+        J[e], status[e] = fields_cell_tet(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, p2u,
+                                          F[e], E[e], Hf[e], B[e])
+    return F, J, E, Hf, B, status
+
+
+@njit(cache=True)
+def cell_fields_tet(xe, ue, pe, kind, prow, params, H0):
+    """Centroid fields per P1-u tet: (F, J, E, H, B, status)."""
+    return _fields(xe, ue, pe, kind, prow, params, H0, False)
+
+
+@njit(cache=True)
+def cell_fields_tet_p2(xe, ue, pe, kind, prow, params, H0):
+    """Centroid fields per P2-u tet: (F, J, E, H, B, status)."""
+    return _fields(xe, ue, pe, kind, prow, params, H0, True)
+
+
+@njit(cache=True)
+def min_J_tet_p2(xe, ue, degree=QUAD_DEGREE_TET_P2):
+    """Smallest det F over the quadrature points of each P2-u tet, (ne,)."""
+    ne = xe.shape[0]
+    qw, qdN = select_rule_tet(degree)
+    G = np.empty((3, 3))
+    dN = np.empty((10, 3))
+    x = np.empty(9)
+    out = np.empty(ne)
+    for e in range(ne):
+        out[e] = min_J_cell_tet_p2(xe[e], ue[e], qdN, G, dN, x)
+    return out
