@@ -11,7 +11,7 @@ import traceback
 from dataclasses import dataclass
 
 from maepetsc import __version__
-from maepetsc.bench import benchmarks as benchmod
+from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d
 from maepetsc.fit import fitting as fitmod
 from maepetsc.model import config as cfgmod
 from maepetsc.post import modeplots, output, perf, quantities
@@ -431,7 +431,10 @@ def convergence(args) -> int:
 
 def bench(args) -> int:
     if args.what == "kernels":
-        print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements), indent=1))
+        print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements or 200_000), indent=1))
+    elif args.what == "kernels3d":
+        res = {f"P{d}": bench3d.bench_kernels_3d(u_degree=d, n_elements=args.n_elements) for d in (1, 2)}
+        print(json.dumps(res, indent=1))
     elif args.what == "solve":
         res = benchmod.bench_solve(log=lambda s: print(s, file=sys.stderr, flush=True))
         print(json.dumps(res, indent=1))

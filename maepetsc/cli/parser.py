@@ -243,8 +243,8 @@ def build_parser() -> argparse.ArgumentParser:
     cv.add_argument("-o", "--output", default=None, help="output directory [default: the file's output]")
     cv.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     b = sub.add_parser("bench", help="benchmarks that print JSON figures")
-    b.add_argument("what", choices=["kernels", "solve", "scaling", "orderings"],
-                   help="kernels: batched residual+Jacobian loop; solve: sample 4 fitted at -40 kA/m, "
+    b.add_argument("what", choices=["kernels", "kernels3d", "solve", "scaling", "orderings"],
+                   help="kernels: batched residual+Jacobian loop; kernels3d: the same for P1 and P2 tets; solve: sample 4 fitted at -40 kA/m, "
                    "about 20k and 100k dofs, 1 and 2 ranks; scaling: time per phase and peak memory vs dofs on "
                    "1 and 2 ranks, fitted exponent (bench.json, bench.md, bench.png); orderings: MUMPS "
                    "orderings compared (orderings.json, orderings.md)")
@@ -252,7 +252,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scaling/orderings: benchmark TOML file [default: runs/bench.toml]")
     b.add_argument("-o", "--output", default=None, help="scaling/orderings: output directory "
                    "[default: the file's output]")
-    b.add_argument("--n-elements", type=int, default=200_000)
+    b.add_argument("--n-elements", type=int, default=None,
+                   help="cells [default: 200000 (kernels); 40000 P1 and 8000 P2 tets (kernels3d)]")
     b.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     p.subcommands = sub.choices
     return p

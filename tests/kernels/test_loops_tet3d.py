@@ -169,3 +169,4 @@ def test_cell_fields(rng, u_degree):
         assert (mj > 0).all() and (mj <= 1.2).all()
         xe[0] = xe[0][[1, 0, 2, 3]]
         assert np.isnan(min_J_tet_p2(xe, ue)[0])
+
