@@ -176,22 +176,25 @@ def patch_nodes(X, tets):
     return p2, Xall
 
 
-def assemble_patch(X, tets, u_degree, uvals, psivals, kind, params, H0=H0):
-    """Dense global residual and Jacobian (u blocked 3 per node, then ψ per P2 node)."""
+def assemble_patch(X, tets, u_degree, uvals, psivals, kinds, params, H0=H0):
+    """Dense global (residual, Jacobian, n_u, P2 nodes, P2 numbering, energy); u interleaved 3 per
+    node, then ψ per P2 node; cell e has kind kinds[e % len(kinds)]."""
     p2, Xall = patch_nodes(X, tets)
     nun = len(X) if u_degree == 1 else len(Xall)
     nu = 3 * nun
     n = nu + len(Xall)
     res = np.zeros(n)
     jac = np.zeros((n, n))
+    energy = 0.0
     for e, t in enumerate(tets):
         un = t if u_degree == 1 else p2[e]
         dofs = np.r_[(3 * un[:, None] + np.arange(3)).ravel(), nu + p2[e]]
-        _, r, K, st = element_energy_tet(X[t], uvals[un].ravel(), psivals[p2[e]], kind, params, H0)
+        ee, r, K, st = element_energy_tet(X[t], uvals[un].ravel(), psivals[p2[e]], kinds[e % len(kinds)], params, H0)
         assert st == OK
+        energy += ee
         res[dofs] += r
         jac[np.ix_(dofs, dofs)] += K
-    return res, jac, nu, Xall, p2
+    return res, jac, nu, Xall, p2, energy
 
 
 @pytest.mark.parametrize("u_degree", U_DEGREES)
@@ -206,7 +209,7 @@ def test_patch_test(rng, u_degree):
     k = rng.standard_normal(3)
     _, Xall = patch_nodes(X, tets)
     un = X if u_degree == 1 else Xall
-    res, _, nu, Xall, _ = assemble_patch(X, tets, u_degree, un @ (F - np.eye(3)).T, Xall @ k, BEAM, params)
+    res, _, nu, Xall, _, _ = assemble_patch(X, tets, u_degree, un @ (F - np.eye(3)).T, Xall @ k, [BEAM], params)
     interior = lambda P: np.all((P > 1e-9) & (P < 1 - 1e-9), axis=1)  # noqa: E731
     iu = np.flatnonzero(interior(un))
     ip = np.flatnonzero(interior(Xall))
@@ -215,8 +218,8 @@ def test_patch_test(rng, u_degree):
     assert np.abs(res[:nu].reshape(-1, 3)[iu]).max() < 1e-12 * scale
     assert np.abs(res[nu:][ip]).max() < 1e-12 * scale
     # negative control: a non-affine displacement leaves interior residuals
-    res2, _, _, _, _ = assemble_patch(X, tets, u_degree, un @ (F - np.eye(3)).T + 0.01 * np.sin(3 * un),
-                                      Xall @ k, BEAM, params)
+    res2, *_ = assemble_patch(X, tets, u_degree, un @ (F - np.eye(3)).T + 0.01 * np.sin(3 * un),
+                              Xall @ k, [BEAM], params)
     assert np.abs(res2[:nu].reshape(-1, 3)[iu]).max() > 1e-6 * scale
 
 
@@ -228,7 +231,7 @@ def test_rigid_body_modes_at_rest(rng, u_degree):
     params = param_row(150.0, 1.6, 0.0, 0.0, 1.0, G_ratio=1.0)
     _, Xall = patch_nodes(X, tets)
     nun = len(X) if u_degree == 1 else len(Xall)
-    res, jac, nu, _, _ = assemble_patch(X, tets, u_degree, np.zeros((nun, 3)), np.zeros(len(Xall)), BEAM,
+    res, jac, nu, *_ = assemble_patch(X, tets, u_degree, np.zeros((nun, 3)), np.zeros(len(Xall)), [BEAM],
                                         params, H0=np.zeros(3))
     assert np.abs(res).max() < 1e-13
     ev = np.linalg.eigvalsh(jac[:nu, :nu])
@@ -238,6 +241,29 @@ def test_rigid_body_modes_at_rest(rng, u_degree):
     evp = np.linalg.eigvalsh(jac[nu:, nu:])
     assert np.sum(np.abs(evp) < 1e-12) == 1 and evp[-2] < 0
     assert np.abs(jac[:nu, nu:]).max() < 1e-13       # no coupling at rest without a field
+
+
+@pytest.mark.parametrize("u_degree", U_DEGREES)
+def test_assembled_taylor(rng, u_degree):
+    """Assembled over a jittered patch with all three kinds mixed: the global residual is the
+    gradient of the total energy and the global Jacobian the gradient of the residual."""
+    X, tets = cube_patch(1, 0.0, rng)
+    X = X + 0.05 * rng.uniform(-1, 1, X.shape)
+    _, Xall = patch_nodes(X, tets)
+    un = X if u_degree == 1 else Xall
+    u = un @ (0.1 * rng.standard_normal((3, 3))).T + 0.003 * rng.standard_normal(un.shape)
+    psi = Xall @ rng.standard_normal(3) + 0.02 * rng.standard_normal(len(Xall))
+    nu = u.size
+    kinds = list(KINDS)
+
+    def ev(y):
+        return assemble_patch(X, tets, u_degree, y[:nu].reshape(-1, 3), y[nu:], kinds, PARAMS)
+
+    x = np.r_[u.ravel(), psi]
+    r0, K0, *_, e0 = ev(x)
+    d = rng.standard_normal(x.size)
+    assert_second_order(*taylor_orders(lambda x, eps: abs(ev(x + eps * d)[5] - e0 - eps * r0 @ d), x, d))
+    assert_second_order(*taylor_orders(lambda x, eps: np.linalg.norm(ev(x + eps * d)[0] - r0 - eps * K0 @ d), x, d))
 
 
 # ------------------------------------------------------------------ mesh motion, mass
