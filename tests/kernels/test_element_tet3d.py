@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 from tests.kernels.helpers import KIND_IDS, KINDS, PARAMS, assert_second_order, taylor_orders
-from tests.kernels.helpers3d import random_F3, random_tet
+from tests.kernels.helpers3d import point3_ref, random_F3, random_tet
 
 from kernels.basis_tet import TET10_EDGES, TET10_NODES, tet_p2_grads, tet_p2_values
 from kernels.constants import (AIR_PAPER, BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK,
@@ -101,6 +101,29 @@ def test_element_taylor(rng, kind, u_degree):
         # residual only: same residual
         e1, r1, _, st = element_energy_tet(xe, ue, pe, kind, PARAMS, H0, want_jac=False)
         assert st == OK and e1 == e0 and np.array_equal(r1, r0)
+
+
+@pytest.mark.parametrize("kind", KINDS, ids=KIND_IDS)
+@pytest.mark.parametrize("u_degree", U_DEGREES)
+def test_element_energy_matches_numpy_reference(rng, kind, u_degree):
+    """Cell energy of a non-uniform state against an independent numpy evaluation of the
+    formulas (SVD polar) at the points of the same rule, plus γ Σ_a u_z,a ∫N_a."""
+    xe = random_tet(rng)
+    ue, pe = random_state(rng, xe, u_degree)
+    pts, w = tet_rule(2 if u_degree == 1 else 5)
+    Jinv = np.linalg.inv((xe[1:] - xe[0]).T)
+    det = np.linalg.det((xe[1:] - xe[0]).T)
+    ref = 0.0
+    for X, wq in zip(pts, w):
+        dNp = tet_p2_grads(X[None])[0].T @ Jinv                    # (10, 3) physical
+        dNu = dNp if u_degree == 2 else np.array([[-1, -1, -1], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]]) @ Jinv
+        F = np.eye(3) + ue.reshape(-1, 3).T @ dNu
+        ref += wq * det * point3_ref(F, pe @ dNp, H0, PARAMS, kind)
+    if kind == BEAM:
+        intN = np.full(4, 0.25) if u_degree == 1 else np.r_[[-0.05] * 4, [0.2] * 6]
+        ref += PARAMS[P_GAMMA] * det / 6 * intN @ ue[2::3]
+    e, _, _, st = element_energy_tet(xe, ue, pe, kind, PARAMS, H0)
+    assert st == OK and abs(e - ref) < 1e-13 * max(1, abs(ref))
 
 
 @pytest.mark.parametrize("kind", KINDS, ids=KIND_IDS)
