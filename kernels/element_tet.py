@@ -273,16 +273,21 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
     return energy, OK
 
 
-def element_energy_tet(xe, ue, pe, kind, params, H0, want_jac=True, degree=None):
+def element_energy_tet(xe, ue, pe, kind, params, H0, want_jac=True, degree=None, rule=None):
     """Python wrapper: (energy, residual, Jacobian, status); P1 or P2 u from len(ue)
-    (12 or 30); ``degree`` defaults to 2 (P1) or 5 (P2)."""
+    (12 or 30); ``degree`` defaults to 2 (P1) or 5 (P2); ``rule`` (points (nq, 3), weights)
+    overrides it (e.g. a composite rule for reference values)."""
     ue = np.ascontiguousarray(ue, dtype=np.float64)
     p2u = ue.shape[0] == N_U_TET_P2
     if not p2u and ue.shape[0] != N_U_TET:
         raise ValueError(f"element_energy_tet: ue has {ue.shape[0]} entries (12 or 30)")
     if degree is None:
         degree = QUAD_DEGREE_TET_P2 if p2u else QUAD_DEGREE_TET
-    qw, qdN = rule_tet(degree)
+    if rule is None:
+        qw, qdN = rule_tet(degree)
+    else:
+        qw = np.ascontiguousarray(rule[1], dtype=np.float64)
+        qdN = np.ascontiguousarray(tet_p2_grads(rule[0]))
     n = N_DOF_TET_P2 if p2u else N_DOF_TET
     re = np.zeros(n)
     Ke = np.zeros((n, n))

@@ -139,3 +139,31 @@ def _orbit6(b):
 def _tet_points(bary):
     """Cartesian reference points (barycentric L1, L2, L3 are x, y, z)."""
     return np.ascontiguousarray(bary[:, 1:4])
+
+
+def _split_tet(v):
+    """The 8 children of a tet (4, 3) by edge midpoints: 4 corner tets and the inner octahedron
+    cut along its diagonal (m02, m13)."""
+    m = {(i, j): 0.5 * (v[i] + v[j]) for i in range(4) for j in range(i + 1, 4)}
+    kids = [[v[0], m[0, 1], m[0, 2], m[0, 3]], [m[0, 1], v[1], m[1, 2], m[1, 3]],
+            [m[0, 2], m[1, 2], v[2], m[2, 3]], [m[0, 3], m[1, 3], m[2, 3], v[3]]]
+    ring = [m[0, 1], m[0, 3], m[2, 3], m[1, 2]]
+    for k in range(4):
+        kids.append([m[0, 2], m[1, 3], ring[k], ring[(k + 1) % 4]])
+    return [np.array(t) for t in kids]
+
+
+def composite_tet_rule(degree, levels):
+    """The tet rule of ``degree`` on each of the 8^levels children of the reference tet
+    (recursive midpoint subdivision): (points, weights summing to 1/6), for reference values
+    of non-polynomial integrands."""
+    pts, w = tet_rule(degree)
+    tets = [np.vstack([np.zeros(3), np.eye(3)])]
+    for _ in range(int(levels)):
+        tets = [k for t in tets for k in _split_tet(t)]
+    P, W = [], []
+    for t in tets:
+        Jm = (t[1:] - t[0]).T
+        P.append(t[0] + pts @ Jm.T)
+        W.append(abs(np.linalg.det(Jm)) * w)
+    return np.concatenate(P), np.concatenate(W)

@@ -8,6 +8,11 @@ numba's cache) separately, then the best of ``repeats`` residual+Jacobian, resid
 energy-only calls. Each cell writes its own dense block (``jpos = n² e + n i + j``, n = 22
 or 40), so the scatter traffic is that of a real assembly. Returns a JSON-able dict.
 
+``quadrature_sensitivity_3d()`` measures the quadrature error of the total beam energy of a
+pure-bending P2 state of a box segment (structured tets, interpolated at the P2 nodes) for
+the degree-5 (default) and degree-2 rules against a composite degree-5 reference (64
+children per cell).
+
 >>> r = bench_kernels_3d(u_degree=1, n_elements=2000, repeats=1)   # doctest: +SKIP
 """
 import time
@@ -16,7 +21,8 @@ import numpy as np
 
 from kernels.basis_tet import TET10_EDGES
 from kernels.constants import param_row
-from kernels.element_tet import QUAD_DEGREE_TET, QUAD_DEGREE_TET_P2, rule_tet
+from kernels.element_tet import QUAD_DEGREE_TET, QUAD_DEGREE_TET_P2, element_energy_tet, rule_tet
+from kernels.quadrature import composite_tet_rule
 from kernels.loops_tet import (assemble_energy_cells_tet, assemble_energy_cells_tet_p2,
                                energy_cells_tet, energy_cells_tet_p2)
 
@@ -107,3 +113,68 @@ def bench_kernels_3d(u_degree=1, n_elements=None, repeats=3):
         "quadrature_points": int(rule_tet(degree)[0].shape[0]),
         "kinds": "beam, air (extension), air (paper) in equal parts",
     }
+
+
+# ---------------------------------------------------------------- quadrature error ---
+def box_tets(n, lo, hi):
+    """Structured tets of the box [lo, hi] (3-vectors) with n = (nx, ny, nz) cubes, each cut into
+    the 6 tets around its diagonal (0, 0, 0)-(1, 1, 1), positively oriented: xe (ne, 4, 3)."""
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    n = np.asarray(n)
+    h = (hi - lo) / n
+    paths = []
+    for perm in ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)):
+        cur = np.zeros(3)
+        v = [cur.copy()]
+        for ax in perm:
+            cur[ax] = 1.0
+            v.append(cur.copy())
+        t = np.array(v)
+        if np.linalg.det((t[1:] - t[0]).T) < 0:
+            t[[1, 2]] = t[[2, 1]]
+        paths.append(t)
+    cells = [lo + h * (np.array([i, j, k]) + t) for i in range(n[0]) for j in range(n[1]) for k in range(n[2])
+             for t in paths]
+    return np.array(cells)
+
+
+def bending_state_3d(xe, rho):
+    """P2 interpolant of the pure bending map of radius ``rho`` about y (centre z = rho) and a
+    smooth ψ: (ue (ne, 30), pe (ne, 10))."""
+    xn = np.concatenate([xe, 0.5 * (xe[:, [a for a, _ in TET10_EDGES]] + xe[:, [b for _, b in TET10_EDGES]])],
+                        axis=1)
+    x, y, z = xn[..., 0], xn[..., 1], xn[..., 2]
+    phi = np.stack([(rho - z) * np.sin(x / rho), y, rho - (rho - z) * np.cos(x / rho)], axis=-1)
+    ue = (phi - xn).reshape(len(xe), 30)
+    pe = 0.05 * (np.sin(x) + z * z + 0.3 * x * z + 0.2 * y)
+    return np.ascontiguousarray(ue), np.ascontiguousarray(pe)
+
+
+def quadrature_sensitivity_3d(h_values=(0.25, 0.125), radii=(3.0, 1.0), levels=2):
+    """Relative quadrature error of the beam energy of a bending P2 state of [0, 2] x [-1/4, 1/4]²
+    (units of 2a): list of dicts (rho, h, n_cells, energy_ref, rel_err_deg5, rel_err_deg2)."""
+    params = param_row(150.0, 1.6, 0.06, 0.003, 1e-5, Mr_z=0.02)
+    H0 = np.array([0.01, 0.0, 0.05])
+    rule = composite_tet_rule(5, levels)
+    rows = []
+    for rho in radii:
+        for h in h_values:
+            n = (int(round(2.0 / h)), int(round(0.5 / h)), int(round(0.5 / h)))
+            xe = box_tets(n, (0.0, -0.25, -0.25), (2.0, 0.25, 0.25))
+            ue, pe = bending_state_3d(xe, rho)
+            kind = np.zeros(len(xe), dtype=np.int32)
+            prow = np.zeros(len(xe), dtype=np.int32)
+            e5 = energy_cells_tet_p2(xe, ue, pe, kind, prow, params[None], H0, 5)[0]
+            e2 = energy_cells_tet_p2(xe, ue, pe, kind, prow, params[None], H0, 2)[0]
+            ref = sum(element_energy_tet(xe[e], ue[e], pe[e], 0, params, H0, False, rule=rule)[0]
+                      for e in range(len(xe)))
+            rows.append({"rho": rho, "h": h, "n_cells": len(xe), "energy_ref": ref,
+                         "rel_err_deg5": abs(e5 - ref) / abs(ref), "rel_err_deg2": abs(e2 - ref) / abs(ref)})
+    return rows
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps({"P1": bench_kernels_3d(1), "P2": bench_kernels_3d(2),
+                      "quadrature": quadrature_sensitivity_3d()}, indent=2))

@@ -14,7 +14,7 @@ from kernels.constants import (AIR_PAPER, BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NO
 from kernels.constitutive3d import point_energy3d
 from kernels.element_tet import element_energy_tet, motion_element_tet
 from kernels.mass_tet import element_mass_tet, mass_reference_tet
-from kernels.quadrature import tet_rule
+from kernels.quadrature import composite_tet_rule, tet_rule
 
 H0 = np.array([0.05, -0.02, 0.3])
 U_DEGREES = (1, 2)
@@ -45,10 +45,11 @@ def random_state(rng, xe, u_degree):
 
 
 # ------------------------------------------------------------------ basis and rules
-def test_tet_rules_exact():
+@pytest.mark.parametrize("composite", (False, True))
+def test_tet_rules_exact(composite):
     fact = math.factorial
     for deg in (1, 2, 5):
-        pts, w = tet_rule(deg)
+        pts, w = composite_tet_rule(deg, 1) if composite else tet_rule(deg)
         assert abs(w.sum() - 1 / 6) < 1e-16 and (w > 0).all()
         L = np.c_[1 - pts.sum(1), pts]
         for d in range(deg + 2):
@@ -152,6 +153,30 @@ def test_uniform_state_energy_is_volume_times_point(rng, kind, u_degree):
         du = (nodes_of(xe, u_degree) @ Bv.T).ravel()
         gwork = PARAMS[P_GAMMA] * vol * (nodes_of(xe, 1) @ Bv.T).mean(0)[2] if kind == BEAM else 0.0
         assert abs(r[:nu] @ du - vol * gr[:9] @ Bv.ravel() - gwork) < 1e-11 * max(1, np.abs(r).max())
+
+
+@pytest.mark.parametrize("kind", KINDS, ids=KIND_IDS)
+def test_linear_p2_equals_p1(rng, kind):
+    """A linear P2 displacement (midpoints = edge averages): energy, Pᵀ r and Pᵀ K P of the P2
+    cell equal the P1 cell's (F constant: both rules integrate the cell exactly)."""
+    P = np.zeros((30, 12))
+    for a in range(4):
+        P[3 * a:3 * a + 3, 3 * a:3 * a + 3] = np.eye(3)
+    for m, (a, b) in enumerate(TET10_EDGES):
+        for i in range(3):
+            P[3 * (4 + m) + i, [3 * a + i, 3 * b + i]] = 0.5
+    T = np.zeros((40, 22))
+    T[:30, :12] = P
+    T[30:, 12:] = np.eye(10)
+    for _ in range(2):
+        xe = random_tet(rng)
+        u1, pe = random_state(rng, xe, 1)
+        e1, r1, K1, st1 = element_energy_tet(xe, u1, pe, kind, PARAMS, H0)
+        for degree in (2, 5):
+            e2, r2, K2, st2 = element_energy_tet(xe, P @ u1, pe, kind, PARAMS, H0, degree=degree)
+            assert st1 == st2 == OK and abs(e2 - e1) < 1e-13 * max(1, abs(e1))
+            assert np.allclose(T.T @ r2, r1, atol=1e-12 * np.abs(r1).max())
+            assert np.allclose(T.T @ K2 @ T, K1, atol=1e-11 * np.abs(K1).max())
 
 
 # ------------------------------------------------------------------ patch assembly
