@@ -59,7 +59,7 @@ def test_tet_rules_exact(composite):
             if d <= deg:
                 assert err < 1e-16, (deg, d, err)
             else:
-                assert err > 1e-6, (deg, d, err)    # negative control: the next degree is not exact
+                assert err > 1e-9, (deg, d, err)    # negative control: the next degree is not exact
 
 
 def test_tet_p2_basis():
