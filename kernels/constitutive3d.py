@@ -335,6 +335,10 @@ def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess):
     if order < 2:
         return e
     hh = 0.5 * cJ * h2
+    if has_rem:
+        # Rᵀ H contracts q_ab: H·d²R[a, b] m0 = (Rᵀ H)·q_ab
+        for i in range(3):
+            w1[i] = R[0, i] * Hv[0] + R[1, i] * Hv[1] + R[2, i] * Hv[2]
     for k in range(3):
         for L in range(3):
             a = 3 * k + L
@@ -349,29 +353,19 @@ def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess):
                            + cJ * (v[m] * K[N, k] * wv[L] + v[k] * K[L, m] * wv[N]))
                     if sW != 0.0:
                         val += sW * d2W[a, b]
+                    if has_rem:
+                        val += (-(w1[0] * q[a, b, 0] + w1[1] * q[a, b, 1] + w1[2] * q[a, b, 2])
+                                - v[m] * Kdr[a, N] - v[k] * Kdr[b, L]
+                                + v[m] * K[N, k] * Kr[L] + v[k] * K[L, m] * Kr[N])
                     hess[a, b] = val
             for Jj in range(3):
-                hess[a, 9 + Jj] = cJ * (wv[Jj] * K[L, k] + v[k] * M[L, Jj] - K[Jj, k] * wv[L])
+                val = cJ * (wv[Jj] * K[L, k] + v[k] * M[L, Jj] - K[Jj, k] * wv[L])
+                if has_rem:
+                    val += Kdr[a, Jj] - K[Jj, k] * Kr[L]
+                hess[a, 9 + Jj] = val
     for Jj in range(3):
         for Mm in range(3):
             hess[9 + Jj, 9 + Mm] = -cJ * M[Jj, Mm]
-    if has_rem:
-        # R^T H contracts q_ab: H·d²R[a, b] m0 = (Rᵀ H)·q_ab
-        for i in range(3):
-            w1[i] = R[0, i] * Hv[0] + R[1, i] * Hv[1] + R[2, i] * Hv[2]
-        for k in range(3):
-            for L in range(3):
-                a = 3 * k + L
-                for m in range(3):
-                    for N in range(3):
-                        b = 3 * m + N
-                        if b < a:
-                            continue
-                        hess[a, b] += (-(w1[0] * q[a, b, 0] + w1[1] * q[a, b, 1] + w1[2] * q[a, b, 2])
-                                       - v[m] * Kdr[a, N] - v[k] * Kdr[b, L]
-                                       + v[m] * K[N, k] * Kr[L] + v[k] * K[L, m] * Kr[N])
-                for Jj in range(3):
-                    hess[a, 9 + Jj] += Kdr[a, Jj] - K[Jj, k] * Kr[L]
     for a in range(12):
         for b in range(a):
             hess[a, b] = hess[b, a]

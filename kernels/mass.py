@@ -37,7 +37,6 @@ def mass_reference(u_degree):
 def assemble_mass_cells(xe, rho, m_ref, jpos, jac):
     """jac[jpos[e, 2a+c, 2b+c]] += rho[e] |det_e| m_ref[a, b]. Returns the number of bad cells."""
     ne = xe.shape[0]
-    nb = m_ref.shape[0]
     n_bad = 0
     for e in range(ne):
         if rho[e] == 0.0:
@@ -46,15 +45,21 @@ def assemble_mass_cells(xe, rho, m_ref, jpos, jac):
         if not (det > 0.0 and np.isfinite(det)):
             n_bad += 1
             continue
-        s = rho[e] * det
-        for a in range(nb):
-            for b in range(nb):
-                v = s * m_ref[a, b]
-                for c in range(2):
-                    p = jpos[e, 2 * a + c, 2 * b + c]
-                    if p >= 0:
-                        jac[p] += v
+        scatter_mass(e, rho[e] * det, m_ref, 2, jpos, jac)
     return n_bad
+
+
+@njit(cache=True, inline="always")
+def scatter_mass(e, s, m_ref, nc, jpos, jac):
+    """jac[jpos[e, nc a + c, nc b + c]] += s m_ref[a, b] for every component c < nc (-1 dropped)."""
+    nb = m_ref.shape[0]
+    for a in range(nb):
+        for b in range(nb):
+            v = s * m_ref[a, b]
+            for c in range(nc):
+                p = jpos[e, nc * a + c, nc * b + c]
+                if p >= 0:
+                    jac[p] += v
 
 
 def element_mass(xe, u_degree, rho=1.0):

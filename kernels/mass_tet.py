@@ -17,6 +17,7 @@ from numba import njit
 
 from .basis_tet import tet_p1_values, tet_p2_values
 from .element_tet import geometry_tet
+from .mass import scatter_mass
 from .quadrature import tet_rule
 
 
@@ -33,7 +34,6 @@ def mass_reference_tet(u_degree):
 def assemble_mass_cells_tet(xe, rho, m_ref, jpos, jac):
     """jac[jpos[e, 3a+c, 3b+c]] += rho[e] |det_e| m_ref[a, b]. Returns the number of bad cells."""
     ne = xe.shape[0]
-    nb = m_ref.shape[0]
     G = np.empty((3, 3))
     n_bad = 0
     for e in range(ne):
@@ -43,14 +43,7 @@ def assemble_mass_cells_tet(xe, rho, m_ref, jpos, jac):
         if not (det > 0.0 and np.isfinite(det)):
             n_bad += 1
             continue
-        s = rho[e] * det
-        for a in range(nb):
-            for b in range(nb):
-                v = s * m_ref[a, b]
-                for c in range(3):
-                    p = jpos[e, 3 * a + c, 3 * b + c]
-                    if p >= 0:
-                        jac[p] += v
+        scatter_mass(e, rho[e] * det, m_ref, 3, jpos, jac)
     return n_bad
 
 

@@ -26,6 +26,12 @@ def batch(rng, ne, u_degree):
     return xe, ue, pe, kind, prow, table
 
 
+def scatter_ref(out, pos, vals):
+    """out[pos] += vals where pos >= 0 (repeated positions accumulate)."""
+    keep = pos >= 0
+    np.add.at(out, pos[keep], vals[keep])
+
+
 def positions(rng, ne, n, drop=0.1):
     """Random scattered positions (several cells share entries), some dropped (-1)."""
     rpos = rng.integers(0, 5 * n, (ne, n))
@@ -71,10 +77,8 @@ def test_loop_equals_cells(rng, u_degree):
             continue
         assert st == OK
         tot += ee
-        keep = rpos[e] >= 0
-        np.add.at(ref_r, rpos[e][keep], r[keep])
-        keep = jpos[e] >= 0
-        np.add.at(ref_j, jpos[e][keep], K[keep])
+        scatter_ref(ref_r, rpos[e], r)
+        scatter_ref(ref_j, jpos[e], K)
     assert np.allclose(res, ref_r, rtol=1e-13, atol=1e-14 * np.abs(ref_r).max())
     assert np.allclose(jac, ref_j, rtol=1e-13, atol=1e-14 * np.abs(ref_j).max())
     # without the bad cells: the energies agree
@@ -129,10 +133,9 @@ def test_motion_and_mass_loops(rng, u_degree):
         if e == 2:
             continue
         r, K, st = motion_element_tet(xe[e], ue[e], 1.0)
-        keep = rpos[e] >= 0
-        np.add.at(ref_r, rpos[e][keep], r[keep])
-        keep = jpos[e] >= 0
-        np.add.at(ref_j, jpos[e][keep], K[keep])
+        assert st == OK
+        scatter_ref(ref_r, rpos[e], r)
+        scatter_ref(ref_j, jpos[e], K)
     assert np.allclose(res, ref_r, rtol=1e-13, atol=1e-14 * np.abs(ref_r).max())
     assert np.allclose(jac, ref_j, rtol=1e-13, atol=1e-14 * np.abs(ref_j).max())
     jac = np.zeros(5 * n * n)
@@ -140,9 +143,7 @@ def test_motion_and_mass_loops(rng, u_degree):
     assert assemble_mass_cells_tet(xe, rho, mass_reference_tet(u_degree), jpos, jac) == 1
     ref = np.zeros_like(jac)
     for e in (0, 3, 4, 5):
-        M = element_mass_tet(xe[e], u_degree, rho[e])
-        keep = jpos[e] >= 0
-        np.add.at(ref, jpos[e][keep], M[keep])
+        scatter_ref(ref, jpos[e], element_mass_tet(xe[e], u_degree, rho[e]))
     assert np.allclose(jac, ref, rtol=1e-14, atol=1e-16)
 
 
