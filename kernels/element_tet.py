@@ -141,7 +141,89 @@ def make_scratch_tet():
     """Work arrays of ``energy_cell_tet`` (allocate once per batched call), as a tuple."""
     return (make_state(), np.empty((3, 3)), np.empty(9), np.empty(3), np.empty((10, 3)),
             np.empty((10, 3)), np.empty(12), np.empty((12, 12)), np.empty((12, N_DOF_TET_P2)),
-            np.empty(3))
+            np.empty(3), np.empty(9), np.empty((9, 9)), np.empty((9, 10)))
+
+
+@njit(cache=True)
+def _map_point_p2(y, hy, w, dNu, dNp, want_jac, re, Ke, T):
+    """P2 u: add one point's weighted gradient y (u rows) and Hessian w hy (upper triangle) through
+    B: u dof 3a+i <- dNu[a]·(rows 3i..3i+2), ψ dof b <- dNp[b]·(rows 9..11)."""
+    nuu = 30
+    ndof = 40
+    for a in range(10):
+        for i in range(3):
+            re[3 * a + i] += dNu[a, 0] * y[3 * i] + dNu[a, 1] * y[3 * i + 1] + dNu[a, 2] * y[3 * i + 2]
+    if not want_jac:
+        return
+    # T = (w hy) B (12, ndof), then Ke += Bᵀ T (upper triangle)
+    for f in range(12):
+        for a in range(10):
+            for i in range(3):
+                T[f, 3 * a + i] = w * (hy[f, 3 * i] * dNu[a, 0] + hy[f, 3 * i + 1] * dNu[a, 1]
+                                       + hy[f, 3 * i + 2] * dNu[a, 2])
+        for b in range(10):
+            T[f, nuu + b] = w * (hy[f, 9] * dNp[b, 0] + hy[f, 10] * dNp[b, 1] + hy[f, 11] * dNp[b, 2])
+    for a in range(10):
+        for i in range(3):
+            r = 3 * a + i
+            n0 = dNu[a, 0]
+            n1 = dNu[a, 1]
+            n2 = dNu[a, 2]
+            for d in range(r, ndof):
+                Ke[r, d] += n0 * T[3 * i, d] + n1 * T[3 * i + 1, d] + n2 * T[3 * i + 2, d]
+    _add_psi_psi(hy, w, dNp, nuu, Ke)
+
+
+@njit(cache=True)
+def _add_psi_psi(hy, w, dNp, nuu, Ke):
+    """Ke[ψb, ψb'] += w dNp[b]·hy[9:, 9:] dNp[b'] (upper triangle)."""
+    for b in range(10):
+        t0 = w * (hy[9, 9] * dNp[b, 0] + hy[9, 10] * dNp[b, 1] + hy[9, 11] * dNp[b, 2])
+        t1 = w * (hy[10, 9] * dNp[b, 0] + hy[10, 10] * dNp[b, 1] + hy[10, 11] * dNp[b, 2])
+        t2 = w * (hy[11, 9] * dNp[b, 0] + hy[11, 10] * dNp[b, 1] + hy[11, 11] * dNp[b, 2])
+        for d in range(b, 10):
+            Ke[nuu + b, nuu + d] += dNp[d, 0] * t0 + dNp[d, 1] * t1 + dNp[d, 2] * t2
+
+
+@njit(cache=True)
+def _sum_point_p1(y, hy, w, dNp, want_jac, ys, hs, kfp, Ke):
+    """P1 u (F and dNu constant): sum the weighted F-rows over the points (mapped once per cell by
+    ``_map_cell_p1``); the F-ψ columns and the ψψ block need this point's dNp."""
+    for f in range(9):
+        ys[f] += y[f]
+    if not want_jac:
+        return
+    for f in range(9):
+        for h in range(9):
+            hs[f, h] += w * hy[f, h]
+        for b in range(10):
+            kfp[f, b] += w * (hy[f, 9] * dNp[b, 0] + hy[f, 10] * dNp[b, 1] + hy[f, 11] * dNp[b, 2])
+    _add_psi_psi(hy, w, dNp, 12, Ke)
+
+
+@njit(cache=True)
+def _map_cell_p1(ys, hs, kfp, dNu, want_jac, re, Ke, T):
+    """P1 u: the summed F-rows through the constant B (u rows of re; u-u and u-ψ blocks of Ke,
+    upper triangle)."""
+    for a in range(4):
+        for i in range(3):
+            re[3 * a + i] = dNu[a, 0] * ys[3 * i] + dNu[a, 1] * ys[3 * i + 1] + dNu[a, 2] * ys[3 * i + 2]
+    if not want_jac:
+        return
+    for f in range(9):
+        for b in range(4):
+            for k in range(3):
+                T[f, 3 * b + k] = hs[f, 3 * k] * dNu[b, 0] + hs[f, 3 * k + 1] * dNu[b, 1] + hs[f, 3 * k + 2] * dNu[b, 2]
+    for a in range(4):
+        for i in range(3):
+            r = 3 * a + i
+            n0 = dNu[a, 0]
+            n1 = dNu[a, 1]
+            n2 = dNu[a, 2]
+            for d in range(r, 12):
+                Ke[r, d] = n0 * T[3 * i, d] + n1 * T[3 * i + 1, d] + n2 * T[3 * i + 2, d]
+            for b in range(10):
+                Ke[r, 12 + b] = n0 * kfp[3 * i, b] + n1 * kfp[3 * i + 1, b] + n2 * kfp[3 * i + 2, b]
 
 
 @njit(cache=True)
@@ -157,7 +239,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
     Returns:
         (energy, status); on a bad status the outputs are undefined.
     """
-    S, G, x, g, dNu, dNp, y, hy, T, m0 = scratch
+    S, G, x, g, dNu, dNp, y, hy, T, m0, ys, hs, kfp = scratch
     det = geometry_tet(xe, G)
     if not (det > 0.0 and math.isfinite(det)):
         return np.nan, BAD_GEOMETRY
@@ -195,6 +277,10 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
     J = 0.0
     W = 0.0
     if not p2u:
+        ys[:] = 0.0
+        if want_jac:
+            hs[:, :] = 0.0
+            kfp[:, :] = 0.0
         st, J, W = f_state(x, kappa, sW, m0, has_rem, order, S)
         if st != OK:
             return np.nan, st
@@ -218,36 +304,14 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
         energy += w * e
         for r in range(12):
             y[r] *= w
-        # residual: u dof 3a+i <- dNu[a]·y[3i:3i+3]; ψ dof b <- dNp[b]·y[9:12]
-        for a in range(nu):
-            for i in range(3):
-                re[3 * a + i] += dNu[a, 0] * y[3 * i] + dNu[a, 1] * y[3 * i + 1] + dNu[a, 2] * y[3 * i + 2]
         for b in range(10):
             re[nuu + b] += dNp[b, 0] * y[9] + dNp[b, 1] * y[10] + dNp[b, 2] * y[11]
-        if want_jac:
-            # T = (w hy) B (12, ndof), then Ke += Bᵀ T (upper triangle; mirrored below)
-            for f in range(12):
-                for a in range(nu):
-                    for i in range(3):
-                        T[f, 3 * a + i] = w * (hy[f, 3 * i] * dNu[a, 0] + hy[f, 3 * i + 1] * dNu[a, 1]
-                                               + hy[f, 3 * i + 2] * dNu[a, 2])
-                for b in range(10):
-                    T[f, nuu + b] = w * (hy[f, 9] * dNp[b, 0] + hy[f, 10] * dNp[b, 1] + hy[f, 11] * dNp[b, 2])
-            for a in range(nu):
-                for i in range(3):
-                    r = 3 * a + i
-                    n0 = dNu[a, 0]
-                    n1 = dNu[a, 1]
-                    n2 = dNu[a, 2]
-                    for d in range(r, ndof):
-                        Ke[r, d] += n0 * T[3 * i, d] + n1 * T[3 * i + 1, d] + n2 * T[3 * i + 2, d]
-            for b in range(10):
-                r = nuu + b
-                n0 = dNp[b, 0]
-                n1 = dNp[b, 1]
-                n2 = dNp[b, 2]
-                for d in range(r, ndof):
-                    Ke[r, d] += n0 * T[9, d] + n1 * T[10, d] + n2 * T[11, d]
+        if p2u:
+            _map_point_p2(y, hy, w, dNu, dNp, want_jac, re, Ke, T)
+        else:
+            _sum_point_p1(y, hy, w, dNp, want_jac, ys, hs, kfp, Ke)
+    if not p2u:
+        _map_cell_p1(ys, hs, kfp, dNu, want_jac, re, Ke, T)
     if want_jac:
         for r in range(ndof):
             for d in range(r + 1, ndof):
