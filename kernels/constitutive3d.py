@@ -260,7 +260,8 @@ def make_state():
     return (np.empty((3, 3)), np.empty(9), np.empty((9, 9)), np.empty((3, 3)), np.empty((3, 3)),
             np.empty((3, 3)), np.empty((9, 3)), np.empty((9, 3)), np.empty((9, 9, 3)),
             np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty((9, 3)), np.empty((9, 3)),
-            np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(3))
+            np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
+            np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)))
 
 
 @njit(cache=True)
@@ -268,7 +269,7 @@ def f_state(x, kappa, sW, m0, has_rem, order, S):
     """Everything at F that does not depend on g: returns (status, J, W). ``S`` from
     ``make_state``; the elastic part is skipped when sW == 0, the polar part without
     remanence."""
-    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv = S
+    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv, Ev, Evv, Evw, KH0, Qg, Qp = S
     for a in range(9):
         if not math.isfinite(x[a]):
             return NOT_FINITE, np.nan, np.nan
@@ -300,10 +301,11 @@ def f_state(x, kappa, sW, m0, has_rem, order, S):
 
 
 @njit(cache=True)
-def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess):
+def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess, ff=True):
     """Energy density, gradient (12) and, if order >= 2, Hessian (12, 12) at g from an F-state
-    (``f_state`` with the same S). Returns e."""
-    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv = S
+    (``f_state`` with the same S); ``ff`` False leaves the F-F block out (``ff_block`` of summed
+    moments instead). Returns e."""
+    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv, Ev, Evv, Evw, KH0, Qg, Qp = S
     for i in range(3):
         v[i] = K[0, i] * g[0] + K[1, i] * g[1] + K[2, i] * g[2]    # v = F^-T g
     h2 = 0.0
@@ -334,30 +336,14 @@ def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess):
             grad[9 + Jj] += Kr[Jj]
     if order < 2:
         return e
-    hh = 0.5 * cJ * h2
-    if has_rem:
-        # Rᵀ H contracts q_ab: H·d²R[a, b] m0 = (Rᵀ H)·q_ab
+    if ff:
         for i in range(3):
-            w1[i] = R[0, i] * Hv[0] + R[1, i] * Hv[1] + R[2, i] * Hv[2]
+            for j in range(3):
+                Qp[i, j] = g[i] * g[j]
+        ff_block(1.0, g, Qp, H0, c, sW, J, has_rem, S, hess)
     for k in range(3):
         for L in range(3):
             a = 3 * k + L
-            for m in range(3):
-                for N in range(3):
-                    b = 3 * m + N
-                    if b < a:
-                        continue
-                    val = (-cJ * (v[m] * wv[N] * K[L, k] + v[k] * wv[L] * K[N, m])
-                           - hh * (K[L, k] * K[N, m] - K[L, m] * K[N, k])
-                           - cJ * v[k] * v[m] * M[L, N]
-                           + cJ * (v[m] * K[N, k] * wv[L] + v[k] * K[L, m] * wv[N]))
-                    if sW != 0.0:
-                        val += sW * d2W[a, b]
-                    if has_rem:
-                        val += (-(w1[0] * q[a, b, 0] + w1[1] * q[a, b, 1] + w1[2] * q[a, b, 2])
-                                - v[m] * Kdr[a, N] - v[k] * Kdr[b, L]
-                                + v[m] * K[N, k] * Kr[L] + v[k] * K[L, m] * Kr[N])
-                    hess[a, b] = val
             for Jj in range(3):
                 val = cJ * (wv[Jj] * K[L, k] + v[k] * M[L, Jj] - K[Jj, k] * wv[L])
                 if has_rem:
@@ -370,6 +356,59 @@ def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess):
         for b in range(a):
             hess[a, b] = hess[b, a]
     return e
+
+
+@njit(cache=True)
+def ff_block(wt, m1, Qm, H0, c, sW, J, has_rem, S, hess):
+    """Σ_q w_q ∂²e/∂F² (g_q) into hess[:9, :9] (both triangles) from the moments of the points:
+    wt = Σ w_q, m1 = Σ w_q g_q, Qm = Σ w_q g_q g_qᵀ (the F-F block is quadratic in g: v = F^-T g
+    and w = F^-1 H are linear in g). A single point is wt = 1, m1 = g, Qm = g gᵀ."""
+    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv, Ev, Evv, Evw, KH0, Qg, Qp = S
+    cJ = c * J
+    for i in range(3):
+        Ev[i] = K[0, i] * m1[0] + K[1, i] * m1[1] + K[2, i] * m1[2]            # Σ w v
+        KH0[i] = K[i, 0] * H0[0] + K[i, 1] * H0[1] + K[i, 2] * H0[2]
+    # Evv = Kᵀ Qm K (Σ w v vᵀ); Evw = Σ w v wᵀ = Ev (K H0)ᵀ - Kᵀ Qm M
+    for i in range(3):
+        for j in range(3):
+            Qg[i, j] = Qm[i, 0] * K[0, j] + Qm[i, 1] * K[1, j] + Qm[i, 2] * K[2, j]   # Qm K
+    for i in range(3):
+        for j in range(3):
+            Evv[i, j] = K[0, i] * Qg[0, j] + K[1, i] * Qg[1, j] + K[2, i] * Qg[2, j]
+    for i in range(3):
+        for j in range(3):
+            s = 0.0
+            for P in range(3):
+                s += K[P, i] * (Qm[P, 0] * M[0, j] + Qm[P, 1] * M[1, j] + Qm[P, 2] * M[2, j])
+            Evw[i, j] = Ev[i] * KH0[j] - s
+    eh2 = wt * (H0[0] * H0[0] + H0[1] * H0[1] + H0[2] * H0[2]) - 2.0 * (
+        H0[0] * Ev[0] + H0[1] * Ev[1] + H0[2] * Ev[2]) + Evv[0, 0] + Evv[1, 1] + Evv[2, 2]
+    hh = 0.5 * cJ * eh2
+    if has_rem:
+        # Rᵀ Σ w H contracts q_ab: H·d²R[a, b] m0 = (Rᵀ H)·q_ab
+        for i in range(3):
+            w1[i] = (R[0, i] * (wt * H0[0] - Ev[0]) + R[1, i] * (wt * H0[1] - Ev[1])
+                     + R[2, i] * (wt * H0[2] - Ev[2]))
+    for k in range(3):
+        for L in range(3):
+            a = 3 * k + L
+            for m in range(3):
+                for N in range(3):
+                    b = 3 * m + N
+                    if b < a:
+                        continue
+                    val = (-cJ * (Evw[m, N] * K[L, k] + Evw[k, L] * K[N, m])
+                           - hh * (K[L, k] * K[N, m] - K[L, m] * K[N, k])
+                           - cJ * Evv[k, m] * M[L, N]
+                           + cJ * (Evw[m, L] * K[N, k] + Evw[k, N] * K[L, m]))
+                    if sW != 0.0:
+                        val += wt * sW * d2W[a, b]
+                    if has_rem:
+                        val += (-(w1[0] * q[a, b, 0] + w1[1] * q[a, b, 1] + w1[2] * q[a, b, 2])
+                                - Ev[m] * Kdr[a, N] - Ev[k] * Kdr[b, L]
+                                + Ev[m] * K[N, k] * Kr[L] + Ev[k] * K[L, m] * Kr[N])
+                    hess[a, b] = val
+                    hess[b, a] = val
 
 
 @njit(cache=True)

@@ -9,7 +9,9 @@ at the points of a tet rule (``kernels.quadrature.tet_rule``):
 
 - P1 u: F is constant in the cell, ∇ψ linear, and e is a quadratic polynomial in ∇ψ for
   fixed F; the F-state (elastic law, polar rotation and its derivatives) is computed once
-  per cell and the 4-point degree-2 rule integrates the cell energy exactly.
+  per cell and the 4-point degree-2 rule integrates the cell energy exactly. The F-rows are
+  summed over the points and mapped to the u dofs once; the F-F block comes from the summed
+  moments Σ w ∇ψ, Σ w ∇ψ ∇ψᵀ (``kernels.constitutive3d.ff_block``).
 - P2 u: F is linear in the cell; the F-state is computed at every point. The polynomial
   parts are of degree <= 3 (J |H0|², H0·cof(F)∇ψ, γ u_z), the rest (J^(-2/3), 1/J, R(F))
   is smooth; the default 14-point degree-5 rule (``QUAD_DEGREE_TET_P2``) integrates the
@@ -35,7 +37,8 @@ from .basis_tet import TET10_EDGES, tet_p2_grads
 from .constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_CHI0, P_GAMMA,
                         P_KAPPA, P_MR, P_MRZ, checked_row)
 from .constitutive import kind_coefficients
-from .constitutive3d import POLAR_NOT_CONVERGED, f_state, inverse3, make_state, point_assemble, polar3
+from .constitutive3d import (POLAR_NOT_CONVERGED, f_state, ff_block, inverse3, make_state, point_assemble,
+                             polar3)
 from .element import MOTION_LAMBDA, MOTION_MU
 from .quadrature import tet_rule
 
@@ -141,7 +144,7 @@ def make_scratch_tet():
     """Work arrays of ``energy_cell_tet`` (allocate once per batched call), as a tuple."""
     return (make_state(), np.empty((3, 3)), np.empty(9), np.empty(3), np.empty((10, 3)),
             np.empty((10, 3)), np.empty(12), np.empty((12, 12)), np.empty((12, N_DOF_TET_P2)),
-            np.empty(3), np.empty(9), np.empty((9, 9)), np.empty((9, 10)))
+            np.empty(3), np.empty(9), np.empty((9, 9)), np.empty((9, 10)), np.empty(3), np.empty((3, 3)))
 
 
 @njit(cache=True)
@@ -186,16 +189,19 @@ def _add_psi_psi(hy, w, dNp, nuu, Ke):
 
 
 @njit(cache=True)
-def _sum_point_p1(y, hy, w, dNp, want_jac, ys, hs, kfp, Ke):
-    """P1 u (F and dNu constant): sum the weighted F-rows over the points (mapped once per cell by
-    ``_map_cell_p1``); the F-ψ columns and the ψψ block need this point's dNp."""
+def _sum_point_p1(y, hy, w, g, dNp, want_jac, ys, m1, Qm, kfp, Ke):
+    """P1 u (F and dNu constant): sum the weighted F-rows and the moments of g over the points (the
+    F-F block from them by ``ff_block``, mapped once per cell by ``_map_cell_p1``); the F-ψ
+    columns and the ψψ block need this point's dNp."""
     for f in range(9):
         ys[f] += y[f]
     if not want_jac:
         return
+    for i in range(3):
+        m1[i] += w * g[i]
+        for j in range(3):
+            Qm[i, j] += w * g[i] * g[j]
     for f in range(9):
-        for h in range(9):
-            hs[f, h] += w * hy[f, h]
         for b in range(10):
             kfp[f, b] += w * (hy[f, 9] * dNp[b, 0] + hy[f, 10] * dNp[b, 1] + hy[f, 11] * dNp[b, 2])
     _add_psi_psi(hy, w, dNp, 12, Ke)
@@ -239,7 +245,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
     Returns:
         (energy, status); on a bad status the outputs are undefined.
     """
-    S, G, x, g, dNu, dNp, y, hy, T, m0, ys, hs, kfp = scratch
+    S, G, x, g, dNu, dNp, y, hy, T, m0, ys, hs, kfp, m1, Qm = scratch
     det = geometry_tet(xe, G)
     if not (det > 0.0 and math.isfinite(det)):
         return np.nan, BAD_GEOMETRY
@@ -279,7 +285,8 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
     if not p2u:
         ys[:] = 0.0
         if want_jac:
-            hs[:, :] = 0.0
+            m1[:] = 0.0
+            Qm[:, :] = 0.0
             kfp[:, :] = 0.0
         st, J, W = f_state(x, kappa, sW, m0, has_rem, order, S)
         if st != OK:
@@ -299,7 +306,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
             for b in range(10):
                 v += pe[b] * dNp[b, k]
             g[k] = v
-        e = point_assemble(g, H0, c, sW, J, W, has_rem, order, S, y, hy)
+        e = point_assemble(g, H0, c, sW, J, W, has_rem, order, S, y, hy, p2u)
         w = qw[q] * det
         energy += w * e
         for r in range(12):
@@ -309,8 +316,10 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
         if p2u:
             _map_point_p2(y, hy, w, dNu, dNp, want_jac, re, Ke, T)
         else:
-            _sum_point_p1(y, hy, w, dNp, want_jac, ys, hs, kfp, Ke)
+            _sum_point_p1(y, hy, w, g, dNp, want_jac, ys, m1, Qm, kfp, Ke)
     if not p2u:
+        if want_jac:
+            ff_block(det / 6.0, m1, Qm, H0, c, sW, J, has_rem, S, hs)
         _map_cell_p1(ys, hs, kfp, dNu, want_jac, re, Ke, T)
     if want_jac:
         for r in range(ndof):
