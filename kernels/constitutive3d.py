@@ -260,8 +260,13 @@ def make_state():
     return (np.empty((3, 3)), np.empty(9), np.empty((9, 9)), np.empty((3, 3)), np.empty((3, 3)),
             np.empty((3, 3)), np.empty((9, 3)), np.empty((9, 3)), np.empty((9, 9, 3)),
             np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty((9, 3)), np.empty((9, 3)),
-            np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)),
-            np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)))
+            np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(3))
+
+
+@njit(cache=True)
+def make_ff_scratch():
+    """Scratch arrays of ``ff_block`` (and of the one-point moments of ``point_assemble``)."""
+    return np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3))
 
 
 @njit(cache=True)
@@ -269,7 +274,7 @@ def f_state(x, kappa, sW, m0, has_rem, order, S):
     """Everything at F that does not depend on g: returns (status, J, W). ``S`` from
     ``make_state``; the elastic part is skipped when sW == 0, the polar part without
     remanence."""
-    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv, Ev, Evv, Evw, KH0, Qg, Qp = S
+    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv = S
     for a in range(9):
         if not math.isfinite(x[a]):
             return NOT_FINITE, np.nan, np.nan
@@ -301,11 +306,11 @@ def f_state(x, kappa, sW, m0, has_rem, order, S):
 
 
 @njit(cache=True)
-def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess, ff=True):
-    """Energy density, gradient (12) and, if order >= 2, Hessian (12, 12) at g from an F-state
-    (``f_state`` with the same S); ``ff`` False leaves the F-F block out (``ff_block`` of summed
-    moments instead). Returns e."""
-    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv, Ev, Evv, Evw, KH0, Qg, Qp = S
+def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess):
+    """Energy density, gradient (12) and, if order >= 2, the F-g and g-g blocks of the Hessian
+    (12, 12; both triangles) at g from an F-state (``f_state`` with the same S). The F-F block is
+    ``ff_block``'s (from the moments of one point or of a cell's points). Returns e."""
+    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv = S
     for i in range(3):
         v[i] = K[0, i] * g[0] + K[1, i] * g[1] + K[2, i] * g[2]    # v = F^-T g
     h2 = 0.0
@@ -336,11 +341,6 @@ def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess, ff=True):
             grad[9 + Jj] += Kr[Jj]
     if order < 2:
         return e
-    if ff:
-        for i in range(3):
-            for j in range(3):
-                Qp[i, j] = g[i] * g[j]
-        ff_block(1.0, g, Qp, H0, c, sW, J, has_rem, S, hess)
     for k in range(3):
         for L in range(3):
             a = 3 * k + L
@@ -352,18 +352,29 @@ def point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess, ff=True):
     for Jj in range(3):
         for Mm in range(3):
             hess[9 + Jj, 9 + Mm] = -cJ * M[Jj, Mm]
-    for a in range(12):
-        for b in range(a):
-            hess[a, b] = hess[b, a]
+    for a in range(9):
+        for Jj in range(3):
+            hess[9 + Jj, a] = hess[a, 9 + Jj]
     return e
 
 
 @njit(cache=True)
-def ff_block(wt, m1, Qm, H0, c, sW, J, has_rem, S, hess):
+def point_ff(g, H0, c, sW, J, has_rem, S, SF, hess):
+    """The F-F block of one point: ``ff_block`` with wt = 1, m1 = g, Qm = g gᵀ."""
+    Qp = SF[5]
+    for i in range(3):
+        for j in range(3):
+            Qp[i, j] = g[i] * g[j]
+    ff_block(1.0, g, Qp, H0, c, sW, J, has_rem, S, SF, hess)
+
+
+@njit(cache=True)
+def ff_block(wt, m1, Qm, H0, c, sW, J, has_rem, S, SF, hess):
     """Σ_q w_q ∂²e/∂F² (g_q) into hess[:9, :9] (both triangles) from the moments of the points:
     wt = Σ w_q, m1 = Σ w_q g_q, Qm = Σ w_q g_q g_qᵀ (the F-F block is quadratic in g: v = F^-T g
     and w = F^-1 H are linear in g). A single point is wt = 1, m1 = g, Qm = g gᵀ."""
-    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv, Ev, Evv, Evw, KH0, Qg, Qp = S
+    K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv = S
+    Ev, Evv, Evw, KH0, Qg, _ = SF
     cJ = c * J
     for i in range(3):
         Ev[i] = K[0, i] * m1[0] + K[1, i] * m1[1] + K[2, i] * m1[2]            # Σ w v
@@ -419,6 +430,7 @@ def point_energy3d_into(x, g, H0, params, kind, order, grad, hess):
     m0 = np.array([m0x, 0.0, m0z])
     has_rem = m0x != 0.0 or m0z != 0.0
     S = make_state()
+    SF = make_ff_scratch()
     ok = True
     for i in range(3):
         ok = ok and math.isfinite(g[i]) and math.isfinite(H0[i])
@@ -432,6 +444,8 @@ def point_energy3d_into(x, g, H0, params, kind, order, grad, hess):
         hess[:, :] = np.nan
         return np.nan, st
     e = point_assemble(g, H0, c, sW, J, W, has_rem, order, S, grad, hess)
+    if order >= 2:
+        point_ff(g, H0, c, sW, J, has_rem, S, SF, hess)
     if not math.isfinite(e):
         return e, NOT_FINITE
     return e, OK

@@ -37,8 +37,8 @@ from .basis_tet import TET10_EDGES, tet_p2_grads
 from .constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_CHI0, P_GAMMA,
                         P_KAPPA, P_MR, P_MRZ, checked_row)
 from .constitutive import kind_coefficients
-from .constitutive3d import (POLAR_NOT_CONVERGED, f_state, ff_block, inverse3, make_state, point_assemble,
-                             polar3)
+from .constitutive3d import (POLAR_NOT_CONVERGED, f_state, ff_block, inverse3, make_ff_scratch, make_state,
+                             point_assemble, point_ff, polar3)
 from .element import MOTION_LAMBDA, MOTION_MU
 from .quadrature import tet_rule
 
@@ -144,10 +144,11 @@ def make_scratch_tet():
     """Work arrays of ``energy_cell_tet`` (allocate once per batched call), as a tuple."""
     return (make_state(), np.empty((3, 3)), np.empty(9), np.empty(3), np.empty((10, 3)),
             np.empty((10, 3)), np.empty(12), np.empty((12, 12)), np.empty((12, N_DOF_TET_P2)),
-            np.empty(3), np.empty(9), np.empty((9, 9)), np.empty((9, 10)), np.empty(3), np.empty((3, 3)))
+            np.empty(3), np.empty(9), np.empty((9, 9)), np.empty((9, 10)), np.empty(3), np.empty((3, 3)),
+            make_ff_scratch())
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _map_point_p2(y, hy, w, dNu, dNp, want_jac, re, Ke, T):
     """P2 u: add one point's weighted gradient y (u rows) and Hessian w hy (upper triangle) through
     B: u dof 3a+i <- dNu[a]·(rows 3i..3i+2), ψ dof b <- dNp[b]·(rows 9..11)."""
@@ -177,7 +178,7 @@ def _map_point_p2(y, hy, w, dNu, dNp, want_jac, re, Ke, T):
     _add_psi_psi(hy, w, dNp, nuu, Ke)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _add_psi_psi(hy, w, dNp, nuu, Ke):
     """Ke[ψb, ψb'] += w dNp[b]·hy[9:, 9:] dNp[b'] (upper triangle)."""
     for b in range(10):
@@ -188,7 +189,7 @@ def _add_psi_psi(hy, w, dNp, nuu, Ke):
             Ke[nuu + b, nuu + d] += dNp[d, 0] * t0 + dNp[d, 1] * t1 + dNp[d, 2] * t2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sum_point_p1(y, hy, w, g, dNp, want_jac, ys, m1, Qm, kfp, Ke):
     """P1 u (F and dNu constant): sum the weighted F-rows and the moments of g over the points (the
     F-F block from them by ``ff_block``, mapped once per cell by ``_map_cell_p1``); the F-ψ
@@ -207,7 +208,7 @@ def _sum_point_p1(y, hy, w, g, dNp, want_jac, ys, m1, Qm, kfp, Ke):
     _add_psi_psi(hy, w, dNp, 12, Ke)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _map_cell_p1(ys, hs, kfp, dNu, want_jac, re, Ke, T):
     """P1 u: the summed F-rows through the constant B (u rows of re; u-u and u-ψ blocks of Ke,
     upper triangle)."""
@@ -245,7 +246,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
     Returns:
         (energy, status); on a bad status the outputs are undefined.
     """
-    S, G, x, g, dNu, dNp, y, hy, T, m0, ys, hs, kfp, m1, Qm = scratch
+    S, G, x, g, dNu, dNp, y, hy, T, m0, ys, hs, kfp, m1, Qm, SF = scratch
     det = geometry_tet(xe, G)
     if not (det > 0.0 and math.isfinite(det)):
         return np.nan, BAD_GEOMETRY
@@ -306,7 +307,9 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
             for b in range(10):
                 v += pe[b] * dNp[b, k]
             g[k] = v
-        e = point_assemble(g, H0, c, sW, J, W, has_rem, order, S, y, hy, p2u)
+        e = point_assemble(g, H0, c, sW, J, W, has_rem, order, S, y, hy)
+        if p2u and want_jac:
+            point_ff(g, H0, c, sW, J, has_rem, S, SF, hy)
         w = qw[q] * det
         energy += w * e
         for r in range(12):
@@ -319,7 +322,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
             _sum_point_p1(y, hy, w, g, dNp, want_jac, ys, m1, Qm, kfp, Ke)
     if not p2u:
         if want_jac:
-            ff_block(det / 6.0, m1, Qm, H0, c, sW, J, has_rem, S, hs)
+            ff_block(det / 6.0, m1, Qm, H0, c, sW, J, has_rem, S, SF, hs)
         _map_cell_p1(ys, hs, kfp, dNu, want_jac, re, Ke, T)
     if want_jac:
         for r in range(ndof):
