@@ -1,0 +1,440 @@
+"""Tetrahedral meshes of the 3D cantilever (gmsh OpenCASCADE): build, validate, write VTU.
+
+One job: hand the 3D layers a conforming, positively oriented tetrahedral mesh in SI units
+(metres, columns ``(x, y, z)``), each cell flagged beam (0) or air (1), and the boundary
+triangles of the physical surface groups:
+
+- ``'clamp'``: the beam's face ``x = 0`` (an interior face: as in 2D, the holder ``x <= 0``
+  is air, held at ``u = 0``);
+- ``'symmetry'``: the plane ``y = 0`` of a half model (beam and air; empty with
+  ``symmetry = 'none'``);
+- ``'outer'``: the rest of the air box's boundary.
+
+The beam is ``[0, L] x [-b/2, b/2] x [-a/2, a/2]`` (length L, width b along y, thickness a
+along z, as the 2D beam ``[0, L] x [-a/2, a/2]`` in (x, z)) with its four edges along x
+rounded to ``corner_radius``; the box is the 2D box extended to y:
+``[-d_left, L + d_right] x [-d_y, d_y] x [-d_z, d_z]`` (``y >= 0`` in a half model).
+
+Example:
+    >>> m = cantilever_mesh3d(h_beam=2.5e-3, h_far=0.1)
+    >>> validate3d(m)
+    >>> m.points[m.cells[m.region == BEAM]].shape[1:]
+    (4, 3)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from maepetsc.fem.mesh import AIR, BEAM, OUTER, _check_positive, _gmsh_model
+
+CLAMP = "clamp"
+SYMMETRY = "symmetry"
+FACET_GROUPS = (CLAMP, SYMMETRY, OUTER)
+SYMMETRY_CHOICES = ("y0", "none")
+# local edges of a tetrahedron, in the order of the edge nodes of a second-order cell
+TET_EDGES = np.array([[0, 1], [1, 2], [0, 2], [0, 3], [1, 3], [2, 3]])
+# local faces (the face opposite vertex k is row k)
+TET_FACES = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
+# gmsh's Tetrahedron 10 edge nodes are (0,1) (1,2) (0,2) (0,3) (2,3) (1,3): to TET_EDGES order
+_GMSH_TET10 = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
+_GMSH_3D_OPTIONS = {"Mesh.Algorithm3D": 1, "Mesh.MaxNumThreads3D": 1, "Mesh.Optimize": 1,
+                    "Mesh.HighOrderOptimize": 0, "Mesh.SecondOrderLinear": 0}
+
+
+@dataclass(eq=False)
+class Mesh3D:
+    """A tetrahedral mesh of the 3D cantilever (or of any body in air).
+
+    Attributes:
+        points: ``(n, 3)`` float64 node coordinates (m); the ``n_vertices`` vertices come first,
+            then (``order == 2``) the edge nodes.
+        cells: ``(nc, 4)`` int64 vertex indices, positive volume.
+        region: ``(nc,)`` int8, ``BEAM`` (0) or ``AIR`` (1).
+        facets: group name -> ``(nf, 3)`` int64 vertex triples of its boundary triangles.
+        edge_nodes: ``(nc, 6)`` int64 index in ``points`` of the node on each local edge
+            (``TET_EDGES`` order; on the curved geometry), or None for a first-order mesh.
+        symmetry: ``'y0'`` (half model, ``y >= 0``) or ``'none'``.
+        geometry: the build's parameters (m), for reports.
+    """
+
+    points: np.ndarray
+    cells: np.ndarray
+    region: np.ndarray
+    facets: dict
+    edge_nodes: np.ndarray | None = None
+    symmetry: str = "y0"
+    geometry: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.points = np.ascontiguousarray(self.points, dtype=np.float64).reshape(-1, 3)
+        self.cells = np.ascontiguousarray(self.cells, dtype=np.int64).reshape(-1, 4)
+        self.region = np.ascontiguousarray(self.region, dtype=np.int8).reshape(-1)
+        self.facets = {g: np.ascontiguousarray(self.facets.get(g, np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
+                       for g in FACET_GROUPS}
+        if self.edge_nodes is not None:
+            self.edge_nodes = np.ascontiguousarray(self.edge_nodes, dtype=np.int64).reshape(-1, 6)
+        self.beam_group = np.zeros(len(self.cells), dtype=np.int8)
+
+    @property
+    def dim(self) -> int:
+        return 3
+
+    @property
+    def order(self) -> int:
+        return 1 if self.edge_nodes is None else 2
+
+    @property
+    def n_vertices(self) -> int:
+        return int(self.cells.max()) + 1 if self.cells.size else 0
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.cells.shape[0])
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """``(nv, 3)`` vertex coordinates (the first ``n_vertices`` points)."""
+        return self.points[:self.n_vertices]
+
+    def cell_volumes(self) -> np.ndarray:
+        """Signed volumes of the (straight) tetrahedra."""
+        return tet_volumes(self.points, self.cells)
+
+    def edge_lengths(self) -> np.ndarray:
+        """``(nc, 6)`` lengths of the local edges (``TET_EDGES`` order)."""
+        p = self.points[self.cells]
+        return np.linalg.norm(p[:, TET_EDGES[:, 1]] - p[:, TET_EDGES[:, 0]], axis=2)
+
+    def quality(self) -> np.ndarray:
+        """Per cell the normalised radius ratio ``3 r_in / r_circ`` (1 for the regular
+        tetrahedron, 0 for a flat one)."""
+        return radius_ratio(self.points, self.cells)
+
+    def summary(self) -> str:
+        nb = int(np.count_nonzero(self.region == BEAM))
+        h = self.edge_lengths()
+        q = self.quality()
+        return (f"{self.n_vertices} vertices, {len(self.points)} nodes, {self.n_cells} tets ({nb} beam, "
+                f"{self.n_cells - nb} air), facets " + ", ".join(f"{g} {len(f)}" for g, f in self.facets.items())
+                + f", h in [{h.min():.3g}, {h.max():.3g}] m, radius ratio min {q.min():.3f} mean {q.mean():.3f}")
+
+
+def tet_volumes(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Signed volumes of the tetrahedra ``cells`` (positive: (v1-v0, v2-v0, v3-v0) right-handed)."""
+    p = points[cells[:, :4]]
+    return np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0]) / 6.0
+
+
+def radius_ratio(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """``3 r_in / r_circ`` of each tetrahedron (1: regular)."""
+    p = points[cells[:, :4]]
+    vol = np.abs(tet_volumes(points, cells))
+    area = np.zeros(len(cells))
+    for f in TET_FACES:
+        area += 0.5 * np.linalg.norm(np.cross(p[:, f[1]] - p[:, f[0]], p[:, f[2]] - p[:, f[0]]), axis=1)
+    r_in = 3.0 * vol / area
+    # circumradius: |a|² (b x c) + |b|² (c x a) + |c|² (a x b) over 12 V (a, b, c edges from v0)
+    a, b, c = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
+    num = (np.sum(a * a, 1)[:, None] * np.cross(b, c) + np.sum(b * b, 1)[:, None] * np.cross(c, a)
+           + np.sum(c * c, 1)[:, None] * np.cross(a, b))
+    r_circ = np.linalg.norm(num, axis=1) / (12.0 * np.maximum(vol, 1e-300))
+    return 3.0 * r_in / r_circ
+
+
+def face_keys(tris: np.ndarray, nv: int) -> np.ndarray:
+    """One int64 key per unordered vertex triple (needs nv**3 < 2**63: nv < 2e6)."""
+    t = np.sort(np.asarray(tris, dtype=np.int64), axis=1)
+    return (t[:, 0] * nv + t[:, 1]) * nv + t[:, 2]
+
+
+def boundary_faces(cells: np.ndarray) -> np.ndarray:
+    """``(nb, 3)`` vertex triples of the faces that belong to exactly one tetrahedron."""
+    nv = int(cells.max()) + 1
+    f = cells[:, TET_FACES].reshape(-1, 3)
+    keys, idx, counts = np.unique(face_keys(f, nv), return_index=True, return_counts=True)
+    return f[idx[counts == 1]]
+
+
+def validate3d(mesh: Mesh3D) -> None:
+    """Check the mesh; raise ``ValueError`` with one line naming the first problem found.
+
+    Checks: finite coordinates, indices in range, region flags, beam and air cells present,
+    no degenerate (|V| <= 1e-12 h³) or inverted cells, no unused vertex, no face in more
+    than two cells, every boundary face in exactly one of 'outer' and 'symmetry' and every
+    facet of those groups a boundary face, the 'clamp' facets faces of beam cells.
+    """
+    P, C, R = mesh.points, mesh.cells, mesh.region
+    if len(C) == 0 or len(P) == 0:
+        raise ValueError("mesh3d: no cells or no points")
+    if not np.isfinite(P).all():
+        raise ValueError("mesh3d: NaN/inf coordinates")
+    nv = mesh.n_vertices
+    if C.min() < 0 or nv > len(P):
+        raise ValueError("mesh3d: cell vertex indices outside the points")
+    if R.shape != (len(C),) or not np.isin(R, (BEAM, AIR)).all():
+        raise ValueError("mesh3d: region flags must be 0 (beam) or 1 (air), one per cell")
+    if not (R == BEAM).any() or not (R == AIR).any():
+        raise ValueError("mesh3d: needs beam and air cells")
+    vol = mesh.cell_volumes()
+    h3 = mesh.edge_lengths().max(axis=1) ** 3
+    if np.any(np.abs(vol) <= 1e-12 * h3):
+        raise ValueError(f"mesh3d: {np.sum(np.abs(vol) <= 1e-12 * h3)} degenerate (zero-volume) cells")
+    if np.any(vol < 0):
+        raise ValueError(f"mesh3d: {np.sum(vol < 0)} inverted cells (first: {np.flatnonzero(vol < 0)[0]})")
+    if len(np.unique(C)) != nv:
+        raise ValueError(f"mesh3d: {nv - len(np.unique(C))} unused vertices")
+    fk, counts = np.unique(face_keys(C[:, TET_FACES].reshape(-1, 3), nv), return_counts=True)
+    if counts.max() > 2:
+        raise ValueError(f"mesh3d: {np.sum(counts > 2)} faces shared by more than two cells (non-manifold)")
+    bk = fk[counts == 1]
+    gk = [face_keys(mesh.facets[g], nv) for g in (OUTER, SYMMETRY)]
+    if len(gk[0]) == 0:
+        raise ValueError("mesh3d: no 'outer' facets")
+    allg = np.concatenate(gk)
+    if len(np.unique(allg)) != len(allg):
+        raise ValueError("mesh3d: a facet is twice in 'outer'/'symmetry'")
+    if len(np.setdiff1d(allg, bk)):
+        raise ValueError(f"mesh3d: {len(np.setdiff1d(allg, bk))} 'outer'/'symmetry' facets are not boundary faces")
+    if len(np.setdiff1d(bk, allg)):
+        raise ValueError(f"mesh3d: {len(np.setdiff1d(bk, allg))} boundary faces in no group (hole or "
+                         "non-conforming mesh)")
+    bf = face_keys(C[R == BEAM][:, TET_FACES].reshape(-1, 3), nv)
+    if len(np.setdiff1d(face_keys(mesh.facets[CLAMP], nv), bf)):
+        raise ValueError("mesh3d: 'clamp' facets that are no faces of beam cells")
+    if mesh.edge_nodes is not None:
+        mid = 0.5 * (P[C[:, TET_EDGES[:, 0]]] + P[C[:, TET_EDGES[:, 1]]])
+        off = np.linalg.norm(P[mesh.edge_nodes] - mid, axis=2)
+        if np.any(off > 0.25 * mesh.edge_lengths()):
+            raise ValueError("mesh3d: edge nodes more than a quarter of the edge off its midpoint")
+
+
+# --------------------------------------------------------------------------- gmsh building
+
+def _bbox_on(gmsh, dim, tag, axis, value, tol):
+    b = gmsh.model.getBoundingBox(dim, tag)
+    return abs(b[axis] - value) < tol and abs(b[axis + 3] - value) < tol
+
+
+def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: str, geometry: dict) -> Mesh3D:
+    """The current gmsh model's tetrahedra and the facets of ``groups`` (name -> surface tags)."""
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    tags = np.asarray(tags, np.int64)
+    X = np.zeros((int(tags.max()) + 1, 3))
+    X[tags] = np.asarray(coords).reshape(-1, 3)
+    etype = 4 if order == 1 else 11
+    ftype = 2 if order == 1 else 9
+    cells, region = [], []
+    for flag, vols in ((BEAM, body_vols), (AIR, air_vols)):
+        for v in vols:
+            types, _, nodes = gmsh.model.mesh.getElements(3, v)
+            for ty, nd in zip(types, nodes):
+                if ty != etype:
+                    raise RuntimeError(f"gmsh produced element type {ty} in a volume (expected {etype})")
+                cells.append(np.asarray(nd, np.int64).reshape(-1, 4 if order == 1 else 10))
+                region.append(np.full(len(cells[-1]), flag, np.int8))
+    cells, region = np.concatenate(cells), np.concatenate(region)
+    if order == 2:
+        cells = cells[:, _GMSH_TET10]
+    facets = {}
+    for name, surfs in groups.items():
+        tri = [np.zeros((0, 3), np.int64)]
+        for s in surfs:
+            types, _, nodes = gmsh.model.mesh.getElements(2, s)
+            for ty, nd in zip(types, nodes):
+                if ty != ftype:
+                    raise RuntimeError(f"gmsh produced element type {ty} on a surface (expected {ftype})")
+                tri.append(np.asarray(nd, np.int64).reshape(-1, 3 if order == 1 else 6)[:, :3])
+        facets[name] = np.concatenate(tri)
+    # renumber: vertices first (ascending tag), then edge nodes
+    vt = np.unique(cells[:, :4])
+    et = np.setdiff1d(np.unique(cells[:, 4:]), vt) if order == 2 else np.zeros(0, np.int64)
+    new = np.full(len(X), -1, np.int64)
+    new[vt] = np.arange(len(vt))
+    new[et] = len(vt) + np.arange(len(et))
+    pts = X[np.concatenate([vt, et])]
+    c = new[cells]
+    vol = tet_volumes(pts, c)
+    flip = vol < 0
+    if flip.any():   # swap vertices 1 and 2: edges (0,1)<->(0,2) and (1,3)<->(2,3)
+        c[flip] = c[flip][:, [0, 2, 1, 3, 6, 5, 4, 7, 9, 8][:c.shape[1]]]
+    facets = {k: new[v] for k, v in facets.items()}
+    if any((f < 0).any() for f in facets.values()):
+        raise RuntimeError("gmsh: boundary facets on nodes no tetrahedron uses")
+    return Mesh3D(pts, c[:, :4], region, facets, c[:, 4:] if order == 2 else None, symmetry, geometry)
+
+
+def _generate3d(gmsh, size_expr: str, h_far: float, order: int):
+    gmsh.model.occ.synchronize()
+    fld = gmsh.model.mesh.field
+    f = fld.add("MathEval")
+    fld.setString(f, "F", size_expr)
+    fld.setAsBackgroundMesh(f)
+    for k, v in _GMSH_3D_OPTIONS.items():
+        gmsh.option.setNumber(k, v)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", h_far)
+    gmsh.model.mesh.generate(3)
+    if order == 2:
+        gmsh.model.mesh.setOrder(2)
+
+
+def _check_options(symmetry, order, h_small, h_far, grading):
+    if symmetry not in SYMMETRY_CHOICES:
+        raise ValueError(f"symmetry = {symmetry!r}: allowed are {', '.join(map(repr, SYMMETRY_CHOICES))}")
+    if order not in (1, 2):
+        raise ValueError(f"order = {order!r}: allowed are 1, 2")
+    if h_far < h_small:
+        raise ValueError(f"h_far must be >= the body's element size {h_small!r}, got {h_far!r}")
+
+
+def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol):
+    """Fragment the air box with the body; the body's and the air's volumes, and the surface
+    groups 'symmetry' (y = 0) and 'outer' (the other box faces)."""
+    occ = gmsh.model.occ
+    _, children = occ.fragment([(3, air_box)], [(3, body)])
+    occ.synchronize()
+    body_vols = sorted({t for d, t in children[1] if d == 3})
+    air_vols = sorted({t for d, t in children[0] if d == 3} - set(body_vols))
+    if len(body_vols) != 1 or len(air_vols) != 1:
+        raise RuntimeError(f"gmsh: fragmenting the air box gave volumes {body_vols} (body), {air_vols} (air)")
+    air_faces = [t for d, t in gmsh.model.getBoundary([(3, air_vols[0])], oriented=False) if d == 2]
+    body_faces = [t for d, t in gmsh.model.getBoundary([(3, body_vols[0])], oriented=False) if d == 2]
+    sym, outer = [], []
+    for s in set(air_faces) | set(body_faces):
+        if symmetry == "y0" and _bbox_on(gmsh, 2, s, 1, 0.0, tol):
+            sym.append(s)
+        elif any(_bbox_on(gmsh, 2, s, ax, v, tol) for ax, v in box_bounds):
+            outer.append(s)
+    return body_vols, air_vols, sorted(sym), sorted(outer), body_faces
+
+
+def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner_radius: float = 0.002,
+                      d_left: float = 0.24, d_right: float = 0.24, d_z: float = 0.36, d_y: float | None = None,
+                      h_beam: float = 1e-3, h_far: float | None = None, grading: float = 0.25,
+                      symmetry: str = "y0", order: int = 1) -> Mesh3D:
+    """Tetrahedral mesh of the beam (edges along x rounded) in the air box.
+
+    The beam ``[0, L] x [-b/2, b/2] x [-a/2, a/2]`` (OpenCASCADE box, its four edges along x
+    filleted to ``corner_radius``; 0 = sharp) is fragmented with the box ``[-d_left, L + d_right]
+    x [-d_y, d_y] x [-d_z, d_z]`` (``y >= 0`` with ``symmetry = 'y0'``), so beam and air share
+    the beam's surface. The holder ``x <= 0`` is air (no group of its own, as in 2D).
+
+    Sizes: ``h_beam`` in the beam and on its surface, growing in the air linearly with the
+    distance from the beam's (sharp) box with slope ``grading`` up to ``h_far`` (default
+    ``max(d_z / 6, h_beam)``, the 2D default). Second order (``order = 2``): gmsh's edge nodes,
+    on the curved surfaces. Deterministic (one thread, fixed seed).
+
+    Args:
+        L, a, b: beam length, thickness (z) and width (y), m.
+        corner_radius: radius of the rounded long edges, m, ``0 <= r <= min(a, b) / 2``.
+        d_left, d_right, d_z: box margins left of x = 0 and right of x = L, box half height, m.
+        d_y: box half width (default ``d_z``).
+        h_beam, h_far, grading: sizes (m) and growth (dimensionless) as in 2D.
+        symmetry: ``'y0'`` (half model ``y >= 0``, default) or ``'none'``.
+        order: 1 (linear tetrahedra) or 2 (with edge nodes).
+    """
+    d_y = d_z if d_y is None else d_y
+    _check_positive(L=L, a=a, b=b, d_left=d_left, d_right=d_right, d_z=d_z, d_y=d_y, h_beam=h_beam,
+                    grading=grading)
+    if h_far is None:
+        h_far = max(d_z / 6.0, h_beam)
+    _check_positive(h_far=h_far)
+    _check_options(symmetry, order, h_beam, h_far, grading)
+    r = float(corner_radius)
+    if not (math.isfinite(r) and 0.0 <= r <= 0.5 * min(a, b) * (1 + 1e-12)):
+        raise ValueError(f"corner_radius = {corner_radius!r} m: must be in [0, min(a, b)/2 = {0.5 * min(a, b)!r}]")
+    if d_z <= a / 2 or d_y <= b / 2:
+        raise ValueError(f"the box (d_y = {d_y!r}, d_z = {d_z!r} m) must contain the beam (b/2, a/2 = {b / 2!r}, {a / 2!r})")
+    if L / h_beam > 2000 or a / h_beam > 200:
+        raise ValueError(f"h_beam = {h_beam!r} is too small for this beam")
+    geometry = dict(L=L, a=a, b=b, corner_radius=r, d_left=d_left, d_right=d_right, d_y=d_y, d_z=d_z,
+                    h_beam=h_beam, h_far=h_far, grading=grading)
+    tol = 0.01 * min(a, b, r if r > 0 else a)    # OpenCASCADE's bounding boxes are padded
+    with _gmsh_model("cantilever3d") as gmsh:
+        occ = gmsh.model.occ
+        beam = occ.addBox(0.0, -b / 2, -a / 2, L, b, a)
+        if r > 0.0:
+            occ.synchronize()
+            long_edges = [t for d, t in gmsh.model.getEntities(1)
+                          if gmsh.model.getBoundingBox(1, t)[3] - gmsh.model.getBoundingBox(1, t)[0] > 0.5 * L]
+            (_, beam), = occ.fillet([beam], long_edges, [r], removeVolume=True)
+        y0 = 0.0 if symmetry == "y0" else -d_y
+        if symmetry == "y0":
+            half = occ.addBox(-1.0 * L, 0.0, -a, 3.0 * L, b, 2 * a)
+            (_, beam), = occ.intersect([(3, beam)], [(3, half)])[0]
+        box = occ.addBox(-d_left, y0, -d_z, L + d_left + d_right, d_y - y0, 2 * d_z)
+        bounds = [(0, -d_left), (0, L + d_right), (1, -d_y), (1, d_y), (2, -d_z), (2, d_z)]
+        body_vols, air_vols, sym, outer, beam_faces = _fragment_and_classify(gmsh, beam, box, bounds, symmetry, tol)
+        clamp = [s for s in beam_faces if _bbox_on(gmsh, 2, s, 0, 0.0, tol)]
+        if len(clamp) != 1:
+            raise RuntimeError(f"gmsh: the clamped face x = 0 is {len(clamp)} surfaces")
+        groups = {CLAMP: clamp, SYMMETRY: sym, OUTER: outer}
+        gmsh.model.addPhysicalGroup(3, body_vols, name="beam")
+        gmsh.model.addPhysicalGroup(3, air_vols, name="air")
+        for name, s in groups.items():
+            if s:
+                gmsh.model.addPhysicalGroup(2, s, name=name)
+        dist = (f"Sqrt(Max(0, Max(-x, x - {L!r}))^2 + Max(0, Abs(y) - {b / 2!r})^2 "
+                f"+ Max(0, Abs(z) - {a / 2!r})^2)")
+        _generate3d(gmsh, f"Min({h_far!r}, {h_beam!r} + {grading!r} * {dist})", h_far, order)
+        return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry, geometry)
+
+
+def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None = None,
+                  h_far: float | None = None, grading: float = 0.25, symmetry: str = "y0",
+                  order: int = 1) -> Mesh3D:
+    """Ball of radius ``R`` (region 'beam') centred at the origin in the air cube
+    ``[-half_box, half_box]³`` (``y >= 0`` with ``symmetry = 'y0'``), for magnetostatics
+    checks (the uniform field inside a permeable or remanent sphere). Size ``h_sphere``
+    (default ``R / 4``) in the ball, growing outside with slope ``grading`` up to ``h_far``
+    (default ``half_box / 5``). No 'clamp' facets."""
+    h_sphere = R / 4 if h_sphere is None else h_sphere
+    h_far = half_box / 5 if h_far is None else h_far
+    _check_positive(R=R, half_box=half_box, h_sphere=h_sphere, h_far=h_far, grading=grading)
+    _check_options(symmetry, order, h_sphere, h_far, grading)
+    if half_box <= R:
+        raise ValueError(f"half_box must exceed R = {R!r}, got {half_box!r}")
+    if R / h_sphere > 200:
+        raise ValueError(f"h_sphere = {h_sphere!r} is too small for R = {R!r}")
+    s = half_box
+    with _gmsh_model("sphere3d") as gmsh:
+        occ = gmsh.model.occ
+        ball = occ.addSphere(0.0, 0.0, 0.0, R)
+        y0 = 0.0 if symmetry == "y0" else -s
+        if symmetry == "y0":
+            half = occ.addBox(-2 * R, 0.0, -2 * R, 4 * R, 2 * R, 4 * R)
+            (_, ball), = occ.intersect([(3, ball)], [(3, half)])[0]
+        box = occ.addBox(-s, y0, -s, 2 * s, s - y0, 2 * s)
+        bounds = [(ax, v) for ax in range(3) for v in (-s, s)]
+        body_vols, air_vols, sym, outer, _ = _fragment_and_classify(gmsh, ball, box, bounds, symmetry, 0.01 * R)
+        groups = {SYMMETRY: sym, OUTER: outer}
+        gmsh.model.addPhysicalGroup(3, body_vols, name="beam")
+        gmsh.model.addPhysicalGroup(3, air_vols, name="air")
+        for name, f in groups.items():
+            if f:
+                gmsh.model.addPhysicalGroup(2, f, name=name)
+        _generate3d(gmsh, f"Min({h_far!r}, {h_sphere!r} + {grading!r} * Max(0, Sqrt(x*x + y*y + z*z) - {R!r}))",
+                    h_far, order)
+        return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry,
+                          dict(R=R, half_box=half_box, h_sphere=h_sphere, h_far=h_far, grading=grading))
+
+
+# --------------------------------------------------------------------------- output
+
+def write_vtu3d(path: str, mesh: Mesh3D, point_data: dict | None = None, cell_data: dict | None = None) -> None:
+    """Write the mesh and fields as a VTU file (meshio): ``tetra`` cells (``tetra10`` for a
+    second-order mesh, its edge nodes in VTK's order); ``point_data`` arrays have one row per
+    point of ``mesh.points`` (vertices only also accepted for a first-order mesh), ``cell_data``
+    one per cell. The region is always written as cell data ``region``."""
+    import meshio
+
+    if mesh.edge_nodes is None:
+        cells = [("tetra", mesh.cells)]
+    else:   # VTK tetra10 edge order: (0,1) (1,2) (0,2) (0,3) (1,3) (2,3) = TET_EDGES
+        cells = [("tetra10", np.concatenate([mesh.cells, mesh.edge_nodes], axis=1))]
+    cd = {"region": [mesh.region.astype(np.int32)]}
+    for k, v in (cell_data or {}).items():
+        cd[k] = [np.asarray(v)]
+    meshio.Mesh(mesh.points, cells, point_data=dict(point_data or {}), cell_data=cd).write(path)
