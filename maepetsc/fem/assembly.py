@@ -5,9 +5,12 @@ partition, and computes all cells touching its owned rows (its cells plus one gh
 keeping only its own rows: assembly never communicates values, one ``setValuesCSR`` per
 Jacobian.  The element loops are the Numba kernels of :mod:`kernels.loops` (P1 displacement,
 12-dof cells) or :mod:`kernels.loops_p2` (``spaces.u_degree == 2``: 18-dof energy cells,
-12-dof motion cells).
+12-dof motion cells); in 3D (``spaces.dim == 3``, :mod:`maepetsc.fem.spaces3d`) those of
+``kernels.loops_tet`` (22- or 40-dof energy cells, 12- or 30-dof motion cells).
 """
 from __future__ import annotations
+
+import importlib
 
 import numpy as np
 
@@ -58,25 +61,24 @@ class Assembler:
     def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
                  cell_part=None, loops=None):
         self.u_degree = int(getattr(spaces, "u_degree", 1))
+        self.dim = int(getattr(spaces, "dim", 2))
         if loops is None:
-            if self.u_degree == 2:
-                from kernels import loops_p2 as loops
-            else:
-                from kernels import loops
+            name = "kernels.loops_tet" if self.dim == 3 else "kernels.loops_p2" if self.u_degree == 2 else "kernels.loops"
+            loops = importlib.import_module(name)
         self.loops = loops                # element loops (tests may pass another implementation)
-        sfx = "_p2" if self.u_degree == 2 else ""
+        sfx = ("_tet" if self.dim == 3 else "") + ("_p2" if self.u_degree == 2 else "")
         self._loop_assemble = getattr(loops, "assemble_energy_cells" + sfx)
         self._loop_motion = getattr(loops, "assemble_motion_cells" + sfx)
         self._loop_energy = getattr(loops, "energy_cells" + sfx, None)
-        self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u)
-        self.nu = self.nd - 6                      # u dofs per cell: 6 or 12
+        self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u); 3D 22 or 40
+        self.nu = self.nd - int(getattr(spaces, "n_psi_cell", 6))   # u dofs per cell: 6 or 12; 3D 12 or 30
         self.PETSc = PETSc
         self.comm = comm
         self.mesh, self.spaces, self.air = mesh, spaces, air
         self.motion_exponent = float(motion_exponent)
         rank, size = comm.rank, comm.size
         if cell_part is None:
-            cell_part = partition_cells(spaces.cell_edges, comm, PETSc)
+            cell_part = partition_cells(spaces.cell_faces if self.dim == 3 else spaces.cell_edges, comm, PETSc)
         self.cell_part = cell_part
         # Kelvin image cells (psi only, maepetsc.fem.kelvin): few and linear, all on rank 0
         self.image = getattr(spaces, "image", None)
@@ -93,7 +95,7 @@ class Assembler:
         self.cells = local
         self.own_cell_mask = cell_part[local] == rank
         gd_l = gd[local]
-        self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, 3, 2)
+        self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, 3, 2); 3D (nl, 4, 3)
         region = np.asarray(mesh.region)[local]
         self.kind = np.where(region == 0, BEAM, AIR_EXT if air == "extension" else AIR_PAPER).astype(np.int32)
         self._own_xe = np.ascontiguousarray(self.xe[self.own_cell_mask])
@@ -144,7 +146,10 @@ class Assembler:
         if air == "extension" and self.motion_exponent != 0.0 and len(c_):
             p_ = mesh.points / ell_m
             d1, d2 = p_[c_[:, 1]] - p_[c_[:, 0]], p_[c_[:, 2]] - p_[c_[:, 0]]
-            areas = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+            if self.dim == 3:      # volumes (the 3D motion element's |T|)
+                areas = np.abs(np.einsum("ij,ij->i", np.cross(d1, d2), p_[c_[:, 3]] - p_[c_[:, 0]])) / 6.0
+            else:
+                areas = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
             t_ref = areas.min() if self.motion_exponent > 0.0 else areas.max()
             self.motion_scale = float(t_ref ** self.motion_exponent)
             own_raw = num.raw_of_global[self.rstart:self.rend]
@@ -187,7 +192,7 @@ class Assembler:
         self._xfull = np.zeros(len(needed) + 1)
         self._scatter = None
         self.params = None
-        self.H0 = np.zeros(2)
+        self.H0 = np.zeros(self.dim)
         self.last_bad = (0, -1)
         self.saturation = None
 
@@ -382,7 +387,10 @@ class Assembler:
     # -- admissibility -----------------------------------------------------------------
     def min_J2_cells(self, ue):
         """Per local cell the smallest det(I + grad u): P1 one value per cell, P2 the minimum over
-        the energy's quadrature points (``kernels.loops_p2.min_J2_p2``)."""
+        the energy's quadrature points (``kernels.loops_p2.min_J2_p2``; 3D ``min_J_tet_p2``)."""
+        if self.dim == 3:
+            return self.loops.min_J_tet_p2(self.xe, np.ascontiguousarray(ue)) if self.u_degree == 2 \
+                else cell_J3(self.xe, ue)
         if self.u_degree == 2:
             return min_J2_p2(self.xe, np.ascontiguousarray(ue))
         return cell_J2(self.xe, ue)
@@ -390,6 +398,14 @@ class Assembler:
     def min_J2_local(self, ue):
         """Smallest in-plane Jacobian det(I + grad u) over the local cells."""
         return float(self.min_J2_cells(ue).min()) if len(ue) else np.inf
+
+
+def cell_J3(xe, ue):
+    """det F per P1 tetrahedron, vectorised: xe (n, 4, 3) reference coordinates, ue (n, 12)."""
+    D = np.swapaxes(xe[:, 1:] - xe[:, :1], 1, 2)            # columns x_k - x_0
+    u = ue.reshape(-1, 4, 3)
+    dU = np.swapaxes(u[:, 1:] - u[:, :1], 1, 2)
+    return np.linalg.det(np.eye(3)[None] + dU @ np.linalg.inv(D))
 
 
 def cell_J2(xe, ue):

@@ -34,12 +34,13 @@ CLAMP = "clamp"
 SYMMETRY = "symmetry"
 FACET_GROUPS = (CLAMP, SYMMETRY, OUTER)
 SYMMETRY_CHOICES = ("y0", "none")
-# local edges of a tetrahedron, in the order of the edge nodes of a second-order cell
-TET_EDGES = np.array([[0, 1], [1, 2], [0, 2], [0, 3], [1, 3], [2, 3]])
+# local edges of a tetrahedron, in the order of the edge nodes of a second-order cell: gmsh's
+# "Tetrahedron 10" order, as the kernels' (kernels.basis_tet.TET10_EDGES)
+TET_EDGES = np.array([[0, 1], [1, 2], [2, 0], [3, 0], [3, 2], [3, 1]])
 # local faces (the face opposite vertex k is row k)
 TET_FACES = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
-# gmsh's Tetrahedron 10 edge nodes are (0,1) (1,2) (0,2) (0,3) (2,3) (1,3): to TET_EDGES order
-_GMSH_TET10 = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
+# VTK's quadratic tetrahedron takes the edge nodes (3,1) before (3,2)
+_VTK_TET10 = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
 _GMSH_3D_OPTIONS = {"Mesh.Algorithm3D": 1, "Mesh.MaxNumThreads3D": 1, "Mesh.Optimize": 1,
                     "Mesh.HighOrderOptimize": 0, "Mesh.SecondOrderLinear": 0}
 
@@ -236,8 +237,6 @@ def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: st
                 cells.append(np.asarray(nd, np.int64).reshape(-1, 4 if order == 1 else 10))
                 region.append(np.full(len(cells[-1]), flag, np.int8))
     cells, region = np.concatenate(cells), np.concatenate(region)
-    if order == 2:
-        cells = cells[:, _GMSH_TET10]
     facets = {}
     for name, surfs in groups.items():
         tri = [np.zeros((0, 3), np.int64)]
@@ -258,7 +257,7 @@ def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: st
     c = new[cells]
     vol = tet_volumes(pts, c)
     flip = vol < 0
-    if flip.any():   # swap vertices 1 and 2: edges (0,1)<->(0,2) and (1,3)<->(2,3)
+    if flip.any():   # swap vertices 1 and 2: edges (0,1)<->(2,0) and (3,2)<->(3,1)
         c[flip] = c[flip][:, [0, 2, 1, 3, 6, 5, 4, 7, 9, 8][:c.shape[1]]]
     facets = {k: new[v] for k, v in facets.items()}
     if any((f < 0).any() for f in facets.values()):
@@ -425,15 +424,15 @@ def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None
 
 def write_vtu3d(path: str, mesh: Mesh3D, point_data: dict | None = None, cell_data: dict | None = None) -> None:
     """Write the mesh and fields as a VTU file (meshio): ``tetra`` cells (``tetra10`` for a
-    second-order mesh, its edge nodes in VTK's order); ``point_data`` arrays have one row per
+    second-order mesh); ``point_data`` arrays have one row per
     point of ``mesh.points`` (vertices only also accepted for a first-order mesh), ``cell_data``
     one per cell. The region is always written as cell data ``region``."""
     import meshio
 
     if mesh.edge_nodes is None:
         cells = [("tetra", mesh.cells)]
-    else:   # VTK tetra10 edge order: (0,1) (1,2) (0,2) (0,3) (1,3) (2,3) = TET_EDGES
-        cells = [("tetra10", np.concatenate([mesh.cells, mesh.edge_nodes], axis=1))]
+    else:
+        cells = [("tetra10", np.concatenate([mesh.cells, mesh.edge_nodes], axis=1)[:, _VTK_TET10])]
     cd = {"region": [mesh.region.astype(np.int32)]}
     for k, v in (cell_data or {}).items():
         cd[k] = [np.asarray(v)]

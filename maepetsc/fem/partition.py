@@ -10,10 +10,11 @@ import numpy as np
 
 
 def dual_graph(cell_edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """CSR (indptr, indices) of the cell-to-cell graph through shared edges."""
+    """CSR (indptr, indices) of the cell-to-cell graph through shared edges (triangles,
+    ``(nc, 3)``) or faces (tetrahedra: ``cell_faces`` ``(nc, 4)``); each shared by two cells."""
     nc = len(cell_edges)
     e = cell_edges.ravel()
-    c = np.repeat(np.arange(nc), 3)
+    c = np.repeat(np.arange(nc), cell_edges.shape[1])
     order = np.argsort(e, kind="stable")
     e, c = e[order], c[order]
     shared = np.flatnonzero(e[1:] == e[:-1])
@@ -28,7 +29,8 @@ def dual_graph(cell_edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def partition_cells(cell_edges: np.ndarray, comm, PETSc) -> np.ndarray:
-    """Part number (rank) of every cell; identical on all ranks."""
+    """Part number (rank) of every cell; identical on all ranks. ``cell_edges``: the cells'
+    edges (2D) or faces (3D), see :func:`dual_graph`."""
     nc = len(cell_edges)
     if comm.size == 1:
         return np.zeros(nc, dtype=np.int32)

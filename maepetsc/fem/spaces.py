@@ -21,6 +21,9 @@ LOCAL_EDGES = np.array([[0, 1], [1, 2], [2, 0]])
 
 @dataclass
 class Spaces:
+    dim = 2                   # displacement components (class constants: maepetsc.fem.spaces3d has 3)
+    n_psi_cell = 6            # psi dofs per cell (P2 triangle)
+    local_edges = LOCAL_EDGES
     n_vertices: int
     edges: np.ndarray         # (n_edges, 2) vertex pairs, sorted within the pair
     cell_edges: np.ndarray    # (nc, 3) edge of the local edges (0,1), (1,2), (2,0)
@@ -68,14 +71,15 @@ class Spaces:
         return np.stack([b + 2 * e, b + 2 * e + 1], axis=-1)
 
 
-def unique_edges(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unique undirected edges of a triangle mesh and each cell's three edge indices."""
-    pairs = np.sort(cells[:, LOCAL_EDGES].reshape(-1, 2), axis=1)
+def unique_edges(cells: np.ndarray, local_edges: np.ndarray = LOCAL_EDGES) -> tuple[np.ndarray, np.ndarray]:
+    """Unique undirected edges of a simplex mesh and each cell's edge indices (in the order of
+    ``local_edges``: the triangle's three by default, ``maepetsc.fem.mesh3d.TET_EDGES`` for tets)."""
+    pairs = np.sort(cells[:, local_edges].reshape(-1, 2), axis=1)
     # one int64 key per pair (same order as np.unique(pairs, axis=0), 6x faster at 1e6 dofs)
     nv = int(cells.max()) + 1 if cells.size else 1
     keys, inverse = np.unique(pairs[:, 0] * nv + pairs[:, 1], return_inverse=True)
     edges = np.stack([keys // nv, keys % nv], axis=1)
-    return edges, inverse.reshape(-1, 3)
+    return edges, inverse.reshape(-1, len(local_edges))
 
 
 def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree: int = 1) -> Spaces:
@@ -148,9 +152,10 @@ FOLD_WEIGHT = 0.5
 
 
 def traction_fold(mesh, spaces, cells) -> np.ndarray | None:
-    """Per cell of ``cells`` and local edge k (0, 1), (1, 2), (2, 0): the local vertex (0-2)
-    whose displacement equation also takes ``FOLD_WEIGHT`` times the energy equation of the
-    edge's midside node, or -1. None unless P2 displacement with extension air.
+    """Per cell of ``cells`` and local edge k (``spaces.local_edges``: (0, 1), (1, 2), (2, 0) of
+    a triangle): the local vertex whose displacement equation also takes ``FOLD_WEIGHT`` times
+    the energy equation of the edge's midside node, or -1. None unless P2 displacement with
+    extension air. The same in 3D (:mod:`maepetsc.fem.spaces3d`, six edges per tetrahedron).
 
     The folded edges are the first air layer: air edges with exactly one beam vertex whose
     midside node is a mesh-motion dof. The beam equations are dU/du (model.md); with P2 the
@@ -170,12 +175,12 @@ def traction_fold(mesh, spaces, cells) -> np.ndarray | None:
     bv = spaces.beam_vertex
     beam_edge = np.zeros(spaces.n_edges, dtype=bool)
     beam_edge[spaces.cell_edges[beam].ravel()] = True
-    first = (~beam_edge) & (bv[E[:, 0]] ^ bv[E[:, 1]]) & spaces.motion_row[2 * nv + 2 * np.arange(len(E))]
+    first = (~beam_edge) & (bv[E[:, 0]] ^ bv[E[:, 1]]) & spaces.motion_row[spaces.dim * nv + spaces.dim * np.arange(len(E))]
     cells = np.asarray(cells)
     cv = np.asarray(mesh.cells, dtype=np.int64)[cells]
     ce = spaces.cell_edges[cells]
-    out = np.full((len(cells), 3), -1, dtype=np.int64)
-    for k, (i, j) in enumerate(LOCAL_EDGES):
+    out = np.full((len(cells), len(spaces.local_edges)), -1, dtype=np.int64)
+    for k, (i, j) in enumerate(spaces.local_edges):
         sel = first[ce[:, k]]
         out[sel, k] = np.where(bv[cv[sel, i]], i, j)
     return out

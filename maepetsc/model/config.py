@@ -30,6 +30,8 @@ class Key:
 
 
 KELVIN_RADIUS_MM = 120.0    # far_field = 'kelvin' without radius
+# 3D (dim = 3): the paper's beam's width and corner radius, the 3D default h_beam
+WIDTH_MM, CORNER_RADIUS_MM, H_BEAM_3D_MM = 10.0, 2.0, 1.0
 
 SOLVE_KEYS = [
     Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)"),
@@ -55,6 +57,13 @@ SOLVE_KEYS = [
         "and/or G, kappa, chi0, Mr, rho (docs/cantilevers.md)"),
     Key("length", float, geometry.LENGTH_MM, "beam length L, mm", unit="length"),
     Key("thickness", float, geometry.THICKNESS_MM, "beam thickness a, mm", unit="length"),
+    Key("dim", int, 2, "spatial dimension: 2 (plane stress, default) or 3 (the beam of --width in 3D air, "
+        "docs/3d-mesh.md)"),
+    Key("width", float, None, f"3D: beam width b along y, mm (default {WIDTH_MM:g})", unit="length"),
+    Key("corner_radius", float, None, f"3D: radius of the beam's rounded long edges, mm (default "
+        f"{CORNER_RADIUS_MM:g}; 0 = sharp edges)", unit="length"),
+    Key("symmetry", str, None, "3D: 'y0' (half model with the symmetry plane y = 0, default) or 'none' "
+        "(the whole beam)"),
     Key("gravity", bool, True, "include the beam's weight"),
     # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
     Key("h_beam", float, 0.125, "element size in the beam, mm", unit="length"),
@@ -110,6 +119,9 @@ def beam_mm(cfg) -> tuple[float, float]:
     return float(cfg.get("length") or L_MM), float(cfg.get("thickness") or A_MM)
 # keys of general cantilevers: at their defaults (the paper's beam) they change nothing
 GENERAL_KEYS = ("H0_angle", "Mr_angle", "remanence", "region", "length", "thickness")
+# keys of a 3D run (None in 2D, refused there); ``dim`` itself defaults to 2
+DIM3_KEYS = ("width", "corner_radius", "symmetry")
+SYMMETRIES = ("y0", "none")
 
 
 class ConfigError(ValueError):
@@ -209,7 +221,47 @@ def validate(cfg) -> "SolveConfig":
     out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     _mesh_file_keys(cfg, out)
+    if out["dim"] == 3:
+        _dim3_defaults(cfg, out)
     return SolveConfig(**out)
+
+
+def _dim3_defaults(given, out: dict) -> None:
+    """A 3D run's width, corner radius and symmetry defaults, and its own default h_beam."""
+    for k, v in (("width", WIDTH_MM), ("corner_radius", CORNER_RADIUS_MM), ("symmetry", "y0")):
+        if out[k] is None:
+            out[k] = v
+    if given.get("h_beam") is None:
+        out["h_beam"] = H_BEAM_3D_MM
+
+
+def _check_dim(c) -> None:
+    """``dim`` and the 3D keys: refused in 2D, checked against the beam in 3D."""
+    if c.dim not in (2, 3):
+        raise ConfigError(f"dim = {c.dim!r}: allowed are 2, 3")
+    if c.dim == 2:
+        given = [k for k in DIM3_KEYS if getattr(c, k) is not None]
+        if given:
+            raise ConfigError(f"{given[0]} = {getattr(c, given[0])!r} is for dim = 3 only (this is a 2D run)")
+        return
+    if c.width is None or c.width <= 0:
+        raise ConfigError(f"width = {c.width!r} mm: must be > 0")
+    r, a, b = c.corner_radius, c.thickness, c.width
+    if r is None or r < 0:
+        raise ConfigError(f"corner_radius = {r!r} mm: must be >= 0 (0 = sharp edges)")
+    if r > a / 2 or r > b / 2:
+        raise ConfigError(f"corner_radius = {r!r} mm: must not exceed half the thickness ({a / 2:g} mm) "
+                          f"nor half the width ({b / 2:g} mm)")
+    if c.symmetry not in SYMMETRIES:
+        raise ConfigError(f"symmetry = {c.symmetry!r}: allowed are 'y0', 'none'")
+    if c.box is not None and c.box[2] <= b / 2:
+        raise ConfigError(f"box = {c.box!r} mm: in 3D d_z is also the box's half width, must exceed b/2 = {b / 2:g} mm")
+    unsupported = [(k, v) for k, v in (("mesh", c.mesh), ("far_field", c.far_field if c.far_field != "box" else None),
+                                       ("remanence", c.remanence), ("region", c.region),
+                                       ("ms_law", c.ms_law if c.ms_law != "linear" else None)) if v]
+    if unsupported:
+        k, v = unsupported[0]
+        raise ConfigError(f"{k} = {v!r} is not available with dim = 3")
 
 
 def _check_beam(L, a) -> None:
@@ -286,6 +338,7 @@ def _check(c) -> None:
     # the segments and regions as given (validate normalised them; dataclasses.replace does not)
     regions.check_remanence(c.remanence, c.length, c.Mr_angle, ConfigError)
     regions.check_regions(c.region, c.length, a, bool(c.mesh), ConfigError)
+    _check_dim(c)
     if c.gravity_steps < 1:
         raise ConfigError(f"gravity_steps = {c.gravity_steps!r}: must be >= 1")
     if abs(c.H0) > 200e3:

@@ -295,7 +295,8 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
     from maepetsc.study.runner import HASHED_IF_SET, NOT_HASHED, settings_hash
 
     c = cfgmod.validate({})
-    assert set(HASHED_IF_SET) == {"far_field", "radius", "ms_law", "Ms"} | set(cfgmod.GENERAL_KEYS)
+    assert set(HASHED_IF_SET) == ({"far_field", "radius", "ms_law", "Ms", "dim"} | set(cfgmod.GENERAL_KEYS)
+                                  | set(cfgmod.DIM3_KEYS))
     old = {k: v for k, v in c.items() if k not in NOT_HASHED and k not in HASHED_IF_SET}
     blob = json_.dumps({"cfg": old, "targets": [40000.0], "maepetsc": __version__}, sort_keys=True)
     assert settings_hash(c, [40000.0]) == hashlib.sha256(blob.encode()).hexdigest()[:16]
