@@ -309,14 +309,44 @@ def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol):
     return body_vols, air_vols, sorted(sym), sorted(outer), body_faces
 
 
+def _rounded_bar(occ, L, a, b, r):
+    """The section [-b/2, b/2] x [-a/2, a/2] of the plane x = 0 with its corners rounded to r
+    (arcs, and the straight pieces between them unless of zero length: r = a/2 or b/2 is allowed,
+    where OpenCASCADE's fillet fails), extruded along x to L; the volume's tag."""
+    yc, zc = b / 2 - r, a / 2 - r
+    centres = [(yc, zc), (-yc, zc), (-yc, -zc), (yc, -zc)]      # counter-clockwise from (+, +)
+    dirs = [(1, 0), (0, 1), (-1, 0), (0, -1)]                    # arc k runs from dirs[k] to dirs[k + 1]
+    ends = [[(cy + r * dirs[k][0], cz + r * dirs[k][1]), (cy + r * dirs[(k + 1) % 4][0], cz + r * dirs[(k + 1) % 4][1])]
+            for k, (cy, cz) in enumerate(centres)]
+    tags = {}
+
+    def point(yz):
+        for q, t in tags.items():
+            if math.dist(q, yz) <= 1e-9 * r:
+                return t
+        tags[yz] = occ.addPoint(0.0, yz[0], yz[1])
+        return tags[yz]
+
+    curves = []
+    for k in range(4):
+        p0, p1 = point(ends[k][0]), point(ends[k][1])
+        curves.append(occ.addCircleArc(p0, occ.addPoint(0.0, *centres[k]), p1))
+        q = point(ends[(k + 1) % 4][0])
+        if q != p1:
+            curves.append(occ.addLine(p1, q))
+    face = occ.addPlaneSurface([occ.addCurveLoop(curves)])
+    out = occ.extrude([(2, face)], L, 0.0, 0.0)
+    return [t for d, t in out if d == 3][0]
+
+
 def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner_radius: float = 0.002,
                       d_left: float = 0.24, d_right: float = 0.24, d_z: float = 0.36, d_y: float | None = None,
                       h_beam: float = 1e-3, h_far: float | None = None, grading: float = 0.25,
                       symmetry: str = "y0", order: int = 1) -> Mesh3D:
     """Tetrahedral mesh of the beam (edges along x rounded) in the air box.
 
-    The beam ``[0, L] x [-b/2, b/2] x [-a/2, a/2]`` (OpenCASCADE box, its four edges along x
-    filleted to ``corner_radius``; 0 = sharp) is fragmented with the box ``[-d_left, L + d_right]
+    The beam ``[0, L] x [-b/2, b/2] x [-a/2, a/2]`` (OpenCASCADE: its section with the corners
+    rounded to ``corner_radius`` extruded along x; 0 = sharp, a box) is fragmented with the box ``[-d_left, L + d_right]
     x [-d_y, d_y] x [-d_z, d_z]`` (``y >= 0`` with ``symmetry = 'y0'``), so beam and air share
     the beam's surface. The holder ``x <= 0`` is air (no group of its own, as in 2D).
 
@@ -353,12 +383,7 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
     tol = 0.01 * min(a, b, r if r > 0 else a)    # OpenCASCADE's bounding boxes are padded
     with _gmsh_model("cantilever3d") as gmsh:
         occ = gmsh.model.occ
-        beam = occ.addBox(0.0, -b / 2, -a / 2, L, b, a)
-        if r > 0.0:
-            occ.synchronize()
-            long_edges = [t for d, t in gmsh.model.getEntities(1)
-                          if gmsh.model.getBoundingBox(1, t)[3] - gmsh.model.getBoundingBox(1, t)[0] > 0.5 * L]
-            (_, beam), = occ.fillet([beam], long_edges, [r], removeVolume=True)
+        beam = occ.addBox(0.0, -b / 2, -a / 2, L, b, a) if r == 0.0 else _rounded_bar(occ, L, a, b, r)
         y0 = 0.0 if symmetry == "y0" else -d_y
         if symmetry == "y0":
             half = occ.addBox(-1.0 * L, 0.0, -a, 3.0 * L, b, 2 * a)
@@ -379,6 +404,17 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
                 f"+ Max(0, Abs(z) - {a / 2!r})^2)")
         _generate3d(gmsh, f"Min({h_far!r}, {h_beam!r} + {grading!r} * {dist})", h_far, order)
         return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry, geometry)
+
+
+def cantilever_mesh3d_of(cfg, order: int = 1) -> Mesh3D:
+    """The 3D mesh of a validated ``dim = 3`` config (keys in mm: length, thickness, width,
+    corner_radius, box = d_left d_right d_z (d_z also the half width), h_beam, h_far; symmetry)."""
+    d_left, d_right, d_z = (v * 1e-3 for v in cfg["box"])
+    h_far = cfg.get("h_far")
+    return cantilever_mesh3d(L=cfg["length"] * 1e-3, a=cfg["thickness"] * 1e-3, b=cfg["width"] * 1e-3,
+                             corner_radius=cfg["corner_radius"] * 1e-3, d_left=d_left, d_right=d_right, d_z=d_z,
+                             h_beam=cfg["h_beam"] * 1e-3, h_far=None if h_far is None else h_far * 1e-3,
+                             symmetry=cfg["symmetry"], order=order)
 
 
 def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None = None,

@@ -75,6 +75,9 @@ class Cantilever:
 
     def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, remanence=None,
                  options_prefix=""):
+        if cfg.get("dim", 2) == 3:   # before any collective call: refused alike on every rank
+            raise cfgmod.ConfigError("dim = 3: the 3D solve is not available yet (its mesh and dof maps are: "
+                                     "docs/3d-mesh.md)")
         self.cfg = cfg
         self.beam = geometry.beam_of(cfg)
         self.PETSc = PETSc
