@@ -1,0 +1,174 @@
+"""The 3D fem plumbing: dof maps and Dirichlet sets (spaces3d), the face dual graph, the CSR
+pattern and the distributed assembly on tetrahedra, checked with the stand-in loops of
+tests/fem/tet_loops.py: the uniform field inside a permeable and a remanent sphere, a Taylor
+test of the assembled residual, 1 vs 2 ranks."""
+import numpy as np
+import pytest
+from petsc4py import PETSc
+
+from kernels.constants import param_row
+from maepetsc.fem import mesh3d as M
+from maepetsc.fem.assembly import Assembler
+from maepetsc.fem.partition import dual_graph
+from maepetsc.fem.spaces import traction_fold
+from maepetsc.fem.spaces3d import build_spaces3d
+from tests.fem import tet_loops as TL
+from tests.helpers import assert_partitioned
+
+COARSE = dict(h_beam=2.5e-3, h_far=0.06, d_left=0.06, d_right=0.06, d_z=0.09)
+
+
+@pytest.fixture(scope="module")
+def beam():
+    return M.cantilever_mesh3d(**COARSE)
+
+
+@pytest.mark.parametrize("u_degree", [1, 2])
+def test_dof_layout_and_dirichlet_sets(beam, u_degree):
+    m = beam
+    sp = build_spaces3d(m, u_degree=u_degree)
+    nv, ne = m.n_vertices, sp.n_edges
+    assert sp.cell_dofs.shape == (m.n_cells, 22 if u_degree == 1 else 40)
+    assert sp.n_raw == 3 * (nv + (ne if u_degree == 2 else 0)) + nv + ne
+    cd = sp.cell_dofs
+    assert np.array_equal(cd[:, :12].reshape(-1, 4, 3), 3 * m.cells[:, :, None] + np.arange(3))
+    assert np.array_equal(cd[:, sp.n_u_cell:sp.n_u_cell + 4], sp.psi_offset + m.cells)
+    ce = sp.edges[sp.cell_edges]                        # (nc, 6, 2) vertex pairs of the local edges
+    assert np.array_equal(ce, np.sort(m.cells[:, M.TET_EDGES], axis=2))
+    if u_degree == 2:
+        assert np.array_equal(cd[:, 12:30].reshape(-1, 6, 3), sp.u_edge_dofs(sp.cell_edges))
+    P = m.points
+    fixed = sp.fixed
+    # clamp: every node at x <= 0 (the clamped face and the holder behind it) holds u = 0
+    held = np.flatnonzero(P[:nv, 0] <= 1e-12)
+    assert fixed[sp.u_dofs(held)].all()
+    assert np.isin(np.unique(m.facets[M.CLAMP]), held).all()
+    # symmetry plane: u_y only (psi natural), except where it meets the clamp or 'outer'
+    sym = np.setdiff1d(np.unique(m.facets[M.SYMMETRY]), np.concatenate([held, np.unique(m.facets[M.OUTER])]))
+    assert len(sym) > 50
+    assert fixed[sp.u_dofs(sym)[:, 1]].all()
+    assert not fixed[sp.u_dofs(sym)[:, [0, 2]]].any() and not fixed[sp.psi_offset + sym].any()
+    outer = np.unique(m.facets[M.OUTER])
+    assert fixed[sp.u_dofs(outer)].all() and fixed[sp.psi_offset + outer].all()
+    free_interior = np.setdiff1d(np.arange(nv), np.concatenate([held, outer, np.unique(m.facets[M.SYMMETRY])]))
+    assert not fixed[sp.u_dofs(free_interior)].any() and not fixed[sp.psi_offset + free_interior].any()
+    if u_degree == 2:        # an edge node is fixed like its edge's facets: outer edges hold psi too
+        psi_e = fixed[sp.psi_offset + nv:]
+        on_outer = np.isin(sp.edges, outer).all(axis=1)
+        assert psi_e[~on_outer].sum() == 0 and psi_e.sum() <= on_outer.sum()
+    # mesh motion: the free u of nodes touching no beam cell
+    mot = sp.motion_row
+    assert not (mot & fixed).any() and not mot[sp.psi_offset:].any()
+    assert not mot[sp.u_dofs(np.flatnonzero(sp.beam_vertex))].any()
+    assert mot[sp.u_dofs(np.setdiff1d(free_interior, np.flatnonzero(sp.beam_vertex)))].all()
+    assert not build_spaces3d(m, air="paper", u_degree=u_degree).motion_row.any()
+
+
+def test_face_dual_graph_and_fold(beam):
+    sp = build_spaces3d(beam, u_degree=2)
+    indptr, cols = dual_graph(sp.cell_faces)
+    n_faces = sp.cell_faces.max() + 1
+    n_bdry = len(M.boundary_faces(beam.cells))
+    assert len(cols) == 2 * (n_faces - n_bdry)          # every interior face links its two cells
+    fold = traction_fold(beam, sp, np.arange(beam.n_cells))
+    assert fold.shape == (beam.n_cells, 6)
+    c, k = np.nonzero(fold >= 0)
+    assert len(c) > 0 and not (beam.region[c] == M.BEAM).any()     # air cells of the first layer only
+    v = beam.cells[c, fold[c, k]]
+    assert sp.beam_vertex[v].all()
+
+
+def _sphere_asm(h, comm, half_box=8.0, sym="y0"):
+    m = M.sphere_mesh3d(R=1.0, half_box=half_box, h_sphere=h, h_far=2.0, symmetry=sym)
+    sp = build_spaces3d(m, clamp_x_m=-np.inf, air="paper")
+    sp.fixed[:sp.n_u] = True                            # rigid: psi alone
+    return m, Assembler(m, sp, 1.0, comm, PETSc, air="paper", loops=TL)
+
+
+def _interior_error(m, asm, X, H_exact):
+    """Volume-weighted RMS of H - H_exact over the sphere's cells (relative), and the mean H."""
+    _, pe = asm.gather(X)
+    H = TL.cell_H(asm.xe, pe, asm.H0)
+    b = asm.own_cell_mask & (asm.kind == 0)
+    vol = m.cell_volumes()[asm.cells][b]
+    mpi = asm.comm.tompi4py()
+    s2 = mpi.allreduce(float((vol * ((H[b] - H_exact) ** 2).sum(1)).sum()))
+    V = mpi.allreduce(float(vol.sum()))
+    return np.sqrt(s2 / V) / np.linalg.norm(H_exact)
+
+
+# measured (h = R/2, R/3, R/4, R/6; box 8R): permeable 9.1e-3, 4.4e-3, 3.1e-3, 1.6e-3;
+# remanent 3.6e-2, 1.8e-2, 1.3e-2, 6.6e-3
+CASES = {"permeable": (1.0, 0.0, (0, 0, 1.0), (0, 0, 0.75), 3.1e-3),
+         "remanent": (0.0, 1.0, (0, 0, 0.0), (0, 0, -1.0 / 3.0), 1.3e-2)}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_uniform_field_inside_a_sphere(case):
+    chi0, Mr, H0, H_in, measured = CASES[case]
+    errs = []
+    for h in (0.5, 0.25):
+        m, asm = _sphere_asm(h, PETSc.COMM_WORLD)
+        X = TL.solve_linear(asm, PETSc, param_row(150, chi0, 0, 0, 0, Mr), np.array(H0))
+        errs.append(_interior_error(m, asm, X, np.array(H_in)))
+        if h == 0.25:             # negative control: the 2D disc's 2 H0/(2 + chi0) is far off
+            wrong = np.array(H0) * 2 / (2 + chi0) if Mr == 0 else np.array([0, 0, -0.5])
+            assert _interior_error(m, asm, X, wrong) > 10 * errs[-1]
+    assert errs[1] < 2.5 * measured
+    assert errs[1] < 0.6 * errs[0]                      # converging with the mesh
+
+
+@pytest.mark.parametrize("u_degree", [1, 2])
+def test_taylor_of_the_assembled_residual(beam, u_degree):
+    sp = build_spaces3d(beam, air="paper", u_degree=u_degree)
+    asm = Assembler(beam, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="paper", loops=TL)
+    asm.set_load(param_row(150, 2.0, 0.3, 0.05, 0, 0.2), np.array([0.1, 0.0, 0.5]))
+    rng = np.random.default_rng(1)
+    X, dX, F = asm.create_vec(), asm.create_vec(), asm.create_vec()
+    X.setArray(rng.normal(size=asm.n_own) * 0.1)
+    dX.setArray(rng.normal(size=asm.n_own))
+    asm.residual(X, F)
+    e0, slope = asm.energy(X), F.dot(dX)
+    rem = []
+    for t in (1e-2, 5e-3):
+        Y = X.copy()
+        Y.axpy(t, dX)
+        rem.append(abs(asm.energy(Y) - e0 - t * slope))
+    assert rem[0] / rem[1] == pytest.approx(4.0, rel=0.05)   # second order: the gradient is exact
+    A = asm.create_mat()
+    asm.jacobian(X, A)
+    Ad = A.createVecLeft()
+    A.mult(dX, Ad)
+    G = asm.create_vec()
+    Y = X.copy()
+    Y.axpy(1.0, dX)
+    asm.residual(Y, G)
+    G.axpy(-1.0, F)
+    G.axpy(-1.0, Ad)
+    assert G.norm() < 1e-10 * Ad.norm()                       # linear residual: J dX exact
+
+
+@pytest.mark.mpi
+def test_one_and_two_ranks_agree(comm):
+    """The sphere's potential and a clamped beam's displacement (P2, extension air, symmetry
+    plane) solved on all ranks and on each rank alone: the same raw solution to 1e-8."""
+    p = param_row(150, 1.0, 0.0, 0.02, 0, 0.5)
+    H0 = np.array([0.0, 0.0, 1.0])
+    for build in ("sphere", "beam"):
+        sols = []
+        for c in (PETSc.COMM_WORLD, PETSc.COMM_SELF):
+            if build == "sphere":
+                m, asm = _sphere_asm(0.5, c)
+            else:
+                m = M.cantilever_mesh3d(**COARSE)
+                sp = build_spaces3d(m, u_degree=2)
+                asm = Assembler(m, sp, 0.01, c, PETSc, loops=TL)
+            if c is PETSc.COMM_WORLD:
+                assert_partitioned(asm.cell_part, comm, m.region == M.BEAM)
+            sols.append(TL.raw_solution(asm, TL.solve_linear(asm, PETSc, p, H0)))
+        scale = np.abs(sols[1]).max()
+        assert scale > 0 and np.abs(sols[0] - sols[1]).max() < 1e-8 * scale
+        if build == "beam":
+            sp = asm.spaces
+            uz = sols[1][sp.u_dofs(np.arange(m.n_vertices))[:, 2]]
+            assert uz.min() < 0 and uz.max() <= 1e-12 * -uz.min()    # the load pulls the beam down
