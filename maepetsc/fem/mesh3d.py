@@ -288,11 +288,12 @@ def _check_options(symmetry, order, h_small, h_far, grading):
         raise ValueError(f"h_far must be >= the body's element size {h_small!r}, got {h_far!r}")
 
 
-def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol):
-    """Fragment the air box with the body; the body's and the air's volumes, and the surface
+def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol, marks=()):
+    """Fragment the air box with the body (and the points and curves ``marks``, (dim, tag),
+    which become mesh vertices and edges); the body's and the air's volumes, and the surface
     groups 'symmetry' (y = 0) and 'outer' (the other box faces)."""
     occ = gmsh.model.occ
-    _, children = occ.fragment([(3, air_box)], [(3, body)])
+    _, children = occ.fragment([(3, air_box)], [(3, body), *marks])
     occ.synchronize()
     body_vols = sorted({t for d, t in children[1] if d == 3})
     air_vols = sorted({t for d, t in children[0] if d == 3} - set(body_vols))
@@ -350,6 +351,9 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
     x [-d_y, d_y] x [-d_z, d_z]`` (``y >= 0`` with ``symmetry = 'y0'``), so beam and air share
     the beam's surface. The holder ``x <= 0`` is air (no group of its own, as in 2D).
 
+    The tip, the centre ``(L, 0, 0)`` of the end face, is a vertex; so are the top centre line
+    ``y = 0, z = a/2``'s nodes (a mesh line).
+
     Sizes: ``h_beam`` in the beam and on its surface, growing in the air linearly with the
     distance from the beam's (sharp) box with slope ``grading`` up to ``h_far`` (default
     ``max(d_z / 6, h_beam)``, the 2D default). Second order (``order = 2``): gmsh's edge nodes,
@@ -390,7 +394,13 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
             (_, beam), = occ.intersect([(3, beam)], [(3, half)])[0]
         box = occ.addBox(-d_left, y0, -d_z, L + d_left + d_right, d_y - y0, 2 * d_z)
         bounds = [(0, -d_left), (0, L + d_right), (1, -d_y), (1, d_y), (2, -d_z), (2, d_z)]
-        body_vols, air_vols, sym, outer, beam_faces = _fragment_and_classify(gmsh, beam, box, bounds, symmetry, tol)
+        # the tip (L, 0, 0) a vertex; the whole beam's top centre line y = 0 a mesh line (in a half
+        # model it is the edge of the symmetry plane already)
+        marks = [(0, occ.addPoint(L, 0.0, 0.0))]
+        if symmetry == "none":
+            marks.append((1, occ.addLine(occ.addPoint(0.0, 0.0, a / 2), occ.addPoint(L, 0.0, a / 2))))
+        body_vols, air_vols, sym, outer, beam_faces = _fragment_and_classify(gmsh, beam, box, bounds, symmetry, tol,
+                                                                             marks)
         clamp = [s for s in beam_faces if _bbox_on(gmsh, 2, s, 0, 0.0, tol)]
         if len(clamp) != 1:
             raise RuntimeError(f"gmsh: the clamped face x = 0 is {len(clamp)} surfaces")

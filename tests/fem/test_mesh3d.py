@@ -144,3 +144,15 @@ def test_vtu_round_trip(tmp_path, order):
         e13 = 0.5 * (P[data[:, 1]] + P[data[:, 3]])
         assert np.median(np.linalg.norm(P[data[:, 8]] - e13, axis=1)) < 1e-12
     assert np.allclose(r.point_data["u"], u) and np.array_equal(r.cell_data["region"][0], m.region)
+
+
+@pytest.mark.parametrize("symmetry", ["y0", "none"])
+def test_tip_vertex_and_top_centre_line(symmetry):
+    m = M.cantilever_mesh3d(symmetry=symmetry, **COARSE)
+    M.validate3d(m)
+    L, a = m.geometry["L"], m.geometry["a"]
+    P = m.vertices
+    assert np.sum(np.all(P == [L, 0.0, 0.0], axis=1)) == 1
+    line = np.flatnonzero((np.abs(P[:, 1]) < 1e-12) & (np.abs(P[:, 2] - a / 2) < 1e-12) & (P[:, 0] >= 0))
+    x = np.sort(P[line, 0])
+    assert x[0] == 0.0 and x[-1] == L and np.diff(x).max() < 2 * COARSE["h_beam"]
