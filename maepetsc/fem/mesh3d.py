@@ -41,7 +41,7 @@ TET_EDGES = np.array([[0, 1], [1, 2], [2, 0], [3, 0], [3, 2], [3, 1]])
 TET_FACES = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
 # VTK's quadratic tetrahedron takes the edge nodes (3,1) before (3,2)
 _VTK_TET10 = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
-_GMSH_3D_OPTIONS = {"Mesh.Algorithm3D": 1, "Mesh.MaxNumThreads3D": 1, "Mesh.Optimize": 1,
+_GMSH_3D_OPTIONS = {"Mesh.Algorithm3D": 1, "Mesh.MaxNumThreads3D": 1, "Mesh.Optimize": 1, "Mesh.OptimizeNetgen": 1,
                     "Mesh.HighOrderOptimize": 0, "Mesh.SecondOrderLinear": 0}
 
 

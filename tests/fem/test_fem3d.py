@@ -2,6 +2,9 @@
 pattern and the distributed assembly on tetrahedra, checked with the stand-in loops of
 tests/fem/tet_loops.py: the uniform field inside a permeable and a remanent sphere, a Taylor
 test of the assembled residual, 1 vs 2 ranks."""
+import importlib
+import importlib.util
+
 import numpy as np
 import pytest
 from petsc4py import PETSc
@@ -78,11 +81,21 @@ def test_face_dual_graph_and_fold(beam):
     assert sp.beam_vertex[v].all()
 
 
-def _sphere_asm(h, comm, half_box=8.0, sym="y0"):
+def _sphere_asm(h, comm, half_box=8.0, sym="y0", loops=TL):
     m = M.sphere_mesh3d(R=1.0, half_box=half_box, h_sphere=h, h_far=2.0, symmetry=sym)
     sp = build_spaces3d(m, clamp_x_m=-np.inf, air="paper")
     sp.fixed[:sp.n_u] = True                            # rigid: psi alone
-    return m, Assembler(m, sp, 1.0, comm, PETSc, air="paper", loops=TL)
+    return m, Assembler(m, sp, 1.0, comm, PETSc, air="paper", loops=loops)
+
+
+def _loops(name):
+    """The stand-in, or the model's tet loops (kernels.loops_tet) where they exist: at u = 0 the
+    model's energy is the stand-in's psi part (paper air: A W(I) = 0)."""
+    if name == "stand-in":
+        return TL
+    if importlib.util.find_spec("kernels.loops_tet") is None:
+        pytest.skip("kernels.loops_tet is not in this tree")
+    return importlib.import_module("kernels.loops_tet")
 
 
 def _interior_error(m, asm, X, H_exact):
@@ -97,18 +110,19 @@ def _interior_error(m, asm, X, H_exact):
     return np.sqrt(s2 / V) / np.linalg.norm(H_exact)
 
 
-# measured (h = R/2, R/3, R/4, R/6; box 8R): permeable 9.1e-3, 4.4e-3, 3.1e-3, 1.6e-3;
-# remanent 3.6e-2, 1.8e-2, 1.3e-2, 6.6e-3
-CASES = {"permeable": (1.0, 0.0, (0, 0, 1.0), (0, 0, 0.75), 3.1e-3),
-         "remanent": (0.0, 1.0, (0, 0, 0.0), (0, 0, -1.0 / 3.0), 1.3e-2)}
+# measured (h = R/2, R/3, R/4, R/6; box 8R; scripts/sphere3d_series.py): permeable 8.3e-3, 3.9e-3,
+# 2.9e-3, 1.5e-3; remanent 3.3e-2, 1.6e-2, 1.2e-2, 6.3e-3
+CASES = {"permeable": (1.0, 0.0, (0, 0, 1.0), (0, 0, 0.75), 2.9e-3),
+         "remanent": (0.0, 1.0, (0, 0, 0.0), (0, 0, -1.0 / 3.0), 1.2e-2)}
 
 
+@pytest.mark.parametrize("loops", ["stand-in", "kernels"])
 @pytest.mark.parametrize("case", CASES)
-def test_uniform_field_inside_a_sphere(case):
+def test_uniform_field_inside_a_sphere(case, loops):
     chi0, Mr, H0, H_in, measured = CASES[case]
     errs = []
     for h in (0.5, 0.25):
-        m, asm = _sphere_asm(h, PETSc.COMM_WORLD)
+        m, asm = _sphere_asm(h, PETSc.COMM_WORLD, loops=_loops(loops))
         X = TL.solve_linear(asm, PETSc, param_row(150, chi0, 0, 0, 0, Mr), np.array(H0))
         errs.append(_interior_error(m, asm, X, np.array(H_in)))
         if h == 0.25:             # negative control: the 2D disc's 2 H0/(2 + chi0) is far off
