@@ -48,6 +48,21 @@ CONFIG_CASES = [
     (["--length", "4", "--thickness", "5", "--h-beam", "1"], "must be below the length"),
     (["--thickness", "2", "--h-beam", "3"], "beam thickness 2 mm"),
     (["--H0-angle", "nan"], "H0_angle = nan: must be finite"),
+    # the 3D keys: bad values, 3D keys in a 2D run, 2D-only options in 3D
+    (["--dim", "4"], "dim = 4: allowed are 2, 3"),
+    (["--dim", "1"], "dim = 1: allowed are 2, 3"),
+    (["--width", "10"], "width = 10.0 is for dim = 3 only"),
+    (["--corner-radius", "1"], "corner_radius = 1.0 is for dim = 3 only"),
+    (["--symmetry", "none"], "symmetry = 'none' is for dim = 3 only"),
+    (["--dim", "3", "--corner-radius", "2.6"], "corner_radius = 2.6 mm: must not exceed half the thickness"),
+    (["--dim", "3", "--width", "4", "--corner-radius", "2.1"], "nor half the width (2 mm)"),
+    (["--dim", "3", "--corner-radius", "-1"], "corner_radius = -1.0 mm: must be >= 0"),
+    (["--dim", "3", "--width", "0"], "width = 0.0 mm: must be > 0"),
+    (["--dim", "3", "--width", "-5"], "width = -5.0 mm: must be > 0"),
+    (["--dim", "3", "--symmetry", "half"], "symmetry = 'half': allowed are 'y0', 'none'"),
+    (["--dim", "3", "--far-field", "kelvin"], "far_field = 'kelvin' is not available with dim = 3"),
+    (["--dim", "3", "--box", "60", "60", "4"], "half width, must exceed b/2 = 5 mm"),
+    (["--dim", "3"], "dim = 3: the 3D solve is not available yet"),
     (["--Mr-angle", "inf"], "Mr_angle = inf: must be finite"),
 ]
 
