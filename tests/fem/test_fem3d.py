@@ -186,3 +186,60 @@ def test_one_and_two_ranks_agree(comm):
             sp = asm.spaces
             uz = sols[1][sp.u_dofs(np.arange(m.n_vertices))[:, 2]]
             assert uz.min() < 0 and uz.max() <= 1e-12 * -uz.min()    # the load pulls the beam down
+
+
+SMALL_BOX = dict(h_beam=2.5e-3, h_far=0.02, d_left=0.02, d_right=0.02, d_z=0.03)   # no field: psi = 0
+
+
+def _gravity_sag(loops, symmetry, u_degree):
+    """Tip u (m) of the beam under its weight (sample 4 fitted: G 1.7 MPa, 3624 kg/m³) by Newton
+    in 3 load steps through the 3D assembly, and the residual norms of the last step."""
+    m = M.cantilever_mesh3d(symmetry=symmetry, **SMALL_BOX)
+    sp = build_spaces3d(m, u_degree=u_degree)
+    ell = 2 * m.geometry["a"]
+    asm = Assembler(m, sp, ell, PETSc.COMM_WORLD, PETSc, loops=loops)
+    gamma = 3624.0 * 9.81 * ell / 1.7e6
+    X, F, dx, A = asm.create_vec(), asm.create_vec(), asm.create_vec(), asm.create_mat()
+    ksp = PETSc.KSP().create(comm=asm.comm)
+    ksp.setType("preonly")
+    ksp.getPC().setType("lu")
+    ksp.getPC().setFactorSolverType("mumps")
+    for k in range(1, 4):
+        asm.set_load(param_row(150, 1.0, 0.0, gamma * k / 3, 1e-5), np.zeros(3))
+        norms = []
+        for _ in range(10):
+            assert asm.residual(X, F, with_jacobian=True) == 0
+            A.assemble()
+            norms.append(F.norm())
+            if norms[-1] < 1e-12:
+                break
+            ksp.setOperators(A)
+            ksp.solve(F, dx)
+            X.axpy(-1.0, dx)
+    raw = TL.raw_solution(asm, X)
+    tip = np.flatnonzero(np.all(m.vertices == [m.geometry["L"], 0.0, 0.0], axis=1))
+    return raw[sp.u_dofs(tip)[0]] * ell, norms
+
+
+def _rounded_section(a, b, r):
+    """Area and second moment about y (bending in z) of the rectangle b x a with corners rounded to r."""
+    zc = a / 2 - r
+    corner = (r ** 4 / 12 + r * r * (a / 2 - r / 2) ** 2) - (np.pi * r * r / 4 * zc * zc + 2 * zc * r ** 3 / 3
+                                                            + np.pi * r ** 4 / 16)
+    return a * b - (4 - np.pi) * r * r, b * a ** 3 / 12 - 4 * corner
+
+
+def test_gravity_newton_with_the_model_kernels():
+    """The model's tet loops through the 3D plumbing (half model, P2, coarse): Newton converges in
+    every load step, the tip sags a little less than beam theory with the rounded section's A and
+    I (measured 0.971 of it on this mesh: the clamp stops the lateral contraction)."""
+    loops = _loops("kernels")
+    (ux, uy, uz), norms = _gravity_sag(loops, "y0", 2)
+    assert norms[-1] < 1e-12 and len(norms) <= 7
+    assert norms[-1] < 1e-3 * norms[-2]                     # superlinear at the end
+    g = M.cantilever_mesh3d(**SMALL_BOX).geometry
+    A, I = _rounded_section(g["a"], g["b"], g["corner_radius"])
+    G = 1.7e6
+    E = 9 * 150 * G / (3 * 150 + 1)
+    w = 3624.0 * 9.81 * A * g["L"] ** 4 / (8 * E * I)
+    assert uy == 0.0 and 0.93 < -uz / w < 1.0
