@@ -471,8 +471,8 @@ def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None
 def write_vtu3d(path: str, mesh: Mesh3D, point_data: dict | None = None, cell_data: dict | None = None) -> None:
     """Write the mesh and fields as a VTU file (meshio): ``tetra`` cells (``tetra10`` for a
     second-order mesh); ``point_data`` arrays have one row per
-    point of ``mesh.points`` (vertices only also accepted for a first-order mesh), ``cell_data``
-    one per cell. The region is always written as cell data ``region``."""
+    point of ``mesh.points`` (``maepetsc.fem.spaces3d.point_fields``), ``cell_data`` one per
+    cell. The region is always written as cell data ``region``."""
     import meshio
 
     if mesh.edge_nodes is None:

@@ -162,3 +162,24 @@ def build_spaces3d(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degre
         motion_row &= ~fixed
     return Spaces3D(n_vertices=nv, edges=edges, cell_edges=cell_edges, cell_faces=cell_faces, cell_dofs=cd,
                     fixed=fixed, motion_row=motion_row, beam_vertex=beam_vertex, u_degree=u_degree)
+
+
+def point_fields(mesh, spaces: Spaces3D, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """u ``(n, 3)`` and psi ``(n,)`` at the mesh's points (``mesh.points``: the vertices, and the
+    edge nodes of a second-order mesh) from a raw dof vector, for :func:`maepetsc.fem.mesh3d.write_vtu3d`.
+    On edge nodes P1 u is the mean of the edge's vertices; P2 values are the edge dofs."""
+    nv = spaces.n_vertices
+    u = raw[:3 * nv].reshape(nv, 3)
+    psi = raw[spaces.psi_offset:spaces.psi_offset + nv]
+    if mesh.edge_nodes is None:
+        return u.copy(), psi.copy()
+    point_of_edge = np.empty(spaces.n_edges, dtype=np.int64)
+    point_of_edge[spaces.cell_edges.ravel()] = mesh.edge_nodes.ravel()
+    n = len(mesh.points)
+    U, Psi = np.zeros((n, 3)), np.zeros(n)
+    U[:nv], Psi[:nv] = u, psi
+    E = spaces.edges
+    U[point_of_edge] = (raw[spaces.u_edge_dofs(np.arange(len(E)))] if spaces.u_degree == 2
+                        else 0.5 * (u[E[:, 0]] + u[E[:, 1]]))
+    Psi[point_of_edge] = raw[spaces.psi_offset + nv:spaces.psi_offset + nv + len(E)]
+    return U, Psi

@@ -14,7 +14,7 @@ from maepetsc.fem import mesh3d as M
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.partition import dual_graph
 from maepetsc.fem.spaces import traction_fold
-from maepetsc.fem.spaces3d import build_spaces3d
+from maepetsc.fem.spaces3d import build_spaces3d, point_fields
 from tests.fem import tet_loops as TL
 from tests.helpers import assert_partitioned
 
@@ -243,3 +243,27 @@ def test_gravity_newton_with_the_model_kernels():
     E = 9 * 150 * G / (3 * 150 + 1)
     w = 3624.0 * 9.81 * A * g["L"] ** 4 / (8 * E * I)
     assert uy == 0.0 and 0.93 < -uz / w < 1.0
+
+
+def test_point_fields_of_a_second_order_mesh(tmp_path):
+    """P2 dofs onto the tetra10 points: a quadratic field interpolated exactly at every node."""
+    import meshio
+
+    m = M.cantilever_mesh3d(order=2, **COARSE)
+    sp = build_spaces3d(m, u_degree=2)
+    f = lambda p: np.stack([p[:, 0] ** 2, p[:, 1] * p[:, 2], p[:, 2]], axis=1)   # noqa: E731
+    raw = np.zeros(sp.n_raw)
+    nv = m.n_vertices
+    mid = 0.5 * (m.points[sp.edges[:, 0]] + m.points[sp.edges[:, 1]])
+    raw[sp.u_dofs(np.arange(nv))] = f(m.vertices)
+    raw[sp.u_edge_dofs(np.arange(sp.n_edges))] = f(mid)
+    raw[sp.psi_offset:sp.psi_offset + nv] = m.vertices[:, 0]
+    raw[sp.psi_offset + nv:] = mid[:, 0]
+    U, Psi = point_fields(m, sp, raw)
+    straight = np.linalg.norm(m.points[m.edge_nodes] - 0.5 * (m.points[m.cells[:, M.TET_EDGES[:, 0]]]
+                                                             + m.points[m.cells[:, M.TET_EDGES[:, 1]]]), axis=2) < 1e-15
+    pts = np.unique(m.edge_nodes[straight])
+    assert np.allclose(U[pts], f(m.points[pts])) and np.allclose(Psi[pts], m.points[pts, 0])
+    assert np.allclose(U[:nv], f(m.vertices))
+    M.write_vtu3d(str(tmp_path / "f.vtu"), m, point_data={"u": U, "psi": Psi})
+    assert np.allclose(meshio.read(tmp_path / "f.vtu").point_data["u"], U)
