@@ -15,3 +15,11 @@ def test_dim3_defaults_and_2d_unchanged():
     assert c3.replace(symmetry="none").symmetry == "none"
     with pytest.raises(cfgmod.ConfigError, match="is for dim = 3 only"):
         c2.replace(width=5.0)
+
+
+def test_3d_defaults_are_derived_again_by_replace():
+    c3 = cfgmod.validate({"dim": 3})
+    assert set(c3.derived) >= {"width", "corner_radius", "symmetry"}
+    c2 = c3.replace(dim=2)
+    assert all(c2[k] is None for k in cfgmod.DIM3_KEYS)
+    assert c3.replace(width=20.0).width == 20.0 and c3.replace(width=20.0).corner_radius == cfgmod.CORNER_RADIUS_MM
