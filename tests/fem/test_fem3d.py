@@ -177,8 +177,8 @@ def test_one_and_two_ranks_agree(comm):
                 m = M.cantilever_mesh3d(**COARSE)
                 sp = build_spaces3d(m, u_degree=2)
                 asm = Assembler(m, sp, 0.01, c, PETSc, loops=TL)
-            if c is PETSc.COMM_WORLD:
-                assert_partitioned(asm.cell_part, comm, m.region == M.BEAM)
+            if c is PETSc.COMM_WORLD:      # the small ball need not be split; the beam must
+                assert_partitioned(asm.cell_part, comm, m.region == M.BEAM if build == "beam" else None)
             sols.append(TL.raw_solution(asm, TL.solve_linear(asm, PETSc, p, H0)))
         scale = np.abs(sols[1]).max()
         assert scale > 0 and np.abs(sols[0] - sols[1]).max() < 1e-8 * scale
