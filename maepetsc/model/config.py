@@ -30,6 +30,8 @@ class Key:
 
 
 KELVIN_RADIUS_MM = 120.0    # far_field = 'kelvin' without radius
+# 3D (dim = 3): the paper's beam's width and corner radius, the 3D default h_beam
+WIDTH_MM, CORNER_RADIUS_MM, H_BEAM_3D_MM = 10.0, 2.0, 1.0
 
 SOLVE_KEYS = [
     Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)"),
@@ -57,6 +59,13 @@ SOLVE_KEYS = [
         "(or a user mesh's group), Mr_A_per_m, angle_deg, chi0 (docs/magnets.md)"),
     Key("length", float, geometry.LENGTH_MM, "beam length L, mm", unit="length"),
     Key("thickness", float, geometry.THICKNESS_MM, "beam thickness a, mm", unit="length"),
+    Key("dim", int, 2, "spatial dimension: 2 (plane stress, default) or 3 (the beam of --width in 3D air, "
+        "docs/3d-mesh.md)"),
+    Key("width", float, None, f"3D: beam width b along y, mm (default {WIDTH_MM:g})", unit="length"),
+    Key("corner_radius", float, None, f"3D: radius of the beam's rounded long edges, mm (default "
+        f"{CORNER_RADIUS_MM:g}; 0 = sharp edges)", unit="length"),
+    Key("symmetry", str, None, "3D: 'y0' (half model with the symmetry plane y = 0, default) or 'none' "
+        "(the whole beam)"),
     Key("gravity", bool, True, "include the beam's weight"),
     # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
     Key("h_beam", float, 0.125, "element size in the beam, mm", unit="length"),
@@ -112,6 +121,9 @@ def beam_mm(cfg) -> tuple[float, float]:
     return float(cfg.get("length") or L_MM), float(cfg.get("thickness") or A_MM)
 # keys of general cantilevers: at their defaults (the paper's beam) they change nothing
 GENERAL_KEYS = ("H0_angle", "Mr_angle", "remanence", "region", "length", "thickness", "magnet")
+# keys of a 3D run (None in 2D, refused there); ``dim`` itself defaults to 2
+DIM3_KEYS = ("width", "corner_radius", "symmetry")
+SYMMETRIES = ("y0", "none")
 
 
 class ConfigError(ValueError):
@@ -194,28 +206,66 @@ def check_table(keys, table: dict, where: str = "", source: str = "", label: str
 def validate(cfg) -> "SolveConfig":
     """Complete ``cfg`` (a dict or a :class:`SolveConfig`) with defaults, check types and physics."""
     if isinstance(cfg, SolveConfig):
-        cfg = cfg.to_dict()
+        cfg = cfg.given_dict()
     out = defaults()
     for name, value in cfg.items():
         if name not in KEYS:
             raise ConfigError(f"unknown key {name!r} (allowed: {', '.join(sorted(KEYS))})")
         out[name] = _coerce(KEYS[name], value)
+    given = tuple(k for k in KEYS if cfg.get(k) is not None)   # the rest: defaults, or filled from others
     if out["sample"] not in materials.SAMPLES:
         raise ConfigError(f"sample = {out['sample']!r}: allowed are 1, 2, 3, 4")
-    derived = []                # keys the user left unset, filled from others (re-derived by replace)
     if out["params"] is None:
         out["params"] = "fitted" if out["sample"] in materials.FITTED else "formula"
-        derived.append("params")
     _check_beam(out["length"], out["thickness"])
     L, a = out["length"], out["thickness"]
     if out["box"] is None and not out["mesh"]:
         out["box"] = geometry.Beam(L_m=L * 1e-3, a_m=a * 1e-3).default_box_mm()
-        derived.append("box")
     out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     _mesh_file_keys(cfg, out)
     out["magnet"] = _check_magnets(out)
-    return SolveConfig(**out, derived=tuple(derived))
+    if out["dim"] == 3:
+        _dim3_defaults(cfg, out)
+    return SolveConfig(**out, given=given)
+
+
+def _dim3_defaults(given, out: dict) -> None:
+    """A 3D run's width, corner radius and symmetry defaults, and its own default h_beam."""
+    for k, v in (("width", WIDTH_MM), ("corner_radius", CORNER_RADIUS_MM), ("symmetry", "y0")):
+        if out[k] is None:
+            out[k] = v
+    if given.get("h_beam") is None:
+        out["h_beam"] = H_BEAM_3D_MM
+
+
+def _check_dim(c) -> None:
+    """``dim`` and the 3D keys: refused in 2D, checked against the beam in 3D."""
+    if c.dim not in (2, 3):
+        raise ConfigError(f"dim = {c.dim!r}: allowed are 2, 3")
+    if c.dim == 2:
+        given = [k for k in DIM3_KEYS if getattr(c, k) is not None]
+        if given:
+            raise ConfigError(f"{given[0]} = {getattr(c, given[0])!r} is for dim = 3 only (this is a 2D run)")
+        return
+    if c.width is None or c.width <= 0:
+        raise ConfigError(f"width = {c.width!r} mm: must be > 0")
+    r, a, b = c.corner_radius, c.thickness, c.width
+    if r is None or r < 0:
+        raise ConfigError(f"corner_radius = {r!r} mm: must be >= 0 (0 = sharp edges)")
+    if r > a / 2 or r > b / 2:
+        raise ConfigError(f"corner_radius = {r!r} mm: must not exceed half the thickness ({a / 2:g} mm) "
+                          f"nor half the width ({b / 2:g} mm)")
+    if c.symmetry not in SYMMETRIES:
+        raise ConfigError(f"symmetry = {c.symmetry!r}: allowed are 'y0', 'none'")
+    if c.box is not None and c.box[2] <= b / 2:
+        raise ConfigError(f"box = {c.box!r} mm: in 3D d_z is also the box's half width, must exceed b/2 = {b / 2:g} mm")
+    unsupported = [(k, v) for k, v in (("mesh", c.mesh), ("far_field", c.far_field if c.far_field != "box" else None),
+                                       ("remanence", c.remanence), ("region", c.region), ("magnet", c.magnet),
+                                       ("ms_law", c.ms_law if c.ms_law != "linear" else None)) if v]
+    if unsupported:
+        k, v = unsupported[0]
+        raise ConfigError(f"{k} = {v!r} is not available with dim = 3")
 
 
 def _check_beam(L, a) -> None:
@@ -305,6 +355,7 @@ def _check(c) -> None:
     if c.magnet and c.ms_law != "linear":
         raise ConfigError(f"ms_law = {c.ms_law!r} with [[magnet]]: the saturating law is for the beam alone; "
                           "use ms_law = 'linear'")
+    _check_dim(c)
     if c.gravity_steps < 1:
         raise ConfigError(f"gravity_steps = {c.gravity_steps!r}: must be >= 1")
     if abs(c.H0) > 200e3:
@@ -335,13 +386,14 @@ class _ConfigMapping(Mapping):
         return self.replace(**changes)
 
     def replace(self, **changes) -> "SolveConfig":
-        """A derived config, validated again; keys that were filled from others (``params`` from
-        ``sample``, the default ``box`` from the beam) are filled again unless given
-        (``dataclasses.replace`` keeps them as they are)."""
-        base = self.to_dict()
-        for k in self.derived:
-            base[k] = None
-        return validate({**base, **changes})
+        """A derived config: the keys given to this one and ``changes``, validated again, so that
+        defaults and keys filled from others (``params`` from ``sample``, the default ``box``
+        from the beam, the 3D defaults) follow the change (``dataclasses.replace`` keeps them)."""
+        return validate({**self.given_dict(), **changes})
+
+    def given_dict(self) -> dict:
+        """The keys set by the user (validated values), without defaults or filled keys."""
+        return {k: v for k, v in self.to_dict().items() if k in self.given}
 
     def to_dict(self) -> dict:
         """Plain dict (JSON-ready: lists stay lists) for files and hashes."""
@@ -352,7 +404,7 @@ class _ConfigMapping(Mapping):
 # units), frozen; ``dataclasses.replace(cfg, ...)`` and ``cfg.replace(...)`` re-validate.
 SolveConfig = dataclasses.make_dataclass(
     "SolveConfig", [(k.name, Any, dataclasses.field(default=None)) for k in SOLVE_KEYS]
-    + [("derived", tuple, dataclasses.field(default=(), compare=False, repr=False))],
+    + [("given", tuple, dataclasses.field(default=(), compare=False, repr=False))],
     bases=(_ConfigMapping,), frozen=True, eq=True, namespace={"__hash__": None})
 SolveConfig.__doc__ = "Validated solve configuration (SI at the interface: lengths mm, fields A/m, Pa)."
 

@@ -1,4 +1,4 @@
-"""The validated solve configuration: derived keys follow the keys they come from."""
+"""The validated solve configuration: defaults and filled keys follow the keys they come from."""
 import dataclasses
 
 import pytest
@@ -35,5 +35,14 @@ def test_derived_keys_are_not_settings():
     a = config.validate({})
     b = config.validate({"box": list(a.box), "params": a.params})
     assert a == b and a.to_dict() == b.to_dict()
-    assert "derived" not in a.to_dict() and "derived" not in list(a)
+    assert "given" not in a.to_dict() and "given" not in list(a)
     assert dataclasses.replace(a, h_beam=0.5).box == a.box
+
+
+def test_defaults_follow_the_dimension():
+    two = config.validate({"sample": 4})
+    three = two.replace(dim=3)
+    assert (three.h_beam, three.width, three.symmetry) == (config.H_BEAM_3D_MM, config.WIDTH_MM, "y0")
+    back = three.replace(dim=2)
+    assert back == two and back.width is None
+    assert config.validate({"h_beam": 0.5}).replace(dim=3).h_beam == 0.5      # a given h_beam is kept
