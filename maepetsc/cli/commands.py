@@ -90,16 +90,16 @@ class SolveResult:
     raw: object
 
 
-def run_solve(cfg, PETSc, log, on_case=None) -> SolveResult:
+def run_solve(cfg, PETSc, log, on_case=None, allow_3d=False) -> SolveResult:
     """Solve one case of ``cfg`` (a validated config): the result at the final H0. ``on_case``
     (if given) sees the new Cantilever before anything is solved (e.g. to check settings
-    that need the mesh)."""
+    that need the mesh); ``allow_3d``: ``dim = 3`` is solved (else refused, exit 2)."""
     perf.begin(PETSc)             # PETSc event log: factorization / triangular-solve times in timings_s
     t0 = time.perf_counter()
     pre = None
     if loadpath.two_level(cfg) and loadpath.overlaps_mesh_and_coarse_path(cfg, PETSc.COMM_WORLD.size):
         pre = loadpath.mesh_and_coarse_path(cfg, PETSc)   # rank 0 meshes while the last rank follows the path
-    case = Cantilever(cfg, PETSc, log=log, mesh=pre["mesh"] if pre else None)
+    case = Cantilever(cfg, PETSc, log=log, mesh=pre["mesh"] if pre else None, allow_3d=allow_3d)
     if pre:
         case.timings["mesh_s"] = pre["mesh_s"]
     if on_case is not None:
@@ -194,7 +194,9 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
            "thickness_mm": cfg["thickness"], "H0_angle_deg": cfg["H0_angle"], "Mr_angle_deg": cfg["Mr_angle"]}
         | ({"ms_law": cfg["ms_law"], "Ms_A_per_m": case.material["Ms"]} if cfg["ms_law"] != "linear" else {})
         | ({"far_field": "kelvin", "radius_mm": round(float(case.mesh.radius) * 1e3, 6)}
-           if cfg["far_field"] == "kelvin" else {}),
+           if cfg["far_field"] == "kelvin" else {})
+        | ({"dim": 3, "width_mm": cfg["width"], "corner_radius_mm": cfg["corner_radius"], "symmetry": cfg["symmetry"]}
+           if cfg["dim"] == 3 else {}),
         "region_materials": case.materials[1:] or None,
         "mesh": _mesh_record(case.mesh, cfg),
         "versions": output.versions(),
@@ -222,7 +224,7 @@ def solve(args) -> int:
     _check_solve_targets(cfg, PETSc)
     _inject_fault("setup")
     try:
-        result = run_solve(cfg, PETSc, log)
+        result = run_solve(cfg, PETSc, log, allow_3d=True)
     except ContinuationError as e:
         case = getattr(e, "case", None)
         if case is not None and cfg.get("output"):
@@ -294,7 +296,8 @@ def _write_solve_outputs(PETSc, case, res, raw, cfg, log, extra=None):
             output.remove_stale(d, ("top_surface.csv", "last_converged/*"), written)
             with contextlib.suppress(OSError):
                 os.rmdir(os.path.join(d, "last_converged"))
-        log(f"wrote {', '.join(written)} (VTU: model z is its y axis; docs/outputs.md)")
+        vtu = "3D, mm" if cfg.get("dim", 2) == 3 else "model z is its y axis"
+        log(f"wrote {', '.join(written)} (VTU: {vtu}; docs/outputs.md)")
 
 
 def _equilibrium_and_modes(args, keys, n_modes=None):

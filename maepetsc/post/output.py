@@ -9,6 +9,7 @@ is written directly, never replaced; ``-`` as a JSON target is the standard outp
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import platform
@@ -18,6 +19,7 @@ import tempfile
 import numpy as np
 
 from maepetsc import __version__
+from maepetsc.fem import mesh3d
 from maepetsc.model.config import ConfigError
 from maepetsc.solve import petsc
 
@@ -224,8 +226,14 @@ def write_columns_csv(path: str, columns: dict) -> None:
 
 
 def write_fields_vtu(path: str, mesh, point_data: dict, cell_data: dict) -> None:
-    """Reference mesh (mm) with point and cell fields; warp by ``u_mm`` in ParaView to deform."""
+    """Reference mesh (mm) with point and cell fields; warp by ``u_mm`` in ParaView to deform.
+    A 3D mesh (:class:`maepetsc.fem.mesh3d.Mesh3D`) is written as tetrahedra in (x, y, z)."""
     import meshio
+
+    if getattr(mesh, "dim", 2) == 3:
+        with atomic_path(path) as tmp:
+            mesh3d.write_vtu3d(tmp, dataclasses.replace(mesh, points=mesh.points * 1e3), point_data, cell_data)
+        return
 
     pts = np.zeros((mesh.n_vertices, 3))
     pts[:, 0] = mesh.points[:, 0] * 1e3

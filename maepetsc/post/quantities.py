@@ -1,8 +1,10 @@
 """Quantities of interest from a converged state, in SI units (mm for displacements).
 
 Works for P1 and P2 displacement (``case.spaces.u_degree``): the vertex displacement is
-always ``raw[:2 nv]`` (see :mod:`maepetsc.fem.spaces`); the P2 top surface samples the quadratic
-along each top edge.
+always ``raw[:d nv]`` (d = 2, or 3 in 3D; see :mod:`maepetsc.fem.spaces`, :mod:`maepetsc.fem.spaces3d`);
+the P2 top surface samples the quadratic along each top edge. Coordinates are (x, z) in 2D and
+(x, y, z) in 3D: z is always the last column. In 3D the top surface is the top face's centre
+line y = 0, the tip the centre (L, 0, 0) of the end face.
 """
 from __future__ import annotations
 
@@ -12,7 +14,9 @@ import numpy as np
 
 from kernels.loops import cell_fields
 from kernels.loops_p2 import cell_fields_p2
+from kernels.loops_tet import cell_fields_tet, cell_fields_tet_p2
 from kernels.saturation import magnetisation
+from maepetsc.fem import mesh3d
 from maepetsc.fem.assembly import cell_J2
 from maepetsc.model.geometry import Beam
 
@@ -31,23 +35,33 @@ def gather_raw(case, X) -> np.ndarray:
     return raw
 
 
+def _dim(obj) -> int:
+    return int(getattr(obj, "dim", 2))
+
+
 def displacement_m(case, raw) -> np.ndarray:
-    """(nv, 2) vertex displacement in metres."""
-    nv = case.spaces.n_vertices
-    return raw[:2 * nv].reshape(nv, 2) * case.scales.ell_m
+    """(nv, d) vertex displacement in metres (d = 2, or 3 in 3D)."""
+    nv, d = case.spaces.n_vertices, _dim(case.spaces)
+    return raw[:d * nv].reshape(nv, d) * case.scales.ell_m
 
 
 def tip_vertex(mesh, beam=Beam()):
-    """Vertex at the tip mid point (L, 0), or None if the mesh has none (e.g. a disc mesh)."""
-    d = np.hypot(mesh.points[:, 0] - beam.L_m, mesh.points[:, 1])
+    """Vertex at the tip mid point (L, 0) (3D: (L, 0, 0)), or None if the mesh has none (e.g. a
+    disc mesh)."""
+    p = mesh.points[:, :3]
+    d = np.hypot(p[:, 0] - beam.L_m, np.linalg.norm(p[:, 1:], axis=1))
     v = int(np.argmin(d))
     return v if d[v] <= 1e-9 else None
 
 
 def top_vertices(mesh, beam=Beam()):
-    """Vertices of the undeformed top face z = a/2, 0 <= x <= L, sorted by x."""
-    p = mesh.points
-    on = np.flatnonzero((np.abs(p[:, 1] - beam.top_m) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= beam.L_m + 1e-12))
+    """Vertices of the undeformed top face z = a/2, 0 <= x <= L (3D: on its centre line y = 0),
+    sorted by x."""
+    p = mesh.points[:mesh.n_vertices] if _dim(mesh) == 3 else mesh.points
+    ok = (np.abs(p[:, -1] - beam.top_m) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= beam.L_m + 1e-12)
+    if _dim(mesh) == 3:
+        ok &= np.abs(p[:, 1]) < 1e-9
+    on = np.flatnonzero(ok)
     return on[np.argsort(p[on, 0], kind="stable")]
 
 
@@ -63,7 +77,7 @@ def top_surface_mm(mesh, u_m, beam=Beam(), n=N_TOP):
         return None         # not a cantilever mesh
     xs = np.linspace(0.0, beam.L_m, max(n, len(on)))
     X = np.interp(xs, p[on, 0], p[on, 0] + u_m[on, 0])
-    Z = np.interp(xs, p[on, 0], p[on, 1] + u_m[on, 1])
+    Z = np.interp(xs, p[on, 0], p[on, -1] + u_m[on, -1])
     return np.stack([X, Z], axis=1) * 1e3
 
 
@@ -87,15 +101,15 @@ def top_surface_p2_mm(mesh, spaces, raw, ell_m, beam=Beam(), n=N_TOP):
     order = np.argsort(p[ev[:, 0], 0])
     ev, te = ev[order], te[order]
     x0, x1 = p[ev[:, 0], 0], p[ev[:, 1], 0]
-    nv = spaces.n_vertices
-    U = raw[:2 * nv].reshape(nv, 2)
-    Um = raw[spaces.u_edge_dofs(te)]                  # (n_top_edges, 2)
+    nv, d = spaces.n_vertices, _dim(spaces)
+    U = raw[:d * nv].reshape(nv, d)
+    Um = raw[spaces.u_edge_dofs(te)]                  # (n_top_edges, d)
     xs = np.linspace(0.0, L, max(n, 2 * len(te) + 1))
     k = np.clip(np.searchsorted(x1, xs, side="left"), 0, len(te) - 1)
     t = np.clip((xs - x0[k]) / (x1[k] - x0[k]), 0.0, 1.0)
     N0, N1, Nm = (1 - t) * (1 - 2 * t), t * (2 * t - 1), 4 * t * (1 - t)
     u = (N0[:, None] * U[ev[k, 0]] + N1[:, None] * U[ev[k, 1]] + Nm[:, None] * Um[k]) * ell_m
-    return np.stack([xs + u[:, 0], a / 2 + u[:, 1]], axis=1) * 1e3
+    return np.stack([xs + u[:, 0], a / 2 + u[:, -1]], axis=1) * 1e3
 
 
 def min_J2(case, X) -> float:
@@ -121,10 +135,11 @@ class StateSummary:
     energy_J_per_m: float
     min_J2: float
     raw: np.ndarray = field(repr=False)
+    extra: dict = field(default_factory=dict)     # 3D: width_profile, energy_J
 
     def as_dict(self) -> dict:
         return {"tip_ux_mm": self.tip_ux_mm, "tip_uz_mm": self.tip_uz_mm, "top_surface_mm": self.top_surface_mm,
-                "energy_J_per_m": self.energy_J_per_m, "min_J2": self.min_J2}
+                "energy_J_per_m": self.energy_J_per_m, "min_J2": self.min_J2, **self.extra}
 
 
 def state_summary(case, X) -> StateSummary:
@@ -133,14 +148,49 @@ def state_summary(case, X) -> StateSummary:
     u = displacement_m(case, raw)
     v = tip_vertex(case.mesh, case.beam)
     energy = case.asm.energy(X) * case.scales.energy_J_per_m
+    extra = {}
+    if _dim(case.spaces) == 3:
+        # dimensionless energy times G ell^3; the half model's doubled; per unit width b for 2D's key
+        whole = energy * case.scales.ell_m * (2.0 if case.mesh.symmetry == "y0" else 1.0)
+        extra = {"energy_J": float(whole), "width_profile": width_profile_mm(case.mesh, u, case.cfg["width"] * 1e-3)}
+        energy = whole / (case.cfg["width"] * 1e-3)
     if getattr(case.spaces, "u_degree", 1) == 2:
         top = top_surface_p2_mm(case.mesh, case.spaces, raw, case.scales.ell_m, case.beam)
     else:
         top = top_surface_mm(case.mesh, u, case.beam)
     return StateSummary(tip_ux_mm=None if v is None else float(u[v, 0] * 1e3),
-                        tip_uz_mm=None if v is None else float(u[v, 1] * 1e3),
+                        tip_uz_mm=None if v is None else float(u[v, -1] * 1e3),
                         top_surface_mm=None if top is None else top.tolist(),
-                        energy_J_per_m=float(energy), min_J2=float(min_J2(case, X)), raw=raw)
+                        energy_J_per_m=float(energy), min_J2=float(min_J2(case, X)), raw=raw, extra=extra)
+
+
+N_WIDTH = 21  # points of the 3D width profile
+
+
+def width_profile_mm(mesh, u_m, b_m, n=N_WIDTH) -> list | None:
+    """Deflection u_z across the width at the free end, 3D: ``[[y_mm, uz_mm], ...]`` at the
+    points (L, y, 0) of the end face, y from 0 (half model; -b/2 for the whole) to b/2,
+    interpolated linearly in the end face's triangles (the vertex values: exact for P1 u).
+    None if the mesh has no end face at x = L."""
+    P = mesh.points[:mesh.n_vertices]
+    L = float(mesh.geometry.get("L", P[:, 0].max()))
+    tri = mesh3d.boundary_faces(mesh.cells[mesh.region == 0])
+    tri = tri[(np.abs(P[tri, 0] - L) < 1e-9 * max(L, 1.0)).all(axis=1)]
+    if len(tri) == 0:
+        return None
+    yz = P[tri][:, :, 1:]                                  # (nt, 3, 2) corners in (y, z)
+    y0 = 0.0 if mesh.symmetry == "y0" else -b_m / 2
+    out = []
+    for y in np.linspace(y0, b_m / 2, n):
+        d1, d2, q = yz[:, 1] - yz[:, 0], yz[:, 2] - yz[:, 0], np.array([y, 0.0]) - yz[:, 0]
+        det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+        l1 = (q[:, 0] * d2[:, 1] - q[:, 1] * d2[:, 0]) / det
+        l2 = (d1[:, 0] * q[:, 1] - d1[:, 1] * q[:, 0]) / det
+        lam = np.stack([1 - l1 - l2, l1, l2], axis=1)
+        k = np.flatnonzero((lam >= -1e-9).all(axis=1))
+        if len(k):                                         # else (L, y, 0) is off the polygonal face
+            out.append([float(y * 1e3), float(lam[k[0]] @ u_m[tri[k[0]], -1] * 1e3)])
+    return out
 
 
 def fields(case, raw) -> tuple[dict, dict]:
@@ -150,6 +200,8 @@ def fields(case, raw) -> tuple[dict, dict]:
     displacement (and always for the P2 psi) the VTU output is therefore linear: the edge
     nodes' values are not written.
     """
+    if _dim(case.spaces) == 3:
+        return _fields3d(case, raw)
     sp, mesh, sc = case.spaces, case.mesh, case.scales
     nv = sp.n_vertices
     nu = sp.cell_dofs.shape[1] - 6
@@ -175,6 +227,24 @@ def fields(case, raw) -> tuple[dict, dict]:
         "E_xx": E[:, 0, 0], "E_zz": E[:, 1, 1], "E_xz": E[:, 0, 1],
         "lambda": lam, "J2": J2, "region": mesh.region.astype(float),
     }
+    return point, cell
+
+
+def _fields3d(case, raw) -> tuple[dict, dict]:
+    """:func:`fields` of a 3D state: vertex u (mm) and psi (A), centroid F-derived and magnetic
+    fields (``kernels.loops_tet.cell_fields_tet``); E with all six components."""
+    sp, mesh, sc = case.spaces, case.mesh, case.scales
+    nv, nu = sp.n_vertices, sp.n_u_cell
+    fields_of = cell_fields_tet_p2 if sp.u_degree == 2 else cell_fields_tet
+    xe = np.ascontiguousarray(mesh.points[mesh.cells] / sc.ell_m)
+    ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :nu]])
+    pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
+    F, J, E, H, B, status = fields_of(xe, ue, pe, case.asm_kind_all(), case.cell_row, case.asm.params, case.asm.H0)
+    point = {"u_mm": raw[:3 * nv].reshape(nv, 3) * sc.ell_m * 1e3,
+             "psi_A": raw[sp.psi_offset:sp.psi_offset + nv] * sc.ell_m * sc.H_A_per_m}
+    cell = {"B_T": B * sc.B_T, "B_over_sqrt_mu0_G": B, "H_A_per_m": H * sc.H_A_per_m, "J": J,
+            **{f"E_{'xyz'[i]}{'xyz'[j]}": E[:, i, j] for i in range(3) for j in range(i, 3)},
+            "region": mesh.region.astype(float)}
     return point, cell
 
 

@@ -27,9 +27,10 @@ from maepetsc.solve.problem import Cantilever, build_mesh_here
 
 def two_level(cfg) -> bool:
     """Whether ``cfg`` is solved by the two-level scheme: the load path with P1 displacement
-    on the ``path_h_beam`` mesh, then Newton on the real mesh (extension air, generated mesh;
-    the real mesh finer, or the same size with P2 displacement)."""
-    return (cfg["air"] == "extension" and not cfg["rigid"] and not cfg.get("mesh")
+    on the ``path_h_beam`` mesh, then Newton on the real mesh (extension air, generated 2D mesh;
+    the real mesh finer, or the same size with P2 displacement). 3D is single-level: the
+    transfer (:mod:`maepetsc.fem.transfer`) interpolates between triangle meshes only."""
+    return (cfg["air"] == "extension" and cfg.get("dim", 2) == 2 and not cfg["rigid"] and not cfg.get("mesh")
             and cfg["path_h_beam"] > 0
             and (cfg["path_h_beam"] > cfg["h_beam"]
                  or (cfg.get("u_degree", 1) == 2 and cfg["path_h_beam"] >= cfg["h_beam"])))

@@ -10,9 +10,10 @@ import time
 import numpy as np
 
 from kernels.saturation import LAW_NAMES
-from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod, usermesh
+from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod, mesh3d, usermesh
 from maepetsc.fem.assembly import AIR_EXT, AIR_PAPER, Assembler, BEAM
 from maepetsc.fem.spaces import build_spaces
+from maepetsc.fem.spaces3d import build_spaces3d
 from maepetsc.model import config as cfgmod, geometry, regions, units
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
 from maepetsc.solve.newton import NewtonSolver
@@ -29,6 +30,8 @@ def make_mesh(cfg, comm):
 
 def build_mesh_here(cfg):
     """``(mesh, None)`` built (gmsh) or read on this process alone, or ``(None, error message)``."""
+    if cfg.get("dim", 2) == 3:
+        return _build_mesh3d_here(cfg)
     m = None
     err = None
     try:
@@ -60,6 +63,19 @@ def build_mesh_here(cfg):
     return m, err
 
 
+def _build_mesh3d_here(cfg):
+    """The 3D mesh of ``cfg`` (:func:`maepetsc.fem.mesh3d.cantilever_mesh3d_of`, first order: the
+    kernels' cells are affine) and None, or ``(None, error message)``."""
+    if cfg.get("write_mesh"):
+        return None, "write_mesh is not available with dim = 3 (fields.vtu of -o DIR holds the mesh)"
+    try:
+        m = mesh3d.cantilever_mesh3d_of(cfg, order=1)
+        mesh3d.validate3d(m)
+    except ValueError as e:
+        return None, f"{e}"
+    return m, None
+
+
 def kelvin_radius_m(cfg) -> float:
     """Radius of the Kelvin air disc of a generated mesh (m)."""
     return (cfgmod.KELVIN_RADIUS_MM if cfg.get("radius") is None else cfg["radius"]) * 1e-3
@@ -71,13 +87,17 @@ class Cantilever:
 
     ``remanence``: optional function of the reference position, ``f(x_m, z_m) -> (Mr_x, Mr_z)``
     in A/m (arrays of the beam cells' centroids), replacing the config's remanence.
+
+    ``dim = 3`` (``allow_3d``: callers that handle 3D states, the ``solve`` command): the beam of
+    ``width`` in 3D air (:mod:`maepetsc.fem.mesh3d`, :mod:`maepetsc.fem.spaces3d`, the tet kernels
+    of ``kernels.loops_tet``; docs/3d-solve.md), the same interface.
     """
 
     def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, remanence=None,
-                 options_prefix=""):
-        if cfg.get("dim", 2) == 3:   # before any collective call: refused alike on every rank
-            raise cfgmod.ConfigError("dim = 3: the 3D solve is not available yet (its mesh and dof maps are: "
-                                     "docs/3d-mesh.md)")
+                 options_prefix="", allow_3d=False):
+        self.dim = cfg.get("dim", 2)
+        if self.dim == 3 and not allow_3d:   # before any collective call: refused alike on every rank
+            raise cfgmod.ConfigError("dim = 3: only `solve` runs in 3D so far (docs/3d-solve.md)")
         self.cfg = cfg
         self.beam = geometry.beam_of(cfg)
         self.PETSc = PETSc
@@ -91,8 +111,8 @@ class Cantilever:
         self.scales = units.scales_for(cfgmod.material(cfg)["G"], self.beam.a_m)   # ell = 2a: set_material
         air = cfg["air"]
         t0 = time.perf_counter()
-        self.spaces = build_spaces(self.mesh, air="paper" if cfg["rigid"] else air,
-                                   u_degree=cfg.get("u_degree", 1))
+        self.spaces = (build_spaces3d if self.dim == 3 else build_spaces)(
+            self.mesh, air="paper" if cfg["rigid"] else air, u_degree=cfg.get("u_degree", 1))
         if cfg.get("far_field", "box") == "kelvin":
             kelvin_mod.add_image_dofs(self.mesh, self.spaces)
         if cfg["rigid"]:
@@ -105,7 +125,8 @@ class Cantilever:
                              cell_part=cell_part)
         self.timings["distribution_s"] = time.perf_counter() - t0
         m = self.mesh
-        self.rows = regions.CellRows(cfg, m.points[m.cells].mean(axis=1), m.region == meshmod.BEAM,
+        # centroids (x, z): the last column is z in 2D and 3D
+        self.rows = regions.CellRows(cfg, m.points[m.cells].mean(axis=1)[:, [0, -1]], m.region == meshmod.BEAM,
                                      group=getattr(m, "beam_group", None), group_names=getattr(m, "group_names", None),
                                      function=remanence)
         self.cell_row = self.rows.cell_row
@@ -142,7 +163,8 @@ class Cantilever:
             p[:, units.CHI0] = 0.0
         h = float(self.scales.field(H0_A_per_m))
         # exact components at multiples of 90 degrees (geometry.direction): no -0.0 or 6e-17 terms
-        H0 = np.array([h * d if d != 0.0 else 0.0 for d in geometry.direction(self.cfg.get("H0_angle", 90.0))])
+        H0 = [h * d if d != 0.0 else 0.0 for d in geometry.direction(self.cfg.get("H0_angle", 90.0))]
+        H0 = np.array([H0[0], 0.0, H0[1]] if self.dim == 3 else H0)     # 3D: in the xz-plane
         self.asm.set_load(p, H0)
         self.asm.set_densities(col["rho"] / self.material["rho"])
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
@@ -151,7 +173,8 @@ class Cantilever:
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
     STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
-                      "motion_exponent", "ms_law", "length", "thickness", "remanence", "region")
+                      "motion_exponent", "ms_law", "length", "thickness", "remanence", "region", "dim",
+                      "width", "corner_radius", "symmetry")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)
