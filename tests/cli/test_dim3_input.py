@@ -22,7 +22,6 @@ CASES = [
     (["--dim", "3", "--symmetry", "half"], "symmetry = 'half': allowed are 'y0', 'none'"),
     (["--dim", "3", "--far-field", "kelvin"], "far_field = 'kelvin' is not available with dim = 3"),
     (["--dim", "3", "--box", "60", "60", "4"], "half width, must exceed b/2 = 5 mm"),
-    (["--dim", "3"], "dim = 3: the 3D solve is not available yet"),
 ]
 
 
