@@ -448,10 +448,17 @@ _MUMPS_ERRORS = {
 }
 
 
+# what to do about it (a 3D mesh is where the factor outgrows the memory)
+OOM_HINT = ("use a coarser mesh (a larger --h-beam) or more ranks (less memory per rank); "
+            "an iterative solver for large 3D meshes is not available yet (docs/3d-solve.md)")
+
+
 def mumps_error(infog1: int) -> str:
-    """``out of memory (INFOG(1) = -9: real work array too small, ...)`` and the like."""
+    """``out of memory (INFOG(1) = -9: real work array too small, ...); use a coarser mesh ...``
+    and the like."""
     what, detail = _MUMPS_ERRORS.get(int(infog1), ("error", "see the MUMPS users' guide"))
-    return f"{what} (INFOG(1) = {int(infog1)}{': ' + detail if detail else ''})"
+    hint = f"; {OOM_HINT}" if what == _OOM else ""
+    return f"{what} (INFOG(1) = {int(infog1)}{': ' + detail if detail else ''}){hint}"
 
 
 def _mumps_infog1(pc):

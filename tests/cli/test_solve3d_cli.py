@@ -1,0 +1,66 @@
+"""`python -m maepetsc solve --dim 3`: JSON keys (the 2D ones and width_profile), the 3D VTU,
+bad input and MUMPS out of memory (one line each)."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+from tests.helpers import one_line, run_cli, serial_only
+
+SMALL3D = ["solve", "--dim", "3", "--h-beam", "2.5", "--box", "20", "20", "30", "--h-far", "10"]
+
+
+@pytest.fixture(scope="module")
+def solved3d(tmp_path_factory):
+    d = tmp_path_factory.mktemp("solve3d")
+    p, _ = run_cli(SMALL3D + ["--H0", "20000", "--json", str(d / "r.json"), "-o", str(d / "out")], timeout=600)
+    assert p.returncode == 0, p.stderr
+    return d, json.load(open(d / "r.json"))
+
+
+@serial_only
+def test_3d_json_and_vtu(solved3d):
+    d, res = solved3d
+    for k in ("tip_ux_mm", "tip_uz_mm", "top_surface_mm", "energy_J_per_m", "energy_J", "dofs", "ranks",
+              "load_steps", "newton_iterations", "min_J2", "params", "timings_s", "width_profile"):
+        assert k in res, k
+    p = res["params"]
+    assert (p["dim"], p["width_mm"], p["corner_radius_mm"], p["symmetry"]) == (3, 10.0, 2.0, "y0")
+    assert res["tip_uz_mm"] > 0                      # remanence along +x, H0 up: bends up (as 2D)
+    top = np.array(res["top_surface_mm"])
+    assert top.shape[1] == 2 and top[0] == pytest.approx([0.0, 2.5], abs=1e-9)   # clamped, z = a/2
+    assert top[-1, 1] - 2.5 == pytest.approx(res["tip_uz_mm"], rel=0.05)   # the top follows the tip
+    w = np.array(res["width_profile"])
+    assert w[0].tolist() == [0.0, res["tip_uz_mm"]] and w[-1, 0] == pytest.approx(5.0)
+    assert np.all(w[:, 1] > 0)
+    import meshio
+
+    m = meshio.read(d / "out" / "fields.vtu")
+    assert m.cells[0].type == "tetra" and m.point_data["u_mm"].shape == (len(m.points), 3)
+    assert m.points[:, 1].min() >= -1e-9 and m.points[:, 0].max() == pytest.approx(80.0)   # mm, half model
+    for k in ("H_A_per_m", "B_T", "J", "E_xx", "E_xz", "region"):
+        assert k in m.cell_data, k
+    assert set(os.listdir(d / "out")) == {"fields.vtu", "result.json", "top_surface.csv"}
+
+
+@serial_only
+@pytest.mark.parametrize("args, message", [
+    (["modes", "--dim", "3"], "dim = 3: only `solve` runs in 3D so far"),
+    (["solve", "--dim", "3", "--write-mesh", "{tmp}/m.msh"], "write_mesh is not available with dim = 3"),
+])
+def test_3d_refused(args, message, tmp_path):
+    p, _ = run_cli([a.format(tmp=tmp_path) for a in args], timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert message in one_line(p.stderr)
+    assert not os.listdir(tmp_path)
+
+
+@serial_only
+def test_3d_mumps_out_of_memory(tmp_path):
+    """1 MB of MUMPS working memory: one line naming INFOG(1) and what to do; exit 3."""
+    p, _ = run_cli(SMALL3D + ["-mat_mumps_icntl_23", "1", "--json", str(tmp_path / "r.json")], timeout=300)
+    assert p.returncode == 3, p.stdout + p.stderr
+    line = one_line(p.stderr)
+    assert "out of memory (INFOG(1) = -19" in line and "coarser mesh" in line, line
+    assert not (tmp_path / "r.json").exists()
