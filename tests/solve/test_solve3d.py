@@ -110,7 +110,7 @@ def mesh_section(m):
 
 
 # the slender beam: L / b = 20, a = b = 2 mm; G raised to 170 MPa so that the sag (0.07 mm) is a
-# small load (sag / L ~ 2e-3); P2 displacement (P1 tets lock: 0.54 of the beam formula at
+# small load (sag / L ~ 2e-3); P2 displacement (P1 tets lock: 0.54 of the beam formula for L = 60 mm at
 # h_beam 0.5 mm, docs/3d-solve.md); a tight air box (the field is zero)
 SAG = {"length": 40.0, "thickness": 2.0, "width": 2.0, "h_beam": 0.5, "box": [1.5, 1.5, 1.5], "h_far": 1.5,
        "Mr": 0.0, "G": 1.7e8, "u_degree": 2, "gravity_steps": 1, "H0": 0.0}
