@@ -31,7 +31,7 @@ class Key:
 
 KELVIN_RADIUS_MM = 120.0    # far_field = 'kelvin' without radius
 # 3D (dim = 3): the paper's beam's width and corner radius, the 3D default h_beam
-WIDTH_MM, CORNER_RADIUS_MM, H_BEAM_3D_MM = 10.0, 2.0, 1.0
+WIDTH_MM, CORNER_RADIUS_MM, H_BEAM_3D_MM, U_DEGREE_3D = 10.0, 2.0, 2.0, 2
 
 SOLVE_KEYS = [
     Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)"),
@@ -231,12 +231,15 @@ def validate(cfg) -> "SolveConfig":
 
 
 def _dim3_defaults(given, out: dict) -> None:
-    """A 3D run's width, corner radius and symmetry defaults, and its own default h_beam."""
+    """A 3D run's width, corner radius and symmetry defaults, and its own default mesh: P2
+    displacement (P1 tetrahedra lock in bending: docs/3d-solve.md) at ``H_BEAM_3D_MM``."""
     for k, v in (("width", WIDTH_MM), ("corner_radius", CORNER_RADIUS_MM), ("symmetry", "y0")):
         if out[k] is None:
             out[k] = v
     if given.get("h_beam") is None:
         out["h_beam"] = H_BEAM_3D_MM
+    if given.get("u_degree") is None:
+        out["u_degree"] = U_DEGREE_3D
 
 
 def _check_dim(c) -> None:
