@@ -15,6 +15,7 @@ from kernels.constants import P_A, P_CHI0, P_GAMMA, P_GR, P_MR, P_MRZ
 from kernels.image import assemble_image_cells, image_energy
 from kernels.loops_p2 import min_J2_p2
 from kernels.mass import assemble_mass_cells, mass_reference
+from kernels.motion import assemble_motion_cells_nh
 from kernels.saturation import assemble_saturation_cells, quadrature as sat_quadrature
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
@@ -53,10 +54,12 @@ class Assembler:
         ell_m: length unit (2a) used to make coordinates dimensionless.
         air: ``"extension"`` (mesh-motion rows in the air) or ``"paper"`` (A W in the air).
         motion_exponent: stiffening exponent p of the mesh-motion operator (stiffness ~ |T|^-p).
+        motion_model: ``"linear"`` (``kernels.element.motion_cell``) or ``"neo-hookean"``
+            (``kernels.motion``).
     """
 
     def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
-                 cell_part=None, loops=None):
+                 cell_part=None, loops=None, motion_model="linear"):
         self.u_degree = int(getattr(spaces, "u_degree", 1))
         if loops is None:
             if self.u_degree == 2:
@@ -66,7 +69,8 @@ class Assembler:
         self.loops = loops                # element loops (tests may pass another implementation)
         sfx = "_p2" if self.u_degree == 2 else ""
         self._loop_assemble = getattr(loops, "assemble_energy_cells" + sfx)
-        self._loop_motion = getattr(loops, "assemble_motion_cells" + sfx)
+        self._loop_motion = (assemble_motion_cells_nh if motion_model == "neo-hookean"
+                             else getattr(loops, "assemble_motion_cells" + sfx))
         self._loop_energy = getattr(loops, "energy_cells" + sfx, None)
         self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u)
         self.nu = self.nd - 6                      # u dofs per cell: 6 or 12

@@ -40,7 +40,7 @@ SOLVE_KEYS = [
     Key("chi0", float, None, "initial susceptibility override"),
     Key("rho", float, None, "density override, kg/m^3"),
     Key("ms_law", str, "linear", "soft-magnetic law: 'linear' (chi0, the paper's), 'froehlich' or 'langevin' "
-        "(saturating at Ms, chi0 the initial susceptibility; P1 displacement)"),
+        "(saturating at Ms, chi0 the initial susceptibility)"),
     Key("Ms", float, None, "saturation magnetisation of the soft filler in the composite, A/m (default "
         "phi_MS x 1.71 MA/m)"),
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
@@ -70,6 +70,8 @@ SOLVE_KEYS = [
     Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
+    Key("motion_model", str, "linear", "mesh motion of the extension air: 'linear' (small-strain, default) or "
+        "'neo-hookean' (frame-invariant, for large rotations: docs/saturation.md)"),
     Key("rigid", bool, False, "solve the potential alone on the undeformed body (u = 0)"),
     Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer; more beam groups beam_2, "
         "... with [[region]] group = ...) instead of building one"),
@@ -250,8 +252,8 @@ def _check(c) -> None:
         raise ConfigError(f"ms_law = {c.ms_law!r}: allowed are 'linear', 'froehlich', 'langevin'")
     if c.Ms is not None and c.Ms <= 0:
         raise ConfigError(f"Ms = {c.Ms!r}: must be > 0 (A/m)")
-    if c.ms_law != "linear" and c.u_degree != 1:
-        raise ConfigError(f"ms_law = {c.ms_law!r} needs u_degree = 1 (P1 displacement)")
+    if c.motion_model not in ("linear", "neo-hookean"):
+        raise ConfigError(f"motion_model = {c.motion_model!r}: allowed are 'linear', 'neo-hookean'")
     if c.ms_law != "linear" and c.Ms is None and materials.SAMPLES[c.sample][1] == 0.0:
         raise ConfigError(f"ms_law = {c.ms_law!r}: sample {c.sample} has no soft filler (phi_MS = 0); give Ms")
     if c.far_field not in ("box", "kelvin"):

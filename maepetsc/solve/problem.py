@@ -99,7 +99,7 @@ class Cantilever:
         t0 = time.perf_counter()
         self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc,
                              air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
-                             cell_part=cell_part)
+                             cell_part=cell_part, motion_model=cfg.get("motion_model", "linear"))
         self.timings["distribution_s"] = time.perf_counter() - t0
         m = self.mesh
         self.rows = regions.CellRows(cfg, m.points[m.cells].mean(axis=1), m.region == meshmod.BEAM,
@@ -148,7 +148,7 @@ class Cantilever:
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
     STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
-                      "motion_exponent", "ms_law", "length", "thickness", "remanence", "region")
+                      "motion_exponent", "motion_model", "ms_law", "length", "thickness", "remanence", "region")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)

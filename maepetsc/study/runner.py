@@ -74,7 +74,7 @@ NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
 MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region")
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
-HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms") + cfgmod.GENERAL_KEYS
+HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS
 DEFAULT_OUTPUT = "out/paper"
 GENERAL_COLUMNS = ["case", "H0_angle_deg", "tip_angle_deg"]   # studies of named cases or field angles
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
