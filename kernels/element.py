@@ -261,6 +261,46 @@ def energy_cell(xe, ue, pe, kind, params, H0, want_jac, re, Ke,
 
 
 @njit(cache=True)
+def point_operator(dN, G00, G01, G10, G11, dN2ref, q, Bm):
+    """Bm (6, 12): the map from a P1-u / P2-ψ cell's dofs to (F11, F12, F21, F22, g1, g2) at point
+    q of the P2 reference gradients dN2ref (nq, 2, 6); dN (3, 2) the physical P1 gradients."""
+    for r in range(6):
+        for c in range(12):
+            Bm[r, c] = 0.0
+    for a in range(3):
+        for i in range(2):
+            for J in range(2):
+                Bm[2 * i + J, 2 * a + i] = dN[a, J]
+    for a in range(6):
+        Bm[4, 6 + a] = dN2ref[q, 0, a] * G00 + dN2ref[q, 1, a] * G10
+        Bm[5, 6 + a] = dN2ref[q, 0, a] * G01 + dN2ref[q, 1, a] * G11
+
+
+@njit(cache=True)
+def add_point(Bm, w, grad, hess, want_jac, HB, re, Ke):
+    """re += w Bmᵀ grad, and Ke += w Bmᵀ hess Bm if ``want_jac`` (HB (6, 12) scratch; plain loops:
+    numba's @ needs scipy)."""
+    for r in range(12):
+        v = 0.0
+        for f in range(6):
+            v += Bm[f, r] * grad[f]
+        re[r] += w * v
+    if want_jac:
+        for f in range(6):
+            for cc in range(12):
+                v = 0.0
+                for h in range(6):
+                    v += hess[f, h] * Bm[h, cc]
+                HB[f, cc] = v
+        for r in range(12):
+            for cc in range(12):
+                v = 0.0
+                for f in range(6):
+                    v += Bm[f, r] * HB[f, cc]
+                Ke[r, cc] += w * v
+
+
+@njit(cache=True)
 def energy_cell_quadrature(xe, ue, pe, kind, params, H0, pts_w, dN2ref, re, Ke):
     """Plain reference version of ``energy_cell``: point kernel at each quadrature point.
 
@@ -280,22 +320,14 @@ def energy_cell_quadrature(xe, ue, pe, kind, params, H0, pts_w, dN2ref, re, Ke):
     deformation_gradient(ue, dN, x)
     re[:] = 0.0
     Ke[:, :] = 0.0
-    Bm = np.zeros((6, 12))
-    for a in range(3):
-        for i in range(2):
-            for J in range(2):
-                Bm[2 * i + J, 2 * a + i] = dN[a, J]
+    Bm = np.empty((6, 12))
+    HB = np.empty((6, 12))
     g = np.empty(2)
     grad = np.empty(6)
     hess = np.empty((6, 6))
     energy = 0.0
     for q in range(pts_w.shape[0]):
-        for k in range(2):
-            for a in range(6):
-                if k == 0:
-                    Bm[4, 6 + a] = dN2ref[q, 0, a] * G00 + dN2ref[q, 1, a] * G10
-                else:
-                    Bm[5, 6 + a] = dN2ref[q, 0, a] * G01 + dN2ref[q, 1, a] * G11
+        point_operator(dN, G00, G01, G10, G11, dN2ref, q, Bm)
         for k in range(2):
             v = 0.0
             for a in range(6):
@@ -306,23 +338,7 @@ def energy_cell_quadrature(xe, ue, pe, kind, params, H0, pts_w, dN2ref, re, Ke):
             return np.nan, st
         w = pts_w[q] * det
         energy += w * e
-        # re += w Bᵀ grad, Ke += w Bᵀ hess B (plain loops: numba's @ needs scipy)
-        for r in range(12):
-            v = 0.0
-            for f in range(6):
-                v += Bm[f, r] * grad[f]
-            re[r] += w * v
-        HB = np.zeros((6, 12))
-        for f in range(6):
-            for h in range(6):
-                for cc in range(12):
-                    HB[f, cc] += hess[f, h] * Bm[h, cc]
-        for r in range(12):
-            for cc in range(12):
-                v = 0.0
-                for f in range(6):
-                    v += Bm[f, r] * HB[f, cc]
-                Ke[r, cc] += w * v
+        add_point(Bm, w, grad, hess, True, HB, re, Ke)
     if kind == BEAM and params[P_GAMMA] != 0.0:
         area = 0.5 * det
         energy += params[P_GAMMA] * area * (ue[1] + ue[3] + ue[5]) / 3.0

@@ -150,6 +150,42 @@ def _all_finite(v):
     return True
 
 
+@njit(cache=True, inline="always")
+def add_point_p2(dN, y, hy, T, want_jac, re, Ke):
+    """re += Bᵀ y and (``want_jac``) the upper triangle of Ke += Bᵀ hy B, B (6, 18) the map from
+    the cell's dofs to (F11, F12, F21, F22, g1, g2) at a point with physical P2 gradients dN (6, 2);
+    y (6,), hy (6, 6) the point's weighted gradient and Hessian, T (6, 18) scratch."""
+    for cc in range(N_DOF):
+        a = DOF_NODE[cc]
+        r0 = DOF_ROW0[cc]
+        re[cc] += dN[a, 0] * y[r0] + dN[a, 1] * y[r0 + 1]
+    if want_jac:
+        # T = hy B (6, 18), then Ke += Bᵀ T (upper triangle; ``mirror_upper`` after the last point)
+        for d in range(N_DOF):
+            b = DOF_NODE[d]
+            s0 = DOF_ROW0[d]
+            n0 = dN[b, 0]
+            n1 = dN[b, 1]
+            for f in range(6):
+                T[f, d] = hy[f, s0] * n0 + hy[f, s0 + 1] * n1
+        for cc in range(N_DOF):
+            a = DOF_NODE[cc]
+            r0 = DOF_ROW0[cc]
+            n0 = dN[a, 0]
+            n1 = dN[a, 1]
+            for d in range(cc, N_DOF):
+                Ke[cc, d] += n0 * T[r0, d] + n1 * T[r0 + 1, d]
+
+
+@njit(cache=True, inline="always")
+def mirror_upper(Ke):
+    """Ke[d, c] = Ke[c, d] for d > c (Ke square)."""
+    n = Ke.shape[0]
+    for cc in range(n):
+        for d in range(cc + 1, n):
+            Ke[d, cc] = Ke[cc, d]
+
+
 @njit(cache=True)
 def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
                    V, G, H, dW, d2W, x, g, dN, m0, y, hy, T):
@@ -221,10 +257,6 @@ def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
             y[f] = w * v
         y[4] = w * (V[JB0] + Gm00 * g0 + Gm01 * g1)
         y[5] = w * (V[JB1] + Gm01 * g0 + Gm11 * g1)
-        for cc in range(N_DOF):
-            a = DOF_NODE[cc]
-            r0 = DOF_ROW0[cc]
-            re[cc] += dN[a, 0] * y[r0] + dN[a, 1] * y[r0 + 1]
         if want_jac:
             # point Hessian hy (weighted)
             for f in range(4):
@@ -245,25 +277,9 @@ def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
             hy[4, 5] = w * Gm01
             hy[5, 4] = w * Gm01
             hy[5, 5] = w * Gm11
-            # T = hy B (6, 18), then Ke += Bᵀ T (upper triangle; mirrored below)
-            for d in range(N_DOF):
-                b = DOF_NODE[d]
-                s0 = DOF_ROW0[d]
-                n0 = dN[b, 0]
-                n1 = dN[b, 1]
-                for f in range(6):
-                    T[f, d] = hy[f, s0] * n0 + hy[f, s0 + 1] * n1
-            for cc in range(N_DOF):
-                a = DOF_NODE[cc]
-                r0 = DOF_ROW0[cc]
-                n0 = dN[a, 0]
-                n1 = dN[a, 1]
-                for d in range(cc, N_DOF):
-                    Ke[cc, d] += n0 * T[r0, d] + n1 * T[r0 + 1, d]
+        add_point_p2(dN, y, hy, T, want_jac, re, Ke)
     if want_jac:
-        for cc in range(N_DOF):
-            for d in range(cc + 1, N_DOF):
-                Ke[d, cc] = Ke[cc, d]
+        mirror_upper(Ke)
     gamma = params[P_GAMMA] if kind == BEAM else 0.0
     if gamma != 0.0:
         gz = gamma * area / 3.0

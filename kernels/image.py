@@ -19,7 +19,7 @@ from numba import njit
 
 from .constants import BAD_GEOMETRY, OK
 from .element import P2_M00, P2_M01S, P2_M11, geometry
-from .scatter import scatter_add
+from .scatter import loop_result, note_bad, scatter_add
 
 _EDGE_NODES = ((0, 1, 3), (1, 2, 4), (2, 0, 5))   # (vertex a, vertex b, midpoint) per local edge
 
@@ -95,15 +95,11 @@ def assemble_image_cells(xe, pe, on_circle, H0, rpos, jpos, res, jac, want_jac):
     for e in range(xe.shape[0]):
         ee, st = image_cell(xe[e], pe[e], on_circle[e], H0, want_jac, re, Ke, be)
         if st != OK:
-            n_bad += 1
-            if first_bad < 0:
-                first_bad = e
+            n_bad, first_bad = note_bad(e, n_bad, first_bad)
             continue
         energy += ee
         scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
-    if n_bad > 0:
-        energy = np.inf
-    return energy, n_bad, first_bad
+    return loop_result(energy, n_bad, first_bad)
 
 
 @njit(cache=True)

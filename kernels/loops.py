@@ -40,7 +40,7 @@ from numba import njit
 
 from .constants import OK
 from .element import energy_cell, fields_cell, make_scratch, motion_cell
-from .scatter import scatter_add
+from .scatter import loop_result, note_bad, scatter_add
 
 
 @njit(cache=True)
@@ -63,15 +63,11 @@ def assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, j
             if not np.isfinite(tot):
                 st = 3
         if st != OK:
-            n_bad += 1
-            if first_bad < 0:
-                first_bad = e
+            n_bad, first_bad = note_bad(e, n_bad, first_bad)
             continue
         energy += ee
         scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
-    if n_bad > 0:
-        energy = np.inf
-    return energy, n_bad, first_bad
+    return loop_result(energy, n_bad, first_bad)
 
 
 @njit(cache=True)
@@ -88,14 +84,10 @@ def energy_cells(xe, ue, pe, kind, prow, params, H0):
         ee, st = energy_cell(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, False, re, Ke,
                              V, G, H, dW, d2W, x, dN, m0, s, rF, KFF, KFp, T)
         if st != OK:
-            n_bad += 1
-            if first_bad < 0:
-                first_bad = e
+            n_bad, first_bad = note_bad(e, n_bad, first_bad)
             continue
         energy += ee
-    if n_bad > 0:
-        energy = np.inf
-    return energy, n_bad, first_bad
+    return loop_result(energy, n_bad, first_bad)
 
 
 @njit(cache=True)

@@ -43,7 +43,7 @@ from numba import njit
 from .constants import OK
 from .element_p2 import (N_DOF, N_U, QUAD_DEGREE_P2, energy_cell_p2, fields_cell_p2,
                          fold_midside_rows, make_scratch_p2, min_J2_cell_p2, motion_cell_p2, select_rule)
-from .scatter import scatter_add
+from .scatter import loop_result, note_bad, scatter_add
 
 
 @njit(cache=True)
@@ -62,17 +62,13 @@ def assemble_energy_cells_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res
         ee, st = energy_cell_p2(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, want_jac, qw, qdN,
                                 re, Ke, V, G, H, dW, d2W, x, g, dN, m0, y, hy, T)
         if st != OK:
-            n_bad += 1
-            if first_bad < 0:
-                first_bad = e
+            n_bad, first_bad = note_bad(e, n_bad, first_bad)
             continue
         energy += ee
         if fold is not None:
             fold_midside_rows(re, Ke, fold[e], fold_weight, want_jac)
         scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
-    if n_bad > 0:
-        energy = np.inf
-    return energy, n_bad, first_bad
+    return loop_result(energy, n_bad, first_bad)
 
 
 @njit(cache=True)
@@ -90,14 +86,10 @@ def energy_cells_p2(xe, ue, pe, kind, prow, params, H0, degree=QUAD_DEGREE_P2):
         ee, st = energy_cell_p2(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, False, qw, qdN,
                                 re, Ke, V, G, H, dW, d2W, x, g, dN, m0, y, hy, T)
         if st != OK:
-            n_bad += 1
-            if first_bad < 0:
-                first_bad = e
+            n_bad, first_bad = note_bad(e, n_bad, first_bad)
             continue
         energy += ee
-    if n_bad > 0:
-        energy = np.inf
-    return energy, n_bad, first_bad
+    return loop_result(energy, n_bad, first_bad)
 
 
 @njit(cache=True)

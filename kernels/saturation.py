@@ -20,10 +20,11 @@ from numba import njit
 from .basis import p2_grads
 from .constants import BAD_GEOMETRY, NONPOSITIVE_J2, NOT_FINITE, OK
 from .constitutive import field_jets
-from .element import deformation_gradient, geometry, p1_gradients
+from .element import add_point, deformation_gradient, geometry, p1_gradients, point_operator
+from .element_p2 import N_DOF, add_point_p2, mirror_upper, physical_grads, point_fields
 from .jets import jfun, jmul, jscale
 from .quadrature import triangle_rule
-from .scatter import scatter_add
+from .scatter import loop_result, note_bad, scatter_add
 
 LINEAR, FROEHLICH, LANGEVIN = 0, 1, 2
 LAW_NAMES = ("linear", "froehlich", "langevin")
@@ -117,27 +118,20 @@ def saturation_cell(xe, ue, pe, law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, 
     deformation_gradient(ue, dN, x)
     if x[0] * x[3] - x[1] * x[2] <= 0.0:
         return np.nan, NONPOSITIVE_J2
-    # B (6, 12): (F11, F12, F21, F22, g1, g2) of the element dofs
-    Bm = np.zeros((6, 12))
-    for a in range(3):
-        for i in range(2):
-            for J in range(2):
-                Bm[2 * i + J, 2 * a + i] = dN[a, J]
     for i in range(12):
         re[i] = 0.0
         if want_jac:
             for j in range(12):
                 Ke[i, j] = 0.0
+    Bm = np.empty((6, 12))
+    HB = np.empty((6, 12))
     g = np.empty(2)
     grad = np.empty(6)
     hess = np.empty((6, 6))
-    HB = np.empty((6, 12))
     energy = 0.0
     order = 2 if want_jac else 1
     for q in range(pts_w.shape[0]):
-        for a in range(6):
-            Bm[4, 6 + a] = dN2ref[q, 0, a] * G00 + dN2ref[q, 1, a] * G10
-            Bm[5, 6 + a] = dN2ref[q, 0, a] * G01 + dN2ref[q, 1, a] * G11
+        point_operator(dN, G00, G01, G10, G11, dN2ref, q, Bm)
         for k in range(2):
             v = 0.0
             for a in range(6):
@@ -148,48 +142,88 @@ def saturation_cell(xe, ue, pe, law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, 
             return np.nan, NOT_FINITE
         w = pts_w[q] * det
         energy += w * e
-        for r in range(12):
-            v = 0.0
-            for f in range(6):
-                v += Bm[f, r] * grad[f]
-            re[r] += w * v
+        add_point(Bm, w, grad, hess, want_jac, HB, re, Ke)
+    return energy, OK
+
+
+@njit(cache=True)
+def saturation_cell_p2(xe, ue, pe, law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, Ke):
+    """``saturation_cell`` of a P2-displacement cell (18 dofs, element order of
+    ``kernels.element_p2``; F varies in the cell): re (18,), Ke (18, 18). Returns (energy, status),
+    NONPOSITIVE_J2 if det F <= 0 at a point."""
+    det, G00, G01, G10, G11 = geometry(xe)
+    if not (det > 0.0 and math.isfinite(det)):
+        return np.nan, BAD_GEOMETRY
+    dN = np.empty((6, 2))
+    x = np.empty(4)
+    g = np.empty(2)
+    grad = np.empty(6)
+    hess = np.empty((6, 6))
+    T = np.empty((6, N_DOF))
+    for i in range(N_DOF):
+        re[i] = 0.0
         if want_jac:
-            for f in range(6):
-                for cc in range(12):
-                    v = 0.0
-                    for h in range(6):
-                        v += hess[f, h] * Bm[h, cc]
-                    HB[f, cc] = v
-            for r in range(12):
-                for cc in range(12):
-                    v = 0.0
-                    for f in range(6):
-                        v += Bm[f, r] * HB[f, cc]
-                    Ke[r, cc] += w * v
+            for j in range(N_DOF):
+                Ke[i, j] = 0.0
+    energy = 0.0
+    order = 2 if want_jac else 1
+    for q in range(pts_w.shape[0]):
+        physical_grads(G00, G01, G10, G11, dN2ref, q, dN)
+        point_fields(ue, pe, dN, x, g)
+        if not (x[0] * x[3] - x[1] * x[2] > 0.0):
+            return np.nan, NONPOSITIVE_J2
+        e = saturation_point(x, g, H0, law, chi0, Ms, order, grad, hess)
+        if not math.isfinite(e):
+            return np.nan, NOT_FINITE
+        w = pts_w[q] * det
+        energy += w * e
+        for f in range(6):
+            grad[f] *= w
+            if want_jac:
+                for h in range(6):
+                    hess[f, h] *= w
+        add_point_p2(dN, grad, hess, T, want_jac, re, Ke)
+    if want_jac:
+        mirror_upper(Ke)
     return energy, OK
 
 
 @njit(cache=True)
 def assemble_saturation_cells(xe, ue, pe, law, chi0, Ms, H0, pts_w, dN2ref, rpos, jpos, res, jac, want_jac):
-    """Saturation cells added into res / jac at rpos (ne, 12) / jpos (ne, 12, 12) (-1 drops);
-    returns (energy, n_bad, first_bad)."""
-    re = np.empty(12)
-    Ke = np.empty((12, 12))
+    """Saturation cells added into res / jac at rpos (ne, nd) / jpos (ne, nd, nd) (-1 drops), P1
+    displacement if ue has 6 columns (nd = 12), P2 if 12 (nd = 18); returns (energy, n_bad,
+    first_bad)."""
+    nd = ue.shape[1] + 6
+    re = np.empty(nd)
+    Ke = np.empty((nd, nd))
     energy = 0.0
     n_bad = 0
     first_bad = -1
     for e in range(xe.shape[0]):
-        ee, st = saturation_cell(xe[e], ue[e], pe[e], law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, Ke)
+        if nd == 12:
+            ee, st = saturation_cell(xe[e], ue[e], pe[e], law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, Ke)
+        else:
+            ee, st = saturation_cell_p2(xe[e], ue[e], pe[e], law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, Ke)
         if st != OK:
-            n_bad += 1
-            if first_bad < 0:
-                first_bad = e
+            n_bad, first_bad = note_bad(e, n_bad, first_bad)
             continue
         energy += ee
         scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
-    if n_bad > 0:
-        energy = np.inf
-    return energy, n_bad, first_bad
+    return loop_result(energy, n_bad, first_bad)
+
+
+def saturation_element(xe, ue, pe, law, chi0, Ms, H0, want_jac=True, degree=4):
+    """Python wrapper of ``saturation_cell`` (ue (6,)) or ``saturation_cell_p2`` (ue (12,)):
+    (energy, residual, Jacobian, status)."""
+    w, dN2 = quadrature(degree)
+    ue = np.asarray(ue, dtype=np.float64)
+    nd = ue.size + 6
+    re = np.zeros(nd)
+    Ke = np.zeros((nd, nd))
+    cell = saturation_cell if nd == 12 else saturation_cell_p2
+    e, st = cell(np.asarray(xe, dtype=np.float64), ue, np.asarray(pe, dtype=np.float64), int(law), float(chi0),
+                 float(Ms), np.asarray(H0, dtype=np.float64), w, dN2, bool(want_jac), re, Ke)
+    return e, re, Ke, st
 
 
 def quadrature(degree=4):

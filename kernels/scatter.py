@@ -1,4 +1,6 @@
-"""Adding one element's residual and Jacobian into the global arrays at precomputed positions."""
+"""Adding one element's residual and Jacobian into the global arrays at precomputed positions, and
+the bad-cell bookkeeping of the batched loops (``kernels.loops``: the loops' contract)."""
+import numpy as np
 from numba import njit
 
 
@@ -16,3 +18,15 @@ def scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac):
                 p = jpos[e, i, j]
                 if p >= 0:
                     jac[p] += Ke[i, j]
+
+
+@njit(cache=True, inline="always")
+def note_bad(e, n_bad, first_bad):
+    """The bad-cell count and the first bad cell's index after bad cell ``e``: (n_bad, first_bad)."""
+    return n_bad + 1, (e if first_bad < 0 else first_bad)
+
+
+@njit(cache=True, inline="always")
+def loop_result(energy, n_bad, first_bad):
+    """A batched loop's (energy, n_bad, first_bad): the energy is +inf if any cell was bad."""
+    return (np.inf if n_bad > 0 else energy), n_bad, first_bad

@@ -245,9 +245,8 @@ class Assembler:
 
     def set_saturation(self, law, chi0, Ms):
         """A saturating soft-magnetic law (``kernels.saturation``: law code, dimensionless chi0 and
-        Ms) on the beam cells, added to the linear kernels' energy (P1 displacement only)."""
-        if self.u_degree != 1:
-            raise ValueError("a saturating soft-magnetic law needs P1 displacement")
+        Ms) on the beam cells, added to the linear kernels' energy (degree-4 rule, P1 or P2
+        displacement)."""
         if self.saturation is None:
             b = np.flatnonzero(self.kind == BEAM)
             self._sat = (b, np.ascontiguousarray(self.xe[b]), np.ascontiguousarray(self.rpos[b]),
@@ -261,7 +260,7 @@ class Assembler:
             sel = np.searchsorted(b, own)
             return assemble_saturation_cells(np.ascontiguousarray(xe[sel]), np.ascontiguousarray(ue[own]),
                                              np.ascontiguousarray(pe[own]), law, chi0, Ms, self.H0, w, dN2,
-                                             np.full((len(own), 12), -1, dtype=np.int64), jpos[:0], res, self.values,
+                                             np.full((len(own), self.nd), -1, dtype=np.int64), jpos[:0], res, self.values,
                                              False)
         return assemble_saturation_cells(xe, np.ascontiguousarray(ue[b]), np.ascontiguousarray(pe[b]), law, chi0, Ms,
                                          self.H0, w, dN2, rpos, jpos, res, self.values, want_jac)

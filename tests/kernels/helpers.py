@@ -3,8 +3,10 @@ import math
 
 import numpy as np
 
+from kernels.basis import P2_EDGES, p2_grads
 from kernels.constants import AIR_EXT, BEAM, param_row
 from kernels.constitutive import solve_lambda
+from kernels.quadrature import composite_triangle_rule
 
 # [kappa, chi0, Mr_x, gamma, A, Mr_z, G_ratio] (kernels.constants) — sample-4-like, dimensionless,
 # with a remanence off the beam axis and a material stiffer than the stress unit
@@ -47,6 +49,53 @@ def random_cell(rng, size=0.3):
     ue = (xe @ D.T + 0.1 * rng.standard_normal(2)).reshape(6) + 0.01 * size * rng.standard_normal(6)
     pe = size * rng.standard_normal(6)
     return xe, ue, pe
+
+
+# P1 -> P2 prolongation of the 6 u-dofs (midpoints = averages of the vertex values)
+P_U = np.zeros((12, 6))
+for _a in range(3):
+    for _i in range(2):
+        P_U[2 * _a + _i, 2 * _a + _i] = 1.0
+for _e, (_a, _b) in enumerate(P2_EDGES):
+    for _i in range(2):
+        P_U[6 + 2 * _e + _i, 2 * _a + _i] = 0.5
+        P_U[6 + 2 * _e + _i, 2 * _b + _i] = 0.5
+P_FULL = np.zeros((18, 12))
+P_FULL[:12, :6] = P_U
+P_FULL[12:, 6:] = np.eye(6)
+
+
+def p2_nodes(xe):
+    return np.concatenate([xe, 0.5 * (xe[[a for a, _ in P2_EDGES]] + xe[[b for _, b in P2_EDGES]])])
+
+
+def jac_map(xe):
+    Jm = np.column_stack([xe[1] - xe[0], xe[2] - xe[0]])
+    return Jm, np.linalg.det(Jm), np.linalg.inv(Jm)
+
+
+def F_g_at(xe, ue, pe, pts):
+    """numpy F (nq, 2, 2) and ∇ψ (nq, 2) at reference points."""
+    _, _, Ginv = jac_map(xe)
+    dN = np.einsum("ki,qka->qai", Ginv, p2_grads(pts))       # (nq, 6, 2) physical
+    F = np.eye(2)[None] + np.einsum("ai,qaj->qij", ue.reshape(6, 2), dN)
+    g = np.einsum("a,qai->qi", pe, dN)
+    return F, g
+
+
+def random_cell_p2(rng, size=0.3, curvature=0.5):
+    """Random cell with a curved P2 displacement (affine + quadratic + noise), det F > 0.2
+    on a fine point set, and random ψ."""
+    pts = composite_triangle_rule(2, 4)[0]
+    while True:
+        xe, u1, pe = random_cell(rng, size)
+        xn = p2_nodes(xe)
+        r = (xn - xe.mean(axis=0)) / size
+        quad = np.stack([r[:, 0] ** 2, r[:, 0] * r[:, 1], r[:, 1] ** 2], axis=1)
+        ue = (P_U @ u1) + (size * curvature * quad @ rng.standard_normal((3, 2))).ravel()
+        F, _ = F_g_at(xe, ue, pe, pts)
+        if np.linalg.det(F).min() > 0.2:
+            return xe, ue, pe
 
 
 def taylor_orders(f, x, d, eps0=1e-3, n=5):

@@ -4,11 +4,11 @@ from math import factorial
 
 import numpy as np
 import pytest
-from tests.kernels.helpers import (KIND_IDS, KINDS, PARAMS, assert_second_order, param_table, random_cell,
-                                   taylor_orders)
+from tests.kernels.helpers import (KIND_IDS, KINDS, P_FULL, P_U, PARAMS, F_g_at, jac_map, p2_nodes,
+                                   assert_second_order, param_table, random_cell, random_cell_p2, taylor_orders)
 from tests.kernels.helpers import point_ref
 
-from kernels.basis import P2_EDGES, p2_grads
+from kernels.basis import p2_grads
 from kernels.constants import (AIR_PAPER, BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK,
                                P_GAMMA, P_KAPPA, P_MR, P_MRZ)
 from kernels.element import element_energy, motion_element
@@ -19,53 +19,6 @@ from kernels.loops_p2 import (assemble_energy_cells_p2, assemble_motion_cells_p2
 from kernels.quadrature import composite_triangle_rule, triangle_rule
 
 H0 = np.array([0.3, -0.7])
-
-# P1 -> P2 prolongation of the 6 u-dofs (midpoints = averages of the vertex values)
-P_U = np.zeros((12, 6))
-for _a in range(3):
-    for _i in range(2):
-        P_U[2 * _a + _i, 2 * _a + _i] = 1.0
-for _e, (_a, _b) in enumerate(P2_EDGES):
-    for _i in range(2):
-        P_U[6 + 2 * _e + _i, 2 * _a + _i] = 0.5
-        P_U[6 + 2 * _e + _i, 2 * _b + _i] = 0.5
-P_FULL = np.zeros((18, 12))
-P_FULL[:12, :6] = P_U
-P_FULL[12:, 6:] = np.eye(6)
-
-
-def _nodes(xe):
-    return np.concatenate([xe, 0.5 * (xe[[a for a, _ in P2_EDGES]] + xe[[b for _, b in P2_EDGES]])])
-
-
-def _jac_map(xe):
-    Jm = np.column_stack([xe[1] - xe[0], xe[2] - xe[0]])
-    return Jm, np.linalg.det(Jm), np.linalg.inv(Jm)
-
-
-def _F_g_at(xe, ue, pe, pts):
-    """numpy F (nq, 2, 2) and ∇ψ (nq, 2) at reference points."""
-    _, _, Ginv = _jac_map(xe)
-    dN = np.einsum("ki,qka->qai", Ginv, p2_grads(pts))       # (nq, 6, 2) physical
-    F = np.eye(2)[None] + np.einsum("ai,qaj->qij", ue.reshape(6, 2), dN)
-    g = np.einsum("a,qai->qi", pe, dN)
-    return F, g
-
-
-def random_cell_p2(rng, size=0.3, curvature=0.5):
-    """Random cell with a curved P2 displacement (affine + quadratic + noise), det F > 0.2
-    on a fine point set, and random ψ."""
-    pts = composite_triangle_rule(2, 4)[0]
-    while True:
-        xe, u1, pe = random_cell(rng, size)
-        xn = _nodes(xe)
-        r = (xn - xe.mean(axis=0)) / size
-        quad = np.stack([r[:, 0] ** 2, r[:, 0] * r[:, 1], r[:, 1] ** 2], axis=1)
-        ue = (P_U @ u1) + (size * curvature * quad @ rng.standard_normal((3, 2))).ravel()
-        F, _ = _F_g_at(xe, ue, pe, pts)
-        if np.linalg.det(F).min() > 0.2:
-            return xe, ue, pe
-
 
 def _rel(a, b):
     return np.abs(np.asarray(a) - np.asarray(b)).max() / max(np.abs(b).max(), 1e-300)
@@ -144,8 +97,8 @@ def test_curved_energy_against_numpy_formula(rng, kind):
     the model.md formula written out in numpy (independent of the kernels' jets)."""
     pts, w = triangle_rule(6)
     xe, ue, pe = random_cell_p2(rng)
-    _, det, _ = _jac_map(xe)
-    F, g = _F_g_at(xe, ue, pe, pts)
+    _, det, _ = jac_map(xe)
+    F, g = F_g_at(xe, ue, pe, pts)
     ref = sum(w[q] * det * point_ref(F[q], g[q], H0, PARAMS, kind) for q in range(len(w)))
     if kind == BEAM:
         ref += PARAMS[P_GAMMA] * 0.5 * det / 3 * ue[7::2].sum()
@@ -200,7 +153,7 @@ def test_gravity_load_p2(rng):
     p = PARAMS.copy()
     p[P_MR] = p[P_MRZ] = 0.0
     xe, _, _ = random_cell(rng)
-    area = 0.5 * _jac_map(xe)[1]
+    area = 0.5 * jac_map(xe)[1]
     for kind in KINDS:
         e, r, _, st = element_energy_p2(xe, np.zeros(12), np.zeros(6), kind, p, np.zeros(2))
         expect = np.zeros(18)
@@ -217,7 +170,7 @@ def test_objectivity_p2(rng):
     p[P_GAMMA] = 0.0
     for _ in range(3):
         xe, ue, pe = random_cell_p2(rng)
-        X = _nodes(xe)
+        X = p2_nodes(xe)
         th = rng.uniform(-np.pi, np.pi)
         Q = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
         uq = ((X + ue.reshape(6, 2)) @ Q.T - X).ravel()
@@ -268,7 +221,7 @@ def test_min_J2_p2(rng):
     ue = np.array([c[1] for c in cells])
     for degree in (4, 6):
         pts = triangle_rule(degree)[0]
-        ref = [np.linalg.det(_F_g_at(x, u, np.zeros(6), pts)[0]).min() for x, u in zip(xe, ue)]
+        ref = [np.linalg.det(F_g_at(x, u, np.zeros(6), pts)[0]).min() for x, u in zip(xe, ue)]
         assert np.allclose(min_J2_p2(xe, ue, degree), ref, rtol=1e-13, atol=0)
     assert np.allclose(min_J2_p2(xe, ue), min_J2_p2(xe, ue, 4))
     xb = xe.copy()
@@ -280,7 +233,7 @@ def test_min_J2_p2(rng):
 @pytest.mark.parametrize("p_exp", [0.0, 1.0, 2.0])
 def test_motion_element_p2(rng, p_exp):
     xe, ue, _ = random_cell_p2(rng)
-    X = _nodes(xe)
+    X = p2_nodes(xe)
     r, K, st = motion_element_p2(xe, ue, p_exp)
     assert st == OK
     assert np.allclose(r, K @ ue, rtol=0, atol=1e-13 * np.abs(r).max())
@@ -289,14 +242,14 @@ def test_motion_element_p2(rng, p_exp):
     assert np.sum(np.abs(ev) < 1e-10 * ev.max()) == 3 and ev.min() > -1e-10 * ev.max()
     for mode in (np.tile([1.0, 0.0], 6), np.tile([0.0, 1.0], 6), np.column_stack([-X[:, 1], X[:, 0]]).ravel()):
         assert np.abs(K @ mode).max() < 1e-12 * np.abs(K).max()
-    area = 0.5 * _jac_map(xe)[1]
+    area = 0.5 * jac_map(xe)[1]
     K0 = motion_element_p2(xe, ue, 0.0)[1]
     assert np.abs(K - K0 * area ** (-p_exp)).max() <= 1e-13 * np.abs(K).max()
     # energy of a quadratic field against a fine quadrature of the small-strain density
     u_fn = lambda P: np.stack([0.02 * P[:, 0] ** 2 - 0.01 * P[:, 1], 0.03 * P[:, 0] * P[:, 1]], 1)
     uq = u_fn(X).ravel()
     pts, w = triangle_rule(4)
-    Jm, det, Ginv = _jac_map(xe)
+    Jm, det, Ginv = jac_map(xe)
     dN = np.einsum("ki,qka->qai", Ginv, p2_grads(pts))
     gu = np.einsum("ai,qaj->qij", uq.reshape(6, 2), dN)
     eps = 0.5 * (gu + gu.transpose(0, 2, 1))
@@ -421,7 +374,7 @@ def test_cell_fields_p2(rng):
     c = np.array([[1 / 3, 1 / 3]])
     for e in range(6):
         chi0, m0 = table[prow[e], 1], table[prow[e], [P_MR, P_MRZ]]
-        Fr, g = _F_g_at(xe[e], ue[e], pe[e], c)
+        Fr, g = F_g_at(xe[e], ue[e], pe[e], c)
         assert np.allclose(F[e], Fr[0], atol=1e-13) and abs(J2[e] - np.linalg.det(Fr[0])) < 1e-13
         assert np.allclose(E[e], 0.5 * (Fr[0].T @ Fr[0] - np.eye(2)), atol=1e-13)
         Hr = H0 - np.linalg.inv(Fr[0]).T @ g[0]
