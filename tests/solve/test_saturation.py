@@ -8,7 +8,7 @@ from maepetsc.fem import kelvin
 from maepetsc.fem import mesh as meshmod
 from maepetsc.post import quantities
 from tests.helpers import one_line, run_cli
-from tests.solve.helpers import cfg, solved_case
+from tests.solve.helpers import PETSc, cfg, solved_case
 
 R0 = 0.01
 CHI0 = 3.27
@@ -33,14 +33,16 @@ def H_inside(law, H0):
 
 
 @pytest.mark.mpi
+@pytest.mark.parametrize("u_degree", [1, 2])
 @pytest.mark.parametrize("law", ["froehlich", "langevin"])
-def test_rigid_saturating_disc(disc, law, comm):
+def test_rigid_saturating_disc(disc, law, u_degree, comm):
     """Interior field within 0.5 % of the root of H + M(H)/2 = H0 for H0 = 10 ... 500 kA/m (measured
-    2.9e-5 ... 5.3e-5); the linear law's 2 H0 / (2 + chi0) is 24-42 % (Froehlich) and 8-35 %
-    (Langevin) off at 200-500 kA/m."""
+    2.9e-5 ... 5.3e-5, P1 and P2 displacement cells alike); the linear law's 2 H0 / (2 + chi0) is
+    24-42 % (Froehlich) and 8-35 % (Langevin) off at 200-500 kA/m."""
     code = {"froehlich": FROEHLICH, "langevin": LANGEVIN}[law]
     for H0 in (10e3, 50e3, 200e3, 500e3):
-        c = cfg(rigid=True, Mr=0.0, chi0=CHI0, H0=H0, gravity=False, far_field="kelvin", ms_law=law, Ms=MS)
+        c = cfg(rigid=True, Mr=0.0, chi0=CHI0, H0=H0, gravity=False, far_field="kelvin", ms_law=law, Ms=MS,
+                u_degree=u_degree)
         case = solved_case(c, mesh=disc)
         means = quantities.body_means(case, quantities.gather_raw(case, case.X))
         Hx, Hz = means["H_mean_body_A_per_m"]
@@ -53,14 +55,16 @@ def test_rigid_saturating_disc(disc, law, comm):
             assert abs(lin - ex) > 0.1 * ex          # the test can tell the laws apart
 
 
+@pytest.mark.parametrize("u_degree", [1, 2])
 @pytest.mark.parametrize("law", ["froehlich", "langevin"])
-def test_assembled_residual_and_jacobian_are_exact(law):
-    """With the saturation cells in the assembly: residual = gradient of the energy and Jacobian =
-    gradient of the residual (Taylor remainders of order 2) at a deformed, magnetised state."""
+def test_assembled_residual_and_jacobian_are_exact(law, u_degree):
+    """With the saturation cells in the assembly (P1 or P2 displacement): residual = gradient of the
+    energy and Jacobian = gradient of the residual (Taylor remainders of order 2) at a deformed,
+    magnetised state."""
     from tests.kernels.helpers import taylor_orders
 
     # the paper air model: every row is an energy gradient (the extension model's motion rows are not)
-    c = cfg(ms_law=law, h_beam=2.5, box=[20.0, 20.0, 30.0], H0=150e3, air="paper")
+    c = cfg(ms_law=law, h_beam=2.5, box=[20.0, 20.0, 30.0], H0=150e3, air="paper", u_degree=u_degree)
     case = solved_case(cfg(h_beam=2.5, box=[20.0, 20.0, 30.0], H0=0.0, gravity=False))   # its mesh only
     from maepetsc.solve.problem import Cantilever
 
@@ -69,7 +73,7 @@ def test_assembled_residual_and_jacobian_are_exact(law):
     asm = k.asm
     rng = np.random.default_rng(3)
     X = asm.create_vec()
-    X.setArray(0.02 * rng.standard_normal(asm.n_own))
+    X.setArray(0.02 / u_degree ** 2 * rng.standard_normal(asm.n_own))     # every cell admissible
     D = asm.create_vec()
     D.setArray(rng.standard_normal(asm.n_own))
     J = asm.create_mat()
@@ -99,8 +103,27 @@ def test_assembled_residual_and_jacobian_are_exact(law):
         assert min(o[-3:]) > 1.9, (o, r)        # the first halving is pre-asymptotic
 
 
+@pytest.mark.mpi
+def test_p2_saturating_cantilever_one_and_two_ranks_agree(comm):
+    """Sample 4 (fitted), Froehlich, P2 displacement at 50 kA/m: the tip on all ranks and on one
+    agree to 1e-8; the law lowers the tip below the linear law's (same mesh)."""
+    base = dict(sample=4, params="fitted", h_beam=2.5, box=[30.0, 30.0, 45.0], H0=50e3, u_degree=2,
+                path_h_beam=0.0)
+    world = solved_case(cfg(**base, ms_law="froehlich"))
+    self_ = solved_case(cfg(**base, ms_law="froehlich"), comm=PETSc.COMM_SELF, mesh=world.mesh)
+    a = quantities.state_summary(world, world.X).as_dict()
+    b = quantities.state_summary(self_, self_.X).as_dict()
+    for k in ("tip_ux_mm", "tip_uz_mm", "energy_J_per_m"):
+        assert abs(a[k] / b[k] - 1) < 1e-8, (k, a[k], b[k], comm.size)
+    lin = solved_case(cfg(**base), comm=PETSc.COMM_SELF, mesh=world.mesh)
+    t_lin = quantities.state_summary(lin, lin.X).tip_uz_mm
+    assert a["tip_uz_mm"] < 0.97 * t_lin, (a["tip_uz_mm"], t_lin)
+    for k in (world, self_, lin):
+        k.destroy()
+
+
 def test_bad_saturation_input():
     for args, msg in ((["--Ms", "-1"], "Ms = -1"), (["--ms-law", "froehlich", "--sample", "1"], "soft filler"),
-                      (["--ms-law", "langevin", "--u-degree", "2"], "u_degree")):
+                      (["--motion-model", "elastic"], "motion_model = 'elastic'")):
         p, _ = run_cli(["solve", *args])
         assert p.returncode == 2 and msg in one_line(p.stderr), p.stderr
