@@ -10,8 +10,8 @@ same Lamé constants (``MOTION_MU``, ``MOTION_LAMBDA``) and the same stiffening,
 
 frame-invariant (rotations cost nothing), with a barrier at J -> 0, and equal to the linear
 operator to first order: its Hessian at u = 0 is the linear element matrix. Cell energy
-|T|^(-p) ∫_T W(F) dX (P1: F constant, |T|^(1-p) W; P2: the degree-2 rule of
-``kernels.element_p2``). The motion rows are the gradient of this energy, their Jacobian its
+|T|^(-p) ∫_T W(F) dX (P1: F constant, |T|^(1-p) W; P2: the degree-4 rule of the P2 energy
+cells). The motion rows are the gradient of this energy, their Jacobian its
 Hessian (exact; Taylor tests in tests/kernels/test_motion.py).
 
 Point kernel, with F flattened as (F11, F12, F21, F22) and F^(-T) = cof(F)/J:
@@ -25,7 +25,7 @@ from numba import njit
 
 from .constants import BAD_GEOMETRY, NONPOSITIVE_J2, NOT_FINITE, OK
 from .element import MOTION_LAMBDA, MOTION_MU, deformation_gradient, geometry, p1_gradients
-from .element_p2 import Q2_DN, Q2_W, physical_grads
+from .element_p2 import Q4_DN, Q4_W, physical_grads
 from .scatter import scatter_add
 
 MOTION_MODELS = ("linear", "neo-hookean")
@@ -110,7 +110,8 @@ def motion_cell_nh(xe, ue, p_exp, want_jac, re, Ke, dN):
 @njit(cache=True)
 def motion_cell_nh_p2(xe, ue, p_exp, want_jac, re, Ke, dN):
     """P2 neo-Hookean motion element (12 u-dofs, node order of ``kernels.basis``):
-    E = |T|^(-p) ∫_T W(F) by the degree-2 rule. Returns (E, status)."""
+    E = |T|^(-p) ∫_T W(F) by the degree-4 rule of the energy cells (``QUAD_DEGREE_P2``), so that
+    the barrier acts at every point where their det F > 0 is required. Returns (E, status)."""
     det, G00, G01, G10, G11 = geometry(xe)
     if not (det > 0.0 and math.isfinite(det)):
         return np.nan, BAD_GEOMETRY
@@ -124,8 +125,8 @@ def motion_cell_nh_p2(xe, ue, p_exp, want_jac, re, Ke, dN):
                 Ke[r, c] = 0.0
     fac = (0.5 * det) ** (-p_exp) * det
     E = 0.0
-    for q in range(Q2_W.shape[0]):
-        physical_grads(G00, G01, G10, G11, Q2_DN, q, dN)
+    for q in range(Q4_W.shape[0]):
+        physical_grads(G00, G01, G10, G11, Q4_DN, q, dN)
         for i in range(2):
             for J in range(2):
                 v = 1.0 if i == J else 0.0
@@ -135,7 +136,7 @@ def motion_cell_nh_p2(xe, ue, p_exp, want_jac, re, Ke, dN):
         W, st = neo_hookean_point(x, want_jac, P, A)
         if st != OK:
             return np.nan, st
-        w = fac * Q2_W[q]
+        w = fac * Q4_W[q]
         E += w * W
         _add_point(w, dN, 6, P, A, want_jac, re, Ke)
     for r in range(12):

@@ -56,7 +56,7 @@ STUDY_KEYS = [
     Key("H0", list, None, "applied fields to keep, A/m (list; 0 = the gravity state)"),
     Key("air", list, ["extension"], "air models to run (list of 'extension', 'paper')"),
     Key("cases", list, None, "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, "
-        "gravity; name, Mr_angle, remanence, region, length, thickness for other cantilevers}"),
+        "gravity, ms_law, Ms; name, Mr_angle, remanence, region, length, thickness for other cantilevers}"),
     Key("H0_angle", list, None, "field directions, degrees from +x towards +z (list; default the solve key, "
         "90): every case at every angle"),
     Key("solve", dict, {}, "table of solve keys applied to every case (mesh, box, continuation, A, ...); "
@@ -67,7 +67,7 @@ STUDY_KEYS = [
 ]
 DISTRIBUTE = ("cases", "mesh")
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
-             "region", "length", "thickness")
+             "region", "length", "thickness", "ms_law", "Ms")
 # per-case or per-path keys the study sets itself, and output keys of a single solve
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
