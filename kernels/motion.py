@@ -25,8 +25,8 @@ from numba import njit
 
 from .constants import BAD_GEOMETRY, NONPOSITIVE_J2, NOT_FINITE, OK
 from .element import MOTION_LAMBDA, MOTION_MU, deformation_gradient, geometry, p1_gradients
-from .element_p2 import Q4_DN, Q4_W, physical_grads
-from .scatter import scatter_add
+from .element_p2 import Q4_DN, Q4_W, physical_grads, point_fields
+from .scatter import scatter_add, zero_outputs
 
 MOTION_MODELS = ("linear", "neo-hookean")
 
@@ -94,11 +94,7 @@ def motion_cell_nh(xe, ue, p_exp, want_jac, re, Ke, dN):
     W, st = neo_hookean_point(x, want_jac, P, A)
     if st != OK:
         return np.nan, st
-    for r in range(6):
-        re[r] = 0.0
-        if want_jac:
-            for c in range(6):
-                Ke[r, c] = 0.0
+    zero_outputs(re, Ke, want_jac)
     w = (0.5 * det) ** (1.0 - p_exp)
     _add_point(w, dN, 3, P, A, want_jac, re, Ke)
     for r in range(6):
@@ -118,21 +114,14 @@ def motion_cell_nh_p2(xe, ue, p_exp, want_jac, re, Ke, dN):
     x = np.empty(4)
     P = np.empty(4)
     A = np.empty((4, 4))
-    for r in range(12):
-        re[r] = 0.0
-        if want_jac:
-            for c in range(12):
-                Ke[r, c] = 0.0
+    zero_outputs(re, Ke, want_jac)
+    g = np.empty(2)
+    pe = np.zeros(6)
     fac = (0.5 * det) ** (-p_exp) * det
     E = 0.0
     for q in range(Q4_W.shape[0]):
         physical_grads(G00, G01, G10, G11, Q4_DN, q, dN)
-        for i in range(2):
-            for J in range(2):
-                v = 1.0 if i == J else 0.0
-                for a in range(6):
-                    v += ue[2 * a + i] * dN[a, J]
-                x[2 * i + J] = v
+        point_fields(ue, pe, dN, x, g)
         W, st = neo_hookean_point(x, want_jac, P, A)
         if st != OK:
             return np.nan, st

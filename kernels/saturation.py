@@ -24,7 +24,7 @@ from .element import add_point, deformation_gradient, geometry, p1_gradients, po
 from .element_p2 import N_DOF, add_point_p2, mirror_upper, physical_grads, point_fields
 from .jets import jfun, jmul, jscale
 from .quadrature import triangle_rule
-from .scatter import loop_result, note_bad, scatter_add
+from .scatter import loop_result, note_bad, scatter_add, zero_outputs
 
 LINEAR, FROEHLICH, LANGEVIN = 0, 1, 2
 LAW_NAMES = ("linear", "froehlich", "langevin")
@@ -118,11 +118,7 @@ def saturation_cell(xe, ue, pe, law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, 
     deformation_gradient(ue, dN, x)
     if x[0] * x[3] - x[1] * x[2] <= 0.0:
         return np.nan, NONPOSITIVE_J2
-    for i in range(12):
-        re[i] = 0.0
-        if want_jac:
-            for j in range(12):
-                Ke[i, j] = 0.0
+    zero_outputs(re, Ke, want_jac)
     Bm = np.empty((6, 12))
     HB = np.empty((6, 12))
     g = np.empty(2)
@@ -160,11 +156,7 @@ def saturation_cell_p2(xe, ue, pe, law, chi0, Ms, H0, pts_w, dN2ref, want_jac, r
     grad = np.empty(6)
     hess = np.empty((6, 6))
     T = np.empty((6, N_DOF))
-    for i in range(N_DOF):
-        re[i] = 0.0
-        if want_jac:
-            for j in range(N_DOF):
-                Ke[i, j] = 0.0
+    zero_outputs(re, Ke, want_jac)
     energy = 0.0
     order = 2 if want_jac else 1
     for q in range(pts_w.shape[0]):

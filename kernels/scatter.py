@@ -30,3 +30,14 @@ def note_bad(e, n_bad, first_bad):
 def loop_result(energy, n_bad, first_bad):
     """A batched loop's (energy, n_bad, first_bad): the energy is +inf if any cell was bad."""
     return (np.inf if n_bad > 0 else energy), n_bad, first_bad
+
+
+@njit(cache=True, inline="always")
+def zero_outputs(re, Ke, want_jac):
+    """re[:] = 0 and, if ``want_jac``, Ke[:, :] = 0 (an element's outputs before accumulation)."""
+    n = re.shape[0]
+    for i in range(n):
+        re[i] = 0.0
+        if want_jac:
+            for j in range(n):
+                Ke[i, j] = 0.0
