@@ -1,9 +1,11 @@
 """motion_model = 'neo-hookean': the extension air follows the curled beam to 200 kA/m where the
 linear mesh motion folds; the tip at moderate fields does not depend on the mesh motion."""
+import numpy as np
 import pytest
 
 from maepetsc.post import quantities
 from maepetsc.solve.continuation import ContinuationError
+from maepetsc.solve.problem import Cantilever
 from tests.solve.helpers import PETSc, cfg, solved_case
 
 # sample 4 fitted on a coarse mesh, model.md's box (docs/saturation.md: the same stop at 1 mm)
@@ -38,3 +40,36 @@ def test_neo_hookean_motion_one_and_two_ranks_agree(comm):
             assert abs(a[k] / b[k] - 1) < 1e-8, (u_degree, k, a[k], b[k], comm.size)
         world.destroy()
         self_.destroy()
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("u_degree", [1, 2])
+def test_assembled_jacobian_with_neo_hookean_motion_and_saturation(u_degree, comm):
+    """Extension air with the neo-Hookean motion rows and the Froehlich cells at 150 kA/m: the
+    assembled Jacobian is the derivative of the residual (order 2) at a strongly deformed state,
+    on 1 and 2 ranks (state and direction functions of the raw dof)."""
+    c = cfg(sample=4, params="fitted", h_beam=2.5, box=[10.0, 10.0, 10.0], motion_model="neo-hookean",
+            ms_law="froehlich", u_degree=u_degree)
+    case = Cantilever(c, PETSc)
+    case.set_load(1.0, 150e3)
+    asm = case.asm
+    raw = asm.num.raw_of_global[asm.rstart:asm.rend].astype(float)
+    X = asm.create_vec()
+    X.setArray(0.02 / u_degree ** 2 * np.sin(1.7 * raw + 0.3))      # every cell admissible
+    D = asm.create_vec()
+    D.setArray(np.cos(2.3 * raw))
+    J = asm.create_mat()
+    F0, F1, JD = asm.create_vec(), asm.create_vec(), asm.create_vec()
+    assert asm.residual(X, F0) == 0
+    asm.jacobian(X, J)
+    J.mult(D, JD)
+    errs = []
+    for eps in (5e-4, 2.5e-4, 1.25e-4):
+        Y = X.copy()
+        Y.axpy(eps, D)
+        asm.residual(Y, F1)
+        F1.axpy(-1.0, F0)
+        F1.axpy(-eps, JD)
+        errs.append(F1.norm())
+    orders = [np.log2(errs[k] / errs[k + 1]) for k in range(2)]
+    assert min(orders) > 1.9, (orders, errs)
