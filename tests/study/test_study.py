@@ -284,7 +284,7 @@ def test_two_level_study_matches_direct_solves(shared_tmp, solve, comm):
 
 
 def test_new_keys_at_their_defaults_keep_the_settings_hash():
-    """far_field, radius, ms_law, Ms and the general-cantilever keys enter a branch's hash only when
+    """far_field, radius, ms_law, Ms, motion_model and the general-cantilever keys enter a branch's hash only when
     set: results stored before
     these keys existed stay valid; setting them changes the hash."""
     import hashlib
@@ -295,7 +295,7 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
     from maepetsc.study.runner import HASHED_IF_SET, NOT_HASHED, settings_hash
 
     c = cfgmod.validate({})
-    assert set(HASHED_IF_SET) == {"far_field", "radius", "ms_law", "Ms"} | set(cfgmod.GENERAL_KEYS)
+    assert set(HASHED_IF_SET) == {"far_field", "radius", "ms_law", "Ms", "motion_model"} | set(cfgmod.GENERAL_KEYS)
     old = {k: v for k, v in c.items() if k not in NOT_HASHED and k not in HASHED_IF_SET}
     blob = json_.dumps({"cfg": old, "targets": [40000.0], "maepetsc": __version__}, sort_keys=True)
     assert settings_hash(c, [40000.0]) == hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -303,3 +303,4 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
     assert settings_hash(k, [40000.0]) != settings_hash(c, [40000.0])
     assert settings_hash(c.replace(far_field="kelvin"), [40000.0]) != settings_hash(k, [40000.0])
     assert settings_hash(c.replace(ms_law="froehlich"), [40000.0]) != settings_hash(c, [40000.0])
+    assert settings_hash(c.replace(motion_model="neo-hookean"), [40000.0]) != settings_hash(c, [40000.0])
