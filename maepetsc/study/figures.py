@@ -394,10 +394,16 @@ def induction_map(vtu, path, title):
     gx = np.linspace(lo[0], hi[0], 220)
     gz = np.linspace(lo[1], hi[1], 220)
     GX, GZ = np.meshgrid(gx, gz)
-    bx = mtri.LinearTriInterpolator(tri, Bv[:, 0])(GX, GZ)
-    bz = mtri.LinearTriInterpolator(tri, Bv[:, 1])(GX, GZ)
-    ax.streamplot(gx, gz, np.ma.filled(bx, np.nan), np.ma.filled(bz, np.nan), color="w", linewidth=0.6,
-                  density=1.6, arrowsize=0.7)
+    try:
+        bx = mtri.LinearTriInterpolator(tri, Bv[:, 0])(GX, GZ)
+        bz = mtri.LinearTriInterpolator(tri, Bv[:, 1])(GX, GZ)
+    except RuntimeError:
+        # overlapping triangles: curved P2 air cells drawn straight can (docs/saturation.md, high
+        # fields); the map without field lines
+        bx = bz = None
+    if bx is not None:
+        ax.streamplot(gx, gz, np.ma.filled(bx, np.nan), np.ma.filled(bz, np.nan), color="w", linewidth=0.6,
+                      density=1.6, arrowsize=0.7)
     _outline(ax, xy, cells, beam, colors="r", linewidths=1.0)
     fig.colorbar(pc, ax=ax, label="|B| (mT)", shrink=0.9, pad=0.02)
     ax.set_xlim(lo[0], hi[0])
