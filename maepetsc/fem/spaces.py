@@ -21,6 +21,9 @@ LOCAL_EDGES = np.array([[0, 1], [1, 2], [2, 0]])
 
 @dataclass
 class Spaces:
+    dim = 2                   # displacement components (class constants: maepetsc.fem.spaces3d has 3)
+    n_psi_cell = 6            # psi dofs per cell (P2 triangle)
+    local_edges = LOCAL_EDGES
     n_vertices: int
     edges: np.ndarray         # (n_edges, 2) vertex pairs, sorted within the pair
     cell_edges: np.ndarray    # (nc, 3) edge of the local edges (0,1), (1,2), (2,0)
@@ -68,24 +71,26 @@ class Spaces:
         return np.stack([b + 2 * e, b + 2 * e + 1], axis=-1)
 
 
-def unique_edges(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unique undirected edges of a triangle mesh and each cell's three edge indices."""
-    pairs = np.sort(cells[:, LOCAL_EDGES].reshape(-1, 2), axis=1)
+def unique_edges(cells: np.ndarray, local_edges: np.ndarray = LOCAL_EDGES) -> tuple[np.ndarray, np.ndarray]:
+    """Unique undirected edges of a simplex mesh and each cell's edge indices (in the order of
+    ``local_edges``: the triangle's three by default, ``maepetsc.fem.mesh3d.TET_EDGES`` for tets)."""
+    pairs = np.sort(cells[:, local_edges].reshape(-1, 2), axis=1)
     # one int64 key per pair (same order as np.unique(pairs, axis=0), 6x faster at 1e6 dofs)
     nv = int(cells.max()) + 1 if cells.size else 1
     keys, inverse = np.unique(pairs[:, 0] * nv + pairs[:, 1], return_inverse=True)
     edges = np.stack([keys // nv, keys % nv], axis=1)
-    return edges, inverse.reshape(-1, 3)
+    return edges, inverse.reshape(-1, len(local_edges))
 
 
 def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree: int = 1) -> Spaces:
     """Dof maps and boundary conditions of model.md for a :class:`maepetsc.fem.mesh.Mesh`.
 
-    u = 0 at every vertex with x <= clamp_x_m (the holder) and on 'outer'; psi = 0 on 'outer'
-    (its vertices and edges).  With ``air == "extension"`` the free u dofs of vertices that
-    touch no beam cell are mesh-motion rows.  ``u_degree = 2``: P2 displacement (see the module
-    docstring); an edge node is clamped if its midpoint has x <= clamp_x_m (both vertices do) or
-    the edge is on 'outer', and its u dofs are mesh-motion rows if the edge belongs to no beam cell.
+    u = 0 at every vertex with x <= clamp_x_m (the holder), on 'outer' and on every node of a
+    magnet cell (region 2: fixed bodies); psi = 0 on 'outer' (its vertices and edges).  With
+    ``air == "extension"`` the free u dofs of vertices that touch no beam cell are mesh-motion rows.
+    ``u_degree = 2``: P2 displacement (see the module docstring); an edge node is clamped if its
+    midpoint has x <= clamp_x_m (both vertices do) or the edge is on 'outer', and its u dofs are
+    mesh-motion rows if the edge belongs to no beam cell.
     """
     if u_degree not in (1, 2):
         raise ValueError(f"u_degree = {u_degree!r}: allowed are 1, 2")
@@ -113,7 +118,9 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree:
         outer_e = np.isin(edges[:, 0] * nv + edges[:, 1], oe[:, 0] * nv + oe[:, 1])
     tol = 1e-9 * max(1.0, float(np.ptp(mesh.points[:, 0])))
     clamped_v = np.flatnonzero(mesh.points[:, 0] <= clamp_x_m + tol)
-    for v in (outer_v, clamped_v):
+    magnet_c = np.asarray(mesh.region) == 2
+    magnet_v = np.unique(cells[magnet_c])
+    for v in (outer_v, clamped_v, magnet_v):
         fixed[2 * v] = True
         fixed[2 * v + 1] = True
     fixed[po + outer_v] = True
@@ -123,6 +130,9 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree:
         clamped_e = np.flatnonzero((xmid <= clamp_x_m + tol) | outer_e)
         fixed[2 * nv + 2 * clamped_e] = True
         fixed[2 * nv + 2 * clamped_e + 1] = True
+        magnet_e = np.unique(cell_edges[magnet_c])
+        fixed[2 * nv + 2 * magnet_e] = True
+        fixed[2 * nv + 2 * magnet_e + 1] = True
 
     beam_cells = np.asarray(mesh.region) == 0
     beam_vertex = np.zeros(nv, dtype=bool)
@@ -148,9 +158,10 @@ FOLD_WEIGHT = 0.5
 
 
 def traction_fold(mesh, spaces, cells) -> np.ndarray | None:
-    """Per cell of ``cells`` and local edge k (0, 1), (1, 2), (2, 0): the local vertex (0-2)
-    whose displacement equation also takes ``FOLD_WEIGHT`` times the energy equation of the
-    edge's midside node, or -1. None unless P2 displacement with extension air.
+    """Per cell of ``cells`` and local edge k (``spaces.local_edges``: (0, 1), (1, 2), (2, 0) of
+    a triangle): the local vertex whose displacement equation also takes ``FOLD_WEIGHT`` times
+    the energy equation of the edge's midside node, or -1. None unless P2 displacement with
+    extension air. The same in 3D (:mod:`maepetsc.fem.spaces3d`, six edges per tetrahedron).
 
     The folded edges are the first air layer: air edges with exactly one beam vertex whose
     midside node is a mesh-motion dof. The beam equations are dU/du (model.md); with P2 the
@@ -170,12 +181,12 @@ def traction_fold(mesh, spaces, cells) -> np.ndarray | None:
     bv = spaces.beam_vertex
     beam_edge = np.zeros(spaces.n_edges, dtype=bool)
     beam_edge[spaces.cell_edges[beam].ravel()] = True
-    first = (~beam_edge) & (bv[E[:, 0]] ^ bv[E[:, 1]]) & spaces.motion_row[2 * nv + 2 * np.arange(len(E))]
+    first = (~beam_edge) & (bv[E[:, 0]] ^ bv[E[:, 1]]) & spaces.motion_row[spaces.dim * nv + spaces.dim * np.arange(len(E))]
     cells = np.asarray(cells)
     cv = np.asarray(mesh.cells, dtype=np.int64)[cells]
     ce = spaces.cell_edges[cells]
-    out = np.full((len(cells), 3), -1, dtype=np.int64)
-    for k, (i, j) in enumerate(LOCAL_EDGES):
+    out = np.full((len(cells), len(spaces.local_edges)), -1, dtype=np.int64)
+    for k, (i, j) in enumerate(spaces.local_edges):
         sel = first[ce[:, k]]
         out[sel, k] = np.where(bv[cv[sel, i]], i, j)
     return out

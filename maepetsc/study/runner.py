@@ -56,9 +56,12 @@ STUDY_KEYS = [
     Key("H0", list, None, "applied fields to keep, A/m (list; 0 = the gravity state)"),
     Key("air", list, ["extension"], "air models to run (list of 'extension', 'paper')"),
     Key("cases", list, None, "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, "
-        "gravity, ms_law, Ms; name, Mr_angle, remanence, region, length, thickness for other cantilevers}"),
+        "gravity, ms_law, Ms; name, Mr_angle, remanence, region, magnet, length, thickness for other "
+        "cantilevers}"),
     Key("H0_angle", list, None, "field directions, degrees from +x towards +z (list; default the solve key, "
         "90): every case at every angle"),
+    Key("magnet_gap_mm", list, None, "gaps between the beam's bottom face and the top of its [[magnet]] "
+        "rectangles, mm (list): every case at every gap, its magnets moved vertically (docs/magnets.md)"),
     Key("solve", dict, {}, "table of solve keys applied to every case (mesh, box, continuation, A, ...); "
         "sub-tables [solve.extension] / [solve.paper] for one air model"),
     Key("figures", dict, {}, "table: field_case = {sample, params, air, H0} for the strain and field maps"),
@@ -67,14 +70,16 @@ STUDY_KEYS = [
 ]
 DISTRIBUTE = ("cases", "mesh")
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
-             "region", "length", "thickness", "ms_law", "Ms")
+             "region", "magnet", "length", "thickness", "ms_law", "Ms")
 # per-case or per-path keys the study sets itself, and output keys of a single solve
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
-MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region")
+MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region",
+             "magnet")
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
-HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS
+HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS + ("dim",) \
+    + cfgmod.DIM3_KEYS
 DEFAULT_OUTPUT = "out/paper"
 GENERAL_COLUMNS = ["case", "H0_angle_deg", "tip_angle_deg"]   # studies of named cases or field angles
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
@@ -94,6 +99,7 @@ class Case:
     cfg: cfgmod.SolveConfig
     branches: dict = field(default_factory=dict)   # kind -> list of H0 targets
     family: str = ""                 # the group without the field angle of an H0_angle list
+    gap_mm: float | None = None      # the magnet gap of a magnet_gap_mm list
 
     def branch_hash(self, kind: str) -> str:
         return settings_hash(self.cfg, self.branches[kind])
@@ -150,6 +156,23 @@ def _number_list(name, value) -> list:
     return [float(v) for v in value]
 
 
+def at_gap(keys: dict, solve: dict, gap_mm: float, where: str) -> dict:
+    """``keys`` with the case's (else [solve]'s) built-in magnets moved vertically together so that
+    the top of the highest is ``gap_mm`` below the beam's bottom face z = -a/2."""
+    mags = keys.get("magnet", solve.get("magnet"))
+    if not isinstance(mags, list) or not mags or not all(isinstance(m, dict) and "center_mm" in m for m in mags):
+        raise ConfigError(f"{where}: magnet_gap_mm needs [[magnet]] rectangles (center_mm, size_mm) in the case "
+                          "or in [solve]")
+    a = float(keys.get("thickness", solve.get("thickness", cfgmod.A_MM)))
+    try:
+        top = max(float(m["center_mm"][1]) + 0.5 * float(m["size_mm"][1]) for m in mags)
+    except (KeyError, TypeError, IndexError, ValueError):
+        raise ConfigError(f"{where}: magnet = {mags!r}: expected center_mm = [x, z], size_mm = [w, h]") from None
+    dz = -a / 2 - gap_mm - top
+    moved = [dict(m, center_mm=[m["center_mm"][0], m["center_mm"][1] + dz]) for m in mags]
+    return {**keys, "magnet": moved}
+
+
 def parse(spec: dict, source: str | None = None) -> Study:
     """Validate a study dict (from TOML); raises ConfigError naming the offending key and value."""
     if isinstance(spec.get("H0_angle"), (int, float)) and not isinstance(spec["H0_angle"], bool):
@@ -184,6 +207,11 @@ def parse(spec: dict, source: str | None = None) -> Study:
         angles = _number_list("H0_angle", spec["H0_angle"])
         if "H0_angle" in solve or any("H0_angle" in t for t in per_air.values()):
             raise ConfigError("H0_angle is a study key here (a list of angles): not also in [solve]")
+    gaps = [None]
+    if spec["magnet_gap_mm"] is not None:
+        gaps = _number_list("magnet_gap_mm", spec["magnet_gap_mm"])
+        if min(gaps) <= 0:
+            raise ConfigError(f"magnet_gap_mm = {spec['magnet_gap_mm']!r}: gaps must be > 0 mm")
     for i, c in enumerate(raw_cases):
         for k in c:
             if k not in CASE_KEYS:
@@ -197,18 +225,22 @@ def parse(spec: dict, source: str | None = None) -> Study:
         keys = {k: v for k, v in c.items() if k != "name"}
         for a in air:
             for ang in angles:
-                try:
-                    cfg = cfgmod.validate({**solve, **per_air.get(a, {}), **keys, "air": a, "H0": 0.0,
-                                           **({} if ang is None else {"H0_angle": ang})})
-                except ConfigError as e:
-                    raise ConfigError(f"cases[{i}]: {e}") from None
-                family = label or _case_name(cfg["sample"], cfg["params"])
-                group = family if ang is None else f"{family}-a{ang:g}"
-                name = f"{group}-{a}"
-                if name in names:
-                    raise ConfigError(f"cases[{i}] = {c!r}: case {name!r} appears twice (give it a name)")
-                names.add(name)
-                cases.append(Case(name=name, group=group, cfg=cfg, branches=dict(branches), family=family))
+                for gap in gaps:
+                    kg = keys if gap is None else at_gap(keys, solve, gap, f"cases[{i}]")
+                    try:
+                        cfg = cfgmod.validate({**solve, **per_air.get(a, {}), **kg, "air": a, "H0": 0.0,
+                                               **({} if ang is None else {"H0_angle": ang})})
+                    except ConfigError as e:
+                        raise ConfigError(f"cases[{i}]{'' if gap is None else f' at magnet gap {gap:g} mm'}: {e}") \
+                            from None
+                    family = label or _case_name(cfg["sample"], cfg["params"])
+                    group = (family if ang is None else f"{family}-a{ang:g}") + ("" if gap is None else f"-g{gap:g}")
+                    name = f"{group}-{a}"
+                    if name in names:
+                        raise ConfigError(f"cases[{i}] = {c!r}: case {name!r} appears twice (give it a name)")
+                    names.add(name)
+                    cases.append(Case(name=name, group=group, cfg=cfg, branches=dict(branches), family=family,
+                                      gap_mm=gap))
     figs = spec["figures"]
     if any(k != "field_case" for k in figs):
         raise ConfigError(f"figures = {figs!r}: allowed key is field_case = {{sample, params, air, H0}}")
@@ -370,7 +402,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
 
     pool = []                       # Cantilevers reused across cases with the same mesh and air model
     try:
-        field_paths = _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
+        _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
     finally:
         for c in pool:
             c.destroy()
@@ -381,37 +413,36 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     skipped = [f"{c.name}/{k}" for c in study.cases for k in c.branches if k not in todo[c.name]]
     wall = time.perf_counter() - t_start
     info = {"computed": computed, "skipped": skipped, "solve_wall_s": wall, "output": out,
-            "distribute": mode, "ranks": comm.size, "field_paths": field_paths}
-    root(_finish, study, out, info, t_start, log)
+            "distribute": mode, "ranks": comm.size}
+    _finish(study, out, info, t_start, log, comm)
     info["wall_s"] = time.perf_counter() - t_start
     info["progress"] = lines
     return info
 
 
 def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool):
-    """Solve the cases; returns the field maps' paths if a rank drew them already (cases mode:
-    the rank that computed the field case, while the others still solve), else None."""
+    """Solve the cases: whole cases per rank (``cases``) or each case on all ranks (``mesh``)."""
     if mode == "cases":
         mine = _assign(work, comm.size)[comm.rank]
-        err, drawn = None, None
+        err = None
         try:
             for case in mine:
                 _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
                           PETSc.COMM_SELF, pool)
-                if case is figures.field_case_of(study):
-                    drawn = figures.field_maps(study, out)
         except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
             err = f"rank {comm.rank}: {type(e).__name__}: {e}"
-        results = comm.allgather((err, drawn))
-        errs = [e for e, _ in results if e]
-        if errs:
-            raise CaseError("; ".join(errs))
-        return next((d for _, d in results if d is not None), None)
+        _raise_any(comm, err)
     else:
         for case in work:
             _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
                       PETSc.COMM_WORLD, pool)
-        return None
+
+
+def _raise_any(comm, err) -> None:
+    """Collective: CaseError on every rank if any rank's ``err`` is set."""
+    errs = [e for e in comm.allgather(err) if e]
+    if errs:
+        raise CaseError("; ".join(errs))
 
 
 def _mesh_key(case: Case) -> tuple:
@@ -424,15 +455,19 @@ def _cost_estimate(case: Case) -> float:
     return len(case.branches) * (1.3 if loadpath.two_level(case.cfg) else 1.0)
 
 
-def _assign(cases: list, size: int) -> list:
-    """Cases per rank: longest estimated first onto the least loaded rank; study order kept per rank."""
+def _balance(costs: list, size: int) -> list:
+    """Indices per rank: longest first onto the least loaded rank; ascending within a rank."""
     load, parts = [0.0] * size, [[] for _ in range(size)]
-    order = sorted(range(len(cases)), key=lambda i: -_cost_estimate(cases[i]))
-    for i in order:
+    for i in sorted(range(len(costs)), key=lambda i: -costs[i]):
         r = min(range(size), key=lambda k: (load[k], k))
-        load[r] += _cost_estimate(cases[i])
+        load[r] += costs[i]
         parts[r].append(i)
-    return [[cases[i] for i in sorted(p)] for p in parts]
+    return [sorted(p) for p in parts]
+
+
+def _assign(cases: list, size: int) -> list:
+    """Cases per rank by their estimated cost; study order kept per rank."""
+    return [[cases[i] for i in p] for p in _balance([_cost_estimate(c) for c in cases], size)]
 
 
 def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose: bool, pcomm, pool: list):
@@ -583,7 +618,7 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "coarse": p.get("coarse") if p else None,
                 "f1_Hz": p.get("f1_Hz") if p else None, "f2_Hz": p.get("f2_Hz") if p else None,
                 "family": case.family or case.group, "H0_angle_deg": case.cfg["H0_angle"],
-                "tip_angle_deg": p.get("tip_angle_deg") if p else None,
+                "tip_angle_deg": p.get("tip_angle_deg") if p else None, "magnet_gap_mm": case.gap_mm,
             })
     return rows, failures
 
@@ -612,19 +647,42 @@ def write_results_csv(path: str, rows: list, columns=RESULT_COLUMNS) -> None:
                             for k in columns])
 
 
-def _finish(study: Study, out: str, info: dict, t_start: float, log) -> None:
-
-    rows, failures = collect(study, out)
+def _finish(study: Study, out: str, info: dict, t_start: float, log, comm) -> None:
+    """Collective: results.csv and the report on rank 0, the figures shared over the ranks."""
+    root = _Root(comm)
+    rows, failures = root(collect, study, out)
     general = any(c.group != _case_name(c.cfg["sample"], c.cfg["params"]) for c in study.cases)
-    write_results_csv(os.path.join(out, "results.csv"), rows,
-                      RESULT_COLUMNS + (GENERAL_COLUMNS if general else []))
+    gaps = ["magnet_gap_mm"] if any(c.gap_mm is not None for c in study.cases) else []
+    root(write_results_csv, os.path.join(out, "results.csv"), rows,
+         RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps)
     t0 = time.perf_counter()
-    figs = figures.make_all(study, out, rows, failures, field_paths=info.get("field_paths"))
+    figs = draw_figures(study, out, rows, failures, comm)
     t_fig = time.perf_counter() - t0
     info["figures"] = figs
-    info["wall_s"] = time.perf_counter() - t_start
-    report.write_summary(os.path.join(out, "summary.md"), study, out, rows, failures, info, t_fig)
-    for line in report.terminal_table(study, rows, failures):
-        log(line)
-    log(f"wrote {out}/results.csv, summary.md, {len(figs)} figures; {len(info['computed'])} branch(es) "
-        f"computed, {len(info['skipped'])} up to date; wall time {info['wall_s']:.1f} s")
+
+    def report_and_log():
+        info["wall_s"] = time.perf_counter() - t_start
+        report.write_summary(os.path.join(out, "summary.md"), study, out, rows, failures, info, t_fig)
+        for line in report.terminal_table(study, rows, failures):
+            log(line)
+        log(f"wrote {out}/results.csv, summary.md, {len(figs)} figures; {len(info['computed'])} branch(es) "
+            f"computed, {len(info['skipped'])} up to date; wall time {info['wall_s']:.1f} s")
+    root(report_and_log)
+
+
+def draw_figures(study: Study, out: str, rows: list, failures: list, comm) -> list:
+    """Collective: the study's figures (:func:`maepetsc.study.figures.jobs`) drawn on all ranks,
+    balanced by their estimated cost; the paths written, in the figures' order, on every rank."""
+    todo = figures.jobs(study, out, rows, failures)
+    mine = _balance([j.cost_s for j in todo], comm.size)[comm.rank]
+    drawn, err = {}, None
+    try:
+        for i in mine:
+            drawn[i] = todo[i].draw()
+    except Exception as e:  # noqa: BLE001 - reported on every rank below
+        err = f"rank {comm.rank}: figure {todo[i].name}: {type(e).__name__}: {e}"
+    _raise_any(comm, err)
+    paths = {}
+    for part in comm.allgather(drawn):
+        paths.update(part)
+    return [paths[i] for i in sorted(paths)]
