@@ -9,35 +9,7 @@ import pytest
 
 from maepetsc.solve.problem import Cantilever
 from tests.helpers import assert_partitioned
-from tests.solve.helpers import PETSc, cfg
-
-
-def _orders(case, fused):
-    asm = case.asm
-    # state and direction as functions of the raw dof: the same on any number of ranks
-    raw = asm.num.raw_of_global[asm.rstart:asm.rend].astype(float)
-    X = asm.create_vec()
-    X.setArray(2e-3 * np.sin(1.7 * raw + 0.3))
-    D = asm.create_vec()
-    D.setArray(np.cos(2.3 * raw))
-    J = asm.create_mat()
-    F0, F1, JD = asm.create_vec(), asm.create_vec(), asm.create_vec()
-    if fused:
-        asm.residual(X, F0, with_jacobian=True)
-        J.assemble()
-    else:
-        asm.residual(X, F0)
-        asm.jacobian(X, J)
-    J.mult(D, JD)
-    errs = []
-    for eps in (2e-3, 1e-3, 5e-4):
-        Y = X.copy()
-        Y.axpy(eps, D)
-        asm.residual(Y, F1)
-        F1.axpy(-1.0, F0)
-        F1.axpy(-eps, JD)
-        errs.append(F1.norm())
-    return [np.log2(errs[k] / errs[k + 1]) for k in range(2)], errs
+from tests.solve.helpers import PETSc, assembled_taylor_orders as _orders, cfg
 
 
 @pytest.mark.mpi

@@ -68,3 +68,33 @@ def user_options(**kw):
     finally:
         for k in kw:
             opts.delValue(k)
+
+
+def assembled_taylor_orders(case, fused=False, amplitude=2e-3, eps=(2e-3, 1e-3, 5e-4)):
+    """Observed orders of |R(X + ε D) - R(X) - ε J(X) D| (assembled, distributed) at a state X and
+    direction D that are functions of the raw dof (the same on any number of ranks): (orders, errors)."""
+    asm = case.asm
+    # state and direction as functions of the raw dof: the same on any number of ranks
+    raw = asm.num.raw_of_global[asm.rstart:asm.rend].astype(float)
+    X = asm.create_vec()
+    X.setArray(amplitude * np.sin(1.7 * raw + 0.3))
+    D = asm.create_vec()
+    D.setArray(np.cos(2.3 * raw))
+    J = asm.create_mat()
+    F0, F1, JD = asm.create_vec(), asm.create_vec(), asm.create_vec()
+    if fused:
+        asm.residual(X, F0, with_jacobian=True)
+        J.assemble()
+    else:
+        asm.residual(X, F0)
+        asm.jacobian(X, J)
+    J.mult(D, JD)
+    errs = []
+    for e in eps:
+        Y = X.copy()
+        Y.axpy(e, D)
+        asm.residual(Y, F1)
+        F1.axpy(-1.0, F0)
+        F1.axpy(-e, JD)
+        errs.append(F1.norm())
+    return [np.log2(errs[k] / errs[k + 1]) for k in range(len(errs) - 1)], errs

@@ -1,12 +1,11 @@
 """motion_model = 'neo-hookean': the extension air follows the curled beam to 200 kA/m where the
 linear mesh motion folds; the tip at moderate fields does not depend on the mesh motion."""
-import numpy as np
 import pytest
 
 from maepetsc.post import quantities
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.problem import Cantilever
-from tests.solve.helpers import PETSc, cfg, solved_case
+from tests.solve.helpers import PETSc, assembled_taylor_orders, cfg, solved_case
 
 # sample 4 fitted on a coarse mesh, model.md's box (docs/saturation.md: the same stop at 1 mm)
 BASE = dict(sample=4, params="fitted", h_beam=2.5, box=[60.0, 60.0, 90.0], path_h_beam=0.0)
@@ -52,24 +51,6 @@ def test_assembled_jacobian_with_neo_hookean_motion_and_saturation(u_degree, com
             ms_law="froehlich", u_degree=u_degree)
     case = Cantilever(c, PETSc)
     case.set_load(1.0, 150e3)
-    asm = case.asm
-    raw = asm.num.raw_of_global[asm.rstart:asm.rend].astype(float)
-    X = asm.create_vec()
-    X.setArray(0.02 / u_degree ** 2 * np.sin(1.7 * raw + 0.3))      # every cell admissible
-    D = asm.create_vec()
-    D.setArray(np.cos(2.3 * raw))
-    J = asm.create_mat()
-    F0, F1, JD = asm.create_vec(), asm.create_vec(), asm.create_vec()
-    assert asm.residual(X, F0) == 0
-    asm.jacobian(X, J)
-    J.mult(D, JD)
-    errs = []
-    for eps in (5e-4, 2.5e-4, 1.25e-4):
-        Y = X.copy()
-        Y.axpy(eps, D)
-        asm.residual(Y, F1)
-        F1.axpy(-1.0, F0)
-        F1.axpy(-eps, JD)
-        errs.append(F1.norm())
-    orders = [np.log2(errs[k] / errs[k + 1]) for k in range(2)]
+    orders, errs = assembled_taylor_orders(case, amplitude=0.02 / u_degree ** 2,      # every cell admissible (else NaN)
+                                           eps=(5e-4, 2.5e-4, 1.25e-4))
     assert min(orders) > 1.9, (orders, errs)
