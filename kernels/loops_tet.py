@@ -74,7 +74,7 @@ from .element_tet import (N_DOF_TET, N_DOF_TET_P2, N_U_TET, N_U_TET_P2, QUAD_DEG
                           QUAD_DEGREE_TET_P2, energy_cell_tet, fields_cell_tet, fold_midside_rows_tet,
                           make_scratch_tet, min_J_cell_tet_p2, motion_cell_tet, select_rule_tet)
 from .mass_tet import assemble_mass_cells_tet  # noqa: F401  (part of this module's contract)
-from .scatter import scatter_add
+from .scatter import loop_result, note_bad, scatter_add
 
 
 @njit(cache=True)
@@ -93,18 +93,14 @@ def _assemble(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac
         ee, st = energy_cell_tet(xe[e], ue[e], pe[e], kind[e], params[prow[e]], H0, want_jac, qw, qdN,
                                  p2u, re, Ke, scratch)
         if st != OK:
-            n_bad += 1
-            if first_bad < 0:
-                first_bad = e
+            n_bad, first_bad = note_bad(e, n_bad, first_bad)
             continue
         energy += ee
         if store:
             if fold is not None:
                 fold_midside_rows_tet(re, Ke, fold[e], fold_weight, want_jac)
             scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
-    if n_bad > 0:
-        energy = np.inf
-    return energy, n_bad, first_bad
+    return loop_result(energy, n_bad, first_bad)
 
 
 @njit(cache=True)

@@ -18,6 +18,7 @@ from kernels.constants import P_A, P_CHI0, P_GAMMA, P_GR, P_MR, P_MRZ
 from kernels.image import assemble_image_cells, image_energy
 from kernels.loops_p2 import min_J2_p2
 from kernels.mass import assemble_mass_cells, mass_reference
+from kernels.motion import assemble_motion_cells_nh
 from kernels.saturation import assemble_saturation_cells, quadrature as sat_quadrature
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
@@ -64,10 +65,12 @@ class Assembler:
         ell_m: length unit (2a) used to make coordinates dimensionless.
         air: ``"extension"`` (mesh-motion rows in the air) or ``"paper"`` (A W in the air).
         motion_exponent: stiffening exponent p of the mesh-motion operator (stiffness ~ |T|^-p).
+        motion_model: ``"linear"`` (``kernels.element.motion_cell``) or ``"neo-hookean"``
+            (``kernels.motion``).
     """
 
     def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
-                 cell_part=None, loops=None):
+                 cell_part=None, loops=None, motion_model="linear"):
         self.u_degree = int(getattr(spaces, "u_degree", 1))
         self.dim = int(getattr(spaces, "dim", 2))
         if loops is None:
@@ -76,7 +79,8 @@ class Assembler:
         self.loops = loops                # element loops (tests may pass another implementation)
         sfx = ("_tet" if self.dim == 3 else "") + ("_p2" if self.u_degree == 2 else "")
         self._loop_assemble = getattr(loops, "assemble_energy_cells" + sfx)
-        self._loop_motion = getattr(loops, "assemble_motion_cells" + sfx)
+        self._loop_motion = (assemble_motion_cells_nh if motion_model == "neo-hookean"
+                             else getattr(loops, "assemble_motion_cells" + sfx))
         self._loop_energy = getattr(loops, "energy_cells" + sfx, None)
         self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u); 3D 22 or 40
         self.nu = self.nd - int(getattr(spaces, "n_psi_cell", 6))   # u dofs per cell: 6 or 12; 3D 12 or 30
@@ -254,9 +258,8 @@ class Assembler:
 
     def set_saturation(self, law, chi0, Ms):
         """A saturating soft-magnetic law (``kernels.saturation``: law code, dimensionless chi0 and
-        Ms) on the beam cells, added to the linear kernels' energy (P1 displacement only)."""
-        if self.u_degree != 1:
-            raise ValueError("a saturating soft-magnetic law needs P1 displacement")
+        Ms) on the beam cells, added to the linear kernels' energy (degree-4 rule, P1 or P2
+        displacement)."""
         if self.saturation is None:
             b = np.flatnonzero(self.kind == BEAM)
             self._sat = (b, np.ascontiguousarray(self.xe[b]), np.ascontiguousarray(self.rpos[b]),
@@ -270,7 +273,7 @@ class Assembler:
             sel = np.searchsorted(b, own)
             return assemble_saturation_cells(np.ascontiguousarray(xe[sel]), np.ascontiguousarray(ue[own]),
                                              np.ascontiguousarray(pe[own]), law, chi0, Ms, self.H0, w, dN2,
-                                             np.full((len(own), 12), -1, dtype=np.int64), jpos[:0], res, self.values,
+                                             np.full((len(own), self.nd), -1, dtype=np.int64), jpos[:0], res, self.values,
                                              False)
         return assemble_saturation_cells(xe, np.ascontiguousarray(ue[b]), np.ascontiguousarray(pe[b]), law, chi0, Ms,
                                          self.H0, w, dN2, rpos, jpos, res, self.values, want_jac)

@@ -124,7 +124,7 @@ class Cantilever:
         t0 = time.perf_counter()
         self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc,
                              air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
-                             cell_part=cell_part)
+                             cell_part=cell_part, motion_model=cfg.get("motion_model", "linear"))
         self.timings["distribution_s"] = time.perf_counter() - t0
         m = self.mesh
         # centroids (x, z): the last column is z in 2D and 3D
@@ -193,8 +193,8 @@ class Cantilever:
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
     STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
-                      "motion_exponent", "ms_law", "length", "thickness", "remanence", "region", "magnet", "dim",
-                      "width", "corner_radius", "symmetry")
+                      "motion_exponent", "motion_model", "ms_law", "length", "thickness", "remanence", "region",
+                      "magnet", "dim", "width", "corner_radius", "symmetry")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)

@@ -56,7 +56,8 @@ STUDY_KEYS = [
     Key("H0", list, None, "applied fields to keep, A/m (list; 0 = the gravity state)"),
     Key("air", list, ["extension"], "air models to run (list of 'extension', 'paper')"),
     Key("cases", list, None, "list of tables {sample, params, and material overrides G, Mr, chi0, rho, kappa, "
-        "gravity; name, Mr_angle, remanence, region, magnet, length, thickness for other cantilevers}"),
+        "gravity, ms_law, Ms; name, Mr_angle, remanence, region, magnet, length, thickness for other "
+        "cantilevers}"),
     Key("H0_angle", list, None, "field directions, degrees from +x towards +z (list; default the solve key, "
         "90): every case at every angle"),
     Key("magnet_gap_mm", list, None, "gaps between the beam's bottom face and the top of its [[magnet]] "
@@ -69,7 +70,7 @@ STUDY_KEYS = [
 ]
 DISTRIBUTE = ("cases", "mesh")
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
-             "region", "magnet", "length", "thickness")
+             "region", "magnet", "length", "thickness", "ms_law", "Ms")
 # per-case or per-path keys the study sets itself, and output keys of a single solve
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
@@ -77,7 +78,8 @@ FIGURE_KEYS = ("sample", "params", "air", "H0")
 MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region",
              "magnet")
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
-HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms") + cfgmod.GENERAL_KEYS + ("dim",) + cfgmod.DIM3_KEYS
+HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS + ("dim",) \
+    + cfgmod.DIM3_KEYS
 DEFAULT_OUTPUT = "out/paper"
 GENERAL_COLUMNS = ["case", "H0_angle_deg", "tip_angle_deg"]   # studies of named cases or field angles
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
