@@ -63,7 +63,6 @@ CONFIG_CASES = [
     (["--dim", "3", "--far-field", "kelvin"], "far_field = 'kelvin' is not available with dim = 3"),
     (["--dim", "3", "--motion-model", "neo-hookean"], "motion_model = 'neo-hookean' is not available with dim = 3"),
     (["--dim", "3", "--box", "60", "60", "4"], "half width, must exceed b/2 = 5 mm"),
-    (["--dim", "3"], "dim = 3: the 3D solve is not available yet"),
     (["--Mr-angle", "inf"], "Mr_angle = inf: must be finite"),
 ]
 
