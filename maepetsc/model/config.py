@@ -96,6 +96,8 @@ SOLVE_KEYS = [
     Key("dH0_max", float, 10e3, "largest H0 step, A/m", unit="field"),
     Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m", unit="field"),
     Key("gravity_steps", int, 4, "initial number of gravity load steps"),
+    Key("linear_solver", str, "lu", "linear solver of the Newton steps: 'lu' (MUMPS, default) or 'fieldsplit' "
+        "(iterative: FGMRES, GAMG for u, BoomerAMG for psi; for large 3D meshes, docs/3d-solve.md)"),
     Key("path_h_beam", float, 0.5, "follow the load path on a mesh of this h_beam (mm), then correct "
         "on the real mesh by Newton at the final field (extension air only; 0 = follow the path on "
         "the real mesh)", unit="length"),
@@ -334,6 +336,8 @@ def _check(c) -> None:
     if c.radius is not None and c.radius <= math.hypot(c.length / 2, c.thickness / 2):
         raise ConfigError(f"radius = {c.radius!r} mm: the disc centred at ({c.length / 2:g}, 0) mm must contain the "
                           f"beam (radius > {math.hypot(c.length / 2, c.thickness / 2):.4g} mm)")
+    if c.linear_solver not in ("lu", "fieldsplit"):
+        raise ConfigError(f"linear_solver = {c.linear_solver!r}: allowed are 'lu', 'fieldsplit'")
     if c.u_degree not in (1, 2):
         raise ConfigError(f"u_degree = {c.u_degree!r}: allowed are 1, 2")
     if c.path_h_beam is not None and c.path_h_beam < 0:

@@ -36,10 +36,12 @@ superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor`` (the case's solver) or
 """
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
 
+from maepetsc.solve import linear
 from maepetsc.solve.faults import from_env
 
 J2_FRACTION = 0.05
@@ -76,17 +78,25 @@ LU_SCALING = 0
 
 
 class NewtonSolver:
-    """SNES on an :class:`maepetsc.fem.assembly.Assembler`; ``solve(X)`` for the current load."""
+    """SNES on an :class:`maepetsc.fem.assembly.Assembler`; ``solve(X)`` for the current load.
 
-    def __init__(self, asm, prefix: str = ""):
+    ``linear_solver``: ``"lu"`` (MUMPS, the module docstring) or ``"fieldsplit"`` (the iterative
+    solver of :mod:`maepetsc.solve.linear`, its defaults under the same prefix)."""
+
+    def __init__(self, asm, prefix: str = "", linear_solver: str = "lu"):
         PETSc = asm.PETSc
         self.asm = asm
         self.PETSc = PETSc
         self.prefix = prefix
+        if linear_solver not in linear.SOLVERS:
+            raise ValueError(f"linear_solver = {linear_solver!r}: allowed are {', '.join(map(repr, linear.SOLVERS))}")
+        self.iterative = linear_solver == "fieldsplit"
+        self.linear_solver = linear_solver
         # every equation comes from the energy U only with the paper air model (model.md)
         self.symmetric = asm.air == "paper"
         opts = PETSc.Options(prefix)
-        self.refactor_its = opts.getInt("newton_refactor_its", REFACTOR_ITS)
+        self._opts = opts
+        self.refactor_its = 0 if self.iterative else opts.getInt("newton_refactor_its", REFACTOR_ITS)
         self.F = asm.create_vec()
         self.J = asm.create_mat()
         # reused factorizations: the factor is of P, a second matrix on the same values whose
@@ -101,7 +111,10 @@ class NewtonSolver:
         # LDL^T (MUMPS sym = 2) for the paper model's symmetric indefinite Jacobian, LU for
         # the extension model's unsymmetric one
         ksp = snes.getKSP()
-        if self.refactor_its > 0:
+        self._split = None
+        if self.iterative:
+            self._split = linear.set_up_fieldsplit(ksp, asm)
+        elif self.refactor_its > 0:
             ksp.setType("gmres")
             ksp.setGMRESRestart(KRYLOV_MAX_IT)
             ksp.setTolerances(rtol=KRYLOV_RTOL, max_it=KRYLOV_MAX_IT)
@@ -110,25 +123,22 @@ class NewtonSolver:
             snes.setMaxLinearSolveFailures(1000)
         else:
             ksp.setType("preonly")
-        pc = ksp.getPC()
-        pc.setType("cholesky" if self.symmetric else "lu")
-        pc.setFactorSolverType("mumps")
+        if not self.iterative:
+            pc = ksp.getPC()
+            pc.setType("cholesky" if self.symmetric else "lu")
+            pc.setFactorSolverType("mumps")
         # This solver's defaults go into the options database under its prefix only where the
         # user gave none, for setFromOptions alone, and are removed again (as DOLFINx's
         # NonlinearProblem does with petsc_options): the user's options always win, and no
-        # other solver (another prefix, or a later one) sees them.
-        pushed = [k for k in DEFAULT_OPTIONS if not opts.hasName(k)]
-        for k in pushed:
-            opts[k] = DEFAULT_OPTIONS[k]
-        try:
+        # other solver (another prefix, or a later one) sees them. The fieldsplit's blocks read
+        # theirs at the PC's set-up, in a solve: there the defaults are pushed again (_options).
+        self._defaults = dict(DEFAULT_OPTIONS, **(linear.DEFAULT_OPTIONS if self.iterative else {}))
+        with self._options():
             snes.setFromOptions()
             custom_test = opts.hasName("snes_convergence_test")
             self._divtol = opts.getReal("snes_divergence_tolerance", 1e4)
             linesearch = opts.getString("snes_linesearch_type")
             self.predictor = opts.getString("continuation_predictor", PREDICTOR[asm.air])
-        finally:
-            for k in pushed:
-                opts.delValue(k)
         if not custom_test:
             snes.setConvergenceTest(self._converged)
         self._stagnated = None         # iteration at which the last solve was stopped as stagnating
@@ -145,7 +155,8 @@ class NewtonSolver:
         self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
         self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0, "tangent_s": 0.0}
         self.n_tangent = 0             # tangents dX/dt computed with the factor in hand
-        self.n_krylov = 0              # Krylov iterations (reused factorizations)
+        self.n_krylov = 0              # Krylov iterations (reused factorizations, fieldsplit)
+        self.krylov_per_newton = []    # fieldsplit: Krylov iterations of every Newton step (converged or not)
         self.n_refactor = 0            # factorizations asked for (reused factorizations)
         self._have_factor = False      # reused factorizations: a factor worth reusing is in hand
         self._pc_failed = PETSc.KSP.ConvergedReason.DIVERGED_PCSETUP_FAILED
@@ -161,6 +172,20 @@ class NewtonSolver:
 
         self._fault = from_env()   # TEST-ONLY fault injection (MAEPETSC_INJECT_FAULT); None normally
         self._set_factor_options()
+
+    @contextlib.contextmanager
+    def _options(self):
+        """This solver's defaults in the options database (under its prefix, where the user gave
+        none) for the duration of the block."""
+        opts = self._opts
+        pushed = [k for k in self._defaults if not opts.hasName(k)]
+        for k in pushed:
+            opts[k] = self._defaults[k]
+        try:
+            yield
+        finally:
+            for k in pushed:
+                opts.delValue(k)
 
     # -- callbacks ------------------------------------------------------------------------
     def _function(self, snes, X, F):
@@ -279,15 +304,18 @@ class NewtonSolver:
             self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)
         try:
-            self.snes.solve(None, X)
+            with self._options():
+                self.snes.solve(None, X)
         finally:
             self.timings["solve_s"] += time.perf_counter() - t
-        r, _ = self.snes.getConvergenceHistory()
+        r, lin = self.snes.getConvergenceHistory()
         self.history = list(np.asarray(r, dtype=float))
         reason = self.snes.getConvergedReason()
         its = self.snes.getIterationNumber()
-        if self.P is not self.J:       # (preonly counts one iteration per solve)
+        if self.P is not self.J or self.iterative:       # (preonly counts one iteration per solve)
             self.n_krylov += self.snes.getLinearSolveIterations()
+        if self.iterative:
+            self.krylov_per_newton += [int(k) for k in np.asarray(lin)[1:]]
         if reason > 0:
             # the factor is of J at the last Newton iterate but one (its = 0: the earlier one's)
             self._factor_ok = self._factor_ok or its > 0
@@ -325,13 +353,15 @@ class NewtonSolver:
             return False
         rp.axpy(-1.0, rm)
         rp.scale(-0.5 / h)
-        if self.P is self.J:
+        if self.P is self.J and not self.iterative:
             self.snes.getKSP().getPC().getFactorMatrix().solve(rp, out)
         else:
             # GMRES on J(X) (the values of the last, fused, residual evaluation at X), the factor
-            # in hand as preconditioner; P's state is unchanged, so nothing is refactored
+            # in hand as preconditioner; P's state is unchanged, so nothing is refactored (the
+            # fieldsplit: its blocks' AMG of the last Newton step's Jacobian)
             ksp = self.snes.getKSP()
-            ksp.solve(rp, out)
+            with self._options():
+                ksp.solve(rp, out)
             self.n_krylov += ksp.getIterationNumber()
             if ksp.getConvergedReason() < 0:
                 self.timings["tangent_s"] += time.perf_counter() - t0
@@ -372,7 +402,7 @@ class NewtonSolver:
         name = _reason_name(PETSc, reason)
         pc = self.snes.getKSP().getPC()
         infog1 = _mumps_infog1(pc)
-        if (infog1 is not None and infog1 < 0) or reason == C.DIVERGED_LINEAR_SOLVE:
+        if not self.iterative and ((infog1 is not None and infog1 < 0) or reason == C.DIVERGED_LINEAR_SOLVE):
             pc.reset()
             self._set_factor_options()      # the reset dropped the factor and its ICNTLs
         if reason == C.DIVERGED_LINEAR_SOLVE:
@@ -400,6 +430,8 @@ class NewtonSolver:
             if v is not None:
                 v.destroy()
         self.snes.destroy()
+        for obj in self._split or ():
+            obj.destroy()
         if self.P is not self.J:
             self.P.destroy()
         self.J.destroy()

@@ -143,7 +143,7 @@ class Cantilever:
             self.cell_row = self.cell_row.astype(np.int32)
         self.asm.set_cell_rows(self.cell_row)
         self.set_material(cfgmod.material(cfg))
-        self.solver = NewtonSolver(self.asm, prefix=options_prefix)
+        self.solver = NewtonSolver(self.asm, prefix=options_prefix, linear_solver=cfg.get("linear_solver", "lu"))
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
         self.H0 = 0.0

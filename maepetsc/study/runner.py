@@ -78,7 +78,8 @@ FIGURE_KEYS = ("sample", "params", "air", "H0")
 MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region",
              "magnet")
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
-HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS + ("dim",) \
+HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model", "linear_solver") + cfgmod.GENERAL_KEYS \
+    + ("dim",) \
     + cfgmod.DIM3_KEYS
 DEFAULT_OUTPUT = "out/paper"
 GENERAL_COLUMNS = ["case", "H0_angle_deg", "tip_angle_deg"]   # studies of named cases or field angles
