@@ -11,7 +11,7 @@ import traceback
 from dataclasses import dataclass
 
 from maepetsc import __version__
-from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d
+from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d, scaling3d
 from maepetsc.fit import fitting as fitmod
 from maepetsc.model import config as cfgmod
 from maepetsc.post import modeplots, output, perf, quantities
@@ -206,6 +206,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
                    "fused_residual_jacobian": case.solver.fused,
                    "jacobians_from_the_residual_loop": getattr(case.solver, "n_fused_reused", 0),
                    "tangent_solves": case.solver.n_tangent, "krylov_iterations": case.solver.n_krylov,
+                   "krylov_per_newton_step": case.solver.krylov_per_newton or None,
                    **{phase: ev[phase]["count"] for phase in ("symbolic_factorization", "numeric_factorization",
                                                               "triangular_solve")},
                    **({"coarse_path": coarse_counts} if two_level else {})},
@@ -441,6 +442,11 @@ def bench(args) -> int:
     elif args.what == "solve":
         res = benchmod.bench_solve(log=lambda s: print(s, file=sys.stderr, flush=True))
         print(json.dumps(res, indent=1))
+    elif args.what == "scaling3d":
+        res = scaling3d.bench_scaling3d(log=lambda s: print(s, file=sys.stderr, flush=True))
+        if getattr(args, "output", None):
+            scaling3d.write(res, args.output)
+        print(scaling3d.scaling3d_markdown(res))
     elif args.what in ("scaling", "orderings"):
         from mpi4py import MPI
 

@@ -481,8 +481,8 @@ _MUMPS_ERRORS = {
 
 
 # what to do about it (a 3D mesh is where the factor outgrows the memory)
-OOM_HINT = ("use a coarser mesh (a larger --h-beam) or more ranks (less memory per rank); "
-            "an iterative solver for large 3D meshes is not available yet (docs/3d-solve.md)")
+OOM_HINT = ("use the iterative solver (--linear-solver fieldsplit: no factor of the whole system, "
+            "docs/3d-solve.md), a coarser mesh (a larger --h-beam) or more ranks (less memory per rank)")
 
 
 def mumps_error(infog1: int) -> str:

@@ -64,4 +64,5 @@ def test_3d_mumps_out_of_memory(tmp_path):
     assert p.returncode == 3, p.stdout + p.stderr
     line = one_line(p.stderr)
     assert "out of memory (INFOG(1) = -19" in line and "coarser mesh" in line, line
+    assert "--linear-solver fieldsplit" in line, line
     assert not (tmp_path / "r.json").exists()
