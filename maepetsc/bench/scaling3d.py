@@ -52,7 +52,7 @@ def _row(r, h, n, s) -> dict:
     return {"solver": s, "h_beam_mm": h, "ranks": n, "dofs": r["dofs"], "load_steps": r["load_steps"],
             "newton_iterations": r["newton_iterations"], "tip_uz_mm": r["tip_uz_mm"], "tip_ux_mm": r["tip_ux_mm"],
             "krylov_per_newton_mean": sum(kry) / len(kry) if kry else None, "krylov_per_newton_max": max(kry, default=None),
-            "total_s": t["total_s"], "linear_solve_s": t["linear_solve_s"], "assembly_s": t["assembly_s"],
+            "total_s": t["total_s"], "cpu_s_per_rank": t.get("cpu_s_per_rank"), "linear_solve_s": t["linear_solve_s"], "assembly_s": t["assembly_s"],
             "numeric_factorization_s": t["numeric_factorization_s"],
             "peak_rss_MB_per_rank": r["peak_rss_MB_per_rank"],
             "load_average_before": r["load_average_before"], "load_average_after": r["load_average_after"],
@@ -64,7 +64,7 @@ def _line(row) -> str:
     return (f"{row['solver']}: h_beam {row['h_beam_mm']} mm, {row['ranks']} rank(s): {row['dofs']} dofs, "
             f"{row['newton_iterations']} Newton its" + (f", {k:.1f} Krylov its/step (max {row['krylov_per_newton_max']})"
                                                         if k is not None else "")
-            + f", total {row['total_s']:.1f} s, linear {row['linear_solve_s']:.1f} s, "
+            + f", total {row['total_s']:.1f} s (CPU {row['cpu_s_per_rank']} s per rank), linear {row['linear_solve_s']:.1f} s, "
             f"RSS {max(row['peak_rss_MB_per_rank']):.0f} MB/rank, tip {row['tip_uz_mm']:.6f} mm, "
             f"load {row['load_average_before'][:1]} -> {row['load_average_after'][:1]}")
 
@@ -85,14 +85,15 @@ def fits(runs) -> dict:
 def scaling3d_markdown(res) -> str:
     """The table of runs and the fitted exponents (Markdown)."""
     lines = ["| solver | ranks | h_beam mm | dofs | Newton its (steps) | Krylov its / Newton step (max) | total s | "
-             "linear solve s | peak RSS MB / rank | tip u_z mm | load avg |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "CPU s / rank | linear solve s | peak RSS MB / rank | tip u_z mm | load avg |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res["runs"]:
         k = r["krylov_per_newton_mean"]
         kry = "-" if k is None else f"{k:.1f} ({r['krylov_per_newton_max']})"
         lines.append(f"| {r['solver']} | {r['ranks']} | {r['h_beam_mm']:g} | {r['dofs']:,} | {r['newton_iterations']} "
                      f"({r['load_steps']}) | {kry} | "
-                     f"{r['total_s']:.0f} | {r['linear_solve_s']:.0f} | "
+                     f"{r['total_s']:.0f} | {', '.join(f'{v:.0f}' for v in r.get('cpu_s_per_rank') or [])} | "
+                     f"{r['linear_solve_s']:.0f} | "
                      f"{', '.join(f'{v:.0f}' for v in r['peak_rss_MB_per_rank'])} | {r['tip_uz_mm']:.6f} | "
                      f"{r['load_average_before'][0]:.1f}-{r['load_average_after'][0]:.1f} |")
     lines += ["", "| solver / ranks | points | total time | linear solve | peak RSS |", "|---|---|---|---|---|"]
@@ -107,3 +108,94 @@ def write(res, output) -> None:
         json.dump(res, f, indent=1)
     with open(os.path.join(output, "scaling3d.md"), "w") as f:
         f.write(scaling3d_markdown(res) + "\n")
+
+
+# -- one Newton step: the linear solve alone, to larger meshes than the full solves ----------------
+
+STEP_H_BEAM_MM = (3.0, 2.0, 1.25, 1.0, 0.9)
+
+
+def one_step(h_beam_mm: float, solver: str) -> dict:
+    """The first Newton step's linear solve of the default 3D case (gravity factor 0.25 at rest):
+    set-up (factorization or AMG set-up) and solve time, Krylov iterations, peak RSS, on the ranks
+    of ``PETSc.COMM_WORLD`` (run under mpirun by :func:`bench_step3d`)."""
+    import resource
+    import time
+
+    from maepetsc.model import config as cfgmod
+    from maepetsc.solve import petsc
+    from maepetsc.solve.problem import Cantilever
+
+    PETSc = petsc.init()
+    c = Cantilever(cfgmod.validate(dict(SOLVE_CASE, dim=3, h_beam=h_beam_mm, linear_solver=solver)), PETSc,
+                   allow_3d=True)
+    c.set_load(0.25, 0.0)
+    s = c.solver
+    F, y = c.X.duplicate(), c.X.duplicate()
+    c.asm.residual(c.X, F, with_jacobian=True)
+    s.J.assemble()
+    ksp = s.snes.getKSP()
+    ksp.setOperators(s.J, s.J)
+    mpi = c.mpi
+    mpi.barrier()
+    t0, c0 = time.perf_counter(), time.process_time()
+    with s._options():
+        ksp.solve(F, y)
+    mpi.barrier()
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    r = F.duplicate()
+    s.J.mult(y, r)
+    r.axpy(-1.0, F)
+    out = {"solver": solver, "h_beam_mm": h_beam_mm, "ranks": mpi.size, "dofs": c.dofs,
+           "krylov_iterations": ksp.getIterationNumber() if solver == "fieldsplit" else None,
+           "relative_residual": r.norm() / F.norm(), "solve_s": wall, "cpu_s_per_rank": mpi.allgather(round(cpu, 2)),
+           "peak_rss_MB_per_rank": mpi.allgather(round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1))}
+    c.destroy()
+    return out
+
+
+def bench_step3d(h_beam_mm=STEP_H_BEAM_MM, ranks=RANKS, solvers=SOLVERS, lu_max_dofs=2 * LU_MAX_DOFS,
+                 timeout_s=1800.0, log=print) -> dict:
+    """:func:`one_step` per (h_beam, ranks, solver), each ``mpirun -n R python -m
+    maepetsc.bench.scaling3d H SOLVER`` in turn, with the load averages; fits of time and RSS."""
+    import subprocess
+    import sys
+
+    from maepetsc.bench.benchmarks import _env, load_average
+
+    runs, dofs_at = [], {}
+    for h, n, s in itertools.product(h_beam_mm, ranks, solvers):
+        if s == "lu" and dofs_at.get(h, 0) > lu_max_dofs:
+            continue
+        cmd = ["mpirun", "-n", str(n), sys.executable, "-m", "maepetsc.bench.scaling3d", str(h), s]
+        load0 = load_average()
+        p = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=timeout_s)
+        if p.returncode != 0:
+            log(f"h_beam {h} mm, {n} rank(s), {s}: failed (exit {p.returncode}): {p.stderr.strip()[-300:]}")
+            continue
+        row = json.loads(p.stdout.strip().splitlines()[-1])
+        row.update(load_average_before=load0, load_average_after=load_average(), command=" ".join(cmd[3:]))
+        dofs_at[h] = row["dofs"]
+        runs.append(row)
+        log(f"{s}: h_beam {h} mm, {n} rank(s): {row['dofs']} dofs, solve {row['solve_s']:.1f} s "
+            f"(CPU {row['cpu_s_per_rank']}), its {row['krylov_iterations']}, RSS {row['peak_rss_MB_per_rank']} MB, "
+            f"load {load0[:1]}")
+    out = {}
+    for s, n in sorted({(r["solver"], r["ranks"]) for r in runs}):
+        rows = [r for r in runs if (r["solver"], r["ranks"]) == (s, n)]
+        x = [r["dofs"] for r in rows]
+        out[f"{s}/{n}"] = {"solve_s": fit_exponent(x, [r["solve_s"] for r in rows]),
+                           "cpu_s": fit_exponent(x, [max(r["cpu_s_per_rank"]) for r in rows]),
+                           "peak_rss_MB": fit_exponent(x, [max(r["peak_rss_MB_per_rank"]) for r in rows])}
+        out[f"{s}/{n}"] = {k: None if v is None else round(v["exponent"], 2) for k, v in out[f"{s}/{n}"].items()}
+    return {"case": "first Newton step of sample 4 fitted in 3D (gravity factor 0.25 at rest)", "runs": runs, "fits": out}
+
+
+if __name__ == "__main__":
+    import sys
+
+    res = one_step(float(sys.argv[1]), sys.argv[2])
+    from mpi4py import MPI
+
+    if MPI.COMM_WORLD.rank == 0:
+        print(json.dumps(res), flush=True)

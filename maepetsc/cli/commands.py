@@ -184,6 +184,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
                                                                "triangular_solve"))
         coarse_counts = {p: cev[p]["count"] for p in ("symbolic_factorization", "numeric_factorization")}
     tm["total_s"] = time.perf_counter() - t0
+    tm["cpu_s_per_rank"] = case.mpi.allgather(round(time.process_time(), 2))   # below total_s on a shared machine
     out.update({
         "H0_A_per_m": cfg["H0"], "dofs": case.dofs, "ranks": case.comm.size, "load_steps": steps,
         "newton_iterations": iters, "air": cfg["air"],
