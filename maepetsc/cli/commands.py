@@ -192,7 +192,8 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         | {"A": cfg["A"] if cfg["air"] == "paper" else None, "gravity_m_per_s2": 9.81 if cfg["gravity"] else 0.0,
            "H0_A_per_m": cfg["H0"], "h_beam_mm": cfg["h_beam"], "box_mm": cfg["box"],
            "path_h_beam_mm": cfg["path_h_beam"] if two_level else None, "length_mm": cfg["length"],
-           "thickness_mm": cfg["thickness"], "H0_angle_deg": cfg["H0_angle"], "Mr_angle_deg": cfg["Mr_angle"]}
+           "thickness_mm": cfg["thickness"], "H0_angle_deg": cfg["H0_angle"], "Mr_angle_deg": cfg["Mr_angle"],
+           "linear_solver": case.solver.linear_solver}
         | ({"ms_law": cfg["ms_law"], "Ms_A_per_m": case.material["Ms"]} if cfg["ms_law"] != "linear" else {})
         | ({"far_field": "kelvin", "radius_mm": round(float(case.mesh.radius) * 1e3, 6)}
            if cfg["far_field"] == "kelvin" else {})

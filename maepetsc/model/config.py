@@ -32,6 +32,7 @@ class Key:
 KELVIN_RADIUS_MM = 120.0    # far_field = 'kelvin' without radius
 # 3D (dim = 3): the paper's beam's width and corner radius, the 3D default h_beam
 WIDTH_MM, CORNER_RADIUS_MM, H_BEAM_3D_MM, U_DEGREE_3D = 10.0, 2.0, 2.0, 2
+LINEAR_SOLVERS = ("lu", "fieldsplit", "auto")
 
 SOLVE_KEYS = [
     Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)"),
@@ -96,8 +97,9 @@ SOLVE_KEYS = [
     Key("dH0_max", float, 10e3, "largest H0 step, A/m", unit="field"),
     Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m", unit="field"),
     Key("gravity_steps", int, 4, "initial number of gravity load steps"),
-    Key("linear_solver", str, "lu", "linear solver of the Newton steps: 'lu' (MUMPS, default) or 'fieldsplit' "
-        "(iterative: FGMRES, GAMG for u, BoomerAMG for psi; for large 3D meshes, docs/3d-solve.md)"),
+    Key("linear_solver", str, "lu", "linear solver of the Newton steps: 'lu' (MUMPS; the 2D default), "
+        "'fieldsplit' (iterative: FGMRES over beam u (LU), air u (GAMG), psi (BoomerAMG)) or 'auto' (the 3D "
+        "default: fieldsplit above 60000 dofs, else lu; docs/3d-solver.md)"),
     Key("path_h_beam", float, 0.5, "follow the load path on a mesh of this h_beam (mm), then correct "
         "on the real mesh by Newton at the final field (extension air only; 0 = follow the path on "
         "the real mesh)", unit="length"),
@@ -235,8 +237,9 @@ def validate(cfg) -> "SolveConfig":
 
 
 def _dim3_defaults(given, out: dict) -> None:
-    """A 3D run's width, corner radius and symmetry defaults, and its own default mesh: P2
-    displacement (P1 tetrahedra lock in bending: docs/3d-solve.md) at ``H_BEAM_3D_MM``."""
+    """A 3D run's width, corner radius and symmetry defaults, its own default mesh: P2
+    displacement (P1 tetrahedra lock in bending: docs/3d-solve.md) at ``H_BEAM_3D_MM``, and
+    its linear solver 'auto' (by the dofs, :mod:`maepetsc.solve.linear`)."""
     for k, v in (("width", WIDTH_MM), ("corner_radius", CORNER_RADIUS_MM), ("symmetry", "y0")):
         if out[k] is None:
             out[k] = v
@@ -244,6 +247,8 @@ def _dim3_defaults(given, out: dict) -> None:
         out["h_beam"] = H_BEAM_3D_MM
     if given.get("u_degree") is None:
         out["u_degree"] = U_DEGREE_3D
+    if given.get("linear_solver") is None:
+        out["linear_solver"] = "auto"
 
 
 def _check_dim(c) -> None:
@@ -336,8 +341,8 @@ def _check(c) -> None:
     if c.radius is not None and c.radius <= math.hypot(c.length / 2, c.thickness / 2):
         raise ConfigError(f"radius = {c.radius!r} mm: the disc centred at ({c.length / 2:g}, 0) mm must contain the "
                           f"beam (radius > {math.hypot(c.length / 2, c.thickness / 2):.4g} mm)")
-    if c.linear_solver not in ("lu", "fieldsplit"):
-        raise ConfigError(f"linear_solver = {c.linear_solver!r}: allowed are 'lu', 'fieldsplit'")
+    if c.linear_solver not in LINEAR_SOLVERS:
+        raise ConfigError(f"linear_solver = {c.linear_solver!r}: allowed are 'lu', 'fieldsplit', 'auto'")
     if c.u_degree not in (1, 2):
         raise ConfigError(f"u_degree = {c.u_degree!r}: allowed are 1, 2")
     if c.path_h_beam is not None and c.path_h_beam < 0:

@@ -47,6 +47,17 @@ DEFAULT_OPTIONS = {
     "fieldsplit_psi_pc_hypre_type": "boomeramg",
 }
 SOLVERS = ("lu", "fieldsplit")
+# linear_solver = "auto" (the 3D default): fieldsplit from this many dofs on, LU below. The first
+# Newton step's linear solve (bench_step3d, docs/3d-solver.md) is faster with LU at 4.8e4 dofs and
+# with the fieldsplit from 6.9e4 on; the fieldsplit's memory is the lower at every size.
+AUTO_FIELDSPLIT_DOFS = 60_000
+
+
+def resolve(linear_solver: str, dofs: int) -> str:
+    """``"lu"`` or ``"fieldsplit"`` for a configured ``linear_solver`` (``"auto"``: by ``dofs``)."""
+    if linear_solver == "auto":
+        return "fieldsplit" if dofs >= AUTO_FIELDSPLIT_DOFS else "lu"
+    return linear_solver
 
 
 def split_index_sets(asm):

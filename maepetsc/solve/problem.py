@@ -16,6 +16,7 @@ from maepetsc.fem.spaces import build_spaces
 from maepetsc.fem.spaces3d import build_spaces3d
 from maepetsc.model import config as cfgmod, geometry, magnets, regions, units
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
+from maepetsc.solve import linear
 from maepetsc.solve.newton import NewtonSolver
 
 
@@ -143,7 +144,8 @@ class Cantilever:
             self.cell_row = self.cell_row.astype(np.int32)
         self.asm.set_cell_rows(self.cell_row)
         self.set_material(cfgmod.material(cfg))
-        self.solver = NewtonSolver(self.asm, prefix=options_prefix, linear_solver=cfg.get("linear_solver", "lu"))
+        self.solver = NewtonSolver(self.asm, prefix=options_prefix,
+                                   linear_solver=linear.resolve(cfg.get("linear_solver", "lu"), self.asm.N))
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
         self.H0 = 0.0

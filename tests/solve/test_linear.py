@@ -104,4 +104,15 @@ def test_petsc_options_override_the_fieldsplit_defaults(comm):
 def test_a_bad_linear_solver_is_refused():
     p, _ = run_cli(["solve", "--dim", "3", "--linear-solver", "cholesky"], timeout=120)
     assert p.returncode == 2, p.stderr
-    assert "linear_solver = 'cholesky': allowed are 'lu', 'fieldsplit'" in one_line(p.stderr)
+    assert "linear_solver = 'cholesky': allowed are 'lu', 'fieldsplit', 'auto'" in one_line(p.stderr)
+
+
+def test_linear_solver_defaults_and_auto():
+    """2D: lu; 3D: auto, which is lu below AUTO_FIELDSPLIT_DOFS and fieldsplit from there on."""
+    assert cfgmod.validate({}).linear_solver == "lu"
+    c3 = cfgmod.validate({"dim": 3})
+    assert c3.linear_solver == "auto" and c3.replace(dim=2).linear_solver == "lu"
+    assert cfgmod.validate({"dim": 3, "linear_solver": "lu"}).linear_solver == "lu"
+    n = linear.AUTO_FIELDSPLIT_DOFS
+    assert [linear.resolve("auto", k) for k in (n - 1, n)] == ["lu", "fieldsplit"]
+    assert linear.resolve("lu", 10 * n) == "lu" and linear.resolve("fieldsplit", 10) == "fieldsplit"
