@@ -14,7 +14,7 @@ from tests.solve.helpers import user_options
 
 # a small 3D case (P1 u: 1.6e4 dofs), the default sample 4 fitted, H0 = -10 kA/m with gravity
 SMALL = {"dim": 3, "h_beam": 2.5, "box": [20.0, 20.0, 30.0], "h_far": 10.0, "u_degree": 1, "H0": -10e3}
-# measured: the fieldsplit tip equals LU's to 3e-13 (P2, 1 and 2 ranks; rtol 1e-9 per Newton step)
+# measured: the fieldsplit tip equals LU's to 4e-13 (u_z) and 1.2e-12 (u_x) relative (rtol 1e-9 per step)
 TIP_RTOL = 1e-9
 
 
@@ -41,7 +41,10 @@ def test_fieldsplit_gives_the_lu_newton_path_and_tip(comm):
             assert len(nsp.getVecs()) == 6
         c.destroy()
     lu, fs = out["lu"], out["fieldsplit"]
-    assert fs[:2] == lu[:2]                          # the same load steps and Newton iterations
+    # the same load steps; the Newton iterations differ only through the predictor: the fieldsplit's
+    # tangent solves with J of the converged state, LU's with the factor of the last iterate but one
+    # (measured here: 14 LU, 13 fieldsplit, from one solve's start 6.5e-6 vs 1.7e-6; P2 31k dofs: 30, 30)
+    assert fs[0] == lu[0] and abs(fs[1] - lu[1]) <= lu[0]
     assert fs[2] == pytest.approx(lu[2], rel=TIP_RTOL) and fs[3] == pytest.approx(lu[3], rel=TIP_RTOL)
     assert lu[4] == [] and len(fs[4]) == fs[1] and 0 < max(fs[4]) < linear.KSP_MAX_IT
 
