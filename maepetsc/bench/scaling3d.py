@@ -112,7 +112,7 @@ def write(res, output) -> None:
 
 # -- one Newton step: the linear solve alone, to larger meshes than the full solves ----------------
 
-STEP_H_BEAM_MM = (3.0, 2.0, 1.25, 1.0, 0.9)
+STEP_H_BEAM_MM = (3.0, 2.0, 1.25, 1.0, 0.9, 0.8)     # 48k to 249k dofs
 
 
 def one_step(h_beam_mm: float, solver: str) -> dict:
@@ -154,7 +154,7 @@ def one_step(h_beam_mm: float, solver: str) -> dict:
     return out
 
 
-def bench_step3d(h_beam_mm=STEP_H_BEAM_MM, ranks=RANKS, solvers=SOLVERS, lu_max_dofs=2 * LU_MAX_DOFS,
+def bench_step3d(h_beam_mm=STEP_H_BEAM_MM, ranks=RANKS, solvers=SOLVERS, lu_max_dofs=180_000,
                  timeout_s=1800.0, log=print) -> dict:
     """:func:`one_step` per (h_beam, ranks, solver), each ``mpirun -n R python -m
     maepetsc.bench.scaling3d H SOLVER`` in turn, with the load averages; fits of time and RSS."""

@@ -449,6 +449,8 @@ def bench(args) -> int:
         if getattr(args, "output", None):
             scaling3d.write(res, args.output)
         print(scaling3d.scaling3d_markdown(res))
+    elif args.what == "step3d":
+        print(json.dumps(scaling3d.bench_step3d(log=lambda s: print(s, file=sys.stderr, flush=True)), indent=1))
     elif args.what in ("scaling", "orderings"):
         from mpi4py import MPI
 
