@@ -379,13 +379,15 @@ def cantilever_mesh(L: float = 0.06, a: float = 0.005, d_left: float = 0.06, d_r
         structured_beam: transfinite (default) or unstructured beam.
         outer_radius: instead of the box, the air is the disc of this radius (m) centred at
             ``(L/2, 0)`` (the Kelvin far field, :mod:`maepetsc.fem.kelvin`); the d_* are unused
-            and ``h_far`` defaults to ``outer_radius / 6``.
+            (may be None) and ``h_far`` defaults to ``outer_radius / 6``.
 
     Returns:
         The Mesh (physical groups 'beam', 'air', 'outer' = the four box sides or the circle).
     """
-    _check_positive(L=L, a=a, d_left=d_left, d_right=d_right, d_z=d_z, h_beam=h_beam, grading=grading)
-    if outer_radius is not None:
+    _check_positive(L=L, a=a, h_beam=h_beam, grading=grading)
+    if outer_radius is None:
+        _check_positive(d_left=d_left, d_right=d_right, d_z=d_z)
+    else:
         _check_positive(outer_radius=outer_radius)
         if outer_radius <= math.hypot(L / 2, a / 2):
             raise ValueError(f"outer_radius = {outer_radius!r} m does not contain the beam "

@@ -29,7 +29,9 @@ class Key:
     unit: str | None = None      # 'field' (A/m) or 'length' (mm): also given with a unit (model/quantity.py)
 
 
-KELVIN_RADIUS_MM = 120.0    # far_field = 'kelvin' without radius
+# far_field = 'kelvin' without radius: R = L, or 1.5 x the farthest magnet corner from (L/2, 0)
+# if that is larger (docs/far-field.md: the tip does not depend on R from R = 40 mm on)
+KELVIN_RADIUS_PER_L, KELVIN_RADIUS_PER_MAGNET = 1.0, 1.5
 # 3D (dim = 3): the paper's beam's width and corner radius, the 3D default h_beam
 WIDTH_MM, CORNER_RADIUS_MM, H_BEAM_3D_MM, U_DEGREE_3D = 10.0, 2.0, 2.0, 2
 
@@ -72,12 +74,13 @@ SOLVE_KEYS = [
     Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, default) or 2 (P2); "
         "the potential is always P2"),
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)", unit="length"),
-    Key("box", float, None, "air box d_left d_right d_z, mm (default 4L 4L 6L: 240 240 360 for the 60 mm "
-        "beam; model.md's reference box for cross-checks is L L 1.5L)", nargs=3, unit="length"),
-    Key("far_field", str, "box", "far field: 'box' (psi = 0 on the box, default) or 'kelvin' (exact: the "
-        "air is a disc of --radius glued to its Kelvin image, docs/far-field.md)"),
+    Key("box", float, None, "air box d_left d_right d_z, mm, for far_field = 'box' (default 4L 4L 6L: 240 240 "
+        "360 for the 60 mm beam; model.md's reference box for cross-checks is L L 1.5L)", nargs=3, unit="length"),
+    Key("far_field", str, None, "far field: 'kelvin' (exact: the air is a disc of --radius glued to its Kelvin "
+        "image; the default of a generated 2D mesh with extension air and no box given) or 'box' (psi = 0 on "
+        "the box: the default with box, air = 'paper', a mesh file or dim = 3), docs/far-field.md"),
     Key("radius", float, None, "radius of the air disc around the beam's centre (L/2, 0) for far_field = "
-        f"'kelvin', mm (default {KELVIN_RADIUS_MM:g})", unit="length"),
+        "'kelvin', mm (default L, or 1.5 x the farthest magnet corner if larger)", unit="length"),
     Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
@@ -221,7 +224,12 @@ def validate(cfg) -> "SolveConfig":
         out["params"] = "fitted" if out["sample"] in materials.FITTED else "formula"
     _check_beam(out["length"], out["thickness"])
     L, a = out["length"], out["thickness"]
-    if out["box"] is None and not out["mesh"]:
+    if out["far_field"] is None:
+        out["far_field"] = _default_far_field(out)
+    if out["far_field"] == "kelvin" and out["radius"] is None and not out["mesh"]:
+        out["radius"] = max(KELVIN_RADIUS_PER_L * L,
+                            KELVIN_RADIUS_PER_MAGNET * magnets.farthest_corner_mm(out["magnet"], L))
+    if out["box"] is None and not out["mesh"] and out["far_field"] == "box":
         out["box"] = geometry.Beam(L_m=L * 1e-3, a_m=a * 1e-3).default_box_mm()
     out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
@@ -230,6 +238,15 @@ def validate(cfg) -> "SolveConfig":
     if out["dim"] == 3:
         _dim3_defaults(cfg, out)
     return SolveConfig(**out, given=given)
+
+
+def _default_far_field(out: dict) -> str:
+    """'kelvin' where the exact far field applies and was measured to beat the box at lower cost
+    (docs/far-field.md: a generated 2D mesh, extension air, no box given); else 'box': model.md's
+    paper air model is defined on the box (its elastic air stiffens the beam by an amount that
+    depends on the domain), a mesh file brings its own boundary, 3D has no Kelvin disc."""
+    kelvin = out["dim"] == 2 and out["air"] == "extension" and not out["mesh"] and out["box"] is None
+    return "kelvin" if kelvin else "box"
 
 
 def _dim3_defaults(given, out: dict) -> None:
@@ -303,8 +320,7 @@ def _check_magnets(c) -> list | None:
     checked against the beam and the box or the Kelvin disc of a generated mesh."""
     kelvin = c["far_field"] == "kelvin" and not c["mesh"]
     return magnets.check_magnets(c["magnet"], c["length"], c["thickness"], bool(c["mesh"]),
-                                 box_mm=c["box"], radius_mm=(c["radius"] or KELVIN_RADIUS_MM) if kelvin else None,
-                                 error=ConfigError)
+                                 box_mm=c["box"], radius_mm=c["radius"] if kelvin else None, error=ConfigError)
 
 
 def _check(c) -> None:

@@ -118,6 +118,12 @@ def _check_place(error, where, m, others, L_mm, a_mm, box_mm, radius_mm) -> None
             raise error(f"{where} ({desc}) is not inside the air box [{-dl:g}, {L_mm + dr:g}] x [{-dz:g}, {dz:g}] mm")
 
 
+def farthest_corner_mm(magnets, L_mm: float) -> float:
+    """Largest distance (mm) of a built-in magnet's corner from the beam's centre (L/2, 0); 0 without."""
+    return max((math.hypot(x - L_mm / 2, z) for m in magnets or () if "center_mm" in m
+                for r in (_rect(m),) for x in (r[0], r[2]) for z in (r[1], r[3])), default=0.0)
+
+
 def rectangles_m(magnets) -> list:
     """(x0, z0, x1, z1) in metres of the built-in magnets (the mesh generator's input)."""
     return [tuple(v * 1e-3 for v in _rect(m)) for m in magnets or () if "center_mm" in m]

@@ -42,7 +42,7 @@ def build_mesh_here(cfg):
                               magnet_groups=magnets.group_names(cfg.get("magnet")))
             regions.check_groups(cfg.get("region"), m.group_names, cfg["mesh"])
         else:
-            d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
+            d_left, d_right, d_z = (None,) * 3 if kelvin else (b * 1e-3 for b in cfg["box"])
             m = meshmod.cantilever_mesh(L=beam.L_m, a=beam.a_m, d_left=d_left, d_right=d_right, d_z=d_z,
                                         h_beam=cfg["h_beam"] * 1e-3,
                                         h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3,
@@ -80,7 +80,7 @@ def _build_mesh3d_here(cfg):
 
 def kelvin_radius_m(cfg) -> float:
     """Radius of the Kelvin air disc of a generated mesh (m)."""
-    return (cfgmod.KELVIN_RADIUS_MM if cfg.get("radius") is None else cfg["radius"]) * 1e-3
+    return cfg["radius"] * 1e-3
 
 
 class Cantilever:

@@ -80,6 +80,8 @@ MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", 
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
 HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS + ("dim",) \
     + cfgmod.DIM3_KEYS
+# their values that leave a hash as it was where the key's default is filled in by validate
+UNHASHED_VALUE = {"far_field": "box"}
 DEFAULT_OUTPUT = "out/paper"
 GENERAL_COLUMNS = ["case", "H0_angle_deg", "tip_angle_deg"]   # studies of named cases or field angles
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
@@ -122,7 +124,7 @@ class Study:
 def settings_hash(cfg: dict, targets: list) -> str:
     """Hash of everything that determines a branch's results."""
     keep = {k: v for k, v in cfg.items() if k not in NOT_HASHED
-            and not (k in HASHED_IF_SET and v == cfgmod.KEYS[k].default)}
+            and not (k in HASHED_IF_SET and v == UNHASHED_VALUE.get(k, cfgmod.KEYS[k].default))}
     blob = json.dumps({"cfg": keep, "targets": [float(t) for t in targets], "maepetsc": __version__},
                       sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]

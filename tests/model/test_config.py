@@ -7,8 +7,23 @@ from maepetsc.model import config
 from maepetsc.model.geometry import Beam
 
 
+def test_default_far_field_is_kelvin_where_it_applies():
+    """docs/far-field.md: kelvin (R = L) for a generated 2D mesh with extension air and no box;
+    the box for the paper air model, a given box, dim = 3; filled keys follow on replace."""
+    cfg = config.validate({})
+    assert (cfg.far_field, cfg.radius, cfg.box) == ("kelvin", 60.0, None)
+    assert cfg.replace(length=40.0).radius == 40.0
+    for changes in ({"air": "paper"}, {"box": [60.0, 60.0, 90.0]}, {"dim": 3}, {"far_field": "box"}):
+        other = cfg.replace(**changes)
+        assert other.far_field == "box" and other.radius is None and other.box is not None, changes
+    assert config.validate({"air": "paper", "far_field": "kelvin"}).radius == 60.0
+    # a magnet far out widens the default disc to 1.5 x its farthest corner
+    far = config.validate({"magnet": [{"center_mm": [55.0, -130.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 1e5}]})
+    assert far.radius == pytest.approx(1.5 * ((60.0 - 30.0) ** 2 + 132.5 ** 2) ** 0.5)
+
+
 def test_default_box_follows_the_beam_on_replace():
-    cfg = config.validate({"length": 60.0})
+    cfg = config.validate({"length": 60.0, "far_field": "box"})
     assert cfg.box == Beam(L_m=0.06, a_m=0.005).default_box_mm()
     longer = cfg.replace(length=80.0)
     assert longer.box == Beam(L_m=0.08, a_m=0.005).default_box_mm()
@@ -33,8 +48,10 @@ def test_derived_params_follow_the_sample():
 
 def test_derived_keys_are_not_settings():
     a = config.validate({})
-    b = config.validate({"box": list(a.box), "params": a.params})
+    b = config.validate({"far_field": a.far_field, "radius": a.radius, "params": a.params})
     assert a == b and a.to_dict() == b.to_dict()
+    c = config.validate({"far_field": "box"})
+    assert c == config.validate({"far_field": "box", "box": list(c.box)})
     assert "given" not in a.to_dict() and "given" not in list(a)
     assert dataclasses.replace(a, h_beam=0.5).box == a.box
 

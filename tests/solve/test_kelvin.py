@@ -130,7 +130,8 @@ def test_cantilever_kelvin_one_and_two_ranks(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["--far-field", "kelvin", "--radius", "25"], "contain the beam"),
-    (["--radius", "100"], "kelvin"),
+    (["--far-field", "box", "--radius", "100"], "kelvin"),
+    (["--air", "paper", "--radius", "100"], "for far_field = 'kelvin' only"),   # the paper air's default: box
 ])
 def test_bad_far_field_input(args, message):
     p, _ = run_cli(["solve", *args])
