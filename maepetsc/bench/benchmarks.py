@@ -101,8 +101,9 @@ def bench_kernels(n_elements=200_000, repeats=3):
 
 # -- solve benchmarks: subprocesses ``mpirun -n R python -m maepetsc solve ... --json`` ------------
 
-SOLVE_CASE = {"sample": 4, "params": "fitted", "H0": -40000.0}
-SOLVE_MESHES_MM = (0.45, 0.16)      # about 20k and 100k dofs on the default box
+# the box of the figures in docs/performance.md
+SOLVE_CASE = {"sample": 4, "params": "fitted", "H0": -40000.0, "far_field": "box", "box": [240.0, 240.0, 360.0]}
+SOLVE_MESHES_MM = (0.45, 0.16)      # about 20k and 100k dofs in that box
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
                "SCOTCH_PTHREAD_NUMBER")
 
@@ -216,7 +217,7 @@ def bench_solve(h_beam_mm=SOLVE_MESHES_MM, ranks=(1, 2), timeout_s=1800, log=pri
             log(f"{mode}: h_beam {h} mm, {n} rank(s): {r['dofs']} dofs, {r['load_steps']} steps, "
                 f"{r['newton_iterations']} its, total {t['total_s']:.2f} s (assembly {t['assembly_s']:.2f} s, "
                 f"linear solve {t['linear_solve_s']:.2f} s)")
-    return {"case": "sample 4 fitted, H0 = -40 kA/m, extension air, default box (240 240 360 mm)", "runs": runs}
+    return {"case": "sample 4 fitted, H0 = -40 kA/m, extension air, box 240 240 360 mm", "runs": runs}
 
 
 # -- bench scaling / bench orderings (runs/bench.toml) --------------------------------------------
