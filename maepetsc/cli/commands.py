@@ -195,7 +195,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         | ({"ms_law": cfg["ms_law"], "Ms_A_per_m": case.material["Ms"]} if cfg["ms_law"] != "linear" else {})
         | ({"far_field": "kelvin", "radius_mm": round(float(case.mesh.radius) * 1e3, 6)}
            if cfg["far_field"] == "kelvin" else {})
-        | ({"dim": 3, "width_mm": cfg["width"], "corner_radius_mm": cfg["corner_radius"], "symmetry": cfg["symmetry"]}
+        | ({"dim": 3, "width_mm": cfg["width"], "corner_radius_mm": cfg["corner_radius"], "symmetry": case.mesh.symmetry}
            if cfg["dim"] == 3 else {}),
         "region_materials": case.materials[1:] or None,
         "mesh": _mesh_record(case.mesh, cfg),

@@ -23,7 +23,10 @@ Example:
 """
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -464,6 +467,127 @@ def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None
                     h_far, order)
         return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry,
                           dict(R=R, half_box=half_box, h_sphere=h_sphere, h_far=h_far, grading=grading))
+
+
+# --------------------------------------------------------------------------- files
+_MSH_FACET_TAGS = {OUTER: 1, SYMMETRY: 2, CLAMP: 3}
+_MSH_VOLUME_TAGS = {"beam": 4, "air": 5}
+
+
+def write_mesh3d(mesh: Mesh3D, path: str | os.PathLike) -> None:
+    """Write a first-order ``mesh`` as a gmsh 2.2 ASCII ``.msh`` file: volumes 'beam' and 'air'
+    (linear tetrahedra), surfaces 'outer', 'symmetry', 'clamp' (those with facets); coordinates
+    in metres as shortest round-trip ``repr`` (:func:`read_mesh3d` returns identical arrays)."""
+    if mesh.order != 1:
+        raise ValueError("write_mesh3d: first-order meshes only")
+    facets = [(g, t) for g, t in _MSH_FACET_TAGS.items() if len(mesh.facets[g])]
+    names = [f'2 {t} "{g}"' for g, t in facets] + [f'3 {t} "{g}"' for g, t in _MSH_VOLUME_TAGS.items()]
+    P = mesh.vertices
+    lines = ["$MeshFormat", "2.2 0 8", "$EndMeshFormat", "$PhysicalNames", str(len(names)), *names,
+             "$EndPhysicalNames", "$Nodes", str(len(P))]
+    lines += [f"{i} {x!r} {y!r} {z!r}" for i, (x, y, z) in enumerate(P.tolist(), start=1)]
+    n_el = sum(len(mesh.facets[g]) for g, _ in facets) + mesh.n_cells
+    lines += ["$EndNodes", "$Elements", str(n_el)]
+    k = 0
+    for g, t in facets:
+        for i, j, l in (mesh.facets[g] + 1).tolist():
+            k += 1
+            lines.append(f"{k} 2 2 {t} {t} {i} {j} {l}")
+    tags = np.where(mesh.region == BEAM, _MSH_VOLUME_TAGS["beam"], _MSH_VOLUME_TAGS["air"]).tolist()
+    for (i, j, l, m), t in zip((mesh.cells + 1).tolist(), tags):
+        k += 1
+        lines.append(f"{k} 4 2 {t} {t} {i} {j} {l} {m}")
+    lines += ["$EndElements", ""]
+    with open(os.fspath(path), "w") as f:
+        f.write("\n".join(lines))
+
+
+def read_mesh3d(path: str | os.PathLike) -> Mesh3D:
+    """Read a 3D gmsh ``.msh`` file (format 2.2 or 4.x) via meshio, in the file's units.
+
+    Needs physical volumes 'beam' and 'air' (linear tetrahedra) and the physical surface 'outer'
+    (triangles: u = 0, psi = 0); optional surfaces 'symmetry' (the plane y = 0 of a half model:
+    u_y = 0, natural psi; the mesh is then a half model, ``symmetry = 'y0'``) and 'clamp'. Tag
+    numbers do not matter; nodes no tetrahedron uses are dropped, tetrahedra reoriented to a
+    positive volume; the result passes :func:`validate3d`. Raises FileNotFoundError, or
+    ValueError naming the file and the problem."""
+    import meshio
+
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"mesh file not found: {path}")
+    try:
+        with warnings.catch_warnings(), open(os.devnull, "w") as devnull, \
+                contextlib.redirect_stdout(devnull), contextlib.redirect_stderr(devnull):
+            warnings.simplefilter("ignore")
+            m = meshio.gmsh.read(path)
+    except Exception as exc:  # meshio raises many types on bad input
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        raise ValueError(f"cannot read gmsh mesh file {path} (corrupt or truncated?): "
+                         f"{type(exc).__name__}: {msg}") from None
+    fd = {name: (int(v[0]), int(v[1])) for name, v in (m.field_data or {}).items()}
+    missing = [n for n in ("beam", "air", OUTER) if n not in fd]
+    if missing:
+        raise ValueError(f"{path}: missing physical group(s) {missing} (found {sorted(fd)}); "
+                         "need volumes 'beam', 'air' and the surface 'outer'")
+    want = {"beam": 3, "air": 3, OUTER: 2, SYMMETRY: 2, CLAMP: 2}
+    for n, d in want.items():
+        if n in fd and fd[n][1] != d:
+            raise ValueError(f"{path}: physical group '{n}' has dimension {fd[n][1]}, expected {d}")
+    phys = m.cell_data.get("gmsh:physical")
+    if phys is None:
+        raise ValueError(f"{path}: no physical tags on the elements")
+    vol_region = {fd["beam"][0]: BEAM, fd["air"][0]: AIR}
+    facet_tag = {fd[g][0]: g for g in FACET_GROUPS if g in fd}
+    cells, region, tris = [], [], {g: [np.zeros((0, 3), np.int64)] for g in FACET_GROUPS}
+    for b, tags in zip(m.cells, phys):
+        tags = np.asarray(tags)
+        dim = getattr(b, "dim", None)
+        if dim == 3:
+            sel = np.isin(tags, list(vol_region))
+            if not sel.any():
+                continue
+            if b.type != "tetra":
+                raise ValueError(f"{path}: cells '{b.type}' in 'beam'/'air'; only linear tetrahedra (gmsh type 4) "
+                                 "are supported")
+            cells.append(np.asarray(b.data, np.int64)[sel])
+            region.append(np.array([vol_region[t] for t in tags[sel]], np.int8))
+        elif dim == 2:
+            for t, g in facet_tag.items():
+                sel = tags == t
+                if sel.any():
+                    if b.type != "triangle":
+                        raise ValueError(f"{path}: cells '{b.type}' in '{g}'; only linear triangles are supported")
+                    tris[g].append(np.asarray(b.data, np.int64)[sel])
+    if not cells:
+        raise ValueError(f"{path}: no tetrahedra in the groups 'beam'/'air'")
+    cells, region = np.concatenate(cells), np.concatenate(region)
+    pts = np.asarray(m.points, np.float64)
+    if pts.shape[1] != 3:
+        raise ValueError(f"{path}: points with {pts.shape[1]} coordinates; expected (x, y, z)")
+    used = np.unique(cells)
+    new = np.full(len(pts), -1, np.int64)
+    new[used] = np.arange(len(used))
+    c = new[cells]
+    facets = {g: new[np.concatenate(t)] for g, t in tris.items()}
+    if any((f < 0).any() for f in facets.values()):
+        raise ValueError(f"{path}: boundary triangles on nodes no tetrahedron uses")
+    P = pts[used]
+    flip = tet_volumes(P, c) < 0
+    c[flip] = c[flip][:, [0, 2, 1, 3]]
+    symmetry = "y0" if len(facets[SYMMETRY]) else "none"
+    mesh = Mesh3D(P, c, region, facets, None, symmetry, {"file": path})
+    try:
+        validate3d(mesh)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    if symmetry == "y0":
+        y = P[np.unique(facets[SYMMETRY]), 1]
+        if np.abs(y).max() > 1e-9 * np.ptp(P[:, 0]):
+            raise ValueError(f"{path}: 'symmetry' facets off the plane y = 0 (|y| up to {np.abs(y).max():.3g})")
+        if P[:, 1].min() < -1e-9 * np.ptp(P[:, 0]):
+            raise ValueError(f"{path}: a half model with 'symmetry' facets must lie in y >= 0")
+    return mesh
 
 
 # --------------------------------------------------------------------------- output

@@ -252,6 +252,16 @@ def _default_far_field(out: dict) -> str:
 def _dim3_defaults(given, out: dict) -> None:
     """A 3D run's width, corner radius and symmetry defaults, and its own default mesh: P2
     displacement (P1 tetrahedra lock in bending: docs/3d-solve.md) at ``H_BEAM_3D_MM``."""
+    if out["mesh"]:     # the file brings the section and the symmetry; width checks its beam
+        both = [k for k in ("corner_radius", "symmetry") if given.get(k) is not None]
+        if both:
+            raise ConfigError(f"{both[0]} with mesh = {out['mesh']!r}: the mesh file fixes the beam's section "
+                              "and whether it is a half model (a 'symmetry' group); give one or the other")
+        if out["width"] is None:
+            out["width"] = WIDTH_MM
+        if given.get("u_degree") is None:
+            out["u_degree"] = U_DEGREE_3D
+        return
     for k, v in (("width", WIDTH_MM), ("corner_radius", CORNER_RADIUS_MM), ("symmetry", "y0")):
         if out[k] is None:
             out[k] = v
@@ -273,16 +283,18 @@ def _check_dim(c) -> None:
     if c.width is None or c.width <= 0:
         raise ConfigError(f"width = {c.width!r} mm: must be > 0")
     r, a, b = c.corner_radius, c.thickness, c.width
+    if c.mesh:
+        r = 0.0 if r is None else r
     if r is None or r < 0:
         raise ConfigError(f"corner_radius = {r!r} mm: must be >= 0 (0 = sharp edges)")
     if r > a / 2 or r > b / 2:
         raise ConfigError(f"corner_radius = {r!r} mm: must not exceed half the thickness ({a / 2:g} mm) "
                           f"nor half the width ({b / 2:g} mm)")
-    if c.symmetry not in SYMMETRIES:
+    if c.symmetry not in SYMMETRIES and not (c.mesh and c.symmetry is None):
         raise ConfigError(f"symmetry = {c.symmetry!r}: allowed are 'y0', 'none'")
     if c.box is not None and c.box[2] <= b / 2:
         raise ConfigError(f"box = {c.box!r} mm: in 3D d_z is also the box's half width, must exceed b/2 = {b / 2:g} mm")
-    unsupported = [(k, v) for k, v in (("mesh", c.mesh), ("far_field", c.far_field if c.far_field != "box" else None),
+    unsupported = [(k, v) for k, v in (("far_field", c.far_field if c.far_field != "box" else None),
                                        ("remanence", c.remanence), ("region", c.region), ("magnet", c.magnet),
                                        ("ms_law", c.ms_law if c.ms_law != "linear" else None),
                                        ("motion_model", c.motion_model if c.motion_model != "linear" else None)) if v]

@@ -249,13 +249,18 @@ def _fields3d(case, raw) -> tuple[dict, dict]:
 
 
 def body_means(case, raw) -> dict:
-    """Area means of H (A/m) and B (T) over the magnetic body (region 'beam'), [x, z] each.
+    """Area (3D: volume) means of H (A/m) and B (T) over the magnetic body (region 'beam'),
+    [x, z] each in 2D, [x, y, z] in 3D (a half model's: the whole body's, whose mean H_y, B_y
+    vanish by the mirror symmetry).
 
     P2 potential on affine cells: H and (linear law) B are linear in a cell, so centroid value
-    times area is the cell integral (exact on the reference body).
+    times measure is the cell integral (exact on the reference body).
     """
     _, cell = fields(case, raw)
     body = case.mesh.region == 0
-    area = case.mesh.cell_areas()[body]
-    H, B = ((cell[f][body] * area[:, None]).sum(0) / area.sum() for f in ("H_A_per_m", "B_T"))
+    three = _dim(case.spaces) == 3
+    size = (case.mesh.cell_volumes() if three else case.mesh.cell_areas())[body]
+    H, B = ((cell[f][body] * size[:, None]).sum(0) / size.sum() for f in ("H_A_per_m", "B_T"))
+    if three and case.mesh.symmetry == "y0":
+        H[1] = B[1] = 0.0
     return {"H_mean_body_A_per_m": H.tolist(), "B_mean_body_T": B.tolist()}

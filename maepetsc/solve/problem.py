@@ -66,14 +66,19 @@ def build_mesh_here(cfg):
 
 
 def _build_mesh3d_here(cfg):
-    """The 3D mesh of ``cfg`` (:func:`maepetsc.fem.mesh3d.cantilever_mesh3d_of`, first order: the
-    kernels' cells are affine) and None, or ``(None, error message)``."""
-    if cfg.get("write_mesh"):
-        return None, "write_mesh is not available with dim = 3 (fields.vtu of -o DIR holds the mesh)"
+    """The 3D mesh of ``cfg`` (built by :func:`maepetsc.fem.mesh3d.cantilever_mesh3d_of`, first
+    order: the kernels' cells are affine; or read from ``mesh``) and None, or ``(None, error message)``."""
     try:
-        m = mesh3d.cantilever_mesh3d_of(cfg, order=1)
-        mesh3d.validate3d(m)
-    except ValueError as e:
+        if cfg.get("mesh"):
+            beam = geometry.beam_of(cfg)
+            m = usermesh.read3d(cfg["mesh"], cfg.get("mesh_unit"), beam.L_m, beam.a_m, cfg["width"] * 1e-3,
+                                check_beam=not cfg.get("rigid"))
+        else:
+            m = mesh3d.cantilever_mesh3d_of(cfg, order=1)
+            mesh3d.validate3d(m)
+        if cfg.get("write_mesh"):
+            mesh3d.write_mesh3d(m, cfg["write_mesh"])
+    except (ValueError, OSError) as e:
         return None, f"{e}"
     return m, None
 
