@@ -43,7 +43,7 @@ def build_mesh_here(cfg):
                               magnet_groups=magnets.group_names(cfg.get("magnet")))
             regions.check_groups(cfg.get("region"), m.group_names, cfg["mesh"])
         else:
-            d_left, d_right, d_z = (b * 1e-3 for b in cfg["box"])
+            d_left, d_right, d_z = (None,) * 3 if kelvin else (b * 1e-3 for b in cfg["box"])
             m = meshmod.cantilever_mesh(L=beam.L_m, a=beam.a_m, d_left=d_left, d_right=d_right, d_z=d_z,
                                         h_beam=cfg["h_beam"] * 1e-3,
                                         h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3,
@@ -67,21 +67,26 @@ def build_mesh_here(cfg):
 
 
 def _build_mesh3d_here(cfg):
-    """The 3D mesh of ``cfg`` (:func:`maepetsc.fem.mesh3d.cantilever_mesh3d_of`, first order: the
-    kernels' cells are affine) and None, or ``(None, error message)``."""
-    if cfg.get("write_mesh"):
-        return None, "write_mesh is not available with dim = 3 (fields.vtu of -o DIR holds the mesh)"
+    """The 3D mesh of ``cfg`` (built by :func:`maepetsc.fem.mesh3d.cantilever_mesh3d_of`, first
+    order: the kernels' cells are affine; or read from ``mesh``) and None, or ``(None, error message)``."""
     try:
-        m = mesh3d.cantilever_mesh3d_of(cfg, order=1)
-        mesh3d.validate3d(m)
-    except ValueError as e:
+        if cfg.get("mesh"):
+            beam = geometry.beam_of(cfg)
+            m = usermesh.read3d(cfg["mesh"], cfg.get("mesh_unit"), beam.L_m, beam.a_m, cfg["width"] * 1e-3,
+                                check_beam=not cfg.get("rigid"))
+        else:
+            m = mesh3d.cantilever_mesh3d_of(cfg, order=1)
+            mesh3d.validate3d(m)
+        if cfg.get("write_mesh"):
+            mesh3d.write_mesh3d(m, cfg["write_mesh"])
+    except (ValueError, OSError) as e:
         return None, f"{e}"
     return m, None
 
 
 def kelvin_radius_m(cfg) -> float:
     """Radius of the Kelvin air disc of a generated mesh (m)."""
-    return (cfgmod.KELVIN_RADIUS_MM if cfg.get("radius") is None else cfg["radius"]) * 1e-3
+    return cfg["radius"] * 1e-3
 
 
 class Cantilever:
