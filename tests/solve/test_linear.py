@@ -12,7 +12,7 @@ from maepetsc.solve.problem import Cantilever
 from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import user_options
 
-# a small 3D case (P1 u: 1.6e4 dofs), the default sample 4 fitted, H0 = -10 kA/m with gravity
+# a small 3D case (P1 u: 11.5k dofs), the default sample 4 fitted, H0 = -10 kA/m with gravity
 SMALL = {"dim": 3, "h_beam": 2.5, "box": [20.0, 20.0, 30.0], "h_far": 10.0, "u_degree": 1, "H0": -10e3}
 # measured: the fieldsplit tip equals LU's to 4e-13 (u_z) and 1.2e-12 (u_x) relative (rtol 1e-9 per step)
 TIP_RTOL = 1e-9
