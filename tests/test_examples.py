@@ -10,7 +10,9 @@ from tests.helpers import ENV, ROOT, serial_only
 
 EXAMPLES = {
     "paper_case.py": (["2.5"], r"tip: ux = -?\d+\.\d+ mm, uz = -\d+\.\d+ mm"),
-    "field_angle_sweep.py": (["2.0"], r"H0 at 180\.0 deg"),
+    # two P2 elements through the 2 mm thickness: with one, the linear mesh motion can invert an air
+    # cell at the 53 degree tip rotation of 120 degrees (docs/far-field.md, the default)
+    "field_angle_sweep.py": (["1.0"], r"H0 at 180\.0 deg"),
     "bilayer_actuator.py": (["1.5"], r"remanence turning along the beam: tip"),
 }
 

@@ -29,9 +29,10 @@ class Key:
     unit: str | None = None      # 'field' (A/m) or 'length' (mm): also given with a unit (model/quantity.py)
 
 
-# far_field = 'kelvin' without radius: R = L, or 1.5 x the farthest magnet corner from (L/2, 0)
-# if that is larger (docs/far-field.md: the tip does not depend on R from R = 40 mm on)
-KELVIN_RADIUS_PER_L, KELVIN_RADIUS_PER_MAGNET = 1.0, 1.5
+# far_field = 'kelvin' without radius: R = 2L, or 1.5 x the farthest magnet corner from (L/2, 0)
+# if that is larger (docs/far-field.md: the tip does not depend on R from R = 40 mm on; R = L
+# inverted air cells of large tip rotations on coarse meshes)
+KELVIN_RADIUS_PER_L, KELVIN_RADIUS_PER_MAGNET = 2.0, 1.5
 # 3D (dim = 3): the paper's beam's width and corner radius, the 3D default h_beam
 WIDTH_MM, CORNER_RADIUS_MM, H_BEAM_3D_MM, U_DEGREE_3D = 10.0, 2.0, 2.0, 2
 
@@ -80,7 +81,7 @@ SOLVE_KEYS = [
         "image; the default of a generated 2D mesh with extension air and no box given) or 'box' (psi = 0 on "
         "the box: the default with box, air = 'paper', a mesh file or dim = 3), docs/far-field.md"),
     Key("radius", float, None, "radius of the air disc around the beam's centre (L/2, 0) for far_field = "
-        "'kelvin', mm (default L, or 1.5 x the farthest magnet corner if larger)", unit="length"),
+        "'kelvin', mm (default 2L, or 1.5 x the farthest magnet corner if larger)", unit="length"),
     Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),

@@ -8,15 +8,15 @@ from maepetsc.model.geometry import Beam
 
 
 def test_default_far_field_is_kelvin_where_it_applies():
-    """docs/far-field.md: kelvin (R = L) for a generated 2D mesh with extension air and no box;
+    """docs/far-field.md: kelvin (R = 2L) for a generated 2D mesh with extension air and no box;
     the box for the paper air model, a given box, dim = 3; filled keys follow on replace."""
     cfg = config.validate({})
-    assert (cfg.far_field, cfg.radius, cfg.box) == ("kelvin", 60.0, None)
-    assert cfg.replace(length=40.0).radius == 40.0
+    assert (cfg.far_field, cfg.radius, cfg.box) == ("kelvin", 120.0, None)
+    assert cfg.replace(length=40.0).radius == 80.0
     for changes in ({"air": "paper"}, {"box": [60.0, 60.0, 90.0]}, {"dim": 3}, {"far_field": "box"}):
         other = cfg.replace(**changes)
         assert other.far_field == "box" and other.radius is None and other.box is not None, changes
-    assert config.validate({"air": "paper", "far_field": "kelvin"}).radius == 60.0
+    assert config.validate({"air": "paper", "far_field": "kelvin"}).radius == 120.0
     # a magnet far out widens the default disc to 1.5 x its farthest corner
     far = config.validate({"magnet": [{"center_mm": [55.0, -130.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 1e5}]})
     assert far.radius == pytest.approx(1.5 * ((60.0 - 30.0) ** 2 + 132.5 ** 2) ** 0.5)

@@ -235,7 +235,7 @@ def test_default_study_file_is_the_paper_study():
     # extension: the converged mesh (two-level solve); paper: its whole path on the load-path mesh
     ext = [c for c in st.cases if c.cfg["air"] == "extension"]
     assert all(c.cfg["h_beam"] == 0.5 and c.cfg["u_degree"] == 2 and c.cfg["far_field"] == "kelvin"
-               and c.cfg["radius"] == 60.0 and c.cfg["path_h_beam"] == 0.5 and loadpath.two_level(c.cfg) for c in ext)
+               and c.cfg["radius"] == 120.0 and c.cfg["path_h_beam"] == 0.5 and loadpath.two_level(c.cfg) for c in ext)
     assert all(c.cfg["h_beam"] == 0.5 and c.cfg["u_degree"] == 1 and c.cfg["box"] == [240.0, 240.0, 360.0]
                and c.cfg["far_field"] == "box" for c in st.cases if c.cfg["air"] == "paper")
     # [solve.paper] applies to the paper air model only
@@ -301,10 +301,10 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
     old = {k: v for k, v in c.items() if k not in NOT_HASHED and k not in HASHED_IF_SET}
     blob = json_.dumps({"cfg": old, "targets": [40000.0], "maepetsc": __version__}, sort_keys=True)
     assert settings_hash(c, [40000.0]) == hashlib.sha256(blob.encode()).hexdigest()[:16]
-    k = c.replace(far_field="kelvin", radius=60.0)
+    k = c.replace(far_field="kelvin", radius=120.0)
     assert settings_hash(k, [40000.0]) != settings_hash(c, [40000.0])
-    assert settings_hash(c.replace(far_field="kelvin", radius=120.0), [40000.0]) != settings_hash(k, [40000.0])
-    # the default far field (kelvin, R = L) is not mistaken for results of the old default box
+    assert settings_hash(c.replace(far_field="kelvin", radius=60.0), [40000.0]) != settings_hash(k, [40000.0])
+    # the default far field (kelvin, R = 2L) is not mistaken for results of the old default box
     assert settings_hash(cfgmod.validate({}), [40000.0]) == settings_hash(k, [40000.0])
     assert settings_hash(c.replace(ms_law="froehlich"), [40000.0]) != settings_hash(c, [40000.0])
     assert settings_hash(c.replace(motion_model="neo-hookean"), [40000.0]) != settings_hash(c, [40000.0])
