@@ -179,7 +179,7 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
         return float(mpi.allreduce(t, op=MPI.MAX))
 
     t0 = time.perf_counter()
-    case = Cantilever(cfg, PETSc)
+    case = Cantilever(cfg, PETSc, allow_3d=True)
     setup_s = tmax(time.perf_counter() - t0)
     compile_s = tmax(case.timings.get("compile_s", 0.0))
     results, failure, states = {}, None, {}
@@ -206,7 +206,8 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
                    "wall_s": tmax(time.perf_counter() - t0)}
         log(f"    {f.message}")
 
-    use = guess if (guess is not None and cfg["air"] != "paper") else {}
+    # 3D: every level follows the load path (the state transfer interpolates between triangle meshes only)
+    use = guess if (guess is not None and cfg["air"] != "paper" and cfg["dim"] == 2) else {}
     loadpath.run_branches(case, {"path": targets}, on_point=keep, on_failure=failed, guesses=use,
                           increments=False, log=lambda s: log(f"    {s}"))
     case.destroy()

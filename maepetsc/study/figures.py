@@ -77,7 +77,7 @@ def jobs(study, out, rows, failures=()) -> list:
     if any(r.get("f1_Hz") is not None for r in rows):
         todo.append(job("f1_vs_H0", 0.7, frequencies_vs_H0, rows, os.path.join(d, "f1_vs_H0.png")))
         todo += [job(f"tuning_{g}", 0.35, tuning_curve, study, rows, g, i, os.path.join(d, f"tuning_{g}.png"))
-                 for i, g in enumerate(dict.fromkeys(r["group"] for r in rows))]
+                 for i, g in enumerate(dict.fromkeys(r["group"] for r in rows if r.get("f1_Hz") is not None))]
     if len({r["H0_angle_deg"] for r in rows}) > 1:
         todo.append(job("angle_sweep", 1.0, angle_sweep, rows, os.path.join(d, "angle_sweep.png")))
     if any(r.get("magnet_gap_mm") is not None for r in rows):
@@ -165,12 +165,12 @@ def angle_sweep(rows, path):
 
 
 def field_case_of(study):
-    """The study case of ``[figures] field_case`` (or None)."""
+    """The study case of ``[figures] field_case`` (or None); a 2D case (the maps are drawn on triangles)."""
     fc = study.field_case
     if fc is None:
         return None
     return next((c for c in study.cases if c.cfg["sample"] == fc["sample"] and c.cfg["params"] == fc["params"]
-                 and c.cfg["air"] == fc["air"]), None)
+                 and c.cfg["air"] == fc["air"] and c.cfg["dim"] == 2), None)
 
 
 def field_map_inputs(study, out):

@@ -168,6 +168,7 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
           "- Study [solve] keys: " + (", ".join(f"{k} = {v!r}" for k, v in study.solve.items()) or "none") + "."]
     for a, t in study.solve_air.items():
         L.append(f"- [solve.{a}] keys (this air model only): " + ", ".join(f"{k} = {v!r}" for k, v in t.items()) + ".")
+    L += _dim3_settings(study, out)
     L += ["- Versions: " + ", ".join(f"{k} {val}" for k, val in v.items()) + ".", ""]
     L += ["## Results", "",
           "tip = displacement of the end point (L, 0); d tip/dH0 by central differences along the path "
@@ -176,7 +177,8 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
           "| d tip/dH0 | converged | min J2 |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        L.append(f"| {r['sample']} | {r['params']} | {r['air']} | {r['H0_A_per_m'] / 1e3:+g} | "
+        L.append(f"| {r['sample']} | {r['params']}{' (3D)' if r.get('dim') == 3 else ''} | {r['air']} | "
+                 f"{r['H0_A_per_m'] / 1e3:+g} | "
                  f"{_f(r['tip_ux_mm'])} | {_f(r['tip_uz_mm'])} | {_f(r['energy_J_per_m'], '{:.4e}')} | "
                  f"{_f(r['load_steps'], '{}')} | {_f(r['newton_iterations'], '{}')} | "
                  f"{_f(r['dtip_uz_dH0_mm_per_kA_m'], '{:.4f}')} | {'yes' if r['converged'] else '**no**'} | "
@@ -213,6 +215,7 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
                      f"the magnitude |tip u_z| changes by {100 * min(mags):+.2f} % "
                      f"to {100 * max(mags):+.2f} % (negative: the paper's elastic air makes the beam deflect less).")
             L.append("")
+    L += _dim3_section(rows)
     L += _frequency_section(rows)
     L += _magnet_gap_section(rows)
     L += ["## Cases that did not converge", ""]
@@ -232,7 +235,12 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     L += ["## The paper's qualitative findings, checked", "",
           f"1. Adding soft filler changes the tip deflection at ±{Hmax / 1e3:g} kA/m almost not at all "
           "(paper, section 6). Samples 1-4 with the interpolation laws (params formula):", ""]
-    L += _filler_effect(rows, Hmax) or ["- not enough samples in this study."]
+    dims = sorted({r.get("dim", 2) for r in rows})
+    filler = []
+    for d in dims:       # 2D and 3D cases apart
+        part = _filler_effect([r for r in rows if r.get("dim", 2) == d], Hmax)
+        filler += [ln.replace("- ", f"- {d}D, ", 1) for ln in part] if len(dims) > 1 else part
+    L += filler or ["- not enough samples in this study."]
     L += ["", f"Criterion: a spread below {100 * FILLER_SPREAD_SMALL:.0f} % of the mean counts as 'almost no "
           "effect'.", "",
           "2. d(tip)/dH0 grows with |H0| for sample 4 but stays nearly constant for sample 1 (paper figs 8b, "
@@ -248,6 +256,46 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "w") as fh:
             fh.write("\n".join(L))
+
+
+def _dim3_settings(study, out) -> list:
+    """Settings lines of the 3D cases (their mesh and beam), or nothing."""
+    L = []
+    for c in study.cases:
+        if c.cfg["dim"] != 3 or any(ln.startswith(f"- 3D case {c.group}") for ln in L):
+            continue
+        rec = next((read_branch(out, c, k) for k in c.branches if read_branch(out, c, k)), None)
+        g = c.cfg
+        L.append(f"- 3D case {c.group}: width {g['width']:g} mm, corner radius {g['corner_radius']:g} mm, "
+                 f"symmetry {g['symmetry']}, h_beam = {g['h_beam']} mm, box {g['box']} mm, P{g['u_degree']} "
+                 "displacement" + (f", {rec['dofs']} dofs" if rec else "") + ".")
+    for d in (2, 3):
+        t = getattr(study, "solve_dim", {}).get(d)
+        if t:
+            L.append(f"- [solve.{d}d] keys (the {d}D cases only): " + ", ".join(f"{k} = {v!r}" for k, v in t.items())
+                     + ".")
+    return L
+
+
+def _dim3_section(rows) -> list:
+    """Markdown: the 3D cases' width profiles and, for cases solved in 2D and 3D, the tips side by side."""
+    r3 = [r for r in rows if r.get("dim") == 3]
+    if not r3:
+        return []
+    L = ["## 3D cases", "",
+         "`edge/centre`: u_z at the end face's edge (L, b/2, 0) over u_z at its centre (L, 0, 0) (column "
+         "`edge_centre_ratio`). `3D / 2D`: tip u_z of the 3D case over that of the 2D case of the same sample, "
+         "params and air model in this study.", "",
+         "| case | H0 (kA/m) | tip u_z 3D (mm) | tip u_z 2D (mm) | 3D / 2D | edge/centre |", "|---|---|---|---|---|---|"]
+    two = {(r["sample"], r["params"], r["air"], r["H0_A_per_m"]): r for r in rows
+           if r.get("dim", 2) == 2 and r["converged"] and r["group"] == f"s{r['sample']}-{r['params']}"}
+    for r in r3:
+        t = two.get((r["sample"], r["params"], r["air"], r["H0_A_per_m"]))
+        ratio = (r["tip_uz_mm"] / t["tip_uz_mm"] if t and r["converged"] and t["tip_uz_mm"] else None)
+        L.append(f"| {r['case']} | {r['H0_A_per_m'] / 1e3:+g} | {_f(r['tip_uz_mm']) if r['converged'] else 'n.c.'} | "
+                 f"{_f(t['tip_uz_mm']) if t else '—'} | {_f(ratio, '{:.4f}')} | "
+                 f"{_f(r.get('edge_centre_ratio'), '{:.4f}')} |")
+    return L + [""]
 
 
 def _magnet_gap_section(rows) -> list:

@@ -37,6 +37,7 @@ import numpy as np
 
 from maepetsc import __version__
 from maepetsc.model import config as cfgmod
+from maepetsc.fem import mesh3d
 from maepetsc.model.config import ConfigError, Key
 from maepetsc.post import output, quantities
 from maepetsc.solve import loadpath, problem
@@ -63,25 +64,30 @@ STUDY_KEYS = [
     Key("magnet_gap_mm", list, None, "gaps between the beam's bottom face and the top of its [[magnet]] "
         "rectangles, mm (list): every case at every gap, its magnets moved vertically (docs/magnets.md)"),
     Key("solve", dict, {}, "table of solve keys applied to every case (mesh, box, continuation, A, ...); "
-        "sub-tables [solve.extension] / [solve.paper] for one air model"),
+        "sub-tables [solve.extension] / [solve.paper] for one air model, [solve.2d] / [solve.3d] for the cases "
+        "of one dimension (dim = 3 in [solve] or in a case)"),
     Key("figures", dict, {}, "table: field_case = {sample, params, air, H0} for the strain and field maps"),
     Key("distribute", str, "cases", "how ranks share the work: 'cases' (default: whole cases per rank, each on "
         "one rank) or 'mesh' (every case partitioned over all ranks, for meshes too large for one rank)"),
 ]
 DISTRIBUTE = ("cases", "mesh")
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
-             "region", "magnet", "length", "thickness", "ms_law", "Ms")
+             "region", "magnet", "length", "thickness", "ms_law", "Ms", "dim") + cfgmod.DIM3_KEYS
+# [solve.2d] / [solve.3d]: solve keys for the cases of one dimension (e.g. their meshes)
+DIM_TABLES = {"2d": 2, "3d": 3}
 # per-case or per-path keys the study sets itself, and output keys of a single solve
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
 NOT_HASHED = ("H0", "output", "json", "write_mesh")
 FIGURE_KEYS = ("sample", "params", "air", "H0")
 MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region",
-             "magnet")
+             "magnet", "dim") + cfgmod.DIM3_KEYS
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
 HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS + ("dim",) \
     + cfgmod.DIM3_KEYS
 DEFAULT_OUTPUT = "out/paper"
 GENERAL_COLUMNS = ["case", "H0_angle_deg", "tip_angle_deg"]   # studies of named cases or field angles
+# studies with 3D cases: the u_z at the end face's edge (L, b/2, 0) over that at its centre (L, 0, 0)
+DIM3_COLUMNS = ["dim", "width_mm", "corner_radius_mm", "h_beam_mm", "edge_centre_ratio"]
 RESULT_COLUMNS = ["sample", "params", "air", "H0_A_per_m", "tip_ux_mm", "tip_uz_mm", "energy_J_per_m",
                   "load_steps", "newton_iterations", "dtip_uz_dH0_mm_per_kA_m", "converged", "min_J2",
                   "G_Pa", "Mr_A_per_m", "chi0", "rho", "f1_Hz", "f2_Hz"]
@@ -116,6 +122,7 @@ class Study:
     field_case: dict | None
     source: str | None = None
     solve_air: dict = field(default_factory=dict)   # air model -> solve keys for that model only
+    solve_dim: dict = field(default_factory=dict)   # dimension (2, 3) -> solve keys for its cases only
     distribute: str = "cases"
 
 
@@ -190,7 +197,15 @@ def parse(spec: dict, source: str | None = None) -> Study:
         raise ConfigError(f"air = {air!r}: expected a list of distinct 'extension', 'paper'")
     solve = dict(spec["solve"])
     per_air = {a: solve.pop(a) for a in ("extension", "paper") if isinstance(solve.get(a), dict)}
+    per_dim = {DIM_TABLES[t]: solve.pop(t) for t in DIM_TABLES if t in solve}
     _check_solve_keys(solve, "solve")
+    for d, t in per_dim.items():
+        where = f"solve.{d}d"
+        if not isinstance(t, dict):
+            raise ConfigError(f"{where} = {t!r}: expected a table of solve keys for the {d}D cases")
+        if "dim" in t:
+            raise ConfigError(f"{where}.dim: the table's dimension is its name; set dim in [solve] or in a case")
+        _check_solve_keys(t, where)
     for a, t in per_air.items():
         _check_solve_keys(t, f"solve.{a}")
         try:
@@ -227,13 +242,14 @@ def parse(spec: dict, source: str | None = None) -> Study:
             for ang in angles:
                 for gap in gaps:
                     kg = keys if gap is None else at_gap(keys, solve, gap, f"cases[{i}]")
+                    dim = kg.get("dim", per_air.get(a, {}).get("dim", solve.get("dim", 2)))
                     try:
-                        cfg = cfgmod.validate({**solve, **per_air.get(a, {}), **kg, "air": a, "H0": 0.0,
-                                               **({} if ang is None else {"H0_angle": ang})})
+                        cfg = cfgmod.validate({**solve, **per_dim.get(dim, {}), **per_air.get(a, {}), **kg, "air": a,
+                                               "H0": 0.0, **({} if ang is None else {"H0_angle": ang})})
                     except ConfigError as e:
                         raise ConfigError(f"cases[{i}]{'' if gap is None else f' at magnet gap {gap:g} mm'}: {e}") \
                             from None
-                    family = label or _case_name(cfg["sample"], cfg["params"])
+                    family = label or _case_name(cfg["sample"], cfg["params"]) + ("-3d" if cfg["dim"] == 3 else "")
                     group = (family if ang is None else f"{family}-a{ang:g}") + ("" if gap is None else f"-g{gap:g}")
                     name = f"{group}-{a}"
                     if name in names:
@@ -258,6 +274,7 @@ def parse(spec: dict, source: str | None = None) -> Study:
     if distribute not in DISTRIBUTE:
         raise ConfigError(f"distribute = {distribute!r}: expected one of {', '.join(map(repr, DISTRIBUTE))}")
     return Study(title=title, output=output, H0=H0, air=list(air), cases=cases, solve=solve, solve_air=per_air,
+                 solve_dim=per_dim,
                  field_case=fc, source=source, distribute=distribute)
 
 
@@ -300,7 +317,20 @@ def _branch_state(out: str, case: Case, kind: str) -> str:
 
 def beam_outline_loop(mesh) -> np.ndarray:
     """Vertex indices of the beam's boundary (cells of region 0) as one closed loop."""
-    cells = mesh.cells[mesh.region == 0]
+    return _triangles_loop(mesh.cells[mesh.region == 0])
+
+
+def section_outline_loop(mesh3) -> np.ndarray | None:
+    """3D: vertex indices of the outline of the beam's section y = 0 (its faces on the symmetry
+    plane of a half model) as one closed loop; None for a whole model (no faces at y = 0)."""
+    faces = mesh3d.boundary_faces(mesh3.cells[mesh3.region == 0])
+    y = mesh3.points[:, 1]
+    faces = faces[(np.abs(y[faces]) <= 1e-9 * np.ptp(mesh3.points[:, 0])).all(axis=1)]
+    return _triangles_loop(faces) if mesh3.symmetry == "y0" and len(faces) else None
+
+
+def _triangles_loop(cells) -> np.ndarray:
+    """The boundary of a connected set of triangles (vertex triples) as one closed loop."""
     e = np.sort(np.concatenate([cells[:, [0, 1]], cells[:, [1, 2]], cells[:, [2, 0]]]), axis=1)
     uniq, count = np.unique(e, axis=0, return_counts=True)
     edges = uniq[count == 1]
@@ -390,7 +420,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
         if mkey not in meshes:
             t0 = time.perf_counter()
             m = problem.make_mesh(case.cfg, comm)
-            meshes[mkey] = (m, beam_outline_loop(m))
+            meshes[mkey] = (m, beam_outline_loop(m) if case.cfg["dim"] == 2 else section_outline_loop(m))
             log(f"mesh: {m.n_vertices} vertices, {m.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
                 f"box = {case.cfg['box']} mm ({time.perf_counter() - t0:.1f} s)")
     lines = []
@@ -449,10 +479,15 @@ def _mesh_key(case: Case) -> tuple:
     return tuple(str(case.cfg.get(k)) for k in MESH_KEYS)
 
 
+# a 3D case's cost relative to a 2D one (P2 at h_beam 2 mm against the paper study's 2D cases: 20-40x)
+COST_3D = 30.0
+
+
 def _cost_estimate(case: Case) -> float:
     """Relative cost of a case, for balancing whole cases over ranks (measured on the paper study:
     a two-level extension case about 1.3x a paper-model case on the coarse mesh)."""
-    return len(case.branches) * (1.3 if loadpath.two_level(case.cfg) else 1.0)
+    return len(case.branches) * (1.3 if loadpath.two_level(case.cfg) else 1.0) * (COST_3D if case.cfg["dim"] == 3
+                                                                                   else 1.0)
 
 
 def _balance(costs: list, size: int) -> list:
@@ -478,7 +513,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     root = _Root(pcomm.tompi4py())
     c = next((p for p in pool if p.mesh is mesh and p.comm == pcomm and p.can_retarget(case.cfg)), None)
     if c is None:
-        c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh, comm=pcomm)
+        c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh, comm=pcomm, allow_3d=True)
         pool.append(c)
     else:
         c.retarget(case.cfg)               # same mesh and air model: keep dof maps, matrix, solver
@@ -487,7 +522,8 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     def keep(X, H0, steps, its, wall, seg):
         s = quantities.state_summary(c, X)           # collective
         raw = s.raw
-        (f1, f2), modes_s = bending_frequencies(c, X)   # collective; X is c's state at its load
+        # collective; X is c's state at its load (the modal analysis is 2D only)
+        (f1, f2), modes_s = bending_frequencies(c, X) if c.dim == 2 else ((None, None), 0.0)
 
         def write():
             d = field_dir(out, case, H0)
@@ -495,9 +531,11 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
             output.write_fields_vtu(os.path.join(d, "fields.vtu"), c.mesh, point, cell)
             if s.top_surface_mm is not None:
                 output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), s.top_surface_mm)
+            if loop is None:
+                return None
             u_mm = point["u_mm"]
             outline = (c.mesh.points[loop] * 1e3 + u_mm[loop]).round(5)
-            return outline.tolist()
+            return outline[:, [0, -1]].tolist()            # (x, z): 3D outlines lie in the plane y = 0
         outline = root(write)
         top = s.top_surface_mm
         rec = {"H0_A_per_m": float(H0), "tip_ux_mm": s.tip_ux_mm, "tip_uz_mm": s.tip_uz_mm,
@@ -508,6 +546,10 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
                "converged": bool(s.min_J2 > 0),
                "load_steps_segment": seg[0], "newton_iterations_segment": seg[1],
                "f1_Hz": f1, "f2_Hz": f2, "modes_s": modes_s}
+        wp = s.extra.get("width_profile")
+        if wp:
+            rec["width_profile"] = wp
+            rec["edge_centre_ratio"] = wp[-1][1] / wp[0][1] if wp[0][1] != 0 else None
         log(f"{case.name:24s} H0 = {H0 / 1e3:+6.1f} kA/m: {seg[0]:3d} steps, {seg[1]:3d} its, {wall:6.2f} s; "
             f"tip uz = {s.tip_uz_mm:+9.4f} mm, min J2 = {s.min_J2:.3f}, f1 = {_hz(f1)}, f2 = {_hz(f2)} "
             f"({modes_s:.2f} s)")
@@ -619,6 +661,9 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "f1_Hz": p.get("f1_Hz") if p else None, "f2_Hz": p.get("f2_Hz") if p else None,
                 "family": case.family or case.group, "H0_angle_deg": case.cfg["H0_angle"],
                 "tip_angle_deg": p.get("tip_angle_deg") if p else None, "magnet_gap_mm": case.gap_mm,
+                "dim": case.cfg["dim"], "width_mm": case.cfg["width"], "corner_radius_mm": case.cfg["corner_radius"],
+                "edge_centre_ratio": p.get("edge_centre_ratio") if p else None,
+                "width_profile": p.get("width_profile") if p else None,
             })
     return rows, failures
 
@@ -653,8 +698,9 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log, comm) -> No
     rows, failures = root(collect, study, out)
     general = any(c.group != _case_name(c.cfg["sample"], c.cfg["params"]) for c in study.cases)
     gaps = ["magnet_gap_mm"] if any(c.gap_mm is not None for c in study.cases) else []
+    dim3 = DIM3_COLUMNS if any(c.cfg["dim"] == 3 for c in study.cases) else []
     root(write_results_csv, os.path.join(out, "results.csv"), rows,
-         RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps)
+         RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps + dim3)
     t0 = time.perf_counter()
     figs = draw_figures(study, out, rows, failures, comm)
     t_fig = time.perf_counter() - t0
