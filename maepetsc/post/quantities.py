@@ -249,13 +249,14 @@ def _fields3d(case, raw) -> tuple[dict, dict]:
 
 
 def body_means(case, raw) -> dict:
-    """Area means of H (A/m) and B (T) over the magnetic body (region 'beam'), [x, z] each.
+    """Area (3D: volume) means of H (A/m) and B (T) over the magnetic body (region 'beam'), [x, z]
+    each ([x, y, z] in 3D).
 
     P2 potential on affine cells: H and (linear law) B are linear in a cell, so centroid value
     times area is the cell integral (exact on the reference body).
     """
     _, cell = fields(case, raw)
     body = case.mesh.region == 0
-    area = case.mesh.cell_areas()[body]
+    area = (case.mesh.cell_volumes() if _dim(case) == 3 else case.mesh.cell_areas())[body]
     H, B = ((cell[f][body] * area[:, None]).sum(0) / area.sum() for f in ("H_A_per_m", "B_T"))
     return {"H_mean_body_A_per_m": H.tolist(), "B_mean_body_T": B.tolist()}

@@ -133,26 +133,29 @@ CONV = """output = "{out}"
 [case]
 dim = 3
 length = 20.0
-thickness = 2.0
+thickness = 4.0
 width = 4.0
 corner_radius = 0.0
 box = [1.0, 1.0, 3.0]
-h_far = 2.0
+h_far = 4.0
 u_degree = 2
 G = 1.7e8
+kappa = 0.6666667
 Mr = 0.0
 gravity_steps = 1
 H0 = [0.0]
 [mesh]
-h_beam = [2.0, 1.4142136, 1.0]
+h_beam = [4.0, 2.8284271, 2.0]
 """
 
 
 @pytest.mark.mpi
 def test_convergence_3d_gravity_sag(tmp_path_factory, comm):
-    """The mesh series of a 3D P2 beam under a small weight: every level converges, the differences
-    fall (observed order measured 2.1; asserted 1.2 to 4), and the extrapolated tip is within 1 % of
-    the finest level's (measured 0.2 %) and below the slender-beam formula (the clamp, docs/3d-vs-2d.md)."""
+    """The mesh series of a 3D P2 beam under a small weight (Poisson's ratio 0, kappa = 2/3: no
+    lateral contraction for the clamp to stop, docs/3d-vs-2d.md): every level converges on its own
+    load path, the differences fall (measured 2.76e-6, 3.46e-7 mm: observed order 6.0; asserted > 3),
+    the extrapolation is 3.1e-5 from the finest level (asserted < 3e-4) and agrees with the beam
+    formula with shear (measured 0.99948; asserted 1.5e-3)."""
     out = comm.bcast(str(tmp_path_factory.mktemp("conv3d")) if comm.rank == 0 else None, root=0)
     path = os.path.join(out, "conv.toml")
     if comm.rank == 0:
@@ -163,12 +166,18 @@ def test_convergence_3d_gravity_sag(tmp_path_factory, comm):
     rep = conv.run(spec, petsc.init(), log=lambda s: None)
     rows = rep["series"]["mesh"]["rows"]
     assert len(rows) == 3 and all(r["converged"] for r in rows) and not any(r["reused"] for r in rows)
+    assert rows[0]["dofs"] < rows[1]["dofs"] < rows[2]["dofs"]
     a = rep["series"]["mesh"]["analysis"][0.0]["tip_uz_mm"]
     d = np.abs(a["differences"])
-    assert d[1] < d[0]
-    assert 1.2 < a["order"] < 4.0, a
-    assert abs(a["extrapolated"] / a["values"][-1] - 1) < 0.01
-    assert a["values"][-1] < 0 and rows[-1]["dofs"] > rows[0]["dofs"]
+    assert d[1] < d[0] / 4
+    assert a["order"] > 3.0, a
+    assert 0 < a["relative_error_finest"] < 3e-4
+    cfg = conv.level_config(spec, "mesh", 2.0)
+    G, K, rho = 1.7e8, 0.6666667 * 1.7e8, cfgmod.material(cfg)["rho"]
+    E, L, A, I = 9 * K * G / (3 * K + G), 20e-3, 16e-6, 4e-3 * 4e-3 ** 3 / 12
+    q = rho * 9.81 * A
+    formula_mm = 1e3 * (q * L ** 4 / (8 * E * I) + q * L ** 2 / (2 * (5 / 6) * G * A))
+    assert -a["extrapolated"] / formula_mm == pytest.approx(1.0, abs=1.5e-3)
     if comm.rank == 0:
         assert os.path.isfile(os.path.join(out, "report.md")) and os.path.isfile(os.path.join(out, "results.csv"))
 
