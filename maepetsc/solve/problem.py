@@ -99,7 +99,8 @@ class Cantilever:
                  options_prefix="", allow_3d=False):
         self.dim = cfg.get("dim", 2)
         if self.dim == 3 and not allow_3d:   # before any collective call: refused alike on every rank
-            raise cfgmod.ConfigError("dim = 3: only `solve` runs in 3D so far (docs/3d-solve.md)")
+            raise cfgmod.ConfigError("dim = 3: only `solve`, `study` and `convergence` run in 3D so far "
+                                     "(docs/3d-solve.md)")
         self.cfg = cfg
         self.beam = geometry.beam_of(cfg)
         self.PETSc = PETSc

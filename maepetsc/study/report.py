@@ -328,7 +328,7 @@ def _frequency_section(rows) -> list:
          "`f2_Hz` of results.csv; figures `f1_vs_H0.png`, `tuning_<case>.png`.", "",
          "| case | air | " + " | ".join(f"{h / 1e3:+g} kA/m" for h in Hs) + " | f1 range over H0 |",
          "|---|---|" + "---|" * len(Hs) + "---|"]
-    for key in dict.fromkeys((r["group"], r["air"]) for r in rows):
+    for key in dict.fromkeys((r["group"], r["air"]) for r in rows if r.get("dim", 2) == 2):   # no modes in 3D
         by = {r["H0_A_per_m"]: r for r in rows if (r["group"], r["air"]) == key}
         cells = [f"{by[h]['f1_Hz']:.3f} / {by[h]['f2_Hz']:.2f}" if by.get(h) and by[h].get("f1_Hz") is not None
                  and by[h].get("f2_Hz") is not None else "—" for h in Hs]

@@ -47,7 +47,7 @@ def test_3d_json_and_vtu(solved3d):
 
 @serial_only
 @pytest.mark.parametrize("args, message", [
-    (["modes", "--dim", "3"], "dim = 3: only `solve` runs in 3D so far"),
+    (["modes", "--dim", "3"], "dim = 3: only `solve`, `study` and `convergence` run in 3D so far"),
     (["solve", "--dim", "3", "--write-mesh", "{tmp}/m.msh"], "write_mesh is not available with dim = 3"),
 ])
 def test_3d_refused(args, message, tmp_path):
