@@ -181,3 +181,35 @@ def test_3d_solve_on_one_and_two_ranks(comm):
         c.destroy()
     scale = np.abs(raws[1]).max()
     assert scale > 0 and np.abs(raws[0] - raws[1]).max() < 1e-8 * scale
+
+
+# the paper's beam (L/b = 6) under a small weight (G raised: sag / L ~ 1e-3), fully clamped, on a
+# coarse P2 mesh in a thin air box (the field is zero); scripts/clamp3d_series.py runs the mesh series
+CLAMP = {"sample": 4, "params": "fitted", "G": 1.7e8, "Mr": 0.0, "H0": 0.0, "gravity_steps": 1, "u_degree": 2,
+         "h_beam": 3.0, "h_far": 3.0, "box": [1.5, 1.5, 6.5], "corner_radius": 0.0}
+
+
+def _sag_m(**kw):
+    c = Cantilever(cfgmod.validate(kw), PETSc, allow_3d=True)
+    loadpath.run_branches(c, loadpath.branches_of([0.0]))
+    tip = -quantities.state_summary(c, c.X).tip_uz_mm * 1e-3
+    A, I = mesh_section(c.mesh) if kw.get("dim") == 3 else (c.beam.a_m, c.beam.a_m ** 3 / 12)
+    formula = _beam_formula_m(c.material, c.beam.L_m, A, I)
+    c.destroy()
+    return tip, formula
+
+
+def test_clamp_stiffens_the_nearly_incompressible_beam_at_L_over_b_6():
+    """At L/b = 6 the fully clamped 3D beam with kappa = 150 (Poisson's ratio 0.497) sags less than beam
+    theory on its own section (measured 0.9436 at h_beam 3 mm; 0.9576 at 1 mm, docs/3d-vs-2d.md) and
+    less than the 2D plane-stress strip (0.9952 of its formula at h_beam 0.25 mm, 0.9953 at 0.5 mm): the clamp stops the section's
+    lateral contraction. Negative control: with Poisson's ratio 0 (kappa = 2/3) there is no lateral
+    contraction to stop and the 3D beam follows beam theory (measured 0.99988)."""
+    tip3, f3 = _sag_m(**CLAMP, dim=3, kappa=150.0)
+    two = {k: v for k, v in CLAMP.items() if k not in ("h_far", "corner_radius", "box", "h_beam")}
+    tip2, f2 = _sag_m(**two, kappa=150.0, h_beam=0.5, path_h_beam=0.0, box=[1.5, 1.5, 4.0])
+    assert 0.90 < tip3 / f3 < 0.975
+    assert abs(tip2 / f2 - 0.9952) < 3e-3
+    assert tip3 / tip2 < 0.98 * f3 / f2
+    free3, g3 = _sag_m(**CLAMP, dim=3, kappa=2.0 / 3.0)
+    assert abs(free3 / g3 - 1) < 1e-3
