@@ -1,5 +1,6 @@
 """The 3D beam against the paper's 2D plate, with the causes of the difference separated
-(docs/3d-vs-2d.md). Reads a finished ``runs/3d.toml`` study and adds two kinds of solves:
+(docs/3d-vs-2d.md). Reads the branches a ``runs/3d.toml`` study has stored (all of them once it has finished) and adds
+two kinds of solves:
 
     mpirun -n 2 python -m maepetsc study runs/3d.toml -o out/3d
     python scripts/compare_2d_3d.py [--study runs/3d.toml] [--results out/3d] [-o out/3d/compare]
@@ -40,24 +41,29 @@ from maepetsc.study import runner as studymod  # noqa: E402
 MU0 = 4e-7 * math.pi
 
 
+def tips(rows) -> dict:
+    """{(sample, params, dim): {H0: tip u_z mm}} of the study's converged rows
+    (:func:`maepetsc.study.runner.collect`: the branches stored so far)."""
+    out = {}
+    for r in rows:
+        if r["converged"]:
+            out.setdefault((r["sample"], r["params"], r["dim"]), {})[r["H0_A_per_m"]] = r["tip_uz_mm"]
+    return out
+
+
 def _read(path):
     with open(path) as f:
         return list(csv.DictReader(f))
 
 
-def _num(v):
-    return float(v) if v not in ("", None) else None
-
-
-def tips(rows) -> dict:
-    """{(sample, params, dim): {H0: tip u_z mm}} of the study's converged rows."""
-    out = {}
-    for r in rows:
-        if r["converged"] != "True":
-            continue
-        out.setdefault((int(r["sample"]), r["params"], int(r.get("dim") or 2)), {})[float(r["H0_A_per_m"])] = \
-            float(r["tip_uz_mm"])
-    return out
+def _value(v):
+    """A CSV cell back as a number where it is one ('' as None)."""
+    if v == "":
+        return None
+    try:
+        return int(v) if v.lstrip("-").isdigit() else float(v)
+    except ValueError:
+        return v
 
 
 def rigid_means(cfg, H0) -> dict:
@@ -94,12 +100,14 @@ def main(argv=None) -> None:
     ap.add_argument("-o", "--output", default=None)
     ap.add_argument("--sharp", nargs="*", default=["4-fitted"], help="SAMPLE-PARAMS of the sharp-edged gravity solves")
     ap.add_argument("--rigid-h", type=float, nargs="*", default=[], help="finer h_beam (mm) of the rigid 3D solves")
+    ap.add_argument("--reuse-causes", action="store_true",
+                    help="take the gravity and rigid rows from the output's causes.csv of an earlier run")
     a = ap.parse_args(argv)
     out = a.output or os.path.join(a.results, "compare")
     rank0 = PETSc.COMM_WORLD.rank == 0
     say = print if rank0 else (lambda *x, **k: None)
     st = studymod.load(a.study)
-    T = tips(_read(os.path.join(a.results, "results.csv")))
+    T = tips(studymod.collect(st, a.results)[0])
     case_of = {(c.cfg["sample"], c.cfg["params"], c.cfg["dim"]): c for c in st.cases}
     Hs = [h for h in st.H0 if h != 0]
 
@@ -119,6 +127,12 @@ def main(argv=None) -> None:
             table.append(row)
 
     causes = []
+    old = os.path.join(out, "causes.csv")
+    if a.reuse_causes and os.path.isfile(old):
+        causes = [{k: _value(v) for k, v in r.items()} for r in _read(old)]
+        a.sharp, case_items = [], []
+    else:
+        case_items = sorted(case_of.items())
     for key in a.sharp:
         s, _, p = key.partition("-")
         c3 = case_of.get((int(s), p, 3))
@@ -132,7 +146,7 @@ def main(argv=None) -> None:
                        "sharp_over_2d": sharp / two if two else None,
                        "rounded_over_sharp": rounded / sharp if rounded else None})
         say(f"gravity {key}: 3D sharp {sharp:.4f} mm, 3D rounded {rounded}, 2D {two}")
-    for (s, p, d), c in sorted(case_of.items()):
+    for (s, p, d), c in case_items:
         if d != 3 or (s, p, 2) not in case_of:
             continue
         for h in sorted({abs(x) for x in Hs}):
