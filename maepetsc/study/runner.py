@@ -21,6 +21,10 @@ when ``path_h_beam`` is coarser than the study mesh). A branch is the unit of re
 settings in ``cases/<case>/branch_<kind>.json`` and recomputed only when missing or
 different (or with ``force``). A branch that cannot proceed (ContinuationError) is a
 result too: it is stored with the last field reached and reported, never hidden.
+
+A case with ``dim = 3`` (in ``[solve]`` or the case; ``[solve.2d]`` / ``[solve.3d]`` hold keys
+for the cases of one dimension) is the 3D beam of :mod:`maepetsc.fem.mesh3d`, single-level,
+without modal frequencies (docs/study.md, 3D cases).
 """
 from __future__ import annotations
 
