@@ -615,23 +615,12 @@ def disc_mesh(R: float = 0.01, half_box: float = 0.05, h_disc: float | None = No
 
 # --------------------------------------------------------------------------- file I/O
 
-def read_mesh(path: str | os.PathLike, check: bool = True, magnet_groups=()) -> Mesh:
-    """Read a gmsh ``.msh`` file (format 2.2 or 4.x, ASCII or binary) via meshio.
-
-    Needs physical groups named 'beam' and 'air' (surfaces) and 'outer' (curves); tag
-    numbers do not matter. Triangles are reoriented counter-clockwise; nodes no triangle
-    uses are dropped (the others keep their order); point elements and line elements
-    outside 'outer' are ignored. Only linear triangles are accepted in 'beam'/'air'.
-    With ``check`` (default) the result is passed through :func:`validate`. The surface groups
-    ``magnet_groups`` (names) are read as magnets (region ``MAGNET``, ``Mesh.magnet`` their index).
-
-    Raises:
-        FileNotFoundError: no file at ``path``.
-        ValueError: unreadable/truncated file, missing group, unsupported cells.
-    """
+def read_gmsh(path: str, need: str):
+    """The meshio mesh of the gmsh file ``path`` (meshio's messages silenced) and its physical
+    groups ``{name: (tag, dimension)}``; FileNotFoundError, or ValueError for an unreadable file
+    or one without the groups 'beam', 'air', 'outer' (``need`` says of which dimensions)."""
     import meshio
 
-    path = os.fspath(path)
     if not os.path.isfile(path):
         raise FileNotFoundError(f"mesh file not found: {path}")
     try:
@@ -646,8 +635,26 @@ def read_mesh(path: str | os.PathLike, check: bool = True, magnet_groups=()) -> 
     fd = {name: (int(v[0]), int(v[1])) for name, v in (m.field_data or {}).items()}
     missing = [n for n in ("beam", "air", OUTER) if n not in fd]
     if missing:
-        raise ValueError(f"{path}: missing physical group(s) {missing} (found {sorted(fd)}); "
-                         "need surfaces 'beam', 'air' and curves 'outer'")
+        raise ValueError(f"{path}: missing physical group(s) {missing} (found {sorted(fd)}); need {need}")
+    return m, fd
+
+
+def read_mesh(path: str | os.PathLike, check: bool = True, magnet_groups=()) -> Mesh:
+    """Read a gmsh ``.msh`` file (format 2.2 or 4.x, ASCII or binary) via meshio.
+
+    Needs physical groups named 'beam' and 'air' (surfaces) and 'outer' (curves); tag
+    numbers do not matter. Triangles are reoriented counter-clockwise; nodes no triangle
+    uses are dropped (the others keep their order); point elements and line elements
+    outside 'outer' are ignored. Only linear triangles are accepted in 'beam'/'air'.
+    With ``check`` (default) the result is passed through :func:`validate`. The surface groups
+    ``magnet_groups`` (names) are read as magnets (region ``MAGNET``, ``Mesh.magnet`` their index).
+
+    Raises:
+        FileNotFoundError: no file at ``path``.
+        ValueError: unreadable/truncated file, missing group, unsupported cells.
+    """
+    path = os.fspath(path)
+    m, fd = read_gmsh(path, "surfaces 'beam', 'air' and curves 'outer'")
     groups = ["beam"] + sorted((n for n in fd if n.startswith("beam_") and fd[n][1] == 2),
                                key=lambda n: (len(n), n))
     absent = [g for g in magnet_groups if g not in fd]

@@ -23,15 +23,13 @@ Example:
 """
 from __future__ import annotations
 
-import contextlib
 import math
 import os
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from maepetsc.fem.mesh import AIR, BEAM, OUTER, _check_positive, _gmsh_model
+from maepetsc.fem.mesh import AIR, BEAM, OUTER, _check_positive, _gmsh_model, read_gmsh
 
 CLAMP = "clamp"
 SYMMETRY = "symmetry"
@@ -511,25 +509,8 @@ def read_mesh3d(path: str | os.PathLike) -> Mesh3D:
     numbers do not matter; nodes no tetrahedron uses are dropped, tetrahedra reoriented to a
     positive volume; the result passes :func:`validate3d`. Raises FileNotFoundError, or
     ValueError naming the file and the problem."""
-    import meshio
-
     path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"mesh file not found: {path}")
-    try:
-        with warnings.catch_warnings(), open(os.devnull, "w") as devnull, \
-                contextlib.redirect_stdout(devnull), contextlib.redirect_stderr(devnull):
-            warnings.simplefilter("ignore")
-            m = meshio.gmsh.read(path)
-    except Exception as exc:  # meshio raises many types on bad input
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-        raise ValueError(f"cannot read gmsh mesh file {path} (corrupt or truncated?): "
-                         f"{type(exc).__name__}: {msg}") from None
-    fd = {name: (int(v[0]), int(v[1])) for name, v in (m.field_data or {}).items()}
-    missing = [n for n in ("beam", "air", OUTER) if n not in fd]
-    if missing:
-        raise ValueError(f"{path}: missing physical group(s) {missing} (found {sorted(fd)}); "
-                         "need volumes 'beam', 'air' and the surface 'outer'")
+    m, fd = read_gmsh(path, "volumes 'beam', 'air' and the surface 'outer'")
     want = {"beam": 3, "air": 3, OUTER: 2, SYMMETRY: 2, CLAMP: 2}
     for n, d in want.items():
         if n in fd and fd[n][1] != d:
