@@ -81,13 +81,12 @@ CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "
 DIM_TABLES = {"2d": 2, "3d": 3}
 # per-case or per-path keys the study sets itself, and output keys of a single solve
 NOT_IN_SOLVE = ("sample", "params", "air", "H0", "output", "json", "write_mesh", "rigid")
-NOT_HASHED = ("H0", "output", "json", "write_mesh")
+NOT_HASHED = ("H0", "output", "json", "write_mesh", "linear_solver")  # linear_solver: the same states (docs/3d-solver.md)
 FIGURE_KEYS = ("sample", "params", "air", "H0")
 MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", "thickness", "remanence", "region",
              "magnet", "dim") + cfgmod.DIM3_KEYS
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
-HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model", "linear_solver") + cfgmod.GENERAL_KEYS \
-    + ("dim",) \
+HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS + ("dim",) \
     + cfgmod.DIM3_KEYS
 # their values that leave a hash as it was where the key's default is filled in by validate
 UNHASHED_VALUE = {"far_field": "box"}
