@@ -232,8 +232,9 @@ def validate(cfg) -> "SolveConfig":
     if out["far_field"] is None:
         out["far_field"] = _default_far_field(out)
     if out["far_field"] == "kelvin" and out["radius"] is None and not out["mesh"]:
-        out["radius"] = max(KELVIN_RADIUS_PER_L * L,
-                            KELVIN_RADIUS_PER_MAGNET * magnets.farthest_corner_mm(out["magnet"], L))
+        # the magnets' own checks first (a malformed table is refused in one line, not used)
+        placed = magnets.check_magnets(out["magnet"], L, a, False, error=ConfigError)
+        out["radius"] = max(KELVIN_RADIUS_PER_L * L, KELVIN_RADIUS_PER_MAGNET * magnets.farthest_corner_mm(placed, L))
     if out["box"] is None and not out["mesh"] and out["far_field"] == "box":
         out["box"] = geometry.Beam(L_m=L * 1e-3, a_m=a * 1e-3).default_box_mm()
     out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)

@@ -213,6 +213,9 @@ GOOD = {"center_mm": [55.0, -8.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 100e3}
     ({}, [dict(GOOD, Mr_A_per_m=40.0)], "kA/m"),
     ({}, [dict(GOOD, chi0=-1.0)], "must be >= 0"),
     ({}, [{"size_mm": [1.0, 1.0]}], "center_mm is missing"),
+    # the Kelvin disc's default radius comes from the magnets: malformed ones refused first
+    ({"far_field": "kelvin"}, [{"center_mm": [55.0, -8.0]}], "size_mm is missing"),
+    ({"far_field": "kelvin"}, [dict(GOOD, center_mm="a")], "expected [x, z] in mm"),
     ({}, [dict(GOOD, group="m")], "groups name parts of a user mesh"),
     ({"ms_law": "froehlich"}, [GOOD], "ms_law = 'froehlich' with [[magnet]]"),
 ])
