@@ -110,8 +110,8 @@ class Model:
         c.set_load(0.0, 0.0)
         targets = sorted({float(h) for h in fields})
         guesses = None
-        if loadpath.two_level(self.cfg) and self.remanence is None:
-            guesses = loadpath.coarse_path_states(self.cfg, self.PETSc, targets, comm=c.comm)
+        if loadpath.two_level(self.cfg, c.mesh) and self.remanence is None:
+            guesses = loadpath.coarse_path_states(self.cfg, self.PETSc, targets, comm=c.comm, mesh=c.mesh)
         trail, out = [], {}
 
         def on_step(h, X, its):

@@ -122,7 +122,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg['air']}{' (rigid)' if cfg['rigid'] else ''}")
     steps = iters = 0
-    two_level = loadpath.two_level(cfg)
+    two_level = loadpath.two_level(cfg, case.mesh)
     branches = loadpath.branches_of([cfg["H0"]])
     if cfg["rigid"]:
         case.set_load(1.0, cfg["H0"])       # u = 0: the factor only switches the magnets on
@@ -137,7 +137,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
         else:
             try:
                 with perf.stage(PETSc, "coarse load path") as coarse_stage:   # the real mesh's events stay
-                    states = loadpath.coarse_path_states(cfg, PETSc, [cfg["H0"]])   # in the main stage
+                    states = loadpath.coarse_path_states(cfg, PETSc, [cfg["H0"]], mesh=case.mesh)   # in the main stage
             except ContinuationError as e:
                 states = None
                 reason = f"the coarse load path stopped ({e})"
@@ -173,7 +173,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
     # SNES callbacks (with full Newton steps the residual call fills the Jacobian too) and
     # PETSc's events for MUMPS' analysis, numeric factorizations and triangular solves
     tm.update(residual_s=st["residual_s"], jacobian_s=st["jacobian_s"], precheck_s=st["precheck_s"],
-              newton_s=st["solve_s"])
+              newton_s=st["solve_s"], tangent_s=st["tangent_s"])
     ev = perf.events(PETSc, case.mpi)
     for phase in ("symbolic_factorization", "numeric_factorization", "triangular_solve"):
         tm[phase + "_s"] = ev[phase]["time_s"]
@@ -208,6 +208,7 @@ def _run_solve_case(case, cfg, PETSc, log, t0, pre=None) -> dict:
                    "fused_residual_jacobian": case.solver.fused,
                    "jacobians_from_the_residual_loop": getattr(case.solver, "n_fused_reused", 0),
                    "tangent_solves": case.solver.n_tangent, "krylov_iterations": case.solver.n_krylov,
+                   "tangent_krylov_iterations": case.solver.n_tangent_krylov,
                    "krylov_per_newton_step": case.solver.krylov_per_newton or None,
                    **{phase: ev[phase]["count"] for phase in ("symbolic_factorization", "numeric_factorization",
                                                               "triangular_solve")},

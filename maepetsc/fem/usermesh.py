@@ -6,6 +6,12 @@ metres and millimetres that makes the beam's length closer (by ratio) to the con
 The beam (cells of group 'beam') must then span x in [0, L] and z in [-a/2, a/2] (model.md:
 clamped at x = 0, mid-plane z = 0) and have a vertex at the tip mid point (L, 0), where the
 tip deflection is measured.
+
+A mesh whose domain is the generator's air box, ``[-d_left, L + d_right] x [-d_z, d_z]``, with
+one beam group and no magnets, is also described as the generator would build it
+(:func:`generated_equivalent`: the box and the beam's cell size), so that a load path can be
+followed on a coarse generated mesh of the same domain (the two-level solve,
+:mod:`maepetsc.solve.loadpath`).
 """
 from __future__ import annotations
 
@@ -66,35 +72,32 @@ def read(path: str, unit: str | None, L_m: float, a_m: float, check_beam: bool =
         raise ValueError(f"{path}: no vertex at the beam's tip mid point (x, z) = ({L_m * 1e3:g}, 0) mm (nearest "
                          f"{d.min() * 1e3:.3g} mm away): the tip deflection is measured there")
     m.source = {"file": path, "sha256": sha256(path), "unit": unit, "unit_from": whence}
+    if check_beam:
+        eq = generated_equivalent(m, L_m, a_m)
+        if eq is not None:
+            m.source.update(eq)
     return m
 
 
-def read3d(path: str, unit: str | None, L_m: float, a_m: float, b_m: float, check_beam: bool = True):
-    """A 3D gmsh file (:func:`maepetsc.fem.mesh3d.read_mesh3d`) in metres, with its record; as
-    :func:`read`: the unit from the beam's x extent unless given, and (``check_beam``) the beam
-    spans x in [0, L], z in [-a/2, a/2], y in [-b/2, b/2] (in [0, b/2] for a half model with a
-    'symmetry' group) with a vertex at the tip point (L, 0, 0)."""
-    m = mesh3d.read_mesh3d(path)
-    p = m.points[np.unique(m.cells[m.region == meshmod.BEAM])]
-    whence = "--mesh-unit" if unit else "read from the beam's extent"
-    unit = unit or guess_unit(float(np.ptp(p[:, 0])), L_m)
-    f = SCALE_TO_M[unit]
-    if f != 1.0:
-        m.points = m.points * f
-        p = p * f
-    lo, hi = p.min(axis=0), p.max(axis=0)
-    y_lo = 0.0 if m.symmetry == "y0" else -b_m / 2
-    want = np.array([[0.0, y_lo, -a_m / 2], [L_m, b_m / 2, a_m / 2]])
-    if check_beam and np.abs(np.array([lo, hi]) - want).max() > REL_TOL * L_m:
-        raise ValueError(
-            f"{path}: its beam spans x = {lo[0] * 1e3:.6g}..{hi[0] * 1e3:.6g}, y = {lo[1] * 1e3:.6g}..{hi[1] * 1e3:.6g}, "
-            f"z = {lo[2] * 1e3:.6g}..{hi[2] * 1e3:.6g} mm (unit {unit}, {whence}); the configured beam is "
-            f"x = 0..{L_m * 1e3:g}, y = {y_lo * 1e3:g}..{b_m * 500:g}, z = {-a_m * 500:g}..{a_m * 500:g} mm "
-            f"({'half model: a symmetry group' if m.symmetry == 'y0' else 'whole model: no symmetry group'})")
-    d = np.linalg.norm(m.points - np.array([L_m, 0.0, 0.0]), axis=1)
-    if check_beam and d.min() > 1e-9:
-        raise ValueError(f"{path}: no vertex at the tip point (x, y, z) = ({L_m * 1e3:g}, 0, 0) mm (nearest "
-                         f"{d.min() * 1e3:.3g} mm away): the tip deflection is measured there")
-    m.source = {"file": path, "sha256": sha256(path), "unit": unit, "unit_from": whence}
-    m.geometry["L"] = L_m
-    return m
+def generated_equivalent(m, L_m: float, a_m: float) -> dict | None:
+    """``{"box_mm": [d_left, d_right, d_z], "h_beam_mm": h}`` of a mesh (metres) whose domain is
+    the rectangle ``[-d_left, L + d_right] x [-d_z, d_z]`` (its cells' areas sum to the
+    rectangle's, to 1e-9) with one beam group and no magnets; h = L / (the top face's beam
+    vertices - 1), the generator's ``L / round(L / h_beam)``. None for any other mesh."""
+    if m.magnet_names or tuple(m.group_names) != ("beam",):
+        return None
+    p = m.points
+    x0, z0 = p.min(axis=0)
+    x1, z1 = p.max(axis=0)
+    tol = REL_TOL * L_m
+    if abs(z0 + z1) > tol or x0 >= -tol or x1 <= L_m + tol or z1 <= a_m / 2 + tol:
+        return None
+    rect = (x1 - x0) * (z1 - z0)
+    if abs(m.cell_areas().sum() - rect) > 1e-9 * rect:
+        return None
+    bv = np.unique(m.cells[m.region == meshmod.BEAM])
+    n_top = int((np.abs(p[bv, 1] - a_m / 2) <= tol).sum())
+    if n_top < 2:
+        return None
+    return {"box_mm": [round(-x0 * 1e3, 9), round((x1 - L_m) * 1e3, 9), round(z1 * 1e3, 9)],
+            "h_beam_mm": round(L_m / (n_top - 1) * 1e3, 9)}

@@ -83,11 +83,11 @@ class Forward:
         self.paths_run += 1
         out = {}
         guesses = None
-        if loadpath.two_level(cfg):
+        if loadpath.two_level(cfg, c.mesh):
             G, Mr, chi0 = self.p
             ccfg = cfgmod.validate({**cfg, "sample": self.base["sample"], "params": "formula", "G": G, "Mr": Mr,
                                     "chi0": chi0, "rho": self.base["rho"], "kappa": self.base["kappa"]})
-            guesses = loadpath.coarse_path_states(ccfg, self.PETSc, sorted(fields))
+            guesses = loadpath.coarse_path_states(ccfg, self.PETSc, sorted(fields), mesh=c.mesh)
         c.X.set(0.0)
         c.set_load(0.0, 0.0)
 

@@ -120,8 +120,9 @@ RINGDOWN_KEYS = [
     Key("tip_mm", float, 0.2, "initial tip displacement (static response to a tip force), mm"),
 ]
 L_MM, A_MM = geometry.LENGTH_MM, geometry.THICKNESS_MM   # the paper's beam (model.md)
-# keys that build a mesh: refused together with a mesh file, and None in its config
-MESH_GENERATION_KEYS = ("h_beam", "h_far", "box", "path_h_beam")
+# keys that build a mesh: refused together with a mesh file, and None in its config (path_h_beam
+# is not one: a mesh file of the generator's box is solved two-level too, maepetsc.solve.loadpath)
+MESH_GENERATION_KEYS = ("h_beam", "h_far", "box")
 # fields whose bare value below 100 A/m (not 0) is refused as a kA/m mix-up
 TINY_REFUSED = ("H0", "Mr")
 

@@ -25,15 +25,22 @@ from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.problem import Cantilever, build_mesh_here
 
 
-def two_level(cfg) -> bool:
+def two_level(cfg, mesh=None) -> bool:
     """Whether ``cfg`` is solved by the two-level scheme: the load path with P1 displacement
-    on the ``path_h_beam`` mesh, then Newton on the real mesh (extension air, generated 2D mesh;
-    the real mesh finer, or the same size with P2 displacement). 3D is single-level: the
-    transfer (:mod:`maepetsc.fem.transfer`) interpolates between triangle meshes only."""
-    return (cfg["air"] == "extension" and cfg.get("dim", 2) == 2 and not cfg["rigid"] and not cfg.get("mesh")
-            and cfg["path_h_beam"] > 0
-            and (cfg["path_h_beam"] > cfg["h_beam"]
-                 or (cfg.get("u_degree", 1) == 2 and cfg["path_h_beam"] >= cfg["h_beam"])))
+    on the ``path_h_beam`` mesh, then Newton on the real mesh (extension air, 2D; the real mesh
+    finer, or the same size with P2 displacement). The real mesh is generated, or a user's
+    ``mesh`` of the generator's box (:func:`maepetsc.fem.usermesh.generated_equivalent`, read
+    from ``mesh.source``; without ``mesh`` a user's mesh is single-level). 3D is single-level:
+    the transfer (:mod:`maepetsc.fem.transfer`) interpolates between triangle meshes only."""
+    if cfg["air"] != "extension" or cfg.get("dim", 2) != 2 or cfg["rigid"] or not cfg["path_h_beam"] > 0:
+        return False
+    h = cfg["h_beam"]
+    if cfg.get("mesh"):
+        src = (getattr(mesh, "source", None) or {}) if cfg.get("far_field", "box") == "box" else {}
+        h = src.get("h_beam_mm")
+        if h is None or cfg.get("region") or cfg.get("magnet"):
+            return False
+    return cfg["path_h_beam"] > h or (cfg.get("u_degree", 1) == 2 and cfg["path_h_beam"] >= h)
 
 
 def branches_of(targets) -> dict:
@@ -228,12 +235,14 @@ class Guesses(dict):
 COARSE_PREFIX = "coarse_"
 
 
-def coarse_path_states(cfg, PETSc, targets, log=None, comm=None) -> Guesses:
+def coarse_path_states(cfg, PETSc, targets, log=None, comm=None, mesh=None) -> Guesses:
     """The direct load path for ``targets`` (A/m) on the coarse mesh h_beam = ``cfg['path_h_beam']``,
     P1 displacement, solver options prefix ``COARSE_PREFIX``: the guesses of the two-level scheme.
+    For a user's ``mesh`` (see :func:`two_level`) the coarse mesh is generated in its box.
     Raises ContinuationError if it stops."""
+    box = {"box": mesh.source["box_mm"], "far_field": "box", "radius": None, "h_far": None} if cfg.get("mesh") else {}
     c = cfgmod.validate({**cfg, "h_beam": cfg["path_h_beam"], "u_degree": 1, "json": None, "output": None,
-                         "write_mesh": None, "mesh": None})
+                         "write_mesh": None, "mesh": None, "mesh_unit": None, **box})
     case = Cantilever(c, PETSc, log=log, comm=comm, options_prefix=COARSE_PREFIX)
     out = Guesses()
     tip = quantities.tip_vertex(case.mesh, case.beam)

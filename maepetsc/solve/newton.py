@@ -70,6 +70,10 @@ PREDICTOR = {"extension": "quadratic", "paper": "tangent"}
 REFACTOR_ITS = 0
 REFACTOR_STALL = 0.5
 KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-8, 30
+# Relative tolerance of a tangent dX/dt solved by a Krylov method (the fieldsplit, reused
+# factorizations): it is only a predictor, whose error from the load step (O(dt^2) for the
+# linear one) is far above 1e-6 of dX/dt dt; -<prefix>continuation_tangent_rtol overrides it.
+TANGENT_RTOL = 1e-6
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
 # MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
 # motion rows scaled (assembly.py), and MUMPS' automatic scaling (77), recomputed at every
@@ -139,6 +143,7 @@ class NewtonSolver:
             self._divtol = opts.getReal("snes_divergence_tolerance", 1e4)
             linesearch = opts.getString("snes_linesearch_type")
             self.predictor = opts.getString("continuation_predictor", PREDICTOR[asm.air])
+            self.tangent_rtol = opts.getReal("continuation_tangent_rtol", TANGENT_RTOL)
         if not custom_test:
             snes.setConvergenceTest(self._converged)
         self._stagnated = None         # iteration at which the last solve was stopped as stagnating
@@ -155,6 +160,7 @@ class NewtonSolver:
         self.n_fused_reused = 0        # Jacobian callbacks served by the last residual's element loop
         self.timings = {"residual_s": 0.0, "jacobian_s": 0.0, "solve_s": 0.0, "precheck_s": 0.0, "tangent_s": 0.0}
         self.n_tangent = 0             # tangents dX/dt computed with the factor in hand
+        self.n_tangent_krylov = 0      # Krylov iterations of those tangents (fieldsplit, reused factors)
         self.n_krylov = 0              # Krylov iterations (reused factorizations, fieldsplit)
         self.krylov_per_newton = []    # fieldsplit: Krylov iterations of every Newton step (converged or not)
         self.n_refactor = 0            # factorizations asked for (reused factorizations)
@@ -360,9 +366,15 @@ class NewtonSolver:
             # in hand as preconditioner; P's state is unchanged, so nothing is refactored (the
             # fieldsplit: its blocks' AMG of the last Newton step's Jacobian)
             ksp = self.snes.getKSP()
-            with self._options():
-                ksp.solve(rp, out)
+            tol = ksp.getTolerances()
+            ksp.setTolerances(rtol=self.tangent_rtol)
+            try:
+                with self._options():
+                    ksp.solve(rp, out)
+            finally:
+                ksp.setTolerances(*tol)
             self.n_krylov += ksp.getIterationNumber()
+            self.n_tangent_krylov += ksp.getIterationNumber()
             if ksp.getConvergedReason() < 0:
                 self.timings["tangent_s"] += time.perf_counter() - t0
                 return False

@@ -562,11 +562,11 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
         return rec
 
     guesses = None
-    two_level = loadpath.two_level(case.cfg)
+    two_level = loadpath.two_level(case.cfg, c.mesh)
     if two_level:
         targets = sorted({h for k in kinds for h in case.branches[k]} | {0.0})
         try:
-            guesses = loadpath.coarse_path_states(case.cfg, PETSc, targets, comm=pcomm)
+            guesses = loadpath.coarse_path_states(case.cfg, PETSc, targets, comm=pcomm, mesh=c.mesh)
             log(f"{case.name:24s} load paths (P1) on h_beam = {case.cfg['path_h_beam']} mm: "
                 f"{time.perf_counter() - t0:.2f} s; Newton on the study mesh from there")
         except ContinuationError as e:

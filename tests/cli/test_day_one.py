@@ -351,6 +351,8 @@ def test_a_mesh_in_mm_gives_the_answer_of_the_mesh_in_metres(meshes, small_solve
     assert res["tip_uz_mm"] == pytest.approx(small_solve[1]["tip_uz_mm"], rel=1e-9)
     with open(meshes["mm"], "rb") as f:
         sha = hashlib.sha256(f.read()).hexdigest()
+    box = res["mesh"].pop("box_mm")             # the generator's box and cell size, read from the file
+    assert box == pytest.approx([float(b) for b in SMALL[-3:]]) and res["mesh"].pop("h_beam_mm") == pytest.approx(1.25)
     assert res["mesh"] | {"vertices": 0, "cells": 0} == {"file": meshes["mm"], "sha256": sha, "unit": "mm",
                                                          "unit_from": "read from the beam's extent",
                                                          "vertices": 0, "cells": 0}
@@ -364,7 +366,7 @@ MESH_ERRORS = [
     ("short", [], ["short.msh", "x = 0..40 mm", "read from the beam's extent", "L = 60 mm long"]),
     ("notip", [], ["notip.msh", "no vertex at the beam's tip mid point", "(60, 0) mm"]),
     ("m", ["--h-beam", "0.5", "--box", "30", "30", "45"], ["h_beam, box", "mesh-generation options"]),
-    ("m", ["--path-h-beam", "1"], ["path_h_beam", "mesh-generation"]),
+    ("m", ["--h-far", "5"], ["h_far", "mesh-generation"]),
 ]
 
 

@@ -79,6 +79,25 @@ def test_two_level_solve_gives_the_real_mesh_answer(tmp_path):
     assert ta == pytest.approx(tb, rel=2e-6)
 
 
+def test_mesh_file_of_the_generators_box_is_solved_two_level(tmp_path):
+    """A --mesh file of a generated 0.625 mm mesh (box 20 20 30): the load path on a generated
+    1.25 mm mesh of the same box, then Newton on the file's mesh, gives the path's answer on it
+    (tolerance as in the test above); the JSON records the box and cell size found."""
+    small = ["--sample", "4", "--H0", "-30000"]
+    w = run("solve", *small, "--h-beam", "0.625", "--box", "20", "20", "30", "--path-h-beam", "0", "--H0", "0",
+            "--write-mesh", str(tmp_path / "m.msh"))
+    assert w.returncode == 0, w.stderr
+    mesh = ["--mesh", str(tmp_path / "m.msh")]
+    a = run("solve", *small, *mesh, "--path-h-beam", "1.25", "--json", str(tmp_path / "a.json"))
+    b = run("solve", *small, *mesh, "--path-h-beam", "0", "--json", str(tmp_path / "b.json"))
+    assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
+    assert "load path (P1) on h_beam = 1.25 mm" in a.stdout and "load path" not in b.stdout
+    ra, rb = json.load(open(tmp_path / "a.json")), json.load(open(tmp_path / "b.json"))
+    assert ra["mesh"]["box_mm"] == pytest.approx([20, 20, 30]) and ra["mesh"]["h_beam_mm"] == pytest.approx(0.625)
+    assert ra["newton_iterations"] < rb["newton_iterations"]
+    assert ra["tip_uz_mm"] == pytest.approx(rb["tip_uz_mm"], rel=2e-6)
+
+
 @pytest.mark.parametrize("argv, expected", [
     (["-o", "X", "--force"], ("X", True, False)),           # the default study's options at the top level
     (["study", "-o", "Y", "--verbose"], ("Y", False, True)),

@@ -35,3 +35,23 @@ def test_reused_factorizations_reach_the_same_tip(air, comm):
     tip1, its1, n1, k1 = path(c, newton_refactor_its=3)
     assert abs(tip1 - tip0) < 1e-6, (tip0, tip1)
     assert n1 < its1 and k1 > 0, (its1, n1, k1)
+
+
+def test_the_tangent_is_solved_to_its_own_tolerance():
+    """With a Krylov solve the tangent dX/dt stops at -continuation_tangent_rtol: a tighter one
+    costs more Krylov iterations in the tangents, and the tip is the same to the solver's tolerance."""
+    c = cfg(**C)
+    out = {}
+    for rtol in (1e-12, 1e-3):
+        with user_options(newton_refactor_its=3, continuation_tangent_rtol=rtol):
+            case = Cantilever(c, PETSc)
+        try:
+            case.solve_gravity()
+            case.follow_H0([c["H0"]])
+            out[rtol] = (tip_uz_mm(case), case.solver.n_tangent, case.solver.n_tangent_krylov)
+        finally:
+            case.destroy()
+    (t_tight, n_tight, k_tight), (t_loose, n_loose, k_loose) = out[1e-12], out[1e-3]
+    assert n_tight > 0 and n_loose > 0
+    assert k_tight / n_tight > k_loose / n_loose, out
+    assert abs(t_tight - t_loose) < 1e-6, out
