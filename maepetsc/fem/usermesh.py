@@ -101,3 +101,34 @@ def generated_equivalent(m, L_m: float, a_m: float) -> dict | None:
         return None
     return {"box_mm": [round(-x0 * 1e3, 9), round((x1 - L_m) * 1e3, 9), round(z1 * 1e3, 9)],
             "h_beam_mm": round(L_m / (n_top - 1) * 1e3, 9)}
+
+
+def read3d(path: str, unit: str | None, L_m: float, a_m: float, b_m: float, check_beam: bool = True):
+    """A 3D gmsh file (:func:`maepetsc.fem.mesh3d.read_mesh3d`) in metres, with its record; as
+    :func:`read`: the unit from the beam's x extent unless given, and (``check_beam``) the beam
+    spans x in [0, L], z in [-a/2, a/2], y in [-b/2, b/2] (in [0, b/2] for a half model with a
+    'symmetry' group) with a vertex at the tip point (L, 0, 0)."""
+    m = mesh3d.read_mesh3d(path)
+    p = m.points[np.unique(m.cells[m.region == meshmod.BEAM])]
+    whence = "--mesh-unit" if unit else "read from the beam's extent"
+    unit = unit or guess_unit(float(np.ptp(p[:, 0])), L_m)
+    f = SCALE_TO_M[unit]
+    if f != 1.0:
+        m.points = m.points * f
+        p = p * f
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    y_lo = 0.0 if m.symmetry == "y0" else -b_m / 2
+    want = np.array([[0.0, y_lo, -a_m / 2], [L_m, b_m / 2, a_m / 2]])
+    if check_beam and np.abs(np.array([lo, hi]) - want).max() > REL_TOL * L_m:
+        raise ValueError(
+            f"{path}: its beam spans x = {lo[0] * 1e3:.6g}..{hi[0] * 1e3:.6g}, y = {lo[1] * 1e3:.6g}..{hi[1] * 1e3:.6g}, "
+            f"z = {lo[2] * 1e3:.6g}..{hi[2] * 1e3:.6g} mm (unit {unit}, {whence}); the configured beam is "
+            f"x = 0..{L_m * 1e3:g}, y = {y_lo * 1e3:g}..{b_m * 500:g}, z = {-a_m * 500:g}..{a_m * 500:g} mm "
+            f"({'half model: a symmetry group' if m.symmetry == 'y0' else 'whole model: no symmetry group'})")
+    d = np.linalg.norm(m.points - np.array([L_m, 0.0, 0.0]), axis=1)
+    if check_beam and d.min() > 1e-9:
+        raise ValueError(f"{path}: no vertex at the tip point (x, y, z) = ({L_m * 1e3:g}, 0, 0) mm (nearest "
+                         f"{d.min() * 1e3:.3g} mm away): the tip deflection is measured there")
+    m.source = {"file": path, "sha256": sha256(path), "unit": unit, "unit_from": whence}
+    m.geometry["L"] = L_m
+    return m
