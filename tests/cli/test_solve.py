@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 import pytest
-from tests.helpers import ROOT
+from tests.helpers import ROOT, run_cli
 
 SMALL = ["--h-beam", "1.25", "--box", "20", "20", "30"]
 
@@ -82,7 +82,7 @@ def test_two_level_solve_gives_the_real_mesh_answer(tmp_path):
 def test_mesh_file_of_the_generators_box_is_solved_two_level(tmp_path):
     """A --mesh file of a generated 0.625 mm mesh (box 20 20 30): the load path on a generated
     1.25 mm mesh of the same box, then Newton on the file's mesh, gives the path's answer on it
-    (tolerance as in the test above); the JSON records the box and cell size found."""
+    (tolerance as in the test above), on 1 and 2 ranks; the JSON records the box and cell size found."""
     small = ["--sample", "4", "--H0", "-30000"]
     w = run("solve", *small, "--h-beam", "0.625", "--box", "20", "20", "30", "--path-h-beam", "0", "--H0", "0",
             "--write-mesh", str(tmp_path / "m.msh"))
@@ -96,6 +96,11 @@ def test_mesh_file_of_the_generators_box_is_solved_two_level(tmp_path):
     assert ra["mesh"]["box_mm"] == pytest.approx([20, 20, 30]) and ra["mesh"]["h_beam_mm"] == pytest.approx(0.625)
     assert ra["newton_iterations"] < rb["newton_iterations"]
     assert ra["tip_uz_mm"] == pytest.approx(rb["tip_uz_mm"], rel=2e-6)
+    c, _ = run_cli(["solve", *small, *mesh, "--path-h-beam", "1.25", "--json", str(tmp_path / "c.json")], n=2)
+    assert c.returncode == 0, c.stderr
+    rc = json.load(open(tmp_path / "c.json"))
+    assert "load path (P1) on h_beam = 1.25 mm" in c.stdout and rc["ranks"] == 2
+    assert rc["tip_uz_mm"] == pytest.approx(ra["tip_uz_mm"], rel=2e-6)
 
 
 @pytest.mark.parametrize("argv, expected", [
