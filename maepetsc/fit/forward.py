@@ -175,17 +175,20 @@ class Forward:
             dR.append((res[0] - res[1]) / (2 * h))
         self.set_params(*p0)
         self.set_field(H0)
-        J = c.solver.J
+        # the Newton solver's direct solve on its factored matrix P (J itself unless factorizations
+        # are reused): one numeric factorization of J(X), MUMPS' analysis reused
+        J = c.solver.P
         asm.jacobian(X, J)
         c.solver.jacobian_overwritten()
         ksp = c.solver.snes.getKSP()
         ksp.setOperators(J, J)
         b, dX = X.duplicate(), X.duplicate()
         out = []
-        for d in dR:
-            b.setArray(-d)
-            ksp.solve(b, dX)
-            out.append(quantities.gather_raw(c, dX))
+        with c.solver.factor_only():
+            for d in dR:
+                b.setArray(-d)
+                ksp.solve(b, dX)
+                out.append(quantities.gather_raw(c, dX))
         b.destroy()
         dX.destroy()
         self.sensitivity_s += time.perf_counter() - t0

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from maepetsc.model import config as cfgmod
 from maepetsc.post import quantities
 from maepetsc.fem.transfer import interpolate_raw, set_state_from_raw
+from maepetsc.solve import newton
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.problem import Cantilever, build_mesh_here
 
@@ -233,6 +234,12 @@ class Guesses(dict):
 # PETSc options prefix of the coarse path's solver: ``-coarse_snes_monitor``, ``-coarse_snes_rtol``,
 # ``-coarse_mat_mumps_icntl_7`` tune it alone (unprefixed options tune the case's own solver)
 COARSE_PREFIX = "coarse_"
+# The coarse path's own solver defaults: its states are only the real mesh's initial guesses, whose
+# Newton converges to the case's tolerance from them. ||F|| < 1e-8 leaves the coarse state a
+# correction below about 1e-3 (dimensionless) away from its own solution, far less than the
+# difference between the two meshes' solutions; it saves the last iteration of a third of the
+# coarse load steps (docs/numerics.md, two-level solve). -coarse_snes_atol overrides it.
+COARSE_DEFAULTS = {"snes_atol": 1e-8}
 
 
 def coarse_path_states(cfg, PETSc, targets, log=None, comm=None, mesh=None) -> Guesses:
@@ -243,7 +250,7 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None, mesh=None) -> G
     box = {"box": mesh.source["box_mm"], "far_field": "box", "radius": None, "h_far": None} if cfg.get("mesh") else {}
     c = cfgmod.validate({**cfg, "h_beam": cfg["path_h_beam"], "u_degree": 1, "json": None, "output": None,
                          "write_mesh": None, "mesh": None, "mesh_unit": None, **box})
-    case = Cantilever(c, PETSc, log=log, comm=comm, options_prefix=COARSE_PREFIX)
+    case = Cantilever(c, PETSc, log=log, comm=comm, options_prefix=COARSE_PREFIX, solver_defaults=COARSE_DEFAULTS)
     out = Guesses()
     tip = quantities.tip_vertex(case.mesh, case.beam)
 
@@ -279,6 +286,7 @@ def correct_at(case, state, H0, prev_state=None) -> tuple[bool, int, str]:
     case.timings["transfer_s"] = case.timings.get("transfer_s", 0.0) + time.perf_counter() - t0
     g_old, h_old = case.gravity_factor, case.H0
     case.set_load(1.0, H0)               # set_load ignores the factor's gravity part without gravity
+    case.solver.reuse_factorizations(newton.REFACTOR_ITS_FROM_GUESS)
     ok, its, reason = case.solver.solve(Y)
     if ok:
         Y.copy(case.X)

@@ -311,50 +311,52 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
     m = case.material
     t_unit = units.time_unit_s(case.scales, m["rho"])
     tau = units.relaxation_time(case.scales, m["rho"], eta_Pa_s)
-    with perf.stage(case.PETSc, "modal analysis") as stage:
-        # the Newton solver's LU/LDL^T (MUMPS' analysis of J's pattern reused) unless the user
-        # configures the eigen-solver's own (-st_ksp_*, -st_pc_*, -st_mat_*)
-        own = any(k.startswith(("st_ksp_", "st_pc_", "st_mat_")) for k in case.PETSc.Options().getAll())
-        X = case.X if X is None else X
-        prob = ModalProblem(case.asm, X, case.solver.J, case.solver.symmetric, SLEPc, tau=tau,
-                            ksp=None if own else case.solver.snes.getKSP(),
-                            assembled=case.solver.jacobian_current_at(X))
-        case.solver.jacobian_overwritten()
-        pairs, info = prob.undamped(n_modes, ncv=ncv)
-        if len(pairs) < n_modes:
-            prob.destroy()
-            raise ModalError(f"SLEPc converged {len(pairs)} of {n_modes} eigenpairs "
-                             f"({info['iterations']} iterations; see -eps_max_it, -eps_ncv)")
-        pairs = pairs[:n_modes]
-        damped = None
-        if tau > 0:
-            damped, dinfo = prob.damped([p.value for p in pairs])
-            info["damped"] = dinfo
-    ev = perf.events(case.PETSc, case.mpi, stage.id)
-    raw_eq = quantities.gather_raw(case, X)
-    modes = []
-    for k, p in enumerate(pairs):
-        shape = normalised_shape(case, quantities.gather_raw(case, p.vr))
-        lam = p.value
-        f = float(np.sign(lam.real) * units.frequency_Hz(case.scales, m["rho"], math.sqrt(abs(lam.real))))
-        extra = {}
-        if damped is not None:
-            d = damped[k]
-            if d is not None:
-                mu = d.value
-                extra = {"f_damped_Hz": float(units.frequency_Hz(case.scales, m["rho"], abs(mu.imag))),
-                         "Q": float(abs(mu) / (2.0 * abs(mu.real))) if mu.real != 0 else math.inf,
-                         "residual_damped": d.residual}
-        modes.append(Mode(omega2=lam, f_Hz=f, kind=classify(case, raw_eq, shape), imag_rel=_imag_rel(lam),
-                          residual=p.residual, shape=shape, **extra))
-        if modes[-1].complex:
-            log(f"mode {k + 1}: complex eigenvalue omega^2 = {lam.real:.6e} {lam.imag:+.3e}i "
-                f"(|Im|/|omega^2| = {modes[-1].imag_rel:.2e})")
-    for p in pairs + [d for d in damped or [] if d is not None]:
-        p.vr.destroy()
-        p.vi.destroy()
-    tm = dict(prob.timings)
-    prob.destroy()
+    # the Newton solver's LU/LDL^T (MUMPS' analysis of J's pattern reused) unless the user
+    # configures the eigen-solver's own (-st_ksp_*, -st_pc_*, -st_mat_*); its factor is of the
+    # solver's matrix P (J itself unless factorizations are reused), solved without a Krylov method
+    own = any(k.startswith(("st_ksp_", "st_pc_", "st_mat_")) for k in case.PETSc.Options().getAll())
+    with case.solver.factor_only(shared=not own):
+        with perf.stage(case.PETSc, "modal analysis") as stage:
+            X = case.X if X is None else X
+            prob = ModalProblem(case.asm, X, case.solver.P, case.solver.symmetric, SLEPc, tau=tau,
+                                ksp=None if own else case.solver.snes.getKSP(),
+                                assembled=case.solver.jacobian_current_at(X))
+            case.solver.jacobian_overwritten()
+            pairs, info = prob.undamped(n_modes, ncv=ncv)
+            if len(pairs) < n_modes:
+                prob.destroy()
+                raise ModalError(f"SLEPc converged {len(pairs)} of {n_modes} eigenpairs "
+                                 f"({info['iterations']} iterations; see -eps_max_it, -eps_ncv)")
+            pairs = pairs[:n_modes]
+            damped = None
+            if tau > 0:
+                damped, dinfo = prob.damped([p.value for p in pairs])
+                info["damped"] = dinfo
+        ev = perf.events(case.PETSc, case.mpi, stage.id)
+        raw_eq = quantities.gather_raw(case, X)
+        modes = []
+        for k, p in enumerate(pairs):
+            shape = normalised_shape(case, quantities.gather_raw(case, p.vr))
+            lam = p.value
+            f = float(np.sign(lam.real) * units.frequency_Hz(case.scales, m["rho"], math.sqrt(abs(lam.real))))
+            extra = {}
+            if damped is not None:
+                d = damped[k]
+                if d is not None:
+                    mu = d.value
+                    extra = {"f_damped_Hz": float(units.frequency_Hz(case.scales, m["rho"], abs(mu.imag))),
+                             "Q": float(abs(mu) / (2.0 * abs(mu.real))) if mu.real != 0 else math.inf,
+                             "residual_damped": d.residual}
+            modes.append(Mode(omega2=lam, f_Hz=f, kind=classify(case, raw_eq, shape), imag_rel=_imag_rel(lam),
+                              residual=p.residual, shape=shape, **extra))
+            if modes[-1].complex:
+                log(f"mode {k + 1}: complex eigenvalue omega^2 = {lam.real:.6e} {lam.imag:+.3e}i "
+                    f"(|Im|/|omega^2| = {modes[-1].imag_rel:.2e})")
+        for p in pairs + [d for d in damped or [] if d is not None]:
+            p.vr.destroy()
+            p.vi.destroy()
+        tm = dict(prob.timings)
+        prob.destroy()
     tm["modes_s"] = time.perf_counter() - t0
     for phase in ("symbolic_factorization", "numeric_factorization", "triangular_solve"):
         both = [ev[phase]] + ([ev["cholesky_" + phase]] if "cholesky_" + phase in ev else [])

@@ -51,6 +51,10 @@ J2_FRACTION = 0.05
 # every 3 iterations: docs/numerics.md); it is stopped there instead of at -snes_max_it, and the
 # continuation cuts the step sooner. ``-snes_convergence_test default`` restores PETSc's test.
 STAGNATION_FROM, STAGNATION_WINDOW, STAGNATION_FACTOR = 5, 3, 0.1
+# No progress: a solve whose ||F|| after NO_PROGRESS_AT full Newton steps is still above the initial
+# one is stopped there. Converged solves have fallen 10x or more by then (after at most one rise);
+# the failed attempts of a path towards a limit point mostly sit at or above ||F_0|| (docs/numerics.md).
+NO_PROGRESS_AT = 3
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
     "snes_linesearch_type": "basic",
@@ -68,6 +72,12 @@ PREDICTOR = {"extension": "quadratic", "paper": "tangent"}
 # than N iterations, the residual fell less than REFACTOR_STALL in the last Newton step, or after
 # a failed solve. 0 (the default): a factorization per Newton iteration, preonly.
 REFACTOR_ITS = 0
+# Newton from a guess (the two-level solve's real mesh, a convergence study's finer level): reused
+# factorizations with this N (:meth:`NewtonSolver.reuse_factorizations`) unless the user chose the
+# linear solve (-newton_refactor_its, -ksp_type, -pc_type): the Jacobian moves little from the
+# interpolated start to the solution, so GMRES needs about 3 iterations per Newton step with the
+# start's factor (docs/numerics.md, reused factorizations)
+REFACTOR_ITS_FROM_GUESS = 10
 REFACTOR_STALL = 0.5
 KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-8, 30
 # Relative tolerance of a tangent dX/dt solved by a Krylov method (the fieldsplit, reused
@@ -87,7 +97,7 @@ class NewtonSolver:
     ``linear_solver``: ``"lu"`` (MUMPS, the module docstring) or ``"fieldsplit"`` (the iterative
     solver of :mod:`maepetsc.solve.linear`, its defaults under the same prefix)."""
 
-    def __init__(self, asm, prefix: str = "", linear_solver: str = "lu"):
+    def __init__(self, asm, prefix: str = "", linear_solver: str = "lu", defaults=None):
         PETSc = asm.PETSc
         self.asm = asm
         self.PETSc = PETSc
@@ -101,6 +111,7 @@ class NewtonSolver:
         opts = PETSc.Options(prefix)
         self._opts = opts
         self.refactor_its = 0 if self.iterative else opts.getInt("newton_refactor_its", REFACTOR_ITS)
+        self._user_linear = any(opts.hasName(k) for k in ("newton_refactor_its", "ksp_type", "pc_type"))
         self.F = asm.create_vec()
         self.J = asm.create_mat()
         # reused factorizations: the factor is of P, a second matrix on the same values whose
@@ -119,12 +130,7 @@ class NewtonSolver:
         if self.iterative:
             self._split = linear.set_up_fieldsplit(ksp, asm)
         elif self.refactor_its > 0:
-            ksp.setType("gmres")
-            ksp.setGMRESRestart(KRYLOV_MAX_IT)
-            ksp.setTolerances(rtol=KRYLOV_RTOL, max_it=KRYLOV_MAX_IT)
-            # a GMRES solve that did not converge is an inexact Newton step, then a refactorization
-            # (not a failed load step); a failed factorization still ends the solve (_converged)
-            snes.setMaxLinearSolveFailures(1000)
+            self._krylov_on_factor(snes)
         else:
             ksp.setType("preonly")
         if not self.iterative:
@@ -136,7 +142,8 @@ class NewtonSolver:
         # NonlinearProblem does with petsc_options): the user's options always win, and no
         # other solver (another prefix, or a later one) sees them. The fieldsplit's blocks read
         # theirs at the PC's set-up, in a solve: there the defaults are pushed again (_options).
-        self._defaults = dict(DEFAULT_OPTIONS, **(linear.DEFAULT_OPTIONS if self.iterative else {}))
+        self._defaults = dict(DEFAULT_OPTIONS, **(linear.DEFAULT_OPTIONS if self.iterative else {}),
+                              **(defaults or {}))
         with self._options():
             snes.setFromOptions()
             custom_test = opts.hasName("snes_convergence_test")
@@ -178,6 +185,46 @@ class NewtonSolver:
 
         self._fault = from_env()   # TEST-ONLY fault injection (MAEPETSC_INJECT_FAULT); None normally
         self._set_factor_options()
+
+    @staticmethod
+    def _krylov_on_factor(snes):
+        """Reused factorizations: GMRES preconditioned by the factor in hand."""
+        ksp = snes.getKSP()
+        ksp.setType("gmres")
+        ksp.setGMRESRestart(KRYLOV_MAX_IT)
+        ksp.setTolerances(rtol=KRYLOV_RTOL, max_it=KRYLOV_MAX_IT)
+        # a GMRES solve that did not converge is an inexact Newton step, then a refactorization
+        # (not a failed load step); a failed factorization still ends the solve (_converged)
+        snes.setMaxLinearSolveFailures(1000)
+
+    def reuse_factorizations(self, n: int) -> None:
+        """From now on reuse factorizations with ``N = n`` (see ``REFACTOR_ITS``), the next Newton
+        iteration refactoring. Nothing changes for the fieldsplit, for n <= 0, or when the user chose
+        the linear solve (``-newton_refactor_its``, ``-ksp_type``, ``-pc_type`` under the prefix)."""
+        if self.iterative or n <= 0 or self._user_linear:
+            return
+        if self.refactor_its <= 0:
+            self.refactor_its = n
+            self.P = self.asm.create_mat()
+            self.snes.setJacobian(self._jacobian, self.J, self.P)
+            self._krylov_on_factor(self.snes)
+            self.snes.getKSP().getPC().reset()
+            self._set_factor_options()
+            self._factor_ok = False
+        self._have_factor = False
+
+    @contextlib.contextmanager
+    def factor_only(self, shared: bool = True):
+        """For the block, the KSP is the direct solve on the factor of :attr:`P` (``preonly``), for
+        a caller that shares it (the modal analysis' shift-and-invert); ``shared=False``: no change."""
+        if not shared or self.P is self.J or self.iterative:
+            yield
+            return
+        self.snes.getKSP().setType("preonly")
+        try:
+            yield
+        finally:
+            self._krylov_on_factor(self.snes)
 
     @contextlib.contextmanager
     def _options(self):
@@ -257,6 +304,9 @@ class NewtonSolver:
         if ynorm < stol * xnorm:
             return C.CONVERGED_SNORM_RELATIVE
         if self._divtol > 0 and fnorm > self._divtol * f0:
+            return C.DIVERGED_DTOL
+        if it == NO_PROGRESS_AT and fnorm > f0:
+            self._stagnated = -it
             return C.DIVERGED_DTOL
         w = STAGNATION_WINDOW
         if it >= STAGNATION_FROM and min(self._fnorms[-w:]) > STAGNATION_FACTOR * min(self._fnorms[:-w]):
@@ -430,7 +480,10 @@ class NewtonSolver:
         if reason == C.DIVERGED_LINE_SEARCH:
             return f"{name}: the line search found no acceptable step"
         if reason == C.DIVERGED_DTOL and self._stagnated is not None:
-            # PETSc has no reason code of its own for this (DIVERGED_DTOL is returned to SNES)
+            # PETSc has no reason code of its own for these (DIVERGED_DTOL is returned to SNES)
+            if self._stagnated < 0:
+                return (f"DIVERGED_NO_PROGRESS: ||F|| after {-self._stagnated} Newton iterations "
+                        "above its initial value")
             return (f"DIVERGED_STAGNATION: Newton stagnated (||F|| fell less than "
                     f"{1 / STAGNATION_FACTOR:g}x in {STAGNATION_WINDOW} iterations)")
         if reason == C.DIVERGED_MAX_IT:

@@ -91,7 +91,8 @@ def kelvin_radius_m(cfg) -> float:
 
 class Cantilever:
     """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``;
-    ``options_prefix`` is its solver's PETSc options prefix (see :class:`NewtonSolver`).
+    ``options_prefix`` is its solver's PETSc options prefix and ``solver_defaults`` its own
+    defaults of PETSc options (without prefix, see :class:`NewtonSolver`).
 
     ``remanence``: optional function of the reference position, ``f(x_m, z_m) -> (Mr_x, Mr_z)``
     in A/m (arrays of the beam cells' centroids), replacing the config's remanence.
@@ -102,7 +103,7 @@ class Cantilever:
     """
 
     def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, remanence=None,
-                 options_prefix="", allow_3d=False):
+                 options_prefix="", allow_3d=False, solver_defaults=None):
         self.dim = cfg.get("dim", 2)
         if self.dim == 3 and not allow_3d:   # before any collective call: refused alike on every rank
             raise cfgmod.ConfigError("dim = 3: only `solve`, `study` and `convergence` run in 3D so far "
@@ -151,7 +152,8 @@ class Cantilever:
         self.asm.set_cell_rows(self.cell_row)
         self.set_material(cfgmod.material(cfg))
         self.solver = NewtonSolver(self.asm, prefix=options_prefix,
-                                   linear_solver=linear.resolve(cfg.get("linear_solver", "lu"), self.asm.N))
+                                   linear_solver=linear.resolve(cfg.get("linear_solver", "lu"), self.asm.N),
+                                   defaults=solver_defaults)
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
         self.H0 = 0.0

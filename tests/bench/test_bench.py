@@ -58,9 +58,11 @@ def test_bench_scaling_json(bench):
             assert r["phases_s"][k] > 0, (k, r["phases_s"])
         assert r["phases_s"]["jacobian"] >= 0 and r["phases_s"]["other"] >= 0
         assert r["newton_iterations"] >= 1
-        # one MUMPS analysis on the real mesh, reused by every Newton step's factorization
+        # one MUMPS analysis on the real mesh; Newton from the coarse guess keeps its first factor
+        # as GMRES' preconditioner (refactoring only when GMRES slows down)
         assert r["counts"]["symbolic_factorization"] == 1
-        assert r["counts"]["numeric_factorization"] == r["newton_iterations"]
+        assert 1 <= r["counts"]["numeric_factorization"] < r["newton_iterations"], r["counts"]
+        assert r["counts"]["krylov_iterations"] >= r["newton_iterations"], r["counts"]
         # with full Newton steps every Jacobian comes from the preceding residual's element loop
         assert r["counts"]["jacobians_from_the_residual_loop"] == r["counts"]["jacobian_evaluations"]
         assert len(r["peak_rss_MB_per_rank"]) == r["ranks"] and min(r["peak_rss_MB_per_rank"]) > 0

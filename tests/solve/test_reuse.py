@@ -1,7 +1,9 @@
-"""Reused factorizations (-newton_refactor_its N): the same solution with fewer factorizations."""
+"""Reused factorizations (-newton_refactor_its N, and by default for Newton from a guess): the same
+solution with fewer factorizations."""
 import pytest
 
 from maepetsc.post import perf
+from maepetsc.solve import loadpath, modes
 from maepetsc.solve.problem import Cantilever
 from tests.solve.helpers import PETSc, cfg, tip_uz_mm, user_options
 
@@ -55,3 +57,38 @@ def test_the_tangent_is_solved_to_its_own_tolerance():
     assert n_tight > 0 and n_loose > 0
     assert k_tight / n_tight > k_loose / n_loose, out
     assert abs(t_tight - t_loose) < 1e-6, out
+
+
+def two_level(c, **options):
+    """The two-level solve of ``c`` with ``options``, then its bending frequencies: (tip uz mm, Newton
+    its on the real mesh, their numeric factorizations, Krylov its, [f1, f2] Hz)."""
+    with user_options(**options):
+        case = Cantilever(c, PETSc)
+    try:
+        states = loadpath.coarse_path_states(c, PETSc, [c["H0"]])
+        perf.begin(PETSc)
+        n0 = perf.events(PETSc, case.mpi)["numeric_factorization"]["count"]
+        res = loadpath.run_branches(case, loadpath.branches_of([c["H0"]]), guesses=states)
+        n = perf.events(PETSc, case.mpi)["numeric_factorization"]["count"] - n0
+        assert res.fallbacks == 0
+        f, _ = modes.bending_frequencies(case)
+        return tip_uz_mm(case), res.iterations, n, case.solver.n_krylov, f
+    finally:
+        case.destroy()
+
+
+@pytest.mark.mpi
+def test_newton_from_a_guess_reuses_the_first_factor(comm):
+    """Newton from the coarse path's guess keeps its first factor (``REFACTOR_ITS_FROM_GUESS``): one
+    factorization for all its iterations here; exact Newton (``-newton_refactor_its 0``) factors
+    at every iteration. The same tip to the solver's tolerance, and the modal analysis that shares
+    the solver's factor gives the same frequencies."""
+    c = cfg(**dict(C, h_beam=0.5, path_h_beam=1.0))
+    assert loadpath.two_level(c)
+    tip0, its0, n0, k0, f0 = two_level(c, newton_refactor_its=0)
+    tip1, its1, n1, k1, f1 = two_level(c)
+    assert n0 == its0 and k0 == 0, (its0, n0, k0)
+    assert n1 < its1 and k1 > 0, (its1, n1, k1)
+    assert abs(its1 - its0) <= 1, (its0, its1)
+    assert abs(tip1 - tip0) < 1e-6, (tip0, tip1)
+    assert f0[0] and f1 == pytest.approx(f0, rel=1e-8), (f0, f1)
