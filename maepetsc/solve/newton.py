@@ -79,7 +79,11 @@ REFACTOR_ITS = 0
 # start's factor (docs/numerics.md, reused factorizations)
 REFACTOR_ITS_FROM_GUESS = 10
 REFACTOR_STALL = 0.5
-KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-8, 30
+# GMRES on a reused factor stops at a relative (preconditioned) residual of KRYLOV_RTOL: an inexact
+# Newton step whose error (1e-3 of the step) is below what the nonlinearity leaves anyway; Newton
+# still stops on the same ||F|| test. At 2e5-1e6 dofs, Newton from the coarse guess took the same
+# 5 iterations with 16 GMRES iterations instead of 30 at 1e-8 (docs/numerics.md)
+KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-3, 30
 # Relative tolerance of a tangent dX/dt solved by a Krylov method (the fieldsplit, reused
 # factorizations): it is only a predictor, whose error from the load step (O(dt^2) for the
 # linear one) is far above 1e-6 of dX/dt dt; -<prefix>continuation_tangent_rtol overrides it.
