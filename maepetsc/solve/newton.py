@@ -89,10 +89,11 @@ KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-3, 30
 # linear one) is far above 1e-6 of dX/dt dt; -<prefix>continuation_tangent_rtol overrides it.
 TANGENT_RTOL = 1e-6
 PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
-# MUMPS ICNTL(8) of the extension model's LU: no scaling. The unknowns are dimensionless and the
-# motion rows scaled (assembly.py), and MUMPS' automatic scaling (77), recomputed at every
-# numeric factorization, only costs time (docs/numerics.md: the same iterations and tips).
-LU_SCALING = 0
+# MUMPS ICNTL(8), the extension model's LU and the paper model's LDL^T: no scaling. The unknowns
+# are dimensionless and the motion rows scaled (assembly.py), and MUMPS' automatic scaling (77),
+# recomputed at every numeric factorization, only costs time (docs/numerics.md: the same
+# iterations and tips; LDL^T factorizations 1.35x faster on 1 rank, 1.8x on 2).
+SCALING = 0
 
 
 class NewtonSolver:
@@ -509,12 +510,12 @@ class NewtonSolver:
 
 def mumps_defaults(n_ranks: int, symmetric: bool) -> dict:
     """The project's MUMPS options (without prefix): the ordering ``PARALLEL_ORDERING``
-    (ICNTL(7)) on more than one rank; no scaling (ICNTL(8) = ``LU_SCALING``) for an unsymmetric LU."""
+    (ICNTL(7)) on more than one rank; no scaling (ICNTL(8) = ``SCALING``), LU or LDL^T
+    (``symmetric``)."""
     want = {}
     if n_ranks > 1:
         want["mat_mumps_icntl_7"] = PARALLEL_ORDERING
-    if not symmetric:
-        want["mat_mumps_icntl_8"] = LU_SCALING
+    want["mat_mumps_icntl_8"] = SCALING
     return want
 
 

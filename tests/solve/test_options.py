@@ -78,7 +78,7 @@ def test_a_coarse_option_stops_only_the_coarse_path(comm):
 
 @pytest.mark.mpi
 def test_mumps_icntls_on_the_factor_per_prefix(comm):
-    """ICNTL(8) = 0 (no scaling) on the extension model's LU, ICNTL(7) = PARALLEL_ORDERING on more
+    """ICNTL(8) = 0 (no scaling) on the factor, ICNTL(7) = PARALLEL_ORDERING on more
     than one rank; a prefixed user option changes only its solver's factor."""
     c = cfg(**C)
     with user_options(coarse_mat_mumps_icntl_8=77):
@@ -89,7 +89,7 @@ def test_mumps_icntls_on_the_factor_per_prefix(comm):
                 case.set_load(0.25, 0.0)
                 ok, _, reason = case.solver.solve(case.X)
                 assert ok, reason
-            assert factor_icntl(main.solver, 8) == newton.LU_SCALING
+            assert factor_icntl(main.solver, 8) == newton.SCALING
             assert factor_icntl(coarse.solver, 8) == 77
             if main.comm.size > 1:
                 assert factor_icntl(main.solver, 7) == newton.PARALLEL_ORDERING
