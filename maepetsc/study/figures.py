@@ -85,6 +85,16 @@ def jobs(study, out, rows, failures=()) -> list:
     return todo
 
 
+# figures that read neither the results table nor the failures: the field case's fields file and
+# the configuration only (drawn early by an idle rank, see runner.draw_figures)
+ROW_FREE = ("strain", "B", "material_laws")
+
+
+def row_free_jobs(study, out) -> list:
+    """The jobs of ``ROW_FREE`` that can be drawn now (the field maps once their fields file exists)."""
+    return [j for j in jobs(study, out, []) if j.name in ROW_FREE]
+
+
 def make_all(study, out, rows, failures=()) -> list:
     """Write every figure into ``out/figures`` (one process); returns the paths written."""
     return [j.draw() for j in jobs(study, out, rows, failures)]

@@ -438,7 +438,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
 
     pool = []                       # Cantilevers reused across cases with the same mesh and air model
     try:
-        _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
+        early = _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
     finally:
         for c in pool:
             c.destroy()
@@ -449,29 +449,40 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     skipped = [f"{c.name}/{k}" for c in study.cases for k in c.branches if k not in todo[c.name]]
     wall = time.perf_counter() - t_start
     info = {"computed": computed, "skipped": skipped, "solve_wall_s": wall, "output": out,
-            "distribute": mode, "ranks": comm.size}
-    _finish(study, out, info, t_start, log, comm)
+            "distribute": mode, "ranks": comm.size, "figures_early": sorted(early)}
+    _finish(study, out, info, t_start, log, comm, early)
     info["wall_s"] = time.perf_counter() - t_start
     info["progress"] = lines
     return info
 
 
-def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool):
-    """Solve the cases: whole cases per rank (``cases``) or each case on all ranks (``mesh``)."""
+def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool) -> dict:
+    """Solve the cases: whole cases per rank (``cases``) or each case on all ranks (``mesh``).
+
+    With ``cases``, the rank of the least estimated load then draws the figures that need no
+    results table (:func:`maepetsc.study.figures.row_free_jobs`) while the others finish their
+    cases. Returns (on every rank) those figures' paths by job name."""
+    early = {}
     if mode == "cases":
-        mine = _assign(work, comm.size)[comm.rank]
+        parts = _assign(work, comm.size)
         err = None
         try:
-            for case in mine:
+            for case in parts[comm.rank]:
                 _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
                           PETSc.COMM_SELF, pool)
         except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
             err = f"rank {comm.rank}: {type(e).__name__}: {e}"
+        loads = [sum(_cost_estimate(c) for c in p) for p in parts]
+        if err is None and work and comm.size > 1 and comm.rank == loads.index(min(loads)):
+            err = _draw(figures.row_free_jobs(study, out), early, comm)
         _raise_any(comm, err)
+        for part in comm.allgather(early):
+            early.update(part)
     else:
         for case in work:
             _run_case(case, todo[case.name], *meshes[_mesh_key(case)], PETSc, out, progress, verbose,
                       PETSc.COMM_WORLD, pool)
+    return early
 
 
 def _raise_any(comm, err) -> None:
@@ -698,7 +709,7 @@ def write_results_csv(path: str, rows: list, columns=RESULT_COLUMNS) -> None:
                             for k in columns])
 
 
-def _finish(study: Study, out: str, info: dict, t_start: float, log, comm) -> None:
+def _finish(study: Study, out: str, info: dict, t_start: float, log, comm, early=None) -> None:
     """Collective: results.csv and the report on rank 0, the figures shared over the ranks."""
     root = _Root(comm)
     rows, failures = root(collect, study, out)
@@ -708,7 +719,7 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log, comm) -> No
     root(write_results_csv, os.path.join(out, "results.csv"), rows,
          RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps + dim3)
     t0 = time.perf_counter()
-    figs = draw_figures(study, out, rows, failures, comm)
+    figs = draw_figures(study, out, rows, failures, comm, early)
     t_fig = time.perf_counter() - t0
     info["figures"] = figs
 
@@ -722,19 +733,25 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log, comm) -> No
     root(report_and_log)
 
 
-def draw_figures(study: Study, out: str, rows: list, failures: list, comm) -> list:
+def _draw(jobs: list, drawn: dict, comm) -> str | None:
+    """Draw ``jobs`` into ``drawn`` (job name -> path); the error text of a failed one, else None."""
+    for j in jobs:
+        try:
+            drawn[j.name] = j.draw()
+        except Exception as e:  # noqa: BLE001 - reported on every rank by the caller
+            return f"rank {comm.rank}: figure {j.name}: {type(e).__name__}: {e}"
+    return None
+
+
+def draw_figures(study: Study, out: str, rows: list, failures: list, comm, early=None) -> list:
     """Collective: the study's figures (:func:`maepetsc.study.figures.jobs`) drawn on all ranks,
-    balanced by their estimated cost; the paths written, in the figures' order, on every rank."""
-    todo = figures.jobs(study, out, rows, failures)
+    balanced by their estimated cost, except those in ``early`` (job name -> path, drawn while
+    cases were still running); the paths, in the figures' order, on every rank."""
+    early = early or {}
+    todo = [j for j in figures.jobs(study, out, rows, failures) if j.name not in early]
     mine = _balance([j.cost_s for j in todo], comm.size)[comm.rank]
-    drawn, err = {}, None
-    try:
-        for i in mine:
-            drawn[i] = todo[i].draw()
-    except Exception as e:  # noqa: BLE001 - reported on every rank below
-        err = f"rank {comm.rank}: figure {todo[i].name}: {type(e).__name__}: {e}"
-    _raise_any(comm, err)
-    paths = {}
+    drawn = dict(early)
+    _raise_any(comm, _draw([todo[i] for i in mine], drawn, comm))
     for part in comm.allgather(drawn):
-        paths.update(part)
-    return [paths[i] for i in sorted(paths)]
+        drawn.update(part)
+    return [drawn[j.name] for j in figures.jobs(study, out, rows, failures) if j.name in drawn]

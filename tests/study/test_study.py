@@ -136,6 +136,11 @@ def test_case_files_figures_and_summary(small_study, comm):
     names = ["contours", "tip_vs_H0", "material_laws", "f1_vs_H0", "tuning_s1-formula", "tuning_s4-fitted",
              "strain_s4-fitted-extension_H0_-20000", "B_s4-fitted-extension_H0_-20000"]
     assert sorted(os.listdir(os.path.join(out, "figures"))) == sorted(f"{n}.{e}" for n in names for e in ("png", "pdf"))
+    # in the figures' order; on 2 ranks the rank of the lighter cases drew the figures that need no
+    # results table (at least the material laws; the field maps if their case had finished) early
+    assert [os.path.basename(p) for p in info["figures"]] == [f"{n}.png" for n in names[:2] + names[6:] + names[2:6]]
+    early = set(info["figures_early"])
+    assert ("material_laws" in early and early <= {"strain", "B", "material_laws"}) if comm.size > 1 else not early
     figs = [f"{n}.png" for n in names]
     for f in figs:
         p = os.path.join(out, "figures", f)
