@@ -92,7 +92,7 @@ PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see 
 # MUMPS ICNTL(8), the extension model's LU and the paper model's LDL^T: no scaling. The unknowns
 # are dimensionless and the motion rows scaled (assembly.py), and MUMPS' automatic scaling (77),
 # recomputed at every numeric factorization, only costs time (docs/numerics.md: the same
-# iterations and tips; LDL^T factorizations 1.35x faster on 1 rank, 1.8x on 2).
+# iterations and tips; the LDL^T factorizations of a path 2-20 % faster on 1 rank, 10-35 % on 2).
 SCALING = 0
 
 
