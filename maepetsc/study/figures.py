@@ -90,9 +90,12 @@ def jobs(study, out, rows, failures=()) -> list:
 ROW_FREE = ("strain", "B", "material_laws")
 
 
-def row_free_jobs(study, out) -> list:
-    """The jobs of ``ROW_FREE`` that can be drawn now (the field maps once their fields file exists)."""
-    return [j for j in jobs(study, out, []) if j.name in ROW_FREE]
+def row_free_jobs(study, out, since: float | None = None) -> list:
+    """The jobs of ``ROW_FREE`` that can be drawn now: the field maps once their fields file exists,
+    and, with ``since`` (a time.time()), only if it was written since then (this run's)."""
+    fm = field_map_inputs(study, out)
+    stale = fm is not None and since is not None and os.path.getmtime(fm[0]) < since
+    return [j for j in jobs(study, out, []) if j.name in ROW_FREE and not (stale and j.name in ("strain", "B"))]
 
 
 def make_all(study, out, rows, failures=()) -> list:

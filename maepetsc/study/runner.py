@@ -396,6 +396,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
 
     t_start = time.perf_counter()
     comm = PETSc.COMM_WORLD.tompi4py()
+    t_epoch = comm.bcast(time.time(), root=0)
     root = _Root(comm)
     log = log or (lambda s: None)
     out = output or study.output
@@ -438,7 +439,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
 
     pool = []                       # Cantilevers reused across cases with the same mesh and air model
     try:
-        early = _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool)
+        early = _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool, t_epoch)
     finally:
         for c in pool:
             c.destroy()
@@ -456,12 +457,13 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     return info
 
 
-def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool) -> dict:
+def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool, t_epoch) -> dict:
     """Solve the cases: whole cases per rank (``cases``) or each case on all ranks (``mesh``).
 
     With ``cases``, the rank of the least estimated load then draws the figures that need no
     results table (:func:`maepetsc.study.figures.row_free_jobs`) while the others finish their
-    cases. Returns (on every rank) those figures' paths by job name."""
+    cases. ``t_epoch``: the run's start (time.time(), the same on every rank). Returns (on every
+    rank) those figures' paths by job name."""
     early = {}
     if mode == "cases":
         parts = _assign(work, comm.size)
@@ -474,7 +476,10 @@ def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbos
             err = f"rank {comm.rank}: {type(e).__name__}: {e}"
         loads = [sum(_cost_estimate(c) for c in p) for p in parts]
         if err is None and work and comm.size > 1 and comm.rank == loads.index(min(loads)):
-            err = _draw(figures.row_free_jobs(study, out), early, comm)
+            # the field maps only from this run's fields file if this run recomputes their case
+            fc = figures.field_case_of(study)
+            since = t_epoch if fc is not None and todo.get(fc.name) else None
+            err = _draw(figures.row_free_jobs(study, out, since), early, comm)
         _raise_any(comm, err)
         for part in comm.allgather(early):
             early.update(part)

@@ -6,13 +6,14 @@ import csv
 import json
 import os
 import struct
+import time
 
 import pytest
 
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
 from maepetsc.solve import loadpath
-from maepetsc.study import layout
+from maepetsc.study import figures, layout
 from maepetsc.post import quantities
 from maepetsc.study import runner as studymod
 from maepetsc.solve.problem import Cantilever
@@ -157,6 +158,14 @@ def test_case_files_figures_and_summary(small_study, comm):
         assert sum(" kA/m: " in ln and " its" in ln for ln in info["progress"]) == 6
         assert any(ln.startswith("s4-fitted-extension ") and "n.c." not in ln for ln in lines)
         assert info["distribute"] == ("cases" if comm.size > 1 else "mesh")
+
+
+def test_early_figures_skip_a_field_map_of_an_earlier_run(small_study):
+    """The figures drawn while other ranks still solve: the field maps only from a fields file
+    written since the given time (a recomputed case's old file is not drawn early)."""
+    st, out, _, _ = small_study
+    assert [j.name for j in figures.row_free_jobs(st, out)] == ["strain", "B", "material_laws"]
+    assert [j.name for j in figures.row_free_jobs(st, out, since=time.time() + 60)] == ["material_laws"]
 
 
 @pytest.mark.mpi
