@@ -158,7 +158,7 @@ class NewtonSolver:
             self.tangent_rtol = opts.getReal("continuation_tangent_rtol", TANGENT_RTOL)
         if not custom_test:
             snes.setConvergenceTest(self._converged)
-        self._stagnated = None         # iteration at which the last solve was stopped as stagnating
+        self._stopped = None           # why the last solve was stopped early: "stagnation" or "no progress"
         self.snes = snes
         # With full Newton steps the Jacobian is always wanted at the point of the last
         # residual, so both come from one element loop (the Jacobian callback then only
@@ -311,11 +311,11 @@ class NewtonSolver:
         if self._divtol > 0 and fnorm > self._divtol * f0:
             return C.DIVERGED_DTOL
         if it == NO_PROGRESS_AT and fnorm > f0:
-            self._stagnated = -it
+            self._stopped = "no progress"
             return C.DIVERGED_DTOL
         w = STAGNATION_WINDOW
         if it >= STAGNATION_FROM and min(self._fnorms[-w:]) > STAGNATION_FACTOR * min(self._fnorms[:-w]):
-            self._stagnated = it
+            self._stopped = "stagnation"
             return C.DIVERGED_DTOL
         return C.ITERATING
 
@@ -360,7 +360,7 @@ class NewtonSolver:
         """
         t = time.perf_counter()
         self._max_bad = 0
-        self._stagnated = None
+        self._stopped = None
         if self._fault is not None:
             self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)
@@ -484,10 +484,10 @@ class NewtonSolver:
             return f"{name}: the residual is NaN or infinite{why}"
         if reason == C.DIVERGED_LINE_SEARCH:
             return f"{name}: the line search found no acceptable step"
-        if reason == C.DIVERGED_DTOL and self._stagnated is not None:
+        if reason == C.DIVERGED_DTOL and self._stopped is not None:
             # PETSc has no reason code of its own for these (DIVERGED_DTOL is returned to SNES)
-            if self._stagnated < 0:
-                return (f"DIVERGED_NO_PROGRESS: ||F|| after {-self._stagnated} Newton iterations "
+            if self._stopped == "no progress":
+                return (f"DIVERGED_NO_PROGRESS: ||F|| after {NO_PROGRESS_AT} Newton iterations "
                         "above its initial value")
             return (f"DIVERGED_STAGNATION: Newton stagnated (||F|| fell less than "
                     f"{1 / STAGNATION_FACTOR:g}x in {STAGNATION_WINDOW} iterations)")

@@ -71,8 +71,8 @@ def jobs(study, out, rows, failures=()) -> list:
     fm = field_map_inputs(study, out)
     if fm is not None:
         vtu, tag, title = fm
-        todo += [job("strain", 3.0, strain_maps, vtu, os.path.join(d, f"strain_{tag}.png"), title),
-                 job("B", 2.0, induction_map, vtu, os.path.join(d, f"B_{tag}.png"), title)]
+        todo += [job(FIELD_MAPS[0], 3.0, strain_maps, vtu, os.path.join(d, f"strain_{tag}.png"), title),
+                 job(FIELD_MAPS[1], 2.0, induction_map, vtu, os.path.join(d, f"B_{tag}.png"), title)]
     todo.append(job("material_laws", 0.7, material_laws, os.path.join(d, "material_laws.png")))
     if any(r.get("f1_Hz") is not None for r in rows):
         todo.append(job("f1_vs_H0", 0.7, frequencies_vs_H0, rows, os.path.join(d, "f1_vs_H0.png")))
@@ -85,9 +85,10 @@ def jobs(study, out, rows, failures=()) -> list:
     return todo
 
 
-# figures that read neither the results table nor the failures: the field case's fields file and
-# the configuration only (drawn early by an idle rank, see runner.draw_figures)
-ROW_FREE = ("strain", "B", "material_laws")
+# figures that read neither the results table nor the failures: the field case's fields file (the
+# field maps) and the configuration only (drawn early by an idle rank, see runner.draw_figures)
+FIELD_MAPS = ("strain", "B")
+ROW_FREE = FIELD_MAPS + ("material_laws",)
 
 
 def row_free_jobs(study, out, since: float | None = None) -> list:
@@ -95,7 +96,7 @@ def row_free_jobs(study, out, since: float | None = None) -> list:
     and, with ``since`` (a time.time()), only if it was written since then (this run's)."""
     fm = field_map_inputs(study, out)
     stale = fm is not None and since is not None and os.path.getmtime(fm[0]) < since
-    return [j for j in jobs(study, out, []) if j.name in ROW_FREE and not (stale and j.name in ("strain", "B"))]
+    return [j for j in jobs(study, out, []) if j.name in ROW_FREE and not (stale and j.name in FIELD_MAPS)]
 
 
 def make_all(study, out, rows, failures=()) -> list:

@@ -753,10 +753,11 @@ def draw_figures(study: Study, out: str, rows: list, failures: list, comm, early
     balanced by their estimated cost, except those in ``early`` (job name -> path, drawn while
     cases were still running); the paths, in the figures' order, on every rank."""
     early = early or {}
-    todo = [j for j in figures.jobs(study, out, rows, failures) if j.name not in early]
+    every = figures.jobs(study, out, rows, failures)
+    todo = [j for j in every if j.name not in early]
     mine = _balance([j.cost_s for j in todo], comm.size)[comm.rank]
     drawn = dict(early)
     _raise_any(comm, _draw([todo[i] for i in mine], drawn, comm))
     for part in comm.allgather(drawn):
         drawn.update(part)
-    return [drawn[j.name] for j in figures.jobs(study, out, rows, failures) if j.name in drawn]
+    return [drawn[j.name] for j in every if j.name in drawn]
