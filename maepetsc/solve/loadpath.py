@@ -171,6 +171,7 @@ def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res
     info = getattr(guesses, "info", None) or {}
     g = 1.0                            # the end of stage 1 (gravity, if on, and the magnets)
     X_zero = None                      # the case's gravity state, once computed
+    onto = {}                          # H0 -> its guess interpolated onto the case's mesh (correct_at)
     try:
         for kind, targets in branches.items():
             at = None                  # field at which case.X is converged on this branch
@@ -182,8 +183,8 @@ def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res
                 t1 = time.perf_counter()
                 ok, its, reason = False, 0, "no guess"
                 if H0 in guesses:
-                    prev = guesses[at] if (increments and at is not None and at in guesses) else None
-                    ok, its, reason = correct_at(case, guesses[H0], H0, prev_state=prev)
+                    prev = at if (increments and at is not None and at in guesses) else None
+                    ok, its, reason = correct_at(case, guesses, H0, prev, onto)
                 steps = 1
                 if not ok:
                     if H0 in guesses:
@@ -218,8 +219,9 @@ def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res
             if kind == "zero" and at == 0.0 and X_zero is None:
                 X_zero = case.X.copy()
     finally:
-        if X_zero is not None:
-            X_zero.destroy()
+        for v in [X_zero, *onto.values()]:
+            if v is not None:
+                v.destroy()
 
 
 class Guesses(dict):
@@ -268,21 +270,31 @@ def coarse_path_states(cfg, PETSc, targets, log=None, comm=None, mesh=None) -> G
     return out
 
 
-def correct_at(case, state, H0, prev_state=None) -> tuple[bool, int, str]:
-    """Newton on ``case`` at (full gravity, H0) from ``state`` interpolated onto its mesh.
+def correct_at(case, guesses, H0, prev=None, onto=None) -> tuple[bool, int, str]:
+    """Newton on ``case`` at (full gravity, H0) from ``guesses[H0]`` interpolated onto its mesh.
 
-    With ``prev_state`` (the guess of a field at which ``case.X`` is converged) the initial
-    guess is ``case.X`` plus the interpolated increment, X + I(state) - I(prev_state): the
-    coarse mesh's discretisation error largely cancels in the increment (docs/numerics.md,
-    two-level solve). On success ``case.X`` holds the solution; on failure it is unchanged.
+    With ``prev`` (a field of ``guesses`` at which ``case.X`` is converged) the initial guess is
+    ``case.X`` plus the interpolated increment, X + I(guesses[H0]) - I(guesses[prev]): the coarse
+    mesh's discretisation error largely cancels in the increment (docs/numerics.md, two-level
+    solve). ``onto`` (a dict of Vecs owned by the caller) keeps the interpolations of ``guesses[H0]``
+    and ``guesses[0.0]`` for the next fields' increments, and supplies ``prev``'s. On success
+    ``case.X`` holds the solution; on failure it is unchanged.
     """
     t0 = time.perf_counter()
-    Y = _interpolated(case, state)
-    if prev_state is not None:
-        Yp = _interpolated(case, prev_state)
-        Y.axpy(-1.0, Yp)
+    onto = {} if onto is None else onto
+    Y = _interpolated(case, guesses[H0])
+    mine = Y.copy()
+    if prev is not None:
+        if prev not in onto:
+            onto[prev] = _interpolated(case, guesses[prev])
+        Y.axpy(-1.0, onto[prev])
         Y.axpy(1.0, case.X)
-        Yp.destroy()
+    # kept: this field's (the next one's prev) and the gravity state's (every branch's first prev)
+    for h in [h for h in onto if h not in (H0, 0.0)]:
+        onto.pop(h).destroy()
+    if H0 in onto:
+        onto[H0].destroy()
+    onto[H0] = mine
     case.timings["transfer_s"] = case.timings.get("transfer_s", 0.0) + time.perf_counter() - t0
     g_old, h_old = case.gravity_factor, case.H0
     case.set_load(1.0, H0)               # set_load ignores the factor's gravity part without gravity

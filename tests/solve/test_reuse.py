@@ -92,3 +92,46 @@ def test_newton_from_a_guess_reuses_the_first_factor(comm):
     assert abs(its1 - its0) <= 1, (its0, its1)
     assert abs(tip1 - tip0) < 1e-6, (tip0, tip1)
     assert f0[0] and f1 == pytest.approx(f0, rel=1e-8), (f0, f1)
+
+
+def test_each_coarse_state_is_interpolated_once(monkeypatch):
+    """Along the branches from guesses, each coarse state is interpolated onto the real mesh once
+    (the increments reuse the previous field's and the gravity state's), with the same fields as
+    interpolating both states of every increment afresh."""
+    c = cfg(**dict(C, h_beam=0.5, path_h_beam=1.0))
+    targets = [-20e3, 0.0, 20e3]
+    states = loadpath.coarse_path_states(c, PETSc, targets)
+    calls = []
+    interpolated, correct_at = loadpath._interpolated, loadpath.correct_at
+
+    def counted(case, state):
+        calls.append(state)
+        return interpolated(case, state)
+
+    def afresh(case, guesses, H0, prev=None, onto=None):
+        mine = {}
+        try:
+            return correct_at(case, guesses, H0, prev, mine)
+        finally:
+            for v in mine.values():
+                v.destroy()
+
+    def tips():
+        case = Cantilever(c, PETSc)
+        out = {}
+        try:
+            res = loadpath.run_branches(case, loadpath.branches_of(targets), guesses=states,
+                                        on_point=lambda kind, p: out.setdefault(p.H0, tip_uz_mm(case)))
+            assert res.fallbacks == 0 and not res.failed
+            return out
+        finally:
+            case.destroy()
+
+    monkeypatch.setattr(loadpath, "_interpolated", counted)
+    once = tips()
+    assert len(calls) == len(targets), len(calls)
+    calls.clear()
+    monkeypatch.setattr(loadpath, "correct_at", afresh)
+    twice = tips()
+    assert len(calls) == 2 * len(targets) - 1, len(calls)      # the gravity state's field has no increment
+    assert sorted(once) == sorted(targets) and once == twice, (once, twice)
