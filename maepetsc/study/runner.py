@@ -466,9 +466,7 @@ def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbos
     rank) those figures' paths by job name."""
     early = {}
     if mode == "cases":
-        costs = comm.bcast(_recorded_costs(out, work, todo) if comm.rank == 0 else None, root=0)
-        parts = _assign(work, comm.size, costs)
-        cost = dict(zip((c.name for c in work), costs or [_cost_estimate(c) for c in work]))
+        parts = _assign(work, comm.size)
         err = None
         try:
             for case in parts[comm.rank]:
@@ -476,7 +474,7 @@ def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbos
                           PETSc.COMM_SELF, pool)
         except Exception as e:  # noqa: BLE001 - reported on every rank below (no rank left waiting)
             err = f"rank {comm.rank}: {type(e).__name__}: {e}"
-        loads = [sum(cost[c.name] for c in p) for p in parts]
+        loads = [sum(_cost_estimate(c) for c in p) for p in parts]
         if err is None and work and comm.size > 1 and comm.rank == loads.index(min(loads)):
             # the field maps only from this run's fields file if this run recomputes their case
             fc = figures.field_case_of(study)
@@ -514,21 +512,6 @@ def _cost_estimate(case: Case) -> float:
                                                                                    else 1.0)
 
 
-def _recorded_costs(out: str, cases: list, todo: dict) -> list | None:
-    """Seconds each case took when its branches ``todo[name]`` were last computed with the same
-    settings (their records' ``wall_s`` and the case's ``setup_s``), or None unless every case has
-    them: a rerun is balanced by what the cases cost, a first run by :func:`_cost_estimate`."""
-    costs = []
-    for case in cases:
-        recs = [(read_branch(out, case, k), case.branch_hash(k)) for k in todo[case.name]]
-        if not all(r and r.get("hash") == h and isinstance(r.get("wall_s"), float)
-                   and isinstance(r.get("setup_s"), float) for r, h in recs):
-            return None
-        recs = [r for r, _ in recs]
-        costs.append(max(r["setup_s"] for r in recs) + sum(r["wall_s"] for r in recs))
-    return costs
-
-
 def _balance(costs: list, size: int) -> list:
     """Indices per rank: longest first onto the least loaded rank; ascending within a rank."""
     load, parts = [0.0] * size, [[] for _ in range(size)]
@@ -539,10 +522,9 @@ def _balance(costs: list, size: int) -> list:
     return [sorted(p) for p in parts]
 
 
-def _assign(cases: list, size: int, costs: list | None = None) -> list:
-    """Cases per rank by their ``costs`` (default: estimated, :func:`_cost_estimate`); study order
-    kept per rank."""
-    return [[cases[i] for i in p] for p in _balance(costs or [_cost_estimate(c) for c in cases], size)]
+def _assign(cases: list, size: int) -> list:
+    """Cases per rank by their estimated cost; study order kept per rank."""
+    return [[cases[i] for i in p] for p in _balance([_cost_estimate(c) for c in cases], size)]
 
 
 def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose: bool, pcomm, pool: list):
@@ -614,8 +596,6 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
         if two_level:
             records[kind]["two_level"] = {"path_h_beam_mm": case.cfg["path_h_beam"]}
     started = {"t": time.perf_counter()}
-    for rec in records.values():
-        rec["setup_s"] = started["t"] - t0      # the solver and the coarse path: the case's, once
 
     def on_point(kind, p):
         r = keep(p.X, p.H0, p.steps, p.iterations, p.wall_s, p.segment)

@@ -238,31 +238,6 @@ def test_cases_are_balanced_over_ranks():
         studymod.parse({"H0": [0.0], "cases": [{"sample": 1}], "distribute": "ranks"})
 
 
-def test_a_rerun_is_balanced_by_the_recorded_times(tmp_path):
-    st = studymod.load(str(studymod.default_study_file()))
-    out = str(tmp_path)
-    todo = {c.name: list(c.branches) for c in st.cases}
-    assert studymod._recorded_costs(out, st.cases, todo) is None            # nothing recorded: estimates
-    secs = {c.name: 1.0 + 0.5 * i for i, c in enumerate(st.cases)}
-    for c in st.cases:
-        for k in c.branches:
-            os.makedirs(layout.case_dir(out, c), exist_ok=True)
-            with open(layout.branch_file(out, c, k), "w") as f:
-                json.dump({"kind": k, "hash": c.branch_hash(k), "wall_s": secs[c.name], "setup_s": 0.25}, f)
-    costs = studymod._recorded_costs(out, st.cases, todo)
-    assert costs == [0.25 + len(c.branches) * secs[c.name] for c in st.cases]
-    parts = studymod._assign(st.cases, 2, costs)
-    loads = [sum(costs[st.cases.index(c)] for c in p) for p in parts]
-    assert max(loads) - min(loads) <= max(costs)
-    assert parts != studymod._assign(st.cases, 2)          # not the estimates' split
-    # one branch recorded with other settings: no recorded costs for any case
-    c = st.cases[3]
-    k = next(iter(c.branches))
-    with open(layout.branch_file(out, c, k), "w") as f:
-        json.dump({"kind": k, "hash": "other", "wall_s": 1.0, "setup_s": 0.25}, f)
-    assert studymod._recorded_costs(out, st.cases, todo) is None
-
-
 def test_default_study_file_is_the_paper_study():
     st = studymod.load(str(studymod.default_study_file()))
     assert st.output == "out/paper"
