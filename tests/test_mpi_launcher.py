@@ -16,9 +16,11 @@ TIMEOUT_S = 1200
 
 
 def run_pytest_on_two_ranks(path, timeout=TIMEOUT_S, cwd=ROOT):
-    """``mpirun -n 2 python -m pytest -m mpi PATH``: returns (exit code, combined output)."""
+    """``mpirun -n 2 python -m pytest -m mpi PATH``: returns (exit code, combined output). Each line
+    is tagged with its rank (``--tag-output``): untagged, the ranks' output could interleave within
+    a line and garble a summary line."""
     env = dict(ENV, OMP_NUM_THREADS="1", PYTHONPATH=os.pathsep.join([ROOT, os.environ.get("PYTHONPATH", "")]))
-    cmd = ["mpirun", "-n", "2", sys.executable, "-m", "pytest", "-m", "mpi", "-q", "--color=no",
+    cmd = ["mpirun", "--tag-output", "-n", "2", sys.executable, "-m", "pytest", "-m", "mpi", "-q", "--color=no",
            "-p", "no:cacheprovider", str(path)]
     try:
         proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)

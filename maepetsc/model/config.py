@@ -97,10 +97,13 @@ SOLVE_KEYS = [
     Key("output", str, None, "directory for fields (VTU) and the top surface (CSV)"),
     Key("json", str, None, "write the result as JSON to this file"),
     Key("force", bool, False, "write into an output directory that holds results of other settings"),
-    Key("dH0", float, 5e3, "initial H0 continuation step, A/m", unit="field"),
-    Key("dH0_max", float, 10e3, "largest H0 step, A/m", unit="field"),
+    Key("dH0", float, None, "initial H0 continuation step, A/m (default 20 kA/m for the extension air model "
+        "in 2D without magnets, else 5 kA/m)", unit="field"),
+    Key("dH0_max", float, None, "largest H0 step, A/m (default 20 kA/m for the extension air model in 2D "
+        "without magnets, else 10 kA/m)", unit="field"),
     Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m", unit="field"),
-    Key("gravity_steps", int, 4, "initial number of gravity load steps"),
+    Key("gravity_steps", int, None, "initial number of gravity load steps (default 1 for the extension air "
+        "model in 2D without magnets, else 4)"),
     Key("linear_solver", str, "lu", "linear solver of the Newton steps: 'lu' (MUMPS; the 2D default), "
         "'fieldsplit' (iterative: FGMRES over beam u (LU), air u (GAMG), psi (BoomerAMG)) or 'auto' (the 3D "
         "default: fieldsplit above 60000 dofs, else lu; docs/3d-solver.md)"),
@@ -242,9 +245,29 @@ def validate(cfg) -> "SolveConfig":
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     _mesh_file_keys(cfg, out)
     out["magnet"] = _check_magnets(out)
+    for k, v in load_step_defaults(out).items():
+        if out[k] is None:
+            out[k] = v
+    if "dH0" not in given:
+        out["dH0"] = min(out["dH0"], out["dH0_max"])      # a given dH0_max bounds the first step too
     if out["dim"] == 3:
         _dim3_defaults(cfg, out)
     return SolveConfig(**out, given=given)
+
+
+# Load steps where a key is not given (docs/numerics.md, load steps). The extension model's 2D paths
+# take gravity in one step and H0 steps of 20 kA/m: the Newton iterations per step grow slowly with
+# the step (sample 4 fitted, P1 0.5 mm: 3 at 5-10 kA/m, 4-7 at 15-20 kA/m), so the paths to
+# +-40 kA/m of the five samples of runs/paper.toml took 155 iterations against 202 with the small
+# steps. The paper air model (its breakdown search), 3D and magnets keep the small ones.
+LOAD_STEPS_EXTENSION_2D = {"dH0": 20e3, "dH0_max": 20e3, "gravity_steps": 1}
+LOAD_STEPS = {"dH0": 5e3, "dH0_max": 10e3, "gravity_steps": 4}
+
+
+def load_step_defaults(out: dict) -> dict:
+    """The load-step keys' defaults for the config ``out`` (air, dim, magnet filled in)."""
+    large = out["air"] == "extension" and out["dim"] == 2 and not out["magnet"]
+    return LOAD_STEPS_EXTENSION_2D if large else LOAD_STEPS
 
 
 def _default_far_field(out: dict) -> str:

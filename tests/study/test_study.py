@@ -255,7 +255,7 @@ def test_default_study_file_is_the_paper_study():
     # [solve.paper] applies to the paper air model only
     paper = [c for c in st.cases if c.cfg["air"] == "paper"]
     assert paper and all(c.cfg["dH0_max"] == st.solve_air["paper"]["dH0_max"] for c in paper)
-    assert all(c.cfg["dH0_max"] == st.solve_air["extension"]["dH0_max"] != st.solve_air["paper"]["dH0_max"]
+    assert all(c.cfg["dH0"] == c.cfg["dH0_max"] == cfgmod.LOAD_STEPS_EXTENSION_2D["dH0_max"] != 5000.0
                and c.cfg["gravity_steps"] == 1 for c in st.cases if c.cfg["air"] == "extension")
     assert st.cases[0].branches == {"zero": [0.0], "pos": [20e3, 40e3], "neg": [-20e3, -40e3]}
 
