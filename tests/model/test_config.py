@@ -63,3 +63,21 @@ def test_defaults_follow_the_dimension():
     back = three.replace(dim=2)
     assert back == two and back.width is None
     assert config.validate({"h_beam": 0.5}).replace(dim=3).h_beam == 0.5      # a given h_beam is kept
+
+
+def test_load_step_defaults_follow_the_model():
+    """docs/numerics.md, load steps: gravity in one step and H0 steps of 20 kA/m for the extension
+    air model in 2D without magnets; four gravity steps and 5 -> 10 kA/m otherwise. Given keys win,
+    a given dH0_max bounds the default first step, and the filled keys follow on replace."""
+    def steps(c):
+        return c.dH0, c.dH0_max, c.gravity_steps
+
+    cfg = config.validate({})
+    assert steps(cfg) == (20e3, 20e3, 1) and not {"dH0", "dH0_max", "gravity_steps"} & set(cfg.given)
+    magnet = [{"center_mm": [30.0, -20.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 1e5}]
+    for changes in ({"air": "paper"}, {"dim": 3}, {"magnet": magnet}):
+        assert steps(cfg.replace(**changes)) == (5e3, 10e3, 4), changes
+    assert steps(config.validate({"air": "paper"}).replace(air="extension")) == (20e3, 20e3, 1)
+    assert steps(config.validate({"dH0_max": 8e3})) == (8e3, 8e3, 1)
+    assert steps(config.validate({"dH0": 30e3, "gravity_steps": 3})) == (30e3, 20e3, 3)
+    assert steps(config.validate({"air": "paper", "dH0_max": 5e3, "gravity_steps": 8})) == (5e3, 5e3, 8)
