@@ -94,10 +94,11 @@ def test_newton_from_a_guess_reuses_the_first_factor(comm):
     assert f0[0] and f1 == pytest.approx(f0, rel=1e-8), (f0, f1)
 
 
-def test_each_coarse_state_is_interpolated_once(monkeypatch):
+@pytest.mark.mpi
+def test_each_coarse_state_is_interpolated_once(monkeypatch, comm):
     """Along the branches from guesses, each coarse state is interpolated onto the real mesh once
     (the increments reuse the previous field's and the gravity state's), with the same fields as
-    interpolating both states of every increment afresh."""
+    interpolating both states of every increment afresh. ``mpi``: also on 2 ranks."""
     c = cfg(**dict(C, h_beam=0.5, path_h_beam=1.0))
     targets = [-20e3, 0.0, 20e3]
     states = loadpath.coarse_path_states(c, PETSc, targets)
@@ -134,4 +135,5 @@ def test_each_coarse_state_is_interpolated_once(monkeypatch):
     monkeypatch.setattr(loadpath, "correct_at", afresh)
     twice = tips()
     assert len(calls) == 2 * len(targets) - 1, len(calls)      # the gravity state's field has no increment
-    assert sorted(once) == sorted(targets) and once == twice, (once, twice)
+    # the same to round-off (equal on 1 rank; 2 ranks' parallel factorization and sums differ at 1e-14)
+    assert sorted(once) == sorted(targets) and once == pytest.approx(twice, rel=1e-12), (once, twice)
