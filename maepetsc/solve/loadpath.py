@@ -185,6 +185,9 @@ def _from_guesses(case, branches, on_point, on_failure, guesses, increments, res
                 if H0 in guesses:
                     prev = at if (increments and at is not None and at in guesses) else None
                     ok, its, reason = correct_at(case, guesses, H0, prev, onto)
+                    # kept: this field's (the next one's prev) and the gravity state's (every branch's first)
+                    for h in [h for h in onto if h not in (H0, 0.0)]:
+                        onto.pop(h).destroy()
                 steps = 1
                 if not ok:
                     if H0 in guesses:
@@ -276,25 +279,24 @@ def correct_at(case, guesses, H0, prev=None, onto=None) -> tuple[bool, int, str]
     With ``prev`` (a field of ``guesses`` at which ``case.X`` is converged) the initial guess is
     ``case.X`` plus the interpolated increment, X + I(guesses[H0]) - I(guesses[prev]): the coarse
     mesh's discretisation error largely cancels in the increment (docs/numerics.md, two-level
-    solve). ``onto`` (a dict of Vecs owned by the caller) keeps the interpolations of ``guesses[H0]``
-    and ``guesses[0.0]`` for the next fields' increments, and supplies ``prev``'s. On success
-    ``case.X`` holds the solution; on failure it is unchanged.
+    solve). ``onto``: a dict of the guesses' interpolations by field (Vecs owned by the caller),
+    taken from and added to, so that the next fields' increments reuse them. On success ``case.X``
+    holds the solution; on failure it is unchanged.
     """
     t0 = time.perf_counter()
-    onto = {} if onto is None else onto
-    Y = _interpolated(case, guesses[H0])
-    mine = Y.copy()
+    cache = {} if onto is None else onto
+
+    def interpolated(h):
+        if h not in cache:
+            cache[h] = _interpolated(case, guesses[h])
+        return cache[h]
+    Y = interpolated(H0).copy()
     if prev is not None:
-        if prev not in onto:
-            onto[prev] = _interpolated(case, guesses[prev])
-        Y.axpy(-1.0, onto[prev])
+        Y.axpy(-1.0, interpolated(prev))
         Y.axpy(1.0, case.X)
-    # kept: this field's (the next one's prev) and the gravity state's (every branch's first prev)
-    for h in [h for h in onto if h not in (H0, 0.0)]:
-        onto.pop(h).destroy()
-    if H0 in onto:
-        onto[H0].destroy()
-    onto[H0] = mine
+    if onto is None:
+        for v in cache.values():
+            v.destroy()
     case.timings["transfer_s"] = case.timings.get("transfer_s", 0.0) + time.perf_counter() - t0
     g_old, h_old = case.gravity_factor, case.H0
     case.set_load(1.0, H0)               # set_load ignores the factor's gravity part without gravity
