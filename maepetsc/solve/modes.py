@@ -110,10 +110,10 @@ def mass_rank(spaces, mesh) -> int:
 
 
 @contextlib.contextmanager
-def _mumps_defaults(PETSc, prefix: str, n_ranks: int, symmetric: bool):
+def _mumps_defaults(PETSc, prefix: str, n_ranks: int, symmetric: bool, dim: int):
     """The project's MUMPS defaults under ``prefix`` while the block runs, never over a user's."""
     opts = PETSc.Options()
-    mine = {prefix + k: v for k, v in mumps_defaults(n_ranks, symmetric).items() if not opts.hasName(prefix + k)}
+    mine = {prefix + k: v for k, v in mumps_defaults(n_ranks, symmetric, dim).items() if not opts.hasName(prefix + k)}
     for k, v in mine.items():
         opts[k] = v
     try:
@@ -210,7 +210,7 @@ class ModalProblem:
         solver.setFromOptions()
         self._solvers.append(solver)
         t = time.perf_counter()
-        with _mumps_defaults(self.PETSc, self.ksp.getOptionsPrefix() or "", self.asm.comm.size, self.symmetric):
+        with _mumps_defaults(self.PETSc, self.ksp.getOptionsPrefix() or "", self.asm.comm.size, self.symmetric, self.asm.dim):
             solver.solve()
         return time.perf_counter() - t
 

@@ -27,11 +27,13 @@ superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor`` (the case's solver) or
 * Convergence: PETSc's default test (``-snes_atol``, ``-snes_rtol``, ``-snes_stol``,
   ``-snes_divergence_tolerance``) plus a stagnation stop (``STAGNATION_*``): a failed solve
   ends after 5-6 iterations instead of 12, with the same accepted steps (docs/numerics.md).
-* Fill-reducing ordering (``python -m maepetsc bench orderings``, sample 4 fitted, -40 kA/m):
-  on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD; Debian's MUMPS has no
-  sequential METIS/SCOTCH, and no PT-SCOTCH/ParMETIS for ICNTL(28) = 2) has the least fill;
-  on more ranks AMF (``PARALLEL_ORDERING``) is the default: less fill and faster analysis and
-  factorizations than PORD from 1e5 dofs up (docs/performance.md, orderings).
+* Fill-reducing ordering (``python -m maepetsc bench orderings``, docs/performance.md, orderings):
+  AMF (ICNTL(7) = ``ORDERING``) in 2D on any number of ranks, and in 3D on more than one; in 3D
+  on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD: Debian's MUMPS has no
+  sequential METIS/SCOTCH, and no PT-SCOTCH/ParMETIS for ICNTL(28) = 2), whose factor of the
+  tetrahedra has less fill. In 2D AMF's analysis is 3-4x faster than PORD's, and from 1e4 to
+  1e5 dofs its factorizations and triangular solves are as fast or faster; at 1e6 dofs PORD's
+  factorization is faster and its analysis slower, even for one factorization.
   ``-mat_mumps_icntl_7 N`` overrides it.
 """
 from __future__ import annotations
@@ -88,7 +90,7 @@ KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-3, 30
 # factorizations): it is only a predictor, whose error from the load step (O(dt^2) for the
 # linear one) is far above 1e-6 of dX/dt dt; -<prefix>continuation_tangent_rtol overrides it.
 TANGENT_RTOL = 1e-6
-PARALLEL_ORDERING = 2          # MUMPS ICNTL(7) on more than one rank: AMF (see the module docstring)
+ORDERING = 2                   # MUMPS ICNTL(7), AMF: in 2D, and in 3D on more than one rank (module docstring)
 # MUMPS ICNTL(8), the extension model's LU and the paper model's LDL^T: no scaling. The unknowns
 # are dimensionless and the motion rows scaled (assembly.py), and MUMPS' automatic scaling (77),
 # recomputed at every numeric factorization, only costs time (docs/numerics.md: the same
@@ -147,7 +149,10 @@ class NewtonSolver:
         # NonlinearProblem does with petsc_options): the user's options always win, and no
         # other solver (another prefix, or a later one) sees them. The fieldsplit's blocks read
         # theirs at the PC's set-up, in a solve: there the defaults are pushed again (_options).
-        self._defaults = dict(DEFAULT_OPTIONS, **(linear.DEFAULT_OPTIONS if self.iterative else {}),
+        # The MUMPS defaults go there too: PETSc 3.18 resets ICNTL(7) on the factor to 7 on one
+        # rank when it starts MUMPS, and reads the database at the analysis (inside a solve)
+        self._defaults = dict(DEFAULT_OPTIONS, **(linear.DEFAULT_OPTIONS if self.iterative else
+                                                  mumps_defaults(asm.comm.size, self.symmetric, asm.dim)),
                               **(defaults or {}))
         with self._options():
             snes.setFromOptions()
@@ -439,7 +444,7 @@ class NewtonSolver:
 
     def mumps_icntl(self) -> dict:
         """This solver's MUMPS ICNTLs (:func:`mumps_defaults`) as {N: value} of ICNTL(N)."""
-        return {int(k.rsplit("_", 1)[1]): v for k, v in mumps_defaults(self.asm.comm.size, self.symmetric).items()}
+        return {int(k.rsplit("_", 1)[1]): v for k, v in mumps_defaults(self.asm.comm.size, self.symmetric, self.asm.dim).items()}
 
     def _set_factor_options(self):
         """Put :meth:`mumps_icntl` on this solver's factor matrix (made now if need be), once per
@@ -508,13 +513,13 @@ class NewtonSolver:
         self.F.destroy()
 
 
-def mumps_defaults(n_ranks: int, symmetric: bool) -> dict:
-    """The project's MUMPS options (without prefix): the ordering ``PARALLEL_ORDERING``
-    (ICNTL(7)) on more than one rank; no scaling (ICNTL(8) = ``SCALING``), LU or LDL^T
-    (``symmetric``)."""
+def mumps_defaults(n_ranks: int, symmetric: bool, dim: int = 2) -> dict:
+    """The project's MUMPS options (without prefix): the ordering ``ORDERING`` (ICNTL(7)) in 2D
+    and on more than one rank (3D on one rank: MUMPS' choice); no scaling (ICNTL(8) =
+    ``SCALING``), LU or LDL^T (``symmetric``)."""
     want = {}
-    if n_ranks > 1:
-        want["mat_mumps_icntl_7"] = PARALLEL_ORDERING
+    if dim == 2 or n_ranks > 1:
+        want["mat_mumps_icntl_7"] = ORDERING
     want["mat_mumps_icntl_8"] = SCALING
     return want
 

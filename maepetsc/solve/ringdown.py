@@ -200,7 +200,7 @@ def ringdown(case, eta_Pa_s: float, dt_s: float, t_end_s: float, tip_mm: float =
     kspt.getPC().setFactorSolverType("mumps")
     opts = PETSc.Options()
     mine = {k: v for k, v in TS_DEFAULTS.items() if not opts.hasName(k)}
-    mine |= {"ts_" + k: v for k, v in mumps_defaults(asm.comm.size, case.solver.symmetric).items()
+    mine |= {"ts_" + k: v for k, v in mumps_defaults(asm.comm.size, case.solver.symmetric, asm.dim).items()
              if not opts.hasName("ts_" + k)}
     for k, v in mine.items():
         opts[k] = v

@@ -78,8 +78,8 @@ def test_a_coarse_option_stops_only_the_coarse_path(comm):
 
 @pytest.mark.mpi
 def test_mumps_icntls_on_the_factor_per_prefix(comm):
-    """ICNTL(8) = 0 (no scaling) on the factor, ICNTL(7) = PARALLEL_ORDERING on more
-    than one rank; a prefixed user option changes only its solver's factor."""
+    """ICNTL(8) = 0 (no scaling) and, in 2D, ICNTL(7) = ORDERING (AMF) on the factor on any
+    number of ranks; a prefixed user option changes only its solver's factor."""
     c = cfg(**C)
     with user_options(coarse_mat_mumps_icntl_8=77):
         main = Cantilever(c, PETSc)
@@ -91,10 +91,19 @@ def test_mumps_icntls_on_the_factor_per_prefix(comm):
                 assert ok, reason
             assert factor_icntl(main.solver, 8) == newton.SCALING
             assert factor_icntl(coarse.solver, 8) == 77
-            if main.comm.size > 1:
-                assert factor_icntl(main.solver, 7) == newton.PARALLEL_ORDERING
-                assert factor_icntl(coarse.solver, 7) == newton.PARALLEL_ORDERING
+            assert factor_icntl(main.solver, 7) == newton.ORDERING
+            assert factor_icntl(coarse.solver, 7) == newton.ORDERING
             assert not PETSc.Options().hasName("mat_mumps_icntl_8")
         finally:
             main.destroy()
             coarse.destroy()
+
+
+def test_mumps_ordering_by_dimension_and_ranks():
+    """AMF in 2D on any number of ranks and in 3D on more than one; MUMPS' own choice (no
+    ICNTL(7)) for 3D on one rank, where PORD's factor of the tetrahedra has less fill."""
+    for ranks in (1, 2, 4):
+        assert newton.mumps_defaults(ranks, False, dim=2)["mat_mumps_icntl_7"] == newton.ORDERING
+        assert newton.mumps_defaults(ranks, True, dim=2)["mat_mumps_icntl_8"] == newton.SCALING
+    assert "mat_mumps_icntl_7" not in newton.mumps_defaults(1, False, dim=3)
+    assert newton.mumps_defaults(2, False, dim=3)["mat_mumps_icntl_7"] == newton.ORDERING
