@@ -31,9 +31,9 @@ superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor`` (the case's solver) or
   AMF (ICNTL(7) = ``ORDERING``) in 2D on any number of ranks, and in 3D on more than one; in 3D
   on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD: Debian's MUMPS has no
   sequential METIS/SCOTCH, and no PT-SCOTCH/ParMETIS for ICNTL(28) = 2), whose factor of the
-  tetrahedra has less fill. In 2D AMF's analysis is 3-4x faster than PORD's, and from 1e4 to
+  tetrahedra has less fill. In 2D AMF's analysis is 3-6x faster than PORD's, and from 1e4 to
   1e5 dofs its factorizations and triangular solves are as fast or faster; at 1e6 dofs PORD's
-  factorization is faster and its analysis slower, even for one factorization.
+  factorization is faster and its analysis slower, the same total for the two-level solve.
   ``-mat_mumps_icntl_7 N`` overrides it.
 """
 from __future__ import annotations
