@@ -449,7 +449,9 @@ class NewtonSolver:
     def _set_factor_options(self):
         """Put :meth:`mumps_icntl` on this solver's factor matrix (made now if need be), once per
         factor. PETSc reads ``-<prefix>mat_mumps_icntl_N`` at the analysis, after these values, so
-        the user's options win; nothing enters the options database."""
+        the user's options win. The same values are in the database while this solver sets up and
+        solves (:attr:`_defaults`): on one rank PETSc 3.18 resets ICNTL(7) here when it starts
+        MUMPS, and an analysis outside those blocks (a shared KSP) still gets the others."""
         ksp = self.snes.getKSP()
         pc = ksp.getPC()
         if pc.getType() not in ("lu", "cholesky") or pc.getFactorSolverType() != "mumps":
