@@ -226,15 +226,26 @@ class NewtonSolver:
     @contextlib.contextmanager
     def factor_only(self, shared: bool = True):
         """For the block, the KSP is the direct solve on the factor of :attr:`P` (``preonly``), for
-        a caller that shares it (the modal analysis' shift-and-invert); ``shared=False``: no change."""
-        if not shared or self.P is self.J or self.iterative:
+        a caller that shares it (the modal analysis' shift-and-invert); ``shared=False``: no change.
+        Afterwards the KSP raises on a failed solve only if it did before: SLEPc's shift-and-invert
+        sets it to, and a failed factorization in a later Newton solve must stay a rejected step."""
+        if not shared:
             yield
             return
-        self.snes.getKSP().setType("preonly")
+        ksp = self.snes.getKSP()
+        raises, ksp_type = ksp.getErrorIfNotConverged(), ksp.getType()
+        on_factor = self.P is not self.J and not self.iterative
+        if on_factor:
+            ksp.setType("preonly")
         try:
             yield
         finally:
-            self._krylov_on_factor(self.snes)
+            ksp.setErrorIfNotConverged(raises)
+            if on_factor:
+                if ksp_type == "gmres":
+                    self._krylov_on_factor(self.snes)
+                else:
+                    ksp.setType(ksp_type)      # the user's -ksp_type (e.g. preonly: chord steps)
 
     @contextlib.contextmanager
     def _options(self):
