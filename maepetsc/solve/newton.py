@@ -26,7 +26,8 @@ superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor`` (the case's solver) or
   pattern never changes); only numeric factorizations repeat.
 * Convergence: PETSc's default test (``-snes_atol``, ``-snes_rtol``, ``-snes_stol``,
   ``-snes_divergence_tolerance``) plus a stagnation stop (``STAGNATION_*``): a failed solve
-  ends after 5-6 iterations instead of 12, with the same accepted steps (docs/numerics.md).
+  ends after 5-6 iterations instead of 12, with the same accepted steps (docs/numerics.md); in
+  the paper model also a slow-contraction stop (``MIN_CONTRACTION``, ``-newton_min_contraction``).
 * Fill-reducing ordering (``python -m maepetsc bench orderings``, docs/performance.md, orderings):
   AMF (ICNTL(7) = ``ORDERING``) in 2D on any number of ranks, and in 3D on more than one; in 3D
   on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD: Debian's MUMPS has no
@@ -57,6 +58,14 @@ STAGNATION_FROM, STAGNATION_WINDOW, STAGNATION_FACTOR = 5, 3, 0.1
 # one is stopped there. Converged solves have fallen 10x or more by then (after at most one rise);
 # the failed attempts of a path towards a limit point mostly sit at or above ||F_0|| (docs/numerics.md).
 NO_PROGRESS_AT = 3
+# Slow contraction (-<prefix>newton_min_contraction q, 0 = off), per air model: a solve whose
+# ||F_k|| is above q^(k-1) ||F_0|| at any iteration k >= 2 is stopped there. The paper model's
+# converged solves stay far below (||F_2|| <= 0.25, ||F_3|| <= 0.04, ||F_4|| <= 0.011 ||F_0|| over
+# 1,651 Newton iterations of the test suite and the default study), so with q = 0.5 only solves
+# that fail anyway stop sooner (the same steps are rejected: the same path), mostly in its breakdown
+# searches. The extension model's soft bending mode can raise ||F|| 10-20x in iteration 1 before
+# Newton converges quadratically, so it keeps the test off (docs/numerics.md, failed solves).
+MIN_CONTRACTION = {"extension": 0.0, "paper": 0.5}
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
     "snes_linesearch_type": "basic",
@@ -161,9 +170,10 @@ class NewtonSolver:
             linesearch = opts.getString("snes_linesearch_type")
             self.predictor = opts.getString("continuation_predictor", PREDICTOR[asm.air])
             self.tangent_rtol = opts.getReal("continuation_tangent_rtol", TANGENT_RTOL)
+            self.min_contraction = opts.getReal("newton_min_contraction", MIN_CONTRACTION[asm.air])
         if not custom_test:
             snes.setConvergenceTest(self._converged)
-        self._stopped = None           # why the last solve was stopped early: "stagnation" or "no progress"
+        self._stopped = None           # why the last solve was stopped early: "stagnation", "no progress", "slow"
         self.snes = snes
         # With full Newton steps the Jacobian is always wanted at the point of the last
         # residual, so both come from one element loop (the Jacobian callback then only
@@ -304,7 +314,8 @@ class NewtonSolver:
 
     def _converged(self, snes, it, norms):
         """PETSc's default test (SNESConvergedDefault: atol, rtol, stol, divergence tolerance,
-        NaN; -snes_max_it is the solver's) plus the stagnation stop (``STAGNATION_*``)."""
+        NaN; -snes_max_it is the solver's) plus the no-progress, slow-contraction and stagnation
+        stops (``NO_PROGRESS_AT``, ``MIN_CONTRACTION``, ``STAGNATION_*``)."""
         C = self.PETSc.SNES.ConvergedReason
         xnorm, ynorm, fnorm = norms
         rtol, atol, stol, _ = snes.getTolerances()
@@ -328,6 +339,10 @@ class NewtonSolver:
             return C.DIVERGED_DTOL
         if it == NO_PROGRESS_AT and fnorm > f0:
             self._stopped = "no progress"
+            return C.DIVERGED_DTOL
+        q = self.min_contraction
+        if q > 0 and it >= 2 and fnorm > q ** (it - 1) * f0:
+            self._stopped = "slow"
             return C.DIVERGED_DTOL
         w = STAGNATION_WINDOW
         if it >= STAGNATION_FROM and min(self._fnorms[-w:]) > STAGNATION_FACTOR * min(self._fnorms[:-w]):
@@ -507,6 +522,10 @@ class NewtonSolver:
             if self._stopped == "no progress":
                 return (f"DIVERGED_NO_PROGRESS: ||F|| after {NO_PROGRESS_AT} Newton iterations "
                         "above its initial value")
+            if self._stopped == "slow":
+                k = self.snes.getIterationNumber()
+                return (f"DIVERGED_SLOW_CONTRACTION: ||F|| after {k} Newton iterations above "
+                        f"{self.min_contraction:g}^{k - 1} of its initial value (-newton_min_contraction)")
             return (f"DIVERGED_STAGNATION: Newton stagnated (||F|| fell less than "
                     f"{1 / STAGNATION_FACTOR:g}x in {STAGNATION_WINDOW} iterations)")
         if reason == C.DIVERGED_MAX_IT:
