@@ -79,10 +79,16 @@ DEFAULT_OPTIONS = {
 # tangent: with the quadratic one it reached another equilibrium (docs/numerics.md, predictor)
 PREDICTOR = {"extension": "quadratic", "paper": "tangent"}
 # Reused factorizations (-<prefix>newton_refactor_its N, N > 0): GMRES on the current Jacobian,
-# preconditioned by the factor in hand, which is redone only when the last GMRES solve took more
-# than N iterations, the residual fell less than REFACTOR_STALL in the last Newton step, or after
-# a failed solve. 0 (the default): a factorization per Newton iteration, preonly.
-REFACTOR_ITS = 0
+# preconditioned by the factor in hand, which is redone at the first Newton iteration of every
+# solve (a load step), when the last GMRES solve took more than N iterations, when the residual
+# fell less than REFACTOR_STALL in the last Newton step, and after a failed solve. 0: a
+# factorization per Newton iteration, preonly. The default along a load path in 2D, per air
+# model: the extension model's Jacobian moves little within a load step (ten cases of 1.8e4 to
+# 1.5e5 dofs: the same load steps and Newton iterations as exact Newton with 98 factorizations
+# instead of 188, Newton 0.86x the time); the paper model's does not (half the factorizations,
+# but more Newton iterations and load steps, and more time). 3D: exact Newton (not measured).
+# docs/numerics.md, reused factorizations.
+REFACTOR_ITS = {"extension": 3, "paper": 0}
 # Newton from a guess (the two-level solve's real mesh, a convergence study's finer level): reused
 # factorizations with this N (:meth:`NewtonSolver.reuse_factorizations`) unless the user chose the
 # linear solve (-newton_refactor_its, -ksp_type, -pc_type): the Jacobian moves little from the
@@ -126,7 +132,8 @@ class NewtonSolver:
         self.symmetric = asm.air == "paper"
         opts = PETSc.Options(prefix)
         self._opts = opts
-        self.refactor_its = 0 if self.iterative else opts.getInt("newton_refactor_its", REFACTOR_ITS)
+        self.refactor_its = 0 if self.iterative else opts.getInt(
+            "newton_refactor_its", REFACTOR_ITS[asm.air] if asm.dim == 2 else 0)
         self._user_linear = any(opts.hasName(k) for k in ("newton_refactor_its", "ksp_type", "pc_type"))
         self.F = asm.create_vec()
         self.J = asm.create_mat()
@@ -224,13 +231,13 @@ class NewtonSolver:
         if self.iterative or n <= 0 or self._user_linear:
             return
         if self.refactor_its <= 0:
-            self.refactor_its = n
             self.P = self.asm.create_mat()
             self.snes.setJacobian(self._jacobian, self.J, self.P)
             self._krylov_on_factor(self.snes)
             self.snes.getKSP().getPC().reset()
             self._set_factor_options()
             self._factor_ok = False
+        self.refactor_its = n
         self._have_factor = False
 
     @contextlib.contextmanager
@@ -392,6 +399,7 @@ class NewtonSolver:
         t = time.perf_counter()
         self._max_bad = 0
         self._stopped = None
+        self._have_factor = False      # reused factorizations: the first Newton iteration refactors
         if self._fault is not None:
             self._fault.start_solve()
         self.snes.setConvergenceHistory(length=200, reset=True)

@@ -1,5 +1,5 @@
-"""Reused factorizations (-newton_refactor_its N, and by default for Newton from a guess): the same
-solution with fewer factorizations."""
+"""Reused factorizations (-newton_refactor_its N; by default along the extension model's load paths
+in 2D and for Newton from a guess): the same solution with fewer factorizations."""
 import pytest
 
 from maepetsc.post import perf
@@ -32,11 +32,42 @@ def test_reused_factorizations_reach_the_same_tip(air, comm):
     with reuse fewer factorizations than Newton iterations and the tip to the solver's tolerance
     (measured differences below 1e-8 mm)."""
     c = cfg(**C, air=air)
-    tip0, its0, n0, k0 = path(c)
+    tip0, its0, n0, k0 = path(c, newton_refactor_its=0)
     assert n0 == its0 and k0 == 0, (its0, n0, k0)
     tip1, its1, n1, k1 = path(c, newton_refactor_its=3)
     assert abs(tip1 - tip0) < 1e-6, (tip0, tip1)
     assert n1 < its1 and k1 > 0, (its1, n1, k1)
+
+
+@pytest.mark.mpi
+def test_default_along_a_path_per_air_model(comm):
+    """The extension model reuses factorizations along its path by default (``REFACTOR_ITS``),
+    refactoring at the first Newton iteration of every load step: the same load steps, Newton
+    iterations and tip as exact Newton, fewer factorizations (at least one per load step). The
+    paper model factors at every Newton iteration."""
+    from maepetsc.solve import newton
+    assert newton.REFACTOR_ITS == {"extension": 3, "paper": 0}
+    c = cfg(**C)
+    perf.begin(PETSc)
+    case = Cantilever(c, PETSc)
+    try:
+        assert case.solver.refactor_its == 3
+        n0 = perf.events(PETSc, case.mpi)["numeric_factorization"]["count"]
+        steps, its = case.solve_gravity()[:2]
+        (_, (h_steps, h_its, _)) = case.follow_H0([c["H0"]])
+        n = perf.events(PETSc, case.mpi)["numeric_factorization"]["count"] - n0
+        tip = tip_uz_mm(case)
+    finally:
+        case.destroy()
+    tip0, its0, n0_exact, _ = path(c, newton_refactor_its=0)
+    assert its + h_its == its0, (its + h_its, its0)
+    assert abs(tip - tip0) < 1e-6, (tip, tip0)
+    assert steps + h_steps <= n < its0, (steps + h_steps, n, its0)
+    paper = Cantilever(cfg(**C, air="paper"), PETSc)
+    try:
+        assert paper.solver.refactor_its == 0 and paper.solver.P is paper.solver.J
+    finally:
+        paper.destroy()
 
 
 def test_the_tangent_is_solved_to_its_own_tolerance():
