@@ -83,10 +83,10 @@ PREDICTOR = {"extension": "quadratic", "paper": "tangent"}
 # solve (a load step), when the last GMRES solve took more than N iterations, when the residual
 # fell less than REFACTOR_STALL in the last Newton step, and after a failed solve. 0: a
 # factorization per Newton iteration, preonly. The default along a load path in 2D, per air
-# model: the extension model's Jacobian moves little within a load step (ten cases of 1.8e4 to
-# 1.5e5 dofs: the same load steps and Newton iterations as exact Newton with 98 factorizations
-# instead of 188, Newton 0.86x the time); the paper model's does not (half the factorizations,
-# but more Newton iterations and load steps, and more time). 3D: exact Newton (not measured).
+# model: the extension model's Jacobian moves little within a load step (ten paths of 1.8e4 to
+# 1.5e5 dofs: the load steps of exact Newton, 190 Newton iterations against 188, with 98
+# factorizations instead of 188, Newton 0.84x the time); the paper model's does not (half the
+# factorizations, but more load steps, iterations and time). 3D: exact Newton (not measured).
 # docs/numerics.md, reused factorizations.
 REFACTOR_ITS = {"extension": 3, "paper": 0}
 # Newton from a guess (the two-level solve's real mesh, a convergence study's finer level): reused
