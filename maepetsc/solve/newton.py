@@ -329,14 +329,14 @@ class NewtonSolver:
         if it == 0:
             self._fnorms = []
         self._fnorms.append(fnorm)
+        if it > 0 and self.P is not self.J and snes.getKSP().getConvergedReason() == self._pc_failed:
+            return C.DIVERGED_LINEAR_SOLVE   # reused factorizations: a failed factorization (_precheck)
         if not np.isfinite(fnorm):
             return C.DIVERGED_FNORM_NAN
         if fnorm < atol:
             return C.CONVERGED_FNORM_ABS
         if it == 0:
             return C.ITERATING
-        if self.P is not self.J and snes.getKSP().getConvergedReason() == self._pc_failed:
-            return C.DIVERGED_LINEAR_SOLVE   # reused factorizations: a failed factorization
         f0 = self._fnorms[0]
         if fnorm <= rtol * f0:
             return C.CONVERGED_FNORM_RELATIVE
@@ -360,6 +360,11 @@ class NewtonSolver:
     def _precheck(self, X, Y):
         """Scale the step Y (X_new = X - Y) so that det F > J2_FRACTION * det F_old everywhere."""
         t0 = time.perf_counter()
+        if self.P is not self.J and self.snes.getKSP().getConvergedReason() == self._pc_failed:
+            # reused factorizations: PETSc leaves an Inf step after a failed factorization, whose
+            # NaN residual would end the solve before the convergence test names the MUMPS error
+            Y.zeroEntries()
+            return True
         asm = self.asm
         ux, _ = asm.gather(X)
         uy, _ = asm.gather(Y)

@@ -249,9 +249,9 @@ def test_newton_jacobian_reused_only_when_current():
 def test_a_failed_factorization_after_the_modes_rejects_the_step(air, reuse, monkeypatch, comm):
     """SLEPc's shift-and-invert sets the KSP it shares with Newton to raise on a failed solve; after
     the modal analysis a failed factorization (injected: a singular Jacobian) must still be a
-    rejected step (with its MUMPS reason for exact Newton), not an exception, and the retried step
-    converges. With ``reuse`` the Newton steps are GMRES on a reused factor, which the modal
-    analysis switches to preonly and back."""
+    rejected step with its MUMPS reason, not an exception, and the retried step converges. With
+    ``reuse`` the Newton steps are GMRES on a reused factor (the extension model's default along a
+    path is N = 3), which the modal analysis switches to preonly and back."""
     from maepetsc.solve import faults
 
     monkeypatch.setenv(faults.ENV, "singular:H0=4000,times=1")
@@ -266,10 +266,7 @@ def test_a_failed_factorization_after_the_modes_rejects_the_step(air, reuse, mon
         case.set_load(1.0, -5e3)
         X0 = case.X.copy()
         ok, _, reason = case.solver.solve(case.X)
-        assert not ok and reason.startswith("DIVERGED"), reason
-        # with reused factors a failed factorization may show as the NaN residual after it
-        # (docs/numerics.md, reused factorizations)
-        assert reuse or (reason.startswith("DIVERGED_LINEAR_SOLVE") and "MUMPS" in reason), reason
+        assert not ok and reason.startswith("DIVERGED_LINEAR_SOLVE") and "MUMPS" in reason, reason
         X0.copy(case.X)
         ok, _, reason = case.solver.solve(case.X)        # the fault was injected once
         assert ok, reason

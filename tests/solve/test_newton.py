@@ -5,7 +5,8 @@ import pytest
 from maepetsc.fem import mesh as meshmod
 from maepetsc.post import quantities
 from tests.helpers import assert_partitioned
-from tests.solve.helpers import SMALL, PETSc, beam_formula_mm, cfg, observed_orders, solved_case, tip_uz_mm
+from tests.solve.helpers import (SMALL, PETSc, beam_formula_mm, cfg, observed_orders, solved_case, tip_uz_mm,
+                                 user_options)
 
 
 
@@ -80,9 +81,12 @@ def test_newton_converges_quadratically_sample4(H0, comm):
     """Near the solution (the converged state at H0, load moved by 0.2%) the residual
     falls quadratically: measured 1.8e-4 -> 3.5e-6 -> 9e-12 (order 3.3). Farther away
     (whole continuation steps) the residual norm is not monotone: the tip-corner mode
-    zig-zags once (see the solver module notes), so those histories do not show the order."""
+    zig-zags once (see the solver module notes), so those histories do not show the order. Exact
+    Newton (a factorization per iteration): the default reuses factors along the extension model's
+    paths, whose inexact steps converge linearly."""
     c = cfg(sample=4, params="fitted", H0=H0, h_beam=1.0)
-    case = solved_case(c)
+    with user_options(newton_refactor_its=0):
+        case = solved_case(c)
     assert_partitioned(case.asm.cell_part, comm, beam=case.mesh.region == 0)
     case.set_load(1.0, 1.002 * H0)
     ok, its, reason = case.solver.solve(case.X)
