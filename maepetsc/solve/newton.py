@@ -64,7 +64,7 @@ NO_PROGRESS_AT = 3
 # 1,651 Newton iterations of the test suite and the default study), so with q = 0.5 only solves
 # that fail anyway stop sooner (the same steps are rejected: the same path), mostly in its breakdown
 # searches. The extension model's soft bending mode can raise ||F|| 10-20x in iteration 1 before
-# Newton converges quadratically, so it keeps the test off (docs/numerics.md, failed solves).
+# Newton converges quadratically, so it keeps the test off (docs/numerics.md, Newton).
 MIN_CONTRACTION = {"extension": 0.0, "paper": 0.5}
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
@@ -358,7 +358,8 @@ class NewtonSolver:
         return C.ITERATING
 
     def _precheck(self, X, Y):
-        """Scale the step Y (X_new = X - Y) so that det F > J2_FRACTION * det F_old everywhere."""
+        """Scale the step Y (X_new = X - Y) so that det F > J2_FRACTION * det F_old everywhere; with
+        reused factorizations, Y = 0 after a failed factorization (the convergence test names it)."""
         t0 = time.perf_counter()
         if self.P is not self.J and self.snes.getKSP().getConvergedReason() == self._pc_failed:
             # reused factorizations: PETSc leaves an Inf step after a failed factorization, whose
@@ -430,7 +431,6 @@ class NewtonSolver:
             self._conv_load = self.load
             return True, its, _reason_name(self.PETSc, reason)
         self._factor_ok = False
-        self._have_factor = False      # the factor may be of a state far off the path
         self._conv_load = None
         return False, its, self._failure(reason)
 
