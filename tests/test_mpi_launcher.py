@@ -15,10 +15,25 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 TIMEOUT_S = 1200
 
 
+# the rank tag of OpenMPI's --tag-output, e.g. "[1,0]<stdout>:"
+TAG = re.compile(r"\[\d+,(\d+)\]<std(?:out|err|diag)>:")
+
+
+def by_rank(out):
+    """``--tag-output`` text regrouped per rank, rank 0's first, the tags removed. OpenMPI tags every
+    chunk it forwards, and one rank's line may arrive in several chunks between the other rank's
+    (a summary line split by "[1,1]<stdout>:" halfway); mpirun's own messages stay with the chunk
+    before them."""
+    parts = TAG.split(out)
+    streams = {}
+    for rank, text in zip(parts[1::2], parts[2::2]):
+        streams.setdefault(int(rank), []).append(text)
+    return parts[0] + "\n".join("".join(streams[r]) for r in sorted(streams))
+
+
 def run_pytest_on_two_ranks(path, timeout=TIMEOUT_S, cwd=ROOT):
-    """``mpirun -n 2 python -m pytest -m mpi PATH``: returns (exit code, combined output). Each line
-    is tagged with its rank (``--tag-output``): untagged, the ranks' output could interleave within
-    a line and garble a summary line."""
+    """``mpirun -n 2 python -m pytest -m mpi PATH``: returns (exit code, output per rank, see
+    :func:`by_rank`). Untagged, the ranks' output could interleave within a line."""
     env = dict(ENV, OMP_NUM_THREADS="1", PYTHONPATH=os.pathsep.join([ROOT, os.environ.get("PYTHONPATH", "")]))
     cmd = ["mpirun", "--tag-output", "-n", "2", sys.executable, "-m", "pytest", "-m", "mpi", "-q", "--color=no",
            "-p", "no:cacheprovider", str(path)]
@@ -26,7 +41,7 @@ def run_pytest_on_two_ranks(path, timeout=TIMEOUT_S, cwd=ROOT):
         proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired as e:
         pytest.fail(f"2-rank run hung for more than {timeout} s:\n{e.stdout}\n{e.stderr}")
-    return proc.returncode, proc.stdout + proc.stderr
+    return proc.returncode, by_rank(proc.stdout + proc.stderr)
 
 
 def collected_mpi_tests(path):
@@ -44,6 +59,14 @@ def summaries(out):
         if re.search(r"\d+ (passed|failed|error|errors|skipped|deselected)\b.* in [\d.]+s", line):
             res.append({w: int(n) for n, w in re.findall(r"(\d+) (\w+)", line) if not w.startswith("warning")})
     return res
+
+
+def test_by_rank_regroups_split_lines():
+    """A rank's summary line split by the other rank's chunks (as OpenMPI forwarded it) is whole again."""
+    out = ("[1,0]<stdout>:E.[1,1]<stdout>:E.[1,0]<stdout>:2 passed, 2 errors[1,1]<stdout>:2 passed,"
+           "[1,0]<stdout>: in 0.03s\n[1,1]<stdout>: 2 errors in 0.04s\n")
+    assert summaries(by_rank(out)) == [{"passed": 2, "errors": 2}] * 2
+    assert summaries(out) != [{"passed": 2, "errors": 2}] * 2      # the raw text garbles them
 
 
 @serial_only
