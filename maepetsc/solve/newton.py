@@ -225,8 +225,8 @@ class NewtonSolver:
         snes.setMaxLinearSolveFailures(1000)
 
     def reuse_factorizations(self, n: int) -> None:
-        """From now on reuse factorizations with ``N = n`` (see ``REFACTOR_ITS``), the next Newton
-        iteration refactoring. Nothing changes for the fieldsplit, for n <= 0, or when the user chose
+        """From now on reuse factorizations with ``N = n`` (see ``REFACTOR_ITS``; every solve's
+        first Newton iteration refactors). Nothing changes for the fieldsplit, for n <= 0, or when the user chose
         the linear solve (``-newton_refactor_its``, ``-ksp_type``, ``-pc_type`` under the prefix)."""
         if self.iterative or n <= 0 or self._user_linear:
             return
@@ -238,7 +238,6 @@ class NewtonSolver:
             self._set_factor_options()
             self._factor_ok = False
         self.refactor_its = n
-        self._have_factor = False
 
     @contextlib.contextmanager
     def factor_only(self, shared: bool = True):
@@ -329,8 +328,8 @@ class NewtonSolver:
         if it == 0:
             self._fnorms = []
         self._fnorms.append(fnorm)
-        if it > 0 and self.P is not self.J and snes.getKSP().getConvergedReason() == self._pc_failed:
-            return C.DIVERGED_LINEAR_SOLVE   # reused factorizations: a failed factorization (_precheck)
+        if it > 0 and self._reused_factor_failed():
+            return C.DIVERGED_LINEAR_SOLVE   # (_precheck zeroed the step after it)
         if not np.isfinite(fnorm):
             return C.DIVERGED_FNORM_NAN
         if fnorm < atol:
@@ -357,13 +356,17 @@ class NewtonSolver:
             return C.DIVERGED_DTOL
         return C.ITERATING
 
+    def _reused_factor_failed(self) -> bool:
+        """Reused factorizations: the last KSP solve's factorization of P failed."""
+        return self.P is not self.J and self.snes.getKSP().getConvergedReason() == self._pc_failed
+
     def _precheck(self, X, Y):
         """Scale the step Y (X_new = X - Y) so that det F > J2_FRACTION * det F_old everywhere; with
         reused factorizations, Y = 0 after a failed factorization (the convergence test names it)."""
         t0 = time.perf_counter()
-        if self.P is not self.J and self.snes.getKSP().getConvergedReason() == self._pc_failed:
-            # reused factorizations: PETSc leaves an Inf step after a failed factorization, whose
-            # NaN residual would end the solve before the convergence test names the MUMPS error
+        if self._reused_factor_failed():
+            # PETSc leaves an Inf step after a failed factorization, whose NaN residual would end
+            # the solve before the convergence test names the MUMPS error
             Y.zeroEntries()
             return True
         asm = self.asm
