@@ -13,9 +13,11 @@ HASH="$(cat "$ROOT/pyproject.toml" "$ROOT/scripts/setup.sh" | sha256sum | cut -c
 
 say() { echo "[setup] $*" >&2; }
 
+# one dpkg-query for all of them (unknown packages only print to stderr)
+installed=" $(dpkg-query -W -f='${Package} ${Status}\n' "${DEB_PKGS[@]}" 2>/dev/null | awk '$NF == "installed" && $(NF-1) == "ok" {printf "%s ", $1}' || true) "
 missing=()
 for p in "${DEB_PKGS[@]}"; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+    [[ "$installed" == *" $p "* ]] || missing+=("$p")
 done
 if ((${#missing[@]})); then
     say "installing Debian packages: ${missing[*]}"
