@@ -108,6 +108,8 @@ class Assembler:
         self.own_cell_mask = cell_part[local] == rank
         gd_l = gd[local]
         self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, 3, 2); 3D (nl, 4, 3)
+        # the P1 basis gradients of the admissibility check (min_J2_cells), computed once
+        self._p1_gradients = p1_gradients(self.xe) if self.dim == 2 and self.u_degree == 1 else None
         region = np.asarray(mesh.region)[local]
         self.kind = cell_kinds(region, air)
         self._own_xe = np.ascontiguousarray(self.xe[self.own_cell_mask])
@@ -404,7 +406,7 @@ class Assembler:
                 else cell_J3(self.xe, ue)
         if self.u_degree == 2:
             return min_J2_p2(self.xe, np.ascontiguousarray(ue))
-        return cell_J2(self.xe, ue)
+        return cell_J2(self._p1_gradients, ue)
 
     def min_J2_local(self, ue):
         """Smallest in-plane Jacobian det(I + grad u) over the local cells."""
@@ -419,16 +421,22 @@ def cell_J3(xe, ue):
     return np.linalg.det(np.eye(3)[None] + dU @ np.linalg.inv(D))
 
 
-def cell_J2(xe, ue):
-    """det F per P1 cell, vectorised: xe (n, 3, 2) reference coordinates, ue (n, 6)."""
+def p1_gradients(xe):
+    """Gradients of the three P1 basis functions per cell, as two (n, 3) arrays (d/dx, d/dz), of
+    the reference coordinates xe (n, 3, 2)."""
     d1 = xe[:, 1] - xe[:, 0]
     d2 = xe[:, 2] - xe[:, 0]
     det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    # gradients of the P1 basis
-    g1 = np.stack([d2[:, 1], -d2[:, 0]], axis=1) / det[:, None]
-    g2 = np.stack([-d1[:, 1], d1[:, 0]], axis=1) / det[:, None]
-    g0 = -g1 - g2
-    u = ue.reshape(-1, 3, 2)
-    F = np.eye(2)[None] + (u[:, 0, :, None] * g0[:, None, :] + u[:, 1, :, None] * g1[:, None, :]
-                           + u[:, 2, :, None] * g2[:, None, :])
-    return F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
+    gx = np.stack([d1[:, 1] - d2[:, 1], d2[:, 1], -d1[:, 1]], axis=1) / det[:, None]
+    gz = np.stack([d2[:, 0] - d1[:, 0], -d2[:, 0], d1[:, 0]], axis=1) / det[:, None]
+    return np.ascontiguousarray(gx), np.ascontiguousarray(gz)
+
+
+def cell_J2(gradients, ue):
+    """det F = det(I + grad u) per P1 cell, vectorised: ``gradients`` of :func:`p1_gradients`,
+    ue (n, 6) the vertex displacements (x, z per vertex)."""
+    gx, gz = gradients
+    ux, uz = ue[:, 0::2], ue[:, 1::2]
+    h_xx, h_xz = np.einsum("ij,ij->i", ux, gx), np.einsum("ij,ij->i", ux, gz)
+    h_zx, h_zz = np.einsum("ij,ij->i", uz, gx), np.einsum("ij,ij->i", uz, gz)
+    return (1.0 + h_xx) * (1.0 + h_zz) - h_xz * h_zx

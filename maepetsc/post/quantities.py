@@ -17,7 +17,6 @@ from kernels.loops_p2 import cell_fields_p2
 from kernels.loops_tet import cell_fields_tet, cell_fields_tet_p2
 from kernels.saturation import magnetisation
 from maepetsc.fem import mesh3d
-from maepetsc.fem.assembly import cell_J2
 from maepetsc.model.geometry import Beam
 
 N_TOP = 61  # at least this many points on the deformed top surface

@@ -81,3 +81,15 @@ def test_jacobian_pattern_is_exact_and_complete(small_mesh, comm):
     n_u = 2 * sp.n_vertices
     col_raw = asm.num.raw_of_global[asm.indices]
     assert (col_raw[is_motion[rows]] < n_u).all()
+
+
+def test_cell_J2_of_an_affine_field_is_det_of_I_plus_A():
+    """u = A x + b is exact in P1: det F = det(I + A) in every cell, whatever its shape or
+    orientation (the admissibility check of the Newton pre-check)."""
+    from maepetsc.fem.assembly import cell_J2, p1_gradients
+
+    rng = np.random.default_rng(3)
+    xe = rng.random((500, 3, 2))
+    for A in (np.array([[0.3, -0.2], [0.5, -0.4]]), np.array([[-1.5, 0.1], [0.2, 0.1]])):
+        ue = (xe @ A.T + np.array([0.7, -0.1])).reshape(500, 6)
+        assert np.allclose(cell_J2(p1_gradients(xe), ue), np.linalg.det(np.eye(2) + A), rtol=0, atol=1e-9)
