@@ -14,7 +14,7 @@ import signal
 import sys
 
 from maepetsc import __version__
-from maepetsc.fit import fitting as fitmod
+from maepetsc.fit import keys as fitkeys
 from maepetsc.model import config as cfgmod
 from maepetsc.model.quantity import looks_like_value
 from maepetsc.solve import petsc
@@ -132,7 +132,7 @@ def add_fit_parsers(sub) -> None:
     f.add_argument("file", help="measurement CSV (sample,H0_A_per_m,x_mm,z_top_mm) or a TOML file of fit keys "
                    "(runs/fit-synthetic.toml); command-line options override the file")
     f.add_argument("--debug", action="store_true", help="show tracebacks on errors")
-    add_config_options(f, [k for k in fitmod.FIT_KEYS if k.name != "measurements"] + fitmod.SOLVE_KEYS)
+    add_config_options(f, [k for k in fitkeys.FIT_KEYS if k.name != "measurements"] + fitkeys.SOLVE_KEYS)
     sy = sub.add_parser("synthetic", help="synthetic measurements of a TOML file's [synthetic] table: the model at "
                         "known parameters plus noise (measurements.csv, truth.json)")
     sy.add_argument("file", help="TOML file with a [synthetic] table and model keys (runs/fit-synthetic.toml)")
