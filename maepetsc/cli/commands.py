@@ -11,8 +11,6 @@ import traceback
 from dataclasses import dataclass
 
 from maepetsc import __version__
-from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d, scaling3d
-from maepetsc.fit import fitting as fitmod
 from maepetsc.model import config as cfgmod
 from maepetsc.post import modeplots, output, perf, quantities
 from maepetsc.solve import loadpath, modes as modesmod, petsc, ringdown as rdmod
@@ -22,6 +20,9 @@ from maepetsc.solve.problem import Cantilever
 from maepetsc.solve.ringdown import RingdownError
 from maepetsc.study import convergence as conv, runner as studymod
 from maepetsc.study.runner import CaseError
+
+# The fit and the benchmarks are imported by their subcommands (below): the other commands start
+# without them.
 
 EXIT_OK, EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 130
 
@@ -416,6 +417,8 @@ def study(args) -> int:
 
 def fit(args) -> int:
     """``fit FILE [options]``: material parameters from measured shapes (maepetsc.fit.fitting)."""
+    from maepetsc.fit import fitting as fitmod
+
     PETSc = petsc.init()
     fitmod.main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
     return EXIT_OK
@@ -423,6 +426,8 @@ def fit(args) -> int:
 
 def synthetic(args) -> int:
     """``synthetic FILE.toml [-o DIR]``: synthetic measurements (maepetsc.fit.synthetic)."""
+    from maepetsc.fit import fitting as fitmod
+
     PETSc = petsc.init()
     fitmod.synthetic_main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
     return EXIT_OK
@@ -437,6 +442,8 @@ def convergence(args) -> int:
 
 
 def bench(args) -> int:
+    from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d, scaling3d
+
     if args.what == "kernels":
         print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements or 200_000), indent=1))
     elif args.what == "kernels3d":
