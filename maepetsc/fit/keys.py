@@ -11,7 +11,7 @@ DEFAULT_OUTPUT = "out/fit"
 
 FIT_KEYS = [
     Key("measurements", str, None, "measurement CSV file (columns sample,H0_A_per_m,x_mm,z_top_mm; "
-        "see maepetsc/measurements.py); a TOML file's [synthetic] table generates it instead"),
+        "see maepetsc/fit/measurements.py); a TOML file's [synthetic] table generates it instead"),
     Key("samples", int, None, "samples of the file to fit (default: all)", nargs="+"),
     Key("estimate", str, "G,Mr,chi0", "parameters to estimate, comma separated, of G, Mr, chi0; the others "
         "stay at their sample values or the --G/--Mr/--chi0 overrides"),
