@@ -270,7 +270,9 @@ def main(argv: list[str] | None = None) -> int:
     petsc.init(petsc_args)
     # imported after PETSc has its options (start-up order): the subcommands' modules are not
     # needed for --help, --version and argument errors, which stay fast
-    from maepetsc.cli import commands
+    from maepetsc.cli import commands, startup
+
+    startup.end(numba_runtime=args.command != "info")
 
     # Ctrl-C (SIGINT, which mpirun forwards to every rank) ends the process at once: raised
     # inside a PETSc callback it would otherwise surface as a solver failure and the

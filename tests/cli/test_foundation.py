@@ -48,3 +48,16 @@ def test_negative_exponent_values_reach_the_option():
 
     args = build_parser().parse_args(_attach_negative_values(["solve", "--H0", "-40e3", "--box", "-1", "2", "3"]))
     assert args.H0 == -40e3 and args.box == [-1.0, 2.0, 3.0]
+
+
+def test_startup_pauses_the_collector_until_end():
+    """``startup.pause()`` stops the garbage collector; ``end()`` loads Numba's registries, freezes
+    what exists and restarts it; ``end()`` without a pause (maepetsc used from Python) changes
+    nothing: no freeze, Numba's registries not loaded."""
+    code = ("import gc, sys; from maepetsc.cli import startup\n"
+            "startup.end(); print(gc.isenabled(), gc.get_freeze_count(), 'numba.np.arraymath' in sys.modules)\n"
+            "startup.pause(); print(gc.isenabled())\n"
+            "startup.end(); print(gc.isenabled(), gc.get_freeze_count() > 1000, 'numba.np.arraymath' in sys.modules)\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split("\n")[:3] == ["True 0 False", "False", "True True True"]
