@@ -251,6 +251,38 @@ class Assembler:
         self._shared = getattr(self, "_shared", []) + [(d, o if self.comm.size > 1 else None, A)]
         return A
 
+    def create_beam_u_mat(self, values):
+        """A matrix of the beam cells' u-u entries alone, with the Jacobian's layout and partition
+        (a subset of its pattern): ``values`` (length ``nnz_local``, e.g. :meth:`mass_values` or
+        :meth:`elastic_values`, zero elsewhere) restricted to those entries, copied. A product with
+        it touches the beam's entries only, not the whole Jacobian's pattern."""
+        assert values.shape == (self.nnz_local,) and values.dtype == np.float64
+        PETSc = self.PETSc
+        keep = getattr(self, "_beam_u_keep", None)
+        if keep is None:
+            keep = np.zeros(self.nnz_local, dtype=bool)
+            pos = self._beam_u_positions()[1]
+            keep[pos[pos >= 0]] = True
+            self._beam_u_keep = keep
+        it = PETSc.IntType
+
+        def block(ptr, idx, vals, k):
+            count = np.concatenate(([0], np.cumsum(k, dtype=np.int64)))
+            return (count[ptr].astype(it), np.ascontiguousarray(idx[k]), np.ascontiguousarray(vals[k]))
+
+        size = ((self.n_own, self.N), (self.n_own, self.N))
+        d = block(self._d_ptr, self._d_idx, values[:self.n_diag], keep[:self.n_diag])
+        if self.comm.size == 1:
+            A = PETSc.Mat().createAIJWithArrays(size=size, csr=d, comm=self.comm)
+            o = None
+        else:
+            o = block(self._o_ptr, self._o_idx, values[self.n_diag:], keep[self.n_diag:])
+            A = PETSc.Mat().createAIJWithArrays(size=size, csr=(d, o), comm=self.comm)
+        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
+        A.assemble()
+        self._shared = getattr(self, "_shared", []) + [(d, o, A)]
+        return A
+
     # -- state -----------------------------------------------------------------------
     def set_load(self, params, H0):
         """Dimensionless parameter table (n_rows, N_PARAMS), or one row for every cell (see

@@ -149,12 +149,14 @@ class ModalProblem:
         self.timings["jacobian_s"] = time.perf_counter() - t
         t = time.perf_counter()
         self._mvals = asm.mass_values()
-        self.M = asm.create_mat(self._mvals)
+        # M and C are nonzero in the beam's u-u entries only: matrices of those entries, so that
+        # SLEPc's products with M (the B-inner products, every shift-and-invert) cost little
+        self.M = asm.create_beam_u_mat(self._mvals)
         self.M.assemble()
         self.C = None
         if tau > 0.0:
             self._cvals = asm.elastic_values(X) * tau
-            self.C = asm.create_mat(self._cvals)
+            self.C = asm.create_beam_u_mat(self._cvals)
             self.C.assemble()
         self.timings["mass_s"] = time.perf_counter() - t
         self._work = [asm.create_vec() for _ in range(4)]
@@ -181,9 +183,12 @@ class ModalProblem:
         sr.set(0.0)
         si.set(0.0)
         den = 0.0
+        real = vi.norm(self.PETSc.NormType.INFINITY) == 0.0    # a real vector: A vi = 0, no product
+        yi.set(0.0)
         for c, A in zip(coeffs, mats):
             A.mult(vr, yr)
-            A.mult(vi, yi)
+            if not real:
+                A.mult(vi, yi)
             sr.axpy(c.real, yr)
             sr.axpy(-c.imag, yi)
             si.axpy(c.real, yi)
@@ -196,7 +201,7 @@ class ModalProblem:
     def _configure_st(self, st):
         """Shift-and-invert on the one factorization of this problem (:attr:`ksp`)."""
         st.setType("sinvert")
-        st.setMatStructure(self.PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        st.setMatStructure(self.PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)   # M's, C's within J's
         st.setKSP(self.ksp)
 
     def _solve(self, solver, which, target: float) -> float:

@@ -102,11 +102,13 @@ class _Dynamics:
     def __init__(self, case, mvals, cvals, jvals):
         self.case, self.asm = case, case.asm
         self.mvals, self.cvals, self.jvals = mvals, cvals, jvals
-        self.M = self.asm.create_mat(mvals)
+        # the products M a and C v of every residual on the beam's u-u entries alone; the
+        # iteration matrix (J's pattern) adds their value arrays
+        self.M = self.asm.create_beam_u_mat(mvals)
         self.M.assemble()
         self.C = None
         if cvals is not None:
-            self.C = self.asm.create_mat(cvals)
+            self.C = self.asm.create_beam_u_mat(cvals)
             self.C.assemble()
         self.buf = np.zeros(self.asm.nnz_local)
         self.A = self.asm.create_mat(self.buf)

@@ -70,6 +70,33 @@ def test_mass_matrix_translation_and_pattern(small_mesh, air, u_degree, comm):
 
 
 
+@pytest.mark.mpi
+@pytest.mark.parametrize("air,u_degree", [("extension", 1), ("paper", 1), ("extension", 2)])
+def test_beam_u_matrix_is_the_mass_on_its_own_pattern(small_mesh, air, u_degree, comm):
+    """create_beam_u_mat holds the beam's u-u entries alone: fewer stored entries than the
+    Jacobian's pattern, the same product as the full-pattern mass matrix (bit for bit: the
+    dropped entries are zeros) on any vector, and the same for the elastic tangent's values."""
+    sp = build_spaces(small_mesh, air=air, u_degree=u_degree)
+    asm = Assembler(small_mesh, sp, ELL, PETSc.COMM_WORLD, PETSc, air=air)
+    vals = asm.mass_values()
+    full, compact = asm.create_mat(vals), asm.create_beam_u_mat(vals)
+    nz_full, nz_compact = full.getInfo()["nz_used"], compact.getInfo()["nz_used"]
+    assert nz_compact < 0.5 * nz_full
+    beam, pos = asm._beam_u_positions()
+    assert comm.allreduce(len(np.unique(pos[pos >= 0]))) == nz_compact
+    x = asm.create_vec()
+    x.setRandom()
+    y, yc = x.duplicate(), x.duplicate()
+    full.mult(x, y)
+    compact.mult(x, yc)
+    assert y.norm() > 0 and np.array_equal(y.getArray(), yc.getArray())
+    # another value array on the same pattern (values outside it would be dropped)
+    other = vals * 3.0 + (vals != 0)
+    asm.create_mat(other).mult(x, y)
+    asm.create_beam_u_mat(other).mult(x, yc)
+    assert np.array_equal(y.getArray(), yc.getArray())
+
+
 def test_region_densities_enter_the_mass():
     """A bilayer whose upper half is three times as dense: the free x-translation mass t^T M t is
     twice the one-material beam's ((1 + 3) / 2; the clamp's missing share is the same in both
