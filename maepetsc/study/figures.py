@@ -52,7 +52,8 @@ def _label(group):
 @dataclass(frozen=True)
 class Job:
     """One figure to draw: ``draw()`` writes it and returns its path; ``cost_s`` is a rough
-    drawing time (PNG + PDF, measured on the paper study) used to share the figures over ranks."""
+    drawing time (PNG + PDF, measured in the default study on 2 ranks) used to share the figures
+    over ranks."""
     name: str
     cost_s: float
     draw: Callable[[], str] = field(repr=False)
@@ -66,22 +67,22 @@ def jobs(study, out, rows, failures=()) -> list:
     def job(name, cost_s, fn, *args):
         return Job(name, cost_s, lambda: fn(*args))
 
-    todo = [job("contours", 1.5, contours, rows, os.path.join(d, "contours.png")),
-            job("tip_vs_H0", 0.8, tip_vs_H0, rows, os.path.join(d, "tip_vs_H0.png"), failures)]
+    todo = [job("contours", 0.8, contours, rows, os.path.join(d, "contours.png")),
+            job("tip_vs_H0", 0.35, tip_vs_H0, rows, os.path.join(d, "tip_vs_H0.png"), failures)]
     fm = field_map_inputs(study, out)
     if fm is not None:
         vtu, tag, title = fm
-        todo += [job(FIELD_MAPS[0], 3.0, strain_maps, vtu, os.path.join(d, f"strain_{tag}.png"), title),
-                 job(FIELD_MAPS[1], 2.0, induction_map, vtu, os.path.join(d, f"B_{tag}.png"), title)]
-    todo.append(job("material_laws", 0.7, material_laws, os.path.join(d, "material_laws.png")))
+        todo += [job(FIELD_MAPS[0], 1.1, strain_maps, vtu, os.path.join(d, f"strain_{tag}.png"), title),
+                 job(FIELD_MAPS[1], 0.5, induction_map, vtu, os.path.join(d, f"B_{tag}.png"), title)]
+    todo.append(job("material_laws", 0.4, material_laws, os.path.join(d, "material_laws.png")))
     if any(r.get("f1_Hz") is not None for r in rows):
-        todo.append(job("f1_vs_H0", 0.7, frequencies_vs_H0, rows, os.path.join(d, "f1_vs_H0.png")))
-        todo += [job(f"tuning_{g}", 0.35, tuning_curve, study, rows, g, i, os.path.join(d, f"tuning_{g}.png"))
+        todo.append(job("f1_vs_H0", 0.35, frequencies_vs_H0, rows, os.path.join(d, "f1_vs_H0.png")))
+        todo += [job(f"tuning_{g}", 0.15, tuning_curve, study, rows, g, i, os.path.join(d, f"tuning_{g}.png"))
                  for i, g in enumerate(dict.fromkeys(r["group"] for r in rows if r.get("f1_Hz") is not None))]
     if len({r["H0_angle_deg"] for r in rows}) > 1:
-        todo.append(job("angle_sweep", 1.0, angle_sweep, rows, os.path.join(d, "angle_sweep.png")))
+        todo.append(job("angle_sweep", 0.45, angle_sweep, rows, os.path.join(d, "angle_sweep.png")))
     if any(r.get("magnet_gap_mm") is not None for r in rows):
-        todo.append(job("magnet_gap", 0.8, magnet_gap, rows, os.path.join(d, "magnet_gap.png")))
+        todo.append(job("magnet_gap", 0.35, magnet_gap, rows, os.path.join(d, "magnet_gap.png")))
     return todo
 
 
