@@ -280,7 +280,7 @@ class Assembler:
             A = PETSc.Mat().createAIJWithArrays(size=size, csr=(d, o), comm=self.comm)
         A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
         A.assemble()
-        self._shared = getattr(self, "_shared", []) + [(d, o, A)]
+        A.setAttr("beam_u_csr", (d, o))    # the arrays live as long as the matrix, not the assembler
         return A
 
     # -- state -----------------------------------------------------------------------

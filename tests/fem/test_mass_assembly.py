@@ -75,7 +75,7 @@ def test_mass_matrix_translation_and_pattern(small_mesh, air, u_degree, comm):
 def test_beam_u_matrix_is_the_mass_on_its_own_pattern(small_mesh, air, u_degree, comm):
     """create_beam_u_mat holds the beam's u-u entries alone: fewer stored entries than the
     Jacobian's pattern, the same product as the full-pattern mass matrix (bit for bit: the
-    dropped entries are zeros) on any vector, and the same for the elastic tangent's values."""
+    dropped entries are zeros) on a random vector, and the same for another value array."""
     sp = build_spaces(small_mesh, air=air, u_degree=u_degree)
     asm = Assembler(small_mesh, sp, ELL, PETSc.COMM_WORLD, PETSc, air=air)
     vals = asm.mass_values()
