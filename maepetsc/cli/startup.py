@@ -24,10 +24,15 @@ def pause() -> None:
 
 
 def load_numba_runtime() -> None:
-    """Import and register Numba's implementations, as the first load of a cached kernel does."""
-    from numba.core.registry import cpu_target
+    """Import and register Numba's implementations, as the first load of a cached kernel does.
+    Numba's internal API: if another Numba version lacks it, the first kernel does it instead."""
+    try:
+        from numba.core.registry import cpu_target
 
-    cpu_target.target_context.refresh()
+        refresh = cpu_target.target_context.refresh
+    except (ImportError, AttributeError):
+        return
+    refresh()
 
 
 def end(numba_runtime: bool = True) -> None:

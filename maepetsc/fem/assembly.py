@@ -230,25 +230,28 @@ class Assembler:
         v.set(0.0)
         return v
 
+    def _aij(self, d, o):
+        """An assembled AIJ matrix of this layout on the CSR blocks ``d`` (diagonal, local columns)
+        and ``o`` (off-diagonal, global columns; None on one rank), which it uses in place."""
+        PETSc = self.PETSc
+        size = ((self.n_own, self.N), (self.n_own, self.N))
+        A = PETSc.Mat().createAIJWithArrays(size=size, csr=d if o is None else (d, o), comm=self.comm)
+        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
+        A.assemble()
+        return A
+
     def create_mat(self, values=None):
         """The Jacobian matrix, sharing ``self.values`` (one matrix per assembler); with
         ``values`` (length ``nnz_local``, e.g. :meth:`mass_values`) a matrix of the same pattern,
         layout and partition sharing that array instead."""
-        PETSc = self.PETSc
-        size = ((self.n_own, self.N), (self.n_own, self.N))
         values = self.values if values is None else values
         assert values.shape == (self.nnz_local,) and values.dtype == np.float64
         # PETSc only reads the diagonal block's arrays (shared by every matrix, no copy) but
         # renumbers the off-diagonal column indices in place: each matrix gets its own copy
         d = (self._d_ptr, self._d_idx, values[:self.n_diag])
-        if self.comm.size == 1:
-            A = PETSc.Mat().createAIJWithArrays(size=size, csr=d, comm=self.comm)
-        else:
-            o = (self._o_ptr.copy(), self._o_idx.copy(), values[self.n_diag:])
-            A = PETSc.Mat().createAIJWithArrays(size=size, csr=(d, o), comm=self.comm)
-        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
-        A.assemble()
-        self._shared = getattr(self, "_shared", []) + [(d, o if self.comm.size > 1 else None, A)]
+        o = (self._o_ptr.copy(), self._o_idx.copy(), values[self.n_diag:]) if self.comm.size > 1 else None
+        A = self._aij(d, o)
+        self._shared = getattr(self, "_shared", []) + [(d, o, A)]
         return A
 
     def create_beam_u_mat(self, values):
@@ -257,29 +260,22 @@ class Assembler:
         :meth:`elastic_values`, zero elsewhere) restricted to those entries, copied. A product with
         it touches the beam's entries only, not the whole Jacobian's pattern."""
         assert values.shape == (self.nnz_local,) and values.dtype == np.float64
-        PETSc = self.PETSc
         keep = getattr(self, "_beam_u_keep", None)
         if keep is None:
             keep = np.zeros(self.nnz_local, dtype=bool)
             pos = self._beam_u_positions()[1]
             keep[pos[pos >= 0]] = True
             self._beam_u_keep = keep
-        it = PETSc.IntType
+        it = self.PETSc.IntType
 
         def block(ptr, idx, vals, k):
             count = np.concatenate(([0], np.cumsum(k, dtype=np.int64)))
             return (count[ptr].astype(it), np.ascontiguousarray(idx[k]), np.ascontiguousarray(vals[k]))
 
-        size = ((self.n_own, self.N), (self.n_own, self.N))
         d = block(self._d_ptr, self._d_idx, values[:self.n_diag], keep[:self.n_diag])
-        if self.comm.size == 1:
-            A = PETSc.Mat().createAIJWithArrays(size=size, csr=d, comm=self.comm)
-            o = None
-        else:
-            o = block(self._o_ptr, self._o_idx, values[self.n_diag:], keep[self.n_diag:])
-            A = PETSc.Mat().createAIJWithArrays(size=size, csr=(d, o), comm=self.comm)
-        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
-        A.assemble()
+        o = (block(self._o_ptr, self._o_idx, values[self.n_diag:], keep[self.n_diag:])
+             if self.comm.size > 1 else None)
+        A = self._aij(d, o)
         A.setAttr("beam_u_csr", (d, o))    # the arrays live as long as the matrix, not the assembler
         return A
 
