@@ -66,6 +66,11 @@ def events(PETSc, comm, stage_id: int = 0) -> dict:
     return out
 
 
+def stage_id(PETSc, name: str) -> int:
+    """The id of the PETSc log stage ``name`` (registered now if it is not yet)."""
+    return PETSc.Log.Stage(name).id
+
+
 def _entries(v: int) -> int:
     """MUMPS entry counts: negative values are millions."""
     return int(-v * 1_000_000 if v < 0 else v)

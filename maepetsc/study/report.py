@@ -15,7 +15,7 @@ SLOPE_GROWTH = 0.10            # "grows": slope at |H0| = max above the slope at
 
 
 def _f(v, fmt="{:+.3f}", scale=1.0):
-    return "—" if v is None else fmt.format(v * scale)
+    return "—" if v is None else fmt.format(v if scale == 1.0 else v * scale)
 
 
 def _key(r):
@@ -247,7 +247,8 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
           f"11b). The slope at ±{Hmax / 1e3:g} kA/m is one-sided (over the last interval), the one at 0 central; "
           f"criterion for 'grows': both end slopes above the slope at 0 by more than {100 * SLOPE_GROWTH:.0f} %.", ""]
     L += _slope_check(rows, Hmax) or ["- samples 1 and 4 are not both in this study."]
-    L += ["", "## Files", "",
+    L += [""] + _work_section(study, out)
+    L += ["## Files", "",
           "- `results.csv`: one row per sample, params, air model and field.",
           "- `cases/<case>/H0_<A/m>/top_surface.csv` (deformed top face, mm) and `fields.vtu` (reference mesh in mm "
           "with u_mm: warp by vector in ParaView); `cases/<case>/branch_*.json`: stored results with the "
@@ -256,6 +257,41 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "w") as fh:
             fh.write("\n".join(L))
+
+
+def _work_section(study, out) -> list:
+    """The solver work per case: the ``counts`` of its branch files (and their coarse path's)."""
+    L = ["## Solver work", "",
+         "Per case, summed over its branches: Newton iterations (Jacobian evaluations, those of rejected "
+         "load steps included), MUMPS numeric factorizations and triangular solves on the case's mesh "
+         "(Newton steps, tangents, GMRES on a reused factor) and in the modal analyses, GMRES iterations, "
+         "and the factorizations of a two-level case's coarse load path (P1). From `counts` in "
+         "`cases/<case>/branch_*.json`; — for branches stored without them.", "",
+         "| case | dofs | Newton its | factorizations | triangular solves | GMRES its | modal factorizations "
+         "| modal triangular solves | coarse path factorizations | compute (s) |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for c in study.cases:
+        recs = [r for r in (read_branch(out, c, k) for k in c.branches) if r]
+        if not recs:
+            continue
+        done = all("counts" in r for r in recs)
+
+        def tot(*key):
+            if not done:
+                return None
+            vals = [r["counts"] for r in recs]
+            for k in key:
+                vals = [v[k] for v in vals]
+            return sum(vals)
+        # the branches computed in one run share one coarse path (each record holds it)
+        coarse = [r["two_level"]["coarse_path"]["numeric_factorization"] for r in recs
+                  if "coarse_path" in (r.get("two_level") or {})]
+        L.append(f"| {c.name} | {recs[0].get('dofs')} | {_f(tot('jacobian_evaluations'), '{}')} | "
+                 f"{_f(tot('numeric_factorization'), '{}')} | {_f(tot('triangular_solve'), '{}')} | "
+                 f"{_f(tot('krylov_iterations'), '{}')} | {_f(tot('modal', 'numeric_factorization'), '{}')} | "
+                 f"{_f(tot('modal', 'triangular_solve'), '{}')} | {max(coarse) if coarse else '—'} | "
+                 f"{sum(r.get('wall_s') or 0.0 for r in recs):.1f} |")
+    return L + [""]
 
 
 def _dim3_settings(study, out) -> list:

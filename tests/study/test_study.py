@@ -124,6 +124,35 @@ def test_results_csv_content(small_study, comm):
 
 
 @pytest.mark.mpi
+def test_branch_files_count_the_solver_work(small_study, comm):
+    """Every branch file's ``counts`` (``solve --json``'s keys): the Newton iterations of the branch,
+    rejected load steps included, each one linear solve; every triangular solve on the case's mesh
+    is one of those (with reused factorizations: one per GMRES iteration more) or a tangent's; one
+    modal analysis (or two, for the bending pair) per kept field. The summary sums them per case."""
+    st, out, _, _ = small_study
+    table = open(os.path.join(out, "summary.md")).read().split("## Solver work")[1].split("## Files")[0]
+    for c in st.cases:
+        total = {"jacobian_evaluations": 0, "numeric_factorization": 0, "triangular_solve": 0}
+        for kind in c.branches:
+            rec = layout.read_branch(out, c, kind)
+            n, pts = rec["counts"], rec["points"]
+            assert n["jacobian_evaluations"] >= sum(p["newton_iterations_segment"] for p in pts) > 0, (kind, n)
+            # the extension model's paths reuse factorizations (docs/numerics.md): each solve at least one
+            solves = sum(p["load_steps_segment"] for p in pts)
+            assert solves <= n["numeric_factorization"] < n["jacobian_evaluations"], (kind, n)
+            assert n["triangular_solve"] == n["jacobian_evaluations"] + n["krylov_iterations"] + n["tangent_solves"]
+            assert n["tangent_solves"] >= solves
+            assert len(pts) <= n["modal"]["numeric_factorization"] <= 2 * len(pts)
+            assert n["modal"]["triangular_solve"] >= 4 * n["modal"]["numeric_factorization"]
+            assert "two_level" not in rec                 # h_beam 1.25 mm: no coarser load path
+            for k in total:
+                total[k] += n[k]
+        row = next(ln for ln in table.splitlines() if ln.startswith(f"| {c.name} |"))
+        cells = [x.strip() for x in row.strip("|").split("|")]
+        assert [int(x) for x in cells[2:5]] == list(total.values()), (row, total)
+
+
+@pytest.mark.mpi
 def test_case_files_figures_and_summary(small_study, comm):
     st, out, info, lines = small_study
     for c in st.cases:
@@ -286,6 +315,16 @@ def test_two_level_study_matches_direct_solves(shared_tmp, solve, comm):
     for a in ("extension", "paper"):
         for h in fields:
             assert float(rows[(a, h)]["tip_uz_mm"]) == pytest.approx(direct[a][h], rel=2e-6), (a, h, direct)
+    # solver work: the paper model's exact Newton factors at every iteration; the extension case's
+    # coarse path carries the load path and Newton from its states reuses one factor per field
+    for kind in paper.branches:
+        n = layout.read_branch(shared_tmp, paper, kind)["counts"]
+        assert n["numeric_factorization"] == n["jacobian_evaluations"] > 0 and n["krylov_iterations"] == 0, n
+    for kind in ext.branches:
+        rec = layout.read_branch(shared_tmp, ext, kind)
+        n, coarse = rec["counts"], rec["two_level"]["coarse_path"]
+        assert coarse["numeric_factorization"] >= len(rec["points"]) and coarse["wall_s"] > 0, coarse
+        assert len(rec["points"]) <= n["numeric_factorization"] < n["jacobian_evaluations"], n
     path = _direct_tips_mm(path_cfg, fields, PETSc, comm)
     assert abs(path[-20e3] / direct["extension"][-20e3] - 1) > 0.01        # the P1 path mesh differs
     summary = open(os.path.join(shared_tmp, "summary.md")).read()
