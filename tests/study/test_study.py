@@ -152,6 +152,27 @@ def test_branch_files_count_the_solver_work(small_study, comm):
         assert [int(x) for x in cells[2:5]] == list(total.values()), (row, total)
 
 
+def test_solver_work_table_marks_branches_stored_without_counts(small_study, tmp_path):
+    """A branch file of an older run has no ``counts``: its case's row shows — instead of a sum
+    over only some of its branches."""
+    import shutil
+
+    from maepetsc.study import report
+
+    st, out, _, _ = small_study
+    copy = str(tmp_path / "out")
+    shutil.copytree(os.path.join(out, "cases"), os.path.join(copy, "cases"))
+    old, new = st.cases
+    path = layout.branch_file(copy, old, next(iter(old.branches)))
+    rec = json.load(open(path))
+    del rec["counts"]
+    json.dump(rec, open(path, "w"))
+    rows = {ln.split("|")[1].strip(): [x.strip() for x in ln.strip("|").split("|")]
+            for ln in report._work_section(st, copy) if ln.startswith("| s")}
+    assert rows[old.name][2:8] == ["—"] * 6 and rows[old.name][9] != "—", rows[old.name]
+    assert all(x.isdigit() for x in rows[new.name][2:8]), rows[new.name]
+
+
 @pytest.mark.mpi
 def test_case_files_figures_and_summary(small_study, comm):
     st, out, info, lines = small_study
