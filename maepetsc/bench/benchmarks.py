@@ -12,12 +12,14 @@ assembly. Returns a JSON-able dict.
 ['compile_s', 'elements_per_second', 'kinds']
 """
 import time
+from pathlib import Path
 
 import numpy as np
 
 from kernels.constants import param_row
 from kernels.loops import assemble_energy_cells, energy_cells
 from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
+import maepetsc
 from maepetsc import __version__
 from maepetsc.bench.random_cells import random_triangles
 from maepetsc.model import config as cfgmod, quantity
@@ -246,6 +248,10 @@ PLOT_PHASES = ("total", "mesh", "distribution", "coarse_path", "assembly", "symb
                "numeric_factorization", "triangular_solve", "output")
 ORDERINGS_DEFAULT = {"h_beam": 0.16, "ranks": [1, 2], "icntl_7": [0, 2, 3, 4, 5, 6, 7], "parallel": [1, 2],
                      "petsc_orderings": []}
+# bench rows (maepetsc.bench.rows): the two reference rows' meshes (box 60 60 90 mm) and fields
+ROWS_DEFAULT = {"repeats": 3, "petsc_options": [],
+                "paper": {"h_beam": 0.625, "box": [60.0, 60.0, 90.0], "H0": -20000.0},
+                "extension": {"h_beam": 0.25, "box": [60.0, 60.0, 90.0], "H0": -40000.0}}
 SCALING_KEYS = [
     Key("output", str, "out/bench", "output directory (bench.json, bench.md, bench.png, runs/)"),
     Key("h_beam", list, [0.45, 0.16], "element sizes in the beam, mm (dofs grow about as h_beam^-1.8)"),
@@ -261,7 +267,14 @@ SCALING_KEYS = [
     Key("orderings", dict, ORDERINGS_DEFAULT, "bench orderings: h_beam, ranks, icntl_7 (MUMPS sequential "
         "orderings), parallel (ICNTL(29) values run with ICNTL(28) = 2 on more than 1 rank), petsc_orderings "
         "(PETSc's -pc_factor_mat_ordering_type, given to MUMPS as ICNTL(7) = 1)"),
+    Key("rows", dict, ROWS_DEFAULT, "bench rows: repeats (processes per row, the median kept), petsc_options "
+        "(of every row), paper and extension (the rows' meshes and fields: h_beam, box in mm, H0 in A/m)"),
 ]
+
+
+def default_config_file() -> str:
+    """``runs/bench.toml`` next to the package (the project is installed editable)."""
+    return str(Path(maepetsc.__file__).resolve().parent.parent / "runs" / "bench.toml")
 
 
 def load_scaling_config(path=None) -> dict:
@@ -269,6 +282,7 @@ def load_scaling_config(path=None) -> dict:
     spec = cfgmod.load_toml(path) if path else {}
     cfg = cfgmod.check_table(SCALING_KEYS, spec, source=str(path))
     cfg["orderings"] = dict(ORDERINGS_DEFAULT, **cfg["orderings"])
+    cfg["rows"] = _check_rows(dict(ROWS_DEFAULT, **cfg["rows"]), path)
     for k in (k for k in SCALING_KEYS if k.type is list):
         if not isinstance(cfg[k.name], list):
             raise cfgmod.ConfigError(f"{path}: {k.name} = {cfg[k.name]!r}: expected a list ({k.help})")
@@ -294,6 +308,30 @@ def load_scaling_config(path=None) -> dict:
     cfg["h_beam"] = sizes
     cfg["path"] = path
     return cfg
+
+
+def _check_rows(r: dict, path) -> dict:
+    """The ``[rows]`` table with its meshes' defaults filled in; ConfigError for a bad entry."""
+    extra = sorted(set(r) - set(ROWS_DEFAULT))
+    if extra:
+        raise cfgmod.ConfigError(f"{path}: rows: unknown key(s) {extra}")
+    if not isinstance(r["repeats"], int) or r["repeats"] < 1:
+        raise cfgmod.ConfigError(f"{path}: rows.repeats = {r['repeats']!r}: expected an integer >= 1")
+    if not isinstance(r["petsc_options"], list):
+        raise cfgmod.ConfigError(f"{path}: rows.petsc_options = {r['petsc_options']!r}: expected a list")
+    for key in ("paper", "extension"):
+        if not isinstance(r[key], dict):
+            raise cfgmod.ConfigError(f"{path}: rows.{key} = {r[key]!r}: expected a table (h_beam, box, H0)")
+        m = dict(ROWS_DEFAULT[key], **r[key])
+        bad = sorted(set(m) - set(ROWS_DEFAULT[key]))
+        if bad:
+            raise cfgmod.ConfigError(f"{path}: rows.{key}: unknown key(s) {bad}")
+        try:
+            cfgmod.validate({"sample": 4, "params": "fitted", "air": key, "far_field": "box", **m})
+        except cfgmod.ConfigError as e:
+            raise cfgmod.ConfigError(f"{path}: rows.{key}: {e}") from None
+        r[key] = m
+    return r
 
 
 def _phases(t: dict) -> dict:

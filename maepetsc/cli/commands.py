@@ -459,15 +459,21 @@ def bench(args) -> int:
         print(scaling3d.scaling3d_markdown(res))
     elif args.what == "step3d":
         print(json.dumps(scaling3d.bench_step3d(log=lambda s: print(s, file=sys.stderr, flush=True)), indent=1))
-    elif args.what in ("scaling", "orderings"):
+    elif args.what in ("scaling", "orderings", "rows"):
         from mpi4py import MPI
 
         if MPI.COMM_WORLD.size > 1:
             raise cfgmod.ConfigError(f"bench {args.what} launches mpirun itself: run it on one process")
-        path = getattr(args, "config", None) or _default_bench_file()
+        path = getattr(args, "config", None) or benchmod.default_config_file()
         cfg = benchmod.load_scaling_config(path)
 
         _check_output_dirs(petsc.init(), getattr(args, "output", None) or cfg["output"])
+        if args.what == "rows":
+            from maepetsc.bench import rows
+
+            res = rows.bench_rows(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
+            print(rows.rows_markdown(res))
+            return EXIT_OK
         run = benchmod.bench_scaling if args.what == "scaling" else benchmod.bench_orderings
         run(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
     return EXIT_OK
@@ -478,9 +484,6 @@ def _check_output_dirs(PETSc, *dirs) -> None:
     output.check_on_root(PETSc.COMM_WORLD.tompi4py(), lambda: output.check_targets(dirs=dirs))
 
 
-def _default_bench_file() -> str:
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    return os.path.join(here, "runs", "bench.toml")
 
 
 def run(args) -> int:

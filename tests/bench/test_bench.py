@@ -109,6 +109,60 @@ def test_bench_config_errors(tmp_path):
     assert benchmarks.load_scaling_config(os.path.join(ROOT, "runs", "bench-quick.toml"))["output"] == "out/bench-quick"
 
 
+ROWS_TINY = """
+output = "unused"
+[rows]
+repeats = 1
+paper = { h_beam = 2.0, box = [20.0, 20.0, 30.0], H0 = -10000.0 }
+extension = { h_beam = 0.45, box = [20.0, 20.0, 30.0], H0 = -20000.0 }
+"""
+
+
+@serial_only
+def test_bench_rows(tmp_path):
+    """``bench rows`` on coarse meshes: three rows with their solver work; the extension model's two
+    solve modes reach the same tip, the paper model factors at every Newton iteration."""
+    cfg = tmp_path / "rows.toml"
+    cfg.write_text(ROWS_TINY)
+    out = tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "maepetsc", "bench", "rows", str(cfg), "-o", str(out)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:] + p.stdout[-3000:]
+    res = json.loads((out / "rows.json").read_text())
+    paper, two, path = res["rows"]
+    assert [r["row"] for r in res["rows"]] == ["paper", "extension (two-level)", "extension (path on the mesh)"]
+    for r in res["rows"]:
+        assert r["runs"] == 1 and r["process_wall_s"]["min"] == r["process_wall_s"]["median"] > 0
+        assert r["load_steps"] >= 1 and r["jacobian_evaluations"] >= r["newton_iterations"] > 0, r
+        assert r["triangular_solves"] >= r["jacobian_evaluations"] and "--mesh=FILE" in r["command"]
+    assert paper["numeric_factorizations"] == paper["jacobian_evaluations"] and paper["krylov_iterations"] == 0
+    assert paper["coarse_path_factorizations"] == 0 and "--air=paper" in paper["command"]
+    assert two["coarse_path_factorizations"] > 0 and two["dofs"] == path["dofs"] != paper["dofs"]
+    assert path["coarse_path_factorizations"] == 0 and "--path-h-beam=0" in path["command"]
+    assert 0 < path["numeric_factorizations"] <= path["jacobian_evaluations"]
+    assert two["tip_uz_mm"] == pytest.approx(path["tip_uz_mm"], rel=1e-7)
+    table = (out / "rows.md").read_text()
+    assert table.count("\n| extension") == 2 and "| paper |" in table and table in p.stdout
+
+
+@serial_only
+def test_bench_rows_config_errors(tmp_path):
+    from maepetsc.bench import benchmarks
+    from maepetsc.model.config import ConfigError
+
+    for text, what in (("[rows]\nrepeats = 0", "rows.repeats"), ("[rows]\ncolour = 1", "unknown"),
+                       ("[rows]\npaper = { h_beam = -1.0 }", "rows.paper"),
+                       ("[rows]\nextension = { H0 = 1, mesh = 2 }", "rows.extension: unknown")):
+        f = tmp_path / "b.toml"
+        f.write_text(text)
+        with pytest.raises(ConfigError, match=what):
+            benchmarks.load_scaling_config(str(f))
+    # the file of `bench scaling|orderings|rows` without one
+    assert benchmarks.default_config_file() == os.path.join(ROOT, "runs", "bench.toml")
+    rows = benchmarks.load_scaling_config(benchmarks.default_config_file())["rows"]
+    assert rows["paper"] == {"h_beam": 0.625, "box": [60.0, 60.0, 90.0], "H0": -20000.0} and rows["repeats"] == 3
+
+
 def test_fit_exponent():
     from maepetsc.bench.benchmarks import fit_exponent
 
