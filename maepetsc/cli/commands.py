@@ -484,8 +484,6 @@ def _check_output_dirs(PETSc, *dirs) -> None:
     output.check_on_root(PETSc.COMM_WORLD.tompi4py(), lambda: output.check_targets(dirs=dirs))
 
 
-
-
 def run(args) -> int:
     """Dispatch; errors become one line on stderr and an exit code (see README, exit codes).
 
