@@ -32,16 +32,21 @@ PHASES = ("mesh", "distribution", "compile", "coarse_path", "transfer", "residua
           "numeric_factorization", "triangular_solve", "output", "total")
 
 
-@pytest.fixture(scope="module")
-def bench(tmp_path_factory):
-    d = tmp_path_factory.mktemp("bench")
-    cfg = d / "tiny.toml"
-    cfg.write_text(TINY)
+def _run_bench(what: str, text: str, d):
+    """``python -m maepetsc bench WHAT FILE -o d/out`` with the config ``text``: (out dir, stdout)."""
+    cfg = d / f"{what}.toml"
+    cfg.write_text(text)
     out = d / "out"
-    p = subprocess.run([sys.executable, "-m", "maepetsc", "bench", "scaling", str(cfg), "-o", str(out)], cwd=ROOT,
+    p = subprocess.run([sys.executable, "-m", "maepetsc", "bench", what, str(cfg), "-o", str(out)], cwd=ROOT,
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-3000:] + p.stdout[-3000:]
-    return out, json.loads((out / "bench.json").read_text()), p.stdout
+    return out, p.stdout
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory):
+    out, stdout = _run_bench("scaling", TINY, tmp_path_factory.mktemp("bench"))
+    return out, json.loads((out / "bench.json").read_text()), stdout
 
 
 @serial_only
@@ -122,12 +127,7 @@ extension = { h_beam = 0.45, box = [20.0, 20.0, 30.0], H0 = -20000.0 }
 def test_bench_rows(tmp_path):
     """``bench rows`` on coarse meshes: three rows with their solver work; the extension model's two
     solve modes reach the same tip, the paper model factors at every Newton iteration."""
-    cfg = tmp_path / "rows.toml"
-    cfg.write_text(ROWS_TINY)
-    out = tmp_path / "out"
-    p = subprocess.run([sys.executable, "-m", "maepetsc", "bench", "rows", str(cfg), "-o", str(out)], cwd=ROOT,
-                       capture_output=True, text=True, timeout=600)
-    assert p.returncode == 0, p.stderr[-3000:] + p.stdout[-3000:]
+    out, stdout = _run_bench("rows", ROWS_TINY, tmp_path)
     res = json.loads((out / "rows.json").read_text())
     paper, two, path = res["rows"]
     assert [r["row"] for r in res["rows"]] == ["paper", "extension (two-level)", "extension (path on the mesh)"]
@@ -142,7 +142,7 @@ def test_bench_rows(tmp_path):
     assert 0 < path["numeric_factorizations"] <= path["jacobian_evaluations"]
     assert two["tip_uz_mm"] == pytest.approx(path["tip_uz_mm"], rel=1e-7)
     table = (out / "rows.md").read_text()
-    assert table.count("\n| extension") == 2 and "| paper |" in table and table in p.stdout
+    assert table.count("\n| extension") == 2 and "| paper |" in table and table in stdout
 
 
 @serial_only
