@@ -28,6 +28,8 @@ EVENTS = {
     "snes_function": ("SNESFunctionEval",),
     "snes_jacobian": ("SNESJacobianEval",),
 }
+# the PETSc log stage of every modal analysis (maepetsc.solve.modes): its events counted apart
+MODAL_STAGE = "modal analysis"
 # MUMPS ICNTL(7) / INFOG(7) ordering codes
 ORDERINGS = {0: "AMD", 1: "user", 2: "AMF", 3: "SCOTCH", 4: "PORD", 5: "METIS", 6: "QAMD", 7: "auto"}
 PARALLEL_ORDERINGS = {1: "PT-SCOTCH", 2: "ParMETIS"}
@@ -69,6 +71,26 @@ def events(PETSc, comm, stage_id: int = 0) -> dict:
 def stage_id(PETSc, name: str) -> int:
     """The id of the PETSc log stage ``name`` (registered now if it is not yet)."""
     return PETSc.Log.Stage(name).id
+
+
+def work_counts(PETSc, comm, solver) -> dict:
+    """The solver work of this process so far, for differences (:func:`work_since`; collective
+    on the mpi4py ``comm``, PETSc's counts the maxima over its ranks): the Newton ``solver``'s
+    counters, PETSc's numeric factorizations and triangular solves in the main log stage (Newton
+    steps, tangents, GMRES on a reused factor, a coarse load path) and in the modal analyses'
+    stage (``modal``). The keys are those of ``solve --json``'s ``counts``. Needs :func:`begin`."""
+    ev = events(PETSc, comm)
+    md = events(PETSc, comm, stage_id(PETSc, MODAL_STAGE))
+    return {"jacobian_evaluations": solver.n_jacobian, "residual_evaluations": solver.n_residual,
+            "tangent_solves": solver.n_tangent, "krylov_iterations": solver.n_krylov,
+            "numeric_factorization": ev["numeric_factorization"]["count"],
+            "triangular_solve": ev["triangular_solve"]["count"],
+            "modal": {p: md[p]["count"] for p in ("numeric_factorization", "triangular_solve")}}
+
+
+def work_since(before: dict, after: dict) -> dict:
+    """``after - before`` of two :func:`work_counts` (entry by entry)."""
+    return {k: work_since(before[k], v) if isinstance(v, dict) else v - before[k] for k, v in after.items()}
 
 
 def _entries(v: int) -> int:

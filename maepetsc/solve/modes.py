@@ -39,7 +39,6 @@ DEFAULT_N_MODES = 6
 IMAG_REL_TOL = 1e-8
 EIGEN_TOL = 1e-10          # SLEPc's relative convergence tolerance (-eps_tol / -pep_tol override)
 CLASSIFY_BINS = 40         # cross-sections along the beam for the mode classification
-MODAL_STAGE = "modal analysis"   # the PETSc log stage of every modal analysis (its own event counts)
 
 
 class ModalError(RuntimeError):
@@ -322,7 +321,7 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
     # solver's matrix P (J itself unless factorizations are reused), solved without a Krylov method
     own = any(k.startswith(("st_ksp_", "st_pc_", "st_mat_")) for k in case.PETSc.Options().getAll())
     with case.solver.factor_only(shared=not own):
-        with perf.stage(case.PETSc, MODAL_STAGE) as stage:
+        with perf.stage(case.PETSc, perf.MODAL_STAGE) as stage:
             X = case.X if X is None else X
             prob = ModalProblem(case.asm, X, case.solver.P, case.solver.symmetric, SLEPc, tau=tau,
                                 ksp=None if own else case.solver.snes.getKSP(),

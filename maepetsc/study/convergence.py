@@ -27,11 +27,13 @@ import numpy as np
 
 from maepetsc.model import config as cfgmod, geometry
 from maepetsc.model.config import Key
-from maepetsc.post import output, plotting, quantities
+from maepetsc.post import output, perf, plotting, quantities
 from maepetsc.solve import loadpath
 from maepetsc.solve.problem import Cantilever
 
 QUANTITIES = ("tip_uz_mm", "tip_ux_mm", "energy_J_per_m")
+# the solver work of a level's target (its ``counts``, perf.work_counts) also in results.csv
+WORK_COLUMNS = ("numeric_factorization", "triangular_solve", "krylov_iterations")
 SERIES = {
     "mesh": ("h_beam", "element size in the beam, mm"),
     "box": ("scale", "air box scale factor (x model.md's reference box L L 1.5L: 60 60 90 mm for the 60 mm beam)"),
@@ -184,7 +186,7 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
     compile_s = tmax(case.timings.get("compile_s", 0.0))
     results, failure, states = {}, None, {}
     targets = targets_sorted(H0_targets)
-    last = {"t": time.perf_counter()}
+    last = {"t": time.perf_counter(), "counts": perf.work_counts(PETSc, mpi, case.solver)}
 
     def keep(kind, p):
         s = quantities.state_summary(case, p.X)
@@ -195,9 +197,11 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
         summ.update(dofs=case.dofs, load_steps=p.segment[0], newton_iterations=p.segment[1],
                     reused=p.from_guess, u_degree=int(cfg.get("u_degree", 1)), wall_s=tmax(now - t0),
                     setup_s=setup_s, solve_s=tmax(now - last["t"]), compile_s=compile_s)
+        counts = perf.work_counts(PETSc, mpi, case.solver)
+        summ["counts"] = perf.work_since(last["counts"], counts)     # this target's solve
         results[p.H0] = summ
         states[p.H0] = (case.mesh, raw, case.spaces.n_vertices)
-        last["t"] = time.perf_counter()
+        last.update(t=time.perf_counter(), counts=counts)
 
     def failed(f):
         nonlocal failure
@@ -212,6 +216,10 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
                           increments=False, log=lambda s: log(f"    {s}"))
     case.destroy()
     return results, failure, states
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}{'' if n == 1 else 's'}"
 
 
 def targets_sorted(targets):
@@ -252,6 +260,7 @@ def analyse(values: list, ratio: float = 2.0, levels: list | None = None) -> dic
 
 def run(spec: dict, PETSc, output_dir: str | None = None, log=print) -> dict:
     comm = PETSc.COMM_WORLD.tompi4py()
+    perf.begin(PETSc)                # PETSc's event counts: the solver work of every level
     out_dir = output_dir or spec["output"]
     t_start = time.perf_counter()
     report = {"spec": spec["path"], "ranks": comm.size, "series": {}}
@@ -278,9 +287,11 @@ def run(spec: dict, PETSc, output_dir: str | None = None, log=print) -> dict:
                     if r:
                         row.update({k: r[k] for k in ("dofs", "load_steps", "newton_iterations", "min_J2",
                                                       "reused", "wall_s", "setup_s", "solve_s", "compile_s",
-                                                      *QUANTITIES)})
+                                                      "counts", *QUANTITIES)})
+                        row.update({k: r["counts"][k] for k in WORK_COLUMNS})
                         log(f"  {param} = {v:g}, H0 = {H0:+g}: {r['dofs']} dofs, tip_uz = {r['tip_uz_mm']:.5f} mm, "
-                            f"{r['newton_iterations']} its, {r['wall_s']:.1f} s{' (reused)' if r['reused'] else ''}")
+                            f"{r['newton_iterations']} its, {_plural(r['counts']['numeric_factorization'], 'factorization')}, "
+                            f"{r['wall_s']:.1f} s{' (reused)' if r['reused'] else ''}")
                     else:
                         row.update({"last_converged_H0": failure["last_converged_H0"] if failure else None,
                                     "wall_s": failure["wall_s"] if failure and failure["H0_target"] == H0 else None})
@@ -399,8 +410,8 @@ def _cost(levels: list, thr: float) -> dict:
 def write_report(report: dict, out_dir: str) -> None:
     os.makedirs(out_dir, exist_ok=True)
     keys = ["series", "param_value", "u_degree", "H0_A_per_m", "converged", "dofs", "load_steps",
-            "newton_iterations", "min_J2", "reused", "wall_s", "setup_s", "solve_s", "compile_s", *QUANTITIES,
-            "last_converged_H0"]
+            "newton_iterations", *WORK_COLUMNS, "min_J2", "reused", "wall_s", "setup_s", "solve_s", "compile_s",
+            *QUANTITIES, "last_converged_H0"]
     lines = [",".join(keys)]
     for name, s in report["series"].items():
         for r in s["rows"]:
@@ -414,16 +425,18 @@ def write_report(report: dict, out_dir: str) -> None:
     for name, s in report["series"].items():
         p = s["param"]
         md += [f"## Series `{name}`: {s['label']}", ""]
-        md += [f"| {p} | H0 (A/m) | dofs | tip_uz (mm) | tip_ux (mm) | energy (J/m) | its | min J2 | wall (s) | note |",
-               "|---|---|---|---|---|---|---|---|---|---|"]
+        md += [f"| {p} | H0 (A/m) | dofs | tip_uz (mm) | tip_ux (mm) | energy (J/m) | its | factorizations "
+               "| min J2 | wall (s) | note |",
+               "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in s["rows"]:
             if r["converged"]:
                 md.append(f"| {r[p]:g} | {r['H0_A_per_m']:+g} | {r['dofs']} | {r['tip_uz_mm']:.5f} | "
                           f"{r['tip_ux_mm']:.5f} | {r['energy_J_per_m']:.6g} | {r['newton_iterations']} | "
+                          f"{r['numeric_factorization']} | "
                           f"{r['min_J2']:.3f} | {r['wall_s']:.1f} | {'reused' if r['reused'] else 'path'} |")
             else:
                 last = r.get("last_converged_H0")
-                md.append(f"| {r[p]:g} | {r['H0_A_per_m']:+g} | | | | | | | | path stopped at "
+                md.append(f"| {r[p]:g} | {r['H0_A_per_m']:+g} | | | | | | | | | path stopped at "
                           f"{'?' if last is None else f'{last:.0f}'} A/m |")
         md.append("")
         for H0, a in s["analysis"].items():

@@ -46,7 +46,7 @@ from maepetsc.model.config import ConfigError, Key
 from maepetsc.post import output, perf, quantities
 from maepetsc.solve import loadpath, problem
 from maepetsc.solve.continuation import ContinuationError
-from maepetsc.solve.modes import MODAL_STAGE, bending_frequencies
+from maepetsc.solve.modes import bending_frequencies
 from maepetsc.solve.problem import Cantilever
 from maepetsc.study import figures, report
 from maepetsc.study.layout import branch_file, field_dir, read_branch
@@ -542,7 +542,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     else:
         c.retarget(case.cfg)               # same mesh and air model: keep dof maps, matrix, solver
     mat = {k: c.material[k] for k in ("sample", "params", "G", "kappa", "chi0", "Mr", "rho")}
-    begin = _counts(c, PETSc, mpi)
+    begin = perf.work_counts(PETSc, mpi, c.solver)
 
     def keep(X, H0, steps, its, wall, seg):
         s = quantities.state_summary(c, X)           # collective
@@ -592,7 +592,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
             two_level = False
             log(f"{case.name:24s} coarse load path failed ({e}); following the paths on the study mesh")
     # the coarse path's factorizations and triangular solves (its own solver, on its own mesh)
-    coarse = _since(begin, _counts(c, PETSc, mpi))
+    coarse = perf.work_since(begin, perf.work_counts(PETSc, mpi, c.solver))
     coarse = {k: coarse[k] for k in ("numeric_factorization", "triangular_solve")} | {"wall_s": time.perf_counter() - t0}
     records = {}
     for kind in kinds:
@@ -601,7 +601,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
                          "dofs": c.dofs, "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells}}
         if two_level:
             records[kind]["two_level"] = {"path_h_beam_mm": case.cfg["path_h_beam"], "coarse_path": coarse}
-    started = {"t": time.perf_counter(), "counts": _counts(c, PETSc, mpi)}
+    started = {"t": time.perf_counter(), "counts": perf.work_counts(PETSc, mpi, c.solver)}
 
     def on_point(kind, p):
         r = keep(p.X, p.H0, p.steps, p.iterations, p.wall_s, p.segment)
@@ -628,38 +628,17 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     def finish(kind):
         rec = records[kind]
         rec["wall_s"] = time.perf_counter() - started["t"]
-        now = _counts(c, PETSc, mpi)
-        rec["counts"] = _since(started["counts"], now)
+        now = perf.work_counts(PETSc, mpi, c.solver)
+        rec["counts"] = perf.work_since(started["counts"], now)
         started.update(t=time.perf_counter(), counts=now)
         root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
 
     loadpath.run_branches(c, {k: case.branches[k] for k in kinds}, on_point=on_point, on_failure=on_failure,
                           guesses=guesses, log=lambda s: log(f"{case.name:24s} {s}"))
-    n = _since(begin, _counts(c, PETSc, mpi))
+    n = perf.work_since(begin, perf.work_counts(PETSc, mpi, c.solver))
     log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs{', two-level' if two_level else ''}; "
         f"{n['numeric_factorization'] + n['modal']['numeric_factorization']} numeric factorizations, "
         f"{n['triangular_solve'] + n['modal']['triangular_solve']} triangular solves)")
-
-
-def _counts(c, PETSc, mpi) -> dict:
-    """The solver work of this process so far, for differences (collective on ``mpi``, the case's
-    communicator; PETSc's counts are the maxima over its ranks): the Newton solver's counters of
-    the Cantilever ``c``, and PETSc's numeric factorizations and triangular solves in the main log
-    stage (Newton steps, tangents, GMRES on a reused factor, a coarse load path) and in the modal
-    analyses' stage (``modal``). The keys are those of ``solve --json``'s ``counts``."""
-    ev = perf.events(PETSc, mpi)
-    md = perf.events(PETSc, mpi, perf.stage_id(PETSc, MODAL_STAGE))
-    s = c.solver
-    return {"jacobian_evaluations": s.n_jacobian, "residual_evaluations": s.n_residual,
-            "tangent_solves": s.n_tangent, "krylov_iterations": s.n_krylov,
-            "numeric_factorization": ev["numeric_factorization"]["count"],
-            "triangular_solve": ev["triangular_solve"]["count"],
-            "modal": {p: md[p]["count"] for p in ("numeric_factorization", "triangular_solve")}}
-
-
-def _since(before: dict, after: dict) -> dict:
-    """``after - before`` of two :func:`_counts` (entry by entry)."""
-    return {k: _since(before[k], v) if isinstance(v, dict) else v - before[k] for k, v in after.items()}
 
 
 def _hz(f) -> str:

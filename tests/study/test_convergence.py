@@ -55,6 +55,18 @@ def test_quick_study_on_two_ranks(tmp_path):
     # the same mesh and box); measured -4.20, -8.80, -10.06 mm
     tips = [abs(r["tip_uz_mm"]) for r in paper] + [abs(ext[0]["tip_uz_mm"])]
     assert tips[0] < tips[1] < tips[2], tips
+    # the solver work of every target (from the level's previous target; the first one's includes
+    # gravity): Newton from the previous level's state reuses its first factorization (GMRES on it),
+    # the paper model's exact Newton factors at every iteration
+    for r in mesh["rows"] + ext + paper:
+        n = r["counts"]
+        assert n["jacobian_evaluations"] >= r["newton_iterations"] > 0 and n["numeric_factorization"] >= 1, r
+        assert r["numeric_factorization"] == n["numeric_factorization"] and n["triangular_solve"] >= n["jacobian_evaluations"]
+    reused = [r["counts"] for r in mesh["rows"] if r["reused"]]
+    assert all(n["numeric_factorization"] <= n["jacobian_evaluations"] for n in reused)
+    assert any(n["numeric_factorization"] < n["jacobian_evaluations"] for n in reused), reused
+    assert all(r["counts"]["numeric_factorization"] == r["counts"]["jacobian_evaluations"] for r in paper), paper
+    assert "numeric_factorization,triangular_solve,krylov_iterations" in (out / "results.csv").read_text()
     md = open(out / "report.md").read()
     assert "observed orders" in md and "Series `paper`" in md
     assert (out / "mesh_convergence.png").stat().st_size > 10_000
