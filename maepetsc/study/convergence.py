@@ -288,7 +288,6 @@ def run(spec: dict, PETSc, output_dir: str | None = None, log=print) -> dict:
                         row.update({k: r[k] for k in ("dofs", "load_steps", "newton_iterations", "min_J2",
                                                       "reused", "wall_s", "setup_s", "solve_s", "compile_s",
                                                       "counts", *QUANTITIES)})
-                        row.update({k: r["counts"][k] for k in WORK_COLUMNS})
                         log(f"  {param} = {v:g}, H0 = {H0:+g}: {r['dofs']} dofs, tip_uz = {r['tip_uz_mm']:.5f} mm, "
                             f"{r['newton_iterations']} its, {_plural(r['counts']['numeric_factorization'], 'factorization')}, "
                             f"{r['wall_s']:.1f} s{' (reused)' if r['reused'] else ''}")
@@ -415,7 +414,7 @@ def write_report(report: dict, out_dir: str) -> None:
     lines = [",".join(keys)]
     for name, s in report["series"].items():
         for r in s["rows"]:
-            r = dict(r, param_value=r[s["param"]])
+            r = dict(r, param_value=r[s["param"]], **{k: r["counts"][k] for k in WORK_COLUMNS if "counts" in r})
             lines.append(",".join("" if r.get(k) is None else str(r.get(k, "")) for k in keys))
     _write_text(os.path.join(out_dir, "results.csv"), "\n".join(lines) + "\n")
     output.write_json(os.path.join(out_dir, "convergence.json"), _json_keys(report))
@@ -432,7 +431,7 @@ def write_report(report: dict, out_dir: str) -> None:
             if r["converged"]:
                 md.append(f"| {r[p]:g} | {r['H0_A_per_m']:+g} | {r['dofs']} | {r['tip_uz_mm']:.5f} | "
                           f"{r['tip_ux_mm']:.5f} | {r['energy_J_per_m']:.6g} | {r['newton_iterations']} | "
-                          f"{r['numeric_factorization']} | "
+                          f"{r['counts']['numeric_factorization']} | "
                           f"{r['min_J2']:.3f} | {r['wall_s']:.1f} | {'reused' if r['reused'] else 'path'} |")
             else:
                 last = r.get("last_converged_H0")

@@ -591,9 +591,9 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
         except ContinuationError as e:
             two_level = False
             log(f"{case.name:24s} coarse load path failed ({e}); following the paths on the study mesh")
-    # the coarse path's factorizations and triangular solves (its own solver, on its own mesh)
-    coarse = perf.work_since(begin, perf.work_counts(PETSc, mpi, c.solver))
-    coarse = {k: coarse[k] for k in ("numeric_factorization", "triangular_solve")} | {"wall_s": time.perf_counter() - t0}
+        # the coarse path's factorizations and triangular solves (its own solver, on its own mesh)
+        coarse = perf.work_since(begin, perf.work_counts(PETSc, mpi, c.solver))
+        coarse = {k: coarse[k] for k in ("numeric_factorization", "triangular_solve")} | {"wall_s": time.perf_counter() - t0}
     records = {}
     for kind in kinds:
         records[kind] = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg.to_dict(),

@@ -1,4 +1,5 @@
 """The convergence studies: the quick study on 2 ranks, and the P1 vs P2 comparison (issue 10)."""
+import csv
 import json
 import os
 import subprocess
@@ -61,12 +62,15 @@ def test_quick_study_on_two_ranks(tmp_path):
     for r in mesh["rows"] + ext + paper:
         n = r["counts"]
         assert n["jacobian_evaluations"] >= r["newton_iterations"] > 0 and n["numeric_factorization"] >= 1, r
-        assert r["numeric_factorization"] == n["numeric_factorization"] and n["triangular_solve"] >= n["jacobian_evaluations"]
+        assert n["triangular_solve"] >= n["jacobian_evaluations"]
     reused = [r["counts"] for r in mesh["rows"] if r["reused"]]
     assert all(n["numeric_factorization"] <= n["jacobian_evaluations"] for n in reused)
     assert any(n["numeric_factorization"] < n["jacobian_evaluations"] for n in reused), reused
     assert all(r["counts"]["numeric_factorization"] == r["counts"]["jacobian_evaluations"] for r in paper), paper
-    assert "numeric_factorization,triangular_solve,krylov_iterations" in (out / "results.csv").read_text()
+    with open(out / "results.csv") as f:
+        csv_rows = [r for r in csv.DictReader(f) if r["series"] == "mesh"]
+    assert [[int(r[k]) for k in conv.WORK_COLUMNS] for r in csv_rows] == \
+        [[r["counts"][k] for k in conv.WORK_COLUMNS] for r in mesh["rows"]]
     md = open(out / "report.md").read()
     assert "observed orders" in md and "Series `paper`" in md
     assert (out / "mesh_convergence.png").stat().st_size > 10_000
