@@ -21,7 +21,7 @@ import sys
 import tempfile
 import time
 
-from maepetsc.bench.benchmarks import _env, _machine, load_average
+from maepetsc.bench.benchmarks import _case_flags, _env, _machine, load_average
 from maepetsc.model import config as cfgmod
 from maepetsc.post import output as outmod
 from maepetsc.solve import problem
@@ -45,20 +45,14 @@ def write_meshes(rows_cfg: dict, workdir: str) -> dict:
         if err:
             raise cfgmod.ConfigError(f"rows.{key}: {err}")
         out[key] = (path, {"H0": float(m["H0"])},
-                    f"--air={air} --h-beam={m['h_beam']:g} --box {' '.join(f'{b:g}' for b in m['box'])}")
+                    " ".join(_case_flags({"air": air, "h_beam": m["h_beam"], "box": m["box"]})))
     return out
-
-
-def _flags(keys: dict) -> list:
-    """Solve keys -> ``--key=value`` (floats as %g)."""
-    return [f"--{k.replace('_', '-')}={v:g}" if isinstance(v, float) else f"--{k.replace('_', '-')}={v}"
-            for k, v in keys.items()]
 
 
 def _solve(mesh_path: str, keys: dict, json_path: str, petsc_options, timeout_s: float) -> tuple[dict, float]:
     """One ``python -m maepetsc solve`` of a row: its JSON result and process wall time (s)."""
     cmd = [sys.executable, "-m", "maepetsc", "solve", "--sample=4", "--params=fitted", f"--mesh={mesh_path}",
-           *_flags(keys), "--json", json_path, *petsc_options]
+           *_case_flags(keys), "--json", json_path, *petsc_options]
     env = _env(1)
     # a 1-rank process is an isolated singleton, as under scripts/run (no orted at MPI_Init)
     env["OMPI_MCA_ess_singleton_isolated"] = os.environ.get("OMPI_MCA_ess_singleton_isolated", "1")
@@ -108,7 +102,7 @@ def bench_rows(cfg: dict, output=None, log=print) -> dict:
             runs = []
             for k in range(rc["repeats"]):
                 runs.append(_solve(path, keys, os.path.join(d, f"{mesh_key}-{k}.json"), opts, cfg["timeout_s"]))
-            command = " ".join(["python -m maepetsc solve --sample=4 --params=fitted --mesh=FILE", *_flags(keys), *opts])
+            command = " ".join(["python -m maepetsc solve --sample=4 --params=fitted --mesh=FILE", *_case_flags(keys), *opts])
             row = _row(name, runs, command)
             row["mesh_written_by"] = f"python -m maepetsc solve --sample=4 --params=fitted {made_by} --write-mesh=FILE"
             res["rows"].append(row)

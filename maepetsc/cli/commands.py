@@ -442,7 +442,7 @@ def convergence(args) -> int:
 
 
 def bench(args) -> int:
-    from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d, scaling3d
+    from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d, rows as benchrows, scaling3d
 
     if args.what == "kernels":
         print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements or 200_000), indent=1))
@@ -468,14 +468,11 @@ def bench(args) -> int:
         cfg = benchmod.load_scaling_config(path)
 
         _check_output_dirs(petsc.init(), getattr(args, "output", None) or cfg["output"])
+        run = {"scaling": benchmod.bench_scaling, "orderings": benchmod.bench_orderings,
+               "rows": benchrows.bench_rows}[args.what]
+        res = run(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
         if args.what == "rows":
-            from maepetsc.bench import rows
-
-            res = rows.bench_rows(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
-            print(rows.rows_markdown(res))
-            return EXIT_OK
-        run = benchmod.bench_scaling if args.what == "scaling" else benchmod.bench_orderings
-        run(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
+            print(benchrows.rows_markdown(res))
     return EXIT_OK
 
 
