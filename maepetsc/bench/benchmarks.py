@@ -391,7 +391,8 @@ def _machine() -> dict:
         pass
 
     return {"cores": os.cpu_count(), "memory_GB": mem, "cpu": platform.processor() or platform.machine(),
-            "python": platform.python_version(), "petsc": petsc.version_string(), "maepetsc": __version__,
+            "python": platform.python_version(), "petsc": petsc.version_string(), "blas": petsc.blas_library(),
+            "maepetsc": __version__,
             "load_average_at_start": load_average()}
 
 
@@ -515,7 +516,8 @@ def scaling_markdown(res) -> str:
     c = res["config"]
     m = res["machine"]
     lines = [f"# bench scaling: {_case_text(c['case'])}", "",
-             f"{m['cores']} cores, {m['memory_GB']} GB, PETSc {m['petsc']}, maepetsc {m['maepetsc']}; "
+             f"{m['cores']} cores, {m['memory_GB']} GB, PETSc {m['petsc']}, BLAS {m.get('blas', 'not recorded')}, "
+             f"maepetsc {m['maepetsc']}; "
              f"load average at start {m['load_average_at_start']}, at end {m.get('load_average_at_end')}; "
              f"{c['threads']} thread(s) per rank; command: `python -m maepetsc bench scaling "
              f"{c.get('path') or ''}`; {res.get('wall_s', 0):.0f} s.", "",

@@ -132,7 +132,8 @@ def rows_markdown(res) -> str:
                  f"{r['tangent_solves']} | {r['newton_s']:.3f} | {r['numeric_factorization_s']:.3f} | "
                  f"{r['triangular_solve_s']:.3f} | {r['tip_uz_mm']:.9f} |")
     opts = " ".join(res["petsc_options"]) or "none"
-    L += ["", f"{res['repeats']} process(es) per row, 1 rank; PETSc options: {opts}; load average "
+    L += ["", f"{res['repeats']} process(es) per row, 1 rank; BLAS {res['machine'].get('blas', 'not recorded')}; "
+          f"PETSc options: {opts}; load average "
           f"{res['machine']['load_average_at_start']} -> {res['load_average_at_end']}. Commands (FILE: the "
           "mesh the second command writes):", ""]
     L += [f"- {r['row']}: `{r['command']}`; mesh `{r['mesh_written_by']}`" for r in res["rows"]]

@@ -61,6 +61,7 @@ def info(args) -> int:
 
         print(f"maepetsc {__version__} (Python {platform.python_version()})")
         print(f"PETSc {petsc.version_string()} at {petsc.find_petsc_dir()}; MUMPS: {petsc.has_mumps()}")
+        print(f"BLAS (PETSc, MUMPS): {petsc.blas_library()}")
         print(f"MPI: {MPI.Get_library_version().splitlines()[0]}; ranks: {comm.size}")
         print(f"numpy {numpy.__version__}, numba {numba.__version__}")
     return 0

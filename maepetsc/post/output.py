@@ -149,8 +149,8 @@ def versions() -> dict:
     import numba
 
 
-    return {"maepetsc": __version__, "PETSc": petsc.version_string(), "numpy": np.__version__,
-            "numba": numba.__version__, "Python": platform.python_version()}
+    return {"maepetsc": __version__, "PETSc": petsc.version_string(), "BLAS": petsc.blas_library(),
+            "numpy": np.__version__, "numba": numba.__version__, "Python": platform.python_version()}
 
 
 @contextlib.contextmanager

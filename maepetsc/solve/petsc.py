@@ -99,6 +99,37 @@ def version_string() -> str:
     return "%d.%d.%d" % v
 
 
+def blas_library() -> str:
+    """The BLAS that PETSc and MUMPS run on, for the record of a run: ``"OpenBLAS 0.3.21
+    (Haswell kernels, 1 thread)"`` (its version and the kernels it selected, which change the
+    factorizations' speed and their last digits; ``OPENBLAS_CORETYPE`` chooses them), else the file
+    of the loaded ``libblas`` (another BLAS), else ``"unknown"``."""
+    import ctypes
+
+    PETSc = init()
+    try:
+        lib = ctypes.CDLL(PETSc.__file__)        # symbols of libpetsc's dependencies too
+        config, core, threads = lib.openblas_get_config, lib.openblas_get_corename, lib.openblas_get_num_threads
+    except (OSError, AttributeError):
+        return _loaded_blas_file() or "unknown"
+    config.restype = core.restype = ctypes.c_char_p
+    threads.restype = ctypes.c_int
+    words = config().decode(errors="replace").split()
+    version = " ".join(words[:2]) if words[:1] == ["OpenBLAS"] else "OpenBLAS"
+    n = threads()
+    return f"{version} ({core().decode(errors='replace')} kernels, {n} thread{'s' if n != 1 else ''})"
+
+
+def _loaded_blas_file() -> str | None:
+    """The resolved file of the ``libblas`` mapped into this process (Linux), or None."""
+    try:
+        with open("/proc/self/maps") as f:
+            paths = {line.split()[-1] for line in f if "/libblas" in line}
+    except OSError:
+        return None
+    return sorted(paths)[0] if paths else None
+
+
 def has_mumps() -> bool:
     PETSc = init()
     try:

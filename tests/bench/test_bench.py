@@ -10,6 +10,7 @@ import sys
 
 import pytest
 from mpi4py import MPI
+from maepetsc.solve import petsc
 from tests.helpers import ROOT
 
 serial_only = pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="the benchmark launches mpirun itself")
@@ -93,6 +94,7 @@ def test_bench_scaling_table_and_plot(bench):
     table = [line for line in md.splitlines() if line.startswith("| ") and "," in line.split("|")[1]]
     assert len([line for line in table if line.count("|") == 20]) == 4      # one row per run
     assert "Fitted exponent" in md and "Targets" in md
+    assert res["machine"]["blas"] == petsc.blas_library() and f"BLAS {res['machine']['blas']}," in md
     png = (out / "bench.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert not list((out / "runs").glob("*-fields/fields.vtu"))         # fields timed, then removed
@@ -143,6 +145,7 @@ def test_bench_rows(tmp_path):
     assert two["tip_uz_mm"] == pytest.approx(path["tip_uz_mm"], rel=1e-7)
     table = (out / "rows.md").read_text()
     assert table.count("\n| extension") == 2 and "| paper |" in table and table in stdout
+    assert f"BLAS {petsc.blas_library()};" in table
 
 
 @serial_only

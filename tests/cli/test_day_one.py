@@ -324,6 +324,7 @@ def test_result_json_records_the_mesh_and_the_versions(small_solve):
     assert res["mesh"]["file"] is None and res["mesh"]["h_beam_mm"] == 1.25 and res["params"]["h_beam_mm"] == 1.25
     assert res["versions"]["maepetsc"] == maepetsc.__version__
     assert res["versions"]["PETSc"] == petsc.version_string() and res["versions"]["numba"]
+    assert res["versions"]["BLAS"] == petsc.blas_library()
 
 
 @pytest.fixture(scope="module")

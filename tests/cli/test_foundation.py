@@ -29,6 +29,25 @@ def test_petsc_has_mumps_and_dir_found():
     assert petsc.has_mumps()
 
 
+def test_blas_library_names_the_kernels_openblas_runs():
+    """``petsc.blas_library()`` reports the BLAS under PETSc and MUMPS: with OpenBLAS its version
+    and the kernels it runs, which follow ``OPENBLAS_CORETYPE``; ``info`` and the results'
+    ``versions`` print it."""
+    here = petsc.blas_library()
+    assert here and here != "unknown", here
+    if not here.startswith("OpenBLAS") or os.uname().machine != "x86_64":
+        return
+    code = "from maepetsc.solve import petsc; print(petsc.blas_library())"
+    for core in ("Sandybridge", "Haswell"):        # AVX / AVX2 kernels: every x86-64 CPU with AVX2
+        env = dict(os.environ, OPENBLAS_CORETYPE=core.upper())
+        r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                           timeout=60, env=env)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.strip().startswith("OpenBLAS 0.") and f"({core} kernels, " in r.stdout, r.stdout
+    r = _cli("info")
+    assert r.returncode == 0 and f"BLAS (PETSc, MUMPS): {here}" in r.stdout, r.stdout
+
+
 def test_split_petsc_args():
     ours, pets = split_petsc_args(["solve", "-snes_monitor", "--H0", "-40000", "-snes_linesearch_type", "bt",
                                    "-o", "out", "-ksp_rtol", "-1e-3", "--air", "paper"])
