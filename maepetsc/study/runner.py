@@ -44,7 +44,7 @@ from maepetsc.model import config as cfgmod
 from maepetsc.fem import mesh3d
 from maepetsc.model.config import ConfigError, Key
 from maepetsc.post import output, perf, quantities
-from maepetsc.solve import loadpath, problem
+from maepetsc.solve import loadpath, petsc, problem
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.modes import bending_frequencies
 from maepetsc.solve.problem import Cantilever
@@ -419,6 +419,8 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
         f"{sum(len(c.branches) for c in study.cases) - n_todo} up to date"
         + (f"; cases distributed over {comm.size} ranks" if mode == "cases" else ""))
     work = [c for c in study.cases if todo[c.name]]
+    if mode == "cases" and work:
+        _init_slepc_everywhere()
     for case in study.cases:
         if not todo[case.name]:
             log(f"{case.name:24s} up to date ({', '.join(case.branches)}), skipped")
@@ -456,6 +458,17 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
     info["wall_s"] = time.perf_counter() - t_start
     info["progress"] = lines
     return info
+
+
+def _init_slepc_everywhere() -> None:
+    """slepc4py on every rank before the cases are shared out. Initialised only on the ranks whose
+    cases compute modes (a rank may get none: fewer cases to compute than ranks), it leaves those
+    ranks a collective step in PETSc's clean-up at the exit that the others never join, and the
+    process hangs there. Without slepc4py the modes are skipped, as in the cases."""
+    try:
+        petsc.init_slepc()
+    except RuntimeError:
+        pass
 
 
 def _run_all(study, work, todo, meshes, mode, comm, PETSc, out, progress, verbose, pool, t_epoch) -> dict:

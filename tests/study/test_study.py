@@ -17,7 +17,7 @@ from maepetsc.study import figures, layout
 from maepetsc.post import quantities
 from maepetsc.study import runner as studymod
 from maepetsc.solve.problem import Cantilever
-from tests.helpers import DATA, assert_partitioned
+from tests.helpers import DATA, assert_partitioned, run_cli, serial_only
 from tests.solve.helpers import beam_formula_mm
 
 SMALL = os.path.join(DATA, "study_small.toml")
@@ -383,3 +383,35 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
     assert settings_hash(cfgmod.validate({}), [40000.0]) == settings_hash(k, [40000.0])
     assert settings_hash(c.replace(ms_law="froehlich"), [40000.0]) != settings_hash(c, [40000.0])
     assert settings_hash(c.replace(motion_model="neo-hookean"), [40000.0]) != settings_hash(c, [40000.0])
+
+
+ONE_CASE = """title = "one case, two fields"
+H0 = [0.0, 20e3]
+air = ["extension"]
+cases = [{ sample = 4, params = "fitted" }]
+
+[solve]
+h_beam = 1.25
+box = [30.0, 30.0, 45.0]
+"""
+
+
+@serial_only
+def test_study_with_a_rank_without_cases_exits(tmp_path):
+    """Cases distributed over 2 ranks with one case to compute: the rank without a case ends too.
+    slepc4py initialised only on the rank whose case computes modes left that rank waiting at the
+    exit in a collective clean-up the other rank never joined (the run hung after its last line).
+    The same with the study resumed: one case up to date, one recomputed."""
+    f = tmp_path / "one.toml"
+    f.write_text(ONE_CASE)
+    out = tmp_path / "out"
+    p, _ = run_cli(["study", str(f), "-o", str(out)], n=2, timeout=120)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    assert "cases distributed over 2 ranks" in p.stdout and "2 branch(es) computed" in p.stdout
+    two = tmp_path / "two.toml"
+    two.write_text(ONE_CASE.replace('cases = [{ sample = 4, params = "fitted" }]',
+                                    'cases = [{ sample = 4, params = "fitted" }, { sample = 1, params = "formula" }]'))
+    p, _ = run_cli(["study", str(two), "-o", str(out)], n=2, timeout=120)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    assert "2 branch(es) computed, 2 up to date" in p.stdout, p.stdout[-2000:]
+
