@@ -252,6 +252,8 @@ ORDERINGS_DEFAULT = {"h_beam": 0.16, "ranks": [1, 2], "icntl_7": [0, 2, 3, 4, 5,
 ROWS_DEFAULT = {"repeats": 3, "petsc_options": [],
                 "paper": {"h_beam": 0.625, "box": [60.0, 60.0, 90.0], "H0": -20000.0},
                 "extension": {"h_beam": 0.25, "box": [60.0, 60.0, 90.0], "H0": -40000.0}}
+# bench study (maepetsc.bench.study): a study file as whole mpirun processes ("": the default study)
+STUDY_DEFAULT = {"file": "", "ranks": 2, "warmup": 1, "repeats": 3, "petsc_options": []}
 SCALING_KEYS = [
     Key("output", str, "out/bench", "output directory (bench.json, bench.md, bench.png, runs/)"),
     Key("h_beam", list, [0.45, 0.16], "element sizes in the beam, mm (dofs grow about as h_beam^-1.8)"),
@@ -269,6 +271,8 @@ SCALING_KEYS = [
         "(PETSc's -pc_factor_mat_ordering_type, given to MUMPS as ICNTL(7) = 1)"),
     Key("rows", dict, ROWS_DEFAULT, "bench rows: repeats (processes per row, the median kept), petsc_options "
         "(of every row), paper and extension (the rows' meshes and fields: h_beam, box in mm, H0 in A/m)"),
+    Key("study", dict, STUDY_DEFAULT, "bench study: file (study TOML; \"\": the default study), ranks, warmup "
+        "(runs not counted), repeats (runs counted, the median kept), petsc_options (of every run)"),
 ]
 
 
@@ -283,6 +287,7 @@ def load_scaling_config(path=None) -> dict:
     cfg = cfgmod.check_table(SCALING_KEYS, spec, source=str(path))
     cfg["orderings"] = dict(ORDERINGS_DEFAULT, **cfg["orderings"])
     cfg["rows"] = _check_rows(dict(ROWS_DEFAULT, **cfg["rows"]), path)
+    cfg["study"] = _check_study(dict(STUDY_DEFAULT, **cfg["study"]), path)
     for k in (k for k in SCALING_KEYS if k.type is list):
         if not isinstance(cfg[k.name], list):
             raise cfgmod.ConfigError(f"{path}: {k.name} = {cfg[k.name]!r}: expected a list ({k.help})")
@@ -332,6 +337,22 @@ def _check_rows(r: dict, path) -> dict:
             raise cfgmod.ConfigError(f"{path}: rows.{key}: {e}") from None
         r[key] = m
     return r
+
+
+def _check_study(st: dict, path) -> dict:
+    """The ``[study]`` table with its defaults filled in; ConfigError for a bad entry."""
+    extra = sorted(set(st) - set(STUDY_DEFAULT))
+    if extra:
+        raise cfgmod.ConfigError(f"{path}: study: unknown key(s) {extra}")
+    if not isinstance(st["file"], str):
+        raise cfgmod.ConfigError(f"{path}: study.file = {st['file']!r}: expected a path (\"\": the default study)")
+    for key, low in (("ranks", 1), ("warmup", 0), ("repeats", 1)):
+        v = st[key]
+        if not isinstance(v, int) or isinstance(v, bool) or v < low:
+            raise cfgmod.ConfigError(f"{path}: study.{key} = {v!r}: expected an integer >= {low}")
+    if not isinstance(st["petsc_options"], list):
+        raise cfgmod.ConfigError(f"{path}: study.petsc_options = {st['petsc_options']!r}: expected a list")
+    return st
 
 
 def _phases(t: dict) -> dict:

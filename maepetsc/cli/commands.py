@@ -444,6 +444,7 @@ def convergence(args) -> int:
 
 def bench(args) -> int:
     from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d, rows as benchrows, scaling3d
+    from maepetsc.bench import study as benchstudy
 
     if args.what == "kernels":
         print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements or 200_000), indent=1))
@@ -460,7 +461,7 @@ def bench(args) -> int:
         print(scaling3d.scaling3d_markdown(res))
     elif args.what == "step3d":
         print(json.dumps(scaling3d.bench_step3d(log=lambda s: print(s, file=sys.stderr, flush=True)), indent=1))
-    elif args.what in ("scaling", "orderings", "rows"):
+    elif args.what in ("scaling", "orderings", "rows", "study"):
         from mpi4py import MPI
 
         if MPI.COMM_WORLD.size > 1:
@@ -470,10 +471,12 @@ def bench(args) -> int:
 
         _check_output_dirs(petsc.init(), getattr(args, "output", None) or cfg["output"])
         run = {"scaling": benchmod.bench_scaling, "orderings": benchmod.bench_orderings,
-               "rows": benchrows.bench_rows}[args.what]
+               "rows": benchrows.bench_rows, "study": benchstudy.bench_study}[args.what]
         res = run(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
         if args.what == "rows":
             print(benchrows.rows_markdown(res))
+        elif args.what == "study":
+            print(benchstudy.study_markdown(res))
     return EXIT_OK
 
 

@@ -244,7 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     cv.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     b = sub.add_parser("bench", help="benchmarks that print JSON figures")
     b.add_argument("what", choices=["kernels", "kernels3d", "solve", "scaling", "orderings", "scaling3d", "step3d",
-                                    "rows"],
+                                    "rows", "study"],
                    help="kernels: batched residual+Jacobian loop; kernels3d: the same for P1 and P2 tets; solve: sample 4 fitted at -40 kA/m, "
                    "about 20k and 100k dofs, 1 and 2 ranks; scaling: time per phase and peak memory vs dofs on "
                    "1 and 2 ranks, fitted exponent (bench.json, bench.md, bench.png); orderings: MUMPS "
@@ -252,10 +252,12 @@ def build_parser() -> argparse.ArgumentParser:
                    "fieldsplit vs dofs on 1 and 2 ranks, fitted exponents (a Markdown table; -o DIR: scaling3d.json, "
                    "scaling3d.md); step3d: the first Newton step's linear solve alone, both solvers, 48k to 250k dofs "
                    "(JSON); rows: the solver work and time of the paper and extension reference rows, whole "
-                   "processes (rows.json, rows.md; the file's [rows] table)")
+                   "processes (rows.json, rows.md; the file's [rows] table); study: a study file (default: the "
+                   "default study) as whole mpirun processes, wall and CPU time and solver work per run "
+                   "(study.json, study.md; the file's [study] table)")
     b.add_argument("config", nargs="?", default=None,
-                   help="scaling/orderings/rows: benchmark TOML file [default: runs/bench.toml]")
-    b.add_argument("-o", "--output", default=None, help="scaling/orderings/rows: output directory "
+                   help="scaling/orderings/rows/study: benchmark TOML file [default: runs/bench.toml]")
+    b.add_argument("-o", "--output", default=None, help="scaling/orderings/rows/study: output directory "
                    "[default: the file's output]")
     b.add_argument("--n-elements", type=int, default=None,
                    help="cells [default: 200000 (kernels); 40000 P1 and 8000 P2 tets (kernels3d)]")

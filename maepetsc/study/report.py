@@ -259,8 +259,38 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
             fh.write("\n".join(L))
 
 
+def case_work(out, case) -> dict | None:
+    """The solver work of one case from its branch files in ``out`` (None without any): ``dofs``,
+    ``compute_s`` (the branches' wall times), the sums over the branches of ``newton_iterations``
+    (Jacobian evaluations), ``numeric_factorization``, ``triangular_solve``, ``krylov_iterations``,
+    ``modal_numeric_factorization`` and ``modal_triangular_solve`` (None when a branch was stored
+    without its counts), and ``coarse_path_numeric_factorization`` (None without a coarse path)."""
+    recs = [r for r in (read_branch(out, case, k) for k in case.branches) if r]
+    if not recs:
+        return None
+    done = all("counts" in r for r in recs)
+
+    def tot(*key):
+        if not done:
+            return None
+        vals = [r["counts"] for r in recs]
+        for k in key:
+            vals = [v[k] for v in vals]
+        return sum(vals)
+    # the branches computed in one run share one coarse path (each record holds it)
+    coarse = [r["two_level"]["coarse_path"]["numeric_factorization"] for r in recs
+              if "coarse_path" in (r.get("two_level") or {})]
+    return {"dofs": recs[0].get("dofs"), "newton_iterations": tot("jacobian_evaluations"),
+            "numeric_factorization": tot("numeric_factorization"), "triangular_solve": tot("triangular_solve"),
+            "krylov_iterations": tot("krylov_iterations"),
+            "modal_numeric_factorization": tot("modal", "numeric_factorization"),
+            "modal_triangular_solve": tot("modal", "triangular_solve"),
+            "coarse_path_numeric_factorization": max(coarse) if coarse else None,
+            "compute_s": sum(r.get("wall_s") or 0.0 for r in recs)}
+
+
 def _work_section(study, out) -> list:
-    """The solver work per case: the ``counts`` of its branch files (and their coarse path's)."""
+    """The solver work per case (:func:`case_work`)."""
     L = ["## Solver work", "",
          "Per case, summed over its branches: Newton iterations (Jacobian evaluations, those of rejected "
          "load steps included), MUMPS numeric factorizations and triangular solves on the case's mesh "
@@ -271,26 +301,13 @@ def _work_section(study, out) -> list:
          "| modal triangular solves | coarse path factorizations | compute (s) |",
          "|---|---|---|---|---|---|---|---|---|---|"]
     for c in study.cases:
-        recs = [r for r in (read_branch(out, c, k) for k in c.branches) if r]
-        if not recs:
+        w = case_work(out, c)
+        if w is None:
             continue
-        done = all("counts" in r for r in recs)
-
-        def tot(*key):
-            if not done:
-                return None
-            vals = [r["counts"] for r in recs]
-            for k in key:
-                vals = [v[k] for v in vals]
-            return sum(vals)
-        # the branches computed in one run share one coarse path (each record holds it)
-        coarse = [r["two_level"]["coarse_path"]["numeric_factorization"] for r in recs
-                  if "coarse_path" in (r.get("two_level") or {})]
-        L.append(f"| {c.name} | {recs[0].get('dofs')} | {_f(tot('jacobian_evaluations'), '{}')} | "
-                 f"{_f(tot('numeric_factorization'), '{}')} | {_f(tot('triangular_solve'), '{}')} | "
-                 f"{_f(tot('krylov_iterations'), '{}')} | {_f(tot('modal', 'numeric_factorization'), '{}')} | "
-                 f"{_f(tot('modal', 'triangular_solve'), '{}')} | {max(coarse) if coarse else '—'} | "
-                 f"{sum(r.get('wall_s') or 0.0 for r in recs):.1f} |")
+        cells = [_f(w[k], "{}") for k in ("newton_iterations", "numeric_factorization", "triangular_solve",
+                                          "krylov_iterations", "modal_numeric_factorization",
+                                          "modal_triangular_solve", "coarse_path_numeric_factorization")]
+        L.append(f"| {c.name} | {w['dofs']} | " + " | ".join(cells) + f" | {w['compute_s']:.1f} |")
     return L + [""]
 
 

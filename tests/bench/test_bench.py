@@ -166,6 +166,64 @@ def test_bench_rows_config_errors(tmp_path):
     assert rows["paper"] == {"h_beam": 0.625, "box": [60.0, 60.0, 90.0], "H0": -20000.0} and rows["repeats"] == 3
 
 
+STUDY_TINY = """title = "bench study (test)"
+H0 = [0.0, 20e3]
+air = ["extension"]
+cases = [{ sample = 4, params = "fitted" }, { sample = 1, params = "formula" }]
+
+[solve]
+h_beam = 1.25
+box = [30.0, 30.0, 45.0]
+"""
+
+
+@serial_only
+def test_bench_study(tmp_path):
+    """``bench study`` on a two-case study on 2 ranks: one warm-up and two counted whole processes,
+    each with its fields and the solver work summed over the cases' branch files, the same results
+    in both; the table printed and written."""
+    st = tmp_path / "tiny_study.toml"
+    st.write_text(STUDY_TINY)
+    text = f'output = "unused"\n[study]\nfile = "{st}"\nranks = 2\nwarmup = 1\nrepeats = 2\n'
+    out, stdout = _run_bench("study", text, tmp_path)
+    res = json.loads((out / "study.json").read_text())
+    assert res["study_file"] == str(st) and res["ranks"] == 2 and len(res["runs"]) == 2
+    assert res["results_identical"] and res["machine"]["blas"] == petsc.blas_library()
+    for r in res["runs"]:
+        assert r["fields"] == r["converged"] == 4, r
+        assert r["cpu_s"] > 0 and r["process_wall_s"] > r["study_wall_s"] > 0, r
+        w = r["work"]
+        assert w["newton_iterations"] >= w["numeric_factorization"] > 0 and w["coarse_path_numeric_factorization"] == 0
+        assert w["triangular_solve"] >= w["newton_iterations"] and w["modal_numeric_factorization"] >= r["fields"], w
+    assert res["runs"][0]["work"] == res["runs"][1]["work"]
+    assert stdout.count("warm-up 1/3") == 1 and "run 3/3" in stdout
+    table = (out / "study.md").read_text()
+    assert table.count("\n| 1 |") == table.count("\n| 2 |") == 1 and "identical in every run" in table
+    assert table in stdout and f"mpirun -n 2 python -m maepetsc study {st} -o DIR" in table
+
+
+@serial_only
+def test_bench_study_config_errors(tmp_path):
+    from maepetsc.bench import benchmarks
+    from maepetsc.model.config import ConfigError
+
+    for text, what in (("[study]\nranks = 0", "study.ranks"), ("[study]\nwarmup = -1", "study.warmup"),
+                       ("[study]\nrepeats = 1.5", "study.repeats"), ("[study]\nsize = 1", "study: unknown"),
+                       ("[study]\nfile = 3", "study.file"), ("[study]\npetsc_options = '-x'", "study.petsc_options")):
+        f = tmp_path / "b.toml"
+        f.write_text(text)
+        with pytest.raises(ConfigError, match=what):
+            benchmarks.load_scaling_config(str(f))
+    st = benchmarks.load_scaling_config(benchmarks.default_config_file())["study"]
+    assert st == {"file": "", "ranks": 2, "warmup": 1, "repeats": 3, "petsc_options": []}
+    # a missing study file: one line, exit 2, before any run
+    f = tmp_path / "b.toml"
+    f.write_text(f'[study]\nfile = "{tmp_path / "nothing.toml"}"\n')
+    p = subprocess.run([sys.executable, "-m", "maepetsc", "bench", "study", str(f), "-o", str(tmp_path / "o")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "nothing.toml" in p.stderr and not (tmp_path / "o" / "study.json").exists(), p.stderr
+
+
 def test_fit_exponent():
     from maepetsc.bench.benchmarks import fit_exponent
 
