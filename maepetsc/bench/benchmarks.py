@@ -147,6 +147,18 @@ def _case_flags(case: dict) -> list:
     return out
 
 
+def write_result(out: str, name: str, res: dict, markdown: str) -> None:
+    """A benchmark's result: ``res`` as ``out/NAME.json`` and ``markdown`` as ``out/NAME.md``, each
+    written atomically (``out`` made if need be)."""
+    import os
+
+    os.makedirs(out, exist_ok=True)
+    outmod.write_json(os.path.join(out, f"{name}.json"), res)
+    with outmod.atomic_path(os.path.join(out, f"{name}.md")) as tmp:
+        with open(tmp, "w") as f:
+            f.write(markdown)
+
+
 def load_average() -> list:
     """The 1, 5 and 15 minute load averages (Linux), or [] elsewhere."""
     try:
@@ -489,10 +501,7 @@ def bench_scaling(cfg: dict, output=None, log=print) -> dict:
     res["machine"]["load_average_at_end"] = load_average()
     res["wall_s"] = time.perf_counter() - t_start
 
-    outmod.write_json(os.path.join(out, "bench.json"), res)
-    with outmod.atomic_path(os.path.join(out, "bench.md")) as tmp:
-        with open(tmp, "w") as f:
-            f.write(scaling_markdown(res))
+    write_result(out, "bench", res, scaling_markdown(res))
     plot_scaling(res, os.path.join(out, "bench.png"))
     log(f"wrote {out}/bench.json, bench.md, bench.png ({res['wall_s']:.0f} s)")
     return res
@@ -685,7 +694,6 @@ def bench_orderings(cfg: dict, output=None, log=print) -> dict:
             f"(x{nn}), factor entries {mu.get('factor_entries', 0):,}, MUMPS {mu.get('memory_MB_max_rank')} MB/rank, "
             f"total {p['total']:.2f} s; load {row['load_average_before'][:1]}")
 
-    outmod.write_json(os.path.join(out, "orderings.json"), res)
     lines = [f"# bench orderings: {_case_text(cfg['case'])}, h_beam {h} mm", "",
              "Real mesh only (the coarse path's factorizations excluded); times: maximum over the ranks.", "",
              "| ranks | option | ordering used | dofs | analysis (s) | factorization, each (s) | "
@@ -705,9 +713,7 @@ def bench_orderings(cfg: dict, output=None, log=print) -> dict:
             why = ("MUMPS INFOG(1) = -38: this MUMPS build has no PT-SCOTCH/ParMETIS for the parallel analysis"
                    if "INFOG(1) = -38" in f["error"] else f["error"][-300:])
             lines.append(f"* {f['ranks']} ranks, {f['option']}: {why}")
-    with outmod.atomic_path(os.path.join(out, "orderings.md")) as tmp:
-        with open(tmp, "w") as f:
-            f.write("\n".join(lines) + "\n")
+    write_result(out, "orderings", res, "\n".join(lines) + "\n")
     log(f"wrote {out}/orderings.json, orderings.md")
     return res
 

@@ -21,9 +21,8 @@ import sys
 import tempfile
 import time
 
-from maepetsc.bench.benchmarks import _case_flags, _env, _machine, load_average
+from maepetsc.bench.benchmarks import _case_flags, _env, _machine, load_average, write_result
 from maepetsc.model import config as cfgmod
-from maepetsc.post import output as outmod
 from maepetsc.solve import problem
 
 # (row name, mesh key of the [rows] table, extra solve keys)
@@ -110,11 +109,7 @@ def bench_rows(cfg: dict, output=None, log=print) -> dict:
                 f"{row['numeric_factorizations']} factorizations (+{row['coarse_path_factorizations']} coarse), "
                 f"{row['process_wall_s']['median']:.2f} s")
     res["load_average_at_end"] = load_average()
-    os.makedirs(out, exist_ok=True)
-    outmod.write_json(os.path.join(out, "rows.json"), res)
-    with outmod.atomic_path(os.path.join(out, "rows.md")) as tmp:
-        with open(tmp, "w") as f:
-            f.write(rows_markdown(res))
+    write_result(out, "rows", res, rows_markdown(res))
     log(f"wrote {out}/rows.json, rows.md")
     return res
 

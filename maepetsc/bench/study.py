@@ -21,9 +21,7 @@ import sys
 import tempfile
 import time
 
-from maepetsc.bench.benchmarks import _env, _machine, load_average
-from maepetsc.model import config as cfgmod
-from maepetsc.post import output as outmod
+from maepetsc.bench.benchmarks import _env, _machine, load_average, write_result
 from maepetsc.study import report, runner
 
 # the solver work of a run: report.case_work's keys summed over the cases
@@ -95,11 +93,7 @@ def bench_study(cfg: dict, output=None, log=print) -> dict:
     res["cpu_s_median"] = statistics.median(r["cpu_s"] for r in res["runs"])
     res["results_identical"] = len({r["results_sha256"] for r in res["runs"]}) == 1
     res["load_average_at_end"] = load_average()
-    os.makedirs(out, exist_ok=True)
-    outmod.write_json(os.path.join(out, "study.json"), res)
-    with outmod.atomic_path(os.path.join(out, "study.md")) as tmp:
-        with open(tmp, "w") as f:
-            f.write(study_markdown(res))
+    write_result(out, "study", res, study_markdown(res))
     log(f"wrote {out}/study.json, study.md")
     return res
 
