@@ -39,8 +39,9 @@ def _cpu_children_s() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def run_once(cfg: dict, path: str, out: str) -> dict:
-    """One ``mpirun`` of the study ``path`` into ``out``: times, fields, solver work, results digest."""
+def run_once(cfg: dict, study, path: str, out: str) -> dict:
+    """One ``mpirun`` of the study file ``path`` (``study``, as loaded from it) into ``out``: times,
+    fields, solver work, results digest."""
     st = cfg["study"]
     cmd = [*cfg["mpirun"], "-n", str(st["ranks"]), sys.executable, "-m", "maepetsc", "study", path, "-o", out,
            *map(str, st["petsc_options"])]
@@ -58,7 +59,6 @@ def run_once(cfg: dict, path: str, out: str) -> dict:
         rows = list(csv.DictReader(f))
     with open(csv_path, "rb") as f:
         digest = hashlib.sha256(f.read()).hexdigest()
-    study = runner.load(path)
     # a fresh run stores every branch with its counts; a case without a coarse path adds none
     work = {k: 0 for k in WORK}
     for c in study.cases:
@@ -76,13 +76,13 @@ def bench_study(cfg: dict, output=None, log=print) -> dict:
     st = cfg["study"]
     out = output or cfg["output"]
     path = study_file(st)
-    runner.load(path)                        # a bad study file fails here, before any run
+    study = runner.load(path)                # a bad study file fails here, before any run
     res = {"machine": _machine(), "study_file": path, "ranks": st["ranks"], "warmup": st["warmup"],
            "repeats": st["repeats"], "petsc_options": [str(o) for o in st["petsc_options"]], "runs": []}
     with tempfile.TemporaryDirectory() as d:
         for k in range(st["warmup"] + st["repeats"]):
             counted = k >= st["warmup"]
-            r = run_once(cfg, path, os.path.join(d, f"run{k}"))
+            r = run_once(cfg, study, path, os.path.join(d, f"run{k}"))
             if counted:
                 res["runs"].append(r)
             log(f"{'run' if counted else 'warm-up'} {k + 1}/{st['warmup'] + st['repeats']}: "
