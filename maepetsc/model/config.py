@@ -97,13 +97,13 @@ SOLVE_KEYS = [
     Key("output", str, None, "directory for fields (VTU) and the top surface (CSV)"),
     Key("json", str, None, "write the result as JSON to this file"),
     Key("force", bool, False, "write into an output directory that holds results of other settings"),
-    Key("dH0", float, None, "initial H0 continuation step, A/m (default 20 kA/m for the extension air model "
-        "in 2D without magnets, else 5 kA/m)", unit="field"),
+    Key("dH0", float, None, "initial H0 continuation step, A/m (default in 2D without magnets 20 kA/m for the "
+        "extension air model, 10 kA/m for the paper air model; else 5 kA/m)", unit="field"),
     Key("dH0_max", float, None, "largest H0 step, A/m (default 20 kA/m for the extension air model in 2D "
         "without magnets, else 10 kA/m)", unit="field"),
     Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m", unit="field"),
-    Key("gravity_steps", int, None, "initial number of gravity load steps (default 1 for the extension air "
-        "model in 2D without magnets, else 4)"),
+    Key("gravity_steps", int, None, "initial number of gravity load steps (default 1 in 2D without magnets, "
+        "else 4)"),
     Key("linear_solver", str, "lu", "linear solver of the Newton steps: 'lu' (MUMPS; the 2D default), "
         "'fieldsplit' (iterative: FGMRES over beam u (LU), air u (GAMG), psi (BoomerAMG)) or 'auto' (the 3D "
         "default: fieldsplit above 60000 dofs, else lu; docs/3d-solver.md)"),
@@ -259,15 +259,20 @@ def validate(cfg) -> "SolveConfig":
 # take gravity in one step and H0 steps of 20 kA/m: the Newton iterations per step grow slowly with
 # the step (sample 4 fitted, P1 0.5 mm: 3 at 5-10 kA/m, 4-7 at 15-20 kA/m), so the paths to
 # +-40 kA/m of the five samples of runs/paper.toml took 155 iterations against 202 with the small
-# steps. The paper air model (its breakdown search), 3D and magnets keep the small ones.
+# steps. The paper air model's 2D paths take gravity in one step and H0 steps of 10 kA/m: over 64
+# paper-model solves (samples 1-4, +-20 to +-40 kA/m, four meshes and four A) 3,321 factorizations
+# against 3,480 with the small steps, the same tips and breakdown fields to 0.06 kA/m but one that
+# now converges further. 3D and magnets keep the small steps.
 LOAD_STEPS_EXTENSION_2D = {"dH0": 20e3, "dH0_max": 20e3, "gravity_steps": 1}
+LOAD_STEPS_PAPER_2D = {"dH0": 10e3, "dH0_max": 10e3, "gravity_steps": 1}
 LOAD_STEPS = {"dH0": 5e3, "dH0_max": 10e3, "gravity_steps": 4}
 
 
 def load_step_defaults(out: dict) -> dict:
     """The load-step keys' defaults for the config ``out`` (air, dim, magnet filled in)."""
-    large = out["air"] == "extension" and out["dim"] == 2 and not out["magnet"]
-    return LOAD_STEPS_EXTENSION_2D if large else LOAD_STEPS
+    if out["dim"] != 2 or out["magnet"]:
+        return LOAD_STEPS
+    return LOAD_STEPS_EXTENSION_2D if out["air"] == "extension" else LOAD_STEPS_PAPER_2D
 
 
 def _default_far_field(out: dict) -> str:

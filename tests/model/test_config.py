@@ -66,16 +66,18 @@ def test_defaults_follow_the_dimension():
 
 
 def test_load_step_defaults_follow_the_model():
-    """docs/numerics.md, load steps: gravity in one step and H0 steps of 20 kA/m for the extension
-    air model in 2D without magnets; four gravity steps and 5 -> 10 kA/m otherwise. Given keys win,
-    a given dH0_max bounds the default first step, and the filled keys follow on replace."""
+    """docs/numerics.md, load steps: in 2D without magnets gravity in one step and H0 steps of
+    20 kA/m (extension air model) or 10 kA/m (paper air model); four gravity steps and 5 -> 10 kA/m
+    in 3D and with magnets. Given keys win, a given dH0_max bounds the default first step, and the
+    filled keys follow on replace."""
     def steps(c):
         return c.dH0, c.dH0_max, c.gravity_steps
 
     cfg = config.validate({})
     assert steps(cfg) == (20e3, 20e3, 1) and not {"dH0", "dH0_max", "gravity_steps"} & set(cfg.given)
+    assert steps(cfg.replace(air="paper")) == (10e3, 10e3, 1)
     magnet = [{"center_mm": [30.0, -20.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 1e5}]
-    for changes in ({"air": "paper"}, {"dim": 3}, {"magnet": magnet}):
+    for changes in ({"dim": 3}, {"magnet": magnet}, {"air": "paper", "dim": 3}, {"air": "paper", "magnet": magnet}):
         assert steps(cfg.replace(**changes)) == (5e3, 10e3, 4), changes
     assert steps(config.validate({"air": "paper"}).replace(air="extension")) == (20e3, 20e3, 1)
     assert steps(config.validate({"dH0_max": 8e3})) == (8e3, 8e3, 1)
