@@ -33,6 +33,10 @@ P_GR = 6
 N_PARAMS = 7
 PARAM_NAMES = ("kappa", "chi0", "Mr", "gamma", "A", "Mr_z", "G_ratio")
 
+# names of the kernels' law choices; a law's code is its index
+MOTION_MODELS = ("linear", "neo-hookean")          # mesh motion of the extension air (kernels.motion)
+LAW_NAMES = ("linear", "froehlich", "langevin")    # soft-magnetic law M(|H|) (kernels.saturation)
+
 # status flags (0 = fine; larger = worse; a cell keeps the largest it meets)
 OK = 0
 LAMBDA_NOT_CONVERGED = 1   # plane-stress lambda solve did not converge

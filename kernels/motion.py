@@ -28,7 +28,6 @@ from .element import MOTION_LAMBDA, MOTION_MU, deformation_gradient, geometry, p
 from .element_p2 import Q4_DN, Q4_W, physical_grads, point_fields
 from .scatter import scatter_add, zero_outputs
 
-MOTION_MODELS = ("linear", "neo-hookean")
 
 
 @njit(cache=True)

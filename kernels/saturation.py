@@ -27,7 +27,6 @@ from .quadrature import triangle_rule
 from .scatter import loop_result, note_bad, scatter_add, zero_outputs
 
 LINEAR, FROEHLICH, LANGEVIN = 0, 1, 2
-LAW_NAMES = ("linear", "froehlich", "langevin")
 
 
 @njit(cache=True)

@@ -6,7 +6,7 @@ Python API: :func:`maepetsc.solve`, :class:`maepetsc.Model` (:mod:`maepetsc.api`
 """
 import os as _os
 
-__version__ = "0.1.0"
+from maepetsc.version import __version__  # noqa: F401
 
 # One BLAS/OpenMP/Numba/Scotch thread per process unless the user sets these variables: the MPI
 # ranks are the parallelism (2 ranks x 2 BLAS threads on 2 cores would oversubscribe). Set here,

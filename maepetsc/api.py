@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from maepetsc.model import config as cfgmod
-from maepetsc.post import output, quantities
+from maepetsc.post import output
+from maepetsc.solve import quantities
 from maepetsc.solve import loadpath, petsc
 from maepetsc.solve.problem import Cantilever
 

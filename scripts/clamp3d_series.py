@@ -30,7 +30,7 @@ PETSc = petsc_init.init([])
 
 from maepetsc.fem import mesh3d  # noqa: E402
 from maepetsc.model import config as cfgmod  # noqa: E402
-from maepetsc.post import quantities  # noqa: E402
+from maepetsc.solve import quantities  # noqa: E402
 from maepetsc.solve import loadpath  # noqa: E402
 from maepetsc.solve.problem import Cantilever  # noqa: E402
 from maepetsc.study.convergence import analyse  # noqa: E402
@@ -63,7 +63,7 @@ def mesh_section(m) -> tuple[float, float]:
 
 def gravity_tip(cfg, comm=None):
     """(tip u_z m, Cantilever) of the gravity state of ``cfg``; the caller destroys the case."""
-    c = Cantilever(cfgmod.validate(cfg), PETSc, allow_3d=True, comm=comm)
+    c = Cantilever(cfgmod.validate(cfg), PETSc, comm=comm)
     loadpath.run_branches(c, loadpath.branches_of([0.0]))
     s = quantities.state_summary(c, c.X)
     return -s.tip_uz_mm * 1e-3, c, s

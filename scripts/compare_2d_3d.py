@@ -33,7 +33,8 @@ from maepetsc.solve import petsc as petsc_init  # noqa: E402
 PETSc = petsc_init.init([])
 
 from maepetsc.model import config as cfgmod  # noqa: E402
-from maepetsc.post import plotting, quantities  # noqa: E402
+from maepetsc.post import plotting  # noqa: E402
+from maepetsc.solve import quantities  # noqa: E402
 from maepetsc.solve import loadpath  # noqa: E402
 from maepetsc.solve.problem import Cantilever  # noqa: E402
 from maepetsc.study import runner as studymod  # noqa: E402
@@ -69,8 +70,7 @@ def _value(v):
 def rigid_means(cfg, H0) -> dict:
     """Body means of the rigid beam of ``cfg`` at ``H0`` (A/m): H_z, M_x, M_z (A/m), torque per
     volume about y from the applied field (N m / m^3); 3D and 2D alike (x and z components)."""
-    c = Cantilever(cfgmod.validate({**cfg.to_dict(), "rigid": True, "H0": H0, "gravity": False}), PETSc,
-                   allow_3d=True)
+    c = Cantilever(cfgmod.validate({**cfg.to_dict(), "rigid": True, "H0": H0, "gravity": False}), PETSc)
     c.set_load(1.0, H0)
     ok, _, reason = c.solver.solve(c.X)
     if not ok:
@@ -86,7 +86,7 @@ def rigid_means(cfg, H0) -> dict:
 
 
 def gravity_tip_mm(cfg) -> float:
-    c = Cantilever(cfgmod.validate({**cfg.to_dict(), "H0": 0.0}), PETSc, allow_3d=True)
+    c = Cantilever(cfgmod.validate({**cfg.to_dict(), "H0": 0.0}), PETSc)
     loadpath.run_branches(c, loadpath.branches_of([0.0]))
     t = quantities.state_summary(c, c.X).tip_uz_mm
     c.destroy()

@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from maepetsc.model import config as cfgmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve import petsc
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.problem import Cantilever

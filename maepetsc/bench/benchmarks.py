@@ -20,12 +20,12 @@ from kernels.constants import param_row
 from kernels.loops import assemble_energy_cells, energy_cells
 from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
 import maepetsc
-from maepetsc import __version__
+from maepetsc.version import __version__
 from maepetsc.bench.random_cells import random_triangles
 from maepetsc.model import config as cfgmod, quantity
 from maepetsc.model.config import Key
 from maepetsc.post import output as outmod, plotting
-from maepetsc.post.perf import ORDERINGS, PARALLEL_ORDERINGS
+from maepetsc.solve.perf import ORDERINGS, PARALLEL_ORDERINGS
 from maepetsc.solve import petsc
 
 

@@ -23,7 +23,7 @@ import time
 
 from maepetsc.bench.benchmarks import _case_flags, _env, _machine, load_average, write_result
 from maepetsc.model import config as cfgmod
-from maepetsc.solve import problem
+from maepetsc.fem import meshing
 
 # (row name, mesh key of the [rows] table, extra solve keys)
 ROWS = (("paper", "paper", {"air": "paper"}),
@@ -40,7 +40,7 @@ def write_meshes(rows_cfg: dict, workdir: str) -> dict:
         path = os.path.join(workdir, f"{key}.msh")
         cfg = cfgmod.validate({"sample": 4, "params": "fitted", "air": air, "far_field": "box",
                                "h_beam": m["h_beam"], "box": m["box"], "H0": m["H0"], "write_mesh": path})
-        _, err = problem.build_mesh_here(cfg)
+        _, err = meshing.build_mesh(cfg.mesh_spec)
         if err:
             raise cfgmod.ConfigError(f"rows.{key}: {err}")
         out[key] = (path, {"H0": float(m["H0"])},

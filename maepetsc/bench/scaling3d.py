@@ -127,8 +127,7 @@ def one_step(h_beam_mm: float, solver: str) -> dict:
     from maepetsc.solve.problem import Cantilever
 
     PETSc = petsc.init()
-    c = Cantilever(cfgmod.validate(dict(SOLVE_CASE, dim=3, h_beam=h_beam_mm, linear_solver=solver)), PETSc,
-                   allow_3d=True)
+    c = Cantilever(cfgmod.validate(dict(SOLVE_CASE, dim=3, h_beam=h_beam_mm, linear_solver=solver)), PETSc)
     c.set_load(0.25, 0.0)
     s = c.solver
     F, y = c.X.duplicate(), c.X.duplicate()

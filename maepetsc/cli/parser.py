@@ -13,7 +13,7 @@ import re
 import signal
 import sys
 
-from maepetsc import __version__
+from maepetsc.version import __version__
 from maepetsc.fit import keys as fitkeys
 from maepetsc.model import config as cfgmod
 from maepetsc.model.quantity import looks_like_value
@@ -98,18 +98,9 @@ def add_config_options(p: argparse.ArgumentParser, keys) -> None:
             p.add_argument(flag, nargs="?", const=True, type=_bool, metavar="BOOL", **kw)
         elif k.nargs:
             p.add_argument(flag, nargs=k.nargs, type=typ, metavar=k.name.upper(), **kw)
-        elif k.name in ("air",):
-            p.add_argument(flag, choices=["extension", "paper"], **kw)
-        elif k.name in ("ms_law",):
-            p.add_argument(flag, choices=["linear", "froehlich", "langevin"], **kw)
-        elif k.name in ("far_field",):
-            p.add_argument(flag, choices=["box", "kelvin"], **kw)
-        elif k.name in ("params",):
-            p.add_argument(flag, choices=["formula", "fitted"], **kw)
-        elif k.name in ("u_degree",):
-            p.add_argument(flag, type=int, choices=[1, 2], metavar="{1,2}", **kw)
-        elif k.name in ("mesh_unit",):
-            p.add_argument(flag, choices=["m", "mm"], **kw)
+        elif k.allowed:          # checked by the config: one line naming the key and the allowed values
+            p.add_argument(flag, type=str if k.enum else k.type, metavar="{" + ",".join(map(str, k.allowed)) + "}",
+                           **kw)
         else:
             short = ["-o"] if k.name == "output" else []
             p.add_argument(*short, flag, type=typ, metavar=k.name.upper(), **kw)

@@ -417,17 +417,6 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
         return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry, geometry)
 
 
-def cantilever_mesh3d_of(cfg, order: int = 1) -> Mesh3D:
-    """The 3D mesh of a validated ``dim = 3`` config (keys in mm: length, thickness, width,
-    corner_radius, box = d_left d_right d_z (d_z also the half width), h_beam, h_far; symmetry)."""
-    d_left, d_right, d_z = (v * 1e-3 for v in cfg["box"])
-    h_far = cfg.get("h_far")
-    return cantilever_mesh3d(L=cfg["length"] * 1e-3, a=cfg["thickness"] * 1e-3, b=cfg["width"] * 1e-3,
-                             corner_radius=cfg["corner_radius"] * 1e-3, d_left=d_left, d_right=d_right, d_z=d_z,
-                             h_beam=cfg["h_beam"] * 1e-3, h_far=None if h_far is None else h_far * 1e-3,
-                             symmetry=cfg["symmetry"], order=order)
-
-
 def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None = None,
                   h_far: float | None = None, grading: float = 0.25, symmetry: str = "y0",
                   order: int = 1) -> Mesh3D:

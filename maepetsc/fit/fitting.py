@@ -66,7 +66,9 @@ from maepetsc.fit.smoothing import fit_shape, SmoothingError
 from maepetsc.model import config as cfgmod, materials
 from maepetsc.model.config import ConfigError, Key
 from maepetsc.model.geometry import Beam, beam_of
-from maepetsc.post import output, quantities
+from maepetsc.post import output
+from maepetsc.solve import quantities
+from maepetsc.solve import perf
 from maepetsc.solve.continuation import ContinuationError
 
 # Levenberg-Marquardt damping relative to diag(J^T J): small, because the estimates are strongly
@@ -609,7 +611,7 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
     }
     if truth is not None:
         result["truth"] = truth
-    result["versions"] = output.versions()
+    result["versions"] = perf.versions()
     return FitResult(result, {str(r.record["sample"]): r for r in records})
 
 
@@ -739,6 +741,6 @@ def synthetic_main(args, PETSc, log) -> dict:
         measmod.write_csv(os.path.join(out, "measurements.csv"), meas.rows(), comments=[
             f"synthetic measurements from {args.file}: sigma = {spec['sigma_mm']:g} mm, seed {spec['seed']}"])
         output.write_json(os.path.join(out, "truth.json"), dict(truth, model={k: solve[k] for k in solve},
-                                                                 inputs=inputs, versions=output.versions()))
+                                                                 inputs=inputs, versions=perf.versions()))
         log(f"wrote {out}/measurements.csv ({meas.n_points()} points), {out}/truth.json")
     return truth

@@ -19,9 +19,10 @@ import numpy as np
 
 from maepetsc.fit.smoothing import rotate
 from maepetsc.model import config as cfgmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve import loadpath
-from maepetsc.solve.problem import Cantilever, make_mesh
+from maepetsc.fem.meshing import make_mesh
+from maepetsc.solve.problem import Cantilever
 
 PARAMS = ("G", "Mr", "chi0")
 N_TOP_P2 = 481
@@ -41,7 +42,7 @@ class Forward:
         self.cfg = sample_cfg(solve, sample)
         mpi = PETSc.COMM_WORLD.tompi4py()
         t0 = time.perf_counter()
-        mesh = make_mesh(self.cfg, mpi)
+        mesh = make_mesh(self.cfg.mesh_spec, mpi)
         self.case = Cantilever(self.cfg, PETSc, mesh=mesh)
         self.build_s = time.perf_counter() - t0
         c = self.case

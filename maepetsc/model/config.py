@@ -8,6 +8,7 @@ and lengths may carry a unit instead (``-40kA/m``, ``-50mT`` = mu0 H0, ``0.5mm``
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import os
 import tomllib
@@ -16,17 +17,42 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from enum import Enum
+
 from maepetsc.model import geometry, magnets, materials, quantity, regions
+from maepetsc.model.meshspec import MeshSpec
+from maepetsc.model.options import (Air, FarField, LinearSolver, MeshUnit, MotionModel, MsLaw, Params, Symmetry,
+                                    allowed)
 
 
 @dataclass(frozen=True)
 class Key:
+    """One setting of a run: its name (TOML key; ``--name`` on the command line with ``-`` for
+    ``_``), type, default, help, and the values it allows (``choices``, or the members of an
+    enumerated ``type``), from which the checks and the command line's choices derive."""
     name: str
     type: type
     default: Any
     help: str
     nargs: int | None = None     # list length for list keys
     unit: str | None = None      # 'field' (A/m) or 'length' (mm): also given with a unit (model/quantity.py)
+    choices: tuple | None = None  # allowed values of an int key
+
+    @property
+    def enum(self) -> type | None:
+        """The options enum of an enumerated key (:mod:`maepetsc.model.options`), else None."""
+        return self.type if isinstance(self.type, type) and issubclass(self.type, Enum) else None
+
+    @property
+    def allowed(self) -> tuple | None:
+        """The allowed values (enum values or ``choices``), or None for any value of the type."""
+        return tuple(m.value for m in self.enum) if self.enum else self.choices
+
+    @property
+    def annotation(self):
+        """The type of the validated value (None where not given and not filled in)."""
+        base = list[float] if self.nargs else self.type
+        return base | None
 
 
 # far_field = 'kelvin' without radius: R = 2L, or 1.5 x the farthest magnet corner from (L/2, 0)
@@ -35,17 +61,16 @@ class Key:
 KELVIN_RADIUS_PER_L, KELVIN_RADIUS_PER_MAGNET = 2.0, 1.5
 # 3D (dim = 3): the paper's beam's width and corner radius, the 3D default h_beam
 WIDTH_MM, CORNER_RADIUS_MM, H_BEAM_3D_MM, U_DEGREE_3D = 10.0, 2.0, 2.0, 2
-LINEAR_SOLVERS = ("lu", "fieldsplit", "auto")
 
 SOLVE_KEYS = [
-    Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)"),
-    Key("params", str, None, "material parameters: 'formula' (interpolation laws) or 'fitted' "
+    Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)", choices=tuple(materials.SAMPLES)),
+    Key("params", Params, None, "material parameters: 'formula' (interpolation laws) or 'fitted' "
         "(the paper's fit, sample 4; the default for sample 4)"),
     Key("G", float, None, "shear modulus override, Pa"),
     Key("Mr", float, None, "remanent magnetisation override, A/m", unit="field"),
     Key("chi0", float, None, "initial susceptibility override"),
     Key("rho", float, None, "density override, kg/m^3"),
-    Key("ms_law", str, "linear", "soft-magnetic law: 'linear' (chi0, the paper's), 'froehlich' or 'langevin' "
+    Key("ms_law", MsLaw, MsLaw.LINEAR, "soft-magnetic law: 'linear' (chi0, the paper's), 'froehlich' or 'langevin' "
         "(saturating at Ms, chi0 the initial susceptibility)"),
     Key("Ms", float, None, "saturation magnetisation of the soft filler in the composite, A/m (default "
         "phi_MS x 1.71 MA/m)"),
@@ -64,34 +89,34 @@ SOLVE_KEYS = [
     Key("length", float, geometry.LENGTH_MM, "beam length L, mm", unit="length"),
     Key("thickness", float, geometry.THICKNESS_MM, "beam thickness a, mm", unit="length"),
     Key("dim", int, 2, "spatial dimension: 2 (plane stress, default) or 3 (the beam of --width in 3D air, "
-        "docs/3d-mesh.md)"),
+        "docs/3d-mesh.md)", choices=(2, 3)),
     Key("width", float, None, f"3D: beam width b along y, mm (default {WIDTH_MM:g})", unit="length"),
     Key("corner_radius", float, None, f"3D: radius of the beam's rounded long edges, mm (default "
         f"{CORNER_RADIUS_MM:g}; 0 = sharp edges)", unit="length"),
-    Key("symmetry", str, None, "3D: 'y0' (half model with the symmetry plane y = 0, default) or 'none' "
+    Key("symmetry", Symmetry, None, "3D: 'y0' (half model with the symmetry plane y = 0, default) or 'none' "
         "(the whole beam)"),
     Key("gravity", bool, True, "include the beam's weight"),
     # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
     Key("h_beam", float, 0.125, "element size in the beam, mm", unit="length"),
     Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, default) or 2 (P2); "
-        "the potential is always P2"),
+        "the potential is always P2", choices=(1, 2)),
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)", unit="length"),
     Key("box", float, None, "air box d_left d_right d_z, mm, for far_field = 'box' (default 4L 4L 6L: 240 240 "
         "360 for the 60 mm beam; model.md's reference box for cross-checks is L L 1.5L)", nargs=3, unit="length"),
-    Key("far_field", str, None, "far field: 'kelvin' (exact: the air is a disc of --radius glued to its Kelvin "
+    Key("far_field", FarField, None, "far field: 'kelvin' (exact: the air is a disc of --radius glued to its Kelvin "
         "image; the default of a generated 2D mesh with extension air and no box given) or 'box' (psi = 0 on "
         "the box: the default with box, air = 'paper', a mesh file or dim = 3), docs/far-field.md"),
     Key("radius", float, None, "radius of the air disc around the beam's centre (L/2, 0) for far_field = "
         "'kelvin', mm (default 2L, or 1.5 x the farthest magnet corner if larger)", unit="length"),
-    Key("air", str, "extension", "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
+    Key("air", Air, Air.EXTENSION, "air model: 'extension' (mesh motion, default) or 'paper' (A W)"),
     Key("A", float, 1e-5, "fictitious air stiffness factor of the paper air model"),
     Key("motion_exponent", float, 1.0, "mesh-motion stiffening exponent p (stiffness ~ |T|^-p)"),
-    Key("motion_model", str, "linear", "mesh motion of the extension air: 'linear' (small-strain, default) or "
+    Key("motion_model", MotionModel, MotionModel.LINEAR, "mesh motion of the extension air: 'linear' (small-strain, default) or "
         "'neo-hookean' (frame-invariant, for large rotations: docs/saturation.md)"),
     Key("rigid", bool, False, "solve the potential alone on the undeformed body (u = 0)"),
     Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer; more beam groups beam_2, "
         "... with [[region]] group = ...) instead of building one"),
-    Key("mesh_unit", str, None, "length unit of the mesh file: 'm' or 'mm' (default: read from the beam's "
+    Key("mesh_unit", MeshUnit, None, "length unit of the mesh file: 'm' or 'mm' (default: read from the beam's "
         "extent)"),
     Key("write_mesh", str, None, "save the generated mesh to this .msh file"),
     Key("output", str, None, "directory for fields (VTU) and the top surface (CSV)"),
@@ -104,7 +129,7 @@ SOLVE_KEYS = [
     Key("dH0_min", float, 50.0, "smallest H0 step before giving up, A/m", unit="field"),
     Key("gravity_steps", int, None, "initial number of gravity load steps (default 1 in 2D without magnets, "
         "else 4)"),
-    Key("linear_solver", str, "lu", "linear solver of the Newton steps: 'lu' (MUMPS; the 2D default), "
+    Key("linear_solver", LinearSolver, LinearSolver.LU, "linear solver of the Newton steps: 'lu' (MUMPS; the 2D default), "
         "'fieldsplit' (iterative: FGMRES over beam u (LU), air u (GAMG), psi (BoomerAMG)) or 'auto' (the 3D "
         "default: fieldsplit above 60000 dofs, else lu; docs/3d-solver.md)"),
     Key("path_h_beam", float, 0.5, "follow the load path on a mesh of this h_beam (mm), then correct "
@@ -137,7 +162,6 @@ def beam_mm(cfg) -> tuple[float, float]:
 GENERAL_KEYS = ("H0_angle", "Mr_angle", "remanence", "region", "length", "thickness", "magnet")
 # keys of a 3D run (None in 2D, refused there); ``dim`` itself defaults to 2
 DIM3_KEYS = ("width", "corner_radius", "symmetry")
-SYMMETRIES = ("y0", "none")
 
 
 class ConfigError(ValueError):
@@ -183,6 +207,7 @@ def _coerce(key: Key, value):
     if key.type is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key.name} = {value!r}: expected an integer ({key.help})")
+        check_allowed(key, value)
         return value
     if key.type is list:
         return value            # lists and arrays of tables: their owner checks them (messages of its own)
@@ -194,7 +219,25 @@ def _coerce(key: Key, value):
         if not isinstance(value, str):
             raise ConfigError(f"{key.name} = {value!r}: expected a string ({key.help})")
         return value
+    if key.enum:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key.name} = {value!r}: expected a string ({key.help})")
+        check_allowed(key, value)
+        return key.enum(value)
     raise AssertionError(key)
+
+
+def check_allowed(key: Key, value) -> None:
+    """ConfigError unless ``value`` is one of the key's allowed values (None passes)."""
+    if value is not None and key.allowed is not None and value not in key.allowed:
+        close = difflib.get_close_matches(str(value), [str(v) for v in key.allowed], n=1, cutoff=0.6)
+        hint = f" (did you mean {close[0]!r}?)" if close and key.enum else ""
+        raise ConfigError(f"{key.name} = {value!r}: allowed are {allowed_text(key)}{hint}")
+
+
+def allowed_text(key: Key) -> str:
+    """The allowed values of a key for messages: ``'a', 'b'`` or ``1, 2``."""
+    return allowed(key.enum) if key.enum else ", ".join(map(repr, key.allowed))
 
 
 def check_table(keys, table: dict, where: str = "", source: str = "", label: str = "key") -> dict:
@@ -227,19 +270,17 @@ def validate(cfg) -> "SolveConfig":
             raise ConfigError(f"unknown key {name!r} (allowed: {', '.join(sorted(KEYS))})")
         out[name] = _coerce(KEYS[name], value)
     given = tuple(k for k in KEYS if cfg.get(k) is not None)   # the rest: defaults, or filled from others
-    if out["sample"] not in materials.SAMPLES:
-        raise ConfigError(f"sample = {out['sample']!r}: allowed are 1, 2, 3, 4")
     if out["params"] is None:
-        out["params"] = "fitted" if out["sample"] in materials.FITTED else "formula"
+        out["params"] = Params.FITTED if out["sample"] in materials.FITTED else Params.FORMULA
     _check_beam(out["length"], out["thickness"])
     L, a = out["length"], out["thickness"]
     if out["far_field"] is None:
         out["far_field"] = _default_far_field(out)
-    if out["far_field"] == "kelvin" and out["radius"] is None and not out["mesh"]:
+    if out["far_field"] == FarField.KELVIN and out["radius"] is None and not out["mesh"]:
         # the magnets' own checks first (a malformed table is refused in one line, not used)
         placed = magnets.check_magnets(out["magnet"], L, a, False, error=ConfigError)
         out["radius"] = max(KELVIN_RADIUS_PER_L * L, KELVIN_RADIUS_PER_MAGNET * magnets.farthest_corner_mm(placed, L))
-    if out["box"] is None and not out["mesh"] and out["far_field"] == "box":
+    if out["box"] is None and not out["mesh"] and out["far_field"] == FarField.BOX:
         out["box"] = geometry.Beam(L_m=L * 1e-3, a_m=a * 1e-3).default_box_mm()
     out["remanence"] = regions.check_remanence(out["remanence"], L, out["Mr_angle"], ConfigError)
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
@@ -272,7 +313,7 @@ def load_step_defaults(out: dict) -> dict:
     """The load-step keys' defaults for the config ``out`` (air, dim, magnet filled in)."""
     if out["dim"] != 2 or out["magnet"]:
         return LOAD_STEPS
-    return LOAD_STEPS_EXTENSION_2D if out["air"] == "extension" else LOAD_STEPS_PAPER_2D
+    return LOAD_STEPS_EXTENSION_2D if out["air"] == Air.EXTENSION else LOAD_STEPS_PAPER_2D
 
 
 def _default_far_field(out: dict) -> str:
@@ -280,8 +321,8 @@ def _default_far_field(out: dict) -> str:
     (docs/far-field.md: a generated 2D mesh, extension air, no box given); else 'box': model.md's
     paper air model is defined on the box (its elastic air stiffens the beam by an amount that
     depends on the domain), a mesh file brings its own boundary, 3D has no Kelvin disc."""
-    kelvin = out["dim"] == 2 and out["air"] == "extension" and not out["mesh"] and out["box"] is None
-    return "kelvin" if kelvin else "box"
+    kelvin = out["dim"] == 2 and out["air"] == Air.EXTENSION and not out["mesh"] and out["box"] is None
+    return FarField.KELVIN if kelvin else FarField.BOX
 
 
 def _dim3_defaults(given, out: dict) -> None:
@@ -289,7 +330,7 @@ def _dim3_defaults(given, out: dict) -> None:
     displacement (P1 tetrahedra lock in bending: docs/3d-solve.md) at ``H_BEAM_3D_MM``, and
     its linear solver 'auto' (by the dofs, :mod:`maepetsc.solve.linear`)."""
     if given.get("linear_solver") is None:
-        out["linear_solver"] = "auto"
+        out["linear_solver"] = LinearSolver.AUTO
     if out["mesh"]:     # the file brings the section and the symmetry; width checks its beam
         both = [k for k in ("corner_radius", "symmetry") if given.get(k) is not None]
         if both:
@@ -300,7 +341,7 @@ def _dim3_defaults(given, out: dict) -> None:
         if given.get("u_degree") is None:
             out["u_degree"] = U_DEGREE_3D
         return
-    for k, v in (("width", WIDTH_MM), ("corner_radius", CORNER_RADIUS_MM), ("symmetry", "y0")):
+    for k, v in (("width", WIDTH_MM), ("corner_radius", CORNER_RADIUS_MM), ("symmetry", Symmetry.Y0)):
         if out[k] is None:
             out[k] = v
     if given.get("h_beam") is None:
@@ -311,8 +352,6 @@ def _dim3_defaults(given, out: dict) -> None:
 
 def _check_dim(c) -> None:
     """``dim`` and the 3D keys: refused in 2D, checked against the beam in 3D."""
-    if c.dim not in (2, 3):
-        raise ConfigError(f"dim = {c.dim!r}: allowed are 2, 3")
     if c.dim == 2:
         given = [k for k in DIM3_KEYS if getattr(c, k) is not None]
         if given:
@@ -328,14 +367,15 @@ def _check_dim(c) -> None:
     if r > a / 2 or r > b / 2:
         raise ConfigError(f"corner_radius = {r!r} mm: must not exceed half the thickness ({a / 2:g} mm) "
                           f"nor half the width ({b / 2:g} mm)")
-    if c.symmetry not in SYMMETRIES and not (c.mesh and c.symmetry is None):
-        raise ConfigError(f"symmetry = {c.symmetry!r}: allowed are 'y0', 'none'")
+    if c.symmetry is None and not c.mesh:
+        raise ConfigError("symmetry = None: allowed are " + allowed(Symmetry))
     if c.box is not None and c.box[2] <= b / 2:
         raise ConfigError(f"box = {c.box!r} mm: in 3D d_z is also the box's half width, must exceed b/2 = {b / 2:g} mm")
-    unsupported = [(k, v) for k, v in (("far_field", c.far_field if c.far_field != "box" else None),
+    unsupported = [(k, v) for k, v in (("far_field", c.far_field if c.far_field != FarField.BOX else None),
                                        ("remanence", c.remanence), ("region", c.region), ("magnet", c.magnet),
-                                       ("ms_law", c.ms_law if c.ms_law != "linear" else None),
-                                       ("motion_model", c.motion_model if c.motion_model != "linear" else None)) if v]
+                                       ("ms_law", c.ms_law if c.ms_law != MsLaw.LINEAR else None),
+                                       ("motion_model", c.motion_model if c.motion_model != MotionModel.LINEAR
+                                        else None)) if v]
     if unsupported:
         k, v = unsupported[0]
         raise ConfigError(f"{k} = {v!r} is not available with dim = 3")
@@ -352,8 +392,6 @@ def _check_beam(L, a) -> None:
 def _mesh_file_keys(given, out: dict) -> None:
     """A mesh file excludes the mesh-generation keys (refused if given, None in ``out``); its
     unit is 'm' or 'mm'."""
-    if out["mesh_unit"] not in (None, "m", "mm"):
-        raise ConfigError(f"mesh_unit = {out['mesh_unit']!r}: allowed are 'm', 'mm'")
     if not out["mesh"]:
         if out["mesh_unit"]:
             raise ConfigError(f"mesh_unit = {out['mesh_unit']!r}: only with a mesh file (mesh = FILE)")
@@ -368,42 +406,28 @@ def _mesh_file_keys(given, out: dict) -> None:
 def _check_magnets(c) -> list | None:
     """The [[magnet]] tables of a complete config (dict or SolveConfig), normalised; their places
     checked against the beam and the box or the Kelvin disc of a generated mesh."""
-    kelvin = c["far_field"] == "kelvin" and not c["mesh"]
+    kelvin = c["far_field"] == FarField.KELVIN and not c["mesh"]
     return magnets.check_magnets(c["magnet"], c["length"], c["thickness"], bool(c["mesh"]),
                                  box_mm=c["box"], radius_mm=c["radius"] if kelvin else None, error=ConfigError)
 
 
 def _check(c) -> None:
     """The checks of a complete config (``SolveConfig.__post_init__``: also after ``replace``)."""
-    if c.sample not in materials.SAMPLES:
-        raise ConfigError(f"sample = {c.sample!r}: allowed are 1, 2, 3, 4")
-    if c.params not in ("formula", "fitted"):
-        raise ConfigError(f"params = {c.params!r}: allowed are 'formula', 'fitted'")
-    if c.params == "fitted" and c.sample not in materials.FITTED:
+    for key in SOLVE_KEYS:             # the enumerated keys and int choices (also after dataclasses.replace)
+        check_allowed(key, getattr(c, key.name))
+    if c.params == Params.FITTED and c.sample not in materials.FITTED:
         raise ConfigError(f"params = 'fitted' exists for sample 4 only, not for sample {c.sample}")
-    if c.air not in ("extension", "paper"):
-        raise ConfigError(f"air = {c.air!r}: allowed are 'extension', 'paper'")
-    if c.ms_law not in ("linear", "froehlich", "langevin"):
-        raise ConfigError(f"ms_law = {c.ms_law!r}: allowed are 'linear', 'froehlich', 'langevin'")
     if c.Ms is not None and c.Ms <= 0:
         raise ConfigError(f"Ms = {c.Ms!r}: must be > 0 (A/m)")
-    if c.motion_model not in ("linear", "neo-hookean"):
-        raise ConfigError(f"motion_model = {c.motion_model!r}: allowed are 'linear', 'neo-hookean'")
-    if c.ms_law != "linear" and c.Ms is None and materials.SAMPLES[c.sample][1] == 0.0:
+    if c.ms_law != MsLaw.LINEAR and c.Ms is None and materials.SAMPLES[c.sample][1] == 0.0:
         raise ConfigError(f"ms_law = {c.ms_law!r}: sample {c.sample} has no soft filler (phi_MS = 0); give Ms")
-    if c.far_field not in ("box", "kelvin"):
-        raise ConfigError(f"far_field = {c.far_field!r}: allowed are 'box', 'kelvin'")
-    if c.radius is not None and c.far_field != "kelvin":
+    if c.radius is not None and c.far_field != FarField.KELVIN:
         raise ConfigError(f"radius = {c.radius!r} is for far_field = 'kelvin' only")
     if c.radius is not None and c.mesh is not None:
         raise ConfigError(f"radius = {c.radius!r}: a mesh file ({c.mesh}) brings its own outer circle")
     if c.radius is not None and c.radius <= math.hypot(c.length / 2, c.thickness / 2):
         raise ConfigError(f"radius = {c.radius!r} mm: the disc centred at ({c.length / 2:g}, 0) mm must contain the "
                           f"beam (radius > {math.hypot(c.length / 2, c.thickness / 2):.4g} mm)")
-    if c.linear_solver not in LINEAR_SOLVERS:
-        raise ConfigError(f"linear_solver = {c.linear_solver!r}: allowed are 'lu', 'fieldsplit', 'auto'")
-    if c.u_degree not in (1, 2):
-        raise ConfigError(f"u_degree = {c.u_degree!r}: allowed are 1, 2")
     if c.path_h_beam is not None and c.path_h_beam < 0:
         raise ConfigError(f"path_h_beam = {c.path_h_beam!r}: must be >= 0 (0 disables the coarse path)")
     for name, lo in (("G", 0.0), ("rho", 0.0), ("kappa", 0.0), ("A", 0.0), ("h_beam", 0.0), ("h_far", 0.0),
@@ -426,7 +450,7 @@ def _check(c) -> None:
     regions.check_remanence(c.remanence, c.length, c.Mr_angle, ConfigError)
     regions.check_regions(c.region, c.length, a, bool(c.mesh), ConfigError)
     _check_magnets(c)
-    if c.magnet and c.ms_law != "linear":
+    if c.magnet and c.ms_law != MsLaw.LINEAR:
         raise ConfigError(f"ms_law = {c.ms_law!r} with [[magnet]]: the saturating law is for the beam alone; "
                           "use ms_law = 'linear'")
     _check_dim(c)
@@ -434,7 +458,7 @@ def _check(c) -> None:
         raise ConfigError(f"gravity_steps = {c.gravity_steps!r}: must be >= 1")
     if abs(c.H0) > 200e3:
         warnings.warn(f"H0 = {c.H0:g} A/m is beyond 200 kA/m, far outside the paper's range", stacklevel=4)
-    if c.air == "paper" and not (1e-8 <= c.A <= 1e-3):
+    if c.air == Air.PAPER and not (1e-8 <= c.A <= 1e-3):
         warnings.warn(f"A = {c.A:g} is outside [1e-8, 1e-3]", stacklevel=4)
 
 
@@ -465,6 +489,29 @@ class _ConfigMapping(Mapping):
         from the beam, the 3D defaults) follow the change (``dataclasses.replace`` keeps them)."""
         return validate({**self.given_dict(), **changes})
 
+    @property
+    def beam(self) -> geometry.Beam:
+        """The reference beam (length, thickness and the interior mesh lines of the remanence
+        segments and material regions)."""
+        return geometry.beam_of(self)
+
+    @property
+    def mesh_spec(self) -> MeshSpec:
+        """What mesh this case needs (SI), for :mod:`maepetsc.fem.meshing`."""
+        mm = 1e-3
+        kelvin = self.far_field == FarField.KELVIN and not self.mesh
+        return MeshSpec(
+            dim=self.dim, beam=self.beam, file=self.mesh, file_unit=self.mesh_unit,
+            h_beam_m=None if self.h_beam is None else self.h_beam * mm,
+            h_far_m=None if self.h_far is None else self.h_far * mm,
+            box_m=None if self.box is None or kelvin else tuple(b * mm for b in self.box),
+            kelvin_radius_m=self.radius * mm if kelvin else None,
+            width_m=None if self.width is None else self.width * mm,
+            corner_radius_m=None if self.corner_radius is None else self.corner_radius * mm,
+            symmetry=self.symmetry, magnets_m=tuple(magnets.rectangles_m(self.magnet)),
+            magnet_groups=tuple(magnets.group_names(self.magnet)), region_groups=regions.group_names_of(self.region),
+            check_beam=not self.rigid, write_to=self.write_mesh)
+
     def given_dict(self) -> dict:
         """The keys set by the user (validated values), without defaults or filled keys."""
         return {k: v for k, v in self.to_dict().items() if k in self.given}
@@ -477,7 +524,7 @@ class _ConfigMapping(Mapping):
 # The validated configuration of one solve: one field per key of SOLVE_KEYS (same names and
 # units), frozen; ``dataclasses.replace(cfg, ...)`` and ``cfg.replace(...)`` re-validate.
 SolveConfig = dataclasses.make_dataclass(
-    "SolveConfig", [(k.name, Any, dataclasses.field(default=None)) for k in SOLVE_KEYS]
+    "SolveConfig", [(k.name, k.annotation, dataclasses.field(default=None)) for k in SOLVE_KEYS]
     + [("given", tuple, dataclasses.field(default=(), compare=False, repr=False))],
     bases=(_ConfigMapping,), frozen=True, eq=True, namespace={"__hash__": None})
 SolveConfig.__doc__ = "Validated solve configuration (SI at the interface: lengths mm, fields A/m, Pa)."
@@ -532,5 +579,5 @@ def material(cfg) -> dict:
     for k in ("G", "Mr", "chi0", "rho", "kappa", "Ms"):
         if cfg.get(k) is not None:
             m[k] = cfg[k]
-    m["ms_law"] = cfg.get("ms_law", "linear")
+    m["ms_law"] = cfg["ms_law"]
     return m

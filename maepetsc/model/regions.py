@@ -146,10 +146,15 @@ def check_regions(value, L_mm: float, a_mm: float, user_mesh: bool, error=ValueE
     return out
 
 
-def check_groups(regions, group_names, source: str) -> None:
-    """A user mesh's beam groups against the regions: every group other than 'beam' has a
-    region, every region's group exists; ValueError (one line) otherwise."""
-    named = [r["group"] for r in regions or () if "group" in r]
+def group_names_of(regions) -> tuple:
+    """The user mesh groups that ``[[region]]`` tables name."""
+    return tuple(r["group"] for r in regions or () if "group" in r)
+
+
+def check_group_names(named, group_names, source: str) -> None:
+    """A user mesh's beam groups against the groups the regions name (:func:`group_names_of`):
+    every group other than 'beam' has a region, every region's group exists; ValueError (one
+    line) otherwise."""
     for g in group_names[1:]:
         if g not in named:
             raise ValueError(f"{source}: mesh group {g!r} has no material (add a [[region]] with group = {g!r})")

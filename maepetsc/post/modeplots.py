@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from maepetsc.post import output, plotting, quantities
+from maepetsc.post import output, plotting
+from maepetsc.solve import quantities
 
 FIGURE_MODES = 4          # panels in the figure
 FIGURE_AMPLITUDE_MM = 6.0  # the drawn mode's largest displacement (0.1 L)

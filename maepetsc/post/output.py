@@ -12,16 +12,13 @@ import contextlib
 import dataclasses
 import json
 import os
-import platform
 import sys
 import tempfile
 
 import numpy as np
 
-from maepetsc import __version__
 from maepetsc.fem import mesh3d
 from maepetsc.model.config import ConfigError
-from maepetsc.solve import petsc
 
 STDOUT = "-"
 # the record file of each command's output directory (its "settings" tell whose results they are)
@@ -142,15 +139,6 @@ def remove_stale(d: str, patterns, keep) -> list:
                 os.remove(f)
                 gone.append(f)
     return gone
-
-
-def versions() -> dict:
-    """Versions of maepetsc and the libraries that determine its results."""
-    import numba
-
-
-    return {"maepetsc": __version__, "PETSc": petsc.version_string(), "BLAS": petsc.blas_library(),
-            "numpy": np.__version__, "numba": numba.__version__, "Python": platform.python_version()}
 
 
 @contextlib.contextmanager

@@ -1,9 +1,9 @@
-"""TEST-ONLY solver fault injection through the environment variable ``MAEPETSC_INJECT_FAULT``.
+"""TEST-ONLY fault injection through the environment variable ``MAEPETSC_INJECT_FAULT``.
 
-The tests (``tests/test_solver_faults.py``) use it to prove that the continuation survives
-transient solver faults and reports persistent ones cleanly; it is not meant for real runs.
-Unset (the normal case) :func:`from_env` returns ``None`` and the solver's callbacks pay one
-``is not None`` test each.
+The tests (``tests/solve/test_faults.py``, ``tests/cli/test_bad_input.py``) use it to prove that
+the continuation survives transient solver faults and reports persistent ones cleanly, and that
+an error on one rank ends every rank; it is not meant for real runs. Unset (the normal case)
+:func:`from_env` returns ``None`` and the solver's callbacks pay one ``is not None`` test each.
 
     MAEPETSC_INJECT_FAULT=KIND[:KEY=VALUE,KEY=VALUE,...]
 
@@ -15,7 +15,9 @@ KIND:
 * ``oom``       MUMPS' working-memory limit ICNTL(23) is set to 1 MB on the existing factor
   before it is refactored, so MUMPS itself runs out of memory (INFOG(1) = -19). Only after
   a first factorization in the same preconditioner (never at the first Newton iteration of
-  a solve that follows a failed one).
+  a solve that follows a failed one);
+* ``setup``     an exception on one rank (``rank=R``, or ``setup:R``) before the solve
+  (:func:`at_setup`, called by the ``solve`` command).
 
 KEYs (all optional):
 
@@ -25,8 +27,6 @@ KEYs (all optional):
 * ``times=N``  at most N times per solver, i.e. per case (default: every time it is due);
 * ``rank=R``   only on MPI rank R (default: every rank).
 
-(``setup:RANK`` is the other, older kind, handled by :func:`maepetsc.cli.commands._inject_fault`:
-an exception on one rank before the solve.)
 """
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ import os
 import numpy as np
 
 ENV = "MAEPETSC_INJECT_FAULT"
-KINDS = ("nan", "singular", "oom")
+KINDS = ("nan", "singular", "oom", "setup")
 
 
 class Fault:
@@ -89,10 +89,12 @@ class Fault:
 
 
 def parse(spec: str) -> Fault | None:
-    """The :class:`Fault` of ``spec``, or None if it names no solver fault (e.g. ``setup:1``)."""
+    """The :class:`Fault` of ``spec``, or None for an unknown kind."""
     kind, _, rest = spec.partition(":")
     if kind not in KINDS:
         return None
+    if kind == "setup" and rest.strip().isdigit():
+        rest = f"rank={rest.strip()}"
     kw = {}
     for item in filter(None, (s.strip() for s in rest.split(","))):
         k, eq, v = item.partition("=")
@@ -105,3 +107,15 @@ def parse(spec: str) -> Fault | None:
 def from_env() -> Fault | None:
     spec = os.environ.get(ENV)
     return parse(spec) if spec else None
+
+
+def at_setup() -> None:
+    """Raise on the rank a ``setup`` fault names (a no-op otherwise): an error local to one rank."""
+    f = from_env()
+    if f is None or f.kind != "setup":
+        return
+    from mpi4py import MPI
+
+    rank = MPI.COMM_WORLD.rank
+    if f.rank in (None, rank):
+        raise RuntimeError(f"injected fault at setup on rank {rank} ({ENV})")

@@ -19,11 +19,13 @@ import time
 from dataclasses import dataclass, field
 
 from maepetsc.model import config as cfgmod
-from maepetsc.post import quantities
+from maepetsc.model.options import Air, FarField
+from maepetsc.solve import quantities
 from maepetsc.fem.transfer import interpolate_raw, set_state_from_raw
 from maepetsc.solve import newton
 from maepetsc.solve.continuation import ContinuationError
-from maepetsc.solve.problem import Cantilever, build_mesh_here
+from maepetsc.fem.meshing import build_mesh
+from maepetsc.solve.problem import Cantilever
 
 
 def two_level(cfg, mesh=None) -> bool:
@@ -33,15 +35,15 @@ def two_level(cfg, mesh=None) -> bool:
     ``mesh`` of the generator's box (:func:`maepetsc.fem.usermesh.generated_equivalent`, read
     from ``mesh.source``; without ``mesh`` a user's mesh is single-level). 3D is single-level:
     the transfer (:mod:`maepetsc.fem.transfer`) interpolates between triangle meshes only."""
-    if cfg["air"] != "extension" or cfg.get("dim", 2) != 2 or cfg["rigid"] or not cfg["path_h_beam"] > 0:
+    if cfg.air != Air.EXTENSION or cfg.dim != 2 or cfg.rigid or not cfg.path_h_beam > 0:
         return False
-    h = cfg["h_beam"]
-    if cfg.get("mesh"):
-        src = (getattr(mesh, "source", None) or {}) if cfg.get("far_field", "box") == "box" else {}
+    h = cfg.h_beam
+    if cfg.mesh:
+        src = (getattr(mesh, "source", None) or {}) if cfg.far_field == FarField.BOX else {}
         h = src.get("h_beam_mm")
-        if h is None or cfg.get("region") or cfg.get("magnet"):
+        if h is None or cfg.region or cfg.magnet:
             return False
-    return cfg["path_h_beam"] > h or (cfg.get("u_degree", 1) == 2 and cfg["path_h_beam"] >= h)
+    return cfg.path_h_beam > h or (cfg.u_degree == 2 and cfg.path_h_beam >= h)
 
 
 def branches_of(targets) -> dict:
@@ -247,15 +249,18 @@ COARSE_PREFIX = "coarse_"
 COARSE_DEFAULTS = {"snes_atol": 1e-8}
 
 
-def coarse_path_states(cfg, PETSc, targets, log=None, comm=None, mesh=None) -> Guesses:
-    """The direct load path for ``targets`` (A/m) on the coarse mesh h_beam = ``cfg['path_h_beam']``,
+def coarse_path_states(cfg, PETSc, targets, log=None, comm=None, mesh=None, material=None) -> Guesses:
+    """The direct load path for ``targets`` (A/m) on the coarse mesh h_beam = ``cfg.path_h_beam``,
     P1 displacement, solver options prefix ``COARSE_PREFIX``: the guesses of the two-level scheme.
-    For a user's ``mesh`` (see :func:`two_level`) the coarse mesh is generated in its box.
-    Raises ContinuationError if it stops."""
-    box = {"box": mesh.source["box_mm"], "far_field": "box", "radius": None, "h_far": None} if cfg.get("mesh") else {}
-    c = cfgmod.validate({**cfg, "h_beam": cfg["path_h_beam"], "u_degree": 1, "json": None, "output": None,
+    For a user's ``mesh`` (see :func:`two_level`) the coarse mesh is generated in its box;
+    ``material`` (SI dict, :func:`maepetsc.model.config.material`): the fine case's, if it is not
+    the config's (a fit's current parameters). Raises ContinuationError if it stops."""
+    box = {"box": mesh.source["box_mm"], "far_field": "box", "radius": None, "h_far": None} if cfg.mesh else {}
+    c = cfgmod.validate({**cfg, "h_beam": cfg.path_h_beam, "u_degree": 1, "json": None, "output": None,
                          "write_mesh": None, "mesh": None, "mesh_unit": None, **box})
     case = Cantilever(c, PETSc, log=log, comm=comm, options_prefix=COARSE_PREFIX, solver_defaults=COARSE_DEFAULTS)
+    if material is not None:
+        case.set_material(material)
     out = Guesses()
     tip = quantities.tip_vertex(case.mesh, case.beam)
 
@@ -327,7 +332,7 @@ OVERLAP_H_BEAM_MM = 0.07
 
 def overlaps_mesh_and_coarse_path(cfg, size: int) -> bool:
     """Whether :func:`mesh_and_coarse_path` applies to this two-level case on ``size`` ranks."""
-    return size > 1 and not cfg.get("mesh") and cfg["h_beam"] <= OVERLAP_H_BEAM_MM
+    return size > 1 and not cfg.mesh and cfg.h_beam <= OVERLAP_H_BEAM_MM
 
 
 def mesh_and_coarse_path(cfg, PETSc, stage_name="coarse load path"):
@@ -345,13 +350,13 @@ def mesh_and_coarse_path(cfg, PETSc, stage_name="coarse load path"):
     mesh_s = coarse_s = 0.0
     if comm.rank == 0:
         t = time.perf_counter()
-        m, err = build_mesh_here(cfg)
+        m, err = build_mesh(cfg.mesh_spec)
         mesh_s = time.perf_counter() - t
     if comm.rank == last:
         t = time.perf_counter()
         stage.push()
         try:
-            states = coarse_path_states(cfg, PETSc, [cfg["H0"]], comm=PETSc.COMM_SELF)
+            states = coarse_path_states(cfg, PETSc, [cfg.H0], comm=PETSc.COMM_SELF)
         except ContinuationError as e:
             reason = f"the coarse load path stopped ({e})"
         finally:

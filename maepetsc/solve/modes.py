@@ -31,7 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from maepetsc.model import units
-from maepetsc.post import perf, quantities
+from maepetsc.solve import quantities
+from maepetsc.solve import perf
 from maepetsc.solve import petsc
 from maepetsc.solve.newton import mumps_defaults
 

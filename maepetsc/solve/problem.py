@@ -1,7 +1,7 @@
-"""One cantilever case: mesh, spaces, assembler and solver, and the load path gravity -> H0.
+"""One cantilever case: mesh, spaces, assembler and solver, and its load stages (gravity, H0).
 
 SI values come in (see :mod:`maepetsc.model.config`), are made dimensionless once
-(:mod:`maepetsc.model.units`), and results go out in SI/mm through :mod:`maepetsc.post.quantities`.
+(:mod:`maepetsc.model.units`), and results go out in SI/mm through :mod:`maepetsc.solve.quantities`.
 """
 from __future__ import annotations
 
@@ -9,130 +9,58 @@ import time
 
 import numpy as np
 
-from kernels.saturation import LAW_NAMES
-from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod, mesh3d, usermesh
-from maepetsc.fem.assembly import AIR_EXT, AIR_PAPER, Assembler, BEAM, cell_kinds
+from kernels.constants import LAW_NAMES
+from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod
+from maepetsc.fem.assembly import Assembler, cell_kinds
+from maepetsc.fem.meshing import make_mesh
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.fem.spaces3d import build_spaces3d
 from maepetsc.model import config as cfgmod, geometry, magnets, regions, units
+from maepetsc.model.options import Air, FarField, MsLaw
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
 from maepetsc.solve import linear
 from maepetsc.solve.newton import NewtonSolver
 
 
-def make_mesh(cfg, comm):
-    """Build (rank 0, gmsh) or read the mesh, and broadcast it to every rank."""
-    m, err = build_mesh_here(cfg) if comm.rank == 0 else (None, None)
-    err = comm.bcast(err, root=0)
-    if err:
-        raise cfgmod.ConfigError(err)
-    return comm.bcast(m, root=0)
-
-
-def build_mesh_here(cfg):
-    """``(mesh, None)`` built (gmsh) or read on this process alone, or ``(None, error message)``."""
-    if cfg.get("dim", 2) == 3:
-        return _build_mesh3d_here(cfg)
-    m = None
-    err = None
-    try:
-        kelvin = cfg.get("far_field", "box") == "kelvin"
-        beam = geometry.beam_of(cfg)
-        if cfg.get("mesh"):
-            m = usermesh.read(cfg["mesh"], cfg.get("mesh_unit"), beam.L_m, beam.a_m, check_beam=not cfg.get("rigid"),
-                              magnet_groups=magnets.group_names(cfg.get("magnet")))
-            regions.check_groups(cfg.get("region"), m.group_names, cfg["mesh"])
-        else:
-            d_left, d_right, d_z = (None,) * 3 if kelvin else (b * 1e-3 for b in cfg["box"])
-            m = meshmod.cantilever_mesh(L=beam.L_m, a=beam.a_m, d_left=d_left, d_right=d_right, d_z=d_z,
-                                        h_beam=cfg["h_beam"] * 1e-3,
-                                        h_far=None if cfg.get("h_far") is None else cfg["h_far"] * 1e-3,
-                                        outer_radius=kelvin_radius_m(cfg) if kelvin else None,
-                                        x_lines=[x * 1e-3 for x in beam.x_lines_mm],
-                                        z_lines=[z * 1e-3 for z in beam.z_lines_mm],
-                                        magnets=magnets.rectangles_m(cfg.get("magnet")))
-        meshmod.validate(m)
-        beam_v = np.unique(m.cells[m.region == 0])
-        # rigid magnetostatics holds every u dof: any body, no clamp needed
-        if not cfg.get("rigid") and not (m.points[beam_v, 0] <= 1e-9 * beam.L_m).any():
-            raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
-                             "(model.md: the beam is clamped at x = 0)")
-        if cfg.get("write_mesh"):
-            meshmod.write_mesh(m, cfg["write_mesh"])      # the physical mesh (the image is rebuilt)
-        if kelvin:
-            m = kelvin_mod.kelvin_mesh(m)
-    except (ValueError, OSError) as e:
-        err = f"{e}"
-    return m, err
-
-
-def _build_mesh3d_here(cfg):
-    """The 3D mesh of ``cfg`` (built by :func:`maepetsc.fem.mesh3d.cantilever_mesh3d_of`, first
-    order: the kernels' cells are affine; or read from ``mesh``) and None, or ``(None, error message)``."""
-    try:
-        if cfg.get("mesh"):
-            beam = geometry.beam_of(cfg)
-            m = usermesh.read3d(cfg["mesh"], cfg.get("mesh_unit"), beam.L_m, beam.a_m, cfg["width"] * 1e-3,
-                                check_beam=not cfg.get("rigid"))
-        else:
-            m = mesh3d.cantilever_mesh3d_of(cfg, order=1)
-            mesh3d.validate3d(m)
-        if cfg.get("write_mesh"):
-            mesh3d.write_mesh3d(m, cfg["write_mesh"])
-    except (ValueError, OSError) as e:
-        return None, f"{e}"
-    return m, None
-
-
-def kelvin_radius_m(cfg) -> float:
-    """Radius of the Kelvin air disc of a generated mesh (m)."""
-    return cfg["radius"] * 1e-3
-
-
 class Cantilever:
-    """The case of ``cfg`` (validated config dict) on the communicator of ``PETSc.COMM_WORLD``;
-    ``options_prefix`` is its solver's PETSc options prefix and ``solver_defaults`` its own
-    defaults of PETSc options (without prefix, see :class:`NewtonSolver`).
+    """The case of ``cfg`` (a validated :class:`~maepetsc.model.config.SolveConfig`), 2D or 3D, on
+    the communicator ``comm`` (default ``PETSc.COMM_WORLD``): mesh, dof maps, assembler, Newton
+    solver and the state ``X``; ``options_prefix`` is its solver's PETSc options prefix and
+    ``solver_defaults`` its own defaults of PETSc options (without prefix, see :class:`NewtonSolver`).
 
     ``remanence``: optional function of the reference position, ``f(x_m, z_m) -> (Mr_x, Mr_z)``
     in A/m (arrays of the beam cells' centroids), replacing the config's remanence.
-
-    ``dim = 3`` (``allow_3d``: callers that handle 3D states, the ``solve`` command): the beam of
-    ``width`` in 3D air (:mod:`maepetsc.fem.mesh3d`, :mod:`maepetsc.fem.spaces3d`, the tet kernels
-    of ``kernels.loops_tet``; docs/3d-solve.md), the same interface.
+    ``H0_angle`` (degrees) is the field direction of :meth:`set_load`, from the config; a caller
+    may set another for a path.
     """
 
     def __init__(self, cfg, PETSc, log=None, mesh=None, cell_part=None, comm=None, remanence=None,
-                 options_prefix="", allow_3d=False, solver_defaults=None):
-        self.dim = cfg.get("dim", 2)
-        if self.dim == 3 and not allow_3d:   # before any collective call: refused alike on every rank
-            raise cfgmod.ConfigError("dim = 3: only `solve`, `study` and `convergence` run in 3D so far "
-                                     "(docs/3d-solve.md)")
+                 options_prefix="", solver_defaults=None):
+        self.dim = cfg.dim
         self.cfg = cfg
-        self.beam = geometry.beam_of(cfg)
+        self.beam = cfg.beam
         self.PETSc = PETSc
         self.comm = comm if comm is not None else PETSc.COMM_WORLD
         self.mpi = self.comm.tompi4py()
         self.log = log or (lambda s: None)
         self.timings = {}
+        self.H0_angle = cfg.H0_angle
         t0 = time.perf_counter()
-        self.mesh = mesh if mesh is not None else make_mesh(cfg, self.mpi)
+        self.mesh = mesh if mesh is not None else make_mesh(cfg.mesh_spec, self.mpi)
         self.timings["mesh_s"] = time.perf_counter() - t0
         self.scales = units.scales_for(cfgmod.material(cfg)["G"], self.beam.a_m)   # ell = 2a: set_material
-        air = cfg["air"]
+        air = self.air
         t0 = time.perf_counter()
-        self.spaces = (build_spaces3d if self.dim == 3 else build_spaces)(
-            self.mesh, air="paper" if cfg["rigid"] else air, u_degree=cfg.get("u_degree", 1))
-        if cfg.get("far_field", "box") == "kelvin":
+        self.spaces = (build_spaces3d if self.dim == 3 else build_spaces)(self.mesh, air=air, u_degree=cfg.u_degree)
+        if cfg.far_field == FarField.KELVIN:
             kelvin_mod.add_image_dofs(self.mesh, self.spaces)
-        if cfg["rigid"]:
+        if cfg.rigid:
             self.spaces.fixed[:self.spaces.n_u] = True
             self.spaces.motion_row[:] = False
         self.timings["spaces_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc,
-                             air="paper" if cfg["rigid"] else air, motion_exponent=cfg["motion_exponent"],
-                             cell_part=cell_part, motion_model=cfg.get("motion_model", "linear"))
+        self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc, air=air,
+                             motion_exponent=cfg.motion_exponent, cell_part=cell_part, motion_model=cfg.motion_model)
         self.timings["distribution_s"] = time.perf_counter() - t0
         m = self.mesh
         # centroids (x, z): the last column is z in 2D and 3D
@@ -142,17 +70,17 @@ class Cantilever:
         self.cell_row = self.rows.cell_row
         mag = getattr(m, "magnet", None)          # magnets exist in 2D only (3D meshes have none)
         n_mag = int(mag.max()) + 1 if mag is not None and m.n_cells else 0
-        if n_mag > len(cfg.get("magnet") or ()):
-            raise ValueError(f"the mesh has {n_mag} magnet(s), the configuration {len(cfg.get('magnet') or ())} "
+        if n_mag > len(cfg.magnet or ()):
+            raise ValueError(f"the mesh has {n_mag} magnet(s), the configuration {len(cfg.magnet or ())} "
                              "[[magnet]] table(s)")
-        if cfg.get("magnet"):
+        if cfg.magnet:
             # the magnets' rows follow the beam's: row n_rows + k for magnet k
             self.cell_row = np.where(m.region == meshmod.MAGNET, self.rows.n_rows + mag, self.cell_row)
             self.cell_row = self.cell_row.astype(np.int32)
         self.asm.set_cell_rows(self.cell_row)
         self.set_material(cfgmod.material(cfg))
         self.solver = NewtonSolver(self.asm, prefix=options_prefix,
-                                   linear_solver=linear.resolve(cfg.get("linear_solver", "lu"), self.asm.N),
+                                   linear_solver=linear.resolve(cfg.linear_solver, self.asm.N),
                                    defaults=solver_defaults)
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
@@ -166,16 +94,23 @@ class Cantilever:
     def dofs(self) -> int:
         return self.asm.N
 
+    @property
+    def air(self) -> Air:
+        """The air model the assembler uses: the config's, or the paper's (no motion rows) when
+        the body is rigid."""
+        return Air.PAPER if self.cfg.rigid else self.cfg.air
+
     def set_load(self, gravity_factor: float, H0_A_per_m: float):
-        """The load (gravity factor in [0, 1], H0 in A/m along ``H0_angle``) and the current
+        """The load (gravity factor in [0, 1], H0 in A/m along :attr:`H0_angle`) and the current
         materials as the kernels' parameter table. The magnets' remanence ramps with the gravity
         factor (stage 1 applies the weight and the magnets together; without gravity, the magnets
         alone); their susceptibility does not."""
-        A = self.cfg["A"] if self.cfg["air"] == "paper" and not self.cfg["rigid"] else 0.0
+        cfg = self.cfg
+        A = cfg.A if self.air == Air.PAPER and not cfg.rigid else 0.0
         mats = self.materials
-        mi, m0 = self.rows.row_values(mats, self.cfg.get("Mr_angle", 0.0))
+        mi, m0 = self.rows.row_values(mats, cfg.Mr_angle)
         col = {k: np.array([mats[i][k] for i in mi], dtype=float) for k in ("kappa", "chi0", "rho", "G")}
-        mags = self.cfg.get("magnet")
+        mags = cfg.magnet
         if mags:
             n = len(mags)
             m0 = np.concatenate([m0, magnets.remanence_A_per_m(mags, gravity_factor)])
@@ -183,9 +118,9 @@ class Cantilever:
             col = {k: np.concatenate([v, np.array([m["chi0"] for m in mags]) if k == "chi0" else np.full(n, add[k])])
                    for k, v in col.items()}
         p = units.param_table(self.scales, col["kappa"], col["chi0"], m0[:, 0], m0[:, 1], col["rho"], col["G"], A)
-        p[:, units.GAMMA] *= gravity_factor if self.cfg["gravity"] else 0.0
-        law = self.material.get("ms_law", "linear")
-        if law != "linear":
+        p[:, units.GAMMA] *= gravity_factor if cfg.gravity else 0.0
+        law = self.material["ms_law"]
+        if law != MsLaw.LINEAR:
             # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation
             # cells; one soft material (config: no [[region]] with a saturating law)
             self.asm.set_saturation(LAW_NAMES.index(law), float(p[:, units.CHI0].max()),
@@ -193,7 +128,7 @@ class Cantilever:
             p[:, units.CHI0] = 0.0
         h = float(self.scales.field(H0_A_per_m))
         # exact components at multiples of 90 degrees (geometry.direction): no -0.0 or 6e-17 terms
-        H0 = [h * d if d != 0.0 else 0.0 for d in geometry.direction(self.cfg.get("H0_angle", 90.0))]
+        H0 = [h * d if d != 0.0 else 0.0 for d in geometry.direction(self.H0_angle)]
         H0 = np.array([H0[0], 0.0, H0[1]] if self.dim == 3 else H0)     # 3D: in the xz-plane
         self.asm.set_load(p, H0)
         self.asm.set_densities(col["rho"] / self.material["rho"])
@@ -207,7 +142,7 @@ class Cantilever:
                       "magnet", "dim", "width", "corner_radius", "symmetry")
 
     def can_retarget(self, cfg) -> bool:
-        return all(cfg.get(k) == self.cfg.get(k) for k in self.STRUCTURE_KEYS)
+        return all(cfg[k] == self.cfg[k] for k in self.STRUCTURE_KEYS)
 
     def retarget(self, cfg):
         """Reuse this case's mesh, dof maps, assembler and solver for ``cfg`` (other material,
@@ -215,6 +150,7 @@ class Cantilever:
         if not self.can_retarget(cfg):
             raise ValueError("retarget: the mesh, spaces or air model differ; build a new Cantilever")
         self.cfg = cfg
+        self.H0_angle = cfg.H0_angle
         self.set_material(cfgmod.material(cfg))
         self.X.set(0.0)
         self.set_load(0.0, 0.0)
@@ -223,14 +159,13 @@ class Cantilever:
         """Another material (SI dict of :func:`maepetsc.model.config.material`), same state; it takes
         effect at the next ``set_load``. The dimensionless unknowns scale with G (units.py)."""
         self.material = material
-        self.materials = [material] + [regions.region_material(material, r) for r in self.cfg.get("region") or ()]
+        self.materials = [material] + [regions.region_material(material, r) for r in self.cfg.region or ()]
         self.scales = units.scales_for(material["G"], self.beam.a_m)
 
     def solve_gravity(self):
         """Stage 1: the beam's weight and the magnets' remanence, H0 = 0 (a no-op without either)."""
-        n = self.cfg["gravity_steps"]
-        ctrl = StepControl(dt_initial=1.0 / n, dt_min=1e-3, dt_max=1.0)
-        name = "load factor (gravity and magnets)" if self.cfg.get("magnet") else "gravity factor"
+        ctrl = StepControl(dt_initial=1.0 / self.cfg.gravity_steps, dt_min=1e-3, dt_max=1.0)
+        name = "load factor (gravity and magnets)" if self.cfg.magnet else "gravity factor"
         pts, totals = follow_path(self.solver, self.X, lambda t: self.set_load(t, 0.0), 0.0, [1.0], ctrl,
                                   log=self.log, name=name)
         for p in pts:
@@ -242,7 +177,7 @@ class Cantilever:
         ``tangent``: dX/dH0 at the start (see :meth:`H0_tangent`), else the solver's own;
         ``on_step(H0, X, iterations)`` after every accepted step."""
         c = self.cfg
-        ctrl = StepControl(dt_initial=c["dH0"], dt_min=c["dH0_min"], dt_max=c["dH0_max"])
+        ctrl = StepControl(dt_initial=c.dH0, dt_min=c.dH0_min, dt_max=c.dH0_max)
         g = self.gravity_factor
         return follow_path(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, list(targets_A_per_m),
                            ctrl, on_point=on_point, log=self.log, name="H0 (A/m)", tangent=tangent,
@@ -251,16 +186,15 @@ class Cantilever:
     def H0_tangent(self, out) -> bool:
         """``out`` = dX/dH0 at the current state, converged by the last solve (False if it was not)."""
         g = self.gravity_factor
-        return self.solver.tangent(self.X, lambda h: self.set_load(g, h), self.H0, self.cfg["dH0"], out)
+        return self.solver.tangent(self.X, lambda h: self.set_load(g, h), self.H0, self.cfg.dH0, out)
 
     def asm_kind_all(self):
         """Cell kind (0 beam and magnets, 1 air extension, 2 air paper) of every mesh cell."""
-        paper = self.cfg["air"] == "paper" or self.cfg["rigid"]
-        return cell_kinds(self.mesh.region, "paper" if paper else "extension")
+        return cell_kinds(self.mesh.region, self.air)
 
     def destroy(self):
         self.solver.destroy()
         self.X.destroy()
 
 
-__all__ = ["Cantilever", "ContinuationError", "build_mesh_here", "make_mesh"]
+__all__ = ["Cantilever", "ContinuationError"]

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from maepetsc.model import units
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve.newton import mumps_defaults
 
 TS_DEFAULTS = {

@@ -27,7 +27,9 @@ import numpy as np
 
 from maepetsc.model import config as cfgmod, geometry
 from maepetsc.model.config import Key
-from maepetsc.post import output, perf, plotting, quantities
+from maepetsc.post import output, plotting
+from maepetsc.solve import quantities
+from maepetsc.solve import perf
 from maepetsc.solve import loadpath
 from maepetsc.solve.problem import Cantilever
 
@@ -181,7 +183,7 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
         return float(mpi.allreduce(t, op=MPI.MAX))
 
     t0 = time.perf_counter()
-    case = Cantilever(cfg, PETSc, allow_3d=True)
+    case = Cantilever(cfg, PETSc)
     setup_s = tmax(time.perf_counter() - t0)
     compile_s = tmax(case.timings.get("compile_s", 0.0))
     results, failure, states = {}, None, {}

@@ -6,7 +6,8 @@ import os
 
 import numpy as np
 
-from maepetsc.post.output import atomic_path, versions
+from maepetsc.post.output import atomic_path
+from maepetsc.solve.perf import versions
 from maepetsc.study.layout import read_branch
 
 # thresholds for the plain-language checks of the paper's qualitative findings (stated in the report)

@@ -39,12 +39,14 @@ from pathlib import Path
 
 import numpy as np
 
-from maepetsc import __version__
+from maepetsc.version import __version__
 from maepetsc.model import config as cfgmod
-from maepetsc.fem import mesh3d
+from maepetsc.fem import meshing, mesh3d
 from maepetsc.model.config import ConfigError, Key
-from maepetsc.post import output, perf, quantities
-from maepetsc.solve import loadpath, petsc, problem
+from maepetsc.post import output
+from maepetsc.solve import quantities
+from maepetsc.solve import perf
+from maepetsc.solve import loadpath, petsc
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.modes import bending_frequencies
 from maepetsc.solve.problem import Cantilever
@@ -429,7 +431,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
         mkey = _mesh_key(case)
         if mkey not in meshes:
             t0 = time.perf_counter()
-            m = problem.make_mesh(case.cfg, comm)
+            m = meshing.make_mesh(case.cfg.mesh_spec, comm)
             meshes[mkey] = (m, beam_outline_loop(m) if case.cfg["dim"] == 2 else section_outline_loop(m))
             log(f"mesh: {m.n_vertices} vertices, {m.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
                 f"box = {case.cfg['box']} mm ({time.perf_counter() - t0:.1f} s)")
@@ -550,7 +552,7 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
     root = _Root(mpi)
     c = next((p for p in pool if p.mesh is mesh and p.comm == pcomm and p.can_retarget(case.cfg)), None)
     if c is None:
-        c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh, comm=pcomm, allow_3d=True)
+        c = Cantilever(case.cfg, PETSc, log=log if verbose else None, mesh=mesh, comm=pcomm)
         pool.append(c)
     else:
         c.retarget(case.cfg)               # same mesh and air model: keep dof maps, matrix, solver

@@ -50,7 +50,7 @@ def test_sensitivities_match_finite_differences_of_converged_solves(u_degree):
         p0 = fwd.p
         H0 = -30e3
         X = fwd.paths([H0])[H0]
-        from maepetsc.post import quantities
+        from maepetsc.solve import quantities
 
         sens = fwd.sensitivities(X, H0, list(forward.PARAMS))
         for j, name in enumerate(forward.PARAMS):

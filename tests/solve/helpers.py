@@ -4,7 +4,7 @@ import contextlib
 import numpy as np
 
 from maepetsc.model import config
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve import petsc
 from maepetsc.solve.problem import Cantilever
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from maepetsc.model import config
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve.problem import Cantilever
 from tests.solve import elastica
 from tests.solve.helpers import PETSc, solved_case

@@ -101,7 +101,7 @@ def test_solver_fault(ranks, fault, extra, rc, text, last, tmp_path, reference_t
 def test_fault_spec_parsing(monkeypatch):
     monkeypatch.delenv(faults.ENV, raising=False)
     assert faults.from_env() is None                       # the normal case: no hook at all
-    assert faults.parse("setup:1") is None                 # the other kind (maepetsc.cli.commands)
+    assert (faults.parse("setup:1").kind, faults.parse("setup:1").rank) == ("setup", 1)   # one rank's error
     f = faults.parse("nan:H0=25000,eval=1,times=2,rank=1")
     assert (f.kind, f.H0, f.eval, f.times, f.rank) == ("nan", 25000.0, 1, 2, 1)
     assert faults.parse("singular").H0 == 0.0

@@ -7,7 +7,7 @@ import pytest
 
 from maepetsc.fem import kelvin
 from maepetsc.fem import mesh as meshmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import cfg, solved_case
 

@@ -6,7 +6,7 @@ import pytest
 from petsc4py import PETSc
 
 from maepetsc.model import config as cfgmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve import linear, loadpath
 from maepetsc.solve.problem import Cantilever
 from tests.helpers import one_line, run_cli, serial_only
@@ -19,7 +19,7 @@ TIP_RTOL = 1e-9
 
 
 def _solved(comm, **kw):
-    c = Cantilever(cfgmod.validate({**SMALL, **kw}), PETSc, allow_3d=True, comm=comm)
+    c = Cantilever(cfgmod.validate({**SMALL, **kw}), PETSc, comm=comm)
     res = loadpath.run_branches(c, loadpath.branches_of([c.cfg["H0"]]))
     return c, res
 
@@ -54,7 +54,7 @@ def test_splits_and_rigid_body_modes(comm):
     """The splits partition the dofs (beam u, air u, psi); the near-nullspace is orthonormal, its
     first vector the x translation (constant on the u_x dofs, 0 elsewhere), and the rotation about
     x (orthogonal to the translations as built) 0 on the u_x dofs."""
-    c = Cantilever(cfgmod.validate({**SMALL, "linear_solver": "fieldsplit"}), PETSc, allow_3d=True)
+    c = Cantilever(cfgmod.validate({**SMALL, "linear_solver": "fieldsplit"}), PETSc)
     try:
         asm = c.asm
         sets = linear.split_index_sets(asm)
@@ -81,7 +81,7 @@ def test_petsc_options_override_the_fieldsplit_defaults(comm):
     -ksp_max_it 1 (too few Krylov iterations) fails the Newton step (negative control: the KSP
     options reach the solve)."""
     with user_options(fieldsplit_psi_pc_type="gamg"):
-        c = Cantilever(cfgmod.validate({**SMALL, "linear_solver": "fieldsplit"}), PETSc, allow_3d=True)
+        c = Cantilever(cfgmod.validate({**SMALL, "linear_solver": "fieldsplit"}), PETSc)
         try:
             c.set_load(0.25, 0.0)
             ok, _, reason = c.solver.solve(c.X)
@@ -94,7 +94,7 @@ def test_petsc_options_override_the_fieldsplit_defaults(comm):
         finally:
             c.destroy()
     with user_options(ksp_max_it=1):
-        c = Cantilever(cfgmod.validate({**SMALL, "linear_solver": "fieldsplit"}), PETSc, allow_3d=True)
+        c = Cantilever(cfgmod.validate({**SMALL, "linear_solver": "fieldsplit"}), PETSc)
         try:
             c.set_load(0.25, 0.0)
             ok, _, reason = c.solver.solve(c.X)

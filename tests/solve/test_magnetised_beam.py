@@ -14,7 +14,7 @@ import numpy as np
 
 from maepetsc.model.config import material
 from maepetsc.model.materials import MU0
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from tests.solve.helpers import A, L, cfg, solved_case
 
 # model.md's reference box: the remanence's self-field depends on the box (measured, sample 1,

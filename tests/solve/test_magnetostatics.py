@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from maepetsc.fem import mesh as meshmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from tests.helpers import assert_partitioned, one_line, run_cli, serial_only
 from tests.solve.helpers import cfg, solved_case
 
@@ -20,7 +20,7 @@ def disc():
 
 
 def interior_H(case):
-    from maepetsc.post.quantities import gather_raw
+    from maepetsc.solve.quantities import gather_raw
 
     raw = gather_raw(case, case.X)
     _, cell = quantities.fields(case, raw)

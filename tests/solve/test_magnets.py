@@ -9,7 +9,8 @@ import pytest
 
 from maepetsc.fem import mesh as meshmod
 from maepetsc.model import config
-from maepetsc.post import maxwell, quantities
+from maepetsc.post import maxwell
+from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import PETSc, cfg, solved_case
 from tests.solve.magnet_meshes import mirrored_cantilever, two_discs

@@ -4,7 +4,7 @@ import pytest
 
 from maepetsc.fem import mesh as meshmod
 from maepetsc.model import config, materials
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from tests.solve.helpers import PETSc, solved_case
 
 # the common actuator: MAE (sample 4 formula) on pure silicone (the matrix: G0, no filler), no field;
@@ -94,9 +94,9 @@ def test_regions_with_the_kelvin_far_field():
 def test_region_boundaries_are_mesh_lines():
     c = config.validate(dict(h_beam=1.25, box=[20.0, 20.0, 30.0],
                              region=[{"x_mm": [12.3, 40.0], "z_mm": [-1.1, 2.5], "G": 1e6}]))
-    from maepetsc.solve.problem import make_mesh
+    from maepetsc.fem.meshing import make_mesh
 
-    m = make_mesh(c, PETSc.COMM_WORLD.tompi4py())
+    m = make_mesh(c.mesh_spec, PETSc.COMM_WORLD.tompi4py())
     p = m.points[m.cells[m.region == meshmod.BEAM]]
     for k, v in ((0, 12.3e-3), (0, 40e-3), (1, -1.1e-3)):
         assert not ((p[:, :, k].min(axis=1) < v - 1e-12) & (p[:, :, k].max(axis=1) > v + 1e-12)).any()
@@ -123,13 +123,13 @@ def test_user_mesh_groups_map_to_materials(tmp_path):
     ca.destroy()
     cb.destroy()
     # a group without a material is refused, and a region naming a group the mesh lacks
-    from maepetsc.solve.problem import make_mesh
+    from maepetsc.fem.meshing import make_mesh
 
     with pytest.raises(config.ConfigError, match="mesh group 'beam_2' has no material"):
-        make_mesh(config.validate(dict(mesh=str(path))), PETSc.COMM_WORLD.tompi4py())
+        make_mesh(config.validate(dict(mesh=str(path))).mesh_spec, PETSc.COMM_WORLD.tompi4py())
     bad = config.validate(dict(mesh=str(path), region=reg + [{"group": "beam_3", "G": 1e6}]))
     with pytest.raises(config.ConfigError, match="'beam_3'"):
-        make_mesh(bad, PETSc.COMM_WORLD.tompi4py())
+        make_mesh(bad.mesh_spec, PETSc.COMM_WORLD.tompi4py())
 
 
 @pytest.mark.mpi

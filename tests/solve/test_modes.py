@@ -10,7 +10,7 @@ from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.model import beam, units
 from maepetsc.model.config import material
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve import modes
 from tests.helpers import assert_partitioned
 from tests.solve.helpers import PETSc, cfg, solved_case

@@ -2,7 +2,7 @@
 linear mesh motion folds; the tip at moderate fields does not depend on the mesh motion."""
 import pytest
 
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.problem import Cantilever
 from tests.solve.helpers import PETSc, assembled_taylor_orders, cfg, solved_case

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from maepetsc.fem import mesh as meshmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from tests.helpers import assert_partitioned
 from tests.solve.helpers import (SMALL, PETSc, beam_formula_mm, cfg, observed_orders, solved_case, tip_uz_mm,
                                  user_options)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.solve.problem import Cantilever
 from tests.helpers import assert_partitioned

@@ -2,7 +2,7 @@
 in 2D and for Newton from a guess): the same solution with fewer factorizations."""
 import pytest
 
-from maepetsc.post import perf
+from maepetsc.solve import perf
 from maepetsc.solve import loadpath, modes
 from maepetsc.solve.problem import Cantilever
 from tests.solve.helpers import PETSc, cfg, tip_uz_mm, user_options

@@ -6,7 +6,7 @@ import pytest
 from kernels.saturation import FROEHLICH, LANGEVIN, magnetisation
 from maepetsc.fem import kelvin
 from maepetsc.fem import mesh as meshmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli
 from tests.solve.helpers import PETSc, cfg, solved_case
 

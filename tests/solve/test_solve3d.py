@@ -9,7 +9,7 @@ from petsc4py import PETSc
 
 from maepetsc.fem import mesh3d
 from maepetsc.model import config as cfgmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve import loadpath
 from maepetsc.solve.problem import Cantilever
 
@@ -19,7 +19,7 @@ SMALL = {"dim": 3, "h_beam": 2.5, "box": [20.0, 20.0, 30.0], "h_far": 10.0, "u_d
 
 def _case(comm=None, **kw):
     cfg = cfgmod.validate({**SMALL, **kw})
-    return Cantilever(cfg, PETSc, allow_3d=True, comm=comm)
+    return Cantilever(cfg, PETSc, comm=comm)
 
 
 @pytest.mark.parametrize("u_degree, air", [(1, "extension"), (2, "extension"), (1, "paper")])
@@ -156,7 +156,7 @@ def test_hard_magnetic_wide_beam_against_2d():
     tips = {}
     for dim, kw in ((2, {"h_beam": 0.25, "path_h_beam": 0.0}),
                     (3, {"dim": 3, "width": 10.0, "corner_radius": 0.0, "h_beam": 1.0, "u_degree": 2, "h_far": 4.0})):
-        c = Cantilever(cfgmod.validate({**base, **kw}), PETSc, allow_3d=True)
+        c = Cantilever(cfgmod.validate({**base, **kw}), PETSc)
         loadpath.run_branches(c, loadpath.branches_of([base["H0"]]))
         s = quantities.state_summary(c, c.X)
         tips[dim] = s.tip_uz_mm
@@ -190,7 +190,7 @@ CLAMP = {"sample": 4, "params": "fitted", "G": 1.7e8, "Mr": 0.0, "H0": 0.0, "gra
 
 
 def _sag_m(**kw):
-    c = Cantilever(cfgmod.validate(kw), PETSc, allow_3d=True)
+    c = Cantilever(cfgmod.validate(kw), PETSc)
     loadpath.run_branches(c, loadpath.branches_of([0.0]))
     tip = -quantities.state_summary(c, c.X).tip_uz_mm * 1e-3
     A, I = mesh_section(c.mesh) if kw.get("dim") == 3 else (c.beam.a_m, c.beam.a_m ** 3 / 12)

@@ -94,7 +94,7 @@ def test_sphere_on_one_and_two_ranks_agree(comm, sphere):
     import numpy as np
 
     from maepetsc.model import config
-    from maepetsc.post import quantities
+    from maepetsc.solve import quantities
     from maepetsc.solve import petsc
     from maepetsc.solve.problem import Cantilever
     from tests.helpers import assert_partitioned
@@ -104,7 +104,7 @@ def test_sphere_on_one_and_two_ranks_agree(comm, sphere):
                          "u_degree": 1, "chi0": 1.0, "Mr": 0.0, "H0": H0})
     raws = []
     for pc in (PETSc.COMM_WORLD, PETSc.COMM_SELF):
-        case = Cantilever(c, PETSc, comm=pc, allow_3d=True)
+        case = Cantilever(c, PETSc, comm=pc)
         if pc is PETSc.COMM_WORLD:
             assert_partitioned(case.asm.cell_part, comm)
         case.set_load(1.0, H0)

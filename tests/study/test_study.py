@@ -14,7 +14,7 @@ from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
 from maepetsc.solve import loadpath
 from maepetsc.study import figures, layout
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.study import runner as studymod
 from maepetsc.solve.problem import Cantilever
 from tests.helpers import DATA, assert_partitioned, run_cli, serial_only

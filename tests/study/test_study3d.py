@@ -12,7 +12,7 @@ import pytest
 
 from maepetsc.model import config as cfgmod
 from maepetsc.model.config import ConfigError
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve import loadpath, petsc
 from maepetsc.solve.problem import Cantilever
 from maepetsc.study import convergence as conv, layout, runner as studymod
@@ -54,7 +54,7 @@ def test_study_with_a_3d_case(tiny_study, comm):
     rows = _rows(out)
     assert list(rows[0]) == studymod.RESULT_COLUMNS + studymod.GENERAL_COLUMNS + studymod.DIM3_COLUMNS
     by = {(r["case"], float(r["H0_A_per_m"])): r for r in rows}
-    direct = Cantilever(c3.cfg, petsc.init(), allow_3d=True)
+    direct = Cantilever(c3.cfg, petsc.init())
     tips = {}
 
     def keep(kind, p):

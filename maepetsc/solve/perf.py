@@ -1,4 +1,4 @@
-"""Performance accounting of a solve: PETSc log events, MUMPS statistics, peak memory per rank.
+"""The record of a run: PETSc log events, MUMPS statistics, peak memory per rank, versions.
 
 ``begin(PETSc)`` switches PETSc's default logging on (cheap: a counter and two clock reads
 per event). :func:`stage` runs a block in a named PETSc log stage (the two-level solve puts
@@ -10,13 +10,18 @@ the pattern is reused), ``MatLUFactorNum`` or ``MatCholFctrNum`` (numeric factor
 the extension air model, LDL^T for the paper's), ``MatSolve`` (triangular solves), each summed
 over its events and the maximum over the ranks.
 :func:`mumps_info` reads MUMPS' own statistics (ordering used, entries in the factors,
-memory) from the factored matrix, :func:`peak_rss_MB` the peak resident set of every rank.
+memory) from the factored matrix, :func:`peak_rss_MB` the peak resident set of every rank,
+:func:`versions` the versions of maepetsc and the libraries that determine its results.
 """
 from __future__ import annotations
 
 import contextlib
+import platform
 import resource
 import sys
+
+from maepetsc.solve import petsc
+from maepetsc.version import __version__
 
 # phase name -> PETSc events (summed): LU and Cholesky (LDL^T) factorizations alike
 EVENTS = {
@@ -66,6 +71,12 @@ def events(PETSc, comm, stage_id: int = 0) -> dict:
         d["count"] = int(max(r[k][0] for r in per_rank))
         d["time_s"] = float(max(r[k][1] for r in per_rank))
     return out
+
+
+def events_since(before: dict, after: dict) -> dict:
+    """The events of :func:`events` between two readings (counts and times subtracted)."""
+    return {p: dict(d, count=d["count"] - before[p]["count"], time_s=d["time_s"] - before[p]["time_s"])
+            for p, d in after.items()}
 
 
 def stage_id(PETSc, name: str) -> int:
@@ -151,3 +162,12 @@ def thread_count() -> int | None:
     except OSError:
         pass
     return None
+
+
+def versions() -> dict:
+    """Versions of maepetsc and the libraries that determine its results."""
+    import numba
+    import numpy
+
+    return {"maepetsc": __version__, "PETSc": petsc.version_string(), "BLAS": petsc.blas_library(),
+            "numpy": numpy.__version__, "numba": numba.__version__, "Python": platform.python_version()}

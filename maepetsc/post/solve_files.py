@@ -1,0 +1,98 @@
+"""The files of one solved case (``solve``, ``modes``, ``ringdown`` and the Python API alike):
+the JSON result and the output directory (``fields.vtu``, ``top_surface.csv``, ``result.json``,
+an analysis' own files), the checks of those targets before any work, and the last converged
+state of a failed solve (``DIR/last_converged/``). Rank 0 writes; docs/outputs.md lists the files.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+
+from maepetsc.post import output
+from maepetsc.solve import perf, quantities
+
+# keys of a config that say where results go, not what they are
+NOT_SETTINGS = ("output", "json", "write_mesh", "force")
+# files of an output directory that only some runs write: removed when this run did not write them
+OPTIONAL_FILES = ("top_surface.csv", "modes.vtu", "modes.png", "ringdown.csv", "ringdown.png", "last_converged/*")
+
+
+def settings_of(cfg, extra: dict | None = None) -> dict:
+    """The validated keys of a run that determine its results (``extra``: a command's own keys)."""
+    return {k: v for k, v in {**cfg.to_dict(), **(extra or {})}.items() if k not in NOT_SETTINGS}
+
+
+def check_targets(cfg, comm, settings: dict, command: str = "solve") -> None:
+    """Refuse (ConfigError on every rank, before any work) output targets that cannot be written,
+    and an output directory holding results of other settings or of another command (unless
+    ``force``). ``comm``: mpi4py."""
+    d = cfg.output
+    checks = [lambda: output.check_targets(files=[cfg.json, cfg.write_mesh], dirs=[d])]
+    if d and not cfg.force:
+        checks += [lambda sub=sub: output.other_results(sub, command, settings)
+                   for sub in (d, os.path.join(d, "last_converged"))]
+    output.check_on_root(comm, *checks)
+
+
+def write(solution, cfg, settings: dict, log=None, extra=None):
+    """The JSON result (``cfg.json``) and the directory ``cfg.output`` of a :class:`Solution`;
+    ``extra(d)`` writes more files into the directory d before the JSON files and returns their
+    names. Returns the result as written (with ``settings`` and the output time); collective only
+    in that every rank calls it (rank 0 writes)."""
+    log = log or (lambda s: None)
+    res = solution.result.replace(settings=settings)
+    if solution.case.comm.rank != 0:
+        return res
+    t0 = time.perf_counter()
+    d = cfg.output
+    more = []
+    if d:
+        # fields first, the JSON files last: they carry the output time (timings_s.output_s)
+        case = solution.case
+        point, cell = quantities.fields(case, solution.raw)
+        output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
+        if res.top_surface_mm is not None:
+            output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res.top_surface_mm)
+        more = list(extra(d)) if extra is not None else []
+    tm = dict(res.timings_s, output_s=time.perf_counter() - t0)
+    rss = list(res.peak_rss_MB_per_rank)
+    if rss:
+        rss[0] = max(rss[0], round(perf.rss_MB(), 1))        # rank 0 wrote the fields
+    res = res.replace(timings_s=tm, peak_rss_MB_per_rank=rss)
+    data = res.to_json()
+    if cfg.json:
+        output.write_json(cfg.json, data)
+    if d:
+        output.write_json(os.path.join(d, "result.json"), data)
+        written = [os.path.join(d, f) for f in ["fields.vtu", "result.json"]
+                   + (["top_surface.csv"] if res.top_surface_mm is not None else []) + more]
+        output.remove_stale(d, OPTIONAL_FILES, written)     # an earlier run's files beside these would mislead
+        with contextlib.suppress(OSError):
+            os.rmdir(os.path.join(d, "last_converged"))
+        vtu = "3D, mm" if cfg.dim == 3 else "model z is its y axis"
+        log(f"wrote {', '.join(written)} (VTU: {vtu}; docs/outputs.md)")
+    return res
+
+
+def write_last_converged(case, error, cfg, settings: dict, log=None) -> None:
+    """After a failed solve (``error``: the ContinuationError): the last converged state of
+    ``case`` into ``DIR/last_converged/`` (fields, top surface, a ``result.json`` saying what
+    failed). Collective (the state is gathered); nothing is lost that was computed."""
+    if not cfg.output:
+        return
+    s = quantities.state_summary(case, case.X)
+    if case.comm.rank != 0:
+        return
+    d = os.path.join(cfg.output, "last_converged")
+    res = dict(s.as_dict(), failed=str(error), last_converged_load=error.last_t, load=error.load_name,
+               params=case.material, settings=settings)
+    point, cell = quantities.fields(case, s.raw)
+    output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
+    written = [os.path.join(d, "fields.vtu")]
+    if s.top_surface_mm is not None:
+        output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), s.top_surface_mm)
+        written.append(os.path.join(d, "top_surface.csv"))
+    output.write_json(os.path.join(d, "result.json"), res)
+    written.append(os.path.join(d, "result.json"))
+    (log or (lambda m: None))(f"wrote {', '.join(written)} (the last converged state; docs/outputs.md)")
