@@ -19,7 +19,7 @@ L_mm = 40.0
 layers = [{"z_mm": [-1.5, 0.0], "G": materials.G0_Pa, "chi0": 0.0, "Mr": 0.0, "rho": materials.RHO_MATRIX}]
 common = dict(sample=4, length=L_mm, thickness=3.0, h_beam=h_beam, u_degree=2, region=layers)
 
-r = maepetsc.solve(H0=30e3, **common)
+r = maepetsc.solve_case(H0=30e3, **common)
 print(f"bilayer, remanence along x: tip ux = {r.tip_ux_mm:+.3f} mm, uz = {r.tip_uz_mm:+.3f} mm")
 
 
@@ -30,5 +30,5 @@ def turning(x_m, z_m):
     return Mr * np.cos(phi), Mr * np.sin(phi)
 
 
-r = maepetsc.solve(H0=30e3, remanence=turning, **common)
+r = maepetsc.solve_case(H0=30e3, remanence=turning, **common)
 print(f"bilayer, remanence turning along the beam: tip ux = {r.tip_ux_mm:+.3f} mm, uz = {r.tip_uz_mm:+.3f} mm")

@@ -16,7 +16,7 @@ import maepetsc
 h_beam = float(sys.argv[1]) if len(sys.argv) > 1 else 0.5
 out = sys.argv[2] if len(sys.argv) > 2 else "out/examples/paper_case"
 
-r = maepetsc.solve(sample=4, params="fitted", H0=-40e3, h_beam=h_beam, box=[60.0, 60.0, 90.0])
+r = maepetsc.solve_case(sample=4, params="fitted", H0=-40e3, h_beam=h_beam, box=[60.0, 60.0, 90.0])
 print(f"tip: ux = {r.tip_ux_mm:.3f} mm, uz = {r.tip_uz_mm:.3f} mm; {r.load_steps} load steps, "
       f"{r.newton_iterations} Newton iterations; min J2 = {r.min_J2:.3f}")
 os.makedirs(out, exist_ok=True)

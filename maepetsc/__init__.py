@@ -1,8 +1,9 @@
 """maepetsc: field-programmed equilibrium shapes of magnetoactive-elastomer cantilevers.
 
-Finite-strain, plane-stress, 2D magnetoelasticity (see ``docs``/model.md), solved with
-PETSc SNES + MUMPS on MPI-partitioned gmsh meshes; element kernels in ``kernels``.
-Python API: :func:`maepetsc.solve`, :class:`maepetsc.Model` (:mod:`maepetsc.api`).
+Finite-strain magnetoelasticity of cantilevers in 2D (plane stress) and 3D (see ``docs``/model.md),
+solved with PETSc SNES + MUMPS on MPI-partitioned gmsh meshes; element kernels in ``kernels``.
+Python API (:mod:`maepetsc.api`): :func:`maepetsc.solve_case`, :class:`maepetsc.Model`,
+:class:`maepetsc.Result`.
 """
 import os as _os
 
@@ -18,13 +19,12 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_
     _os.environ.setdefault(_v, "1")
 del _v
 
-
-from maepetsc import solve  # noqa: E402  (callable: maepetsc.solve(**keys) is maepetsc.api.solve)
+__all__ = ["Model", "Result", "solve_case", "__version__"]
 
 
 def __getattr__(name):
-    # the API classes on first use: importing maepetsc must not start PETSc (the CLI sets its options first)
-    if name in ("Model", "Result"):
+    # the API on first use: importing maepetsc must not start PETSc (the CLI sets its options first)
+    if name in ("Model", "Result", "solve_case"):
         from maepetsc import api
 
         return getattr(api, name)

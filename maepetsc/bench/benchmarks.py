@@ -12,18 +12,17 @@ assembly. Returns a JSON-able dict.
 ['compile_s', 'elements_per_second', 'kinds']
 """
 import time
-from pathlib import Path
 
 import numpy as np
 
 from kernels.constants import param_row
 from kernels.loops import assemble_energy_cells, energy_cells
 from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
-import maepetsc
 from maepetsc.version import __version__
 from maepetsc.bench.random_cells import random_triangles
 from maepetsc.model import config as cfgmod, quantity
 from maepetsc.model.config import Key
+from maepetsc.model.runs import run_file
 from maepetsc.post import output as outmod, plotting
 from maepetsc.solve.perf import ORDERINGS, PARALLEL_ORDERINGS
 from maepetsc.solve import petsc
@@ -290,7 +289,7 @@ SCALING_KEYS = [
 
 def default_config_file() -> str:
     """``runs/bench.toml`` next to the package (the project is installed editable)."""
-    return str(Path(maepetsc.__file__).resolve().parent.parent / "runs" / "bench.toml")
+    return str(run_file("bench.toml"))
 
 
 def load_scaling_config(path=None) -> dict:

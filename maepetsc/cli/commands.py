@@ -2,15 +2,14 @@
 from __future__ import annotations
 
 import json
-import os
 import platform
 import sys
 import traceback
 
 from maepetsc.version import __version__
 from maepetsc.model import config as cfgmod
-from maepetsc.post import modeplots, output, solve_files
-from maepetsc.solve import driver, faults, modes as modesmod, petsc, ringdown as rdmod
+from maepetsc.post import output, solve_files
+from maepetsc.solve import analyses, driver, faults, petsc
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.modes import ModalError
 from maepetsc.solve.ringdown import RingdownError
@@ -113,58 +112,25 @@ def solve(args) -> int:
 
 def _equilibrium_and_modes(args, keys, n_modes=None):
     """``modes`` and ``ringdown``: the config and its checks, the equilibrium (the one load path
-    of ``solve``) and its modes. Returns ``(PETSc, log, cfg, extra, settings, solution, modal)``,
-    the solution's result with the modal analysis' keys."""
+    of ``solve``) and its modes. Returns ``(log, cfg, extra, settings, solution, modal)``."""
     PETSc = petsc.init()
     log = _rank0_print(PETSc.COMM_WORLD)
     cfg, extra = config_with(args, keys)
-    cfgmod.validate_modes(extra)
+    analyses.prepare_modes(cfg, extra)
     n_modes = extra["n_modes"] if n_modes is None else n_modes
-    if cfg.rigid:
-        raise cfgmod.ConfigError("rigid = true: the body does not deform, it has no modes")
-    try:
-        petsc.init_slepc()
-    except RuntimeError as e:
-        raise cfgmod.ConfigError(str(e)) from None
     settings = solve_files.settings_of(cfg, extra)
     solve_files.check_targets(cfg, PETSc.COMM_WORLD.tompi4py(), settings)
-
-    def check(case):
-        try:
-            modesmod.check_n_modes(n_modes, modesmod.mass_rank(case.spaces, case.mesh))
-        except ValueError as e:
-            raise cfgmod.ConfigError(str(e)) from None
-
-    sol = _solved(cfg, PETSc, log, settings, on_case=check)
-    res = sol.result
-    log(f"equilibrium at H0 = {cfg.H0:g} A/m: tip uz = {res.tip_uz_mm:.4f} mm, {res.timings_s['total_s']:.2f} s")
-    mr = modesmod.modal_analysis(sol.case, n_modes, extra["eta"], log=log)
-    for k, m in enumerate(mr.modes):
-        q = f", f_damped = {m.f_damped_Hz:.4f} Hz, Q = {m.Q:.4g}" if m.Q is not None else ""
-        log(f"mode {k + 1}: {m.f_Hz:10.4f} Hz  {m.kind:<10s} residual {m.residual:.1e}"
-            f"{' COMPLEX' if m.complex else ''}{q}")
-    tm = res.timings_s
-    log(f"modal analysis ({mr.problem_type}, {mr.info['numeric_factorizations']} numeric factorization(s)): "
-        f"{mr.timings_s['modes_s']:.2f} s; equilibrium {tm['total_s']:.2f} s")
-    sol.result = res.with_analysis(mr.to_json(), timings_s=dict(equilibrium_s=tm["total_s"],
-                                                                 modes_s=mr.timings_s["modes_s"],
-                                                                 modes=mr.timings_s))
-    return PETSc, log, cfg, extra, settings, sol, mr
+    sol = driver.solve(cfg, PETSc, log, on_case=analyses.check_mode_count(n_modes))
+    mr = analyses.modes(sol, n_modes, extra["eta"], log=log)
+    return log, cfg, extra, settings, sol, mr
 
 
 def modes(args) -> int:
     """``modes [CONFIG.toml] [solve options] [--n-modes N] [--eta ETA]``: the equilibrium, then
     its natural frequencies, mode shapes and Q (solve.modes)."""
-    PETSc, log, cfg, extra, settings, sol, mr = _equilibrium_and_modes(args, cfgmod.MODE_KEYS)
-    case, raw = sol.case, sol.raw
-
-    def write_modes(d):
-        modeplots.write_modes_vtu(os.path.join(d, "modes.vtu"), case, raw, mr.modes)
-        modeplots.plot_modes(os.path.join(d, "modes.png"), case, raw, mr.modes)
-        return ["modes.vtu", "modes.png"]
-
-    solve_files.write(sol, cfg, settings, log, extra=write_modes)
-    case.destroy()
+    log, cfg, extra, settings, sol, mr = _equilibrium_and_modes(args, cfgmod.MODE_KEYS)
+    solve_files.write(sol, cfg, settings, log, modal=mr)
+    sol.case.destroy()
     return EXIT_OK
 
 
@@ -172,27 +138,10 @@ def ringdown(args) -> int:
     """``ringdown [CONFIG.toml] [solve options] [--eta ETA] [--periods N] [--steps-per-period N]
     [--tip-mm D]``: the equilibrium, its first mode, then the free oscillation after a released
     tip displacement (solve.ringdown) and its frequency and Q against the mode's."""
-    PETSc, log, cfg, extra, settings, sol, mr = _equilibrium_and_modes(args, cfgmod.RINGDOWN_KEYS, n_modes=1)
-    m1 = mr.modes[0]
-    f_ref = m1.f_damped_Hz if m1.f_damped_Hz is not None else m1.f_Hz
-    if not f_ref > 0:
-        raise ModalError(f"the first mode does not oscillate (f = {f_ref:g} Hz): no ring-down")
-    period = 1.0 / f_ref
-    rd = rdmod.ringdown(sol.case, extra["eta"], period / extra["steps_per_period"], extra["periods"] * period,
-                        tip_mm=extra["tip_mm"], t_skip_s=period, log=log)
-    vs = {"f_modal_Hz": f_ref, "Q_modal": m1.Q, "f_rel_diff": rd.f_Hz / f_ref - 1.0,
-          "Q_rel_diff": (rd.Q / m1.Q - 1.0) if (rd.Q and m1.Q) else None}
-    log(f"ring-down vs mode 1: f {100 * vs['f_rel_diff']:+.3f} %"
-        + (f", Q {100 * vs['Q_rel_diff']:+.2f} %" if rd.Q and m1.Q else ""))
-    sol.result = sol.result.with_analysis({**rd.to_json(), "ringdown_vs_modal": vs},
-                                          timings_s={"ringdown_s": rd.timings_s["ringdown_s"]})
-
-    def write_signal(d):
-        output.write_columns_csv(os.path.join(d, "ringdown.csv"), {"t_s": rd.t_s, "tip_duz_mm": rd.tip_duz_mm})
-        modeplots.plot_ringdown(os.path.join(d, "ringdown.png"), rd, f_ref, m1.Q)
-        return ["ringdown.csv", "ringdown.png"]
-
-    solve_files.write(sol, cfg, settings, log, extra=write_signal)
+    log, cfg, extra, settings, sol, mr = _equilibrium_and_modes(args, cfgmod.RINGDOWN_KEYS, n_modes=1)
+    rd = analyses.ringdown(sol, mr, extra["eta"], extra["periods"], extra["steps_per_period"], extra["tip_mm"],
+                           log=log)
+    solve_files.write(sol, cfg, settings, log, modal=mr, ringdown=rd)
     sol.case.destroy()
     return EXIT_OK
 

@@ -23,6 +23,7 @@ from kernels.saturation import assemble_saturation_cells, quadrature as sat_quad
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.fem.sparsity import build_csr, split_blocks
+from maepetsc.model.options import Air
 
 BEAM, AIR_EXT, AIR_PAPER = 0, 1, 2
 
@@ -31,7 +32,7 @@ def cell_kinds(region, air: str) -> np.ndarray:
     """Kernel kind of cells of the mesh regions ``region`` (0 beam, 1 air, 2 magnet): a magnet is a
     BEAM cell (its own parameter row; all its u dofs are fixed, so only its magnetic energy acts)."""
     region = np.asarray(region)
-    air_kind = AIR_EXT if air == "extension" else AIR_PAPER
+    air_kind = AIR_EXT if air == Air.EXTENSION else AIR_PAPER
     return np.where((region == 0) | (region == 2), BEAM, air_kind).astype(np.int32)
 
 
@@ -69,7 +70,7 @@ class Assembler:
             (``kernels.motion``).
     """
 
-    def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
+    def __init__(self, mesh, spaces, ell_m, comm, PETSc, air=Air.EXTENSION, motion_exponent=1.0,
                  cell_part=None, loops=None, motion_model="linear"):
         self.u_degree = int(getattr(spaces, "u_degree", 1))
         self.dim = int(getattr(spaces, "dim", 2))
@@ -121,8 +122,8 @@ class Assembler:
         own_l = owned[local]
         rows_e = np.where(own_l & ~motion, gd_l - self.rstart, -1)
         blocks = [(rows_e, gd_l)]
-        self.motion_cells = np.flatnonzero(region == 1) if air == "extension" else np.zeros(0, np.int64)
-        if air == "extension":
+        self.motion_cells = np.flatnonzero(region == 1) if air == Air.EXTENSION else np.zeros(0, np.int64)
+        if air == Air.EXTENSION:
             mc = self.motion_cells
             nu = self.nu
             rows_m = np.where(own_l[mc, :nu] & motion[mc, :nu], gd_l[mc, :nu] - self.rstart, -1)
@@ -140,7 +141,7 @@ class Assembler:
         indptr, indices, pos = build_csr(self.n_own, blocks)
         self.rpos = np.ascontiguousarray(rows_e)
         self.jpos = pos[0]
-        if air == "extension":
+        if air == Air.EXTENSION:
             self.rpos_m = np.ascontiguousarray(rows_m)
             self.jpos_m = pos[1]
             self.xe_m = np.ascontiguousarray(self.xe[self.motion_cells])
@@ -157,7 +158,7 @@ class Assembler:
         self._motion_rows = np.zeros(0, dtype=np.int64)
         self._motion_vals = np.zeros(0, dtype=np.int64)
         c_ = mesh.cells[np.asarray(mesh.region) == 1]
-        if air == "extension" and self.motion_exponent != 0.0 and len(c_):
+        if air == Air.EXTENSION and self.motion_exponent != 0.0 and len(c_):
             p_ = mesh.points / ell_m
             d1, d2 = p_[c_[:, 1]] - p_[c_[:, 0]], p_[c_[:, 2]] - p_[c_[:, 0]]
             if self.dim == 3:      # volumes (the 3D motion element's |T|)
@@ -171,13 +172,13 @@ class Assembler:
             row_of_val = np.repeat(np.arange(self.n_own), np.diff(indptr))
             self._motion_vals = np.flatnonzero(spaces.motion_row[own_raw][row_of_val])
         # P2 + extension air: the first air layer's midside equations folded into the beam's
-        self.fold = traction_fold(mesh, spaces, local) if air == "extension" else None
+        self.fold = traction_fold(mesh, spaces, local) if air == Air.EXTENSION else None
         self.nnz_local = len(indices)
         # The matrix shares its value arrays with us (MatCreate[MPI|Seq]AIJWith[Split]Arrays):
         # the element loop writes straight into PETSc's storage, no copy, no setValues.
         # Buffer order: the 'diagonal' block (owned columns) then the off-diagonal block; the
         # element-to-CSR positions are remapped to it in place (split_blocks, one Numba pass).
-        positions = ([self.jpos] + ([self.jpos_m] if air == "extension" else [])
+        positions = ([self.jpos] + ([self.jpos_m] if air == Air.EXTENSION else [])
                      + ([self.jpos_i] if self.image is not None else []))
         perm, self.n_diag, (d_ptr, d_idx), (o_ptr, o_idx) = split_blocks(indptr, indices, self.rstart, self.rend,
                                                                          positions)
@@ -334,7 +335,7 @@ class Assembler:
         fold = {} if self.fold is None else {"fold": self.fold, "fold_weight": FOLD_WEIGHT}
         _, n_bad, first = self._loop_assemble(self.xe, ue, pe, self.kind, self.prow, self.params, self.H0,
                                               self.rpos, self.jpos, res, self.values, want_jac, **fold)
-        if self.air == "extension":
+        if self.air == Air.EXTENSION:
             um = np.ascontiguousarray(ue[self.motion_cells])
             n_bad += self._loop_motion(self.xe_m, um, self.motion_exponent, self.rpos_m, self.jpos_m, res,
                                        self.values, want_jac)

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from maepetsc.model.options import Air
+
 LOCAL_EDGES = np.array([[0, 1], [1, 2], [2, 0]])
 
 
@@ -82,7 +84,7 @@ def unique_edges(cells: np.ndarray, local_edges: np.ndarray = LOCAL_EDGES) -> tu
     return edges, inverse.reshape(-1, len(local_edges))
 
 
-def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree: int = 1) -> Spaces:
+def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = Air.EXTENSION, u_degree: int = 1) -> Spaces:
     """Dof maps and boundary conditions of model.md for a :class:`maepetsc.fem.mesh.Mesh`.
 
     u = 0 at every vertex with x <= clamp_x_m (the holder), on 'outer' and on every node of a
@@ -138,7 +140,7 @@ def build_spaces(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree:
     beam_vertex = np.zeros(nv, dtype=bool)
     beam_vertex[cells[beam_cells].ravel()] = True
     motion_row = np.zeros(fixed.size, dtype=bool)
-    if air == "extension":
+    if air == Air.EXTENSION:
         air_v = np.flatnonzero(~beam_vertex)
         motion_row[2 * air_v] = True
         motion_row[2 * air_v + 1] = True

@@ -23,6 +23,7 @@ import numpy as np
 
 from maepetsc.fem.mesh3d import OUTER, SYMMETRY, TET_EDGES, TET_FACES, face_keys
 from maepetsc.fem.spaces import unique_edges
+from maepetsc.model.options import Air
 
 N_PSI_CELL = 10
 TRI_EDGES = np.array([[0, 1], [1, 2], [2, 0]])
@@ -105,7 +106,7 @@ def _facet_nodes(facets: np.ndarray, edges: np.ndarray, nv: int) -> tuple[np.nda
     return np.unique(facets), e
 
 
-def build_spaces3d(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degree: int = 1) -> Spaces3D:
+def build_spaces3d(mesh, clamp_x_m: float = 0.0, air: str = Air.EXTENSION, u_degree: int = 1) -> Spaces3D:
     """Dof maps and boundary conditions (module docstring) of a :class:`maepetsc.fem.mesh3d.Mesh3D`.
 
     A node is clamped if it has x <= clamp_x_m (an edge node: its edge's midpoint); the u dofs of
@@ -113,7 +114,7 @@ def build_spaces3d(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degre
     """
     if u_degree not in (1, 2):
         raise ValueError(f"u_degree = {u_degree!r}: allowed are 1, 2")
-    if air not in ("extension", "paper"):
+    if air not in tuple(Air):
         raise ValueError(f"air = {air!r}: allowed are 'extension', 'paper'")
     p2 = u_degree == 2
     cells = np.asarray(mesh.cells, dtype=np.int64)
@@ -151,7 +152,7 @@ def build_spaces3d(mesh, clamp_x_m: float = 0.0, air: str = "extension", u_degre
     beam_vertex = np.zeros(nv, dtype=bool)
     beam_vertex[cells[beam_cells].ravel()] = True
     motion_row = np.zeros(fixed.size, dtype=bool)
-    if air == "extension":
+    if air == Air.EXTENSION:
         air_nodes = [np.flatnonzero(~beam_vertex)]
         if p2:
             beam_edge = np.zeros(ne, dtype=bool)

@@ -20,7 +20,7 @@ import numpy as np
 from maepetsc.fit.smoothing import rotate
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import quantities
-from maepetsc.solve import loadpath
+from maepetsc.solve import driver, loadpath
 from maepetsc.fem.meshing import make_mesh
 from maepetsc.solve.problem import Cantilever
 
@@ -79,21 +79,14 @@ class Forward:
     def paths(self, fields) -> dict:
         """Converged states (Vec copies) at every field of ``fields`` for the current parameters:
         the load path of :mod:`maepetsc.solve.loadpath` (two-level if the solve keys say so)."""
-        c, cfg = self.case, self.cfg
+        c = self.case
         t0 = time.perf_counter()
         self.paths_run += 1
         out = {}
-        guesses = None
-        if loadpath.two_level(cfg, c.mesh):
-            G, Mr, chi0 = self.p
-            ccfg = cfgmod.validate({**cfg, "sample": self.base["sample"], "params": "formula", "G": G, "Mr": Mr,
-                                    "chi0": chi0, "rho": self.base["rho"], "kappa": self.base["kappa"]})
-            guesses = loadpath.coarse_path_states(ccfg, self.PETSc, sorted(fields), mesh=c.mesh)
         c.X.set(0.0)
         c.set_load(0.0, 0.0)
-
-        res = loadpath.run_branches(c, loadpath.branches_of(fields), guesses=guesses, increments=False,
-                                    on_point=lambda kind, p: out.__setitem__(p.H0, p.X.copy()), log=self.log)
+        res = driver.follow(c, loadpath.branches_of(fields), increments=False, log=self.log,
+                            on_point=lambda kind, p: out.__setitem__(p.H0, p.X.copy()))
         self.newton_iterations += res.iterations
         if res.fallbacks:
             self.log(f"two-level solve: {res.fallbacks} field(s) by continuation on the real mesh")

@@ -3,8 +3,8 @@ layer (:mod:`maepetsc.fem.meshing`) receives instead of the whole configuration.
 
 >>> from maepetsc.model.config import validate
 >>> s = validate({"h_beam": 0.5}).mesh_spec
->>> s.dim, s.h_beam_m, s.kelvin_radius_m
-(2, 0.0005, 0.12)
+>>> s.dim, s.h_beam_m, s.kelvin, s.kelvin_radius_m
+(2, 0.0005, True, 0.12)
 """
 from __future__ import annotations
 
@@ -24,7 +24,9 @@ class MeshSpec:
             the beam's extent).
         h_beam_m, h_far_m: element sizes in the beam and at the outer boundary (None: from the box).
         box_m: ``(d_left, d_right, d_z)`` of the air box, or None with a Kelvin disc.
-        kelvin_radius_m: radius of the air disc glued to its Kelvin image (2D), or None.
+        kelvin: the air ends on a circle glued to its Kelvin image (2D: the exact far field; a
+            mesh file's outer boundary must then be that circle).
+        kelvin_radius_m: the generated air disc's radius (with ``kelvin``), or None.
         width_m, corner_radius_m, symmetry: the 3D beam's section and half/whole model.
         magnets_m: ``((x0, z0, x1, z1), ...)`` rectangles of the fixed magnets (2D, generated).
         magnet_groups: the mesh file's surface groups read as magnets.
@@ -41,6 +43,7 @@ class MeshSpec:
     h_beam_m: float | None = None
     h_far_m: float | None = None
     box_m: tuple | None = None
+    kelvin: bool = False
     kelvin_radius_m: float | None = None
     width_m: float | None = None
     corner_radius_m: float | None = None
@@ -50,8 +53,3 @@ class MeshSpec:
     region_groups: tuple = ()
     check_beam: bool = True
     write_to: str | None = None
-
-    @property
-    def kelvin(self) -> bool:
-        """Whether the air ends on a circle glued to its Kelvin image (the exact far field)."""
-        return self.kelvin_radius_m is not None

@@ -9,7 +9,7 @@ import contextlib
 import os
 import time
 
-from maepetsc.post import output
+from maepetsc.post import modeplots, output
 from maepetsc.solve import perf, quantities
 
 # keys of a config that say where results go, not what they are
@@ -35,12 +35,28 @@ def check_targets(cfg, comm, settings: dict, command: str = "solve") -> None:
     output.check_on_root(comm, *checks)
 
 
-def write(solution, cfg, settings: dict, log=None, extra=None):
-    """The JSON result (``cfg.json``) and the directory ``cfg.output`` of a :class:`Solution`;
-    ``extra(d)`` writes more files into the directory d before the JSON files and returns their
-    names. Returns the result as written (with ``settings`` and the output time); collective only
-    in that every rank calls it (rank 0 writes)."""
+def write(solution, cfg, settings: dict, log=None, modal=None, ringdown=None):
+    """The JSON result (``cfg.json``) and the directory ``cfg.output`` of a :class:`Solution`, with
+    the files of its analyses: ``modal`` (:class:`~maepetsc.solve.modes.ModalResult`: ``modes.vtu``,
+    ``modes.png``), ``ringdown`` (:class:`~maepetsc.solve.ringdown.Ringdown`: ``ringdown.csv``,
+    ``ringdown.png``). Returns the result as written (with ``settings`` and the output time); every
+    rank calls it, rank 0 writes."""
     log = log or (lambda s: None)
+
+    def extra(d):
+        names = []
+        if modal is not None and ringdown is None:
+            modeplots.write_modes_vtu(os.path.join(d, "modes.vtu"), solution.case, solution.raw, modal.modes)
+            modeplots.plot_modes(os.path.join(d, "modes.png"), solution.case, solution.raw, modal.modes)
+            names += ["modes.vtu", "modes.png"]
+        if ringdown is not None:
+            vs = solution.result.analyses["ringdown_vs_modal"]
+            output.write_columns_csv(os.path.join(d, "ringdown.csv"),
+                                     {"t_s": ringdown.t_s, "tip_duz_mm": ringdown.tip_duz_mm})
+            modeplots.plot_ringdown(os.path.join(d, "ringdown.png"), ringdown, vs["f_modal_Hz"], vs["Q_modal"])
+            names += ["ringdown.csv", "ringdown.png"]
+        return names
+
     res = solution.result.replace(settings=settings)
     if solution.case.comm.rank != 0:
         return res
@@ -54,7 +70,7 @@ def write(solution, cfg, settings: dict, log=None, extra=None):
         output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
         if res.top_surface_mm is not None:
             output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res.top_surface_mm)
-        more = list(extra(d)) if extra is not None else []
+        more = extra(d)
     tm = dict(res.timings_s, output_s=time.perf_counter() - t0)
     rss = list(res.peak_rss_MB_per_rank)
     if rss:

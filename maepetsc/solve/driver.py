@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from maepetsc.model.options import Air
+from maepetsc.model.options import Air, FarField, MsLaw
 from maepetsc.solve import loadpath, perf, quantities
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.problem import Cantilever
@@ -47,7 +47,7 @@ def _raise(failure):
 
 
 def follow(case, branches: dict, on_point=None, on_failure=_raise, on_step=None, log=None, guesses=None,
-           increments=True, pre=None, coarse=True) -> PathOutcome:
+           increments=True, pre=None, coarse=True, outcome: PathOutcome | None = None) -> PathOutcome:
     """Solve ``case`` along ``branches`` (``{"zero": [0.0], "pos": [...], "neg": [...]}``).
 
     ``on_point(branch, Point)`` sees every kept field (:class:`maepetsc.solve.loadpath.Point`,
@@ -57,38 +57,53 @@ def follow(case, branches: dict, on_point=None, on_failure=_raise, on_step=None,
     two-level scheme's coarse path where :func:`~maepetsc.solve.loadpath.two_level` applies, ``coarse``
     is set and the remanence is not a function (the coarse mesh's case would not have it); ``pre``:
     the coarse path's states computed already (:func:`~maepetsc.solve.loadpath.mesh_and_coarse_path`).
+    ``outcome``: the :class:`PathOutcome` to fill (its scheme is set before the first ``on_point``,
+    so a callback may read it), else a new one.
     """
     log = log or (lambda s: None)
-    out = PathOutcome()
-    cfg = case.cfg
-    if cfg.rigid:
+    out = outcome if outcome is not None else PathOutcome()
+    if case.cfg.rigid:
         _rigid(case, branches, on_point, out)
         return out
-    if guesses is None and coarse and case.rows.function is None and loadpath.two_level(cfg, case.mesh):
-        if pre is not None:            # computed on the last rank while rank 0 meshed
-            guesses, out.coarse_reason, out.coarse_s = pre["states"], pre["reason"], pre["coarse_s"]
-            out.coarse_stage_id, out.overlapped = pre["stage_id"], True
-        else:
-            t0 = time.perf_counter()
-            targets = sorted({h for hs in branches.values() for h in hs})
-            with perf.stage(case.PETSc, COARSE_STAGE) as st:     # the real mesh's events stay in the main stage
-                try:
-                    guesses = loadpath.coarse_path_states(cfg, case.PETSc, targets, comm=case.comm, mesh=case.mesh,
-                                                          material=case.material)
-                except ContinuationError as e:
-                    out.coarse_reason = f"the coarse load path stopped ({e})"
-            out.coarse_s, out.coarse_stage_id = time.perf_counter() - t0, st.id
-        if guesses is None:
-            log(f"load path (P1) on h_beam = {cfg.path_h_beam} mm: {out.coarse_reason}; "
-                "following the load path on the real mesh instead")
-            out.overlapped = False
-        else:
-            out.two_level = True
+    if guesses is None and coarse:
+        guesses = coarse_guesses(case, branches, out, log, pre)
     res = loadpath.run_branches(case, branches, on_point=on_point, on_failure=on_failure, guesses=guesses,
                                 increments=increments, log=log, on_step=on_step)
     out.steps, out.iterations, out.failed, out.fallbacks = res.steps, res.iterations, res.failed, res.fallbacks
     out.guesses = guesses
     return out
+
+
+def coarse_guesses(case, branches: dict, out: PathOutcome, log=None, pre=None):
+    """The two-level scheme's guesses for ``case`` along ``branches`` where it applies
+    (:func:`~maepetsc.solve.loadpath.two_level`, the remanence not a function: the coarse mesh's
+    case would not have it), else None: the coarse path's states, in a PETSc log stage of its own
+    (``pre``: computed already, on the last rank while rank 0 built the mesh). ``out`` records
+    the scheme; a coarse path that stops is logged and leaves the direct scheme."""
+    cfg = case.cfg
+    if case.rows.function is not None or not loadpath.two_level(cfg, case.mesh):
+        return None
+    guesses = None
+    if pre is not None:
+        guesses, out.coarse_reason, out.coarse_s = pre["states"], pre["reason"], pre["coarse_s"]
+        out.coarse_stage_id, out.overlapped = pre["stage_id"], True
+    else:
+        t0 = time.perf_counter()
+        targets = sorted({h for hs in branches.values() for h in hs})
+        with perf.stage(case.PETSc, COARSE_STAGE) as st:     # the real mesh's events stay in the main stage
+            try:
+                guesses = loadpath.coarse_path_states(cfg, case.PETSc, targets, comm=case.comm, mesh=case.mesh,
+                                                      material=case.material)
+            except ContinuationError as e:
+                out.coarse_reason = f"the coarse load path stopped ({e})"
+        out.coarse_s, out.coarse_stage_id = time.perf_counter() - t0, st.id
+    if guesses is None:
+        (log or (lambda s: None))(f"load path (P1) on h_beam = {cfg.path_h_beam} mm: {out.coarse_reason}; "
+                                  "following the load path on the real mesh instead")
+        out.overlapped = False
+    else:
+        out.two_level = True
+    return guesses
 
 
 def _rigid(case, branches, on_point, out):
@@ -141,14 +156,23 @@ def solve(cfg, PETSc, log=None, on_case=None, comm=None, remanence=None) -> Solu
     return result_of(case, path, t0, ev0)
 
 
-def result_of(case, path: PathOutcome, t0: float, events0: dict | None = None) -> Solution:
+def result_of(case, path: PathOutcome, t0: float, events0: dict | None = None, point=None) -> Solution:
     """The :class:`Solution` of ``case`` at its current state, reached by ``path`` from the time
     ``t0`` (``time.perf_counter()``) and the PETSc events ``events0`` (:func:`maepetsc.solve.perf.events`
-    then; None: from the process's start): state, timings, solver work, memory (collective)."""
+    then; None: from the process's start): state, timings, solver work, memory (collective).
+    ``point``: a kept field of a path (:class:`~maepetsc.solve.loadpath.Point`, during its
+    ``on_point`` call: the case is at its load): its state, and its steps and Newton iterations on
+    the case's mesh from the unloaded state."""
     cfg, PETSc = case.cfg, case.PETSc
     two_level = path.two_level and not path.fallbacks
     t_post = time.perf_counter()
-    summary = quantities.state_summary(case, case.X)
+    X = case.X if point is None else point.X
+    steps, iterations = path.steps, path.iterations
+    if point is not None:
+        base = point.coarse or {}
+        steps = point.steps - base.get("load_steps", 0)
+        iterations = point.iterations - base.get("newton_iterations", 0)
+    summary = quantities.state_summary(case, X)
     extra = dict(summary.extra)
     if cfg.rigid:
         extra.update(quantities.body_means(case, summary.raw))
@@ -183,9 +207,9 @@ def result_of(case, path: PathOutcome, t0: float, events0: dict | None = None) -
                  "path_h_beam_mm": cfg.path_h_beam if two_level else None, "length_mm": cfg.length,
                  "thickness_mm": cfg.thickness, "H0_angle_deg": case.H0_angle, "Mr_angle_deg": cfg.Mr_angle,
                  "linear_solver": case.solver.linear_solver}
-              | ({"ms_law": cfg.ms_law, "Ms_A_per_m": mat["Ms"]} if cfg.ms_law != "linear" else {})
+              | ({"ms_law": cfg.ms_law, "Ms_A_per_m": mat["Ms"]} if cfg.ms_law != MsLaw.LINEAR else {})
               | ({"far_field": "kelvin", "radius_mm": round(float(case.mesh.radius) * 1e3, 6)}
-                 if cfg.far_field == "kelvin" else {})
+                 if cfg.far_field == FarField.KELVIN else {})
               | ({"dim": 3, "width_mm": cfg.width, "corner_radius_mm": cfg.corner_radius,
                   "symmetry": case.mesh.symmetry} if cfg.dim == 3 else {}))
     s = case.solver
@@ -199,8 +223,8 @@ def result_of(case, path: PathOutcome, t0: float, events0: dict | None = None) -
     result = SolveResult(
         tip_ux_mm=summary.tip_ux_mm, tip_uz_mm=summary.tip_uz_mm, top_surface_mm=summary.top_surface_mm,
         energy_J_per_m=summary.energy_J_per_m, min_J2=summary.min_J2, state_extra=extra,
-        H0_A_per_m=case.H0, dofs=case.dofs, ranks=case.comm.size, load_steps=path.steps,
-        newton_iterations=path.iterations, air=cfg.air, params=params, region_materials=case.materials[1:] or None,
+        H0_A_per_m=case.H0, dofs=case.dofs, ranks=case.comm.size, load_steps=steps,
+        newton_iterations=iterations, air=cfg.air, params=params, region_materials=case.materials[1:] or None,
         mesh=_mesh_record(case.mesh, cfg), versions=perf.versions(), timings_s=tm,
         coarse_path_overlapped_with_mesh=bool(two_level and path.overlapped), counts=counts,
         mumps=perf.mumps_info(s.snes), peak_rss_MB_per_rank=perf.peak_rss_MB(case.mpi),

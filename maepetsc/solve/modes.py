@@ -304,7 +304,7 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
     ValueError for bad ``n_modes``/``eta_Pa_s``, ModalError if SLEPc does not converge the
     requested pairs."""
     log = log or (lambda s: None)
-    if case.cfg.get("rigid"):
+    if case.cfg.rigid:
         raise ValueError("rigid = true: the body does not deform, it has no modes")
     if eta_Pa_s < 0 or not math.isfinite(eta_Pa_s):
         raise ValueError(f"eta = {eta_Pa_s!r} Pa s: must be >= 0")

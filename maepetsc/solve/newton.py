@@ -44,6 +44,7 @@ import time
 
 import numpy as np
 
+from maepetsc.model.options import Air
 from maepetsc.solve import linear
 from maepetsc.solve.faults import from_env
 
@@ -65,7 +66,7 @@ NO_PROGRESS_AT = 3
 # that fail anyway stop sooner (the same steps are rejected: the same path), mostly in its breakdown
 # searches. The extension model's soft bending mode can raise ||F|| 10-20x in iteration 1 before
 # Newton converges quadratically, so it keeps the test off (docs/numerics.md, Newton).
-MIN_CONTRACTION = {"extension": 0.0, "paper": 0.5}
+MIN_CONTRACTION = {Air.EXTENSION: 0.0, Air.PAPER: 0.5}
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
     "snes_linesearch_type": "basic",
@@ -77,7 +78,7 @@ DEFAULT_OPTIONS = {
 # continuation predictor of this solver's load paths (maepetsc.solve.continuation.PREDICTORS) per
 # air model; -<prefix>continuation_predictor overrides it. The paper model stays with the linear
 # tangent: with the quadratic one it reached another equilibrium (docs/numerics.md, predictor)
-PREDICTOR = {"extension": "quadratic", "paper": "tangent"}
+PREDICTOR = {Air.EXTENSION: "quadratic", Air.PAPER: "tangent"}
 # Reused factorizations (-<prefix>newton_refactor_its N, N > 0): GMRES on the current Jacobian,
 # preconditioned by the factor in hand, which is redone at the first Newton iteration of every
 # solve (a load step), when the last GMRES solve took more than N iterations, when the residual
@@ -88,7 +89,7 @@ PREDICTOR = {"extension": "quadratic", "paper": "tangent"}
 # factorizations instead of 188, Newton 0.84x the time); the paper model's does not (half the
 # factorizations, but more load steps, iterations and time). 3D: exact Newton (not measured).
 # docs/numerics.md, reused factorizations.
-REFACTOR_ITS = {"extension": 3, "paper": 0}
+REFACTOR_ITS = {Air.EXTENSION: 3, Air.PAPER: 0}
 # Newton from a guess (the two-level solve's real mesh, a convergence study's finer level): reused
 # factorizations with this N (:meth:`NewtonSolver.reuse_factorizations`) unless the user chose the
 # linear solve (-newton_refactor_its, -ksp_type, -pc_type): the Jacobian moves little from the
@@ -129,7 +130,7 @@ class NewtonSolver:
         self.iterative = linear_solver == "fieldsplit"
         self.linear_solver = linear_solver
         # every equation comes from the energy U only with the paper air model (model.md)
-        self.symmetric = asm.air == "paper"
+        self.symmetric = asm.air == Air.PAPER
         opts = PETSc.Options(prefix)
         self._opts = opts
         self.refactor_its = 0 if self.iterative else opts.getInt(

@@ -151,8 +151,8 @@ def state_summary(case, X) -> StateSummary:
     if _dim(case.spaces) == 3:
         # dimensionless energy times G ell^3; the half model's doubled; per unit width b for 2D's key
         whole = energy * case.scales.ell_m * (2.0 if case.mesh.symmetry == "y0" else 1.0)
-        extra = {"energy_J": float(whole), "width_profile": width_profile_mm(case.mesh, u, case.cfg["width"] * 1e-3)}
-        energy = whole / (case.cfg["width"] * 1e-3)
+        extra = {"energy_J": float(whole), "width_profile": width_profile_mm(case.mesh, u, case.cfg.width * 1e-3)}
+        energy = whole / (case.cfg.width * 1e-3)
     if getattr(case.spaces, "u_degree", 1) == 2:
         top = top_surface_p2_mm(case.mesh, case.spaces, raw, case.scales.ell_m, case.beam)
     else:

@@ -27,10 +27,9 @@ import numpy as np
 
 from maepetsc.model import config as cfgmod, geometry
 from maepetsc.model.config import Key
+from maepetsc.model.options import Air
 from maepetsc.post import output, plotting
-from maepetsc.solve import quantities
-from maepetsc.solve import perf
-from maepetsc.solve import loadpath
+from maepetsc.solve import driver, perf, quantities
 from maepetsc.solve.problem import Cantilever
 
 QUANTITIES = ("tip_uz_mm", "tip_ux_mm", "energy_J_per_m")
@@ -197,7 +196,7 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
         summ.pop("top_surface_mm")
         now = time.perf_counter()
         summ.update(dofs=case.dofs, load_steps=p.segment[0], newton_iterations=p.segment[1],
-                    reused=p.from_guess, u_degree=int(cfg.get("u_degree", 1)), wall_s=tmax(now - t0),
+                    reused=p.from_guess, u_degree=cfg.u_degree, wall_s=tmax(now - t0),
                     setup_s=setup_s, solve_s=tmax(now - last["t"]), compile_s=compile_s)
         counts = perf.work_counts(PETSc, mpi, case.solver)
         summ["counts"] = perf.work_since(last["counts"], counts)     # this target's solve
@@ -213,9 +212,9 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
         log(f"    {f.message}")
 
     # 3D: every level follows the load path (the state transfer interpolates between triangle meshes only)
-    use = guess if (guess is not None and cfg["air"] != "paper" and cfg["dim"] == 2) else {}
-    loadpath.run_branches(case, {"path": targets}, on_point=keep, on_failure=failed, guesses=use,
-                          increments=False, log=lambda s: log(f"    {s}"))
+    use = guess if (guess is not None and cfg.air != Air.PAPER and cfg.dim == 2) else {}
+    driver.follow(case, {"path": targets}, on_point=keep, on_failure=failed, guesses=use, increments=False,
+                  coarse=False, log=lambda s: log(f"    {s}"))
     case.destroy()
     return results, failure, states
 
@@ -284,7 +283,7 @@ def run(spec: dict, PETSc, output_dir: str | None = None, log=print) -> dict:
                 guess = states if kind in ("mesh", "box", "extension") else None
                 for H0 in targets:
                     r = res.get(H0)
-                    row = {"series": name, param: v, "u_degree": cfg["u_degree"], "H0_A_per_m": H0,
+                    row = {"series": name, param: v, "u_degree": cfg.u_degree, "H0_A_per_m": H0,
                            "converged": r is not None}
                     if r:
                         row.update({k: r[k] for k in ("dofs", "load_steps", "newton_iterations", "min_J2",

@@ -184,8 +184,8 @@ def field_case_of(study):
     fc = study.field_case
     if fc is None:
         return None
-    return next((c for c in study.cases if c.cfg["sample"] == fc["sample"] and c.cfg["params"] == fc["params"]
-                 and c.cfg["air"] == fc["air"] and c.cfg["dim"] == 2), None)
+    return next((c for c in study.cases if c.cfg.sample == fc["sample"] and c.cfg.params == fc["params"]
+                 and c.cfg.air == fc["air"] and c.cfg.dim == 2), None)
 
 
 def field_map_inputs(study, out):
@@ -303,8 +303,8 @@ def tuning_curve(study, rows, g, i, path):
     plt = _plt()
     case = next(c for c in study.cases if c.group == g)
     m = config.material(case.cfg)
-    f_eb = beam.euler_bernoulli_Hz(beam.plane_stress_E(m["G"], m["kappa"]), m["rho"], case.cfg["length"] * 1e-3,
-                                   case.cfg["thickness"] * 1e-3, n=1)[0]
+    f_eb = beam.euler_bernoulli_Hz(beam.plane_stress_E(m["G"], m["kappa"]), m["rho"], case.cfg.length * 1e-3,
+                                   case.cfg.thickness * 1e-3, n=1)[0]
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     for air in ("extension", "paper"):
         H, f = _frequency_rows(rows, g, air)

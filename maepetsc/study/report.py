@@ -132,12 +132,12 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
     v = versions()
     Hmax = max(abs(h) for h in study.H0)
     dofs, meshinfo = {}, None
-    degrees = {c.cfg["air"]: c.cfg.get("u_degree", 1) for c in study.cases}
+    degrees = {c.cfg.air: c.cfg.u_degree for c in study.cases}
     for c in study.cases:
         for k in c.branches:
             rec = read_branch(out, c, k)
             if rec:
-                dofs[c.cfg["air"]] = rec.get("dofs")
+                dofs[c.cfg.air] = rec.get("dofs")
                 meshinfo = rec.get("mesh")
     L = [f"# {study.title}", "",
          f"Generated {datetime.datetime.now().isoformat(timespec='seconds')} from "
@@ -316,7 +316,7 @@ def _dim3_settings(study, out) -> list:
     """Settings lines of the 3D cases (their mesh and beam), or nothing."""
     L = []
     for c in study.cases:
-        if c.cfg["dim"] != 3 or any(ln.startswith(f"- 3D case {c.group}") for ln in L):
+        if c.cfg.dim != 3 or any(ln.startswith(f"- 3D case {c.group}") for ln in L):
             continue
         rec = next((read_branch(out, c, k) for k in c.branches if read_branch(out, c, k)), None)
         g = c.cfg

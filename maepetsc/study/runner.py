@@ -43,16 +43,15 @@ from maepetsc.version import __version__
 from maepetsc.model import config as cfgmod
 from maepetsc.fem import meshing, mesh3d
 from maepetsc.model.config import ConfigError, Key
+from maepetsc.model.runs import run_file
 from maepetsc.post import output
 from maepetsc.solve import quantities
 from maepetsc.solve import perf
-from maepetsc.solve import loadpath, petsc
-from maepetsc.solve.continuation import ContinuationError
+from maepetsc.solve import driver, loadpath, petsc
 from maepetsc.solve.modes import bending_frequencies
 from maepetsc.solve.problem import Cantilever
 from maepetsc.study import figures, report
 from maepetsc.study.layout import branch_file, field_dir, read_branch
-import maepetsc
 from maepetsc.post.output import remove_stale_temporaries
 from maepetsc.post.output import atomic_path
 
@@ -257,7 +256,7 @@ def parse(spec: dict, source: str | None = None) -> Study:
                     except ConfigError as e:
                         raise ConfigError(f"cases[{i}]{'' if gap is None else f' at magnet gap {gap:g} mm'}: {e}") \
                             from None
-                    family = label or _case_name(cfg["sample"], cfg["params"]) + ("-3d" if cfg["dim"] == 3 else "")
+                    family = label or _case_name(cfg.sample, cfg.params) + ("-3d" if cfg.dim == 3 else "")
                     group = (family if ang is None else f"{family}-a{ang:g}") + ("" if gap is None else f"-g{gap:g}")
                     name = f"{group}-{a}"
                     if name in names:
@@ -277,7 +276,7 @@ def parse(spec: dict, source: str | None = None) -> Study:
                                 "H0": fc["H0"]})
     except ConfigError as e:
         raise ConfigError(f"figures.field_case: {e}") from None
-    fc = {"sample": fcfg["sample"], "params": fcfg["params"], "air": fcfg["air"], "H0": fcfg["H0"]}
+    fc = {"sample": fcfg.sample, "params": fcfg.params, "air": fcfg.air, "H0": fcfg.H0}
     distribute = spec["distribute"]
     if distribute not in DISTRIBUTE:
         raise ConfigError(f"distribute = {distribute!r}: expected one of {', '.join(map(repr, DISTRIBUTE))}")
@@ -306,7 +305,7 @@ def load(path: str) -> Study:
 
 def default_study_file() -> Path:
     """``runs/paper.toml`` next to the package (the project is installed editable)."""
-    return Path(maepetsc.__file__).resolve().parent.parent / "runs" / "paper.toml"
+    return run_file("paper.toml")
 
 
 def _branch_state(out: str, case: Case, kind: str) -> str:
@@ -432,7 +431,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
         if mkey not in meshes:
             t0 = time.perf_counter()
             m = meshing.make_mesh(case.cfg.mesh_spec, comm)
-            meshes[mkey] = (m, beam_outline_loop(m) if case.cfg["dim"] == 2 else section_outline_loop(m))
+            meshes[mkey] = (m, beam_outline_loop(m) if case.cfg.dim == 2 else section_outline_loop(m))
             log(f"mesh: {m.n_vertices} vertices, {m.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
                 f"box = {case.cfg['box']} mm ({time.perf_counter() - t0:.1f} s)")
     lines = []
@@ -514,7 +513,7 @@ def _raise_any(comm, err) -> None:
 
 
 def _mesh_key(case: Case) -> tuple:
-    return tuple(str(case.cfg.get(k)) for k in MESH_KEYS)
+    return tuple(str(case.cfg[k]) for k in MESH_KEYS)
 
 
 # a 3D case's cost relative to a 2D one (P2 at h_beam 2 mm against the paper study's 2D cases: 20-40x)
@@ -524,7 +523,7 @@ COST_3D = 30.0
 def _cost_estimate(case: Case) -> float:
     """Relative cost of a case, for balancing whole cases over ranks (measured on the paper study:
     a two-level extension case about 1.3x a paper-model case on the coarse mesh)."""
-    return len(case.branches) * (1.3 if loadpath.two_level(case.cfg) else 1.0) * (COST_3D if case.cfg["dim"] == 3
+    return len(case.branches) * (1.3 if loadpath.two_level(case.cfg) else 1.0) * (COST_3D if case.cfg.dim == 3
                                                                                    else 1.0)
 
 
@@ -595,27 +594,26 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
             f"({modes_s:.2f} s)")
         return rec
 
-    guesses = None
-    two_level = loadpath.two_level(case.cfg, c.mesh)
+    branches = {k: case.branches[k] for k in kinds}
+    path = driver.PathOutcome()
+    stage = perf.stage_id(PETSc, driver.COARSE_STAGE)
+    before = perf.events(PETSc, mpi, stage)
+    guesses = driver.coarse_guesses(c, branches, path, log=lambda s: log(f"{case.name:24s} {s}"))
+    two_level = path.two_level
     if two_level:
-        targets = sorted({h for k in kinds for h in case.branches[k]} | {0.0})
-        try:
-            guesses = loadpath.coarse_path_states(case.cfg, PETSc, targets, comm=pcomm, mesh=c.mesh)
-            log(f"{case.name:24s} load paths (P1) on h_beam = {case.cfg['path_h_beam']} mm: "
-                f"{time.perf_counter() - t0:.2f} s; Newton on the study mesh from there")
-        except ContinuationError as e:
-            two_level = False
-            log(f"{case.name:24s} coarse load path failed ({e}); following the paths on the study mesh")
+        log(f"{case.name:24s} load paths (P1) on h_beam = {case.cfg.path_h_beam} mm: "
+            f"{time.perf_counter() - t0:.2f} s; Newton on the study mesh from there")
         # the coarse path's factorizations and triangular solves (its own solver, on its own mesh)
-        coarse = perf.work_since(begin, perf.work_counts(PETSc, mpi, c.solver))
-        coarse = {k: coarse[k] for k in ("numeric_factorization", "triangular_solve")} | {"wall_s": time.perf_counter() - t0}
+        ev = perf.events_since(before, perf.events(PETSc, mpi, stage))
+        coarse = {k: ev[k]["count"] for k in ("numeric_factorization", "triangular_solve")} | {
+            "wall_s": time.perf_counter() - t0}
     records = {}
     for kind in kinds:
         records[kind] = {"case": case.name, "kind": kind, "hash": case.branch_hash(kind), "settings": case.cfg.to_dict(),
                          "targets": case.branches[kind], "material": mat, "points": [], "failed": None,
                          "dofs": c.dofs, "mesh": {"vertices": mesh.n_vertices, "cells": mesh.n_cells}}
         if two_level:
-            records[kind]["two_level"] = {"path_h_beam_mm": case.cfg["path_h_beam"], "coarse_path": coarse}
+            records[kind]["two_level"] = {"path_h_beam_mm": case.cfg.path_h_beam, "coarse_path": coarse}
     started = {"t": time.perf_counter(), "counts": perf.work_counts(PETSc, mpi, c.solver)}
 
     def on_point(kind, p):
@@ -648,12 +646,14 @@ def _run_case(case: Case, kinds: list, mesh, loop, PETSc, out: str, log, verbose
         started.update(t=time.perf_counter(), counts=now)
         root(lambda: _write_json_atomic(branch_file(out, case, kind), rec))
 
-    loadpath.run_branches(c, {k: case.branches[k] for k in kinds}, on_point=on_point, on_failure=on_failure,
-                          guesses=guesses, log=lambda s: log(f"{case.name:24s} {s}"))
+    driver.follow(c, branches, on_point=on_point, on_failure=on_failure, guesses=guesses, coarse=False,
+                  log=lambda s: log(f"{case.name:24s} {s}"), outcome=path)
     n = perf.work_since(begin, perf.work_counts(PETSc, mpi, c.solver))
+    cn = coarse if two_level else {"numeric_factorization": 0, "triangular_solve": 0}
     log(f"{case.name:24s} done in {time.perf_counter() - t0:.1f} s ({c.dofs} dofs{', two-level' if two_level else ''}; "
-        f"{n['numeric_factorization'] + n['modal']['numeric_factorization']} numeric factorizations, "
-        f"{n['triangular_solve'] + n['modal']['triangular_solve']} triangular solves)")
+        f"{n['numeric_factorization'] + n['modal']['numeric_factorization'] + cn['numeric_factorization']} numeric "
+        f"factorizations, {n['triangular_solve'] + n['modal']['triangular_solve'] + cn['triangular_solve']} "
+        "triangular solves)")
 
 
 def _hz(f) -> str:
@@ -680,7 +680,7 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 pts[p["H0_A_per_m"]] = p
             if rec["failed"]:
                 reached = [p["H0_A_per_m"] for p in rec["points"]]
-                f = dict(rec["failed"], case=case.name, kind=kind, group=case.group, air=case.cfg["air"],
+                f = dict(rec["failed"], case=case.name, kind=kind, group=case.group, air=case.cfg.air,
                          missing=[t for t in rec["targets"] if t not in reached],
                          last_field_A_per_m=(reached[-1] if reached else
                                              None if rec["failed"]["last_H0_A_per_m"] is None else 0.0))
@@ -693,7 +693,7 @@ def collect(study: Study, out: str) -> tuple[list, list]:
             p = pts.get(h)
             conv = p is not None and p["converged"]
             rows.append({
-                "sample": case.cfg["sample"], "params": case.cfg["params"], "air": case.cfg["air"],
+                "sample": case.cfg.sample, "params": case.cfg.params, "air": case.cfg.air,
                 "case": case.name, "group": case.group, "H0_A_per_m": h,
                 "tip_ux_mm": p["tip_ux_mm"] if p else None, "tip_uz_mm": p["tip_uz_mm"] if p else None,
                 "energy_J_per_m": p["energy_J_per_m"] if p else None,
@@ -703,13 +703,13 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "min_J2": p["min_J2"] if p else None,
                 "G_Pa": mat["G"], "Mr_A_per_m": mat["Mr"], "chi0": mat["chi0"], "rho": mat["rho"],
                 "wall_s": p["wall_s"] if p else None, "outline_mm": p["outline_mm"] if p else None,
-                "h_beam_mm": case.cfg["h_beam"], "box_mm": case.cfg["box"], "u_degree": case.cfg["u_degree"],
-                "length_mm": case.cfg["length"], "thickness_mm": case.cfg["thickness"],
+                "h_beam_mm": case.cfg.h_beam, "box_mm": case.cfg.box, "u_degree": case.cfg.u_degree,
+                "length_mm": case.cfg.length, "thickness_mm": case.cfg.thickness,
                 "coarse": p.get("coarse") if p else None,
                 "f1_Hz": p.get("f1_Hz") if p else None, "f2_Hz": p.get("f2_Hz") if p else None,
-                "family": case.family or case.group, "H0_angle_deg": case.cfg["H0_angle"],
+                "family": case.family or case.group, "H0_angle_deg": case.cfg.H0_angle,
                 "tip_angle_deg": p.get("tip_angle_deg") if p else None, "magnet_gap_mm": case.gap_mm,
-                "dim": case.cfg["dim"], "width_mm": case.cfg["width"], "corner_radius_mm": case.cfg["corner_radius"],
+                "dim": case.cfg.dim, "width_mm": case.cfg.width, "corner_radius_mm": case.cfg.corner_radius,
                 "edge_centre_ratio": p.get("edge_centre_ratio") if p else None,
                 "width_profile": p.get("width_profile") if p else None,
             })
@@ -744,9 +744,9 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log, comm, early
     """Collective: results.csv and the report on rank 0, the figures shared over the ranks."""
     root = _Root(comm)
     rows, failures = root(collect, study, out)
-    general = any(c.group != _case_name(c.cfg["sample"], c.cfg["params"]) for c in study.cases)
+    general = any(c.group != _case_name(c.cfg.sample, c.cfg.params) for c in study.cases)
     gaps = ["magnet_gap_mm"] if any(c.gap_mm is not None for c in study.cases) else []
-    dim3 = DIM3_COLUMNS if any(c.cfg["dim"] == 3 for c in study.cases) else []
+    dim3 = DIM3_COLUMNS if any(c.cfg.dim == 3 for c in study.cases) else []
     root(write_results_csv, os.path.join(out, "results.csv"), rows,
          RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps + dim3)
     t0 = time.perf_counter()

@@ -11,7 +11,7 @@ SMALL = dict(sample=1, h_beam=2.5, box=[20.0, 20.0, 30.0])
 
 
 def test_solve_equals_the_command_line(tmp_path):
-    r = maepetsc.solve(H0=20e3, **SMALL)
+    r = maepetsc.solve_case(H0=20e3, **SMALL)
     assert parser.main(["solve", "--sample", "1", "--h-beam", "2.5", "--box", "20", "20", "30", "--H0", "20e3",
                         "--path-h-beam", "0", "--json", str(tmp_path / "r.json")]) == 0
     d = json.load(open(tmp_path / "r.json"))
@@ -34,7 +34,7 @@ def test_model_sweep_reuses_the_state():
     with maepetsc.Model(**SMALL) as m:
         rs = m.sweep([20e3, -10e3, 10e3])
         assert [r.H0_A_per_m for r in rs] == [20e3, -10e3, 10e3]
-        single = maepetsc.solve(H0=20e3, **SMALL)
+        single = maepetsc.solve_case(H0=20e3, **SMALL)
         assert abs(rs[0].tip_uz_mm / single.tip_uz_mm - 1) < 1e-7
         path = [p["H0_A_per_m"] for p in rs[0].load_path]      # one path: 20 kA/m through 10 kA/m
         assert 10e3 in path and len(rs[2].load_path) < len(path)

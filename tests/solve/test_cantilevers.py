@@ -94,10 +94,10 @@ def test_vertical_field_is_exact_at_the_default_angle():
     case.set_load(1.0, -30e3)
     h = float(case.scales.field(-30e3))
     assert case.asm.H0.tolist() == [0.0, h]
-    case.cfg = c.replace(H0_angle=270.0)
+    case.H0_angle = 270.0
     case.set_load(1.0, 30e3)
     assert case.asm.H0.tolist() == [0.0, h]
-    case.cfg = c.replace(H0_angle=45.0)
+    case.H0_angle = 45.0
     case.set_load(1.0, 30e3)
     assert np.allclose(case.asm.H0, -h * np.array([1.0, 1.0]) / math.sqrt(2), rtol=1e-15)
     case.destroy()
