@@ -37,14 +37,14 @@ from maepetsc.post import plotting  # noqa: E402
 from maepetsc.solve import quantities  # noqa: E402
 from maepetsc.solve import loadpath  # noqa: E402
 from maepetsc.solve.problem import Cantilever  # noqa: E402
-from maepetsc.study import runner as studymod  # noqa: E402
+from maepetsc.study import collect as study_collect, spec as study_spec  # noqa: E402
 
 MU0 = 4e-7 * math.pi
 
 
 def tips(rows) -> dict:
     """{(sample, params, dim): {H0: tip u_z mm}} of the study's converged rows
-    (:func:`maepetsc.study.runner.collect`: the branches stored so far)."""
+    (:func:`maepetsc.study.collect.collect`: the branches stored so far)."""
     out = {}
     for r in rows:
         if r["converged"]:
@@ -106,8 +106,8 @@ def main(argv=None) -> None:
     out = a.output or os.path.join(a.results, "compare")
     rank0 = PETSc.COMM_WORLD.rank == 0
     say = print if rank0 else (lambda *x, **k: None)
-    st = studymod.load(a.study)
-    T = tips(studymod.collect(st, a.results)[0])
+    st = study_spec.load(a.study)
+    T = tips(study_collect.collect(st, a.results)[0])
     case_of = {(c.cfg["sample"], c.cfg["params"], c.cfg["dim"]): c for c in st.cases}
     Hs = [h for h in st.H0 if h != 0]
 

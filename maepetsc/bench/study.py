@@ -22,7 +22,7 @@ import tempfile
 import time
 
 from maepetsc.bench.benchmarks import _env, _machine, load_average, write_result
-from maepetsc.study import report, runner
+from maepetsc.study import report, spec as studyspec
 
 # the solver work of a run: report.case_work's keys summed over the cases
 WORK = ("newton_iterations", "numeric_factorization", "triangular_solve", "krylov_iterations",
@@ -31,7 +31,7 @@ WORK = ("newton_iterations", "numeric_factorization", "triangular_solve", "krylo
 
 def study_file(st: dict) -> str:
     """The study file of the ``[study]`` table (the default study for ``""``)."""
-    return st["file"] or str(runner.default_study_file())
+    return st["file"] or str(studyspec.default_study_file())
 
 
 def _cpu_children_s() -> float:
@@ -76,7 +76,7 @@ def bench_study(cfg: dict, output=None, log=print) -> dict:
     st = cfg["study"]
     out = output or cfg["output"]
     path = study_file(st)
-    study = runner.load(path)                # a bad study file fails here, before any run
+    study = studyspec.load(path)                # a bad study file fails here, before any run
     res = {"machine": _machine(), "study_file": path, "ranks": st["ranks"], "warmup": st["warmup"],
            "repeats": st["repeats"], "petsc_options": [str(o) for o in st["petsc_options"]], "runs": []}
     with tempfile.TemporaryDirectory() as d:

@@ -13,8 +13,8 @@ from maepetsc.solve import analyses, driver, faults, petsc
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.modes import ModalError
 from maepetsc.solve.ringdown import RingdownError
-from maepetsc.study import convergence as conv, runner as studymod
-from maepetsc.study.runner import CaseError
+from maepetsc.study import convergence as conv, runner as studymod, spec as studyspec
+from maepetsc.study.schedule import CaseError
 
 # The fit and the benchmarks are imported by their subcommands (below): the other commands start
 # without them.
@@ -150,8 +150,8 @@ def study(args) -> int:
     """``study [FILE] [-o DIR] [--force]``; also the no-argument default (runs/paper.toml)."""
     PETSc = petsc.init()
     log = _rank0_print(PETSc.COMM_WORLD)
-    path = getattr(args, "config", None) or str(studymod.default_study_file())
-    spec = studymod.load(path)
+    path = getattr(args, "config", None) or str(studyspec.default_study_file())
+    spec = studyspec.load(path)
     def opt(name, default):          # `study -o X` or, without a subcommand, `-o X`
         return getattr(args, name, None) or getattr(args, "top_" + name, None) or default
 

@@ -1,1 +1,2 @@
-"""Studies of many cases: the study runner, its figures and report, convergence studies."""
+"""Studies of many cases: a study file (spec), its cases shared over the ranks (schedule) and solved
+(execute), their results collected (collect), run and resumed (runner); figures, report, convergence studies."""

@@ -109,11 +109,11 @@ def test_a_tiny_field_gets_the_hint_of_the_csv_reader(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("where, load, words", [
-    ("study", lambda: __import__("maepetsc.study.runner", fromlist=["parse"]).parse(
+    ("study", lambda: __import__("maepetsc.study.spec", fromlist=["parse"]).parse(
         {"H0": [-40, 0.0], "cases": [{"sample": 1}]}), ["H0", "-40 A/m is tiny"]),
     ("synthetic", lambda: __import__("maepetsc.fit.synthetic", fromlist=["parse"]).parse(
         {"H0": ["-20kA/m", 20]}, {}), ["synthetic.H0", "20 A/m is tiny"]),
-    ("study solve table", lambda: __import__("maepetsc.study.runner", fromlist=["parse"]).parse(
+    ("study solve table", lambda: __import__("maepetsc.study.spec", fromlist=["parse"]).parse(
         {"H0": [0.0], "cases": [{"sample": 1, "Mr": 30}]}), ["Mr", "tiny"]),
 ])
 def test_every_command_applies_the_field_rule(where, load, words):
@@ -125,9 +125,9 @@ def test_every_command_applies_the_field_rule(where, load, words):
 def test_field_lists_and_bench_sizes_accept_units(tmp_path):
     from maepetsc.bench import benchmarks
     from maepetsc.fit import synthetic
-    from maepetsc.study import convergence, runner
+    from maepetsc.study import convergence, spec as study_spec
 
-    st = runner.parse({"H0": ["-20kA/m", 0.0, 20000], "cases": [{"sample": 1}], "solve": {"h_beam": "1.25mm"}})
+    st = study_spec.parse({"H0": ["-20kA/m", 0.0, 20000], "cases": [{"sample": 1}], "solve": {"h_beam": "1.25mm"}})
     assert st.H0 == [-20e3, 0.0, 20e3] and st.cases[0].cfg["h_beam"] == 1.25
     assert synthetic.parse({"H0": ["-20kA/m", "0mT", 20e3]}, {})["H0"] == [-20e3, 0.0, 20e3]
     f = tmp_path / "conv.toml"
@@ -223,14 +223,14 @@ def test_a_target_problem_found_on_rank_0_is_raised_on_every_rank(shared_tmp, co
 
 @pytest.mark.mpi
 def test_a_study_error_on_rank_0_is_a_collective_error(comm):
-    """_Root's error reaches every rank as CaseError, which ``run`` ends with exit 3 on every
+    """Root's error reaches every rank as CaseError, which ``run`` ends with exit 3 on every
     rank instead of MPI_Abort."""
-    from maepetsc.study.runner import CaseError, _Root
+    from maepetsc.study.schedule import CaseError, Root
 
     def fail():
         raise OSError("disk full")
     with pytest.raises(CaseError, match="disk full"):
-        _Root(comm)(fail)
+        Root(comm)(fail)
 
 
 @pytest.mark.parametrize("files, cmd, share, words", [

@@ -5,7 +5,7 @@ import os
 
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
-from maepetsc.study import runner as studymod
+from maepetsc.study import runner as study_runner, spec as study_spec
 from tests.helpers import ROOT, serial_only
 
 
@@ -14,10 +14,10 @@ def test_actuator_study_reduced(tmp_path):
     spec = cfgmod.load_toml(os.path.join(ROOT, "runs", "actuators.toml"))
     spec["H0_angle"] = [0.0, 90.0, 180.0]
     spec["solve"] = dict(spec["solve"], h_beam=1.25, u_degree=1, box=[20.0, 20.0, 30.0], path_h_beam=0.0)
-    st = studymod.parse(spec, source="runs/actuators.toml (reduced)")
+    st = study_spec.parse(spec, source="runs/actuators.toml (reduced)")
     assert len(st.cases) == 4 * 3
     assert {c.family for c in st.cases} == {"s1-formula", "s4-fitted", "bilayer", "two-segment"}
-    info = studymod.run(st, petsc.init(), output=str(tmp_path))
+    info = study_runner.run(st, petsc.init(), output=str(tmp_path))
     assert not [f for f in info.get("failures", [])]
     with open(tmp_path / "results.csv") as f:
         rows = list(csv.DictReader(f))

@@ -7,7 +7,7 @@ import pytest
 
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
-from maepetsc.study import runner as studymod
+from maepetsc.study import runner as study_runner, spec as study_spec
 from tests.helpers import ROOT, serial_only
 
 
@@ -19,12 +19,12 @@ def spec_of(**changes):
 
 @serial_only
 def test_magnet_study_reduced(tmp_path):
-    st = studymod.parse(spec_of(magnet_gap_mm=[2.0, 8.0]), source="runs/magnet.toml (reduced)")
+    st = study_spec.parse(spec_of(magnet_gap_mm=[2.0, 8.0]), source="runs/magnet.toml (reduced)")
     assert [c.name for c in st.cases] == ["s4-fitted-g2-extension", "s4-fitted-g8-extension",
                                           "s4-soft-g2-extension", "s4-soft-g8-extension"]
     top = [c.cfg["magnet"][0]["center_mm"][1] + 2.5 for c in st.cases]
     assert top == pytest.approx([-4.5, -10.5, -4.5, -10.5])          # gap below z = -a/2 = -2.5 mm
-    info = studymod.run(st, petsc.init(), output=str(tmp_path))
+    info = study_runner.run(st, petsc.init(), output=str(tmp_path))
     assert not info.get("failures")
     with open(tmp_path / "results.csv") as f:
         rows = list(csv.DictReader(f))
@@ -45,11 +45,11 @@ def test_magnet_study_reduced(tmp_path):
 ])
 def test_bad_magnet_gaps(changes, message):
     with pytest.raises(cfgmod.ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
-        studymod.parse(spec_of(**changes))
+        study_spec.parse(spec_of(**changes))
 
 
 def test_magnet_gaps_need_magnets():
     spec = spec_of()
     spec["solve"] = {k: v for k, v in spec["solve"].items() if k != "magnet"}
     with pytest.raises(cfgmod.ConfigError, match="magnet_gap_mm needs"):
-        studymod.parse(spec)
+        study_spec.parse(spec)

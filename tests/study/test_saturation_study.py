@@ -5,7 +5,7 @@ import os
 
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
-from maepetsc.study import runner as studymod
+from maepetsc.study import runner as study_runner, spec as study_spec
 from tests.helpers import ROOT, serial_only
 
 
@@ -15,10 +15,10 @@ def test_saturation_study_reduced(tmp_path):
     spec["H0"] = [-150e3, 0.0, 60e3, 150e3]
     spec["solve"] = dict(spec["solve"], h_beam=2.5, u_degree=1, box=[60.0, 60.0, 90.0], path_h_beam=0.0)
     spec["figures"] = {"field_case": {"sample": 4, "params": "fitted", "air": "extension", "H0": 150e3}}
-    st = studymod.parse(spec, source="runs/saturation.toml (reduced)")
+    st = study_spec.parse(spec, source="runs/saturation.toml (reduced)")
     assert [c.cfg["ms_law"] for c in st.cases] == ["linear", "froehlich", "langevin"]
     assert {c.cfg["motion_model"] for c in st.cases} == {"neo-hookean"}
-    info = studymod.run(st, petsc.init(), output=str(tmp_path))
+    info = study_runner.run(st, petsc.init(), output=str(tmp_path))
     assert not info.get("failures")
     with open(tmp_path / "results.csv") as f:
         rows = list(csv.DictReader(f))

@@ -15,7 +15,8 @@ from maepetsc.solve import petsc
 from maepetsc.solve import loadpath
 from maepetsc.study import figures, layout
 from maepetsc.solve import quantities
-from maepetsc.study import runner as studymod
+from maepetsc.study import collect as study_collect, runner as study_runner, schedule as study_schedule
+from maepetsc.study import spec as study_spec
 from maepetsc.solve.problem import Cantilever
 from tests.helpers import DATA, assert_partitioned, run_cli, serial_only
 from tests.solve.helpers import beam_formula_mm
@@ -64,9 +65,9 @@ def small_study(tmp_path_factory):
     comm = MPI.COMM_WORLD
     out = str(tmp_path_factory.mktemp("study")) if comm.rank == 0 else None
     out = comm.bcast(out, root=0)
-    st = studymod.load(SMALL)
+    st = study_spec.load(SMALL)
     lines = []
-    info = studymod.run(st, petsc.init(), output=out, log=lines.append)
+    info = study_runner.run(st, petsc.init(), output=out, log=lines.append)
     return st, out, info, lines
 
 
@@ -75,7 +76,7 @@ def test_results_csv_content(small_study, comm):
     st, out, info, _ = small_study
     assert len(info["computed"]) == 6 and not info["skipped"]
     rows = _rows(out)
-    assert [c for c in rows[0]] == studymod.RESULT_COLUMNS
+    assert [c for c in rows[0]] == study_collect.RESULT_COLUMNS
     assert len(rows) == 2 * 3                         # 2 cases x 3 fields, extension air only
     by = {(int(r["sample"]), r["params"], float(r["H0_A_per_m"])): r for r in rows}
     for s, p in ((1, "formula"), (4, "fitted")):
@@ -222,28 +223,28 @@ def test_early_figures_skip_a_field_map_of_an_earlier_run(small_study):
 def test_resume_skips_and_force_recomputes(small_study, comm):
     st, out, info, _ = small_study
     stamp = os.path.getmtime(layout.field_dir(out, st.cases[0], 0.0) + "/fields.vtu")
-    again = studymod.run(st, petsc.init(), output=out)
+    again = study_runner.run(st, petsc.init(), output=out)
     assert again["computed"] == [] and len(again["skipped"]) == 6
     assert os.path.getmtime(layout.field_dir(out, st.cases[0], 0.0) + "/fields.vtu") == stamp
     assert len(_rows(out)) == 6
     # results of other settings are not overwritten without force (refused before any work) ...
     spec = cfgmod.load_toml(SMALL)
     spec["cases"][1]["G"] = 1.8e6
-    changed = studymod.parse(spec)
+    changed = study_spec.parse(spec)
     with pytest.raises(cfgmod.ConfigError, match=r"holds results of other settings \(s4-fitted-extension/zero"):
-        studymod.run(changed, petsc.init(), output=out)
+        study_runner.run(changed, petsc.init(), output=out)
     assert os.path.getmtime(layout.field_dir(out, st.cases[0], 0.0) + "/fields.vtu") == stamp
     # ... and force recomputes everything
-    res = studymod.run(changed, petsc.init(), output=out, force=True)
+    res = study_runner.run(changed, petsc.init(), output=out, force=True)
     assert len(res["computed"]) == 6 and res["skipped"] == []
     assert float([r for r in _rows(out) if r["sample"] == "4"][0]["G_Pa"]) == 1.8e6
     # a case added to the study is computed, the others are kept
     spec["cases"][1]["G"] = 1.7e6
     spec["cases"].append({"sample": 2})
-    forced = studymod.run(studymod.parse(spec), petsc.init(), output=out, force=True)
+    forced = study_runner.run(study_spec.parse(spec), petsc.init(), output=out, force=True)
     assert len(forced["computed"]) == 9
     spec["cases"].append({"sample": 3})
-    grown = studymod.run(studymod.parse(spec), petsc.init(), output=out)
+    grown = study_runner.run(study_spec.parse(spec), petsc.init(), output=out)
     assert sorted(grown["computed"]) == ["s3-formula-extension/neg", "s3-formula-extension/pos",
                                          "s3-formula-extension/zero"] and len(grown["skipped"]) == 9
     assert float([r for r in _rows(out) if r["sample"] == "4"][0]["G_Pa"]) == 1.7e6
@@ -268,28 +269,28 @@ def test_resume_skips_and_force_recomputes(small_study, comm):
 ])
 def test_schema_errors_are_one_line(spec, msg):
     with pytest.raises(cfgmod.ConfigError) as e:
-        studymod.parse(spec)
+        study_spec.parse(spec)
     assert msg in str(e.value) and "\n" not in str(e.value)
 
 
 def test_cases_are_balanced_over_ranks():
-    st = studymod.load(str(studymod.default_study_file()))
+    st = study_spec.load(str(study_spec.default_study_file()))
     assert st.distribute == "cases"
     for size in (1, 2, 3, 16):
-        parts = studymod._assign(st.cases, size)
+        parts = study_schedule.assign(st.cases, size)
         names = [c.name for p in parts for c in p]
         assert sorted(names) == sorted(c.name for c in st.cases)          # each case exactly once
         order = [c.name for c in st.cases]
         for p in parts:                                                    # study order kept per rank
             assert [c.name for c in p] == [n for n in order if n in {c.name for c in p}]
-        loads = [sum(studymod._cost_estimate(c) for c in p) for p in parts]
-        assert max(loads) - min(loads) <= max(studymod._cost_estimate(c) for c in st.cases) + 1e-12
+        loads = [sum(study_schedule.cost_estimate(c) for c in p) for p in parts]
+        assert max(loads) - min(loads) <= max(study_schedule.cost_estimate(c) for c in st.cases) + 1e-12
     with pytest.raises(cfgmod.ConfigError, match="distribute = 'ranks'"):
-        studymod.parse({"H0": [0.0], "cases": [{"sample": 1}], "distribute": "ranks"})
+        study_spec.parse({"H0": [0.0], "cases": [{"sample": 1}], "distribute": "ranks"})
 
 
 def test_default_study_file_is_the_paper_study():
-    st = studymod.load(str(studymod.default_study_file()))
+    st = study_spec.load(str(study_spec.default_study_file()))
     assert st.output == "out/paper"
     assert st.H0 == [-40e3, -20e3, 0.0, 20e3, 40e3] and st.air == ["extension", "paper"]
     assert [c.name for c in st.cases if c.cfg["air"] == "extension"] == [
@@ -323,9 +324,9 @@ def test_two_level_study_matches_direct_solves(shared_tmp, solve, comm):
             "distribute": "mesh",          # the other mode: each case partitioned over all ranks
             "solve": dict(solve, box=[20.0, 20.0, 30.0], path_h_beam=1.25,
                           paper={"h_beam": 1.25, "u_degree": 1, "A": 1e-4})}
-    st = studymod.parse(spec)
+    st = study_spec.parse(spec)
     PETSc = petsc.init()
-    info = studymod.run(st, PETSc, output=shared_tmp, log=lambda s: None)
+    info = study_runner.run(st, PETSc, output=shared_tmp, log=lambda s: None)
     assert info["distribute"] == "mesh"
     rows = {(r["air"], float(r["H0_A_per_m"])): r for r in _rows(shared_tmp)}
     ext, paper = (next(c for c in st.cases if c.cfg["air"] == a) for a in ("extension", "paper"))
@@ -368,7 +369,7 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
 
     from maepetsc import __version__
     from maepetsc.model import config as cfgmod
-    from maepetsc.study.runner import HASHED_IF_SET, NOT_HASHED, settings_hash
+    from maepetsc.study.spec import HASHED_IF_SET, NOT_HASHED, settings_hash
 
     c = cfgmod.validate({"far_field": "box"})
     assert set(HASHED_IF_SET) == ({"far_field", "radius", "ms_law", "Ms", "motion_model", "dim"}

@@ -15,7 +15,8 @@ from maepetsc.model.config import ConfigError
 from maepetsc.solve import quantities
 from maepetsc.solve import loadpath, petsc
 from maepetsc.solve.problem import Cantilever
-from maepetsc.study import convergence as conv, layout, runner as studymod
+from maepetsc.study import collect as study_collect, convergence as conv, layout, runner as study_runner
+from maepetsc.study import spec as study_spec
 from tests.helpers import one_line, run_cli, serial_only
 
 TINY = {"length": 20.0, "thickness": 2.0, "box": [8.0, 8.0, 10.0], "h_far": 5.0, "dH0": 10e3, "dH0_max": 10e3}
@@ -36,8 +37,8 @@ def tiny_study(tmp_path_factory):
 
     comm = MPI.COMM_WORLD
     out = comm.bcast(str(tmp_path_factory.mktemp("study3d")) if comm.rank == 0 else None, root=0)
-    st = studymod.parse(json.loads(json.dumps(SPEC)), source="tiny")
-    info = studymod.run(st, petsc.init(), output=out)
+    st = study_spec.parse(json.loads(json.dumps(SPEC)), source="tiny")
+    info = study_runner.run(st, petsc.init(), output=out)
     return st, out, info
 
 
@@ -52,7 +53,7 @@ def test_study_with_a_3d_case(tiny_study, comm):
     c3 = st.cases[1]
     assert c3.cfg["dim"] == 3 and c3.cfg["h_beam"] == 1.5 and st.cases[0].cfg["h_beam"] == 0.5
     rows = _rows(out)
-    assert list(rows[0]) == studymod.RESULT_COLUMNS + studymod.GENERAL_COLUMNS + studymod.DIM3_COLUMNS
+    assert list(rows[0]) == study_collect.RESULT_COLUMNS + study_collect.GENERAL_COLUMNS + study_collect.DIM3_COLUMNS
     by = {(r["case"], float(r["H0_A_per_m"])): r for r in rows}
     direct = Cantilever(c3.cfg, petsc.init())
     tips = {}
@@ -87,7 +88,7 @@ def test_study_with_a_3d_case(tiny_study, comm):
 @pytest.mark.mpi
 def test_study_3d_resumes(tiny_study, comm):
     st, out, _ = tiny_study
-    info = studymod.run(st, petsc.init(), output=out)
+    info = study_runner.run(st, petsc.init(), output=out)
     assert not info["computed"] and len(info["skipped"]) == 4
 
 
@@ -96,10 +97,10 @@ def test_3d_settings_hash_differs_from_2d():
     was (they are None there)."""
     c2 = cfgmod.validate({"sample": 4, "params": "fitted", "h_beam": 2.0, "u_degree": 2})
     c3 = cfgmod.validate({"sample": 4, "params": "fitted", "h_beam": 2.0, "u_degree": 2, "dim": 3})
-    assert studymod.settings_hash(c2, [0.0]) != studymod.settings_hash(c3, [0.0])
-    assert studymod.settings_hash(c3, [0.0]) != studymod.settings_hash(c3.replace(corner_radius=0.0), [0.0])
+    assert study_spec.settings_hash(c2, [0.0]) != study_spec.settings_hash(c3, [0.0])
+    assert study_spec.settings_hash(c3, [0.0]) != study_spec.settings_hash(c3.replace(corner_radius=0.0), [0.0])
     keep = {k: v for k, v in c2.items() if k not in cfgmod.DIM3_KEYS and k != "dim"}
-    assert studymod.settings_hash(c2, [0.0]) == studymod.settings_hash(keep, [0.0])
+    assert study_spec.settings_hash(c2, [0.0]) == study_spec.settings_hash(keep, [0.0])
 
 
 @pytest.mark.parametrize("change, message", [
@@ -114,7 +115,7 @@ def test_3d_settings_hash_differs_from_2d():
 def test_bad_3d_study_input(change, message):
     spec = {**json.loads(json.dumps(SPEC)), **change}
     with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(".", r"\.")):
-        studymod.parse(spec)
+        study_spec.parse(spec)
 
 
 @serial_only
