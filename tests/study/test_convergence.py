@@ -103,19 +103,19 @@ def _levels(errs, dofs, walls):
 
 def test_cost_first_level_below_and_log_log_estimate():
     lv = _levels([-0.02, 0.004, 0.0008], [1000, 4000, 16000], [1.0, 2.0, 8.0])
-    c = conv._cost(lv, 5e-3)
+    c = conv.cost(lv, 5e-3)
     assert c["status"] == "reached" and c["level"]["dofs"] == 4000 and c["level"]["cumulative_wall_s"] == 3.0
     t = np.log(5e-3 / 0.02) / np.log(0.004 / 0.02)               # log-log between levels 0 and 1
     assert c["estimate"]["dofs"] == pytest.approx(1000 * 4 ** t)
     assert c["estimate"]["wall_s"] == pytest.approx(1.0 * 2 ** t)
     assert 1000 < c["estimate"]["dofs"] < 4000 and not c["rises_again"]
-    assert conv._cost(lv, 1e-3)["level"]["dofs"] == 16000
-    assert conv._cost(lv, 0.05)["estimate"] is None                # already at the coarsest level
-    n = conv._cost(lv, 1e-4)                                      # never extrapolated beyond the finest
+    assert conv.cost(lv, 1e-3)["level"]["dofs"] == 16000
+    assert conv.cost(lv, 0.05)["estimate"] is None                # already at the coarsest level
+    n = conv.cost(lv, 1e-4)                                      # never extrapolated beyond the finest
     assert n["status"] == "not reached" and n["level"] is None and n["estimate"] is None
     assert n["finest"]["dofs"] == 16000
-    assert conv._cost(_levels([0.02, 0.003, 0.006], [1, 2, 4], [1, 1, 1]), 5e-3)["rises_again"]
-    assert conv._cost(_levels([float("nan")] * 2, [1, 2], [1, 1]), 5e-3)["status"] == "no reference"
+    assert conv.cost(_levels([0.02, 0.003, 0.006], [1, 2, 4], [1, 1, 1]), 5e-3)["rises_again"]
+    assert conv.cost(_levels([float("nan")] * 2, [1, 2], [1, 1]), 5e-3)["status"] == "no reference"
 
 
 @serial_only
