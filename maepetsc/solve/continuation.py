@@ -14,6 +14,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from maepetsc.solve.tangent import tangent
+
 
 # secant: X + s (X - X_prev) / (t - t_prev); tangent: X + s dX/dt (the Newton solver's tangent);
 # quadratic: the parabola through X_prev with X and dX/dt at t; none: X
@@ -84,7 +86,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         tangent.copy(V)
         have_V = True
     else:
-        have_V = use_tangent and solver.tangent(X, set_load, t_cur, dt, V)
+        have_V = use_tangent and tangent(solver, X, set_load, t_cur, dt, V)
     t0 = time.perf_counter()
     for target in targets:
         while abs(target - t_cur) > 1e-12 * max(1.0, abs(target)):
@@ -118,7 +120,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                 t_cur = t_new
                 steps += 1
                 if use_tangent:
-                    have_V = solver.tangent(X, set_load, t_cur, dt, V)
+                    have_V = tangent(solver, X, set_load, t_cur, dt, V)
                 if log:
                     log(f"  step {steps:3d}: {name} = {t_new:+.6g}  {its:2d} Newton its")
                 if on_step:

@@ -34,7 +34,7 @@ from maepetsc.model import units
 from maepetsc.solve import quantities
 from maepetsc.solve import perf
 from maepetsc.solve import petsc
-from maepetsc.solve.newton import mumps_defaults
+from maepetsc.solve.mumps import mumps_defaults
 
 DEFAULT_N_MODES = 6
 IMAG_REL_TOL = 1e-8

@@ -28,14 +28,6 @@ superlu_dist``, ``-snes_rtol 1e-8``, ``-snes_monitor`` (the case's solver) or
   ``-snes_divergence_tolerance``) plus a stagnation stop (``STAGNATION_*``): a failed solve
   ends after 5-6 iterations instead of 12, with the same accepted steps (docs/numerics.md); in
   the paper model also a slow-contraction stop (``MIN_CONTRACTION``, ``-newton_min_contraction``).
-* Fill-reducing ordering (``python -m maepetsc bench orderings``, docs/performance.md, orderings):
-  AMF (ICNTL(7) = ``ORDERING``) in 2D on any number of ranks, and in 3D on more than one; in 3D
-  on one rank MUMPS' own choice (ICNTL(7) = 7, which picks PORD: Debian's MUMPS has no
-  sequential METIS/SCOTCH, and no PT-SCOTCH/ParMETIS for ICNTL(28) = 2), whose factor of the
-  tetrahedra has less fill. In 2D AMF's analysis is 3-6x faster than PORD's, and from 1e4 to
-  1e5 dofs its factorizations and triangular solves are as fast or faster; at 1e6 dofs PORD's
-  factorization is faster and its analysis slower, the same total for the two-level solve.
-  ``-mat_mumps_icntl_7 N`` overrides it.
 """
 from __future__ import annotations
 
@@ -45,27 +37,25 @@ import time
 import numpy as np
 
 from maepetsc.model.options import Air
-from maepetsc.solve import linear
+from maepetsc.solve import linear, mumps
 from maepetsc.solve.faults import from_env
 
 J2_FRACTION = 0.05
 # Stagnation: from iteration STAGNATION_FROM on, a solve whose best residual norm of the last
-# STAGNATION_WINDOW iterations is not STAGNATION_FACTOR below the best one before them has
-# left Newton's basin (failed solves wander at 1e-3 - 1e-5, converged ones fall by more than 10x
-# every 3 iterations: docs/numerics.md); it is stopped there instead of at -snes_max_it, and the
-# continuation cuts the step sooner. ``-snes_convergence_test default`` restores PETSc's test.
+# STAGNATION_WINDOW iterations is not STAGNATION_FACTOR below the best one before them has left
+# Newton's basin (converged solves fall by far more; docs/numerics.md, Newton); it is stopped there
+# instead of at -snes_max_it, and the continuation cuts the step sooner.
+# ``-snes_convergence_test default`` restores PETSc's test.
 STAGNATION_FROM, STAGNATION_WINDOW, STAGNATION_FACTOR = 5, 3, 0.1
 # No progress: a solve whose ||F|| after NO_PROGRESS_AT full Newton steps is still above the initial
-# one is stopped there. Converged solves have fallen 10x or more by then (after at most one rise);
-# the failed attempts of a path towards a limit point mostly sit at or above ||F_0|| (docs/numerics.md).
+# one is stopped there: converged solves have fallen well below it by then, the failed attempts of a
+# path towards a limit point sit at or above it (docs/numerics.md, Newton).
 NO_PROGRESS_AT = 3
 # Slow contraction (-<prefix>newton_min_contraction q, 0 = off), per air model: a solve whose
 # ||F_k|| is above q^(k-1) ||F_0|| at any iteration k >= 2 is stopped there. The paper model's
-# converged solves stay far below (||F_2|| <= 0.25, ||F_3|| <= 0.04, ||F_4|| <= 0.011 ||F_0|| over
-# 1,651 Newton iterations of the test suite and the default study), so with q = 0.5 only solves
-# that fail anyway stop sooner (the same steps are rejected: the same path), mostly in its breakdown
-# searches. The extension model's soft bending mode can raise ||F|| 10-20x in iteration 1 before
-# Newton converges quadratically, so it keeps the test off (docs/numerics.md, Newton).
+# converged solves stay far below that, so only solves that fail anyway stop sooner (the same path).
+# The extension model's soft bending mode can raise ||F|| in the first iteration before Newton
+# converges quadratically, so it keeps the test off (docs/numerics.md, Newton).
 MIN_CONTRACTION = {Air.EXTENSION: 0.0, Air.PAPER: 0.5}
 DEFAULT_OPTIONS = {
     "snes_type": "newtonls",
@@ -83,12 +73,9 @@ PREDICTOR = {Air.EXTENSION: "quadratic", Air.PAPER: "tangent"}
 # preconditioned by the factor in hand, which is redone at the first Newton iteration of every
 # solve (a load step), when the last GMRES solve took more than N iterations, when the residual
 # fell less than REFACTOR_STALL in the last Newton step, and after a failed solve. 0: a
-# factorization per Newton iteration, preonly. The default along a load path in 2D, per air
-# model: the extension model's Jacobian moves little within a load step (ten paths of 1.8e4 to
-# 1.5e5 dofs: the load steps of exact Newton, 190 Newton iterations against 188, with 98
-# factorizations instead of 188, Newton 0.84x the time); the paper model's does not (half the
-# factorizations, but more load steps, iterations and time). 3D: exact Newton (not measured).
-# docs/numerics.md, reused factorizations.
+# factorization per Newton iteration, preonly. The default along a load path in 2D, per air model:
+# the extension model's Jacobian moves little within a load step, so fewer factorizations take the
+# same steps; the paper model's does not. 3D: exact Newton (docs/numerics.md, reused factorizations).
 REFACTOR_ITS = {Air.EXTENSION: 3, Air.PAPER: 0}
 # Newton from a guess (the two-level solve's real mesh, a convergence study's finer level): reused
 # factorizations with this N (:meth:`NewtonSolver.reuse_factorizations`) unless the user chose the
@@ -99,19 +86,12 @@ REFACTOR_ITS_FROM_GUESS = 10
 REFACTOR_STALL = 0.5
 # GMRES on a reused factor stops at a relative (preconditioned) residual of KRYLOV_RTOL: an inexact
 # Newton step whose error (1e-3 of the step) is below what the nonlinearity leaves anyway; Newton
-# still stops on the same ||F|| test. At 2e5-1e6 dofs, Newton from the coarse guess took the same
-# 5 iterations with 16 GMRES iterations instead of 30 at 1e-8 (docs/numerics.md)
+# still stops on the same ||F|| test (docs/numerics.md, reused factorizations)
 KRYLOV_RTOL, KRYLOV_MAX_IT = 1e-3, 30
 # Relative tolerance of a tangent dX/dt solved by a Krylov method (the fieldsplit, reused
 # factorizations): it is only a predictor, whose error from the load step (O(dt^2) for the
 # linear one) is far above 1e-6 of dX/dt dt; -<prefix>continuation_tangent_rtol overrides it.
 TANGENT_RTOL = 1e-6
-ORDERING = 2                   # MUMPS ICNTL(7), AMF: in 2D, and in 3D on more than one rank (module docstring)
-# MUMPS ICNTL(8), the extension model's LU and the paper model's LDL^T: no scaling. The unknowns
-# are dimensionless and the motion rows scaled (assembly.py), and MUMPS' automatic scaling (77),
-# recomputed at every numeric factorization, only costs time (docs/numerics.md: the same
-# iterations and tips; the LDL^T factorizations of a path 2-20 % faster on 1 rank, 10-35 % on 2).
-SCALING = 0
 
 
 class NewtonSolver:
@@ -169,7 +149,7 @@ class NewtonSolver:
         # The MUMPS defaults go there too: PETSc 3.18 resets ICNTL(7) on the factor to 7 on one
         # rank when it starts MUMPS, and reads the database at the analysis (inside a solve)
         self._defaults = dict(DEFAULT_OPTIONS, **(linear.DEFAULT_OPTIONS if self.iterative else
-                                                  mumps_defaults(asm.comm.size, self.symmetric, asm.dim)),
+                                                  mumps.mumps_defaults(asm.comm.size, self.symmetric, asm.dim)),
                               **(defaults or {}))
         with self._options():
             snes.setFromOptions()
@@ -204,7 +184,7 @@ class NewtonSolver:
         self._factor_ok = False        # the factor is of J near the last converged state
         self._conv_x = None            # the last converged state (a copy) and its load
         self._conv_load = None
-        self._work = None              # two residual vectors for dR/dt
+        self.tangent_work = None       # two residual vectors for dR/dt (maepetsc.solve.tangent)
         self.n_residual = 0
         self.n_jacobian = 0
         self.history = []          # residual norms of the last solve
@@ -438,56 +418,33 @@ class NewtonSolver:
         self._conv_load = None
         return False, its, self._failure(reason)
 
-    def tangent(self, X, set_load, t, h, out) -> bool:
-        """``out`` = dX/dt = -J^-1 dR/dt at the state ``X`` converged by the last solve at load
-        ``t`` (``set_load(t)`` puts it in), with the factor in hand: J of that solve's last Newton
-        step, one triangular solve, no factorization. dR/dt is the central difference over
-        t +- h, exact to round-off for any h: R is affine in the gravity factor (gamma u_z) and
-        quadratic in H0 (H = H0 - F^-T grad psi, model.md). Returns False (``out`` untouched)
-        when there is no such factor (no converged solve at X, or a failed solve since)."""
-        if not (self._factor_ok and self._conv_load == self.load and X.equal(self._conv_x)):
-            return False
-        t0 = time.perf_counter()
-        if self._work is None:
-            self._work = (self.F.duplicate(), self.F.duplicate())
-        rp, rm = self._work
-        set_load(t + h)
-        bad = self.asm.residual(X, rp)
-        set_load(t - h)
-        bad += self.asm.residual(X, rm)
-        set_load(t)
-        bad = self.asm.comm.tompi4py().allreduce(bad)
-        if bad:
-            self.timings["tangent_s"] += time.perf_counter() - t0
-            return False
-        rp.axpy(-1.0, rm)
-        rp.scale(-0.5 / h)
+    def has_factor_at(self, X) -> bool:
+        """Whether the factor in hand is J of the last Newton step of a converged solve at the state
+        ``X`` and the current load (no failed solve since)."""
+        return bool(self._factor_ok and self._conv_load == self.load and X.equal(self._conv_x))
+
+    def solve_with_factor(self, rhs, out, rtol: float) -> tuple[bool, int]:
+        """``out`` = J^-1 ``rhs`` with the factor in hand (see :meth:`has_factor_at`): one
+        triangular solve, or GMRES to ``rtol`` on J of the last residual evaluation preconditioned by
+        it (reused factorizations, the fieldsplit: its blocks of the last Newton step); nothing is
+        refactored. Returns (converged, Krylov iterations)."""
         if self.P is self.J and not self.iterative:
-            self.snes.getKSP().getPC().getFactorMatrix().solve(rp, out)
-        else:
-            # GMRES on J(X) (the values of the last, fused, residual evaluation at X), the factor
-            # in hand as preconditioner; P's state is unchanged, so nothing is refactored (the
-            # fieldsplit: its blocks' AMG of the last Newton step's Jacobian)
-            ksp = self.snes.getKSP()
-            tol = ksp.getTolerances()
-            ksp.setTolerances(rtol=self.tangent_rtol)
-            try:
-                with self._options():
-                    ksp.solve(rp, out)
-            finally:
-                ksp.setTolerances(*tol)
-            self.n_krylov += ksp.getIterationNumber()
-            self.n_tangent_krylov += ksp.getIterationNumber()
-            if ksp.getConvergedReason() < 0:
-                self.timings["tangent_s"] += time.perf_counter() - t0
-                return False
-        self.n_tangent += 1
-        self.timings["tangent_s"] += time.perf_counter() - t0
-        return True
+            self.snes.getKSP().getPC().getFactorMatrix().solve(rhs, out)
+            return True, 0
+        ksp = self.snes.getKSP()
+        tol = ksp.getTolerances()
+        ksp.setTolerances(rtol=rtol)
+        try:
+            with self._options():
+                ksp.solve(rhs, out)
+        finally:
+            ksp.setTolerances(*tol)
+        self.n_krylov += ksp.getIterationNumber()
+        return ksp.getConvergedReason() >= 0, ksp.getIterationNumber()
 
     def mumps_icntl(self) -> dict:
         """This solver's MUMPS ICNTLs (:func:`mumps_defaults`) as {N: value} of ICNTL(N)."""
-        return {int(k.rsplit("_", 1)[1]): v for k, v in mumps_defaults(self.asm.comm.size, self.symmetric, self.asm.dim).items()}
+        return {int(k.rsplit("_", 1)[1]): v for k, v in mumps.mumps_defaults(self.asm.comm.size, self.symmetric, self.asm.dim).items()}
 
     def _set_factor_options(self):
         """Put :meth:`mumps_icntl` on this solver's factor matrix (made now if need be), once per
@@ -518,13 +475,13 @@ class NewtonSolver:
         C = PETSc.SNES.ConvergedReason
         name = _reason_name(PETSc, reason)
         pc = self.snes.getKSP().getPC()
-        infog1 = _mumps_infog1(pc)
+        infog1 = mumps.infog1(pc)
         if not self.iterative and ((infog1 is not None and infog1 < 0) or reason == C.DIVERGED_LINEAR_SOLVE):
             pc.reset()
             self._set_factor_options()      # the reset dropped the factor and its ICNTLs
         if reason == C.DIVERGED_LINEAR_SOLVE:
             if infog1 is not None and infog1 < 0:
-                return f"{name}: MUMPS factorization failed: {mumps_error(infog1)}"
+                return f"{name}: MUMPS factorization failed: {mumps.mumps_error(infog1)}"
             kr = self.snes.getKSP().getConvergedReason()
             kname = next((k for k, v in vars(PETSc.KSP.ConvergedReason).items() if k.isupper() and v == kr), kr)
             return f"{name}: linear solve failed (KSP {kname})"
@@ -550,7 +507,7 @@ class NewtonSolver:
         return name
 
     def destroy(self):
-        for v in (self._fused_x, self._conv_x, *(self._work or ())):
+        for v in (self._fused_x, self._conv_x, *(self.tangent_work or ())):
             if v is not None:
                 v.destroy()
         self.snes.destroy()
@@ -560,17 +517,6 @@ class NewtonSolver:
             self.P.destroy()
         self.J.destroy()
         self.F.destroy()
-
-
-def mumps_defaults(n_ranks: int, symmetric: bool, dim: int = 2) -> dict:
-    """The project's MUMPS options (without prefix): the ordering ``ORDERING`` (ICNTL(7)) in 2D
-    and on more than one rank (3D on one rank: MUMPS' choice); no scaling (ICNTL(8) =
-    ``SCALING``), LU or LDL^T (``symmetric``)."""
-    want = {}
-    if dim == 2 or n_ranks > 1:
-        want["mat_mumps_icntl_7"] = ORDERING
-    want["mat_mumps_icntl_8"] = SCALING
-    return want
 
 
 def _land():
@@ -583,48 +529,6 @@ def _lor():
     from mpi4py import MPI
 
     return MPI.LOR
-
-
-# MUMPS error codes (INFOG(1) < 0, MUMPS users' guide, "Error diagnostics") -> readable text
-_OOM = "out of memory"
-_MUMPS_ERRORS = {
-    -5: (_OOM, "allocation failed in the analysis"),
-    -6: ("singular matrix", "structurally singular, found in the analysis"),
-    -7: (_OOM, "integer allocation failed in the analysis"),
-    -8: (_OOM, "integer work array too small, see -mat_mumps_icntl_14"),
-    -9: (_OOM, "real work array too small, see -mat_mumps_icntl_14"),
-    -10: ("singular matrix", "zero pivot in the numeric factorization"),
-    -11: (_OOM, "work array too small for the solve"),
-    -13: (_OOM, "allocation failed"),
-    -14: (_OOM, "integer work array too small for the solve"),
-    -17: (_OOM, "send buffer too small"),
-    -19: (_OOM, "above the working-memory limit -mat_mumps_icntl_23"),
-    -20: (_OOM, "receive buffer too small"),
-    -40: ("matrix not positive definite", ""),
-}
-
-
-# what to do about it (a 3D mesh is where the factor outgrows the memory)
-OOM_HINT = ("use the iterative solver (--linear-solver fieldsplit: no factor of the whole system, "
-            "docs/3d-solve.md), a coarser mesh (a larger --h-beam) or more ranks (less memory per rank)")
-
-
-def mumps_error(infog1: int) -> str:
-    """``out of memory (INFOG(1) = -9: real work array too small, ...); use a coarser mesh ...``
-    and the like."""
-    what, detail = _MUMPS_ERRORS.get(int(infog1), ("error", "see the MUMPS users' guide"))
-    hint = f"; {OOM_HINT}" if what == _OOM else ""
-    return f"{what} (INFOG(1) = {int(infog1)}{': ' + detail if detail else ''}){hint}"
-
-
-def _mumps_infog1(pc):
-    """MUMPS' INFOG(1) of the PC's factor, or None (not MUMPS LU/Cholesky, or not factored)."""
-    try:
-        if pc.getType() not in ("lu", "cholesky") or pc.getFactorSolverType() != "mumps":
-            return None
-        return int(pc.getFactorMatrix().getMumpsInfog(1))
-    except Exception:          # noqa: BLE001 - no factor yet
-        return None
 
 
 def _reason_name(PETSc, reason: int) -> str:

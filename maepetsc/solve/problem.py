@@ -20,6 +20,7 @@ from maepetsc.model.options import Air, FarField, MsLaw
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
 from maepetsc.solve import linear
 from maepetsc.solve.newton import NewtonSolver
+from maepetsc.solve.tangent import tangent
 
 
 class Cantilever:
@@ -186,7 +187,7 @@ class Cantilever:
     def H0_tangent(self, out) -> bool:
         """``out`` = dX/dH0 at the current state, converged by the last solve (False if it was not)."""
         g = self.gravity_factor
-        return self.solver.tangent(self.X, lambda h: self.set_load(g, h), self.H0, self.cfg.dH0, out)
+        return tangent(self.solver, self.X, lambda h: self.set_load(g, h), self.H0, self.cfg.dH0, out)
 
     def asm_kind_all(self):
         """Cell kind (0 beam and magnets, 1 air extension, 2 air paper) of every mesh cell."""

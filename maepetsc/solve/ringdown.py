@@ -26,7 +26,7 @@ import numpy as np
 
 from maepetsc.model import units
 from maepetsc.solve import quantities
-from maepetsc.solve.newton import mumps_defaults
+from maepetsc.solve.mumps import mumps_defaults
 
 TS_DEFAULTS = {
     "ts_alpha_radius": 1.0,

@@ -2,7 +2,7 @@
 the user's options win, the coarse path tuned apart from the case's own solver."""
 import pytest
 
-from maepetsc.solve import newton
+from maepetsc.solve import mumps, newton
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.loadpath import COARSE_PREFIX, coarse_path_states
 from maepetsc.solve.problem import Cantilever
@@ -89,10 +89,10 @@ def test_mumps_icntls_on_the_factor_per_prefix(comm):
                 case.set_load(0.25, 0.0)
                 ok, _, reason = case.solver.solve(case.X)
                 assert ok, reason
-            assert factor_icntl(main.solver, 8) == newton.SCALING
+            assert factor_icntl(main.solver, 8) == mumps.SCALING
             assert factor_icntl(coarse.solver, 8) == 77
-            assert factor_icntl(main.solver, 7) == newton.ORDERING
-            assert factor_icntl(coarse.solver, 7) == newton.ORDERING
+            assert factor_icntl(main.solver, 7) == mumps.ORDERING
+            assert factor_icntl(coarse.solver, 7) == mumps.ORDERING
             assert not PETSc.Options().hasName("mat_mumps_icntl_8")
         finally:
             main.destroy()
@@ -103,7 +103,7 @@ def test_mumps_ordering_by_dimension_and_ranks():
     """AMF in 2D on any number of ranks and in 3D on more than one; MUMPS' own choice (no
     ICNTL(7)) for 3D on one rank, where PORD's factor of the tetrahedra has less fill."""
     for ranks in (1, 2, 4):
-        assert newton.mumps_defaults(ranks, False, dim=2)["mat_mumps_icntl_7"] == newton.ORDERING
-        assert newton.mumps_defaults(ranks, True, dim=2)["mat_mumps_icntl_8"] == newton.SCALING
-    assert "mat_mumps_icntl_7" not in newton.mumps_defaults(1, False, dim=3)
-    assert newton.mumps_defaults(2, False, dim=3)["mat_mumps_icntl_7"] == newton.ORDERING
+        assert mumps.mumps_defaults(ranks, False, dim=2)["mat_mumps_icntl_7"] == mumps.ORDERING
+        assert mumps.mumps_defaults(ranks, True, dim=2)["mat_mumps_icntl_8"] == mumps.SCALING
+    assert "mat_mumps_icntl_7" not in mumps.mumps_defaults(1, False, dim=3)
+    assert mumps.mumps_defaults(2, False, dim=3)["mat_mumps_icntl_7"] == mumps.ORDERING

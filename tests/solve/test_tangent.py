@@ -5,6 +5,7 @@ import pytest
 
 from maepetsc.solve.continuation import PREDICTORS
 from maepetsc.solve.problem import Cantilever
+from maepetsc.solve.tangent import tangent
 from tests.solve.helpers import PETSc, cfg, solved_case, tip_uz_mm
 
 C = dict(sample=4, params="fitted", H0=-10e3, h_beam=1.0)
@@ -33,7 +34,7 @@ def test_tangent_predicts_to_second_order(load, comm):
         else:
             set_load, t, scale, hs = (lambda f: case.set_load(f, H0)), g, 0.05, (1e-4, 0.5)
         V = [case.X.duplicate() for _ in hs]
-        assert all(case.solver.tangent(case.X, set_load, t, h, v) for h, v in zip(hs, V))
+        assert all(tangent(case.solver, case.X, set_load, t, h, v) for h, v in zip(hs, V))
         d = V[0].copy()
         d.axpy(-1.0, V[1])
         assert d.norm() < 1e-8 * V[0].norm(), (d.norm(), V[0].norm())
@@ -62,12 +63,12 @@ def test_no_tangent_without_a_converged_factor(comm):
     case = Cantilever(cfg(**C), PETSc)
     try:
         V = case.X.duplicate()
-        assert not case.solver.tangent(case.X, lambda f: case.set_load(f, 0.0), 0.0, 0.1, V)
+        assert not tangent(case.solver, case.X, lambda f: case.set_load(f, 0.0), 0.0, 0.1, V)
         case.solve_gravity()
         Y = case.X.copy()
         Y.scale(0.5)                                   # not the converged state
-        assert not case.solver.tangent(Y, lambda f: case.set_load(f, 0.0), 1.0, 0.1, V)
-        assert case.solver.tangent(case.X, lambda f: case.set_load(f, 0.0), 1.0, 0.1, V)
+        assert not tangent(case.solver, Y, lambda f: case.set_load(f, 0.0), 1.0, 0.1, V)
+        assert tangent(case.solver, case.X, lambda f: case.set_load(f, 0.0), 1.0, 0.1, V)
         V.destroy()
         Y.destroy()
     finally:
