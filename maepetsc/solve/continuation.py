@@ -4,7 +4,7 @@ A path follows one scalar load parameter ``t`` (the gravity factor, or H0) from 
 converged state through a monotone list of target values.  Each step predicts the next
 state (model.md numerical notes: a bare Newton step from the last state can raise the
 residual by 1e3-1e4) from the tangent dX/dt = -J^-1 dR/dt, computed after each accepted
-step with the factor the solve leaves (:meth:`NewtonSolver.tangent`), then corrects with
+step with the factor the solve leaves (:func:`maepetsc.solve.tangent.tangent`), then corrects with
 Newton (``PREDICTORS``; docs/numerics.md, predictor, for the iterations of each). Steps grow
 after easy solves, halve after a failed one; below ``dt_min`` the path stops with
 :class:`ContinuationError` naming the last converged load.
@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from maepetsc.solve.tangent import tangent
+from maepetsc.solve import tangent as tangents
 
 
 # secant: X + s (X - X_prev) / (t - t_prev); tangent: X + s dX/dt (the Newton solver's tangent);
@@ -86,7 +86,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
         tangent.copy(V)
         have_V = True
     else:
-        have_V = use_tangent and tangent(solver, X, set_load, t_cur, dt, V)
+        have_V = use_tangent and tangents.tangent(solver, X, set_load, t_cur, dt, V)
     t0 = time.perf_counter()
     for target in targets:
         while abs(target - t_cur) > 1e-12 * max(1.0, abs(target)):
@@ -120,7 +120,7 @@ def follow_path(solver, X, set_load, t_start, targets, ctrl: StepControl, on_poi
                 t_cur = t_new
                 steps += 1
                 if use_tangent:
-                    have_V = tangent(solver, X, set_load, t_cur, dt, V)
+                    have_V = tangents.tangent(solver, X, set_load, t_cur, dt, V)
                 if log:
                     log(f"  step {steps:3d}: {name} = {t_new:+.6g}  {its:2d} Newton its")
                 if on_step:
