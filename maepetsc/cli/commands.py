@@ -163,19 +163,19 @@ def study(args) -> int:
 
 def fit(args) -> int:
     """``fit FILE [options]``: material parameters from measured shapes (maepetsc.fit.fitting)."""
-    from maepetsc.fit import fitting as fitmod
+    from maepetsc.fit import command as fitcommand
 
     PETSc = petsc.init()
-    fitmod.main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
+    fitcommand.main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
     return EXIT_OK
 
 
 def synthetic(args) -> int:
     """``synthetic FILE.toml [-o DIR]``: synthetic measurements (maepetsc.fit.synthetic)."""
-    from maepetsc.fit import fitting as fitmod
+    from maepetsc.fit import command as fitcommand
 
     PETSc = petsc.init()
-    fitmod.synthetic_main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
+    fitcommand.synthetic_main(args, PETSc, _rank0_print(PETSc.COMM_WORLD))
     return EXIT_OK
 
 

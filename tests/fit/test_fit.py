@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from maepetsc.fit import fitting as fitmod
+from maepetsc.fit import command as fitcommand, fitting as fitmod
 from maepetsc.fit import forward
 from maepetsc.fit import laws
 from maepetsc.model import materials
@@ -121,7 +121,7 @@ def round_trip(scheme, shared_tmp, comm):
         res = fitmod.run(fitcfg, solve, PETSc, lambda s: None, measurements=meas, truth=truth, fwd=fwd)
     finally:
         fwd.destroy()
-    fitmod.write_outputs(res, fitcfg, PETSc, lambda s: None)
+    fitcommand.write_outputs(res, fitcfg, PETSc, lambda s: None)
     comm.Barrier()
     with open(os.path.join(shared_tmp, "fit.json")) as f:
         out = json.load(f)["samples"]["2"]
