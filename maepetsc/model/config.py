@@ -59,7 +59,12 @@ def validate(cfg) -> "SolveConfig":
         out["dH0"] = min(out["dH0"], out["dH0_max"])      # a given dH0_max bounds the first step too
     if out["dim"] == 3:
         _dim3_defaults(cfg, out)
-    return SolveConfig(**out, given=given)
+    # the values as validated, to tell a copy by dataclasses.replace (see __post_init__)
+    return SolveConfig(**out, given=given, validated=tuple((k, _frozen(out[k])) for k in KEYS))
+
+
+def _frozen(v):
+    return tuple(v) if isinstance(v, list) else v
 
 
 # Load steps where a key is not given (docs/numerics.md, load steps). The extension model's 2D paths
@@ -243,6 +248,16 @@ class _ConfigMapping(Mapping):
         return len(KEYS)
 
     def __post_init__(self):
+        # a copy by dataclasses.replace carries the old ``given`` and ``validated``: the keys it
+        # changed are given now, and the keys filled from others are derived again (the default box
+        # of a new length, params of a new sample), as by :meth:`replace`
+        old = dict(self.validated)
+        changed = [k for k in KEYS if _frozen(getattr(self, k)) != old.get(k, _frozen(KEYS[k].default))]
+        if old and changed:
+            fresh = validate({**self.given_dict(), **{k: getattr(self, k) for k in changed}})
+            for f in (*KEYS, "given", "validated"):
+                object.__setattr__(self, f, getattr(fresh, f))
+            return
         _check(self)
 
     def __or__(self, changes) -> "SolveConfig":
@@ -252,7 +267,7 @@ class _ConfigMapping(Mapping):
     def replace(self, **changes) -> "SolveConfig":
         """A derived config: the keys given to this one and ``changes``, validated again, so that
         defaults and keys filled from others (``params`` from ``sample``, the default ``box``
-        from the beam, the 3D defaults) follow the change (``dataclasses.replace`` keeps them)."""
+        from the beam, the 3D defaults) follow the change (``dataclasses.replace`` too)."""
         return validate({**self.given_dict(), **changes})
 
     @property
@@ -291,7 +306,8 @@ class _ConfigMapping(Mapping):
 # units), frozen; ``dataclasses.replace(cfg, ...)`` and ``cfg.replace(...)`` re-validate.
 SolveConfig = dataclasses.make_dataclass(
     "SolveConfig", [(k.name, k.annotation, dataclasses.field(default=None)) for k in SOLVE_KEYS]
-    + [("given", tuple, dataclasses.field(default=(), compare=False, repr=False))],
+    + [("given", tuple, dataclasses.field(default=(), compare=False, repr=False)),
+       ("validated", tuple, dataclasses.field(default=(), compare=False, repr=False))],
     bases=(_ConfigMapping,), frozen=True, eq=True, namespace={"__hash__": None})
 SolveConfig.__doc__ = "Validated solve configuration (SI at the interface: lengths mm, fields A/m, Pa)."
 

@@ -53,7 +53,12 @@ def test_derived_keys_are_not_settings():
     c = config.validate({"far_field": "box"})
     assert c == config.validate({"far_field": "box", "box": list(c.box)})
     assert "given" not in a.to_dict() and "given" not in list(a)
-    assert dataclasses.replace(a, h_beam=0.5).box == a.box
+    assert dataclasses.replace(c, h_beam=0.5).box == c.box
+    # keys filled from others follow a changed key, also through dataclasses.replace
+    assert c.replace(length=30.0).box == [120.0, 120.0, 180.0]
+    assert dataclasses.replace(c, length=30.0).box == [120.0, 120.0, 180.0]
+    assert dataclasses.replace(c, box=[50.0, 50.0, 50.0]).box == [50.0, 50.0, 50.0]     # a changed box stays
+    assert dataclasses.replace(config.validate({"sample": 4}), sample=3).params == "formula"
 
 
 def test_defaults_follow_the_dimension():
