@@ -2,7 +2,8 @@
 
 Modules: ``constants`` (kinds, parameter indices, status flags), ``quadrature``,
 ``basis``, ``jets`` (exact second-order forward derivatives), ``constitutive`` (point
-kernels), ``element`` (cell kernels), ``loops`` (batched assembly loops).
+kernels), ``element`` (cell kernels), ``loops`` (batched assembly loops), ``families`` (the
+element families and the loops' contract); the P2 and 3D counterparts ``*_p2``, ``*_tet``.
 
 Numba's on-disk cache (``cache=True``) is keyed on each function's own source file
 only: a cached caller keeps an old copy of a callee edited in another file. On import

@@ -95,7 +95,7 @@ def _transform_sym(G00, G01, G10, G11, A00, A01, A11):
 
 @njit(cache=True)
 def make_scratch():
-    """Work arrays of ``energy_cell`` (allocate once per batched call)."""
+    """Work arrays of ``energy_cell`` (allocate once per batched call), as a tuple."""
     V = np.empty(N_JETS)
     G = np.empty((N_JETS, 4))
     H = np.empty((N_JETS, 4, 4))
@@ -113,18 +113,18 @@ def make_scratch():
 
 
 @njit(cache=True, inline="always")
-def energy_cell(xe, ue, pe, kind, params, H0, want_jac, re, Ke,
-                V, G, H, dW, d2W, x, dN, m0, s, rF, KFF, KFp, T):
+def energy_cell(xe, ue, pe, kind, params, H0, want_jac, re, Ke, scratch):
     """Energy, residual (12) and optionally Jacobian (12, 12) of one cell (production).
 
     Args:
         xe (3, 2) reference vertices (counter-clockwise); ue (6,), pe (6,) element dofs;
         kind BEAM/AIR_EXT/AIR_PAPER; params (N_PARAMS,); H0 (2,); want_jac: bool;
-        re (12,), Ke (12, 12): outputs (overwritten); remaining args: ``make_scratch()``.
+        re (12,), Ke (12, 12): outputs (overwritten); scratch: ``make_scratch()``.
 
     Returns:
         (energy, status). On a bad status the outputs are undefined.
     """
+    V, G, H, dW, d2W, x, dN, m0, s, rF, KFF, KFp, T = scratch
     det, G00, G01, G10, G11 = geometry(xe)
     if not (det > 0.0 and math.isfinite(det)):
         return np.nan, BAD_GEOMETRY
@@ -353,7 +353,7 @@ def element_energy(xe, ue, pe, kind, params, H0, want_jac=True):
     Ke = np.zeros((12, 12))
     e, st = energy_cell(np.asarray(xe, dtype=np.float64), np.asarray(ue, dtype=np.float64),
                         np.asarray(pe, dtype=np.float64), int(kind), checked_row(params),
-                        np.asarray(H0, dtype=np.float64), bool(want_jac), re, Ke, *make_scratch())
+                        np.asarray(H0, dtype=np.float64), bool(want_jac), re, Ke, make_scratch())
     return e, re, Ke, st
 
 

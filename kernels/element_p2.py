@@ -126,7 +126,7 @@ def point_fields(ue, pe, dN, x, g):
 
 @njit(cache=True)
 def make_scratch_p2():
-    """Work arrays of ``energy_cell_p2`` (allocate once per batched call)."""
+    """Work arrays of ``energy_cell_p2`` (allocate once per batched call), as a tuple."""
     V = np.empty(N_JETS)
     G = np.empty((N_JETS, 4))
     H = np.empty((N_JETS, 4, 4))
@@ -187,21 +187,21 @@ def mirror_upper(Ke):
 
 
 @njit(cache=True)
-def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
-                   V, G, H, dW, d2W, x, g, dN, m0, y, hy, T):
+def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke, scratch):
     """Energy, residual (18) and optionally Jacobian (18, 18) of one P2/P2 cell.
 
     Args:
         xe (3, 2) reference vertices (counter-clockwise); ue (12,), pe (6,) element dofs;
         kind BEAM/AIR_EXT/AIR_PAPER; params (N_PARAMS,); H0 (2,); want_jac: bool;
         qw (nq,), qdN (nq, 2, 6): quadrature rule (``select_rule``/``rule_p2``);
-        re (18,), Ke (18, 18): outputs (overwritten); the rest: ``make_scratch_p2()``.
+        re (18,), Ke (18, 18): outputs (overwritten); scratch: ``make_scratch_p2()``.
 
     Returns:
         (energy, status): BAD_GEOMETRY, NOT_FINITE (non-finite dofs or result),
         NONPOSITIVE_J2 (det F <= 0 at any quadrature point), LAMBDA_NOT_CONVERGED;
         on a bad status the outputs are undefined.
     """
+    V, G, H, dW, d2W, x, g, dN, m0, y, hy, T = scratch
     det, G00, G01, G10, G11 = geometry(xe)
     if not (det > 0.0 and math.isfinite(det)):
         return np.nan, BAD_GEOMETRY
@@ -312,7 +312,7 @@ def element_energy_p2(xe, ue, pe, kind, params, H0, want_jac=True, degree=QUAD_D
     e, st = energy_cell_p2(np.asarray(xe, dtype=np.float64), np.asarray(ue, dtype=np.float64),
                            np.asarray(pe, dtype=np.float64), int(kind),
                            checked_row(params), np.asarray(H0, dtype=np.float64),
-                           bool(want_jac), qw, qdN, re, Ke, *make_scratch_p2())
+                           bool(want_jac), qw, qdN, re, Ke, make_scratch_p2())
     return e, re, Ke, st
 
 

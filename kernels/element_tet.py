@@ -391,6 +391,18 @@ def fold_midside_rows_tet(re, Ke, fold_e, w, want_jac):
 
 
 @njit(cache=True)
+def min_J_cell_tet(xe, ue, G, dN, x):
+    """det F of a P1-u cell (dN (4, 3) or larger scratch); NaN for an inverted/degenerate
+    reference tet."""
+    det = geometry_tet(xe, G)
+    if not (det > 0.0 and math.isfinite(det)):
+        return np.nan
+    p1_grads_tet(G, dN)
+    deformation_tet(ue, dN, 4, x)
+    return _det9(x)
+
+
+@njit(cache=True)
 def min_J_cell_tet_p2(xe, ue, qdN, G, dN, x):
     """Smallest det F of a P2-u cell over the points of qdN; NaN for an inverted/degenerate
     reference tet or non-finite dofs."""

@@ -19,7 +19,7 @@ from numba import njit
 
 from .constants import BAD_GEOMETRY, OK
 from .element import P2_M00, P2_M01S, P2_M11, geometry
-from .scatter import loop_result, note_bad, scatter_add
+from .scatter import check_cell, loop_result, scatter_add
 
 _EDGE_NODES = ((0, 1, 3), (1, 2, 4), (2, 0, 5))   # (vertex a, vertex b, midpoint) per local edge
 
@@ -85,7 +85,7 @@ def image_cell(xe, pe, on_circle, H0, want_jac, re, Ke, be):
 @njit(cache=True)
 def assemble_image_cells(xe, pe, on_circle, H0, rpos, jpos, res, jac, want_jac):
     """Image cells (see ``image_cell``) added into res / jac at rpos (ne, 6) / jpos (ne, 6, 6)
-    (-1 drops); returns (energy, n_bad, first_bad) like ``kernels.loops.assemble_energy_cells``."""
+    (-1 drops); returns (energy, n_bad, first_bad) like the families' ``assemble`` loops (``kernels.families``)."""
     re = np.empty(6)
     Ke = np.empty((6, 6))
     be = np.empty(6)
@@ -94,8 +94,8 @@ def assemble_image_cells(xe, pe, on_circle, H0, rpos, jpos, res, jac, want_jac):
     first_bad = -1
     for e in range(xe.shape[0]):
         ee, st = image_cell(xe[e], pe[e], on_circle[e], H0, want_jac, re, Ke, be)
-        if st != OK:
-            n_bad, first_bad = note_bad(e, n_bad, first_bad)
+        good, n_bad, first_bad = check_cell(e, st, re, n_bad, first_bad)
+        if not good:
             continue
         energy += ee
         scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)

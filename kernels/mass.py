@@ -9,7 +9,7 @@ as the density unit, ``rho_e`` is 1 in the beam and 0 in the (massless) air
 (``maepetsc.model.units``, time unit ell sqrt(rho/G)).
 
 ``assemble_mass_cells(xe, rho, m_ref, jpos, jac) -> n_bad``: adds every cell's M_e into
-``jac`` at ``jpos`` (ne, 2 nb, 2 nb) (-1 drops an entry), the contract of ``kernels.loops``;
+``jac`` at ``jpos`` (ne, 2 nb, 2 nb) (-1 drops an entry), the contract of ``kernels.families``;
 cells with a non-positive or non-finite det add nothing and are counted.
 
 >>> import numpy as np

@@ -26,7 +26,7 @@ from numba import njit
 from .constants import BAD_GEOMETRY, NONPOSITIVE_J2, NOT_FINITE, OK
 from .element import MOTION_LAMBDA, MOTION_MU, deformation_gradient, geometry, p1_gradients
 from .element_p2 import Q4_DN, Q4_W, physical_grads, point_fields
-from .scatter import scatter_add, zero_outputs
+from .scatter import check_cell, scatter_add, zero_outputs
 
 MOTION_MODELS = ("linear", "neo-hookean")
 
@@ -137,21 +137,21 @@ def motion_cell_nh_p2(xe, ue, p_exp, want_jac, re, Ke, dN):
 @njit(cache=True)
 def assemble_motion_cells_nh(xe, ue, p_exp, rpos, jpos, res, jac, want_jac):
     """Neo-Hookean mesh-motion rows (P1 if ue has 6 columns, P2 if 12), added at rpos (ne, nu) /
-    jpos (ne, nu, nu) like ``kernels.loops.assemble_motion_cells``. Returns n_bad."""
+    jpos (ne, nu, nu) like the families' ``motion`` loops (``kernels.families``). Returns n_bad."""
     nu = ue.shape[1]
     re = np.empty(nu)
     Ke = np.empty((nu, nu))
     dN = np.empty((nu // 2, 2))
     n_bad = 0
+    first_bad = -1
     for e in range(xe.shape[0]):
         if nu == 6:
             _, st = motion_cell_nh(xe[e], ue[e], p_exp, want_jac, re, Ke, dN)
         else:
             _, st = motion_cell_nh_p2(xe[e], ue[e], p_exp, want_jac, re, Ke, dN)
-        if st != OK:
-            n_bad += 1
-            continue
-        scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
+        good, n_bad, first_bad = check_cell(e, st, re, n_bad, first_bad)
+        if good:
+            scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)
     return n_bad
 
 

@@ -24,7 +24,7 @@ from .element import add_point, deformation_gradient, geometry, p1_gradients, po
 from .element_p2 import N_DOF, add_point_p2, mirror_upper, physical_grads, point_fields
 from .jets import jfun, jmul, jscale
 from .quadrature import triangle_rule
-from .scatter import loop_result, note_bad, scatter_add, zero_outputs
+from .scatter import check_cell, loop_result, scatter_add, zero_outputs
 
 LINEAR, FROEHLICH, LANGEVIN = 0, 1, 2
 LAW_NAMES = ("linear", "froehlich", "langevin")
@@ -196,8 +196,8 @@ def assemble_saturation_cells(xe, ue, pe, law, chi0, Ms, H0, pts_w, dN2ref, rpos
             ee, st = saturation_cell(xe[e], ue[e], pe[e], law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, Ke)
         else:
             ee, st = saturation_cell_p2(xe[e], ue[e], pe[e], law, chi0, Ms, H0, pts_w, dN2ref, want_jac, re, Ke)
-        if st != OK:
-            n_bad, first_bad = note_bad(e, n_bad, first_bad)
+        good, n_bad, first_bad = check_cell(e, st, re, n_bad, first_bad)
+        if not good:
             continue
         energy += ee
         scatter_add(e, re, Ke, rpos, jpos, res, jac, want_jac)

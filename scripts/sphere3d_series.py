@@ -5,7 +5,7 @@ sparsity and distributed assembly solving the rigid magnetostatic problem at F =
     mpirun -n 2 python scripts/sphere3d_series.py ...        # the same numbers
 
 The energy is that of model.md at u = 0 (-1/2 (1 + chi0) |H|^2 - m0.H in the sphere,
--1/2 |H|^2 in the air), assembled by the stand-in loops of tests/fem/tet_loops.py (P2 psi on
+-1/2 |H|^2 in the air), assembled by the stand-in family of tests/fem/tet_loops.py (P2 psi on
 straight tetrahedra); psi = 0 on the cube |x_i| = box R, half model y >= 0. Exact interior
 fields: H = 3 H0 / (3 + chi0) (permeable, chi0 = 1, H0 = e_z) and H = -Mr / 3 (remanent,
 Mr = e_z). Prints the volume-weighted RMS error of H over the sphere's cells (relative) and
@@ -38,7 +38,7 @@ def solve(h: float, box: float):
     m = mesh3d.sphere_mesh3d(R=1.0, half_box=box, h_sphere=h, h_far=2.0)
     sp = build_spaces3d(m, clamp_x_m=-np.inf, air="paper")
     sp.fixed[:sp.n_u] = True
-    asm = Assembler(m, sp, 1.0, PETSc.COMM_WORLD, PETSc, air="paper", loops=tet_loops)
+    asm = Assembler(m, sp, 1.0, PETSc.COMM_WORLD, PETSc, air="paper", family=tet_loops.family(sp.u_degree))
     mpi = PETSc.COMM_WORLD.tompi4py()
     out = {"cells": m.n_cells, "dofs": asm.N}
     for name, (chi0, Mr, H0, Hz) in CASES.items():

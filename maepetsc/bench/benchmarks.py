@@ -1,4 +1,4 @@
-"""Throughput of the batched element kernels (``kernels.loops``) on one core.
+"""Throughput of the batched element kernels (the family "tri-P1", ``kernels.families``) on one core.
 
 ``bench_kernels()`` builds random admissible cells (random affine triangles, mild
 random affine displacement, random ψ; the three kinds in equal parts), times the
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from kernels.constants import param_row
-from kernels.loops import assemble_energy_cells, energy_cells
+from kernels.families import family
 from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
 import maepetsc
 from maepetsc import __version__
@@ -47,7 +47,8 @@ def random_cells(n_elements, seed=0):
 
 
 def bench_kernels(n_elements=200_000, repeats=3):
-    """Time ``assemble_energy_cells``; see the module docstring.
+    """Time the energy loops of the family "tri-P1" as the assembly calls them; see the module
+    docstring.
 
     Returns:
         dict with ``elements_per_second`` (residual + Jacobian),
@@ -56,20 +57,23 @@ def bench_kernels(n_elements=200_000, repeats=3):
         ``quadrature_points`` (of the equivalent exact rule; the kernel integrates the
         cell with exact moments, see ``kernels.element``), ``kinds``.
     """
+    fam = family(2, 1)
     ne = int(n_elements)
     xe, ue, pe, kind, prow, params, H0 = random_cells(ne)
     rpos = np.arange(12 * ne, dtype=np.int64).reshape(ne, 12)
     jpos = np.arange(144 * ne, dtype=np.int64).reshape(ne, 12, 12)
     res = np.zeros(12 * ne)
     jac = np.zeros(144 * ne)
+    dg = fam.quad_degree
+
+    def call(sl, want_jac):
+        return fam.assemble(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl], res, jac,
+                            want_jac, dg, None, 0.5)
 
     t0 = time.perf_counter()
-    sl = slice(0, 3)
-    assemble_energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl],
-                          res, jac, True)
-    assemble_energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl],
-                          res, jac, False)
-    energy_cells(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0)
+    call(slice(0, 3), True)
+    call(slice(0, 3), False)
+    fam.energy(xe[:3], ue[:3], pe[:3], kind[:3], prow[:3], params, H0, dg)
     compile_s = time.perf_counter() - t0
 
     def best(fn):
@@ -81,13 +85,12 @@ def bench_kernels(n_elements=200_000, repeats=3):
             ts.append(time.perf_counter() - t)
         return min(ts), out
 
-    t_full, out = best(lambda: assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos,
-                                                     res, jac, True))
+    full = slice(0, ne)
+    t_full, out = best(lambda: call(full, True))
     if out[1] != 0:
         raise RuntimeError(f"bench_kernels: {out[1]} bad cells in the random set")
-    t_res, _ = best(lambda: assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos,
-                                                  res, jac, False))
-    t_en, _ = best(lambda: energy_cells(xe, ue, pe, kind, prow, params, H0))
+    t_res, _ = best(lambda: call(full, False))
+    t_en, _ = best(lambda: fam.energy(xe, ue, pe, kind, prow, params, H0, dg))
     return {
         "elements_per_second": ne / t_full,
         "residual_only_elements_per_second": ne / t_res,

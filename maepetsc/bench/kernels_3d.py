@@ -1,4 +1,4 @@
-"""Throughput of the 3D tetrahedral kernels (``kernels.loops_tet``) on one core.
+"""Throughput of the 3D tetrahedral kernels (the families "tet-P1", "tet-P2", ``kernels.families``) on one core.
 
 ``bench_kernels_3d(u_degree)`` builds random admissible tets (a fixed reference tet under
 random affine maps: rotation, size 0.01-1, aspect 0.5-2; random affine displacement with
@@ -21,10 +21,9 @@ import numpy as np
 
 from kernels.basis_tet import TET10_EDGES
 from kernels.constants import param_row
-from kernels.element_tet import QUAD_DEGREE_TET, QUAD_DEGREE_TET_P2, element_energy_tet, rule_tet
+from kernels.element_tet import element_energy_tet, rule_tet
+from kernels.families import family
 from kernels.quadrature import composite_tet_rule
-from kernels.loops_tet import (assemble_energy_cells_tet, assemble_energy_cells_tet_p2,
-                               energy_cells_tet, energy_cells_tet_p2)
 
 
 def random_tets(rng, n):
@@ -74,17 +73,17 @@ def bench_kernels_3d(u_degree=1, n_elements=None, repeats=3):
     jpos = np.arange(n * n * ne, dtype=np.int64).reshape(ne, n, n)
     res = np.zeros(n * ne)
     jac = np.zeros(n * n * ne)
-    asm = assemble_energy_cells_tet if u_degree == 1 else assemble_energy_cells_tet_p2
-    en = energy_cells_tet if u_degree == 1 else energy_cells_tet_p2
-    degree = QUAD_DEGREE_TET if u_degree == 1 else QUAD_DEGREE_TET_P2
+    fam = family(3, u_degree)
+    degree = fam.quad_degree
 
     def call(sl, want_jac):
-        return asm(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl], res, jac, want_jac)
+        return fam.assemble(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl], res, jac,
+                            want_jac, degree, None, 0.5)
 
     t0 = time.perf_counter()
     call(slice(0, 3), True)
     call(slice(0, 3), False)
-    en(xe[:3], ue[:3], pe[:3], kind[:3], prow[:3], params, H0)
+    fam.energy(xe[:3], ue[:3], pe[:3], kind[:3], prow[:3], params, H0, degree)
     compile_s = time.perf_counter() - t0
 
     def best(fn):
@@ -101,7 +100,7 @@ def bench_kernels_3d(u_degree=1, n_elements=None, repeats=3):
     if out[1] != 0:
         raise RuntimeError(f"bench_kernels_3d: {out[1]} bad cells in the random set")
     t_res, _ = best(lambda: call(full, False))
-    t_en, _ = best(lambda: en(xe, ue, pe, kind, prow, params, H0))
+    t_en, _ = best(lambda: fam.energy(xe, ue, pe, kind, prow, params, H0, degree))
     return {
         "elements_per_second": ne / t_full,
         "residual_only_elements_per_second": ne / t_res,
@@ -164,8 +163,8 @@ def quadrature_sensitivity_3d(h_values=(0.25, 0.125), radii=(3.0, 1.0), levels=2
             ue, pe = bending_state_3d(xe, rho)
             kind = np.zeros(len(xe), dtype=np.int32)
             prow = np.zeros(len(xe), dtype=np.int32)
-            e5 = energy_cells_tet_p2(xe, ue, pe, kind, prow, params[None], H0, 5)[0]
-            e2 = energy_cells_tet_p2(xe, ue, pe, kind, prow, params[None], H0, 2)[0]
+            e5 = family(3, 2).energy(xe, ue, pe, kind, prow, params[None], H0, 5)[0]
+            e2 = family(3, 2).energy(xe, ue, pe, kind, prow, params[None], H0, 2)[0]
             ref = sum(element_energy_tet(xe[e], ue[e], pe[e], 0, params, H0, False, rule=rule)[0]
                       for e in range(len(xe)))
             rows.append({"rho": rho, "h": h, "n_cells": len(xe), "energy_ref": ref,

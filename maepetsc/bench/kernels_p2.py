@@ -1,6 +1,6 @@
 """Throughput and quadrature sensitivity of the P2/P2 kernels (pure numerics, one core).
 
-``bench_kernels_p2()`` times ``kernels.loops_p2.assemble_energy_cells_p2`` on random
+``bench_kernels_p2()`` times the energy loops of the family "tri-P2" (``kernels.families``) on random
 admissible curved P2 cells (random affine triangles, random affine displacement plus a
 quadratic part, random ψ; the three kinds in equal parts): the first call (compile or
 cache load) separately, then the best of ``repeats`` residual+Jacobian, residual-only
@@ -21,7 +21,7 @@ import numpy as np
 from kernels.basis import P2_EDGES, P2_NODES
 from kernels.constants import param_row
 from kernels.element_p2 import element_energy_p2, QUAD_DEGREE_P2, rule_p2
-from kernels.loops_p2 import assemble_energy_cells_p2, energy_cells_p2
+from kernels.families import family
 from kernels.quadrature import composite_triangle_rule
 from maepetsc.bench.random_cells import random_triangles
 
@@ -55,6 +55,7 @@ def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
     Jacobian), ``residual_only_elements_per_second``, ``energy_only_elements_per_second``,
     ``compile_s`` (first calls), ``n_elements``, ``quadrature_points``, ``degree``."""
     degree = QUAD_DEGREE_P2 if degree is None else int(degree)
+    fam = family(2, 2)
     ne = int(n_elements)
     xe, ue, pe, kind, prow, params, H0 = random_cells_p2(ne)
     rpos = np.arange(18 * ne, dtype=np.int64).reshape(ne, 18)
@@ -62,13 +63,14 @@ def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
     res = np.zeros(18 * ne)
     jac = np.zeros(324 * ne)
 
+    def call(sl, want_jac):
+        return fam.assemble(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl], res, jac,
+                            want_jac, degree, None, 0.5)
+
     t0 = time.perf_counter()
-    sl = slice(0, 3)
-    assemble_energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl],
-                             res, jac, True, degree)
-    assemble_energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl],
-                             res, jac, False, degree)
-    energy_cells_p2(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, degree)
+    call(slice(0, 3), True)
+    call(slice(0, 3), False)
+    fam.energy(xe[:3], ue[:3], pe[:3], kind[:3], prow[:3], params, H0, degree)
     compile_s = time.perf_counter() - t0
 
     def best(fn):
@@ -81,13 +83,12 @@ def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
             ts.append(time.perf_counter() - t)
         return min(ts), out
 
-    t_full, out = best(lambda: assemble_energy_cells_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos,
-                                                        res, jac, True, degree))
+    full = slice(0, ne)
+    t_full, out = best(lambda: call(full, True))
     if out[1] != 0:
         raise RuntimeError(f"bench_kernels_p2: {out[1]} bad cells in the random set")
-    t_res, _ = best(lambda: assemble_energy_cells_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos,
-                                                     res, jac, False, degree))
-    t_en, _ = best(lambda: energy_cells_p2(xe, ue, pe, kind, prow, params, H0, degree))
+    t_res, _ = best(lambda: call(full, False))
+    t_en, _ = best(lambda: fam.energy(xe, ue, pe, kind, prow, params, H0, degree))
     return {
         "elements_per_second": ne / t_full,
         "residual_only_elements_per_second": ne / t_res,
@@ -140,8 +141,8 @@ def quadrature_sensitivity(h_values=(0.25, 0.125, 0.0625), radii=(3.0, 1.0), n_s
             ue, pe = bending_state(xe, rho)
             kind = np.zeros(len(xe), dtype=np.int32)
             prow = np.zeros(len(xe), dtype=np.int32)
-            e4 = energy_cells_p2(xe, ue, pe, kind, prow, params, H0, 4)[0]
-            e6 = energy_cells_p2(xe, ue, pe, kind, prow, params, H0, 6)[0]
+            e4 = family(2, 2).energy(xe, ue, pe, kind, prow, params, H0, 4)[0]
+            e6 = family(2, 2).energy(xe, ue, pe, kind, prow, params, H0, 6)[0]
             ref = sum(element_energy_p2(xe[e], ue[e], pe[e], 0, params[0], H0, False, rule=rule)[0]
                       for e in range(len(xe)))
             rows.append({"rho": rho, "h": h, "n_cells": len(xe), "energy_ref": ref,

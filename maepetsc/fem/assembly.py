@@ -3,23 +3,18 @@
 Every rank holds the (replicated) mesh and dof maps, owns the dofs numbered for it by the
 partition, and computes all cells touching its owned rows (its cells plus one ghost layer),
 keeping only its own rows: assembly never communicates values, one ``setValuesCSR`` per
-Jacobian.  The element loops are the Numba kernels of :mod:`kernels.loops` (P1 displacement,
-12-dof cells) or :mod:`kernels.loops_p2` (``spaces.u_degree == 2``: 18-dof energy cells,
-12-dof motion cells); in 3D (``spaces.dim == 3``, :mod:`maepetsc.fem.spaces3d`) those of
-``kernels.loops_tet`` (22- or 40-dof energy cells, 12- or 30-dof motion cells).
+Jacobian.  The element loops are those of the element family of the spaces (``spaces.dim``,
+``spaces.u_degree``; :mod:`kernels.families`): triangles in 2D (:mod:`maepetsc.fem.spaces`),
+tetrahedra in 3D (:mod:`maepetsc.fem.spaces3d`), P1 or P2 displacement.
 """
 from __future__ import annotations
-
-import importlib
 
 import numpy as np
 
 from kernels.constants import P_A, P_CHI0, P_GAMMA, P_GR, P_MR, P_MRZ
+from kernels.families import family as family_of
 from kernels.image import assemble_image_cells, image_energy
-from kernels.loops_p2 import min_J2_p2
-from kernels.mass import assemble_mass_cells, mass_reference
-from kernels.motion import assemble_motion_cells_nh
-from kernels.saturation import assemble_saturation_cells, quadrature as sat_quadrature
+from kernels.saturation import quadrature as sat_quadrature
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.fem.sparsity import build_csr, split_blocks
@@ -65,25 +60,27 @@ class Assembler:
         ell_m: length unit (2a) used to make coordinates dimensionless.
         air: ``"extension"`` (mesh-motion rows in the air) or ``"paper"`` (A W in the air).
         motion_exponent: stiffening exponent p of the mesh-motion operator (stiffness ~ |T|^-p).
-        motion_model: ``"linear"`` (``kernels.element.motion_cell``) or ``"neo-hookean"``
-            (``kernels.motion``).
+        motion_model: ``"linear"`` (the family's ``motion``) or ``"neo-hookean"`` (``motion_nh``,
+            ``kernels.motion``).
+        family: the :class:`kernels.families.ElementFamily` of the loops (default: the one of
+            ``spaces.dim`` and ``spaces.u_degree``; tests pass stand-ins).
     """
 
     def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
-                 cell_part=None, loops=None, motion_model="linear"):
+                 cell_part=None, family=None, motion_model="linear"):
         self.u_degree = int(getattr(spaces, "u_degree", 1))
         self.dim = int(getattr(spaces, "dim", 2))
-        if loops is None:
-            name = "kernels.loops_tet" if self.dim == 3 else "kernels.loops_p2" if self.u_degree == 2 else "kernels.loops"
-            loops = importlib.import_module(name)
-        self.loops = loops                # element loops (tests may pass another implementation)
-        sfx = ("_tet" if self.dim == 3 else "") + ("_p2" if self.u_degree == 2 else "")
-        self._loop_assemble = getattr(loops, "assemble_energy_cells" + sfx)
-        self._loop_motion = (assemble_motion_cells_nh if motion_model == "neo-hookean"
-                             else getattr(loops, "assemble_motion_cells" + sfx))
-        self._loop_energy = getattr(loops, "energy_cells" + sfx, None)
-        self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u); 3D 22 or 40
-        self.nu = self.nd - int(getattr(spaces, "n_psi_cell", 6))   # u dofs per cell: 6 or 12; 3D 12 or 30
+        if family is None:
+            family = family_of(self.dim, self.u_degree)
+        self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell
+        self.nu = self.nd - int(getattr(spaces, "n_psi_cell", 6))   # u dofs per cell
+        if (family.dim, family.nu, family.nd) != (self.dim, self.nu, self.nd):
+            raise ValueError(f"element family {family.name} (dim {family.dim}, {family.nu} + {family.n_psi} dofs) "
+                             f"does not match the spaces (dim {self.dim}, {self.nu} + {self.nd - self.nu} dofs)")
+        self.family = family
+        if motion_model == "neo-hookean" and family.motion_nh is None:
+            raise ValueError(f"motion_model 'neo-hookean': no such mesh motion for {family.name}")
+        self._motion_loop = family.motion_nh if motion_model == "neo-hookean" else family.motion
         self.PETSc = PETSc
         self.comm = comm
         self.mesh, self.spaces, self.air = mesh, spaces, air
@@ -107,9 +104,7 @@ class Assembler:
         self.cells = local
         self.own_cell_mask = cell_part[local] == rank
         gd_l = gd[local]
-        self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, 3, 2); 3D (nl, 4, 3)
-        # the P1 basis gradients of the admissibility check (min_J2_cells), computed once
-        self._p1_gradients = p1_gradients(self.xe) if self.dim == 2 and self.u_degree == 1 else None
+        self.xe = np.ascontiguousarray(mesh.points[mesh.cells[local]] / ell_m)   # (nl, n_vertices, dim)
         region = np.asarray(mesh.region)[local]
         self.kind = cell_kinds(region, air)
         self._own_xe = np.ascontiguousarray(self.xe[self.own_cell_mask])
@@ -288,8 +283,10 @@ class Assembler:
 
     def set_saturation(self, law, chi0, Ms):
         """A saturating soft-magnetic law (``kernels.saturation``: law code, dimensionless chi0 and
-        Ms) on the beam cells, added to the linear kernels' energy (degree-4 rule, P1 or P2
-        displacement)."""
+        Ms) on the beam cells, added to the linear kernels' energy (degree-4 rule; the family's
+        ``saturation`` loop)."""
+        if self.family.saturation is None:
+            raise ValueError(f"saturating laws: no such loop for {self.family.name}")
         if self.saturation is None:
             b = np.flatnonzero(self.kind == BEAM)
             self._sat = (b, np.ascontiguousarray(self.xe[b]), np.ascontiguousarray(self.rpos[b]),
@@ -301,11 +298,11 @@ class Assembler:
         law, chi0, Ms = self.saturation
         if energy_only:
             sel = np.searchsorted(b, own)
-            return assemble_saturation_cells(np.ascontiguousarray(xe[sel]), np.ascontiguousarray(ue[own]),
+            return self.family.saturation(np.ascontiguousarray(xe[sel]), np.ascontiguousarray(ue[own]),
                                              np.ascontiguousarray(pe[own]), law, chi0, Ms, self.H0, w, dN2,
                                              np.full((len(own), self.nd), -1, dtype=np.int64), jpos[:0], res, self.values,
                                              False)
-        return assemble_saturation_cells(xe, np.ascontiguousarray(ue[b]), np.ascontiguousarray(pe[b]), law, chi0, Ms,
+        return self.family.saturation(xe, np.ascontiguousarray(ue[b]), np.ascontiguousarray(pe[b]), law, chi0, Ms,
                                          self.H0, w, dN2, rpos, jpos, res, self.values, want_jac)
 
     def set_cell_rows(self, cell_row):
@@ -314,7 +311,7 @@ class Assembler:
         self._own_prow = np.ascontiguousarray(self.prow[self.own_cell_mask])
 
     def gather(self, X):
-        """Values of the local cells' dofs: (ue (nl, nu), pe (nl, 6)), nu = 6 (P1) or 12 (P2)."""
+        """Values of the local cells' dofs: (ue (nl, nu), pe (nl, n_psi)) of the family."""
         if self._scatter is None:
             self._scatter = self.PETSc.Scatter().create(X, self._is, self._xl, None)
         self._scatter.scatter(X, self._xl, addv=self.PETSc.InsertMode.INSERT_VALUES,
@@ -331,12 +328,12 @@ class Assembler:
         res = np.zeros(self.n_own)
         if want_jac:
             self.values[:] = 0.0
-        fold = {} if self.fold is None else {"fold": self.fold, "fold_weight": FOLD_WEIGHT}
-        _, n_bad, first = self._loop_assemble(self.xe, ue, pe, self.kind, self.prow, self.params, self.H0,
-                                              self.rpos, self.jpos, res, self.values, want_jac, **fold)
+        fam = self.family
+        _, n_bad, first = fam.assemble(self.xe, ue, pe, self.kind, self.prow, self.params, self.H0, self.rpos,
+                                       self.jpos, res, self.values, want_jac, fam.quad_degree, self.fold, FOLD_WEIGHT)
         if self.air == "extension":
             um = np.ascontiguousarray(ue[self.motion_cells])
-            n_bad += self._loop_motion(self.xe_m, um, self.motion_exponent, self.rpos_m, self.jpos_m, res,
+            n_bad += self._motion_loop(self.xe_m, um, self.motion_exponent, self.rpos_m, self.jpos_m, res,
                                        self.values, want_jac)
             if self.motion_scale != 1.0:
                 res[self._motion_rows] *= self.motion_scale
@@ -385,7 +382,7 @@ class Assembler:
         vals = np.zeros(self.nnz_local)
         rho = getattr(self, "rho_rows", None)
         rel = np.ones(len(beam)) if rho is None else np.ascontiguousarray(rho[self.prow[beam]])
-        n_bad = assemble_mass_cells(self.xe[beam], rel, mass_reference(self.u_degree), jpos, vals)
+        n_bad = self.family.mass(self.xe[beam], rel, self.family.mass_reference, jpos, vals)
         assert n_bad == 0, "degenerate beam cell in the mass matrix"
         return vals
 
@@ -404,9 +401,11 @@ class Assembler:
         p[:, [P_CHI0, P_MR, P_MRZ, P_GAMMA, P_A]] = 0.0
         p[:, P_GR] = 1.0
         vals = np.zeros(self.nnz_local)
-        _, n_bad, _ = self._loop_assemble(self.xe[beam], np.ascontiguousarray(ue[beam]), np.zeros((nb, 6)),
-                                          self.kind[beam], np.ascontiguousarray(self.prow[beam]), p, np.zeros(2), np.full((nb, nd), -1, dtype=np.int64),
-                                          jpos, np.zeros(self.n_own), vals, True)
+        fam = self.family
+        _, n_bad, _ = fam.assemble(self.xe[beam], np.ascontiguousarray(ue[beam]), np.zeros((nb, fam.n_psi)),
+                                   self.kind[beam], np.ascontiguousarray(self.prow[beam]), p, np.zeros(fam.dim),
+                                   np.full((nb, nd), -1, dtype=np.int64), jpos, np.zeros(self.n_own), vals, True,
+                                   fam.quad_degree, None, FOLD_WEIGHT)
         assert n_bad == 0, "inadmissible beam cell in the elastic tangent"
         return vals
 
@@ -414,8 +413,8 @@ class Assembler:
         """Total energy of the state (dimensionless, per unit width), summed over the ranks."""
         ue, pe = self.gather(X)
         m = self.own_cell_mask                 # each cell counted once: by its owner
-        e, _, _ = self._loop_energy(self._own_xe, ue[m], pe[m], self._own_kind, self._own_prow, self.params,
-                                    self.H0)
+        e, _, _ = self.family.energy(self._own_xe, ue[m], pe[m], self._own_kind, self._own_prow, self.params,
+                                     self.H0, self.family.quad_degree)
         if self.saturation is not None:
             e += self._saturation_terms(ue, pe, np.zeros(0), False, energy_only=True)[0]
         if self.image is not None:
@@ -427,44 +426,10 @@ class Assembler:
 
     # -- admissibility -----------------------------------------------------------------
     def min_J2_cells(self, ue):
-        """Per local cell the smallest det(I + grad u): P1 one value per cell, P2 the minimum over
-        the energy's quadrature points (``kernels.loops_p2.min_J2_p2``; 3D ``min_J_tet_p2``)."""
-        if self.dim == 3:
-            return self.loops.min_J_tet_p2(self.xe, np.ascontiguousarray(ue)) if self.u_degree == 2 \
-                else cell_J3(self.xe, ue)
-        if self.u_degree == 2:
-            return min_J2_p2(self.xe, np.ascontiguousarray(ue))
-        return cell_J2(self._p1_gradients, ue)
+        """Per local cell the smallest det(I + grad u) over the energy's quadrature points (P1: its
+        one value; the family's ``min_J``)."""
+        return self.family.min_J(self.xe, np.ascontiguousarray(ue), self.family.quad_degree)
 
     def min_J2_local(self, ue):
         """Smallest in-plane Jacobian det(I + grad u) over the local cells."""
         return float(self.min_J2_cells(ue).min()) if len(ue) else np.inf
-
-
-def cell_J3(xe, ue):
-    """det F per P1 tetrahedron, vectorised: xe (n, 4, 3) reference coordinates, ue (n, 12)."""
-    D = np.swapaxes(xe[:, 1:] - xe[:, :1], 1, 2)            # columns x_k - x_0
-    u = ue.reshape(-1, 4, 3)
-    dU = np.swapaxes(u[:, 1:] - u[:, :1], 1, 2)
-    return np.linalg.det(np.eye(3)[None] + dU @ np.linalg.inv(D))
-
-
-def p1_gradients(xe):
-    """Gradients of the three P1 basis functions per cell, as two (n, 3) arrays (d/dx, d/dz), of
-    the reference coordinates xe (n, 3, 2)."""
-    d1 = xe[:, 1] - xe[:, 0]
-    d2 = xe[:, 2] - xe[:, 0]
-    det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    gx = np.stack([d1[:, 1] - d2[:, 1], d2[:, 1], -d1[:, 1]], axis=1) / det[:, None]
-    gz = np.stack([d2[:, 0] - d1[:, 0], -d2[:, 0], d1[:, 0]], axis=1) / det[:, None]
-    return np.ascontiguousarray(gx), np.ascontiguousarray(gz)
-
-
-def cell_J2(gradients, ue):
-    """det F = det(I + grad u) per P1 cell, vectorised: ``gradients`` of :func:`p1_gradients`,
-    ue (n, 6) the vertex displacements (x, z per vertex)."""
-    gx, gz = gradients
-    ux, uz = ue[:, 0::2], ue[:, 1::2]
-    h_xx, h_xz = np.einsum("ij,ij->i", ux, gx), np.einsum("ij,ij->i", ux, gz)
-    h_zx, h_zz = np.einsum("ij,ij->i", uz, gx), np.einsum("ij,ij->i", uz, gz)
-    return (1.0 + h_xx) * (1.0 + h_zz) - h_xz * h_zx

@@ -12,9 +12,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kernels.loops import cell_fields
-from kernels.loops_p2 import cell_fields_p2
-from kernels.loops_tet import cell_fields_tet, cell_fields_tet_p2
 from kernels.saturation import magnetisation
 from maepetsc.fem import mesh3d
 from maepetsc.model.geometry import Beam
@@ -195,55 +192,37 @@ def width_profile_mm(mesh, u_m, b_m, n=N_WIDTH) -> list | None:
 def fields(case, raw) -> tuple[dict, dict]:
     """Point and cell fields of the state for output, SI/mm: (point_data, cell_data).
 
-    Cell fields are centroid values; point fields are vertex values (u and psi). With P2
-    displacement (and always for the P2 psi) the VTU output is therefore linear: the edge
-    nodes' values are not written.
+    Point fields are vertex values (u and psi); cell fields are the centroid values of the
+    element family's ``fields`` loop (``kernels.families``): B, H, the Green-Lagrange E (2D
+    ``E_xx``, ``E_zz``, ``E_xz``, and ``lambda``, ``J2``; 3D the six components and ``J``). With P2
+    displacement (and always for the P2 psi) the VTU output is therefore linear: the edge nodes'
+    values are not written.
     """
-    if _dim(case.spaces) == 3:
-        return _fields3d(case, raw)
     sp, mesh, sc = case.spaces, case.mesh, case.scales
-    nv = sp.n_vertices
-    nu = sp.cell_dofs.shape[1] - 6
-    cell_fields_of = cell_fields_p2 if nu == 12 else cell_fields
+    fam = case.asm.family
+    nv, nu, d = sp.n_vertices, fam.nu, fam.dim
     xe = np.ascontiguousarray(mesh.points[mesh.cells] / sc.ell_m)
     ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :nu]])
     pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
-    kind = case.asm_kind_all()
-    F, lam, J2, E, H, B, status = cell_fields_of(xe, ue, pe, kind, case.cell_row, case.asm.params, case.asm.H0)
+    f = fam.fields(xe, ue, pe, case.asm_kind_all(), case.cell_row, case.asm.params, case.asm.H0)
+    H, B = f.H, f.B
     if getattr(case.asm, "saturation", None) is not None:
         # the linear kernels ran with chi0 = 0: add the saturating soft magnetisation M(|H|) H/|H|
+        # (a 2D family's: the 3D families have no saturation loop)
         law, chi0, Ms = case.asm.saturation
         body = mesh.region == 0
         h = np.hypot(H[body, 0], H[body, 1])
         M = np.array([magnetisation(law, chi0, Ms, v) for v in h])
         B[body] += (M / np.where(h > 0, h, 1.0))[:, None] * H[body]
-    u_mm = raw[:2 * nv].reshape(nv, 2) * sc.ell_m * 1e3
-    po = 2 * nv if nu == 6 else sp.psi_offset
-    psi_A = raw[po:po + nv] * sc.ell_m * sc.H_A_per_m          # psi in A (H = -grad psi)
-    point = {"u_mm": u_mm, "psi_A": psi_A}
-    cell = {
-        "B_T": B * sc.B_T, "B_over_sqrt_mu0_G": B, "H_A_per_m": H * sc.H_A_per_m,
-        "E_xx": E[:, 0, 0], "E_zz": E[:, 1, 1], "E_xz": E[:, 0, 1],
-        "lambda": lam, "J2": J2, "region": mesh.region.astype(float),
-    }
-    return point, cell
-
-
-def _fields3d(case, raw) -> tuple[dict, dict]:
-    """:func:`fields` of a 3D state: vertex u (mm) and psi (A), centroid F-derived and magnetic
-    fields (``kernels.loops_tet.cell_fields_tet``); E with all six components."""
-    sp, mesh, sc = case.spaces, case.mesh, case.scales
-    nv, nu = sp.n_vertices, sp.n_u_cell
-    fields_of = cell_fields_tet_p2 if sp.u_degree == 2 else cell_fields_tet
-    xe = np.ascontiguousarray(mesh.points[mesh.cells] / sc.ell_m)
-    ue = np.ascontiguousarray(raw[sp.cell_dofs[:, :nu]])
-    pe = np.ascontiguousarray(raw[sp.cell_dofs[:, nu:]])
-    F, J, E, H, B, status = fields_of(xe, ue, pe, case.asm_kind_all(), case.cell_row, case.asm.params, case.asm.H0)
-    point = {"u_mm": raw[:3 * nv].reshape(nv, 3) * sc.ell_m * 1e3,
-             "psi_A": raw[sp.psi_offset:sp.psi_offset + nv] * sc.ell_m * sc.H_A_per_m}
-    cell = {"B_T": B * sc.B_T, "B_over_sqrt_mu0_G": B, "H_A_per_m": H * sc.H_A_per_m, "J": J,
-            **{f"E_{'xyz'[i]}{'xyz'[j]}": E[:, i, j] for i in range(3) for j in range(i, 3)},
-            "region": mesh.region.astype(float)}
+    point = {"u_mm": raw[:d * nv].reshape(nv, d) * sc.ell_m * 1e3,
+             "psi_A": raw[sp.psi_offset:sp.psi_offset + nv] * sc.ell_m * sc.H_A_per_m}     # H = -grad psi
+    cell = {"B_T": B * sc.B_T, "B_over_sqrt_mu0_G": B, "H_A_per_m": H * sc.H_A_per_m}
+    if d == 3:
+        cell["J"] = f.J
+        cell.update({f"E_{'xyz'[i]}{'xyz'[j]}": f.E[:, i, j] for i in range(3) for j in range(i, 3)})
+    else:
+        cell.update({"E_xx": f.E[:, 0, 0], "E_zz": f.E[:, 1, 1], "E_xz": f.E[:, 0, 1], "lambda": f.lam, "J2": f.J})
+    cell["region"] = mesh.region.astype(float)
     return point, cell
 
 

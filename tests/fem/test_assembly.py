@@ -6,7 +6,7 @@ from maepetsc.fem import mesh as meshmod
 from maepetsc.solve import petsc
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.spaces import build_spaces
-from tests.fem import mock_loops
+from tests.fem import mock_family
 from tests.helpers import assert_partitioned
 
 PETSc = petsc.init()
@@ -48,12 +48,12 @@ def _raw(asm, X):
 @pytest.mark.parametrize("air", ["extension", "paper"])
 def test_parallel_solution_equals_serial(small_mesh, air, comm):
     sp = build_spaces(small_mesh, air=air)
-    asm = Assembler(small_mesh, sp, 0.01, PETSc.COMM_WORLD, PETSc, air=air, loops=mock_loops)
+    asm = Assembler(small_mesh, sp, 0.01, PETSc.COMM_WORLD, PETSc, air=air, family=mock_family.FAMILY)
     X, rnorm = _solve_linear(asm)
     assert rnorm < 1e-10
     raw = _raw(asm, X)
     # serial reference on every rank
-    asm1 = Assembler(small_mesh, sp, 0.01, PETSc.COMM_SELF, PETSc, air=air, loops=mock_loops,
+    asm1 = Assembler(small_mesh, sp, 0.01, PETSc.COMM_SELF, PETSc, air=air, family=mock_family.FAMILY,
                      cell_part=np.zeros(small_mesh.n_cells, dtype=np.int32))
     X1, _ = _solve_linear(asm1)
     raw1 = _raw(asm1, X1)
@@ -66,7 +66,7 @@ def test_parallel_solution_equals_serial(small_mesh, air, comm):
 def test_jacobian_pattern_is_exact_and_complete(small_mesh, comm):
     """Every stored entry is hit by some element (no over-allocation); no insertion outside it."""
     sp = build_spaces(small_mesh, air="extension")
-    asm = Assembler(small_mesh, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="extension", loops=mock_loops)
+    asm = Assembler(small_mesh, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="extension", family=mock_family.FAMILY)
     assert_partitioned(asm.cell_part, comm, beam=small_mesh.region == 0)
     hit = np.zeros(asm.nnz_local, dtype=bool)
     hit[asm.jpos[asm.jpos >= 0]] = True
@@ -81,15 +81,3 @@ def test_jacobian_pattern_is_exact_and_complete(small_mesh, comm):
     n_u = 2 * sp.n_vertices
     col_raw = asm.num.raw_of_global[asm.indices]
     assert (col_raw[is_motion[rows]] < n_u).all()
-
-
-def test_cell_J2_of_an_affine_field_is_det_of_I_plus_A():
-    """u = A x + b is exact in P1: det F = det(I + A) in every cell, whatever its shape or
-    orientation (the admissibility check of the Newton pre-check)."""
-    from maepetsc.fem.assembly import cell_J2, p1_gradients
-
-    rng = np.random.default_rng(3)
-    xe = rng.random((500, 3, 2))
-    for A in (np.array([[0.3, -0.2], [0.5, -0.4]]), np.array([[-1.5, 0.1], [0.2, 0.1]])):
-        ue = (xe @ A.T + np.array([0.7, -0.1])).reshape(500, 6)
-        assert np.allclose(cell_J2(p1_gradients(xe), ue), np.linalg.det(np.eye(2) + A), rtol=0, atol=1e-9)

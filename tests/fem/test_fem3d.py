@@ -1,15 +1,13 @@
 """The 3D fem plumbing: dof maps and Dirichlet sets (spaces3d), the face dual graph, the CSR
-pattern and the distributed assembly on tetrahedra, checked with the stand-in loops of
+pattern and the distributed assembly on tetrahedra, checked with the stand-in families of
 tests/fem/tet_loops.py: the uniform field inside a permeable and a remanent sphere, a Taylor
 test of the assembled residual, 1 vs 2 ranks."""
-import importlib
-import importlib.util
-
 import numpy as np
 import pytest
 from petsc4py import PETSc
 
 from kernels.constants import param_row
+from kernels.families import family as family_of
 from maepetsc.fem import mesh3d as M
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.partition import dual_graph
@@ -81,21 +79,17 @@ def test_face_dual_graph_and_fold(beam):
     assert sp.beam_vertex[v].all()
 
 
-def _sphere_asm(h, comm, half_box=8.0, sym="y0", loops=TL):
+def _sphere_asm(h, comm, half_box=8.0, sym="y0", family=TL.family):
     m = M.sphere_mesh3d(R=1.0, half_box=half_box, h_sphere=h, h_far=2.0, symmetry=sym)
     sp = build_spaces3d(m, clamp_x_m=-np.inf, air="paper")
     sp.fixed[:sp.n_u] = True                            # rigid: psi alone
-    return m, Assembler(m, sp, 1.0, comm, PETSc, air="paper", loops=loops)
+    return m, Assembler(m, sp, 1.0, comm, PETSc, air="paper", family=family(sp.u_degree))
 
 
-def _loops(name):
-    """The stand-in, or the model's tet loops (kernels.loops_tet) where they exist: at u = 0 the
-    model's energy is the stand-in's psi part (paper air: A W(I) = 0)."""
-    if name == "stand-in":
-        return TL
-    if importlib.util.find_spec("kernels.loops_tet") is None:
-        pytest.skip("kernels.loops_tet is not in this tree")
-    return importlib.import_module("kernels.loops_tet")
+def _families(name):
+    """The stand-in's families, or the model's (kernels.families), by displacement degree: at u = 0
+    the model's energy is the stand-in's psi part (paper air: A W(I) = 0)."""
+    return TL.family if name == "stand-in" else (lambda u_degree: family_of(3, u_degree))
 
 
 def _interior_error(m, asm, X, H_exact):
@@ -122,7 +116,7 @@ def test_uniform_field_inside_a_sphere(case, loops):
     chi0, Mr, H0, H_in, measured = CASES[case]
     errs = []
     for h in (0.5, 0.25):
-        m, asm = _sphere_asm(h, PETSc.COMM_WORLD, loops=_loops(loops))
+        m, asm = _sphere_asm(h, PETSc.COMM_WORLD, family=_families(loops))
         X = TL.solve_linear(asm, PETSc, param_row(150, chi0, 0, 0, 0, Mr), np.array(H0))
         errs.append(_interior_error(m, asm, X, np.array(H_in)))
         if h == 0.25:             # negative control: the 2D disc's 2 H0/(2 + chi0) is far off
@@ -135,7 +129,7 @@ def test_uniform_field_inside_a_sphere(case, loops):
 @pytest.mark.parametrize("u_degree", [1, 2])
 def test_taylor_of_the_assembled_residual(beam, u_degree):
     sp = build_spaces3d(beam, air="paper", u_degree=u_degree)
-    asm = Assembler(beam, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="paper", loops=TL)
+    asm = Assembler(beam, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="paper", family=TL.family(sp.u_degree))
     asm.set_load(param_row(150, 2.0, 0.3, 0.05, 0, 0.2), np.array([0.1, 0.0, 0.5]))
     rng = np.random.default_rng(1)
     X, dX, F = asm.create_vec(), asm.create_vec(), asm.create_vec()
@@ -176,7 +170,7 @@ def test_one_and_two_ranks_agree(comm):
             else:
                 m = M.cantilever_mesh3d(**COARSE)
                 sp = build_spaces3d(m, u_degree=2)
-                asm = Assembler(m, sp, 0.01, c, PETSc, loops=TL)
+                asm = Assembler(m, sp, 0.01, c, PETSc, family=TL.family(sp.u_degree))
             if c is PETSc.COMM_WORLD:      # the small ball need not be split; the beam must
                 assert_partitioned(asm.cell_part, comm, m.region == M.BEAM if build == "beam" else None)
             sols.append(TL.raw_solution(asm, TL.solve_linear(asm, PETSc, p, H0)))
@@ -191,13 +185,13 @@ def test_one_and_two_ranks_agree(comm):
 SMALL_BOX = dict(h_beam=2.5e-3, h_far=0.02, d_left=0.02, d_right=0.02, d_z=0.03)   # no field: psi = 0
 
 
-def _gravity_sag(loops, symmetry, u_degree):
+def _gravity_sag(families, symmetry, u_degree):
     """Tip u (m) of the beam under its weight (sample 4 fitted: G 1.7 MPa, 3624 kg/m³) by Newton
     in 3 load steps through the 3D assembly, and the residual norms of the last step."""
     m = M.cantilever_mesh3d(symmetry=symmetry, **SMALL_BOX)
     sp = build_spaces3d(m, u_degree=u_degree)
     ell = 2 * m.geometry["a"]
-    asm = Assembler(m, sp, ell, PETSc.COMM_WORLD, PETSc, loops=loops)
+    asm = Assembler(m, sp, ell, PETSc.COMM_WORLD, PETSc, family=families(u_degree))
     gamma = 3624.0 * 9.81 * ell / 1.7e6
     X, F, dx, A = asm.create_vec(), asm.create_vec(), asm.create_vec(), asm.create_mat()
     ksp = PETSc.KSP().create(comm=asm.comm)
@@ -233,8 +227,7 @@ def test_gravity_newton_with_the_model_kernels():
     """The model's tet loops through the 3D plumbing (half model, P2, coarse): Newton converges in
     every load step, the tip sags a little less than beam theory with the rounded section's A and
     I (measured 0.971 of it on this mesh: the clamp stops the lateral contraction)."""
-    loops = _loops("kernels")
-    (ux, uy, uz), norms = _gravity_sag(loops, "y0", 2)
+    (ux, uy, uz), norms = _gravity_sag(_families("kernels"), "y0", 2)
     assert norms[-1] < 1e-12 and len(norms) <= 7
     assert norms[-1] < 1e-3 * norms[-2]                     # superlinear at the end
     g = M.cantilever_mesh3d(**SMALL_BOX).geometry

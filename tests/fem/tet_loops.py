@@ -1,4 +1,6 @@
-"""A stand-in for ``kernels.loops_tet`` with the same contract (tests of the 3D fem layer).
+"""A stand-in for the element families "tet-P1" and "tet-P2" with the same contract
+(``kernels.families``; tests of the 3D fem layer): ``family(u_degree)``, passed to the assembler
+as ``family=``.
 
 Energy per cell, linear in the unknowns (a validation problem, not the model):
 - psi: the rigid magnetostatic energy at F = I, ``-1/2 (1 + chi0) |H|^2 - m0.H`` with
@@ -8,9 +10,12 @@ Energy per cell, linear in the unknowns (a validation problem, not the model):
   load, P1 or P2 like the model's displacement).
 Motion cells: ``|T|^-p`` times the vector Laplacian. The Jacobian is exact (the energy is quadratic).
 """
+import dataclasses
+
 import numba
 import numpy as np
 
+from kernels import families
 from kernels.constants import P_CHI0, P_GAMMA, P_MR, P_MRZ
 
 EDGES = ((0, 1), (1, 2), (2, 0), (3, 0), (3, 2), (3, 1))
@@ -180,33 +185,45 @@ def _motion(xe, ue, p_exp, rpos, jpos, res, jac, want_jac, Gu):
     return n_bad
 
 
-def assemble_energy_cells_tet(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac):
+def _assemble_p1(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac, degree=2, fold=None,
+                 fold_weight=0.5):
     return _assemble(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac, G2, G1, INT_P1)
 
 
-def assemble_energy_cells_tet_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac,
-                                 degree=5, fold=None, fold_weight=0.5):
+def _assemble_p2(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac, degree=5, fold=None,
+                 fold_weight=0.5):
     return _assemble(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac, G2, G2, INT_P2)
 
 
-def energy_cells_tet(xe, ue, pe, kind, prow, params, H0):
+def _energy_p1(xe, ue, pe, kind, prow, params, H0, degree=2):
     n = xe.shape[0]
     return _assemble(xe, ue, pe, kind, prow, params, H0, np.full((n, 22), -1, np.int64),
                      np.full((n, 22, 22), -1, np.int64), np.zeros(0), np.zeros(0), False, G2, G1, INT_P1)
 
 
-def energy_cells_tet_p2(xe, ue, pe, kind, prow, params, H0, degree=5):
+def _energy_p2(xe, ue, pe, kind, prow, params, H0, degree=5):
     n = xe.shape[0]
     return _assemble(xe, ue, pe, kind, prow, params, H0, np.full((n, 40), -1, np.int64),
                      np.full((n, 40, 40), -1, np.int64), np.zeros(0), np.zeros(0), False, G2, G2, INT_P2)
 
 
-def assemble_motion_cells_tet(xe, ue, p_exp, rpos, jpos, res, jac, want_jac):
+def _motion_p1(xe, ue, p_exp, rpos, jpos, res, jac, want_jac):
     return _motion(xe, ue, p_exp, rpos, jpos, res, jac, want_jac, G1)
 
 
-def assemble_motion_cells_tet_p2(xe, ue, p_exp, rpos, jpos, res, jac, want_jac):
+def _motion_p2(xe, ue, p_exp, rpos, jpos, res, jac, want_jac):
     return _motion(xe, ue, p_exp, rpos, jpos, res, jac, want_jac, G2)
+
+
+# mass and det F: the real families' (geometry only); no fields loop
+_FAMILIES = {d: dataclasses.replace(families.family(3, d), name=f"stand-in tet-P{d}", assemble=a, energy=en, motion=m,
+                                    fields=None)
+             for d, a, en, m in ((1, _assemble_p1, _energy_p1, _motion_p1), (2, _assemble_p2, _energy_p2, _motion_p2))}
+
+
+def family(u_degree):
+    """The stand-in family of a displacement degree (1 or 2)."""
+    return _FAMILIES[u_degree]
 
 
 def cell_H(xe, pe, H0):

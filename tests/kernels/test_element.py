@@ -187,7 +187,7 @@ def test_air_cell_ignores_stale_elastic_scratch(rng):
         for a in scratch:
             a.fill(fill)
         re, Ke = np.zeros(12), np.zeros((12, 12))
-        e, st = energy_cell(xe, ue, pe, AIR_EXT, checked_row(PARAMS), H0, True, re, Ke, *scratch)
+        e, st = energy_cell(xe, ue, pe, AIR_EXT, checked_row(PARAMS), H0, True, re, Ke, scratch)
         assert st == OK
         out.append((e, re.copy(), Ke.copy()))
     assert np.isfinite(out[1][1]).all() and np.isfinite(out[1][2]).all()

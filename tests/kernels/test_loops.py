@@ -114,7 +114,7 @@ def test_bad_cells_are_counted_and_skipped(rng):
     assert np.all(res[48:60] == 0) and np.all(res[84:96] == 0) and np.all(np.isfinite(res))
     assert np.all(np.isfinite(jac))
     assert energy_cells(xe, ue, pe, kind, prow, table, H0)[1:] == (2, 4)
-    F, lam, J2, E, Hf, B, status = cell_fields(xe, ue, pe, kind, prow, table, H0)
+    F, J2, lam, E, Hf, B, status = cell_fields(xe, ue, pe, kind, prow, table, H0)
     assert status[4] == NONPOSITIVE_J2 and status[7] == NOT_FINITE
     assert np.sum(status != OK) == 2
 
@@ -148,7 +148,7 @@ def test_motion_loop(rng):
 
 def test_cell_fields(rng):
     xe, ue, pe, kind, prow, table = _batch(rng, 9)
-    F, lam, J2, E, Hf, B, status = cell_fields(xe, ue, pe, kind, prow, table, H0)
+    F, J2, lam, E, Hf, B, status = cell_fields(xe, ue, pe, kind, prow, table, H0)
     assert F.shape == (9, 2, 2) and E.shape == (9, 2, 2) and Hf.shape == (9, 2) and B.shape == (9, 2)
     assert np.all(status == OK)
     assert np.allclose(J2, np.linalg.det(F))

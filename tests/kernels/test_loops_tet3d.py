@@ -153,8 +153,8 @@ def test_cell_fields(rng, u_degree):
     ne = 6
     xe, ue, pe, kind, prow, table = batch(rng, ne, u_degree)
     fn = cell_fields_tet if u_degree == 1 else cell_fields_tet_p2
-    F, J, E, Hf, B, st = fn(xe, ue, pe, kind, prow, table, H0)
-    assert (st == OK).all()
+    F, J, lam, E, Hf, B, st = fn(xe, ue, pe, kind, prow, table, H0)
+    assert (st == OK).all() and np.array_equal(lam, np.ones(ne))
     for e in range(ne):
         assert abs(J[e] - np.linalg.det(F[e])) < 1e-14
         assert np.allclose(E[e], 0.5 * (F[e].T @ F[e] - np.eye(3)), atol=1e-15)

@@ -368,7 +368,7 @@ def test_motion_loop_p2(rng):
 
 def test_cell_fields_p2(rng):
     xe, ue, pe, kind, prow, table = _batch(rng, 6)
-    F, lam, J2, E, Hf, B, status = cell_fields_p2(xe, ue, pe, kind, prow, table, H0)
+    F, J2, lam, E, Hf, B, status = cell_fields_p2(xe, ue, pe, kind, prow, table, H0)
     assert F.shape == (6, 2, 2) and E.shape == (6, 2, 2) and Hf.shape == (6, 2) and B.shape == (6, 2)
     assert lam.shape == (6,) and J2.shape == (6,) and status.dtype == np.int32 and np.all(status == OK)
     c = np.array([[1 / 3, 1 / 3]])

@@ -1,10 +1,16 @@
-"""A simple stand-in for kernels.loops with the same contract (tests of the parallel layer).
+"""A simple stand-in for the element family "tri-P1" with the same contract (``kernels.families``;
+tests of the parallel layer): ``FAMILY``, passed to the assembler as ``family=``.
 
 Energy per cell: 0.5*|grad u|^2 + 0.5*|grad psi_lin|^2 (P1 part of psi only, plus a small
 mass term on all psi dofs) - params[prow, 3] * mean(u_z) * area: linear, SPD, easy to check.
+Mass and det F are the real family's (geometry only); no fields loop.
 """
+import dataclasses
+
 import numba
 import numpy as np
+
+from kernels.families import family
 
 
 @numba.njit(cache=True)
@@ -38,7 +44,7 @@ def _element(x, params):
 
 
 @numba.njit(cache=True)
-def assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac):
+def _assemble(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac):
     energy = 0.0
     x = np.empty(12)
     for e in range(xe.shape[0]):
@@ -62,7 +68,7 @@ def assemble_energy_cells(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, j
 
 
 @numba.njit(cache=True)
-def assemble_motion_cells(xe, ue, p_exp, rpos, jpos, res, jac, want_jac):
+def _motion(xe, ue, p_exp, rpos, jpos, res, jac, want_jac):
     for e in range(xe.shape[0]):
         K, f, area = _element(xe[e], np.zeros(5))
         s = area ** (-p_exp)
@@ -75,3 +81,18 @@ def assemble_motion_cells(xe, ue, p_exp, rpos, jpos, res, jac, want_jac):
                         jac[jpos[e, i, j]] += s * K[i, j]
                 res[rpos[e, i]] += ri
     return 0
+
+
+def _assemble_family(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac, degree=2, fold=None,
+                     fold_weight=0.5):
+    return _assemble(xe, ue, pe, kind, prow, params, H0, rpos, jpos, res, jac, want_jac)
+
+
+def _energy(xe, ue, pe, kind, prow, params, H0, degree=2):
+    n = xe.shape[0]
+    return _assemble(xe, ue, pe, kind, prow, params, H0, np.full((n, 12), -1, np.int64),
+                     np.full((n, 12, 12), -1, np.int64), np.zeros(0), np.zeros(0), False)
+
+
+FAMILY = dataclasses.replace(family(2, 1), name="mock tri-P1", assemble=_assemble_family, energy=_energy,
+                             motion=_motion, motion_nh=None, fields=None, saturation=None)
