@@ -299,11 +299,11 @@ class Assembler:
         if energy_only:
             sel = np.searchsorted(b, own)
             return self.family.saturation(np.ascontiguousarray(xe[sel]), np.ascontiguousarray(ue[own]),
-                                             np.ascontiguousarray(pe[own]), law, chi0, Ms, self.H0, w, dN2,
-                                             np.full((len(own), self.nd), -1, dtype=np.int64), jpos[:0], res, self.values,
-                                             False)
+                                          np.ascontiguousarray(pe[own]), law, chi0, Ms, self.H0, w, dN2,
+                                          np.full((len(own), self.nd), -1, dtype=np.int64), jpos[:0], res,
+                                          self.values, False)
         return self.family.saturation(xe, np.ascontiguousarray(ue[b]), np.ascontiguousarray(pe[b]), law, chi0, Ms,
-                                         self.H0, w, dN2, rpos, jpos, res, self.values, want_jac)
+                                      self.H0, w, dN2, rpos, jpos, res, self.values, want_jac)
 
     def set_cell_rows(self, cell_row):
         """The row of the parameter table of every mesh cell, (nc,) (default: all 0)."""
