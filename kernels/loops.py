@@ -17,7 +17,6 @@ import math
 import numpy as np
 from numba import njit
 
-from .constants import OK
 from .element import (deformation_gradient, energy_cell, fields_cell, geometry, make_scratch,
                       motion_cell, p1_gradients)
 from .quadrature import DEFAULT_DEGREE

@@ -1,7 +1,8 @@
-"""The distributed assembly layer (with a simple stand-in element loop): rank independence, exact CSR."""
+"""The distributed assembly layer (with a simple stand-in element family): rank independence, exact CSR, the family of the spaces."""
 import numpy as np
 import pytest
 
+from kernels.families import family
 from maepetsc.fem import mesh as meshmod
 from maepetsc.solve import petsc
 from maepetsc.fem.assembly import Assembler
@@ -81,3 +82,14 @@ def test_jacobian_pattern_is_exact_and_complete(small_mesh, comm):
     n_u = 2 * sp.n_vertices
     col_raw = asm.num.raw_of_global[asm.indices]
     assert (col_raw[is_motion[rows]] < n_u).all()
+
+
+def test_the_family_follows_the_spaces_and_must_match_them(small_mesh):
+    """Without ``family=`` the assembler takes the spaces' (tri-P1 or tri-P2); a family of other
+    cell sizes is refused before anything is built."""
+    for u_degree in (1, 2):
+        sp = build_spaces(small_mesh, air="paper", u_degree=u_degree)
+        asm = Assembler(small_mesh, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="paper")
+        assert asm.family is family(2, u_degree)
+        with pytest.raises(ValueError, match=f"tri-P{3 - u_degree}"):
+            Assembler(small_mesh, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="paper", family=family(2, 3 - u_degree))
