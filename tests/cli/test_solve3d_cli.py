@@ -46,14 +46,14 @@ def test_3d_json_and_vtu(solved3d):
 
 
 @serial_only
-@pytest.mark.parametrize("args, message", [
-    (["modes", "--dim", "3"], "dim = 3: only `solve`, `study` and `convergence` run in 3D so far"),
-])
-def test_3d_refused(args, message, tmp_path):
-    p, _ = run_cli([a.format(tmp=tmp_path) for a in args], timeout=120)
-    assert p.returncode == 2, p.stderr
-    assert message in one_line(p.stderr)
-    assert not os.listdir(tmp_path)
+def test_3d_modes_run(tmp_path):
+    """``modes --dim 3`` runs: the half model's lowest modes about the 3D equilibrium."""
+    p, _ = run_cli(["modes"] + SMALL3D[1:] + ["--H0", "0", "--n-modes", "2", "--json", str(tmp_path / "m.json")],
+                   timeout=600)
+    assert p.returncode == 0, p.stderr
+    res = json.load(open(tmp_path / "m.json"))
+    f = res["frequencies_Hz"]
+    assert len(f) == 2 and 0 < f[0] < f[1]
 
 
 @serial_only
