@@ -33,7 +33,7 @@ from maepetsc.model import config as cfgmod  # noqa: E402
 from maepetsc.solve import quantities  # noqa: E402
 from maepetsc.solve import loadpath  # noqa: E402
 from maepetsc.solve.problem import Cantilever  # noqa: E402
-from maepetsc.study.convergence import analyse  # noqa: E402
+from maepetsc.study.convergence.run import analyse  # noqa: E402
 
 # the paper's beam under a small weight (no field, no remanence); G raised so that the sag is small
 BASE = {"sample": 4, "params": "fitted", "G": 1.7e8, "Mr": 0.0, "H0": 0.0, "gravity_steps": 1}

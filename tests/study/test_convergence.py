@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from maepetsc.study.convergence import analyse
+from maepetsc.study.convergence.run import analyse
 
 
 
