@@ -21,7 +21,7 @@ import sys
 import tempfile
 import time
 
-from maepetsc.bench.benchmarks import _case_flags, _env, _machine, load_average, write_result
+from maepetsc.bench.harness import case_flags, env, load_average, machine, write_result
 from maepetsc.model import config as cfgmod
 from maepetsc.fem import meshing
 
@@ -44,20 +44,20 @@ def write_meshes(rows_cfg: dict, workdir: str) -> dict:
         if err:
             raise cfgmod.ConfigError(f"rows.{key}: {err}")
         out[key] = (path, {"H0": float(m["H0"])},
-                    " ".join(_case_flags({"air": air, "h_beam": m["h_beam"], "box": m["box"]})))
+                    " ".join(case_flags({"air": air, "h_beam": m["h_beam"], "box": m["box"]})))
     return out
 
 
 def _solve(mesh_path: str, keys: dict, json_path: str, petsc_options, timeout_s: float) -> tuple[dict, float]:
     """One ``python -m maepetsc solve`` of a row: its JSON result and process wall time (s)."""
     cmd = [sys.executable, "-m", "maepetsc", "solve", "--sample=4", "--params=fitted", f"--mesh={mesh_path}",
-           *_case_flags(keys), "--json", json_path, *petsc_options]
-    env = _env(1)
+           *case_flags(keys), "--json", json_path, *petsc_options]
+    child = env(1)
     # a 1-rank process is an isolated singleton, as under scripts/run (no orted at MPI_Init)
-    env["OMPI_MCA_ess_singleton_isolated"] = os.environ.get("OMPI_MCA_ess_singleton_isolated", "1")
+    child["OMPI_MCA_ess_singleton_isolated"] = os.environ.get("OMPI_MCA_ess_singleton_isolated", "1")
     t0 = time.perf_counter()
     try:
-        p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout_s)
+        p = subprocess.run(cmd, env=child, capture_output=True, text=True, timeout=timeout_s)
     except subprocess.TimeoutExpired:
         raise RuntimeError(f"{' '.join(cmd[3:])}: no result within {timeout_s:g} s") from None
     wall = time.perf_counter() - t0
@@ -92,7 +92,7 @@ def bench_rows(cfg: dict, output=None, log=print) -> dict:
     rc = cfg["rows"]
     out = output or cfg["output"]
     opts = [str(o) for o in rc["petsc_options"]]
-    res = {"machine": _machine(), "petsc_options": opts, "repeats": rc["repeats"], "rows": []}
+    res = {"machine": machine(), "petsc_options": opts, "repeats": rc["repeats"], "rows": []}
     with tempfile.TemporaryDirectory() as d:
         meshes = write_meshes(rc, d)
         for name, mesh_key, extra in ROWS:
@@ -101,7 +101,7 @@ def bench_rows(cfg: dict, output=None, log=print) -> dict:
             runs = []
             for k in range(rc["repeats"]):
                 runs.append(_solve(path, keys, os.path.join(d, f"{mesh_key}-{k}.json"), opts, cfg["timeout_s"]))
-            command = " ".join(["python -m maepetsc solve --sample=4 --params=fitted --mesh=FILE", *_case_flags(keys), *opts])
+            command = " ".join(["python -m maepetsc solve --sample=4 --params=fitted --mesh=FILE", *case_flags(keys), *opts])
             row = _row(name, runs, command)
             row["mesh_written_by"] = f"python -m maepetsc solve --sample=4 --params=fitted {made_by} --write-mesh=FILE"
             res["rows"].append(row)

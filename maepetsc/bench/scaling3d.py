@@ -18,7 +18,9 @@ import json
 import os
 import tempfile
 
-from maepetsc.bench.benchmarks import SOLVE_CASE, fit_exponent, run_solve
+from maepetsc.bench.harness import fit_exponent, run_solve
+from maepetsc.bench.solve import SOLVE_CASE
+
 
 H_BEAM_MM = (3.0, 2.0, 1.25, 0.9)     # 48k, 69k, 124k, 206k dofs
 RANKS = (1, 2)
@@ -160,7 +162,7 @@ def bench_step3d(h_beam_mm=STEP_H_BEAM_MM, ranks=RANKS, solvers=SOLVERS, lu_max_
     import subprocess
     import sys
 
-    from maepetsc.bench.benchmarks import _env, load_average
+    from maepetsc.bench.harness import env, load_average
 
     runs, dofs_at = [], {}
     for h, n, s in itertools.product(h_beam_mm, ranks, solvers):
@@ -168,7 +170,7 @@ def bench_step3d(h_beam_mm=STEP_H_BEAM_MM, ranks=RANKS, solvers=SOLVERS, lu_max_
             continue
         cmd = ["mpirun", "-n", str(n), sys.executable, "-m", "maepetsc.bench.scaling3d", str(h), s]
         load0 = load_average()
-        p = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=timeout_s)
+        p = subprocess.run(cmd, env=env(), capture_output=True, text=True, timeout=timeout_s)
         if p.returncode != 0:
             log(f"h_beam {h} mm, {n} rank(s), {s}: failed (exit {p.returncode}): {p.stderr.strip()[-300:]}")
             continue

@@ -21,8 +21,9 @@ import sys
 import tempfile
 import time
 
-from maepetsc.bench.benchmarks import _env, _machine, load_average, write_result
+from maepetsc.bench.harness import env, load_average, machine, write_result
 from maepetsc.study import report, spec as studyspec
+
 
 # the solver work of a run: report.case_work's keys summed over the cases
 WORK = ("newton_iterations", "numeric_factorization", "triangular_solve", "krylov_iterations",
@@ -47,7 +48,7 @@ def run_once(cfg: dict, study, path: str, out: str) -> dict:
            *map(str, st["petsc_options"])]
     cpu0, t0 = _cpu_children_s(), time.perf_counter()
     try:
-        p = subprocess.run(cmd, env=_env(cfg["threads"]), capture_output=True, text=True, timeout=cfg["timeout_s"])
+        p = subprocess.run(cmd, env=env(cfg["threads"]), capture_output=True, text=True, timeout=cfg["timeout_s"])
     except subprocess.TimeoutExpired:
         raise RuntimeError(f"study {path}: no result within {cfg['timeout_s']:g} s") from None
     wall, cpu = time.perf_counter() - t0, _cpu_children_s() - cpu0
@@ -77,7 +78,7 @@ def bench_study(cfg: dict, output=None, log=print) -> dict:
     out = output or cfg["output"]
     path = study_file(st)
     study = studyspec.load(path)                # a bad study file fails here, before any run
-    res = {"machine": _machine(), "study_file": path, "ranks": st["ranks"], "warmup": st["warmup"],
+    res = {"machine": machine(), "study_file": path, "ranks": st["ranks"], "warmup": st["warmup"],
            "repeats": st["repeats"], "petsc_options": [str(o) for o in st["petsc_options"]], "runs": []}
     with tempfile.TemporaryDirectory() as d:
         for k in range(st["warmup"] + st["repeats"]):

@@ -1,7 +1,6 @@
 """Subcommand implementations (each returns a process exit code)."""
 from __future__ import annotations
 
-import json
 import platform
 import sys
 import traceback
@@ -188,40 +187,13 @@ def convergence(args) -> int:
 
 
 def bench(args) -> int:
-    from maepetsc.bench import benchmarks as benchmod, kernels_3d as bench3d, rows as benchrows, scaling3d
-    from maepetsc.bench import study as benchstudy
+    """``bench TARGET [FILE] [-o DIR] [--n-elements N]``: a benchmark (maepetsc.bench.targets)."""
+    from maepetsc.bench import targets
 
-    if args.what == "kernels":
-        print(json.dumps(benchmod.bench_kernels(n_elements=args.n_elements or 200_000), indent=1))
-    elif args.what == "kernels3d":
-        res = {f"P{d}": bench3d.bench_kernels_3d(u_degree=d, n_elements=args.n_elements) for d in (1, 2)}
-        print(json.dumps(res, indent=1))
-    elif args.what == "solve":
-        res = benchmod.bench_solve(log=lambda s: print(s, file=sys.stderr, flush=True))
-        print(json.dumps(res, indent=1))
-    elif args.what == "scaling3d":
-        res = scaling3d.bench_scaling3d(log=lambda s: print(s, file=sys.stderr, flush=True))
-        if getattr(args, "output", None):
-            scaling3d.write(res, args.output)
-        print(scaling3d.scaling3d_markdown(res))
-    elif args.what == "step3d":
-        print(json.dumps(scaling3d.bench_step3d(log=lambda s: print(s, file=sys.stderr, flush=True)), indent=1))
-    elif args.what in ("scaling", "orderings", "rows", "study"):
-        from mpi4py import MPI
-
-        if MPI.COMM_WORLD.size > 1:
-            raise cfgmod.ConfigError(f"bench {args.what} launches mpirun itself: run it on one process")
-        path = getattr(args, "config", None) or benchmod.default_config_file()
-        cfg = benchmod.load_scaling_config(path)
-
-        _check_output_dirs(petsc.init(), getattr(args, "output", None) or cfg["output"])
-        run = {"scaling": benchmod.bench_scaling, "orderings": benchmod.bench_orderings,
-               "rows": benchrows.bench_rows, "study": benchstudy.bench_study}[args.what]
-        res = run(cfg, output=getattr(args, "output", None), log=lambda s: print(s, flush=True))
-        if args.what == "rows":
-            print(benchrows.rows_markdown(res))
-        elif args.what == "study":
-            print(benchstudy.study_markdown(res))
+    text = targets.run(args.what, config=getattr(args, "config", None), output=getattr(args, "output", None),
+                       n_elements=args.n_elements, check_output=lambda d: _check_output_dirs(petsc.init(), d))
+    if text:
+        print(text)
     return EXIT_OK
 
 

@@ -14,6 +14,7 @@ import signal
 import sys
 
 from maepetsc.version import __version__
+from maepetsc.bench import targets as bench_targets
 from maepetsc.fit import keys as fitkeys
 from maepetsc.model import config as cfgmod
 from maepetsc.model.quantity import looks_like_value
@@ -234,8 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
     cv.add_argument("-o", "--output", default=None, help="output directory [default: the file's output]")
     cv.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     b = sub.add_parser("bench", help="benchmarks that print JSON figures")
-    b.add_argument("what", choices=["kernels", "kernels3d", "solve", "scaling", "orderings", "scaling3d", "step3d",
-                                    "rows", "study"],
+    b.add_argument("what", choices=list(bench_targets.TARGETS),
                    help="kernels: batched residual+Jacobian loop; kernels3d: the same for P1 and P2 tets; solve: sample 4 fitted at -40 kA/m, "
                    "about 20k and 100k dofs, 1 and 2 ranks; scaling: time per phase and peak memory vs dofs on "
                    "1 and 2 ranks, fitted exponent (bench.json, bench.md, bench.png); orderings: MUMPS "

@@ -102,7 +102,7 @@ def test_bench_scaling_table_and_plot(bench):
 
 @serial_only
 def test_bench_config_errors(tmp_path):
-    from maepetsc.bench import benchmarks
+    from maepetsc.bench import schema as bench_schema
     from maepetsc.model.config import ConfigError
 
     for text, what in (("h_beam = 0.5", "h_beam"), ("color = 1", "unknown"), ("ranks = [0]", "ranks"),
@@ -110,10 +110,10 @@ def test_bench_config_errors(tmp_path):
         f = tmp_path / "b.toml"
         f.write_text(text)
         with pytest.raises(ConfigError, match=what):
-            benchmarks.load_scaling_config(str(f))
-    cfg = benchmarks.load_scaling_config(os.path.join(ROOT, "runs", "bench.toml"))
+            bench_schema.load_scaling_config(str(f))
+    cfg = bench_schema.load_scaling_config(os.path.join(ROOT, "runs", "bench.toml"))
     assert cfg["ranks"] == [1, 2] and len(cfg["h_beam"]) >= 4
-    assert benchmarks.load_scaling_config(os.path.join(ROOT, "runs", "bench-quick.toml"))["output"] == "out/bench-quick"
+    assert bench_schema.load_scaling_config(os.path.join(ROOT, "runs", "bench-quick.toml"))["output"] == "out/bench-quick"
 
 
 ROWS_TINY = """
@@ -150,7 +150,7 @@ def test_bench_rows(tmp_path):
 
 @serial_only
 def test_bench_rows_config_errors(tmp_path):
-    from maepetsc.bench import benchmarks
+    from maepetsc.bench import schema as bench_schema
     from maepetsc.model.config import ConfigError
 
     for text, what in (("[rows]\nrepeats = 0", "rows.repeats"), ("[rows]\ncolour = 1", "unknown"),
@@ -159,10 +159,10 @@ def test_bench_rows_config_errors(tmp_path):
         f = tmp_path / "b.toml"
         f.write_text(text)
         with pytest.raises(ConfigError, match=what):
-            benchmarks.load_scaling_config(str(f))
+            bench_schema.load_scaling_config(str(f))
     # the file of `bench scaling|orderings|rows` without one
-    assert benchmarks.default_config_file() == os.path.join(ROOT, "runs", "bench.toml")
-    rows = benchmarks.load_scaling_config(benchmarks.default_config_file())["rows"]
+    assert bench_schema.default_config_file() == os.path.join(ROOT, "runs", "bench.toml")
+    rows = bench_schema.load_scaling_config(bench_schema.default_config_file())["rows"]
     assert rows["paper"] == {"h_beam": 0.625, "box": [60.0, 60.0, 90.0], "H0": -20000.0} and rows["repeats"] == 3
 
 
@@ -204,7 +204,7 @@ def test_bench_study(tmp_path):
 
 @serial_only
 def test_bench_study_config_errors(tmp_path):
-    from maepetsc.bench import benchmarks
+    from maepetsc.bench import schema as bench_schema
     from maepetsc.model.config import ConfigError
 
     for text, what in (("[study]\nranks = 0", "study.ranks"), ("[study]\nwarmup = -1", "study.warmup"),
@@ -213,8 +213,8 @@ def test_bench_study_config_errors(tmp_path):
         f = tmp_path / "b.toml"
         f.write_text(text)
         with pytest.raises(ConfigError, match=what):
-            benchmarks.load_scaling_config(str(f))
-    st = benchmarks.load_scaling_config(benchmarks.default_config_file())["study"]
+            bench_schema.load_scaling_config(str(f))
+    st = bench_schema.load_scaling_config(bench_schema.default_config_file())["study"]
     assert st == {"file": "", "ranks": 2, "warmup": 1, "repeats": 3, "petsc_options": []}
     # a missing study file: one line, exit 2, before any run
     f = tmp_path / "b.toml"
@@ -225,7 +225,7 @@ def test_bench_study_config_errors(tmp_path):
 
 
 def test_fit_exponent():
-    from maepetsc.bench.benchmarks import fit_exponent
+    from maepetsc.bench.harness import fit_exponent
 
     f = fit_exponent([1e4, 1e5, 1e6], [0.1 * x ** 1.5 for x in (1e4, 1e5, 1e6)])
     assert f["exponent"] == pytest.approx(1.5) and f["prefactor"] == pytest.approx(0.1)
@@ -236,14 +236,14 @@ def test_fit_exponent():
 def test_two_ranks_overlap_mesh_and_coarse_path(tmp_path):
     """h_beam <= 0.07 mm on 2 ranks: rank 0 meshes while the last rank follows the coarse path;
     the same answer as the 1-rank solve (which does one after the other)."""
-    from maepetsc.bench.benchmarks import _env
+    from maepetsc.bench.harness import env
 
     res = {}
     for n in (1, 2):
         f = tmp_path / f"r{n}.json"
         p = subprocess.run(["mpirun", "-n", str(n), sys.executable, "-m", "maepetsc", "solve", "--h-beam", "0.07",
                             "--box", "20", "20", "30", "--path-h-beam", "1.0", "--H0=-20000", "--json", str(f)],
-                           cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=300)
+                           cwd=ROOT, env=env(), capture_output=True, text=True, timeout=300)
         assert p.returncode == 0, p.stderr[-3000:]
         res[n] = json.loads(f.read_text())
     assert not res[1]["coarse_path_overlapped_with_mesh"] and res[2]["coarse_path_overlapped_with_mesh"]

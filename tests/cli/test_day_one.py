@@ -123,7 +123,7 @@ def test_every_command_applies_the_field_rule(where, load, words):
 
 
 def test_field_lists_and_bench_sizes_accept_units(tmp_path):
-    from maepetsc.bench import benchmarks
+    from maepetsc.bench import schema as bench_schema
     from maepetsc.fit import synthetic
     from maepetsc.study import convergence, spec as study_spec
 
@@ -138,10 +138,10 @@ def test_field_lists_and_bench_sizes_accept_units(tmp_path):
         convergence.load(str(f))
     b = tmp_path / "bench.toml"
     b.write_text('h_beam = ["0.45mm", 0.25]\n[case]\nH0 = "-40kA/m"\n')
-    assert benchmarks.load_scaling_config(str(b))["h_beam"] == [0.45, 0.25]
+    assert bench_schema.load_scaling_config(str(b))["h_beam"] == [0.45, 0.25]
     b.write_text('[case]\nH0 = -40\n')
     with pytest.raises(cfgmod.ConfigError, match="tiny"):
-        benchmarks.load_scaling_config(str(b))
+        bench_schema.load_scaling_config(str(b))
 
 
 # -------------------------------------------------------------------------------- output targets

@@ -6,7 +6,7 @@ import pytest
 from kernels.constants import NOT_FINITE, OK
 from kernels.families import FAMILIES, CellFields, family
 from kernels.scatter import check_cell
-from maepetsc.bench.benchmarks import random_cells
+from maepetsc.bench.kernels_p1 import random_cells
 from maepetsc.bench.kernels_3d import random_cells_tet
 from maepetsc.bench.kernels_p2 import random_cells_p2
 

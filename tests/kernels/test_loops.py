@@ -79,7 +79,7 @@ def test_residual_only_does_not_touch_jacobian(rng):
 
 def test_loop_equals_plain_quadrature_reference(rng):
     """Optimized batched loop vs the straightforward point-kernel quadrature, 1e-12."""
-    from maepetsc.bench.benchmarks import random_cells
+    from maepetsc.bench.kernels_p1 import random_cells
     xe, ue, pe, kind, prow, params, H0b = random_cells(300, seed=3)
     prow, params = param_table(np.random.default_rng(3), len(kind))
     ne = len(kind)
@@ -164,7 +164,7 @@ def test_cell_fields(rng):
 
 @pytest.mark.slow
 def test_bench_smoke():
-    from maepetsc.bench.benchmarks import bench_kernels
+    from maepetsc.bench.kernels_p1 import bench_kernels
     r = bench_kernels(n_elements=3000, repeats=1)
     for k in ("elements_per_second", "residual_only_elements_per_second", "compile_s",
               "n_elements", "quadrature_points"):
