@@ -28,7 +28,7 @@ from maepetsc.solve import petsc as petsc_init  # noqa: E402
 
 PETSc = petsc_init.init([])
 
-from maepetsc.fem import mesh3d  # noqa: E402
+from maepetsc.fem import mesh as meshmod  # noqa: E402
 from maepetsc.model import config as cfgmod  # noqa: E402
 from maepetsc.solve import quantities  # noqa: E402
 from maepetsc.solve import loadpath  # noqa: E402
@@ -53,7 +53,7 @@ def formula_m(material, L, A, I) -> float:
 def mesh_section(m) -> tuple[float, float]:
     """Area and second moment about y (z vertical) of the mesh's clamped face, the polygonal
     section the cells have (the half model's half, which gives the same A / I)."""
-    P = m.points[m.facets[mesh3d.CLAMP]]
+    P = m.points[m.facets[meshmod.CLAMP]]
     d1, d2 = P[:, 1, 1:] - P[:, 0, 1:], P[:, 2, 1:] - P[:, 0, 1:]
     area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
     z = P[:, :, 2]

@@ -15,26 +15,29 @@ import time
 
 import numpy as np
 
-from maepetsc.fem import mesh3d
-from maepetsc.fem.spaces3d import build_spaces3d
+from maepetsc.fem import mesh as meshmod, meshing
+from maepetsc.fem.validate import validate
+from maepetsc.fem.spaces import build_spaces
 from maepetsc.model import config as cfgmod
 
 
 def row(h_beam: float, symmetry: str, corner_radius: float) -> dict:
     cfg = cfgmod.validate({"dim": 3, "h_beam": h_beam, "symmetry": symmetry, "corner_radius": corner_radius})
     t0 = time.perf_counter()
-    m = mesh3d.cantilever_mesh3d_of(cfg)
+    m, err = meshing.build_mesh(cfg.mesh_spec)
+    if err:
+        raise SystemExit(err)
     t = time.perf_counter() - t0
-    mesh3d.validate3d(m)
+    validate(m)
     q = m.quality()
-    beam = m.region == mesh3d.BEAM
+    beam = m.region == meshmod.BEAM
     g = m.geometry
     exact = g["L"] * (g["a"] * g["b"] - (4 - math.pi) * g["corner_radius"] ** 2) * (0.5 if symmetry == "y0" else 1)
     out = dict(h_beam=h_beam, symmetry=symmetry, vertices=m.n_vertices, tets=m.n_cells, beam_tets=int(beam.sum()),
                q_min=q.min(), q_p1=np.percentile(q, 1), q_mean=q.mean(),
-               vol_err=m.cell_volumes()[beam].sum() / exact - 1, mesh_s=t)
+               vol_err=m.cell_measures()[beam].sum() / exact - 1, mesh_s=t)
     for k in (1, 2):
-        sp = build_spaces3d(m, u_degree=k)
+        sp = build_spaces(m, u_degree=k)
         out["edges"] = sp.n_edges
         out[f"dofs_P{k}"] = int((~sp.fixed).sum())
     return out

@@ -26,17 +26,17 @@ petsc_init.init([])
 from petsc4py import PETSc  # noqa: E402
 
 from kernels.constants import param_row  # noqa: E402
-from maepetsc.fem import mesh3d  # noqa: E402
+from maepetsc.fem import generate3d  # noqa: E402
 from maepetsc.fem.assembly import Assembler  # noqa: E402
-from maepetsc.fem.spaces3d import build_spaces3d  # noqa: E402
+from maepetsc.fem.spaces import build_spaces  # noqa: E402
 from tests.fem import tet_loops  # noqa: E402
 
 CASES = {"permeable": (1.0, 0.0, (0.0, 0.0, 1.0), 0.75), "remanent": (0.0, 1.0, (0.0, 0.0, 0.0), -1.0 / 3.0)}
 
 
 def solve(h: float, box: float):
-    m = mesh3d.sphere_mesh3d(R=1.0, half_box=box, h_sphere=h, h_far=2.0)
-    sp = build_spaces3d(m, clamp_x_m=-np.inf, air="paper")
+    m = generate3d.sphere_mesh3d(R=1.0, half_box=box, h_sphere=h, h_far=2.0)
+    sp = build_spaces(m, clamp_x_m=-np.inf, air="paper")
     sp.fixed[:sp.n_u] = True
     asm = Assembler(m, sp, 1.0, PETSc.COMM_WORLD, PETSc, air="paper", family=tet_loops.family(sp.u_degree))
     mpi = PETSc.COMM_WORLD.tompi4py()
@@ -46,7 +46,7 @@ def solve(h: float, box: float):
         _, pe = asm.gather(X)
         H = tet_loops.cell_H(asm.xe, pe, asm.H0)
         b = asm.own_cell_mask & (asm.kind == 0)
-        vol = m.cell_volumes()[asm.cells][b]
+        vol = m.cell_measures()[asm.cells][b]
         err = H[b] - np.array([0.0, 0.0, Hz])
         V = mpi.allreduce(float(vol.sum()))
         rms = np.sqrt(mpi.allreduce(float((vol * (err ** 2).sum(1)).sum())) / V) / abs(Hz)

@@ -4,8 +4,8 @@ Every rank holds the (replicated) mesh and dof maps, owns the dofs numbered for 
 partition, and computes all cells touching its owned rows (its cells plus one ghost layer),
 keeping only its own rows: assembly never communicates values, one ``setValuesCSR`` per
 Jacobian.  The element loops are those of the element family of the spaces (``spaces.dim``,
-``spaces.u_degree``; :mod:`kernels.families`): triangles in 2D (:mod:`maepetsc.fem.spaces`),
-tetrahedra in 3D (:mod:`maepetsc.fem.spaces3d`), P1 or P2 displacement.
+``spaces.u_degree``; :mod:`kernels.families`): triangles in 2D, tetrahedra in 3D
+(:mod:`maepetsc.fem.spaces`), P1 or P2 displacement.
 """
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from kernels.constants import P_A, P_CHI0, P_GAMMA, P_GR, P_MR, P_MRZ
 from kernels.families import family as family_of
 from kernels.image import assemble_image_cells, image_energy
 from kernels.saturation import quadrature as sat_quadrature
+from maepetsc.fem.mesh import signed_measures
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.fem.sparsity import build_csr, split_blocks
@@ -69,12 +70,12 @@ class Assembler:
 
     def __init__(self, mesh, spaces, ell_m, comm, PETSc, air=Air.EXTENSION, motion_exponent=1.0,
                  cell_part=None, family=None, motion_model=MotionModel.LINEAR):
-        self.u_degree = int(getattr(spaces, "u_degree", 1))
-        self.dim = int(getattr(spaces, "dim", 2))
+        self.u_degree = int(spaces.u_degree)
+        self.dim = int(spaces.dim)
         if family is None:
             family = family_of(self.dim, self.u_degree)
         self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell
-        self.nu = self.nd - int(getattr(spaces, "n_psi_cell", 6))   # u dofs per cell
+        self.nu = self.nd - int(spaces.n_psi_cell)   # u dofs per cell
         if (family.dim, family.nu, family.nd) != (self.dim, self.nu, self.nd):
             raise ValueError(f"element family {family.name} (dim {family.dim}, {family.nu} + {family.n_psi} dofs) "
                              f"does not match the spaces (dim {self.dim}, {self.nu} + {self.nd - self.nu} dofs)")
@@ -88,10 +89,10 @@ class Assembler:
         self.motion_exponent = float(motion_exponent)
         rank, size = comm.rank, comm.size
         if cell_part is None:
-            cell_part = partition_cells(spaces.cell_faces if self.dim == 3 else spaces.cell_edges, comm, PETSc)
+            cell_part = partition_cells(spaces.cell_facets, comm, PETSc)
         self.cell_part = cell_part
         # Kelvin image cells (psi only, maepetsc.fem.kelvin): few and linear, all on rank 0
-        self.image = getattr(spaces, "image", None)
+        self.image = spaces.image
         self.image_part = None if self.image is None else np.zeros(len(self.image.cell_dofs), dtype=np.int32)
         num = DofNumbering(spaces, cell_part, size, self.image_part)
         self.num = num
@@ -154,12 +155,7 @@ class Assembler:
         self._motion_vals = np.zeros(0, dtype=np.int64)
         c_ = mesh.cells[np.asarray(mesh.region) == 1]
         if air == Air.EXTENSION and self.motion_exponent != 0.0 and len(c_):
-            p_ = mesh.points / ell_m
-            d1, d2 = p_[c_[:, 1]] - p_[c_[:, 0]], p_[c_[:, 2]] - p_[c_[:, 0]]
-            if self.dim == 3:      # volumes (the 3D motion element's |T|)
-                areas = np.abs(np.einsum("ij,ij->i", np.cross(d1, d2), p_[c_[:, 3]] - p_[c_[:, 0]])) / 6.0
-            else:
-                areas = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+            areas = np.abs(signed_measures(mesh.points / ell_m, c_))     # 3D: volumes (the motion element's |T|)
             t_ref = areas.min() if self.motion_exponent > 0.0 else areas.max()
             self.motion_scale = float(t_ref ** self.motion_exponent)
             own_raw = num.raw_of_global[self.rstart:self.rend]

@@ -7,17 +7,19 @@ circle their vertices and edges are the physical mesh's (one dof each, psi conti
 image disc's centre is the point at infinity (psi = 0 there, which fixes the gauge).
 
 Example:
-    >>> m = kelvin_mesh(mesh.disc_mesh(R=0.01, outer_radius=0.02))
+    >>> m = kelvin_mesh(generate2d.disc_mesh(R=0.01, outer_radius=0.02))
     >>> m.image_cells.max() < m.n_vertices + len(m.image_points)
     True
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from maepetsc.fem import mesh as meshmod
+from maepetsc.fem.gmshmodel import gmsh_model
+from maepetsc.fem.mesh import OUTER
 from maepetsc.fem.spaces import unique_edges
 
 
@@ -47,7 +49,7 @@ class KelvinMesh(meshmod.Mesh):
 def circle_loop(m: meshmod.Mesh) -> np.ndarray:
     """Vertices of the outer boundary in counter-clockwise order (one closed loop)."""
     nxt = {}
-    for a, b in m.outer_edges:
+    for a, b in m.facets[OUTER]:
         nxt.setdefault(int(a), []).append(int(b))
         nxt.setdefault(int(b), []).append(int(a))
     if any(len(v) != 2 for v in nxt.values()):
@@ -85,7 +87,7 @@ def kelvin_mesh(m: meshmod.Mesh, h_image: float | None = None, rtol: float = 1e-
         raise ValueError("mesh: the outer boundary is not a circle (the Kelvin far field needs one)")
     seg = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
     h = float(seg.mean()) if h_image is None else h_image
-    with meshmod._gmsh_model("image") as gmsh:
+    with gmsh_model("image") as gmsh:
         geo = gmsh.model.geo
         pts = [geo.addPoint(x, z, 0) for x, z in p]
         lines = [geo.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
@@ -126,9 +128,9 @@ def kelvin_mesh(m: meshmod.Mesh, h_image: float | None = None, rtol: float = 1e-
     icells = combined[sorter[np.searchsorted(tags, cells, sorter=sorter)]]
     ipts = coords[interior]
     allp = np.concatenate([m.points, ipts])
-    icells = meshmod._orient_ccw(allp, icells)
-    return KelvinMesh(m.points, m.cells, m.region, m.outer_edges, m.beam_group, m.group_names, m.source, m.magnet,
-                      m.magnet_names, image_points=ipts, image_cells=icells,
+    icells = meshmod.orient(allp, icells)
+    base = {f.name: getattr(m, f.name) for f in fields(meshmod.Mesh)}
+    return KelvinMesh(**base, image_points=ipts, image_cells=icells,
                       image_centre=int(combined[np.flatnonzero(tags == ctr_tag)[0]]), centre=c, radius=R)
 
 
@@ -150,8 +152,8 @@ def add_image_dofs(m: KelvinMesh, spaces):
     nv = spaces.n_vertices
     po = spaces.psi_offset
     E = spaces.edges
-    outer_v = np.unique(m.outer_edges)
-    oe = np.sort(m.outer_edges, axis=1)
+    outer_v = np.unique(m.facets[OUTER])
+    oe = np.sort(m.facets[OUTER], axis=1)
     ekey = E[:, 0] * nv + E[:, 1]
     order = np.argsort(ekey)
     pos = np.searchsorted(ekey[order], oe[:, 0] * nv + oe[:, 1])

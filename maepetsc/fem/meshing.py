@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from maepetsc.fem import kelvin, mesh as meshmod, mesh3d, usermesh
+from maepetsc.fem import generate2d, generate3d, kelvin, meshio_io, usermesh
+from maepetsc.fem.mesh import BEAM
+from maepetsc.fem.validate import validate
 from maepetsc.model import regions
 from maepetsc.model.config import ConfigError
 from maepetsc.model.meshspec import MeshSpec
@@ -39,17 +41,17 @@ def _build2d(spec: MeshSpec):
         regions.check_group_names(spec.region_groups, m.group_names, spec.file)
     else:
         d_left, d_right, d_z = (None,) * 3 if spec.kelvin else spec.box_m
-        m = meshmod.cantilever_mesh(L=beam.L_m, a=beam.a_m, d_left=d_left, d_right=d_right, d_z=d_z,
-                                    h_beam=spec.h_beam_m, h_far=spec.h_far_m, outer_radius=spec.kelvin_radius_m,
-                                    x_lines=[x * 1e-3 for x in beam.x_lines_mm],
-                                    z_lines=[z * 1e-3 for z in beam.z_lines_mm], magnets=list(spec.magnets_m))
-    meshmod.validate(m)
-    beam_v = np.unique(m.cells[m.region == meshmod.BEAM])
+        m = generate2d.cantilever_mesh(L=beam.L_m, a=beam.a_m, d_left=d_left, d_right=d_right, d_z=d_z,
+                                       h_beam=spec.h_beam_m, h_far=spec.h_far_m, outer_radius=spec.kelvin_radius_m,
+                                       x_lines=[x * 1e-3 for x in beam.x_lines_mm],
+                                       z_lines=[z * 1e-3 for z in beam.z_lines_mm], magnets=list(spec.magnets_m))
+    validate(m)
+    beam_v = np.unique(m.cells[m.region == BEAM])
     if spec.check_beam and not (m.points[beam_v, 0] <= 1e-9 * beam.L_m).any():
         raise ValueError("the mesh's beam has no vertex at x <= 0: it does not reach the clamp "
                          "(model.md: the beam is clamped at x = 0)")
     if spec.write_to:
-        meshmod.write_mesh(m, spec.write_to)      # the physical mesh (the image is rebuilt)
+        meshio_io.write_mesh(m, spec.write_to)      # the physical mesh (the image is rebuilt)
     return kelvin.kelvin_mesh(m) if spec.kelvin else m
 
 
@@ -57,13 +59,14 @@ def _build3d(spec: MeshSpec):
     """First order: the kernels' cells are affine."""
     beam = spec.beam
     if spec.file:
-        m = usermesh.read3d(spec.file, spec.file_unit, beam.L_m, beam.a_m, spec.width_m, check_beam=spec.check_beam)
+        m = usermesh.read(spec.file, spec.file_unit, beam.L_m, beam.a_m, spec.width_m, check_beam=spec.check_beam,
+                          dim=3)
     else:
         d_left, d_right, d_z = spec.box_m
-        m = mesh3d.cantilever_mesh3d(L=beam.L_m, a=beam.a_m, b=spec.width_m, corner_radius=spec.corner_radius_m,
-                                     d_left=d_left, d_right=d_right, d_z=d_z, h_beam=spec.h_beam_m,
-                                     h_far=spec.h_far_m, symmetry=spec.symmetry, order=1)
-        mesh3d.validate3d(m)
+        m = generate3d.cantilever_mesh3d(L=beam.L_m, a=beam.a_m, b=spec.width_m, corner_radius=spec.corner_radius_m,
+                                         d_left=d_left, d_right=d_right, d_z=d_z, h_beam=spec.h_beam_m,
+                                         h_far=spec.h_far_m, symmetry=spec.symmetry, order=1)
+        validate(m)
     if spec.write_to:
-        mesh3d.write_mesh3d(m, spec.write_to)
+        meshio_io.write_mesh(m, spec.write_to)
     return m

@@ -7,14 +7,14 @@ displacement target) takes the mean of its edge's vertices. A P2 source contribu
 vertex values only (its edge values are dropped). Points outside the source mesh get 0, and
 so do a Kelvin image disc's own dofs (:mod:`maepetsc.fem.kelvin`; psi there is linear in the
 state of the circle). Only a guess: Newton corrects it. The same on tetrahedra
-(:func:`interpolate_raw3d`, the raw layout of :mod:`maepetsc.fem.spaces3d`).
+(:func:`interpolate_raw3d`, the raw layout of :mod:`maepetsc.fem.spaces` in 3D).
 """
 from __future__ import annotations
 
 import numba
 import numpy as np
 
-from maepetsc.fem.mesh3d import TET_EDGES
+from maepetsc.fem.mesh import TET_EDGES
 from maepetsc.fem.spaces import unique_edges
 
 LOCATE_TOL = 1e-10     # barycentric coordinates >= -LOCATE_TOL: the point is in the tetrahedron
@@ -37,7 +37,7 @@ def interpolate_raw(src_mesh, src_raw, src_nv, dst_mesh, dst_spaces) -> np.ndarr
     Either side may have a P1 or P2 displacement (the source's is recognised from its size);
     tetrahedral meshes go to :func:`interpolate_raw3d`.
     """
-    if getattr(dst_mesh, "dim", 2) == 3:
+    if dst_mesh.dim == 3:
         return interpolate_raw3d(src_mesh, src_raw, src_nv, dst_mesh, dst_spaces)
     import matplotlib.tri as mtri
 
@@ -53,7 +53,7 @@ def interpolate_raw(src_mesh, src_raw, src_nv, dst_mesh, dst_spaces) -> np.ndarr
         v = mtri.LinearTriInterpolator(tri, f, trifinder=finder)(x, z)
         vals.append(np.ma.filled(v, 0.0))
     e = dst_spaces.edges
-    if getattr(dst_spaces, "u_degree", 1) == 2:
+    if dst_spaces.u_degree == 2:
         po = dst_spaces.psi_offset
         out[0:2 * nv:2], out[1:2 * nv:2], out[po:po + nv] = vals
         ne = len(e)

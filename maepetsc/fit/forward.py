@@ -49,7 +49,7 @@ class Forward:
         own = c.asm.num.raw_of_global[c.asm.rstart:c.asm.rend]
         self.psi_own = own >= c.spaces.psi_offset
         self.top_vertices = quantities.top_vertices(c.mesh, c.beam)
-        self.u_degree = int(getattr(c.spaces, "u_degree", 1))
+        self.u_degree = int(c.spaces.u_degree)
         self.base = None          # the sample's SI material (rho, kappa, ...)
         self.p = None             # current (G, Mr, chi0)
         self.newton_iterations = 0

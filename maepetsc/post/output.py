@@ -9,7 +9,6 @@ is written directly, never replaced; ``-`` as a JSON target is the standard outp
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
 import os
 import sys
@@ -17,7 +16,7 @@ import tempfile
 
 import numpy as np
 
-from maepetsc.fem import mesh3d
+from maepetsc.fem import meshio_io
 from maepetsc.model.config import ConfigError
 
 STDOUT = "-"
@@ -214,30 +213,7 @@ def write_columns_csv(path: str, columns: dict) -> None:
 
 
 def write_fields_vtu(path: str, mesh, point_data: dict, cell_data: dict) -> None:
-    """Reference mesh (mm) with point and cell fields; warp by ``u_mm`` in ParaView to deform.
-    A 3D mesh (:class:`maepetsc.fem.mesh3d.Mesh3D`) is written as tetrahedra in (x, y, z)."""
-    import meshio
-
-    if getattr(mesh, "dim", 2) == 3:
-        with atomic_path(path) as tmp:
-            mesh3d.write_vtu3d(tmp, dataclasses.replace(mesh, points=mesh.points * 1e3), point_data, cell_data)
-        return
-
-    pts = np.zeros((mesh.n_vertices, 3))
-    pts[:, 0] = mesh.points[:, 0] * 1e3
-    pts[:, 1] = mesh.points[:, 1] * 1e3
-    pd = {}
-    for k, v in point_data.items():
-        v = np.asarray(v, dtype=float)
-        if v.ndim == 2 and v.shape[1] == 2:      # 2D vectors as 3D for ParaView
-            v = np.column_stack([v, np.zeros(len(v))])
-        pd[k] = v
-    cd = {}
-    for k, v in cell_data.items():
-        v = np.asarray(v, dtype=float)
-        if v.ndim == 2 and v.shape[1] == 2:
-            v = np.column_stack([v, np.zeros(len(v))])
-        cd[k] = [v]
-    m = meshio.Mesh(pts, [("triangle", mesh.cells)], point_data=pd, cell_data=cd)
+    """Reference mesh (mm) with point and cell fields (:func:`maepetsc.fem.meshio_io.write_vtu`:
+    2D in the VTU's xy plane, 3D as tetrahedra in (x, y, z)); warp by ``u_mm`` in ParaView to deform."""
     with atomic_path(path) as tmp:
-        meshio.write(tmp, m, file_format="vtu", compression=None)   # zlib: 8x slower to write
+        meshio_io.write_vtu(tmp, mesh, point_data, cell_data, scale=1e3)   # uncompressed: zlib is 8x slower

@@ -10,11 +10,11 @@ import time
 import numpy as np
 
 from kernels.constants import LAW_NAMES
-from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod
+from maepetsc.fem import kelvin as kelvin_mod
 from maepetsc.fem.assembly import Assembler, cell_kinds
 from maepetsc.fem.meshing import make_mesh
+from maepetsc.fem.mesh import BEAM, MAGNET
 from maepetsc.fem.spaces import build_spaces
-from maepetsc.fem.spaces3d import build_spaces3d
 from maepetsc.model import config as cfgmod, geometry, magnets, regions, units
 from maepetsc.model.options import Air, FarField, MsLaw
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
@@ -52,7 +52,7 @@ class Cantilever:
         self.scales = units.scales_for(cfgmod.material(cfg)["G"], self.beam.a_m)   # ell = 2a: set_material
         air = self.air
         t0 = time.perf_counter()
-        self.spaces = (build_spaces3d if self.dim == 3 else build_spaces)(self.mesh, air=air, u_degree=cfg.u_degree)
+        self.spaces = build_spaces(self.mesh, air=air, u_degree=cfg.u_degree)
         if cfg.far_field == FarField.KELVIN:
             kelvin_mod.add_image_dofs(self.mesh, self.spaces)
         if cfg.rigid:
@@ -65,18 +65,17 @@ class Cantilever:
         self.timings["distribution_s"] = time.perf_counter() - t0
         m = self.mesh
         # centroids (x, z): the last column is z in 2D and 3D
-        self.rows = regions.CellRows(cfg, m.points[m.cells].mean(axis=1)[:, [0, -1]], m.region == meshmod.BEAM,
-                                     group=getattr(m, "beam_group", None), group_names=getattr(m, "group_names", None),
-                                     function=remanence)
+        self.rows = regions.CellRows(cfg, m.points[m.cells].mean(axis=1)[:, [0, -1]], m.region == BEAM,
+                                     group=m.beam_group, group_names=m.group_names, function=remanence)
         self.cell_row = self.rows.cell_row
-        mag = getattr(m, "magnet", None)          # magnets exist in 2D only (3D meshes have none)
-        n_mag = int(mag.max()) + 1 if mag is not None and m.n_cells else 0
+        mag = m.magnet          # magnets exist in 2D only (3D meshes have none: all -1)
+        n_mag = int(mag.max()) + 1 if m.n_cells else 0
         if n_mag > len(cfg.magnet or ()):
             raise ValueError(f"the mesh has {n_mag} magnet(s), the configuration {len(cfg.magnet or ())} "
                              "[[magnet]] table(s)")
         if cfg.magnet:
             # the magnets' rows follow the beam's: row n_rows + k for magnet k
-            self.cell_row = np.where(m.region == meshmod.MAGNET, self.rows.n_rows + mag, self.cell_row)
+            self.cell_row = np.where(m.region == MAGNET, self.rows.n_rows + mag, self.cell_row)
             self.cell_row = self.cell_row.astype(np.int32)
         self.asm.set_cell_rows(self.cell_row)
         self.set_material(cfgmod.material(cfg))

@@ -1,7 +1,7 @@
 """Quantities of interest from a converged state, in SI units (mm for displacements).
 
 Works for P1 and P2 displacement (``case.spaces.u_degree``): the vertex displacement is
-always ``raw[:d nv]`` (d = 2, or 3 in 3D; see :mod:`maepetsc.fem.spaces`, :mod:`maepetsc.fem.spaces3d`);
+always ``raw[:d nv]`` (d = 2, or 3 in 3D; see :mod:`maepetsc.fem.spaces`);
 the P2 top surface samples the quadratic along each top edge. Coordinates are (x, z) in 2D and
 (x, y, z) in 3D: z is always the last column. In 3D the top surface is the top face's centre
 line y = 0, the tip the centre (L, 0, 0) of the end face.
@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kernels.saturation import magnetisation
-from maepetsc.fem import mesh3d
+from maepetsc.fem.mesh import boundary_facets
 from maepetsc.model.geometry import Beam
 
 N_TOP = 61  # at least this many points on the deformed top surface
@@ -31,13 +31,9 @@ def gather_raw(case, X) -> np.ndarray:
     return raw
 
 
-def _dim(obj) -> int:
-    return int(getattr(obj, "dim", 2))
-
-
 def displacement_m(case, raw) -> np.ndarray:
     """(nv, d) vertex displacement in metres (d = 2, or 3 in 3D)."""
-    nv, d = case.spaces.n_vertices, _dim(case.spaces)
+    nv, d = case.spaces.n_vertices, case.spaces.dim
     return raw[:d * nv].reshape(nv, d) * case.scales.ell_m
 
 
@@ -53,9 +49,9 @@ def tip_vertex(mesh, beam=Beam()):
 def top_vertices(mesh, beam=Beam()):
     """Vertices of the undeformed top face z = a/2, 0 <= x <= L (3D: on its centre line y = 0),
     sorted by x."""
-    p = mesh.points[:mesh.n_vertices] if _dim(mesh) == 3 else mesh.points
+    p = mesh.vertices
     ok = (np.abs(p[:, -1] - beam.top_m) < 1e-9) & (p[:, 0] >= -1e-12) & (p[:, 0] <= beam.L_m + 1e-12)
-    if _dim(mesh) == 3:
+    if mesh.dim == 3:
         ok &= np.abs(p[:, 1]) < 1e-9
     on = np.flatnonzero(ok)
     return on[np.argsort(p[on, 0], kind="stable")]
@@ -97,7 +93,7 @@ def top_surface_p2_mm(mesh, spaces, raw, ell_m, beam=Beam(), n=N_TOP):
     order = np.argsort(p[ev[:, 0], 0])
     ev, te = ev[order], te[order]
     x0, x1 = p[ev[:, 0], 0], p[ev[:, 1], 0]
-    nv, d = spaces.n_vertices, _dim(spaces)
+    nv, d = spaces.n_vertices, spaces.dim
     U = raw[:d * nv].reshape(nv, d)
     Um = raw[spaces.u_edge_dofs(te)]                  # (n_top_edges, d)
     xs = np.linspace(0.0, L, max(n, 2 * len(te) + 1))
@@ -145,12 +141,12 @@ def state_summary(case, X) -> StateSummary:
     v = tip_vertex(case.mesh, case.beam)
     energy = case.asm.energy(X) * case.scales.energy_J_per_m
     extra = {}
-    if _dim(case.spaces) == 3:
+    if case.spaces.dim == 3:
         # dimensionless energy times G ell^3; the half model's doubled; per unit width b for 2D's key
         whole = energy * case.scales.ell_m * (2.0 if case.mesh.symmetry == "y0" else 1.0)
         extra = {"energy_J": float(whole), "width_profile": width_profile_mm(case.mesh, u, case.cfg.width * 1e-3)}
         energy = whole / (case.cfg.width * 1e-3)
-    if getattr(case.spaces, "u_degree", 1) == 2:
+    if case.spaces.u_degree == 2:
         top = top_surface_p2_mm(case.mesh, case.spaces, raw, case.scales.ell_m, case.beam)
     else:
         top = top_surface_mm(case.mesh, u, case.beam)
@@ -170,7 +166,7 @@ def width_profile_mm(mesh, u_m, b_m, n=N_WIDTH) -> list | None:
     None if the mesh has no end face at x = L."""
     P = mesh.points[:mesh.n_vertices]
     L = float(mesh.geometry.get("L", P[:, 0].max()))
-    tri = mesh3d.boundary_faces(mesh.cells[mesh.region == 0])
+    tri = boundary_facets(mesh.cells[mesh.region == 0])
     tri = tri[(np.abs(P[tri, 0] - L) < 1e-9 * max(L, 1.0)).all(axis=1)]
     if len(tri) == 0:
         return None
@@ -236,9 +232,8 @@ def body_means(case, raw) -> dict:
     """
     _, cell = fields(case, raw)
     body = case.mesh.region == 0
-    three = _dim(case.spaces) == 3
-    size = (case.mesh.cell_volumes() if three else case.mesh.cell_areas())[body]
+    size = case.mesh.cell_measures()[body]
     H, B = ((cell[f][body] * size[:, None]).sum(0) / size.sum() for f in ("H_A_per_m", "B_T"))
-    if three and case.mesh.symmetry == "y0":
+    if case.mesh.symmetry == "y0":          # 3D half model
         H[1] = B[1] = 0.0
     return {"H_mean_body_A_per_m": H.tolist(), "B_mean_body_T": B.tolist()}

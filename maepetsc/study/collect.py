@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from maepetsc.fem import mesh3d
+from maepetsc.fem.mesh import boundary_facets
 from maepetsc.model import config as cfgmod
 from maepetsc.post.output import atomic_path
 from maepetsc.study.layout import field_dir, read_branch
@@ -123,7 +123,7 @@ def beam_outline_loop(mesh) -> np.ndarray:
 def section_outline_loop(mesh3) -> np.ndarray | None:
     """3D: vertex indices of the outline of the beam's section y = 0 (its faces on the symmetry
     plane of a half model) as one closed loop; None for a whole model (no faces at y = 0)."""
-    faces = mesh3d.boundary_faces(mesh3.cells[mesh3.region == 0])
+    faces = boundary_facets(mesh3.cells[mesh3.region == 0])
     y = mesh3.points[:, 1]
     faces = faces[(np.abs(y[faces]) <= 1e-9 * np.ptp(mesh3.points[:, 0])).all(axis=1)]
     return _triangles_loop(faces) if mesh3.symmetry == "y0" and len(faces) else None

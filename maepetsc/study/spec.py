@@ -26,7 +26,7 @@ different (or with ``force``). A branch that cannot proceed (ContinuationError) 
 result too: it is stored with the last field reached and reported, never hidden.
 
 A case with ``dim = 3`` (in ``[solve]`` or the case; ``[solve.2d]`` / ``[solve.3d]`` hold keys
-for the cases of one dimension) is the 3D beam of :mod:`maepetsc.fem.mesh3d`, single-level,
+for the cases of one dimension) is the 3D beam of :mod:`maepetsc.fem.generate3d`, single-level,
 without modal frequencies (docs/study.md, 3D cases).
 """
 from __future__ import annotations

@@ -16,7 +16,7 @@ from mpi4py import MPI
 
 from maepetsc.cli import parser
 from maepetsc.model import config as cfgmod
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import generate2d, meshio_io, mesh as meshmod
 from tests.helpers import ENV, ROOT, one_line as _one_line, run_cli as _run, serial_only
 
 SMALL = ["--h-beam", "1.25", "--box", "20", "20", "30"]
@@ -127,20 +127,20 @@ def test_suspicious_values_warn():
 
 def _mesh_files(d):
     """Broken gmsh files: truncated, without 'outer', beam not at the clamp, degenerate cell."""
-    good = meshmod.cantilever_mesh(h_beam=2.5e-3, d_left=0.02, d_right=0.02, d_z=0.03)
-    meshmod.write_mesh(good, d / "good.msh")
+    good = generate2d.cantilever_mesh(h_beam=2.5e-3, d_left=0.02, d_right=0.02, d_z=0.03)
+    meshio_io.write_mesh(good, d / "good.msh")
     text = (d / "good.msh").read_text()
     (d / "truncated.msh").write_text(text[: len(text) // 2])
-    no_outer = meshmod.Mesh(good.points, good.cells, good.region, good.outer_edges[:0])
+    no_outer = meshmod.Mesh(good.points, good.cells, good.region, {"outer": good.facets["outer"][:0]})
     with open(d / "no_outer.msh", "w") as f:
         f.write(text.replace('"outer"', '"other"'))
-    shifted = meshmod.Mesh(good.points + [[0.05, 0.0]], good.cells, good.region, good.outer_edges)
-    meshmod.write_mesh(shifted, d / "unclamped.msh")
+    shifted = meshmod.Mesh(good.points + [[0.05, 0.0]], good.cells, good.region, good.facets)
+    meshio_io.write_mesh(shifted, d / "unclamped.msh")
     pts = good.points.copy()
     c0 = good.cells[0]
     pts[c0[2]] = 0.5 * (pts[c0[0]] + pts[c0[1]])      # cell 0 collapses onto an edge
     with open(d / "degenerate.msh", "w") as f:
-        meshmod.write_mesh(meshmod.Mesh(pts, good.cells, good.region, good.outer_edges), d / "degenerate.msh")
+        meshio_io.write_mesh(meshmod.Mesh(pts, good.cells, good.region, good.facets), d / "degenerate.msh")
     del no_outer
     return {"missing": d / "nothere.msh", "truncated": d / "truncated.msh", "no_outer": d / "no_outer.msh",
             "unclamped": d / "unclamped.msh", "degenerate": d / "degenerate.msh"}

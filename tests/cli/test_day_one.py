@@ -20,7 +20,7 @@ from mpi4py import MPI
 
 import maepetsc
 from maepetsc.cli import commands, parser
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import generate2d, meshio_io, mesh as meshmod
 from maepetsc.model import config as cfgmod
 from maepetsc.model import quantity
 from maepetsc.model.materials import MU0
@@ -331,14 +331,14 @@ def test_result_json_records_the_mesh_and_the_versions(small_solve):
 def meshes(small_solve, tmp_path_factory):
     """The generated mesh (metres), the same in mm, a 40 mm beam, a beam without tip vertex."""
     d = tmp_path_factory.mktemp("meshes")
-    m = meshmod.read_mesh(small_solve[0] / "m.msh")
-    meshmod.write_mesh(meshmod.Mesh(m.points * 1e3, m.cells, m.region, m.outer_edges), d / "mm.msh")
-    meshmod.write_mesh(meshmod.cantilever_mesh(L=0.04, a=0.005, d_left=0.02, d_right=0.02, d_z=0.03,
+    m = meshio_io.read_mesh(small_solve[0] / "m.msh")
+    meshio_io.write_mesh(meshmod.Mesh(m.points * 1e3, m.cells, m.region, m.facets), d / "mm.msh")
+    meshio_io.write_mesh(generate2d.cantilever_mesh(L=0.04, a=0.005, d_left=0.02, d_right=0.02, d_z=0.03,
                                                h_beam=1.25e-3), d / "short.msh")
     pts = m.points.copy()
     tip = int(np.argmin(np.hypot(pts[:, 0] - 0.06, pts[:, 1])))
     pts[tip, 1] += 0.3e-3                        # inside the end face: the beam's extent is unchanged
-    meshmod.write_mesh(meshmod.Mesh(pts, m.cells, m.region, m.outer_edges), d / "notip.msh")
+    meshio_io.write_mesh(meshmod.Mesh(pts, m.cells, m.region, m.facets), d / "notip.msh")
     return {"m": str(small_solve[0] / "m.msh"), "mm": str(d / "mm.msh"), "short": str(d / "short.msh"),
             "notip": str(d / "notip.msh")}
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from kernels.families import family
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import generate2d, mesh as meshmod
 from maepetsc.solve import petsc
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.spaces import build_spaces
@@ -15,7 +15,7 @@ PETSc = petsc.init()
 
 @pytest.fixture(scope="module")
 def small_mesh():
-    return meshmod.cantilever_mesh(h_beam=1.25e-3, d_left=0.02, d_right=0.02, d_z=0.02)
+    return generate2d.cantilever_mesh(h_beam=1.25e-3, d_left=0.02, d_right=0.02, d_z=0.02)
 
 
 def _solve_linear(asm):

@@ -8,11 +8,12 @@ from petsc4py import PETSc
 
 from kernels.constants import param_row
 from kernels.families import family as family_of
-from maepetsc.fem import mesh3d as M
+from maepetsc.fem import generate3d as gen3, mesh as M
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.partition import dual_graph
-from maepetsc.fem.spaces import traction_fold
-from maepetsc.fem.spaces3d import build_spaces3d, point_fields
+from maepetsc.fem.meshio_io import write_vtu
+from maepetsc.fem.spaces import build_spaces, point_fields, traction_fold
+from maepetsc.fem.validate import validate
 from tests.fem import tet_loops as TL
 from tests.helpers import assert_partitioned
 
@@ -21,13 +22,13 @@ COARSE = dict(h_beam=2.5e-3, h_far=0.06, d_left=0.06, d_right=0.06, d_z=0.09)
 
 @pytest.fixture(scope="module")
 def beam():
-    return M.cantilever_mesh3d(**COARSE)
+    return gen3.cantilever_mesh3d(**COARSE)
 
 
 @pytest.mark.parametrize("u_degree", [1, 2])
 def test_dof_layout_and_dirichlet_sets(beam, u_degree):
     m = beam
-    sp = build_spaces3d(m, u_degree=u_degree)
+    sp = build_spaces(m, u_degree=u_degree)
     nv, ne = m.n_vertices, sp.n_edges
     assert sp.cell_dofs.shape == (m.n_cells, 22 if u_degree == 1 else 40)
     assert sp.n_raw == 3 * (nv + (ne if u_degree == 2 else 0)) + nv + ne
@@ -62,14 +63,14 @@ def test_dof_layout_and_dirichlet_sets(beam, u_degree):
     assert not (mot & fixed).any() and not mot[sp.psi_offset:].any()
     assert not mot[sp.u_dofs(np.flatnonzero(sp.beam_vertex))].any()
     assert mot[sp.u_dofs(np.setdiff1d(free_interior, np.flatnonzero(sp.beam_vertex)))].all()
-    assert not build_spaces3d(m, air="paper", u_degree=u_degree).motion_row.any()
+    assert not build_spaces(m, air="paper", u_degree=u_degree).motion_row.any()
 
 
 def test_face_dual_graph_and_fold(beam):
-    sp = build_spaces3d(beam, u_degree=2)
+    sp = build_spaces(beam, u_degree=2)
     indptr, cols = dual_graph(sp.cell_faces)
     n_faces = sp.cell_faces.max() + 1
-    n_bdry = len(M.boundary_faces(beam.cells))
+    n_bdry = len(M.boundary_facets(beam.cells))
     assert len(cols) == 2 * (n_faces - n_bdry)          # every interior face links its two cells
     fold = traction_fold(beam, sp, np.arange(beam.n_cells))
     assert fold.shape == (beam.n_cells, 6)
@@ -80,8 +81,8 @@ def test_face_dual_graph_and_fold(beam):
 
 
 def _sphere_asm(h, comm, half_box=8.0, sym="y0", family=TL.family):
-    m = M.sphere_mesh3d(R=1.0, half_box=half_box, h_sphere=h, h_far=2.0, symmetry=sym)
-    sp = build_spaces3d(m, clamp_x_m=-np.inf, air="paper")
+    m = gen3.sphere_mesh3d(R=1.0, half_box=half_box, h_sphere=h, h_far=2.0, symmetry=sym)
+    sp = build_spaces(m, clamp_x_m=-np.inf, air="paper")
     sp.fixed[:sp.n_u] = True                            # rigid: psi alone
     return m, Assembler(m, sp, 1.0, comm, PETSc, air="paper", family=family(sp.u_degree))
 
@@ -97,7 +98,7 @@ def _interior_error(m, asm, X, H_exact):
     _, pe = asm.gather(X)
     H = TL.cell_H(asm.xe, pe, asm.H0)
     b = asm.own_cell_mask & (asm.kind == 0)
-    vol = m.cell_volumes()[asm.cells][b]
+    vol = m.cell_measures()[asm.cells][b]
     mpi = asm.comm.tompi4py()
     s2 = mpi.allreduce(float((vol * ((H[b] - H_exact) ** 2).sum(1)).sum()))
     V = mpi.allreduce(float(vol.sum()))
@@ -128,7 +129,7 @@ def test_uniform_field_inside_a_sphere(case, loops):
 
 @pytest.mark.parametrize("u_degree", [1, 2])
 def test_taylor_of_the_assembled_residual(beam, u_degree):
-    sp = build_spaces3d(beam, air="paper", u_degree=u_degree)
+    sp = build_spaces(beam, air="paper", u_degree=u_degree)
     asm = Assembler(beam, sp, 0.01, PETSc.COMM_WORLD, PETSc, air="paper", family=TL.family(sp.u_degree))
     asm.set_load(param_row(150, 2.0, 0.3, 0.05, 0, 0.2), np.array([0.1, 0.0, 0.5]))
     rng = np.random.default_rng(1)
@@ -168,8 +169,8 @@ def test_one_and_two_ranks_agree(comm):
             if build == "sphere":
                 m, asm = _sphere_asm(0.5, c)
             else:
-                m = M.cantilever_mesh3d(**COARSE)
-                sp = build_spaces3d(m, u_degree=2)
+                m = gen3.cantilever_mesh3d(**COARSE)
+                sp = build_spaces(m, u_degree=2)
                 asm = Assembler(m, sp, 0.01, c, PETSc, family=TL.family(sp.u_degree))
             if c is PETSc.COMM_WORLD:      # the small ball need not be split; the beam must
                 assert_partitioned(asm.cell_part, comm, m.region == M.BEAM if build == "beam" else None)
@@ -188,8 +189,8 @@ SMALL_BOX = dict(h_beam=2.5e-3, h_far=0.02, d_left=0.02, d_right=0.02, d_z=0.03)
 def _gravity_sag(families, symmetry, u_degree):
     """Tip u (m) of the beam under its weight (sample 4 fitted: G 1.7 MPa, 3624 kg/m³) by Newton
     in 3 load steps through the 3D assembly, and the residual norms of the last step."""
-    m = M.cantilever_mesh3d(symmetry=symmetry, **SMALL_BOX)
-    sp = build_spaces3d(m, u_degree=u_degree)
+    m = gen3.cantilever_mesh3d(symmetry=symmetry, **SMALL_BOX)
+    sp = build_spaces(m, u_degree=u_degree)
     ell = 2 * m.geometry["a"]
     asm = Assembler(m, sp, ell, PETSc.COMM_WORLD, PETSc, family=families(u_degree))
     gamma = 3624.0 * 9.81 * ell / 1.7e6
@@ -230,7 +231,7 @@ def test_gravity_newton_with_the_model_kernels():
     (ux, uy, uz), norms = _gravity_sag(_families("kernels"), "y0", 2)
     assert norms[-1] < 1e-12 and len(norms) <= 7
     assert norms[-1] < 1e-3 * norms[-2]                     # superlinear at the end
-    g = M.cantilever_mesh3d(**SMALL_BOX).geometry
+    g = gen3.cantilever_mesh3d(**SMALL_BOX).geometry
     A, I = _rounded_section(g["a"], g["b"], g["corner_radius"])
     G = 1.7e6
     E = 9 * 150 * G / (3 * 150 + 1)
@@ -242,8 +243,8 @@ def test_point_fields_of_a_second_order_mesh(tmp_path):
     """P2 dofs onto the tetra10 points: a quadratic field interpolated exactly at every node."""
     import meshio
 
-    m = M.cantilever_mesh3d(order=2, **COARSE)
-    sp = build_spaces3d(m, u_degree=2)
+    m = gen3.cantilever_mesh3d(order=2, **COARSE)
+    sp = build_spaces(m, u_degree=2)
     f = lambda p: np.stack([p[:, 0] ** 2, p[:, 1] * p[:, 2], p[:, 2]], axis=1)   # noqa: E731
     raw = np.zeros(sp.n_raw)
     nv = m.n_vertices
@@ -258,5 +259,5 @@ def test_point_fields_of_a_second_order_mesh(tmp_path):
     pts = np.unique(m.edge_nodes[straight])
     assert np.allclose(U[pts], f(m.points[pts])) and np.allclose(Psi[pts], m.points[pts, 0])
     assert np.allclose(U[:nv], f(m.vertices))
-    M.write_vtu3d(str(tmp_path / "f.vtu"), m, point_data={"u": U, "psi": Psi})
+    write_vtu(str(tmp_path / "f.vtu"), m, point_data={"u": U, "psi": Psi})
     assert np.allclose(meshio.read(tmp_path / "f.vtu").point_data["u"], U)

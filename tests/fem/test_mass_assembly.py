@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from kernels.mass import mass_reference
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import generate2d, mesh as meshmod
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.solve import petsc
@@ -15,7 +15,7 @@ ELL = 0.01
 
 @pytest.fixture(scope="module")
 def small_mesh():
-    return meshmod.cantilever_mesh(h_beam=1.25e-3, d_left=0.01, d_right=0.01, d_z=0.01)
+    return generate2d.cantilever_mesh(h_beam=1.25e-3, d_left=0.01, d_right=0.01, d_z=0.01)
 
 
 def _global_vec(asm, raw):

@@ -1,11 +1,14 @@
-"""Tests of maepetsc.fem.mesh: geometry of the built meshes, file round trips, validation."""
+"""The 2D meshes (maepetsc.fem.generate2d, a Mesh of dim 2): geometry of the built meshes, file
+round trips (maepetsc.fem.meshio_io), validation (maepetsc.fem.validate)."""
 import math
 
 import numpy as np
 import pytest
 
-from maepetsc.fem.mesh import (AIR, BEAM, Mesh, boundary_vertices, cantilever_mesh, clamped_vertices,
-                           disc_mesh, read_mesh, validate, write_mesh)
+from maepetsc.fem.generate2d import cantilever_mesh, disc_mesh
+from maepetsc.fem.mesh import AIR, BEAM, OUTER, Mesh, boundary_vertices, clamped_vertices
+from maepetsc.fem.meshio_io import read_mesh, write_mesh
+from maepetsc.fem.validate import validate
 
 L, A, DL, DR, DZ = 0.06, 0.005, 0.06, 0.06, 0.09
 H = 1e-3
@@ -22,7 +25,7 @@ def umesh():
 
 
 def _arrays(m):
-    return m.points, m.cells, m.region, m.outer_edges
+    return m.points, m.cells, m.region, m.facets[OUTER]
 
 
 def _same(m1, m2):
@@ -36,7 +39,7 @@ def _canonical(m):
     inv[order] = np.arange(len(order))
     cells = np.sort(inv[m.cells], axis=1)
     key = np.lexsort(cells.T[::-1])
-    edges = np.sort(inv[m.outer_edges], axis=1)
+    edges = np.sort(inv[m.facets[OUTER]], axis=1)
     return m.points[order], cells[key], m.region[key], edges[np.lexsort(edges.T[::-1])]
 
 
@@ -50,7 +53,7 @@ def _has_vertex(m, x, z, tol=1e-15):
 def test_cantilever_areas_orientation(which, request):
     m = request.getfixturevalue(which)
     validate(m)
-    ar = m.cell_areas()
+    ar = m.cell_measures()
     assert ar.min() > 0
     box = (L + DL + DR) * 2 * DZ
     assert ar[m.region == BEAM].sum() == pytest.approx(L * A, rel=1e-12)
@@ -90,7 +93,7 @@ def test_top_surface_vertices(h):
 def test_outer_edges_on_box(cmesh, umesh):
     for m in (cmesh, umesh):
         x0, x1, z0, z1 = -DL, L + DR, -DZ, DZ
-        p = m.points[m.outer_edges]  # (nb, 2, 2)
+        p = m.points[m.facets[OUTER]]  # (nb, 2, 2)
         on = lambda v, c: np.all(np.abs(p[:, :, c] - v) < 1e-15, axis=1)
         assert np.all(on(x0, 0) | on(x1, 0) | on(z0, 1) | on(z1, 1))
         length = np.linalg.norm(p[:, 1] - p[:, 0], axis=1).sum()
@@ -99,7 +102,7 @@ def test_outer_edges_on_box(cmesh, umesh):
         P = m.points[bv]
         assert np.all((np.abs(P[:, 0] - x0) < 1e-15) | (np.abs(P[:, 0] - x1) < 1e-15)
                       | (np.abs(P[:, 1] - z0) < 1e-15) | (np.abs(P[:, 1] - z1) < 1e-15))
-        assert len(bv) == len(m.outer_edges)  # closed polygon
+        assert len(bv) == len(m.facets[OUTER])  # closed polygon
 
 
 def test_beam_edge_lengths_unstructured(umesh):
@@ -152,7 +155,7 @@ def test_disc_mesh():
     R, s = 0.01, 0.05
     m = disc_mesh(R=R, half_box=s, h_disc=R / 6)
     validate(m)
-    ar = m.cell_areas()
+    ar = m.cell_measures()
     c = m.points[m.cells].mean(axis=1)
     assert np.array_equal(np.hypot(c[:, 0], c[:, 1]) < R, m.region == BEAM)
     # interface vertices lie on the circle; the disc is the inscribed polygon
@@ -179,9 +182,9 @@ def test_round_trip_exact(cmesh, tmp_path):
 def test_read_reorients_clockwise_cells(cmesh, tmp_path):
     cells = cmesh.cells.copy()
     cells[::3] = cells[::3, ::-1]
-    write_mesh(Mesh(cmesh.points, cells, cmesh.region, cmesh.outer_edges), tmp_path / "cw.msh")
+    write_mesh(Mesh(cmesh.points, cells, cmesh.region, cmesh.facets), tmp_path / "cw.msh")
     m = read_mesh(tmp_path / "cw.msh")  # validates: all cells counter-clockwise again
-    assert m.cell_areas().min() > 0
+    assert m.cell_measures().min() > 0
     assert np.array_equal(np.sort(m.cells, axis=1), np.sort(cmesh.cells, axis=1))
 
 
@@ -246,8 +249,8 @@ def test_read_native_gmsh_file(tmp_path, version):
     _native_gmsh_file(tmp_path / "n.msh", version, 1)
     m = read_mesh(tmp_path / "n.msh")
     validate(m)
-    assert m.cell_areas()[m.region == BEAM].sum() == pytest.approx(L * A, rel=1e-12)
-    assert m.cell_areas().sum() == pytest.approx((L + DL + DR) * 2 * DZ, rel=1e-12)
+    assert m.cell_measures()[m.region == BEAM].sum() == pytest.approx(L * A, rel=1e-12)
+    assert m.cell_measures().sum() == pytest.approx((L + DL + DR) * 2 * DZ, rel=1e-12)
     _native_gmsh_file(tmp_path / "q.msh", version, 2)
     with pytest.raises(ValueError, match="2nd-order cells 'triangle6'"):
         read_mesh(tmp_path / "q.msh")
@@ -332,7 +335,7 @@ def test_read_refuses_second_order(tmp_path):
 
 def _copy(m, **kw):
     d = dict(points=m.points.copy(), cells=m.cells.copy(), region=m.region.copy(),
-             outer_edges=m.outer_edges.copy())
+             facets={OUTER: m.facets[OUTER].copy()})
     d.update(kw)
     return Mesh(**d)
 
@@ -362,7 +365,7 @@ def _broken(m, what):
     if what == "no air":
         return _copy(m, region=np.full(m.n_cells, BEAM, np.int8))
     if what == "no outer":
-        return _copy(m, outer_edges=np.zeros((0, 2), np.int64))
+        return _copy(m, facets={OUTER: np.zeros((0, 2), np.int64)})
     if what == "not in 'outer'":  # remove an interior cell: a hole
         i = int(np.flatnonzero(m.region == BEAM)[5])
         return _copy(m, cells=np.delete(m.cells, i, 0), region=np.delete(m.region, i))

@@ -1,18 +1,20 @@
-"""The 3D meshes (maepetsc.fem.mesh3d): geometry, groups, orientation, second order, VTU."""
+"""The 3D meshes (maepetsc.fem.generate3d, a Mesh of dim 3): geometry, groups, orientation, second order, VTU."""
 import dataclasses
 
 import meshio
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh3d as M
+from maepetsc.fem import generate3d as gen3, mesh as M
+from maepetsc.fem.meshio_io import write_vtu
+from maepetsc.fem.validate import validate
 
 COARSE = dict(h_beam=2.5e-3, h_far=0.06, d_left=0.06, d_right=0.06, d_z=0.09)
 
 
 @pytest.fixture(scope="module")
 def half():
-    return M.cantilever_mesh3d(**COARSE)
+    return gen3.cantilever_mesh3d(**COARSE)
 
 
 def _section_area(a, b, r):
@@ -25,7 +27,7 @@ def _facet_area(P, f):
 
 def test_groups_and_geometry_of_the_half_model(half):
     m = half
-    M.validate3d(m)
+    validate(m)
     P = m.points
     g = m.geometry
     L, a, b, r = g["L"], g["a"], g["b"], g["corner_radius"]
@@ -48,7 +50,7 @@ def test_groups_and_geometry_of_the_half_model(half):
     sym_area = _facet_area(P, m.facets[M.SYMMETRY])
     assert sym_area == pytest.approx((L + g["d_left"] + g["d_right"]) * 2 * g["d_z"], rel=1e-9)
     # the beam's volume: inscribed polygonal fillets, within the measured 2.7 % at h = 2.5 mm
-    vol = m.cell_volumes()[m.region == M.BEAM].sum()
+    vol = m.cell_measures()[m.region == M.BEAM].sum()
     assert -0.06 < vol / (0.5 * L * _section_area(a, b, r)) - 1 < 0
 
 
@@ -61,27 +63,27 @@ def test_sizes_follow_h_beam_and_grow_in_the_air(half):
 
 
 def test_sharp_and_whole_beam():
-    sharp = M.cantilever_mesh3d(corner_radius=0.0, **COARSE)
-    M.validate3d(sharp)
+    sharp = gen3.cantilever_mesh3d(corner_radius=0.0, **COARSE)
+    validate(sharp)
     g = sharp.geometry
-    vol = sharp.cell_volumes()[sharp.region == M.BEAM].sum()
+    vol = sharp.cell_measures()[sharp.region == M.BEAM].sum()
     assert vol == pytest.approx(0.5 * g["L"] * g["a"] * g["b"], rel=1e-12)
-    whole = M.cantilever_mesh3d(symmetry="none", **COARSE)
-    M.validate3d(whole)
+    whole = gen3.cantilever_mesh3d(symmetry="none", **COARSE)
+    validate(whole)
     assert len(whole.facets[M.SYMMETRY]) == 0 and whole.points[:, 1].min() == pytest.approx(-g["d_z"])
-    vol_w = whole.cell_volumes()[whole.region == M.BEAM].sum()
-    assert vol_w == pytest.approx(2 * M.cantilever_mesh3d(**COARSE).cell_volumes()[
-        M.cantilever_mesh3d(**COARSE).region == M.BEAM].sum(), rel=0.02)
+    vol_w = whole.cell_measures()[whole.region == M.BEAM].sum()
+    assert vol_w == pytest.approx(2 * gen3.cantilever_mesh3d(**COARSE).cell_measures()[
+        gen3.cantilever_mesh3d(**COARSE).region == M.BEAM].sum(), rel=0.02)
 
 
 def test_deterministic(half):
-    again = M.cantilever_mesh3d(**COARSE)
+    again = gen3.cantilever_mesh3d(**COARSE)
     assert np.array_equal(again.points, half.points) and np.array_equal(again.cells, half.cells)
 
 
 def test_second_order_nodes_lie_on_the_rounded_edges():
-    m = M.cantilever_mesh3d(order=2, **COARSE)
-    M.validate3d(m)
+    m = gen3.cantilever_mesh3d(order=2, **COARSE)
+    validate(m)
     g = m.geometry
     a, b, r = g["a"], g["b"], g["corner_radius"]
     assert m.order == 2 and m.edge_nodes.shape == (m.n_cells, 6)
@@ -104,35 +106,35 @@ def test_validate3d_negative_controls(half):
     bad = dataclasses.replace(half, cells=half.cells.copy())
     bad.cells[3, [1, 2]] = bad.cells[3, [2, 1]]
     with pytest.raises(ValueError, match="inverted"):
-        M.validate3d(bad)
+        validate(bad)
     hole = dataclasses.replace(half, facets={**half.facets, M.OUTER: half.facets[M.OUTER][1:]})
     with pytest.raises(ValueError, match="in no group"):
-        M.validate3d(hole)
+        validate(hole)
     with pytest.raises(ValueError, match="corner_radius"):
-        M.cantilever_mesh3d(corner_radius=2.6e-3, **COARSE)
+        gen3.cantilever_mesh3d(corner_radius=2.6e-3, **COARSE)
     with pytest.raises(ValueError, match="symmetry"):
-        M.cantilever_mesh3d(symmetry="half", **COARSE)
+        gen3.cantilever_mesh3d(symmetry="half", **COARSE)
 
 
 def test_full_corner_radius_meshes():
-    m = M.cantilever_mesh3d(corner_radius=2.5e-3, **COARSE)      # r = a/2: round sides
-    M.validate3d(m)
+    m = gen3.cantilever_mesh3d(corner_radius=2.5e-3, **COARSE)      # r = a/2: round sides
+    validate(m)
 
 
 def test_sphere_mesh():
-    s = M.sphere_mesh3d(R=1.0, half_box=4.0, h_sphere=0.4, h_far=1.5)
-    M.validate3d(s)
+    s = gen3.sphere_mesh3d(R=1.0, half_box=4.0, h_sphere=0.4, h_far=1.5)
+    validate(s)
     assert len(s.facets[M.CLAMP]) == 0
-    v = s.cell_volumes()[s.region == M.BEAM].sum()
+    v = s.cell_measures()[s.region == M.BEAM].sum()
     assert -0.08 < v / (2 * np.pi / 3) - 1 < 0
 
 
 @pytest.mark.parametrize("order", [1, 2])
 def test_vtu_round_trip(tmp_path, order):
-    m = M.cantilever_mesh3d(order=order, **COARSE)
+    m = gen3.cantilever_mesh3d(order=order, **COARSE)
     f = tmp_path / "m.vtu"
     u = np.random.default_rng(0).normal(size=(len(m.points), 3))
-    M.write_vtu3d(str(f), m, point_data={"u": u}, cell_data={"J": np.ones(m.n_cells)})
+    write_vtu(str(f), m, point_data={"u": u}, cell_data={"J": np.ones(m.n_cells)})
     r = meshio.read(f)
     assert np.allclose(r.points, m.points)
     typ = "tetra" if order == 1 else "tetra10"
@@ -148,8 +150,8 @@ def test_vtu_round_trip(tmp_path, order):
 
 @pytest.mark.parametrize("symmetry", ["y0", "none"])
 def test_tip_vertex_and_top_centre_line(symmetry):
-    m = M.cantilever_mesh3d(symmetry=symmetry, **COARSE)
-    M.validate3d(m)
+    m = gen3.cantilever_mesh3d(symmetry=symmetry, **COARSE)
+    validate(m)
     L, a = m.geometry["L"], m.geometry["a"]
     P = m.vertices
     assert np.sum(np.all(P == [L, 0.0, 0.0], axis=1)) == 1

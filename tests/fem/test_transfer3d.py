@@ -3,8 +3,8 @@ in (x, y, z) moves exactly from one tetrahedral mesh to another, P1 or P2 on eit
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh3d
-from maepetsc.fem.spaces3d import build_spaces3d
+from maepetsc.fem import generate3d
+from maepetsc.fem.spaces import build_spaces
 from maepetsc.fem.transfer import interpolate_raw3d, locate_tet
 
 BOX = dict(d_left=0.02, d_right=0.02, d_z=0.02, corner_radius=0.0)
@@ -12,8 +12,8 @@ BOX = dict(d_left=0.02, d_right=0.02, d_z=0.02, corner_radius=0.0)
 
 @pytest.fixture(scope="module")
 def meshes():
-    return (mesh3d.cantilever_mesh3d(h_beam=5e-3, h_far=0.02, **BOX),
-            mesh3d.cantilever_mesh3d(h_beam=2.5e-3, h_far=0.015, **BOX))
+    return (generate3d.cantilever_mesh3d(h_beam=5e-3, h_far=0.02, **BOX),
+            generate3d.cantilever_mesh3d(h_beam=2.5e-3, h_far=0.015, **BOX))
 
 
 def linear(X):
@@ -35,7 +35,7 @@ def raw_of(spaces, mesh, f):
 @pytest.mark.parametrize("src_degree, dst_degree", [(1, 2), (2, 2), (2, 1)])
 def test_linear_field_moves_exactly(meshes, src_degree, dst_degree):
     a, b = meshes
-    sa, sb = build_spaces3d(a, air="extension", u_degree=src_degree), build_spaces3d(b, air="extension",
+    sa, sb = build_spaces(a, air="extension", u_degree=src_degree), build_spaces(b, air="extension",
                                                                                   u_degree=dst_degree)
     out = interpolate_raw3d(a, raw_of(sa, a, linear), sa.n_vertices, b, sb)
     nv, ne = sb.n_vertices, sb.n_edges

@@ -3,7 +3,8 @@
 import pytest
 
 from maepetsc.fem import usermesh
-from maepetsc.fem.mesh import cantilever_mesh, write_mesh
+from maepetsc.fem.generate2d import cantilever_mesh
+from maepetsc.fem.meshio_io import write_mesh
 
 L, A = 0.06, 0.005
 
@@ -26,5 +27,5 @@ def test_other_domains_are_not(tmp_path):
     assert usermesh.generated_equivalent(magnet, L, A) is None
     box = cantilever_mesh(h_beam=2.5e-3)
     assert usermesh.generated_equivalent(box, L, A) is not None
-    cut = type(box)(box.points, box.cells[1:], box.region[1:], box.outer_edges)   # a hole in the air
+    cut = type(box)(box.points, box.cells[1:], box.region[1:], box.facets)   # a hole in the air
     assert usermesh.generated_equivalent(cut, L, A) is None

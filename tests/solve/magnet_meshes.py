@@ -1,7 +1,9 @@
 """Meshes for the magnet tests (gmsh): two discs in a circle, and a mirror-symmetric cantilever."""
 import numpy as np
 
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem.gmshmodel import gmsh_model
+from maepetsc.fem.validate import validate
+from maepetsc.fem import generate2d, mesh as meshmod
 
 
 def _sized(gmsh, curves, h, h_far, grading=0.25, dist_min=0.0):
@@ -22,11 +24,11 @@ def _sized(gmsh, curves, h, h_far, grading=0.25, dist_min=0.0):
 def two_discs(beam_c, beam_R, magnet_c, magnet_R, outer_R, h, h_far, magnet_name="magnet", dist_min=0.0):
     """A disc 'beam' and a disc magnet ``magnet_name`` in the air disc of radius ``outer_R`` about
     the origin (its circle 'outer'); size h up to ``dist_min`` from both circles, growing to h_far (m)."""
-    with meshmod._gmsh_model("two-discs") as gmsh:
+    with gmsh_model("two-discs") as gmsh:
         geo = gmsh.model.geo
-        box = meshmod._circle(geo, 0.0, 0.0, outer_R)
-        cb = meshmod._circle(geo, *beam_c, beam_R)
-        cm = meshmod._circle(geo, *magnet_c, magnet_R)
+        box = generate2d._circle(geo, 0.0, 0.0, outer_R)
+        cb = generate2d._circle(geo, *beam_c, beam_R)
+        cm = generate2d._circle(geo, *magnet_c, magnet_R)
         lb, lm = geo.addCurveLoop(cb), geo.addCurveLoop(cm)
         beam, magnet = geo.addPlaneSurface([lb]), geo.addPlaneSurface([lm])
         air = geo.addPlaneSurface([geo.addCurveLoop(box), lb, lm])
@@ -37,7 +39,7 @@ def two_discs(beam_c, beam_R, magnet_c, magnet_R, outer_R, h, h_far, magnet_name
         gmsh.model.addPhysicalGroup(2, [magnet], name=magnet_name)
         _sized(gmsh, cb + cm, h, h_far, dist_min=dist_min)
         gmsh.model.mesh.generate(2)
-        return meshmod._extract(gmsh, (magnet_name,))
+        return generate2d._extract(gmsh, (magnet_name,))
 
 
 def mirrored_cantilever(L, a, box, magnet, h, h_far):
@@ -47,7 +49,7 @@ def mirrored_cantilever(L, a, box, magnet, h, h_far):
     exactly symmetric (m)."""
     dl, dr, dz = box
     x0, z0, x1, z1 = magnet
-    with meshmod._gmsh_model("half") as gmsh:
+    with gmsh_model("half") as gmsh:
         geo = gmsh.model.geo
         P = [geo.addPoint(x, z, 0) for x, z in ((-dl, 0), (0, 0), (L, 0), (L + dr, 0), (L + dr, dz), (-dl, dz),
                                                  (0, a / 2), (L, a / 2))]
@@ -67,7 +69,7 @@ def mirrored_cantilever(L, a, box, magnet, h, h_far):
         gmsh.model.addPhysicalGroup(2, [mag], name="top")
         _sized(gmsh, [axis[1], right, top, left] + mc, h, h_far)
         gmsh.model.mesh.generate(2)
-        half = meshmod._extract(gmsh, ("top",))
+        half = generate2d._extract(gmsh, ("top",))
     p = half.points.copy()
     on = np.abs(p[:, 1]) < 1e-12 * L
     p[on, 1] = 0.0
@@ -79,7 +81,7 @@ def mirrored_cantilever(L, a, box, magnet, h, h_far):
     cells = np.concatenate([half.cells, image[half.cells][:, [0, 2, 1]]])
     region = np.concatenate([half.region, half.region])
     mag = np.concatenate([half.magnet, np.where(half.magnet >= 0, 1, -1)])
-    edges = np.concatenate([half.outer_edges, image[half.outer_edges]])
-    m = meshmod.Mesh(pts, cells, region, edges, magnet=mag, magnet_names=("top", "bottom"))
-    meshmod.validate(m)
+    edges = np.concatenate([half.facets["outer"], image[half.facets["outer"]]])
+    m = meshmod.Mesh(pts, cells, region, {meshmod.OUTER: edges}, magnet=mag, magnet_names=("top", "bottom"))
+    validate(m)
     return m

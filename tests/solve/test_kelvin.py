@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from maepetsc.fem import kelvin
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import generate2d, meshio_io, mesh as meshmod
 from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import cfg, solved_case
@@ -20,8 +20,8 @@ MR = 30e3
 @pytest.fixture(scope="module")
 def meshes():
     kw = dict(R=R0, h_disc=R0 / 8, h_far=R0 / 5)
-    return {"kelvin": kelvin.kelvin_mesh(meshmod.disc_mesh(outer_radius=R_OUT, **kw)),
-            "box": meshmod.disc_mesh(half_box=R_OUT, **kw)}
+    return {"kelvin": kelvin.kelvin_mesh(generate2d.disc_mesh(outer_radius=R_OUT, **kw)),
+            "box": generate2d.disc_mesh(half_box=R_OUT, **kw)}
 
 
 def solve_disc(m, far_field, chi0, Mr, H0_A_per_m):
@@ -96,7 +96,7 @@ def test_exterior_potential_is_the_2d_dipole(meshes, name, comm):
     field 2.6e-5 -> 3.2e-6 of the scale (order 3): discretisation error, nothing else."""
     e1 = exterior_errors(meshes["kelvin"], name)
     assert e1[0] < 1.2e-3 and e1[1] < 2e-3, e1
-    fine = kelvin.kelvin_mesh(meshmod.disc_mesh(R=R0, outer_radius=R_OUT, h_disc=R0 / 16, h_far=R0 / 10))
+    fine = kelvin.kelvin_mesh(generate2d.disc_mesh(R=R0, outer_radius=R_OUT, h_disc=R0 / 16, h_far=R0 / 10))
     e2 = exterior_errors(fine, name)
     assert all(a / b > 3.0 for a, b in zip(e1, e2)), (e1, e2)
 
@@ -147,7 +147,7 @@ def test_unknown_far_field_in_a_file(tmp_path):
 
 def test_kelvin_on_a_mesh_without_a_circle(tmp_path):
     f = tmp_path / "box.msh"
-    meshmod.write_mesh(meshmod.disc_mesh(R=R0, half_box=R_OUT), f)
+    meshio_io.write_mesh(generate2d.disc_mesh(R=R0, half_box=R_OUT), f)
     p, _ = run_cli(["solve", "--rigid", "--far-field", "kelvin", "--mesh", str(f)])
     assert p.returncode == 2 and "circle" in one_line(p.stderr), p.stderr
 

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import generate2d, meshio_io, mesh as meshmod
 from maepetsc.solve import quantities
 from tests.helpers import assert_partitioned, one_line, run_cli, serial_only
 from tests.solve.helpers import cfg, solved_case
@@ -16,7 +16,7 @@ MU0 = 4e-7 * np.pi
 
 @pytest.fixture(scope="module")
 def disc():
-    return meshmod.disc_mesh(R=R, half_box=B_HALF, h_disc=R / 10, h_far=B_HALF / 5)
+    return generate2d.disc_mesh(R=R, half_box=B_HALF, h_disc=R / 10, h_far=B_HALF / 5)
 
 
 def interior_H(case):
@@ -25,7 +25,7 @@ def interior_H(case):
     raw = gather_raw(case, case.X)
     _, cell = quantities.fields(case, raw)
     inside = case.mesh.region == 0
-    area = case.mesh.cell_areas()[inside]
+    area = case.mesh.cell_measures()[inside]
     H = cell["H_A_per_m"][inside]
     return (H * area[:, None]).sum(0) / area.sum(), H
 
@@ -70,7 +70,7 @@ def test_remanent_disc_demagnetising_field(disc, comm):
 def disc_file(disc, tmp_path_factory):
     """The disc moved to x > 0: no body vertex at x <= 0, i.e. nothing a clamp could hold."""
     f = tmp_path_factory.mktemp("disc") / "disc.msh"
-    meshmod.write_mesh(meshmod.Mesh(disc.points + [1.5 * R, 0.0], disc.cells, disc.region, disc.outer_edges), f)
+    meshio_io.write_mesh(meshmod.Mesh(disc.points + [1.5 * R, 0.0], disc.cells, disc.region, disc.facets), f)
     return f
 
 

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import meshio_io, mesh as meshmod
 from maepetsc.model import config
 from maepetsc.post import maxwell
 from maepetsc.solve import quantities
@@ -21,7 +21,7 @@ MR = 30e3
 
 def user_mesh_case(mesh, path, **kw):
     """The rigid case of ``mesh`` written to ``path`` and read back as a user mesh (unit m)."""
-    meshmod.write_mesh(mesh, path)
+    meshio_io.write_mesh(mesh, path)
     c = config.validate({"rigid": True, "mesh": str(path), "mesh_unit": "m", "far_field": "kelvin",
                          "H0": 0.0, "gravity": False, **kw})
     case = solved_case(c)
@@ -37,7 +37,7 @@ def disc_errors(h, h_far, tmp_path):
                                magnet=[{"group": "magnet", "Mr_A_per_m": MR, "angle_deg": 0.0}])
     _, cell = quantities.fields(case, raw)
     mag = case.mesh.region == meshmod.MAGNET
-    area = case.mesh.cell_areas()
+    area = case.mesh.cell_measures()
     H = (cell["H_A_per_m"][mag] * area[mag, None]).sum(0) / area[mag].sum()
     sc, sp = case.scales, case.spaces
     psi = raw[sp.psi_offset:sp.psi_offset + sp.n_vertices] * sc.ell_m * sc.H_A_per_m
@@ -76,7 +76,7 @@ def mirrored_tips(tmp_path, top, bottom, h=1.0):
     m = mirrored_cantilever(0.06, 0.005, (0.03, 0.03, 0.03),
                             (0.050, (a / 2 + GAP) * 1e-3, 0.060, (a / 2 + GAP + 5.0) * 1e-3), h * 1e-3, 3e-3)
     f = tmp_path / "mirrored.msh"
-    meshmod.write_mesh(m, f)
+    meshio_io.write_mesh(m, f)
     mags = [{"group": "top", "Mr_A_per_m": top[0], "chi0": top[1], "angle_deg": -90.0},
             {"group": "bottom", "Mr_A_per_m": bottom[0], "chi0": bottom[1], "angle_deg": 90.0}]
     c = config.validate({**SOFT, "mesh": str(f), "magnet": mags})
@@ -228,7 +228,7 @@ def test_bad_magnets(extra, magnets, message):
 
 def test_bad_magnet_in_a_user_mesh(tmp_path):
     f = tmp_path / "m.msh"
-    meshmod.write_mesh(two_discs((0.0, 0.0), RB, (D, 0.0), RB, 0.04, RB / 2, 0.01), f)
+    meshio_io.write_mesh(two_discs((0.0, 0.0), RB, (D, 0.0), RB, 0.04, RB / 2, 0.01), f)
     for mags, message in (([{"group": "magnet", "center_mm": [0, 0]}], "center_mm/size_mm are not used"),
                           ([{"group": "beam"}], "is the beam, the air"),
                           ([{"group": "magnet"}, {"group": "magnet"}], "named by two magnets")):
@@ -245,7 +245,7 @@ def test_bad_magnet_on_the_command_line(tmp_path, n):
     p, _ = run_cli(["solve", str(bad)], n=n)
     assert p.returncode == 2 and "touches or overlaps the beam" in one_line(p.stderr), p.stderr
     f = tmp_path / "m.msh"
-    meshmod.write_mesh(two_discs((0.0, 0.0), RB, (D, 0.0), RB, 0.04, RB / 2, 0.01), f)
+    meshio_io.write_mesh(two_discs((0.0, 0.0), RB, (D, 0.0), RB, 0.04, RB / 2, 0.01), f)
     missing = tmp_path / "missing.toml"
     missing.write_text(f'rigid = true\nmesh = "{f}"\n[[magnet]]\ngroup = "N52"\n')
     p, _ = run_cli(["solve", str(missing)], n=n)

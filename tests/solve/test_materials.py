@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import meshio_io, mesh as meshmod
 from maepetsc.model import config, materials
 from maepetsc.solve import quantities
 from tests.solve.helpers import PETSc, solved_case
@@ -82,7 +82,7 @@ def test_regions_with_the_kelvin_far_field():
                                               "params": "fitted"}]))
     ca, a = _summary(two)
     m = ca.mesh
-    r = np.hypot(m.points[m.outer_edges.ravel(), 0] - 30e-3, m.points[m.outer_edges.ravel(), 1])
+    r = np.hypot(m.points[m.facets["outer"].ravel(), 0] - 30e-3, m.points[m.facets["outer"].ravel(), 1])
     assert np.allclose(r, 40e-3, rtol=1e-9), (r.min(), r.max())
     cb, b = _summary(config.validate(base), mesh=ca.mesh)
     for k in ("tip_ux_mm", "tip_uz_mm", "energy_J_per_m"):
@@ -110,10 +110,10 @@ def test_user_mesh_groups_map_to_materials(tmp_path):
     ca, a = _summary(box_cfg)
     m = ca.mesh
     top = (m.region == meshmod.BEAM) & (m.points[m.cells].mean(axis=1)[:, 1] > 0)
-    grouped = meshmod.Mesh(m.points, m.cells, m.region, m.outer_edges, top.astype(np.int8), ("beam", "beam_2"))
+    grouped = meshmod.Mesh(m.points, m.cells, m.region, m.facets, top.astype(np.int8), ("beam", "beam_2"))
     path = tmp_path / "bilayer.msh"
-    meshmod.write_mesh(grouped, path)
-    back = meshmod.read_mesh(path)
+    meshio_io.write_mesh(grouped, path)
+    back = meshio_io.read_mesh(path)
     assert back.group_names == ("beam", "beam_2") and np.array_equal(back.beam_group, grouped.beam_group)
     reg = [dict(BILAYER[0], group="beam_2")]
     reg[0].pop("z_mm")

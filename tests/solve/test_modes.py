@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import generate2d, mesh as meshmod
 from maepetsc.fem.assembly import Assembler
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.model import beam, units
@@ -62,7 +62,7 @@ def test_free_beam_has_three_rigid_modes(comm):
     """Nothing clamped (the holder released): two translations and the rotation have omega^2 =
     0 (to round-off, relative to the first flexible mode), their shapes are rigid motions, and
     the next mode is a flexible one; target below 0 because J itself is singular."""
-    mesh = meshmod.cantilever_mesh(h_beam=1.25e-3, d_left=0.002, d_right=0.002, d_z=0.004)
+    mesh = generate2d.cantilever_mesh(h_beam=1.25e-3, d_left=0.002, d_right=0.002, d_z=0.004)
     sp = build_spaces(mesh, clamp_x_m=-1.0, air="extension")
     sc = units.scales_for(1e5, 0.005)
     asm = Assembler(mesh, sp, sc.ell_m, PETSc.COMM_WORLD, PETSc, air="extension")

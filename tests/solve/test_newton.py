@@ -23,7 +23,7 @@ def beam_only(mesh):
     e = np.sort(np.concatenate([cells[:, [0, 1]], cells[:, [1, 2]], cells[:, [2, 0]]]), axis=1)
     e = np.unique(e, axis=0)
     on0 = (np.abs(pts[e[:, 0], 0]) < 1e-12) & (np.abs(pts[e[:, 1], 0]) < 1e-12)
-    return meshmod.Mesh(pts, cells, np.zeros(len(cells), dtype=np.int8), e[on0])
+    return meshmod.Mesh(pts, cells, np.zeros(len(cells), dtype=np.int8), {meshmod.OUTER: e[on0]})
 
 
 

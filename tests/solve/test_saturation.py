@@ -5,7 +5,7 @@ import pytest
 
 from kernels.saturation import FROEHLICH, LANGEVIN, magnetisation
 from maepetsc.fem import kelvin
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import generate2d, mesh as meshmod
 from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli
 from tests.solve.helpers import PETSc, cfg, solved_case
@@ -17,7 +17,7 @@ MS = 0.3 * 1.71e6       # sample 4's phi_MS x iron, A/m
 
 @pytest.fixture(scope="module")
 def disc():
-    return kelvin.kelvin_mesh(meshmod.disc_mesh(R=R0, outer_radius=2 * R0, h_disc=R0 / 8, h_far=R0 / 5))
+    return kelvin.kelvin_mesh(generate2d.disc_mesh(R=R0, outer_radius=2 * R0, h_disc=R0 / 8, h_far=R0 / 5))
 
 
 def H_inside(law, H0):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from petsc4py import PETSc
 
-from maepetsc.fem import mesh3d
+from maepetsc.fem import mesh as meshmod
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import quantities
 from maepetsc.solve import loadpath
@@ -101,7 +101,7 @@ def rounded_section(a, b, r):
 def mesh_section(m):
     """Area and second moment about y of the mesh's clamped face (the polygonal section the
     cells have; the half model's half, which gives the same A / I)."""
-    P = m.points[m.facets[mesh3d.CLAMP]]                          # (nf, 3, 3)
+    P = m.points[m.facets[meshmod.CLAMP]]                          # (nf, 3, 3)
     d1, d2 = P[:, 1, 1:] - P[:, 0, 1:], P[:, 2, 1:] - P[:, 0, 1:]
     area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
     z = P[:, :, 2]
