@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 from maepetsc.fem import mesh as meshmod, meshing
-from maepetsc.fem.validate import validate
 from maepetsc.fem.spaces import build_spaces
+from maepetsc.fem.validate import validate
 from maepetsc.model import config as cfgmod
 
 

@@ -7,7 +7,8 @@ rectangular magnets), curves ``'outer'`` (the box's sides or the circle).
 
 Example:
     >>> m = cantilever_mesh(h_beam=1e-3)
-    >>> validate(m)         # maepetsc.fem.validate
+    >>> m.dim, m.cells.shape[1]
+    (2, 3)
 """
 from __future__ import annotations
 

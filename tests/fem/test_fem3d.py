@@ -1,4 +1,4 @@
-"""The 3D fem plumbing: dof maps and Dirichlet sets (spaces3d), the face dual graph, the CSR
+"""The 3D fem plumbing: dof maps and Dirichlet sets (spaces, dim 3), the face dual graph, the CSR
 pattern and the distributed assembly on tetrahedra, checked with the stand-in families of
 tests/fem/tet_loops.py: the uniform field inside a permeable and a remanent sphere, a Taylor
 test of the assembled residual, 1 vs 2 ranks."""

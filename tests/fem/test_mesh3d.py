@@ -102,7 +102,7 @@ def test_second_order_nodes_lie_on_the_rounded_edges():
     assert straight.mean() > 0.9      # the interior and flat-face edges stay straight
 
 
-def test_validate3d_negative_controls(half):
+def test_validate_negative_controls_3d(half):
     bad = dataclasses.replace(half, cells=half.cells.copy())
     bad.cells[3, [1, 2]] = bad.cells[3, [2, 1]]
     with pytest.raises(ValueError, match="inverted"):

@@ -1,9 +1,9 @@
 """Meshes for the magnet tests (gmsh): two discs in a circle, and a mirror-symmetric cantilever."""
 import numpy as np
 
+from maepetsc.fem import generate2d, mesh as meshmod
 from maepetsc.fem.gmshmodel import gmsh_model
 from maepetsc.fem.validate import validate
-from maepetsc.fem import generate2d, mesh as meshmod
 
 
 def _sized(gmsh, curves, h, h_far, grading=0.25, dist_min=0.0):

@@ -1,4 +1,4 @@
-"""The 3D cantilever solved end to end (``Cantilever`` with dim = 3: mesh3d, spaces3d, the tet
+"""The 3D cantilever solved end to end (``Cantilever`` with dim = 3: generate3d, spaces, the tet
 kernels of kernels.loops_tet, MUMPS): rest state, assembled Taylor tests, the gravity sag of a
 slender beam against beam theory, a hard-magnetic wide beam against the 2D model, 1 vs 2 ranks."""
 import math
