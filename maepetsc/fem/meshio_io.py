@@ -222,7 +222,7 @@ def write_vtu(path: str, mesh: Mesh, point_data: dict | None = None, cell_data: 
         cells = [("tetra", mesh.cells)]
     else:
         cells = [("tetra10", np.concatenate([mesh.cells, mesh.edge_nodes], axis=1)[:, _VTK_TET10])]
-    cd = {"region": [mesh.region.astype(np.int32)]}
-    cd.update({k: [_as_3d(v)] for k, v in (cell_data or {}).items()})
+    cd = {k: [_as_3d(v)] for k, v in (cell_data or {}).items()}
+    cd.setdefault("region", [mesh.region.astype(np.int32)])
     pd = {k: _as_3d(v) for k, v in (point_data or {}).items()}
     meshio.write(path, meshio.Mesh(pts, cells, point_data=pd, cell_data=cd), file_format="vtu", compression=None)
