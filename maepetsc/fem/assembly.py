@@ -19,6 +19,7 @@ from kernels.image import assemble_image_cells, image_energy
 from kernels.loops_p2 import min_J2_p2
 from kernels.mass import assemble_mass_cells, mass_reference
 from kernels.motion import assemble_motion_cells_nh
+from kernels.motion_tet import assemble_motion_cells_nh_tet
 from kernels.saturation import assemble_saturation_cells, quadrature as sat_quadrature
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
@@ -66,7 +67,7 @@ class Assembler:
         air: ``"extension"`` (mesh-motion rows in the air) or ``"paper"`` (A W in the air).
         motion_exponent: stiffening exponent p of the mesh-motion operator (stiffness ~ |T|^-p).
         motion_model: ``"linear"`` (``kernels.element.motion_cell``) or ``"neo-hookean"``
-            (``kernels.motion``).
+            (``kernels.motion``; tets ``kernels.motion_tet``).
     """
 
     def __init__(self, mesh, spaces, ell_m, comm, PETSc, air="extension", motion_exponent=1.0,
@@ -79,8 +80,8 @@ class Assembler:
         self.loops = loops                # element loops (tests may pass another implementation)
         sfx = ("_tet" if self.dim == 3 else "") + ("_p2" if self.u_degree == 2 else "")
         self._loop_assemble = getattr(loops, "assemble_energy_cells" + sfx)
-        self._loop_motion = (assemble_motion_cells_nh if motion_model == "neo-hookean"
-                             else getattr(loops, "assemble_motion_cells" + sfx))
+        nh = assemble_motion_cells_nh_tet if self.dim == 3 else assemble_motion_cells_nh
+        self._loop_motion = nh if motion_model == "neo-hookean" else getattr(loops, "assemble_motion_cells" + sfx)
         self._loop_energy = getattr(loops, "energy_cells" + sfx, None)
         self.nd = int(spaces.cell_dofs.shape[1])   # dofs per cell: 12 (P1 u) or 18 (P2 u); 3D 22 or 40
         self.nu = self.nd - int(getattr(spaces, "n_psi_cell", 6))   # u dofs per cell: 6 or 12; 3D 12 or 30

@@ -334,8 +334,7 @@ def _check_dim(c) -> None:
         raise ConfigError(f"box = {c.box!r} mm: in 3D d_z is also the box's half width, must exceed b/2 = {b / 2:g} mm")
     unsupported = [(k, v) for k, v in (("far_field", c.far_field if c.far_field != "box" else None),
                                        ("remanence", c.remanence), ("region", c.region), ("magnet", c.magnet),
-                                       ("ms_law", c.ms_law if c.ms_law != "linear" else None),
-                                       ("motion_model", c.motion_model if c.motion_model != "linear" else None)) if v]
+                                       ("ms_law", c.ms_law if c.ms_law != "linear" else None)) if v]
     if unsupported:
         k, v = unsupported[0]
         raise ConfigError(f"{k} = {v!r} is not available with dim = 3")

@@ -61,7 +61,6 @@ CONFIG_CASES = [
     (["--dim", "3", "--width", "-5"], "width = -5.0 mm: must be > 0"),
     (["--dim", "3", "--symmetry", "half"], "symmetry = 'half': allowed are 'y0', 'none'"),
     (["--dim", "3", "--far-field", "kelvin"], "far_field = 'kelvin' is not available with dim = 3"),
-    (["--dim", "3", "--motion-model", "neo-hookean"], "motion_model = 'neo-hookean' is not available with dim = 3"),
     (["--dim", "3", "--box", "60", "60", "4"], "half width, must exceed b/2 = 5 mm"),
     (["--Mr-angle", "inf"], "Mr_angle = inf: must be finite"),
 ]
