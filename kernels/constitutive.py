@@ -12,6 +12,11 @@ written as φ(J2, s, λ) with J2 = det F and s = |F|². Plane stress: λ(F) solv
 ∂φ/∂λ = 0 (φ is strictly convex in λ > 0, so the root is unique); condensed energy
 W(F) = φ(J2, s, λ(F)), stress dW/dF = ∂φ/∂F, tangent W_FF - W_Fλ W_Fλᵀ / W_λλ.
 
+The other laws of ``kernels.laws`` (W = Ψ(Ī1, Ī2) + κ/2 (J - 1)²) are still φ(J2, s, λ), with
+I1 = s + λ², I2 = J2² + λ² s: ``phi_derivs_law``, ``solve_lambda_law``, ``elastic_point_law``
+(law code first; code 0 runs the Peng–Landel functions above unchanged), and ``*_row`` forms
+that read the law from a parameter row (``kernels.laws.law_of``). Now φ_ss ≠ 0 (Yeoh, Gent).
+
 Magnetic (``c`` = 1 + χ0 in the beam, 1 in air; m0 the reference remanence)::
 
     e_mag(F, g) = -½ c J2 |H|² - (R m0)·H,   H = H0 - F^(-T) g,
@@ -41,9 +46,11 @@ import math
 import numpy as np
 from numba import njit
 
-from .constants import (AIR_EXT, AIR_PAPER, BEAM, LAMBDA_NOT_CONVERGED, NONPOSITIVE_J2,
-                        NOT_FINITE, OK, P_A, P_CHI0, P_GR, P_KAPPA, P_MR, P_MRZ, checked_row)
+from .constants import (AIR_EXT, AIR_PAPER, BEAM, LAMBDA_NOT_CONVERGED, LAW_GENT, LAW_INADMISSIBLE,
+                        LAW_PENG_LANDEL, NONPOSITIVE_J2, NOT_FINITE, OK, P_A, P_CHI0, P_GR, P_MR, P_MRZ,
+                        check_law, checked_row)
 from .jets import jab, jfun, jlin, jmul, jscale, jvar
+from .laws import iso_energy, law_of, needs_lambda_floor, uses_I2
 
 _M = -2.0 / 3.0
 LAMBDA_MAX_IT = 100
@@ -196,6 +203,254 @@ def elastic_energy(F, kappa):
     dW = np.zeros(4)
     d2W = np.zeros((4, 4))
     W, lam, st = elastic_point(x, float(kappa), 2, dW, d2W)
+    return W, dW.reshape(2, 2), d2W, lam, st
+
+
+# ---------------------------------------------------------------- the law library --
+@njit(cache=True, inline="always")
+def _pow_derivs(p, J2, lam):
+    """(λ J2)^p and its derivatives in (J2, λ): (A, A_J, A_l, A_JJ, A_Jl, A_ll)."""
+    A = (lam * J2) ** p
+    return (A, p * A / J2, p * A / lam, p * (p - 1.0) * A / (J2 * J2), p * p * A / (J2 * lam),
+            p * (p - 1.0) * A / (lam * lam))
+
+
+@njit(cache=True, inline="always")
+def _chain2(p1, p2, p11, p12, p22, a1, a2, b1, b2, h1, h2):
+    """∂²Ψ(Ī1, Ī2)/∂u∂v from ∂Ī/∂u = (a1, a2), ∂Ī/∂v = (b1, b2), ∂²Ī/∂u∂v = (h1, h2)."""
+    return p1 * h1 + p2 * h2 + p11 * a1 * b1 + p12 * (a1 * b2 + a2 * b1) + p22 * a2 * b2
+
+
+@njit(cache=True)
+def phi_lambda_law(J2, s, lam, kappa, law, l1, l2, l3):
+    """∂φ/∂λ and ∂²φ/∂λ² of a law at (J2, s, λ), for the λ solve.
+
+    Returns:
+        (status, f, df, side): status OK, or LAW_INADMISSIBLE outside the law's domain (Gent),
+        when ``side`` says where the domain is: Ī1 is convex in λ, so λ is left of the
+        admissible interval if ∂Ī1/∂λ < 0 (side -1) and right of it otherwise (side +1).
+    """
+    A, A_J, A_l, A_JJ, A_Jl, A_ll = _pow_derivs(_M, J2, lam)
+    B1 = s + lam * lam
+    i1 = A * B1
+    i1_l = A_l * B1 + 2.0 * lam * A
+    i1_ll = A_ll * B1 + 4.0 * lam * A_l + 2.0 * A
+    i2 = 0.0
+    i2_l = 0.0
+    i2_ll = 0.0
+    if uses_I2(law):
+        D, D_J, D_l, D_JJ, D_Jl, D_ll = _pow_derivs(2.0 * _M, J2, lam)
+        B2 = J2 * J2 + lam * lam * s
+        i2 = D * B2
+        i2_l = D_l * B2 + 2.0 * lam * s * D
+        i2_ll = D_ll * B2 + 4.0 * lam * s * D_l + 2.0 * s * D
+    st, psi, p1, p2, p11, p12, p22 = iso_energy(law, l1, l2, l3, i1, i2)
+    if st != OK:
+        return st, np.nan, np.nan, -1 if i1_l < 0.0 else 1
+    J = lam * J2
+    f = p1 * i1_l + p2 * i2_l + kappa * (J - 1.0) * J2
+    df = _chain2(p1, p2, p11, p12, p22, i1_l, i2_l, i1_l, i2_l, i1_ll, i2_ll) + kappa * J2 * J2
+    return OK, f, df, 0
+
+
+@njit(cache=True)
+def solve_lambda_law(J2, s, kappa, law, l1, l2, l3):
+    """Plane-stress out-of-plane stretch λ(F) of a law: the minimiser of φ(J2, s, ·).
+
+    Code 0 is ``solve_lambda`` (unchanged). Otherwise the same safeguarded, bracketed Newton,
+    started at J = 1, with three additions (docs/material-laws.md, "The λ solve"):
+
+    - Gent: no admissible λ at all if min_λ Ī1 = 3 (s / (2 J2))^(2/3) >= 3 + Jm
+      (LAW_INADMISSIBLE); an iterate outside the admissible interval moves the bracket end
+      on its side (``phi_lambda_law``'s ``side``) and the next iterate is a bisection.
+    - Mooney–Rivlin with C01 > 0, Yeoh with C20 < 0 (``needs_lambda_floor``): φ is not convex
+      in λ everywhere, but every critical point with J > 1/4 is a strict minimum, so there
+      is at most one there: the bracket starts at λ = 1/(4 J2), and if ∂φ/∂λ >= 0 already
+      there the status is LAMBDA_NOT_CONVERGED (no admissible root).
+    - a Newton step with ∂²φ/∂λ² <= 0 is replaced by bisection.
+
+    Returns:
+        (lam, status), lam NaN unless status is OK.
+    """
+    if law == LAW_PENG_LANDEL:
+        return solve_lambda(J2, s, kappa)
+    if not (math.isfinite(J2) and math.isfinite(s) and math.isfinite(kappa) and math.isfinite(l1)
+            and math.isfinite(l2) and math.isfinite(l3)):
+        return np.nan, NOT_FINITE
+    if J2 <= 0.0:
+        return np.nan, NONPOSITIVE_J2
+    if law < 0:
+        return np.nan, LAW_INADMISSIBLE
+    if law == LAW_GENT and not (3.0 * ((s / (2.0 * J2)) ** (2.0 / 3.0) - 1.0) < l1):
+        return np.nan, LAW_INADMISSIBLE
+    lo = 0.0
+    hi = np.inf
+    if needs_lambda_floor(law, l1, l2):
+        lo = 0.25 / J2
+        st, f, df, side = phi_lambda_law(J2, s, lo, kappa, law, l1, l2, l3)
+        if st != OK or not (f < 0.0):
+            return np.nan, LAMBDA_NOT_CONVERGED
+    lam = 1.0 / J2
+    for _ in range(LAMBDA_MAX_IT):
+        st, f, df, side = phi_lambda_law(J2, s, lam, kappa, law, l1, l2, l3)
+        if st != OK:
+            if side < 0:
+                lo = lam
+            else:
+                hi = lam
+            lam = 0.5 * (lo + hi) if hi < np.inf else 2.0 * max(lam, lo)
+            continue
+        if not math.isfinite(f):
+            return np.nan, NOT_FINITE
+        if f == 0.0:
+            return lam, OK
+        if f < 0.0:
+            lo = lam
+        else:
+            hi = lam
+        new = np.nan
+        if df > 0.0:
+            step = f / df
+            if abs(step) <= 1e-11 * lam:
+                # quadratic convergence: this Newton step lands on the root to round-off
+                return lam - step, OK
+            new = lam - step
+        if not (new > lo and new < hi):
+            new = 0.5 * (lo + hi) if hi < np.inf else 2.0 * max(lam, lo)
+        if hi < np.inf and hi - lo <= 4e-16 * hi:
+            return 0.5 * (lo + hi), OK
+        lam = new
+    return np.nan, LAMBDA_NOT_CONVERGED
+
+
+@njit(cache=True)
+def phi_derivs_law(J2, s, lam, kappa, law, l1, l2, l3):
+    """φ of a law and its partial derivatives in (J2, s, λ) up to second order.
+
+    Returns (status, phi, phi_J, phi_s, phi_l, phi_JJ, phi_Js, phi_Jl, phi_ss, phi_sl, phi_ll);
+    status LAW_INADMISSIBLE (values NaN) outside the law's domain. Code 0 is ``phi_derivs``
+    (φ_ss = 0).
+    """
+    if law == LAW_PENG_LANDEL:
+        phi, p_J, p_s, p_l, p_JJ, p_Js, p_Jl, p_sl, p_ll = phi_derivs(J2, s, lam, kappa)
+        return OK, phi, p_J, p_s, p_l, p_JJ, p_Js, p_Jl, 0.0, p_sl, p_ll
+    # Ī1 = A (s + λ²), A = (λ J2)^(-2/3); derivatives by the product rule
+    A, A_J, A_l, A_JJ, A_Jl, A_ll = _pow_derivs(_M, J2, lam)
+    B1 = s + lam * lam
+    i1 = A * B1
+    i1_J = A_J * B1
+    i1_s = A
+    i1_l = A_l * B1 + 2.0 * lam * A
+    i1_JJ = A_JJ * B1
+    i1_Js = A_J
+    i1_Jl = A_Jl * B1 + 2.0 * lam * A_J
+    i1_sl = A_l
+    i1_ll = A_ll * B1 + 4.0 * lam * A_l + 2.0 * A
+    # Ī2 = D (J2² + λ² s), D = (λ J2)^(-4/3) (Ī2_ss = 0 as Ī1_ss)
+    i2 = i2_J = i2_s = i2_l = i2_JJ = i2_Js = i2_Jl = i2_sl = i2_ll = 0.0
+    if uses_I2(law):
+        D, D_J, D_l, D_JJ, D_Jl, D_ll = _pow_derivs(2.0 * _M, J2, lam)
+        B2 = J2 * J2 + lam * lam * s
+        l2s = lam * lam
+        i2 = D * B2
+        i2_J = D_J * B2 + 2.0 * J2 * D
+        i2_s = l2s * D
+        i2_l = D_l * B2 + 2.0 * lam * s * D
+        i2_JJ = D_JJ * B2 + 4.0 * J2 * D_J + 2.0 * D
+        i2_Js = l2s * D_J
+        i2_Jl = D_Jl * B2 + 2.0 * lam * s * D_J + 2.0 * J2 * D_l
+        i2_sl = l2s * D_l + 2.0 * lam * D
+        i2_ll = D_ll * B2 + 4.0 * lam * s * D_l + 2.0 * s * D
+    st, psi, p1, p2, p11, p12, p22 = iso_energy(law, l1, l2, l3, i1, i2)
+    if st != OK:
+        nan = np.nan
+        return st, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan
+    J = lam * J2
+    U1 = kappa * (J - 1.0)
+    phi = psi + 0.5 * kappa * (J - 1.0) ** 2
+    phi_J = p1 * i1_J + p2 * i2_J + U1 * lam
+    phi_s = p1 * i1_s + p2 * i2_s
+    phi_l = p1 * i1_l + p2 * i2_l + U1 * J2
+    phi_JJ = _chain2(p1, p2, p11, p12, p22, i1_J, i2_J, i1_J, i2_J, i1_JJ, i2_JJ) + kappa * lam * lam
+    phi_Js = _chain2(p1, p2, p11, p12, p22, i1_J, i2_J, i1_s, i2_s, i1_Js, i2_Js)
+    phi_Jl = _chain2(p1, p2, p11, p12, p22, i1_J, i2_J, i1_l, i2_l, i1_Jl, i2_Jl) + kappa * (2.0 * J - 1.0)
+    phi_ss = _chain2(p1, p2, p11, p12, p22, i1_s, i2_s, i1_s, i2_s, 0.0, 0.0)
+    phi_sl = _chain2(p1, p2, p11, p12, p22, i1_s, i2_s, i1_l, i2_l, i1_sl, i2_sl)
+    phi_ll = _chain2(p1, p2, p11, p12, p22, i1_l, i2_l, i1_l, i2_l, i1_ll, i2_ll) + kappa * J2 * J2
+    return OK, phi, phi_J, phi_s, phi_l, phi_JJ, phi_Js, phi_Jl, phi_ss, phi_sl, phi_ll
+
+
+@njit(cache=True)
+def elastic_point_law(x, law, kappa, l1, l2, l3, order, dW, d2W):
+    """``elastic_point`` for a law code and its shape parameters (``kernels.laws``).
+
+    Code 0 calls ``elastic_point`` itself (bit-identical to it). The others: as there, plus the
+    φ_ss term of s = |F|² in the tangent (4 φ_ss F ⊗ F). The condensation needs a strict
+    minimum in λ: ∂²φ/∂λ² <= 0 at the solved λ gives LAMBDA_NOT_CONVERGED.
+
+    Returns:
+        (W, lam, status); W is NaN unless status is OK.
+    """
+    if law == LAW_PENG_LANDEL:
+        return elastic_point(x, kappa, order, dW, d2W)
+    J2 = x[0] * x[3] - x[1] * x[2]
+    s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]
+    lam, st = solve_lambda_law(J2, s, kappa, law, l1, l2, l3)
+    if st != OK:
+        return np.nan, lam, st
+    st, phi, p_J, p_s, p_l, p_JJ, p_Js, p_Jl, p_ss, p_sl, p_ll = phi_derivs_law(J2, s, lam, kappa, law,
+                                                                                l1, l2, l3)
+    if st != OK:
+        return np.nan, lam, st
+    if not (p_ll > 0.0):
+        return np.nan, lam, LAMBDA_NOT_CONVERGED
+    C0 = x[3]
+    C1 = -x[2]
+    C2 = -x[1]
+    C3 = x[0]
+    dW[0] = p_J * C0 + 2.0 * p_s * x[0]
+    dW[1] = p_J * C1 + 2.0 * p_s * x[1]
+    dW[2] = p_J * C2 + 2.0 * p_s * x[2]
+    dW[3] = p_J * C3 + 2.0 * p_s * x[3]
+    if order >= 2:
+        C = (C0, C1, C2, C3)
+        wl = (p_Jl * C0 + 2.0 * p_sl * x[0], p_Jl * C1 + 2.0 * p_sl * x[1],
+              p_Jl * C2 + 2.0 * p_sl * x[2], p_Jl * C3 + 2.0 * p_sl * x[3])
+        inv_ll = 1.0 / p_ll
+        for i in range(4):
+            for j in range(4):
+                d2W[i, j] = (p_JJ * C[i] * C[j] + 2.0 * p_Js * (C[i] * x[j] + x[i] * C[j])
+                             + 4.0 * p_ss * x[i] * x[j] - wl[i] * wl[j] * inv_ll)
+            d2W[i, i] += 2.0 * p_s
+        d2W[0, 3] += p_J
+        d2W[3, 0] += p_J
+        d2W[1, 2] -= p_J
+        d2W[2, 1] -= p_J
+    return phi, lam, OK
+
+
+@njit(cache=True)
+def elastic_point_row(x, params, order, dW, d2W):
+    """``elastic_point_law`` with the law and κ of a parameter row (``kernels.laws.law_of``)."""
+    law, kappa, l1, l2, l3 = law_of(params)
+    return elastic_point_law(x, law, kappa, l1, l2, l3, order, dW, d2W)
+
+
+@njit(cache=True)
+def solve_lambda_row(J2, s, params):
+    """``solve_lambda_law`` with the law and κ of a parameter row."""
+    law, kappa, l1, l2, l3 = law_of(params)
+    return solve_lambda_law(J2, s, kappa, law, l1, l2, l3)
+
+
+def elastic_energy_law(F, kappa, law, law_params=()):
+    """Python wrapper of ``elastic_point_law`` (law by name or code, checked by
+    ``kernels.constants.check_law``): (W, dW/dF (2, 2), d²W/dF² (4, 4), λ, status)."""
+    code, (l1, l2, l3) = check_law(law, law_params, kappa)
+    x = np.ascontiguousarray(F, dtype=np.float64).reshape(4)
+    dW = np.zeros(4)
+    d2W = np.zeros((4, 4))
+    W, lam, st = elastic_point_law(x, code, float(kappa), l1, l2, l3, 2, dW, d2W)
     return W, dW.reshape(2, 2), d2W, lam, st
 
 
@@ -407,7 +662,7 @@ def point_energy_into(x, g, H0, params, kind, order, grad, hess):
     d2W = np.zeros((4, 4))
     W = 0.0
     if st == OK and sW != 0.0:
-        W, lam, st = elastic_point(x, params[P_KAPPA], order, dW, d2W)
+        W, lam, st = elastic_point_row(x, params, order, dW, d2W)
     if st != OK:
         grad[:] = np.nan
         hess[:, :] = np.nan

@@ -5,6 +5,7 @@ Variables: ``x`` = F flattened row-major (``x[3 i + J] = F_iJ``, 9 entries), the
 derivatives are exact closed forms (no finite differences, no jets)::
 
     W(F)      = ½ (J^(-2/3) I1 - 3) + κ/2 (J - 1)²,  J = det F, I1 = |F|²   (Peng–Landel)
+              = Ψ(Ī1, Ī2) + κ/2 (J - 1)²   (any law of ``kernels.laws``: ``elastic3d_law``)
     e_mag     = -½ c J |H|² - (R m0)·H,  H = H0 - F^(-T) g,  F = R U (polar)
     e(F, g)   = s_W W(F) + e_mag(F, g)
 
@@ -38,9 +39,10 @@ import math
 import numpy as np
 from numba import njit
 
-from .constants import (LAMBDA_NOT_CONVERGED, NONPOSITIVE_J2, NOT_FINITE, OK, P_KAPPA,
+from .constants import (LAMBDA_NOT_CONVERGED, LAW_PENG_LANDEL, NONPOSITIVE_J2, NOT_FINITE, OK, check_law,
                         checked_row)
 from .constitutive import kind_coefficients
+from .laws import iso_energy, law_of, uses_I2
 
 _M = -2.0 / 3.0
 POLAR_MAX_IT = 60
@@ -114,6 +116,104 @@ def elastic3d(x, J, K, kappa, order, dW, d2W):
                             v += 2.0 * p_s
                         d2W[a, b] = v
     return phi
+
+
+@njit(cache=True)
+def elastic3d_law(x, J, K, law, kappa, l1, l2, l3, order, dW, d2W):
+    """W(F), dW/dF (9) and, if order >= 2, d²W/dF² (9, 9) of a law (``kernels.laws``); J = det F
+    > 0 and K = F^(-1) given. Code 0 is ``elastic3d`` (bit-identical). Returns (W, status),
+    status LAW_INADMISSIBLE (W NaN) outside the law's domain.
+
+    W = φ(J, s, t) with s = |F|² = I1, t = I2 = ½ (s² - |FᵀF|²) (only if ``uses_I2``):
+    ∂t/∂F = 2 s F - 2 F C (C = FᵀF) and ∂²t/∂F_aB ∂F_cD = 4 F_aB F_cD + 2 s δ_ac δ_BD
+    - 2 δ_ac C_DB - 2 F_aD F_cB - 2 (F Fᵀ)_ac δ_BD.
+    """
+    if law == LAW_PENG_LANDEL:
+        return elastic3d(x, J, K, kappa, order, dW, d2W), OK
+    s = 0.0
+    for a in range(9):
+        s += x[a] * x[a]
+    A = J ** _M
+    A_J = _M * A / J
+    A_JJ = _M * (_M - 1.0) * A / (J * J)
+    i1 = A * s
+    t = 0.0
+    D = D_J = D_JJ = 0.0
+    with_t = uses_I2(law)
+    C = np.empty((3, 3))
+    Bm = np.empty((3, 3))
+    T = np.empty(9)
+    if with_t:
+        for i in range(3):
+            for j in range(3):
+                c = 0.0
+                b = 0.0
+                for k in range(3):
+                    c += x[3 * k + i] * x[3 * k + j]
+                    b += x[3 * i + k] * x[3 * j + k]
+                C[i, j] = c
+                Bm[i, j] = b
+        cc = 0.0
+        for i in range(3):
+            for j in range(3):
+                cc += C[i, j] * C[i, j]
+        t = 0.5 * (s * s - cc)
+        for a in range(3):
+            for B in range(3):
+                v = 0.0
+                for Dd in range(3):
+                    v += x[3 * a + Dd] * C[Dd, B]
+                T[3 * a + B] = 2.0 * s * x[3 * a + B] - 2.0 * v
+        q = 2.0 * _M
+        D = J ** q
+        D_J = q * D / J
+        D_JJ = q * (q - 1.0) * D / (J * J)
+    st, psi, p1, p2, p11, p12, p22 = iso_energy(law, l1, l2, l3, i1, D * t)
+    if st != OK:
+        return np.nan, st
+    i1_J = A_J * s
+    i2_J = D_J * t
+    phi = psi + 0.5 * kappa * (J - 1.0) ** 2
+    p_J = p1 * i1_J + p2 * i2_J + kappa * (J - 1.0)
+    p_s = p1 * A
+    p_t = p2 * D
+    p_JJ = (p1 * A_JJ * s + p2 * D_JJ * t + p11 * i1_J * i1_J + 2.0 * p12 * i1_J * i2_J
+            + p22 * i2_J * i2_J + kappa)
+    p_Js = p1 * A_J + (p11 * i1_J + p12 * i2_J) * A
+    p_ss = p11 * A * A
+    p_Jt = p2 * D_J + (p12 * i1_J + p22 * i2_J) * D
+    p_st = p12 * A * D
+    p_tt = p22 * D * D
+    for k in range(3):
+        for L in range(3):
+            a = 3 * k + L
+            dW[a] = p_J * J * K[L, k] + 2.0 * p_s * x[a]
+            if with_t:
+                dW[a] += p_t * T[a]
+    if order >= 2:
+        for k in range(3):
+            for L in range(3):
+                a = 3 * k + L
+                Da = J * K[L, k]
+                for m in range(3):
+                    for N in range(3):
+                        b = 3 * m + N
+                        Db = J * K[N, m]
+                        v = (p_JJ * Da * Db + 2.0 * p_Js * (Da * x[b] + x[a] * Db)
+                             + 4.0 * p_ss * x[a] * x[b]
+                             + p_J * J * (K[L, k] * K[N, m] - K[L, m] * K[N, k]))
+                        if a == b:
+                            v += 2.0 * p_s
+                        if with_t:
+                            h2 = 4.0 * x[a] * x[b] - 2.0 * x[3 * k + N] * x[3 * m + L]
+                            if k == m:
+                                h2 += 2.0 * (s if L == N else 0.0) - 2.0 * C[N, L]
+                            if L == N:
+                                h2 -= 2.0 * Bm[k, m]
+                            v += (p_Jt * (Da * T[b] + T[a] * Db) + 2.0 * p_st * (x[a] * T[b] + T[a] * x[b])
+                                  + p_tt * T[a] * T[b] + p_t * h2)
+                        d2W[a, b] = v
+    return phi, OK
 
 
 # ---------------------------------------------------------------- polar ------------
@@ -270,10 +370,10 @@ def make_ff_scratch():
 
 
 @njit(cache=True)
-def f_state(x, kappa, sW, m0, has_rem, order, S):
-    """Everything at F that does not depend on g: returns (status, J, W). ``S`` from
-    ``make_state``; the elastic part is skipped when sW == 0, the polar part without
-    remanence."""
+def f_state(x, params, sW, m0, has_rem, order, S):
+    """Everything at F that does not depend on g: returns (status, J, W). ``params``: the cell's
+    parameter row (κ and the elastic law, ``kernels.laws.law_of``); ``S`` from ``make_state``;
+    the elastic part is skipped when sW == 0, the polar part without remanence."""
     K, dW, d2W, R, U, Ai, om, t, q, w1, w2, rm0, Kr, dr, Kdr, v, M, Hv, wv = S
     for a in range(9):
         if not math.isfinite(x[a]):
@@ -285,7 +385,10 @@ def f_state(x, kappa, sW, m0, has_rem, order, S):
         return NONPOSITIVE_J2, J, np.nan
     W = 0.0
     if sW != 0.0:
-        W = elastic3d(x, J, K, kappa, order, dW, d2W)
+        law, kappa, l1, l2, l3 = law_of(params)
+        W, st = elastic3d_law(x, J, K, law, kappa, l1, l2, l3, order, dW, d2W)
+        if st != OK:
+            return st, J, np.nan
     if has_rem:
         st = polar_state(x, m0, order, R, U, Ai, om, t, q, w1, w2)
         if st != OK:
@@ -438,7 +541,7 @@ def point_energy3d_into(x, g, H0, params, kind, order, grad, hess):
     J = np.nan
     W = np.nan
     if st == OK:
-        st, J, W = f_state(x, params[P_KAPPA], sW, m0, has_rem, order, S)
+        st, J, W = f_state(x, params, sW, m0, has_rem, order, S)
     if st != OK:
         grad[:] = np.nan
         hess[:, :] = np.nan
@@ -461,6 +564,21 @@ def point_energy3d(F, g, H0, params, kind):
                                 np.ascontiguousarray(H0, dtype=np.float64), checked_row(params),
                                 int(kind), 2, grad, hess)
     return e, grad, hess, st
+
+
+def elastic_energy3d_law(F, kappa, law, law_params=()):
+    """Python wrapper of ``elastic3d_law`` (law by name or code, checked by
+    ``kernels.constants.check_law``): (W, dW/dF (3, 3), d²W/dF² (9, 9) row-major, status)."""
+    code, (l1, l2, l3) = check_law(law, law_params, kappa)
+    x = np.ascontiguousarray(F, dtype=np.float64).reshape(9)
+    K = np.zeros((3, 3))
+    J = inverse3(x, K)
+    if not (J > 0.0):
+        return np.nan, np.full((3, 3), np.nan), np.full((9, 9), np.nan), NONPOSITIVE_J2
+    dW = np.zeros(9)
+    d2W = np.zeros((9, 9))
+    W, st = elastic3d_law(x, J, K, code, float(kappa), l1, l2, l3, 2, dW, d2W)
+    return W, dW.reshape(3, 3), d2W, st
 
 
 def polar_rotation3d(F):
