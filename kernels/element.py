@@ -26,10 +26,10 @@ from numba import njit
 
 from .basis import p2_grads
 from .constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_CHI0,
-                        P_GAMMA, P_KAPPA, P_MR, P_MRZ, checked_row)
-from .constitutive import (JA, JB0, JB1, JG00, JG01, JG11, N_JETS, elastic_point,
+                        P_GAMMA, P_MR, P_MRZ, checked_row)
+from .constitutive import (JA, JB0, JB1, JG00, JG01, JG11, N_JETS, elastic_point_row,
                            kind_coefficients, magnetic_coefficients, point_energy_into,
-                           polar_rotation, solve_lambda)
+                           polar_rotation, solve_lambda_row)
 from .quadrature import triangle_rule
 
 
@@ -144,7 +144,7 @@ def energy_cell(xe, ue, pe, kind, params, H0, want_jac, re, Ke,
     # elastic part (once per cell)
     W = 0.0
     if sW != 0.0:
-        W, lam, st = elastic_point(x, params[P_KAPPA], order, dW, d2W)
+        W, lam, st = elastic_point_row(x, params, order, dW, d2W)
         if st != OK:
             return np.nan, st
     else:
@@ -449,7 +449,7 @@ def fields_cell(xe, ue, pe, kind, params, H0, Fo, Eo, Ho, Bo):
             Eo[I, J] = 0.5 * (x[I] * x[J] + x[2 + I] * x[2 + J] - (1.0 if I == J else 0.0))
     J2 = x[0] * x[3] - x[1] * x[2]
     s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]
-    lam, st = solve_lambda(J2, s, params[P_KAPPA])
+    lam, st = solve_lambda_row(J2, s, params)
     gh0 = 0.0
     gh1 = 0.0
     for a in range(6):

@@ -47,10 +47,10 @@ from numba import njit
 
 from .basis import p2_grads
 from .constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_CHI0,
-                        P_GAMMA, P_KAPPA, P_MR, P_MRZ, checked_row)
-from .constitutive import (JA, JB0, JB1, JG00, JG01, JG11, N_JETS, elastic_point,
+                        P_GAMMA, P_MR, P_MRZ, checked_row)
+from .constitutive import (JA, JB0, JB1, JG00, JG01, JG11, N_JETS, elastic_point_row,
                            kind_coefficients, magnetic_coefficients, polar_rotation,
-                           solve_lambda)
+                           solve_lambda_row)
 from .element import MOTION_LAMBDA, MOTION_MU, geometry
 from .quadrature import triangle_rule
 
@@ -219,7 +219,6 @@ def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
     c, m0x, m0y, sW = kind_coefficients(kind, params)
     m0[0] = m0x
     m0[1] = m0y
-    kappa = params[P_KAPPA]
     for r in range(N_DOF):
         re[r] = 0.0
     if want_jac:
@@ -232,7 +231,7 @@ def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
         point_fields(ue, pe, dN, x, g)
         W = 0.0
         if sW != 0.0:
-            W, lam, st = elastic_point(x, kappa, order, dW, d2W)
+            W, lam, st = elastic_point_row(x, params, order, dW, d2W)
             if st != OK:
                 return np.nan, st
         magnetic_coefficients(x, c, m0, H0, order, V, G, H)
@@ -441,7 +440,7 @@ def fields_cell_p2(xe, ue, pe, kind, params, H0, Fo, Eo, Ho, Bo):
             Eo[I, J] = 0.5 * (x[I] * x[J] + x[2 + I] * x[2 + J] - (1.0 if I == J else 0.0))
     J2 = x[0] * x[3] - x[1] * x[2]
     s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]
-    lam, st = solve_lambda(J2, s, params[P_KAPPA])
+    lam, st = solve_lambda_row(J2, s, params)
     g0 = g[0]
     g1 = g[1]
     Ho[0] = H0[0] - (x[3] * g0 - x[2] * g1) / J2

@@ -35,7 +35,7 @@ from numba import njit
 
 from .basis_tet import TET10_EDGES, tet_p2_grads
 from .constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_CHI0, P_GAMMA,
-                        P_KAPPA, P_MR, P_MRZ, checked_row)
+                        P_MR, P_MRZ, checked_row)
 from .constitutive import kind_coefficients
 from .constitutive3d import (POLAR_NOT_CONVERGED, f_state, ff_block, inverse3, make_ff_scratch, make_state,
                              point_assemble, point_ff, polar3)
@@ -273,7 +273,6 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
     m0[1] = 0.0
     m0[2] = m0z
     has_rem = m0x != 0.0 or m0z != 0.0
-    kappa = params[P_KAPPA]
     for r in range(ndof):
         re[r] = 0.0
     if want_jac:
@@ -289,7 +288,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
             m1[:] = 0.0
             Qm[:, :] = 0.0
             kfp[:, :] = 0.0
-        st, J, W = f_state(x, kappa, sW, m0, has_rem, order, S)
+        st, J, W = f_state(x, params, sW, m0, has_rem, order, S)
         if st != OK:
             return np.nan, st
     for q in range(nq):
@@ -299,7 +298,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
                 for k in range(3):
                     dNu[a, k] = dNp[a, k]
             deformation_tet(ue, dNu, nu, x)
-            st, J, W = f_state(x, kappa, sW, m0, has_rem, order, S)
+            st, J, W = f_state(x, params, sW, m0, has_rem, order, S)
             if st != OK:
                 return np.nan, st
         for k in range(3):
