@@ -381,18 +381,9 @@ def phi_derivs_law(J2, s, lam, kappa, law, l1, l2, l3):
 
 
 @njit(cache=True)
-def elastic_point_law(x, law, kappa, l1, l2, l3, order, dW, d2W):
-    """``elastic_point`` for a law code and its shape parameters (``kernels.laws``).
-
-    Code 0 calls ``elastic_point`` itself (bit-identical to it). The others: as there, plus the
-    φ_ss term of s = |F|² in the tangent (4 φ_ss F ⊗ F). The condensation needs a strict
-    minimum in λ: ∂²φ/∂λ² <= 0 at the solved λ gives LAMBDA_NOT_CONVERGED.
-
-    Returns:
-        (W, lam, status); W is NaN unless status is OK.
-    """
-    if law == LAW_PENG_LANDEL:
-        return elastic_point(x, kappa, order, dW, d2W)
+def elastic_point_general(x, law, kappa, l1, l2, l3, order, dW, d2W):
+    """``elastic_point_law`` for the laws other than code 0 (a separate function, so that the
+    code-0 path of the callers stays as small as ``elastic_point`` and is inlined as before)."""
     J2 = x[0] * x[3] - x[1] * x[2]
     s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]
     lam, st = solve_lambda_law(J2, s, kappa, law, l1, l2, l3)
@@ -430,16 +421,38 @@ def elastic_point_law(x, law, kappa, l1, l2, l3, order, dW, d2W):
 
 
 @njit(cache=True)
+def elastic_point_law(x, law, kappa, l1, l2, l3, order, dW, d2W):
+    """``elastic_point`` for a law code and its shape parameters (``kernels.laws``).
+
+    Code 0 calls ``elastic_point`` itself (bit-identical to it). The others: as there, plus the
+    φ_ss term of s = |F|² in the tangent (4 φ_ss F ⊗ F). The condensation needs a strict
+    minimum in λ: ∂²φ/∂λ² <= 0 at the solved λ gives LAMBDA_NOT_CONVERGED.
+
+    Returns:
+        (W, lam, status); W is NaN unless status is OK.
+    """
+    if law == LAW_PENG_LANDEL:
+        return elastic_point(x, kappa, order, dW, d2W)
+    return elastic_point_general(x, law, kappa, l1, l2, l3, order, dW, d2W)
+
+
+# the row forms are what the element kernels call: inlined (Numba IR) so that the code-0 path
+# costs one length check and one comparison more than a direct call of elastic_point
+@njit(cache=True, inline="always")
 def elastic_point_row(x, params, order, dW, d2W):
     """``elastic_point_law`` with the law and κ of a parameter row (``kernels.laws.law_of``)."""
     law, kappa, l1, l2, l3 = law_of(params)
-    return elastic_point_law(x, law, kappa, l1, l2, l3, order, dW, d2W)
+    if law == LAW_PENG_LANDEL:
+        return elastic_point(x, kappa, order, dW, d2W)
+    return elastic_point_general(x, law, kappa, l1, l2, l3, order, dW, d2W)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_lambda_row(J2, s, params):
     """``solve_lambda_law`` with the law and κ of a parameter row."""
     law, kappa, l1, l2, l3 = law_of(params)
+    if law == LAW_PENG_LANDEL:
+        return solve_lambda(J2, s, kappa)
     return solve_lambda_law(J2, s, kappa, law, l1, l2, l3)
 
 

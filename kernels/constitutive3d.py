@@ -122,14 +122,21 @@ def elastic3d(x, J, K, kappa, order, dW, d2W):
 def elastic3d_law(x, J, K, law, kappa, l1, l2, l3, order, dW, d2W):
     """W(F), dW/dF (9) and, if order >= 2, d²W/dF² (9, 9) of a law (``kernels.laws``); J = det F
     > 0 and K = F^(-1) given. Code 0 is ``elastic3d`` (bit-identical). Returns (W, status),
-    status LAW_INADMISSIBLE (W NaN) outside the law's domain.
+    status LAW_INADMISSIBLE (W NaN) outside the law's domain."""
+    if law == LAW_PENG_LANDEL:
+        return elastic3d(x, J, K, kappa, order, dW, d2W), OK
+    return elastic3d_general(x, J, K, law, kappa, l1, l2, l3, order, dW, d2W)
+
+
+@njit(cache=True)
+def elastic3d_general(x, J, K, law, kappa, l1, l2, l3, order, dW, d2W):
+    """``elastic3d_law`` for the codes other than 0 (separate: ``f_state``'s code-0 path stays
+    that of ``elastic3d``).
 
     W = φ(J, s, t) with s = |F|² = I1, t = I2 = ½ (s² - |FᵀF|²) (only if ``uses_I2``):
     ∂t/∂F = 2 s F - 2 F C (C = FᵀF) and ∂²t/∂F_aB ∂F_cD = 4 F_aB F_cD + 2 s δ_ac δ_BD
     - 2 δ_ac C_DB - 2 F_aD F_cB - 2 (F Fᵀ)_ac δ_BD.
     """
-    if law == LAW_PENG_LANDEL:
-        return elastic3d(x, J, K, kappa, order, dW, d2W), OK
     s = 0.0
     for a in range(9):
         s += x[a] * x[a]
@@ -386,9 +393,12 @@ def f_state(x, params, sW, m0, has_rem, order, S):
     W = 0.0
     if sW != 0.0:
         law, kappa, l1, l2, l3 = law_of(params)
-        W, st = elastic3d_law(x, J, K, law, kappa, l1, l2, l3, order, dW, d2W)
-        if st != OK:
-            return st, J, np.nan
+        if law == LAW_PENG_LANDEL:
+            W = elastic3d(x, J, K, kappa, order, dW, d2W)
+        else:
+            W, st = elastic3d_general(x, J, K, law, kappa, l1, l2, l3, order, dW, d2W)
+            if st != OK:
+                return st, J, np.nan
     if has_rem:
         st = polar_state(x, m0, order, R, U, Ai, om, t, q, w1, w2)
         if st != OK:

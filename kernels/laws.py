@@ -28,7 +28,7 @@ from .constants import (LAW_GENT, LAW_INADMISSIBLE, LAW_MOONEY_RIVLIN, LAW_NAMES
 N_LAWS = len(LAW_NAMES)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def law_of(params):
     """(law, kappa, l1, l2, l3) of a parameter row. A row of the 7 base columns (no law
     columns) is Peng–Landel; a code that is not a law's gives -1 (the kernels then return

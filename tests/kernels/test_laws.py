@@ -287,8 +287,8 @@ def test_uniaxial_tension_nearly_incompressible(case):
     Cauchy stress; with σ2 = σ3 = 0, P11 = J σ1 / λ = g(λ̄)/λ exactly, and the pressure is
     κ (J - 1) = σ1 / 3. So J = 1 + δ, δ = σ1/(3κ) (≈ 5e-5 here), and
     P11 / P_inc(λ) - 1 = -(δ/3) λ g'(λ)/g(λ) + O(δ²): we require the computed deviation to match
-    this first-order value to 2 % (O(δ²)/δ ≈ 1e-4), i.e. |P11/P_inc - 1| <= 1.02 (δ/3) λ g'/g
-    (3e-5 .. 1e-4 for these laws). The exact identities (P11 = g(λ̄)/λ, κ (J - 1) = σ1/3) are
+    this first-order value to 0.1 % (the O(δ²) rest is a few δ ≈ 2.5e-4 of it), i.e.
+    |P11/P_inc - 1| <= 1.001 (δ/3) λ g'/g (2.7e-5 .. 1.0e-4 for these laws). The exact identities (P11 = g(λ̄)/λ, κ (J - 1) = σ1/3) are
     checked to round-off, in 2D (λ2 = λ3: the lateral stretches agree) and in 3D.
     """
     kappa, l = 1e4, 1.5
@@ -303,7 +303,7 @@ def test_uniaxial_tension_nearly_incompressible(case):
     assert abs(t - lam) < 1e-12 and abs(a - t) < 1e-12        # isotropy: equal lateral stretches
     for P11, J in ((P[0, 0], l * t * lam), (P3[0, 0], l * a * a)):
         rel = P11 / Pi - 1
-        assert abs(rel - pred) <= 0.02 * abs(pred), (rel, pred)
+        assert abs(rel - pred) <= 1e-3 * abs(pred), (rel, pred)
         lb = J ** (-1 / 3) * l
         assert abs(P11 - lb * p_incompressible(case, lb) / l) < 1e-10 * P11
         assert abs(kappa * (J - 1) - P11 * l / J / 3) < 1e-8 * P11
