@@ -61,7 +61,7 @@ LAW_PARAMS = ((), ("C01",), ("C20", "C30"), ("Jm",))
 
 # names of the kernels' law choices; a law's code is its index
 MOTION_MODELS = ("linear", "neo-hookean")          # mesh motion of the extension air (kernels.motion)
-LAW_NAMES = ("linear", "froehlich", "langevin")    # soft-magnetic law M(|H|) (kernels.saturation)
+MS_LAW_NAMES = ("linear", "froehlich", "langevin")  # soft-magnetic law M(|H|) (kernels.saturation)
 
 # status flags (0 = fine; larger = worse; a cell keeps the largest it meets)
 OK = 0

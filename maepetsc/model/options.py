@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-from kernels.constants import LAW_NAMES, MOTION_MODELS
+from kernels.constants import MS_LAW_NAMES, MOTION_MODELS
 
 
 class Option(StrEnum):
@@ -59,7 +59,7 @@ class MeshUnit(Option):
 # the kernels' own lists (a law's code is its index there)
 MotionModel = Option("MotionModel", {n.upper().replace("-", "_"): n for n in MOTION_MODELS})
 MotionModel.__doc__ = "Mesh motion of the extension air (kernels.motion)."
-MsLaw = Option("MsLaw", {n.upper(): n for n in LAW_NAMES})
+MsLaw = Option("MsLaw", {n.upper(): n for n in MS_LAW_NAMES})
 MsLaw.__doc__ = "Soft-magnetic law of the beam (kernels.saturation; 'linear' is the paper's chi0)."
 
 

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from kernels.constants import LAW_NAMES
+from kernels.constants import MS_LAW_NAMES
 from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod
 from maepetsc.fem.assembly import Assembler, cell_kinds
 from maepetsc.fem.meshing import make_mesh
@@ -124,7 +124,7 @@ class Cantilever:
         if law != MsLaw.LINEAR:
             # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation
             # cells; one soft material (config: no [[region]] with a saturating law)
-            self.asm.set_saturation(LAW_NAMES.index(law), float(p[:, units.CHI0].max()),
+            self.asm.set_saturation(MS_LAW_NAMES.index(law), float(p[:, units.CHI0].max()),
                                     float(self.scales.field(self.material["Ms"])))
             p[:, units.CHI0] = 0.0
         h = float(self.scales.field(H0_A_per_m))

@@ -438,7 +438,7 @@ def test_the_law_reaches_the_element_kernels(rng, case):
               cell_fields_p2(xe[None], (p2_nodes(xe) @ D.T).reshape(1, 12), np.zeros((1, 6)),
                              np.array([BEAM], np.int32), np.zeros(1, np.int32), row[None], np.zeros(2)))
     for out in fields:
-        assert out[-1][0] == OK and abs(out[1][0] - lam) < 1e-13 * lam
+        assert out.status[0] == OK and abs(out.lam[0] - lam) < 1e-13 * lam
     xt = np.array([[0.0, 0.0, 0.0], [1.0, 0.1, 0.0], [0.2, 0.9, 0.1], [0.1, 0.2, 1.0]])
     vol = abs(np.linalg.det((xt[1:] - xt[0]).T)) / 6
     F3 = states3(rng, case)[2]
