@@ -47,10 +47,10 @@ from numba import njit
 
 from .basis import p2_grads
 from .constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_CHI0,
-                        P_GAMMA, P_KAPPA, P_MR, P_MRZ, checked_row)
-from .constitutive import (JA, JB0, JB1, JG00, JG01, JG11, N_JETS, elastic_point,
+                        P_GAMMA, P_MR, P_MRZ, checked_row)
+from .constitutive import (JA, JB0, JB1, JG00, JG01, JG11, N_JETS, elastic_point_row,
                            kind_coefficients, magnetic_coefficients, polar_rotation,
-                           solve_lambda)
+                           solve_lambda_row)
 from .element import MOTION_LAMBDA, MOTION_MU, geometry
 from .quadrature import triangle_rule
 
@@ -126,7 +126,7 @@ def point_fields(ue, pe, dN, x, g):
 
 @njit(cache=True)
 def make_scratch_p2():
-    """Work arrays of ``energy_cell_p2`` (allocate once per batched call)."""
+    """Work arrays of ``energy_cell_p2`` (allocate once per batched call), as a tuple."""
     V = np.empty(N_JETS)
     G = np.empty((N_JETS, 4))
     H = np.empty((N_JETS, 4, 4))
@@ -187,21 +187,21 @@ def mirror_upper(Ke):
 
 
 @njit(cache=True)
-def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
-                   V, G, H, dW, d2W, x, g, dN, m0, y, hy, T):
+def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke, scratch):
     """Energy, residual (18) and optionally Jacobian (18, 18) of one P2/P2 cell.
 
     Args:
         xe (3, 2) reference vertices (counter-clockwise); ue (12,), pe (6,) element dofs;
         kind BEAM/AIR_EXT/AIR_PAPER; params (N_PARAMS,); H0 (2,); want_jac: bool;
         qw (nq,), qdN (nq, 2, 6): quadrature rule (``select_rule``/``rule_p2``);
-        re (18,), Ke (18, 18): outputs (overwritten); the rest: ``make_scratch_p2()``.
+        re (18,), Ke (18, 18): outputs (overwritten); scratch: ``make_scratch_p2()``.
 
     Returns:
         (energy, status): BAD_GEOMETRY, NOT_FINITE (non-finite dofs or result),
         NONPOSITIVE_J2 (det F <= 0 at any quadrature point), LAMBDA_NOT_CONVERGED;
         on a bad status the outputs are undefined.
     """
+    V, G, H, dW, d2W, x, g, dN, m0, y, hy, T = scratch
     det, G00, G01, G10, G11 = geometry(xe)
     if not (det > 0.0 and math.isfinite(det)):
         return np.nan, BAD_GEOMETRY
@@ -219,7 +219,6 @@ def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
     c, m0x, m0y, sW = kind_coefficients(kind, params)
     m0[0] = m0x
     m0[1] = m0y
-    kappa = params[P_KAPPA]
     for r in range(N_DOF):
         re[r] = 0.0
     if want_jac:
@@ -232,7 +231,7 @@ def energy_cell_p2(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, re, Ke,
         point_fields(ue, pe, dN, x, g)
         W = 0.0
         if sW != 0.0:
-            W, lam, st = elastic_point(x, kappa, order, dW, d2W)
+            W, lam, st = elastic_point_row(x, params, order, dW, d2W)
             if st != OK:
                 return np.nan, st
         magnetic_coefficients(x, c, m0, H0, order, V, G, H)
@@ -312,7 +311,7 @@ def element_energy_p2(xe, ue, pe, kind, params, H0, want_jac=True, degree=QUAD_D
     e, st = energy_cell_p2(np.asarray(xe, dtype=np.float64), np.asarray(ue, dtype=np.float64),
                            np.asarray(pe, dtype=np.float64), int(kind),
                            checked_row(params), np.asarray(H0, dtype=np.float64),
-                           bool(want_jac), qw, qdN, re, Ke, *make_scratch_p2())
+                           bool(want_jac), qw, qdN, re, Ke, make_scratch_p2())
     return e, re, Ke, st
 
 
@@ -441,7 +440,7 @@ def fields_cell_p2(xe, ue, pe, kind, params, H0, Fo, Eo, Ho, Bo):
             Eo[I, J] = 0.5 * (x[I] * x[J] + x[2 + I] * x[2 + J] - (1.0 if I == J else 0.0))
     J2 = x[0] * x[3] - x[1] * x[2]
     s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]
-    lam, st = solve_lambda(J2, s, params[P_KAPPA])
+    lam, st = solve_lambda_row(J2, s, params)
     g0 = g[0]
     g1 = g[1]
     Ho[0] = H0[0] - (x[3] * g0 - x[2] * g1) / J2

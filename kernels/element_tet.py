@@ -35,7 +35,7 @@ from numba import njit
 
 from .basis_tet import TET10_EDGES, tet_p2_grads
 from .constants import (BAD_GEOMETRY, BEAM, NONPOSITIVE_J2, NOT_FINITE, OK, P_CHI0, P_GAMMA,
-                        P_KAPPA, P_MR, P_MRZ, checked_row)
+                        P_MR, P_MRZ, checked_row)
 from .constitutive import kind_coefficients
 from .constitutive3d import (POLAR_NOT_CONVERGED, f_state, ff_block, inverse3, make_ff_scratch, make_state,
                              point_assemble, point_ff, polar3)
@@ -273,7 +273,6 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
     m0[1] = 0.0
     m0[2] = m0z
     has_rem = m0x != 0.0 or m0z != 0.0
-    kappa = params[P_KAPPA]
     for r in range(ndof):
         re[r] = 0.0
     if want_jac:
@@ -289,7 +288,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
             m1[:] = 0.0
             Qm[:, :] = 0.0
             kfp[:, :] = 0.0
-        st, J, W = f_state(x, kappa, sW, m0, has_rem, order, S)
+        st, J, W = f_state(x, params, sW, m0, has_rem, order, S)
         if st != OK:
             return np.nan, st
     for q in range(nq):
@@ -299,7 +298,7 @@ def energy_cell_tet(xe, ue, pe, kind, params, H0, want_jac, qw, qdN, p2u, re, Ke
                 for k in range(3):
                     dNu[a, k] = dNp[a, k]
             deformation_tet(ue, dNu, nu, x)
-            st, J, W = f_state(x, kappa, sW, m0, has_rem, order, S)
+            st, J, W = f_state(x, params, sW, m0, has_rem, order, S)
             if st != OK:
                 return np.nan, st
         for k in range(3):
@@ -388,6 +387,18 @@ def fold_midside_rows_tet(re, Ke, fold_e, w, want_jac):
                 if want_jac:
                     for j in range(N_DOF_TET_P2):
                         Ke[3 * c + i, j] += w * Ke[3 * m + i, j]
+
+
+@njit(cache=True)
+def min_J_cell_tet(xe, ue, G, dN, x):
+    """det F of a P1-u cell (dN (4, 3) or larger scratch); NaN for an inverted/degenerate
+    reference tet."""
+    det = geometry_tet(xe, G)
+    if not (det > 0.0 and math.isfinite(det)):
+        return np.nan
+    p1_grads_tet(G, dN)
+    deformation_tet(ue, dN, 4, x)
+    return _det9(x)
 
 
 @njit(cache=True)

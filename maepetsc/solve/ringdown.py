@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from maepetsc.model import units
-from maepetsc.post import quantities
-from maepetsc.solve.newton import mumps_defaults
+from maepetsc.solve import quantities
+from maepetsc.solve.mumps import mumps_defaults
 
 TS_DEFAULTS = {
     "ts_alpha_radius": 1.0,

@@ -6,7 +6,7 @@ import pytest
 from petsc4py import PETSc
 
 from maepetsc.model import config as cfgmod
-from maepetsc.post import quantities
+from maepetsc.solve import quantities
 from maepetsc.solve.problem import Cantilever
 
 # the small 3D case of tests/solve/test_solve3d.py
@@ -14,7 +14,7 @@ SMALL = {"dim": 3, "h_beam": 2.5, "box": [20.0, 20.0, 30.0], "h_far": 10.0}
 
 
 def _case(**kw):
-    return Cantilever(cfgmod.validate({**SMALL, **kw}), PETSc, allow_3d=True)
+    return Cantilever(cfgmod.validate({**SMALL, **kw}), PETSc)
 
 
 @pytest.mark.parametrize("u_degree", [1, 2])
