@@ -17,7 +17,7 @@ from maepetsc.model.keys import (A_MM, CORNER_RADIUS_MM, DIM3_KEYS, ETA_KEY, GEN
                                  Key, _coerce, allowed_text, beam_mm, check_allowed, check_table, defaults,
                                  field_list, load_toml, split_keys)
 from maepetsc.model.meshspec import MeshSpec
-from maepetsc.model.options import Air, FarField, LinearSolver, MotionModel, MsLaw, Params, Symmetry, allowed
+from maepetsc.model.options import Air, FarField, LinearSolver, MsLaw, Params, Symmetry, allowed
 
 # the keys' schema is re-exported: callers read a configuration and its keys through this module
 __all__ = ["A_MM", "DIM3_KEYS", "ETA_KEY", "GENERAL_KEYS", "KEYS", "L_MM", "MESH_GENERATION_KEYS", "MODE_KEYS",
@@ -144,9 +144,7 @@ def _check_dim(c) -> None:
         raise ConfigError(f"box = {c.box!r} mm: in 3D d_z is also the box's half width, must exceed b/2 = {b / 2:g} mm")
     unsupported = [(k, v) for k, v in (("far_field", c.far_field if c.far_field != FarField.BOX else None),
                                        ("remanence", c.remanence), ("region", c.region), ("magnet", c.magnet),
-                                       ("ms_law", c.ms_law if c.ms_law != MsLaw.LINEAR else None),
-                                       ("motion_model", c.motion_model if c.motion_model != MotionModel.LINEAR
-                                        else None)) if v]
+                                       ("ms_law", c.ms_law if c.ms_law != MsLaw.LINEAR else None)) if v]
     if unsupported:
         k, v = unsupported[0]
         raise ConfigError(f"{k} = {v!r} is not available with dim = 3")
