@@ -9,7 +9,10 @@ VENV="${MAEPETSC_VENV:-$ROOT/.venv}"
 # python3-slepc4py: SLEPc 3.18 for the modal analysis (python -m maepetsc modes)
 DEB_PKGS=(python3-petsc4py python3-petsc4py-real python3-slepc4py python3-slepc4py-real python3-mpi4py python3-venv python3-dev openmpi-bin libopenblas0-serial)
 STAMP="$VENV/.maepetsc-setup"
-HASH="$(cat "$ROOT/pyproject.toml" "$ROOT/scripts/setup.sh" | sha256sum | cut -c1-16)"
+# the PyPI versions the suite passed with; MAEPETSC_UNPINNED=1 takes the latest allowed by pyproject.toml
+CONSTRAINTS=(-c "$ROOT/scripts/constraints.txt")
+[[ "${MAEPETSC_UNPINNED:-}" == 1 ]] && CONSTRAINTS=()
+HASH="$(cat "$ROOT/pyproject.toml" "$ROOT/scripts/setup.sh" "$ROOT/scripts/constraints.txt" | sha256sum | cut -c1-16)${MAEPETSC_UNPINNED:+-unpinned}"
 
 say() { echo "[setup] $*" >&2; }
 
@@ -38,6 +41,6 @@ PY="$VENV/bin/python"
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 say "installing maepetsc and its PyPI dependencies"
 # Debian's petsc4py/mpi4py are not listed as dependencies, so pip never builds them.
-"$PY" -m pip install -q -e "$ROOT[test]"
+"$PY" -m pip install -q ${CONSTRAINTS[@]+"${CONSTRAINTS[@]}"} -e "$ROOT[test]"
 MAEPETSC_SETUP_DONE=1 "$ROOT/scripts/run" python -c "import maepetsc.solve.petsc as p; p.init([]); print('[setup] PETSc', p.version_string())" >&2
 echo "$HASH" > "$STAMP"

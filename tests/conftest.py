@@ -11,8 +11,11 @@ A test marked ``mpi`` takes the ``comm`` fixture, and only such a test may take 
 that loses its marker, or a 2-rank test that does not say so, errors in its set-up instead
 of silently dropping out of the 2-rank run.
 """
+import inspect
 import os
+import re
 import sys
+import types
 
 import pytest
 
@@ -29,7 +32,55 @@ COMM = MPI.COMM_WORLD
 _RANK_OF_OUTCOME = {"passed": 0, "skipped": 1, "failed": 2}
 
 
+# names whose call starts a child process (the CLI, mpirun, an example script)
+SPAWNERS = {"run_cli", "subprocess", "Popen", "run_pytest_on_two_ranks", "collected_mpi_tests", "check_output"}
+DIM3 = re.compile(r"3d|_tet|tet_|dim3", re.IGNORECASE)
+
+
+def _names(code):
+    """Global names a code object and its nested code (lambdas, comprehensions, closures) load."""
+    names = set(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, types.CodeType):
+            names |= _names(c)
+    return names
+
+
+def spawns(fn, depth=4, seen=None):
+    """Whether ``fn`` starts a child process: it names a spawner, or a function of its module
+    (or of tests/) that does, up to ``depth`` calls down."""
+    seen = set() if seen is None else seen
+    fn = inspect.unwrap(fn)
+    code = getattr(fn, "__code__", None)
+    if code is None or fn in seen:
+        return False
+    seen.add(fn)
+    names = _names(code)
+    if names & SPAWNERS:
+        return True
+    if depth == 0:
+        return False
+    g = getattr(fn, "__globals__", {})
+    return any(spawns(g[n], depth - 1, seen) for n in names
+               if inspect.isfunction(g.get(n)) and g[n].__module__.startswith("tests"))
+
+
+def _tier_markers(item):
+    """The tier markers a test gets from what it does (docs/testing.md, "Tiers"): ``subprocess``
+    if it or one of its fixtures starts a child process, ``dim3`` if its module or name is 3D."""
+    fns = [getattr(item, "function", None)]
+    info = getattr(item, "_fixtureinfo", None)
+    if info is not None:
+        fns += [d.func for defs in info.name2fixturedefs.values() for d in defs]
+    if any(f is not None and spawns(f) for f in fns):
+        item.add_marker(pytest.mark.subprocess)
+    if DIM3.search(item.nodeid):
+        item.add_marker(pytest.mark.dim3)
+
+
 def pytest_collection_modifyitems(config, items):
+    for it in items:
+        _tier_markers(it)
     if COMM.size == 1:
         return
     keep = [it for it in items if it.get_closest_marker("mpi") is not None]

@@ -209,6 +209,7 @@ def test_the_checks_cost_well_under_a_second(tmp_path):
     assert output.check_targets(files=[str(tmp_path)]).endswith("is a directory")   # negative control
 
 
+@pytest.mark.smoke
 @pytest.mark.mpi
 def test_a_target_problem_found_on_rank_0_is_raised_on_every_rank(shared_tmp, comm):
     bad = os.path.join(shared_tmp, "f.txt")

@@ -45,6 +45,7 @@ def _raw(asm, X):
     return raw
 
 
+@pytest.mark.smoke
 @pytest.mark.mpi
 @pytest.mark.parametrize("air", ["extension", "paper"])
 def test_parallel_solution_equals_serial(small_mesh, air, comm):
@@ -63,6 +64,7 @@ def test_parallel_solution_equals_serial(small_mesh, air, comm):
     assert_partitioned(asm.cell_part, comm, beam=small_mesh.region == 0)
 
 
+@pytest.mark.smoke
 @pytest.mark.mpi
 def test_jacobian_pattern_is_exact_and_complete(small_mesh, comm):
     """Every stored entry is hit by some element (no over-allocation); no insertion outside it."""

@@ -87,6 +87,7 @@ def exterior_errors(m, name):
             np.abs(Hm - H_ex).max() / scale)
 
 
+@pytest.mark.smoke
 @pytest.mark.mpi
 @pytest.mark.parametrize("name", list(CASES))
 def test_exterior_potential_is_the_2d_dipole(meshes, name, comm):

@@ -98,6 +98,7 @@ def test_newton_converges_quadratically_sample4(H0, comm):
     assert len(orders) >= 1 and min(orders) >= 1.8, (hist, orders)
 
 
+@pytest.mark.smoke
 @pytest.mark.mpi
 def test_one_and_two_ranks_agree(comm):
     c = cfg(sample=4, params="fitted", H0=-20e3, h_beam=1.0)
