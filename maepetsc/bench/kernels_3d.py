@@ -15,7 +15,6 @@ children per cell).
 
 >>> r = bench_kernels_3d(u_degree=1, n_elements=2000, repeats=1)   # doctest: +SKIP
 """
-import time
 
 import numpy as np
 
@@ -24,6 +23,7 @@ from kernels.constants import param_row
 from kernels.element_tet import element_energy_tet, rule_tet
 from kernels.families import family
 from kernels.quadrature import composite_tet_rule
+from maepetsc.bench.loop_timing import time_loops
 
 
 def random_tets(rng, n):
@@ -76,37 +76,10 @@ def bench_kernels_3d(u_degree=1, n_elements=None, repeats=3):
     fam = family(3, u_degree)
     degree = fam.quad_degree
 
-    def call(sl, want_jac):
-        return fam.assemble(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl], res, jac,
-                            want_jac, degree, None, 0.5)
-
-    t0 = time.perf_counter()
-    call(slice(0, 3), True)
-    call(slice(0, 3), False)
-    fam.energy(xe[:3], ue[:3], pe[:3], kind[:3], prow[:3], params, H0, degree)
-    compile_s = time.perf_counter() - t0
-
-    def best(fn):
-        ts, out = [], None
-        for _ in range(max(1, int(repeats))):
-            res[:] = 0.0
-            t = time.perf_counter()
-            out = fn()
-            ts.append(time.perf_counter() - t)
-        return min(ts), out
-
-    full = slice(0, ne)
-    t_full, out = best(lambda: call(full, True))
-    if out[1] != 0:
-        raise RuntimeError(f"bench_kernels_3d: {out[1]} bad cells in the random set")
-    t_res, _ = best(lambda: call(full, False))
-    t_en, _ = best(lambda: fam.energy(xe, ue, pe, kind, prow, params, H0, degree))
+    out = time_loops(fam, (xe, ue, pe, kind, prow, params, H0, rpos, jpos), res, jac, degree, repeats,
+                     "bench_kernels_3d")
     return {
-        "elements_per_second": ne / t_full,
-        "residual_only_elements_per_second": ne / t_res,
-        "energy_only_elements_per_second": ne / t_en,
-        "compile_s": compile_s,
-        "n_elements": ne,
+        **out,
         "u_degree": u_degree,
         "dofs_per_cell": n,
         "quadrature_points": int(rule_tet(degree)[0].shape[0]),

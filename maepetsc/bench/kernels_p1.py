@@ -13,13 +13,12 @@ assembly. Returns a JSON-able dict.
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from kernels.constants import param_row
 from kernels.families import family
 from kernels.quadrature import DEFAULT_DEGREE, triangle_rule
+from maepetsc.bench.loop_timing import time_loops
 from maepetsc.bench.random_cells import random_triangles
 
 
@@ -60,37 +59,10 @@ def bench_kernels(n_elements=200_000, repeats=3):
     jac = np.zeros(144 * ne)
     dg = fam.quad_degree
 
-    def call(sl, want_jac):
-        return fam.assemble(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl], res, jac,
-                            want_jac, dg, None, 0.5)
-
-    t0 = time.perf_counter()
-    call(slice(0, 3), True)
-    call(slice(0, 3), False)
-    fam.energy(xe[:3], ue[:3], pe[:3], kind[:3], prow[:3], params, H0, dg)
-    compile_s = time.perf_counter() - t0
-
-    def best(fn):
-        ts = []
-        for _ in range(max(1, int(repeats))):
-            res[:] = 0.0
-            t = time.perf_counter()
-            out = fn()
-            ts.append(time.perf_counter() - t)
-        return min(ts), out
-
-    full = slice(0, ne)
-    t_full, out = best(lambda: call(full, True))
-    if out[1] != 0:
-        raise RuntimeError(f"bench_kernels: {out[1]} bad cells in the random set")
-    t_res, _ = best(lambda: call(full, False))
-    t_en, _ = best(lambda: fam.energy(xe, ue, pe, kind, prow, params, H0, dg))
+    out = time_loops(fam, (xe, ue, pe, kind, prow, params, H0, rpos, jpos), res, jac, dg, repeats,
+                     "bench_kernels")
     return {
-        "elements_per_second": ne / t_full,
-        "residual_only_elements_per_second": ne / t_res,
-        "energy_only_elements_per_second": ne / t_en,
-        "compile_s": compile_s,
-        "n_elements": ne,
+        **out,
         "quadrature_points": int(triangle_rule(DEFAULT_DEGREE)[0].shape[0]),
         "kinds": "beam, air (extension), air (paper) in equal parts",
     }

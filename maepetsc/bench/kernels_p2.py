@@ -14,7 +14,6 @@ reference (16 sub-triangles per cell).
 
 >>> r = bench_kernels_p2(n_elements=2000, repeats=1)   # doctest: +SKIP
 """
-import time
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from kernels.constants import param_row
 from kernels.element_p2 import element_energy_p2, QUAD_DEGREE_P2, rule_p2
 from kernels.families import family
 from kernels.quadrature import composite_triangle_rule
+from maepetsc.bench.loop_timing import time_loops
 from maepetsc.bench.random_cells import random_triangles
 
 
@@ -63,38 +63,10 @@ def bench_kernels_p2(n_elements=100_000, repeats=3, degree=None):
     res = np.zeros(18 * ne)
     jac = np.zeros(324 * ne)
 
-    def call(sl, want_jac):
-        return fam.assemble(xe[sl], ue[sl], pe[sl], kind[sl], prow[sl], params, H0, rpos[sl], jpos[sl], res, jac,
-                            want_jac, degree, None, 0.5)
-
-    t0 = time.perf_counter()
-    call(slice(0, 3), True)
-    call(slice(0, 3), False)
-    fam.energy(xe[:3], ue[:3], pe[:3], kind[:3], prow[:3], params, H0, degree)
-    compile_s = time.perf_counter() - t0
-
-    def best(fn):
-        ts = []
-        out = None
-        for _ in range(max(1, int(repeats))):
-            res[:] = 0.0
-            t = time.perf_counter()
-            out = fn()
-            ts.append(time.perf_counter() - t)
-        return min(ts), out
-
-    full = slice(0, ne)
-    t_full, out = best(lambda: call(full, True))
-    if out[1] != 0:
-        raise RuntimeError(f"bench_kernels_p2: {out[1]} bad cells in the random set")
-    t_res, _ = best(lambda: call(full, False))
-    t_en, _ = best(lambda: fam.energy(xe, ue, pe, kind, prow, params, H0, degree))
+    out = time_loops(fam, (xe, ue, pe, kind, prow, params, H0, rpos, jpos), res, jac, degree, repeats,
+                     "bench_kernels_p2")
     return {
-        "elements_per_second": ne / t_full,
-        "residual_only_elements_per_second": ne / t_res,
-        "energy_only_elements_per_second": ne / t_en,
-        "compile_s": compile_s,
-        "n_elements": ne,
+        **out,
         "degree": degree,
         "quadrature_points": int(rule_p2(degree)[0].shape[0]),
         "kinds": "beam, air (extension), air (paper) in equal parts",
