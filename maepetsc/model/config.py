@@ -10,6 +10,7 @@ import math
 import warnings
 from collections.abc import Mapping
 
+from kernels.constants import LAW_NAMES, LAW_PARAMS, check_law
 from maepetsc.model import geometry, magnets, materials, regions
 from maepetsc.model.keys import (A_MM, CORNER_RADIUS_MM, DIM3_KEYS, ETA_KEY, GENERAL_KEYS, H_BEAM_3D_MM,  # noqa: F401
                                  KELVIN_RADIUS_PER_L, KELVIN_RADIUS_PER_MAGNET, KEYS, L_MM, MESH_GENERATION_KEYS,
@@ -17,13 +18,13 @@ from maepetsc.model.keys import (A_MM, CORNER_RADIUS_MM, DIM3_KEYS, ETA_KEY, GEN
                                  Key, _coerce, allowed_text, beam_mm, check_allowed, check_table, defaults,
                                  field_list, load_toml, split_keys)
 from maepetsc.model.meshspec import MeshSpec
-from maepetsc.model.options import Air, FarField, LinearSolver, MsLaw, Params, Symmetry, allowed
+from maepetsc.model.options import Air, ElasticLaw, FarField, LinearSolver, MsLaw, Params, Symmetry, allowed
 
 # the keys' schema is re-exported: callers read a configuration and its keys through this module
-__all__ = ["A_MM", "DIM3_KEYS", "ETA_KEY", "GENERAL_KEYS", "KEYS", "L_MM", "MESH_GENERATION_KEYS", "MODE_KEYS",
+__all__ = ["A_MM", "DIM3_KEYS", "ETA_KEY", "GENERAL_KEYS", "KEYS", "LAW_KEYS_ALL", "L_MM", "MESH_GENERATION_KEYS", "MODE_KEYS",
            "RINGDOWN_KEYS", "SOLVE_KEYS", "TINY_REFUSED", "ConfigError", "Key", "SolveConfig", "allowed_text",
            "beam_mm", "check_allowed", "check_table", "defaults", "field_list", "load_toml", "material",
-           "split_keys", "validate", "validate_modes"]
+           "law_row", "split_keys", "validate", "validate_modes"]
 
 
 def validate(cfg) -> "SolveConfig":
@@ -52,6 +53,7 @@ def validate(cfg) -> "SolveConfig":
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     _mesh_file_keys(cfg, out)
     out["magnet"] = _check_magnets(out)
+    _check_law(out)
     for k, v in load_step_defaults(out).items():
         if out[k] is None:
             out[k] = v
@@ -323,6 +325,42 @@ def validate_modes(m: dict) -> dict:
     if m.get("tip_mm", 1.0) <= 0:
         raise ConfigError(f"tip_mm = {m['tip_mm']!r}: must be > 0")
     return m
+
+
+# the shape parameters of each elastic law, as run keys (kernels.constants.LAW_PARAMS's order)
+LAW_KEYS = {ElasticLaw(name): names for name, names in zip(LAW_NAMES, LAW_PARAMS)}
+SHAPE_KEYS = tuple(k for names in LAW_PARAMS for k in names)
+LAW_KEYS_ALL = ("law",) + SHAPE_KEYS
+
+
+def law_row(cfg, G_Pa: float, kappa: float) -> tuple[int, tuple]:
+    """(law code, dimensionless shape parameters) of the kernels' parameter rows for a material
+    of shear modulus ``G_Pa`` and ``kappa``: C01, C20, C30 relative to that G, Jm as it is;
+    ValueError if inadmissible."""
+    vals = [cfg[k] if k == "Jm" else cfg[k] / G_Pa for k in LAW_KEYS[cfg["law"]]]
+    return check_law(str(cfg["law"]), vals, kappa)
+
+
+def _check_law(out) -> None:
+    """The elastic law's shape parameters: all of its own given, none of another law's, and
+    admissible (kernels.constants.check_law) at the run's G and every region's."""
+    law = out["law"]
+    own = LAW_KEYS[law]
+    stray = [k for k in SHAPE_KEYS if k not in own and out[k] is not None]
+    if stray:
+        raise ConfigError(f"{stray[0]} = {out[stray[0]]!r} is a parameter of law = "
+                          f"{next(str(l) for l, ks in LAW_KEYS.items() if stray[0] in ks)!r}, not of law = {str(law)!r}")
+    missing = [k for k in own if out[k] is None]
+    if missing:
+        raise ConfigError(f"law = {str(law)!r} needs {' and '.join(own)} "
+                          f"({'Pa' if missing[0] != 'Jm' else 'dimensionless'}): {missing[0]} is not given")
+    m = material(out)
+    for r in [m] + [dict(m, **{k: v for k, v in r.items() if k in ("G", "kappa") and v is not None})
+                    for r in out["region"] or ()]:
+        try:
+            law_row(out, r["G"], r["kappa"])
+        except ValueError as e:
+            raise ConfigError(f"{e} (at G = {r['G']:g} Pa)") from None
 
 
 def material(cfg) -> dict:

@@ -16,8 +16,8 @@ from enum import Enum
 from typing import Any
 
 from maepetsc.model import geometry, materials, quantity
-from maepetsc.model.options import (Air, FarField, LinearSolver, MeshUnit, MotionModel, MsLaw, Params, Symmetry,
-                                    allowed)
+from maepetsc.model.options import (Air, ElasticLaw, FarField, LinearSolver, MeshUnit, MotionModel, MsLaw, Params,
+                                    Symmetry, allowed)
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,13 @@ SOLVE_KEYS = [
     Key("Ms", float, None, "saturation magnetisation of the soft filler in the composite, A/m (default "
         "phi_MS x 1.71 MA/m)"),
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
+    Key("law", ElasticLaw, ElasticLaw.PENG_LANDEL, "elastic law of the beam: 'peng-landel' (model.md), "
+        "'mooney-rivlin' (C01), 'yeoh' (C20, C30) or 'gent' (Jm); every law has the small-strain shear "
+        "modulus G (docs/material-laws.md)"),
+    Key("C01", float, None, "Mooney-Rivlin C01, Pa: Psi = (G/2 - C01)(I1bar - 3) + C01 (I2bar - 3), 0 <= C01 <= G/2"),
+    Key("C20", float, None, "Yeoh C20, Pa: Psi = G/2 x + C20 x^2 + C30 x^3, x = I1bar - 3"),
+    Key("C30", float, None, "Yeoh C30, Pa (>= 0)"),
+    Key("Jm", float, None, "Gent's limit of I1bar - 3 (> 0; about 97 for Treloar's rubber)"),
     Key("H0", float, -40e3, "applied field along the direction H0_angle (default +z), A/m (positive = up, "
         "against gravity, at the default angle)", unit="field"),
     Key("H0_angle", float, 90.0, "direction of the applied field, degrees from +x towards +z (90: vertical)"),

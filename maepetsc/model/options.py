@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-from kernels.constants import MS_LAW_NAMES, MOTION_MODELS
+from kernels.constants import LAW_NAMES, MS_LAW_NAMES, MOTION_MODELS
 
 
 class Option(StrEnum):
@@ -61,6 +61,8 @@ MotionModel = Option("MotionModel", {n.upper().replace("-", "_"): n for n in MOT
 MotionModel.__doc__ = "Mesh motion of the extension air (kernels.motion)."
 MsLaw = Option("MsLaw", {n.upper(): n for n in MS_LAW_NAMES})
 MsLaw.__doc__ = "Soft-magnetic law of the beam (kernels.saturation; 'linear' is the paper's chi0)."
+ElasticLaw = Option("ElasticLaw", {n.upper().replace("-", "_"): n for n in LAW_NAMES})
+ElasticLaw.__doc__ = "Elastic law of the beam (kernels.laws; 'peng-landel' is model.md's)."
 
 
 def allowed(enum) -> str:

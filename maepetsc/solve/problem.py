@@ -9,14 +9,14 @@ import time
 
 import numpy as np
 
-from kernels.constants import MS_LAW_NAMES
+from kernels.constants import MS_LAW_NAMES, N_PARAMS, N_PARAMS_FULL, P_L1, P_LAW
 from maepetsc.fem import kelvin as kelvin_mod, mesh as meshmod
 from maepetsc.fem.assembly import Assembler, cell_kinds
 from maepetsc.fem.meshing import make_mesh
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.fem.spaces3d import build_spaces3d
 from maepetsc.model import config as cfgmod, geometry, magnets, regions, units
-from maepetsc.model.options import Air, FarField, MsLaw
+from maepetsc.model.options import Air, ElasticLaw, FarField, MsLaw
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
 from maepetsc.solve import linear
 from maepetsc.solve.newton import NewtonSolver
@@ -120,6 +120,8 @@ class Cantilever:
                    for k, v in col.items()}
         p = units.param_table(self.scales, col["kappa"], col["chi0"], m0[:, 0], m0[:, 1], col["rho"], col["G"], A)
         p[:, units.GAMMA] *= gravity_factor if cfg.gravity else 0.0
+        if cfg.law != ElasticLaw.PENG_LANDEL:
+            p = self._with_law(p, col, len(mi))
         law = self.material["ms_law"]
         if law != MsLaw.LINEAR:
             # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation
@@ -135,6 +137,18 @@ class Cantilever:
         self.asm.set_densities(col["rho"] / self.material["rho"])
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
         self.solver.load = (gravity_factor, H0_A_per_m)
+
+    def _with_law(self, p, col, n_material_rows):
+        """The parameter table with the elastic law's columns (``kernels.constants``: P_LAW, P_L1..)
+        on the material rows; the magnets' rows keep model.md's law (their displacement is fixed).
+        With ``air = paper`` the air's A W shares its row's law."""
+        full = np.zeros((p.shape[0], N_PARAMS_FULL))
+        full[:, :N_PARAMS] = p
+        for i in range(n_material_rows):
+            code, vals = cfgmod.law_row(self.cfg, col["G"][i], col["kappa"][i])
+            full[i, P_LAW] = code
+            full[i, P_L1:P_L1 + len(vals)] = vals
+        return full
 
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)

@@ -373,13 +373,15 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
 
     c = cfgmod.validate({"far_field": "box"})
     assert set(HASHED_IF_SET) == ({"far_field", "radius", "ms_law", "Ms", "motion_model", "dim"}
-                                  | set(cfgmod.GENERAL_KEYS) | set(cfgmod.DIM3_KEYS))
+                                  | set(cfgmod.GENERAL_KEYS) | set(cfgmod.DIM3_KEYS)
+                                  | {"law", "C01", "C20", "C30", "Jm"})
     old = {k: v for k, v in c.items() if k not in NOT_HASHED and k not in HASHED_IF_SET}
     blob = json_.dumps({"cfg": old, "targets": [40000.0], "maepetsc": __version__}, sort_keys=True)
     assert settings_hash(c, [40000.0]) == hashlib.sha256(blob.encode()).hexdigest()[:16]
     k = c.replace(far_field="kelvin", radius=120.0)
     assert settings_hash(k, [40000.0]) != settings_hash(c, [40000.0])
     assert settings_hash(c.replace(far_field="kelvin", radius=60.0), [40000.0]) != settings_hash(k, [40000.0])
+    assert settings_hash(c.replace(law="gent", Jm=50.0), [40000.0]) != settings_hash(c, [40000.0])
     # the default far field (kelvin, R = 2L) is not mistaken for results of the old default box
     assert settings_hash(cfgmod.validate({}), [40000.0]) == settings_hash(k, [40000.0])
     assert settings_hash(c.replace(ms_law="froehlich"), [40000.0]) != settings_hash(c, [40000.0])
