@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from maepetsc.model import config as cfgmod
+from maepetsc.model.quantity import Checked      # values of this model's validated keys: not checked again
 from maepetsc.post import output, solve_files
 from maepetsc.solve import analyses, driver, loadpath, perf, petsc, quantities
 from maepetsc.solve.problem import Cantilever
@@ -136,13 +137,16 @@ class Model:
         return r
 
     def sweep(self, fields, H0_angle=None) -> list:
-        """States at every field of ``fields`` (a list of A/m or values with units, any order): the
-        load path of the command line (gravity, then one continuation branch per sign through the
-        fields; with the two-level keys, Newton from the coarse path's states, unless the remanence
-        is a function). Returns the results in the order of ``fields``."""
-        if isinstance(fields, (str, bytes)) or not hasattr(fields, "__iter__"):
-            raise TypeError(f"sweep: fields = {fields!r}: expected a list of fields (A/m), e.g. [10e3, 20e3]; "
-                            "for one field use Model.solve(H0)")
+        """States at every field of ``fields`` (a list of A/m or values with units, any order; one
+        field alone is a list of one): the load path of the command line (gravity, then one
+        continuation branch per sign through the fields; with the two-level keys, Newton from the
+        coarse path's states, unless the remanence is a function). Returns the results in the
+        order of ``fields``."""
+        if isinstance(fields, (int, float, str)) and not isinstance(fields, bool):
+            fields = [fields]
+        elif isinstance(fields, (bytes, dict)) or not hasattr(fields, "__iter__"):
+            raise cfgmod.ConfigError(f"sweep: fields = {fields!r}: expected a field or a list of fields (A/m, or "
+                                     "with a unit), e.g. 20e3 or [10e3, '20kA/m']")
         if self.cfg.output or self.cfg.json:
             raise cfgmod.ConfigError("output/json with a sweep: one directory holds one field's files; "
                                      "write each Result yourself (Result.write_vtu, Result.to_json)")
@@ -187,13 +191,14 @@ class Model:
     def _write(self, sol, extra=None, modal=None, ringdown=None):
         """The command line's files of a solution, where the model's keys ask for them."""
         if self.cfg.output or self.cfg.json:
-            cfg = self.cfg.replace(H0=sol.result.H0_A_per_m, H0_angle=sol.result.params["H0_angle_deg"])
+            cfg = self.cfg.replace(H0=Checked(sol.result.H0_A_per_m),
+                                   H0_angle=Checked(sol.result.params["H0_angle_deg"]))
             solve_files.write(sol, cfg, solve_files.settings_of(cfg, extra), self.log, modal=modal, ringdown=ringdown)
 
     def _run(self, fields, H0_angle) -> tuple[list, list]:
         """The load path through ``fields``: their Results and Solutions, in the order of ``fields``."""
         c = self.case
-        angle = self.cfg.H0_angle if H0_angle is None else float(H0_angle)
+        angle = self.cfg.H0_angle if H0_angle is None else cfgmod.coerce("H0_angle", H0_angle)
         c.H0_angle = angle
         c.X.set(0.0)
         c.set_load(0.0, 0.0)
@@ -220,7 +225,7 @@ class Model:
             steps = [t for t in trail if t["H0_A_per_m"] * p.H0 > 0 and abs(t["H0_A_per_m"]) <= abs(p.H0)]
             out[p.H0] = Result(result=sol.result, H0_angle_deg=angle, point_data=point, cell_data=cell, mesh=c.mesh,
                                load_path=list(steps), path_load_steps=p.steps, path_newton_iterations=p.iterations,
-                               config=self.cfg.replace(H0=float(p.H0), H0_angle=angle))
+                               config=self.cfg.replace(H0=Checked(p.H0), H0_angle=angle))
 
         try:
             driver.follow(c, loadpath.branches_of(targets), on_point=on_point, on_step=on_step, log=self.log,

@@ -83,7 +83,9 @@ def _bool(s: str) -> bool:
     raise argparse.ArgumentTypeError(f"expected true/false, got {s!r}")
 
 
-_UNIT_HELP = {"field": "; or with a unit: -40kA/m, -50mT (mu0 H)", "length": "; or with a unit: 0.5mm, 1e-3m"}
+_UNIT_HELP = {"field": "; or with a unit: -40kA/m, -50mT (mu0 H)", "length": "; or with a unit: 0.5mm, 1e-3m",
+              "stress": "; or with a unit: 1.7MPa, 310kPa", "density": "; or with a unit: 1.6g/cm3, 1600kg/m3",
+              "angle": "; or with a unit: 45deg, 0.785rad"}
 
 
 def add_config_options(p: argparse.ArgumentParser, keys) -> None:
@@ -93,7 +95,8 @@ def add_config_options(p: argparse.ArgumentParser, keys) -> None:
             continue                 # TOML tables ([[remanence]], [[region]]): no option
         flag = "--" + k.name.replace("_", "-")
         kw = {"dest": k.name, "default": None,
-              "help": f"{k.help}{_UNIT_HELP.get(k.unit, '')} [config key {k.name}; default {k.default}]"}
+              "help": f"{k.help}{_UNIT_HELP.get(k.unit, '')} [config key {k.name}; default "
+                      f"{k.default if k.shown_default is None else k.shown_default}]"}
         typ = _number_or_quantity if k.unit else k.type
         if k.type is bool:
             p.add_argument(flag, nargs="?", const=True, type=_bool, metavar="BOOL", **kw)
@@ -160,10 +163,15 @@ class Parser(argparse.ArgumentParser):
             sys.stderr.write(f"{self.prog}: error: {message}\n")
         sys.exit(2)
 
-    def unrecognized(self, extra: list[str]):
-        """Exit with this (sub)command's usage, naming the first unknown option and the closest known one."""
+    def unrecognized(self, extra: list[str], others: dict | None = None):
+        """Exit with this (sub)command's usage, naming the first unknown option and the subcommands
+        that have it (``others``: name -> parser), else the closest known option."""
         opt = next((a.split("=")[0] for a in extra if a.startswith("--")), None)
-        hint = _suggestion(opt, self.option_names) if opt else ""
+        owners = [n for n, sp in (others or {}).items() if sp is not self and opt in getattr(sp, "option_names", ())]
+        if owners:
+            hint = f" ({opt} is an option of {', '.join(f'`{n}`' for n in owners)})"
+        else:
+            hint = _suggestion(opt, self.option_names) if opt else ""
         self.error(f"unrecognized arguments: {' '.join(extra)}{hint}")
 
 
@@ -191,7 +199,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p = build_parser()
     args, extra = p.parse_known_args(_attach_negative_values(dash_option_names(argv)))
     if extra:
-        (p.subcommands.get(args.command) or p).unrecognized(extra)
+        (p.subcommands.get(args.command) or p).unrecognized(extra, p.subcommands)
     return args
 
 

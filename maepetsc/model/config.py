@@ -14,15 +14,15 @@ from maepetsc.model import geometry, magnets, materials, regions
 from maepetsc.model.keys import (A_MM, CORNER_RADIUS_MM, DIM3_KEYS, ETA_KEY, GENERAL_KEYS, H_BEAM_3D_MM,  # noqa: F401
                                  KELVIN_RADIUS_PER_L, KELVIN_RADIUS_PER_MAGNET, KEYS, L_MM, MESH_GENERATION_KEYS,
                                  MODE_KEYS, RINGDOWN_KEYS, SOLVE_KEYS, TINY_REFUSED, U_DEGREE_3D, WIDTH_MM, ConfigError,
-                                 Key, _coerce, allowed_text, beam_mm, check_allowed, check_table, defaults,
-                                 field_list, load_toml, split_keys)
+                                 Key, _coerce, allowed_text, beam_mm, check_allowed, coerce, check_table, defaults,
+                                 field_list, load_toml, split_keys, unknown_key)
 from maepetsc.model.meshspec import MeshSpec
 from maepetsc.model.options import Air, FarField, LinearSolver, MotionModel, MsLaw, Params, Symmetry, allowed
 
 # the keys' schema is re-exported: callers read a configuration and its keys through this module
 __all__ = ["A_MM", "DIM3_KEYS", "ETA_KEY", "GENERAL_KEYS", "KEYS", "L_MM", "MESH_GENERATION_KEYS", "MODE_KEYS",
            "RINGDOWN_KEYS", "SOLVE_KEYS", "TINY_REFUSED", "ConfigError", "Key", "SolveConfig", "allowed_text",
-           "beam_mm", "check_allowed", "check_table", "defaults", "field_list", "load_toml", "material",
+           "beam_mm", "check_allowed", "check_table", "coerce", "defaults", "field_list", "load_toml", "material",
            "split_keys", "validate", "validate_modes"]
 
 
@@ -33,7 +33,7 @@ def validate(cfg) -> "SolveConfig":
     out = defaults()
     for name, value in cfg.items():
         if name not in KEYS:
-            raise ConfigError(f"unknown key {name!r} (allowed: {', '.join(sorted(KEYS))})")
+            raise ConfigError(unknown_key(name, sorted(KEYS)))
         out[name] = _coerce(KEYS[name], value)
     given = tuple(k for k in KEYS if cfg.get(k) is not None)   # the rest: defaults, or filled from others
     if out["params"] is None:
@@ -192,6 +192,9 @@ def _check(c) -> None:
         raise ConfigError(f"Ms = {c.Ms!r}: must be > 0 (A/m)")
     if c.ms_law != MsLaw.LINEAR and c.Ms is None and materials.SAMPLES[c.sample][1] == 0.0:
         raise ConfigError(f"ms_law = {c.ms_law!r}: sample {c.sample} has no soft filler (phi_MS = 0); give Ms")
+    if c.box is not None and c.far_field == FarField.KELVIN:
+        raise ConfigError(f"box = {c.box!r} is for far_field = 'box' only (the air of far_field = 'kelvin' "
+                          "is a disc, of the given radius): give one of them")
     if c.radius is not None and c.far_field != FarField.KELVIN:
         raise ConfigError(f"radius = {c.radius!r} is for far_field = 'kelvin' only")
     if c.radius is not None and c.mesh is not None:
@@ -292,6 +295,16 @@ class _ConfigMapping(Mapping):
             symmetry=self.symmetry, magnets_m=tuple(magnets.rectangles_m(self.magnet)),
             magnet_groups=tuple(magnets.group_names(self.magnet)), region_groups=regions.group_names_of(self.region),
             check_beam=not self.rigid, write_to=self.write_mesh)
+
+    @property
+    def air_domain(self) -> str:
+        """The outer boundary of the air in words (summaries, logs): the box, the Kelvin disc or
+        the mesh file's."""
+        if self.mesh:
+            return f"the mesh file's ({self.mesh})"
+        if self.far_field == FarField.KELVIN:
+            return f"Kelvin disc of radius {self.radius:g} mm about ({self.length / 2:g}, 0) mm"
+        return f"box (d_left, d_right, d_z) = {list(self.box)} mm"
 
     def given_dict(self) -> dict:
         """The keys set by the user (validated values), without defaults or filled keys."""

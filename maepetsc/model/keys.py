@@ -1,9 +1,11 @@
 """The keys of a run: one schema shared by the command line and TOML files, and how one value is read.
 
 Keys and units (the TOML key is the CLI option without ``--``, ``-`` written ``_``):
-lengths of the mesh and box in mm, fields in A/m, moduli in Pa, densities in kg/m^3. Fields
-and lengths may carry a unit instead (``-40kA/m``, ``-50mT`` = mu0 H0, ``0.5mm``; see
-:mod:`maepetsc.model.quantity`). A whole configuration is validated by :mod:`maepetsc.model.config`.
+lengths of the mesh and box in mm, fields and magnetisations in A/m, moduli in Pa, densities in
+kg/m^3, angles in degrees. Each of these may carry a unit instead (``-40kA/m``, ``-50mT`` = mu0 H0,
+``0.5mm``, ``1.7MPa``, ``1.6g/cm3``, ``0.785rad``; see :mod:`maepetsc.model.quantity`); a bare value
+that looks like another unit (``TINY_REFUSED``, radians) is refused. A whole configuration is
+validated by :mod:`maepetsc.model.config`.
 """
 from __future__ import annotations
 
@@ -30,8 +32,10 @@ class Key:
     default: Any
     help: str
     nargs: int | None = None     # list length for list keys
-    unit: str | None = None      # 'field' (A/m) or 'length' (mm): also given with a unit (model/quantity.py)
+    unit: str | None = None      # 'field' (A/m), 'length' (mm), 'stress' (Pa), 'density' (kg/m^3), 'angle'
+    #                              (degrees): also given with a unit (model/quantity.py)
     choices: tuple | None = None  # allowed values of an int key
+    shown_default: str | None = None   # the default as --help shows it, where it depends on other keys
 
     @property
     def enum(self) -> type | None:
@@ -61,20 +65,21 @@ SOLVE_KEYS = [
     Key("sample", int, 4, "sample of model.md / paper table 1 (1-4)", choices=tuple(materials.SAMPLES)),
     Key("params", Params, None, "material parameters: 'formula' (interpolation laws) or 'fitted' "
         "(the paper's fit, sample 4; the default for sample 4)"),
-    Key("G", float, None, "shear modulus override, Pa"),
+    Key("G", float, None, "shear modulus override, Pa", unit="stress"),
     Key("Mr", float, None, "remanent magnetisation override, A/m", unit="field"),
     Key("chi0", float, None, "initial susceptibility override"),
-    Key("rho", float, None, "density override, kg/m^3"),
+    Key("rho", float, None, "density override, kg/m^3", unit="density"),
     Key("ms_law", MsLaw, MsLaw.LINEAR, "soft-magnetic law: 'linear' (chi0, the paper's), 'froehlich' or 'langevin' "
         "(saturating at Ms, chi0 the initial susceptibility)"),
     Key("Ms", float, None, "saturation magnetisation of the soft filler in the composite, A/m (default "
-        "phi_MS x 1.71 MA/m)"),
+        "phi_MS x 1.71 MA/m)", unit="field"),
     Key("kappa", float, materials.KAPPA, "bulk-to-shear modulus ratio K/G"),
     Key("H0", float, -40e3, "applied field along the direction H0_angle (default +z), A/m (positive = up, "
         "against gravity, at the default angle)", unit="field"),
-    Key("H0_angle", float, 90.0, "direction of the applied field, degrees from +x towards +z (90: vertical)"),
+    Key("H0_angle", float, 90.0, "direction of the applied field, degrees from +x towards +z (90: vertical)",
+        unit="angle"),
     Key("Mr_angle", float, 0.0, "direction of the remanence in the reference configuration, degrees from +x "
-        "towards +z (0: along the beam, away from the support)"),
+        "towards +z (0: along the beam, away from the support)", unit="angle"),
     Key("remanence", list, None, "TOML only: [[remanence]] segments x_mm = [x0, x1], angle_deg, Mr (A/m, "
         "optional) tiling the beam (docs/cantilevers.md)"),
     Key("region", list, None, "TOML only: [[region]] boxes x_mm, z_mm (or a user mesh's group) with a sample "
@@ -92,9 +97,10 @@ SOLVE_KEYS = [
         "(the whole beam)"),
     Key("gravity", bool, True, "include the beam's weight"),
     # defaults from runs/convergence.toml (sample 4 fitted, +-40 kA/m): each error < 0.5%
-    Key("h_beam", float, 0.125, "element size in the beam, mm", unit="length"),
-    Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, default) or 2 (P2); "
-        "the potential is always P2", choices=(1, 2)),
+    Key("h_beam", float, 0.125, "element size in the beam, mm",
+        unit="length", shown_default=f"0.125 (dim 2), {H_BEAM_3D_MM:g} (dim 3)"),
+    Key("u_degree", int, 1, "polynomial degree of the displacement: 1 (P1, the 2D default) or 2 (P2, the 3D "
+        "default); the potential is always P2", choices=(1, 2), shown_default=f"1 (dim 2), {U_DEGREE_3D} (dim 3)"),
     Key("h_far", float, None, "element size at the outer boundary, mm (default: from the box)", unit="length"),
     Key("box", float, None, "air box d_left d_right d_z, mm, for far_field = 'box' (default 4L 4L 6L: 240 240 "
         "360 for the 60 mm beam; model.md's reference box for cross-checks is L L 1.5L)", nargs=3, unit="length"),
@@ -126,7 +132,7 @@ SOLVE_KEYS = [
         "else 4)"),
     Key("linear_solver", LinearSolver, LinearSolver.LU, "linear solver of the Newton steps: 'lu' (MUMPS; the 2D default), "
         "'fieldsplit' (iterative: FGMRES over beam u (LU), air u (GAMG), psi (BoomerAMG)) or 'auto' (the 3D "
-        "default: fieldsplit above 60000 dofs, else lu; docs/3d-solver.md)"),
+        "default: fieldsplit above 60000 dofs, else lu; docs/3d-solver.md)", shown_default="lu (dim 2), auto (dim 3)"),
     Key("path_h_beam", float, 0.5, "follow the load path on a mesh of this h_beam (mm), then correct "
         "on the real mesh by Newton at the final field (extension air only; 0 = follow the path on "
         "the real mesh)", unit="length"),
@@ -140,14 +146,19 @@ RINGDOWN_KEYS = [
     ETA_KEY,
     Key("periods", float, 12.0, "length of the ring-down in periods of the first mode"),
     Key("steps_per_period", int, 40, "time steps per period of the first mode"),
-    Key("tip_mm", float, 0.2, "initial tip displacement (static response to a tip force), mm"),
+    Key("tip_mm", float, 0.2, "initial tip displacement (static response to a tip force), mm", unit="length"),
 ]
 L_MM, A_MM = geometry.LENGTH_MM, geometry.THICKNESS_MM   # the paper's beam (model.md)
 # keys that build a mesh: refused together with a mesh file, and None in its config (path_h_beam
 # is not one: a mesh file of the generator's box is solved two-level too, maepetsc.solve.loadpath)
 MESH_GENERATION_KEYS = ("h_beam", "h_far", "box")
-# fields whose bare value below 100 A/m (not 0) is refused as a kA/m mix-up
-TINY_REFUSED = ("H0", "Mr")
+# keys whose bare value 0 < |x| < the bound (base unit) is refused as written in a larger unit
+# (kA/m as A/m, MPa or kPa as Pa, g/cm^3 as kg/m^3): (bound, what the quantity is); only H0 is
+# signed (a negative value of the others is refused as negative). The same bounds hold for the
+# [[region]], [[remanence]] and [[magnet]] tables' keys (model/regions.py TINY).
+TINY_REFUSED = {"H0": (100.0, ""), "Mr": (100.0, ""), "Ms": (1e4, " for a saturation magnetisation"),
+                "G": (1e3, " for a shear modulus"), "rho": (100.0, " for a density")}
+SIGNED = ("H0",)
 
 
 # keys of general cantilevers: at their defaults (the paper's beam) they change nothing
@@ -185,8 +196,10 @@ def _coerce(key: Key, value):
             raise ConfigError(f"{key.name} = {value!r}: expected {key.nargs} numbers ({key.help})")
         return [_coerce(Key(key.name, key.type, None, key.help, unit=key.unit), v) for v in value]
     if key.unit:
+        tiny, what = TINY_REFUSED.get(key.name, (None, ""))
         try:
-            return quantity.parse(value, key.unit, refuse_tiny=key.name in TINY_REFUSED)
+            return quantity.parse(value, key.unit, refuse_tiny=tiny is not None, tiny=tiny, what=what,
+                                  signed=key.name in SIGNED)
         except ValueError as e:
             raise ConfigError(f"{key.name} = {value!r}: {e} ({key.help})") from None
     if key.type is bool:
@@ -222,6 +235,24 @@ def _coerce(key: Key, value):
     raise AssertionError(key)
 
 
+def unknown_key(name: str, known, where: str = "", label: str = "key") -> str:
+    """The message for an unknown key ``name`` of a table whose keys are ``known``: the
+    subcommand whose key it is (``n_modes``: ``modes``), else the closest known key, else all."""
+    owners = [cmd for cmd, keys in (("modes", MODE_KEYS), ("ringdown", RINGDOWN_KEYS))
+              if name in {k.name for k in keys} and name not in known]
+    if owners:
+        return f"unknown {label} {where}{name!r}: it is a key of {' and '.join(f'`{c}`' for c in owners)}"
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    if close:
+        return f"unknown {label} {where}{name!r} (did you mean {close[0]!r}?)"
+    return f"unknown {label} {where}{name!r} (allowed: {', '.join(known)})"
+
+
+def coerce(name: str, value):
+    """One solve key's value as :func:`maepetsc.model.config.validate` reads it (ConfigError if bad)."""
+    return _coerce(KEYS[name], value)
+
+
 def check_allowed(key: Key, value) -> None:
     """ConfigError unless ``value`` is one of the key's allowed values (None passes)."""
     if value is not None and key.allowed is not None and value not in key.allowed:
@@ -244,7 +275,7 @@ def check_table(keys, table: dict, where: str = "", source: str = "", label: str
     head = f"{source}: " if source else ""
     unknown = [k for k in table if k not in known]
     if unknown:
-        raise ConfigError(f"{head}unknown {label} {where}{unknown[0]!r} (allowed: {', '.join(known)})")
+        raise ConfigError(head + unknown_key(unknown[0], known, where, label))
     out = {k.name: (list(k.default) if isinstance(k.default, list) else dict(k.default)
                     if isinstance(k.default, dict) else k.default) for k in keys}
     for name, value in table.items():

@@ -17,7 +17,6 @@ import math
 
 import numpy as np
 
-from maepetsc.model import quantity
 from maepetsc.model.geometry import direction
 from maepetsc.model.regions import _finite, _tables      # the [[...]] tables' shared checks
 
@@ -52,7 +51,8 @@ def check_magnets(value, L_mm: float, a_mm: float, user_mesh: bool, box_mm=None,
     """Normalised ``[[magnet]]`` tables or None.
 
     Each has ``Mr_A_per_m`` (>= 0, default 0; a field with a unit such as ``"300kA/m"`` is read
-    as the solve keys are), ``angle_deg`` (default 0), ``chi0`` (>= 0, default 0), and either
+    as the solve keys are), ``angle_deg`` (default 0; or with a unit, ``"1.57rad"``), ``chi0``
+    (>= 0, default 0), and either
     ``center_mm``/``size_mm`` (generated mesh: inside the box ``box_mm`` = d_left, d_right, d_z or,
     with ``radius_mm``, inside the Kelvin disc about (L/2, 0); not touching the beam or another
     magnet) or ``group`` (user mesh: a surface group other than beam, beam_N, air).
@@ -63,10 +63,7 @@ def check_magnets(value, L_mm: float, a_mm: float, user_mesh: bool, box_mm=None,
     for where, t in _tables(error, "magnet", value, MAGNET_KEYS, "center_mm, size_mm, Mr_A_per_m, angle_deg"):
         m = {"angle_deg": _finite(error, where, "angle_deg", t.get("angle_deg", 0.0)),
              "chi0": _finite(error, where, "chi0", t.get("chi0", 0.0))}
-        try:
-            m["Mr_A_per_m"] = quantity.parse(t.get("Mr_A_per_m", 0.0), "field", refuse_tiny=True)
-        except ValueError as e:
-            raise error(f"{where}.Mr_A_per_m = {t.get('Mr_A_per_m')!r}: {e}") from None
+        m["Mr_A_per_m"] = _finite(error, where, "Mr_A_per_m", t.get("Mr_A_per_m", 0.0))
         if m["Mr_A_per_m"] < 0:
             raise error(f"{where}.Mr_A_per_m = {t['Mr_A_per_m']!r}: must be >= 0 A/m (angle_deg sets the direction)")
         if m["chi0"] < 0:

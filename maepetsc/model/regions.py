@@ -13,28 +13,50 @@ region have the run's material (``sample`` and its overrides). Segment and regio
 are mesh lines of a generated mesh (:func:`maepetsc.model.geometry.beam_of`), so a cell is
 classified by its centroid exactly.
 
+Lengths, fields, moduli, densities and angles take the units of :mod:`maepetsc.model.quantity`
+(``x_mm = ["0mm", "3cm"]``, ``Mr = "30kA/m"``, ``G = "1.7MPa"``, ``rho = "1.6g/cm3"``,
+``angle_deg = "3.1416rad"``), and a bare value that looks like another unit is refused as the top
+level's keys are (``TINY`` below, radians).
+
 Validation (:func:`check_remanence`, :func:`check_regions`) raises
 :class:`maepetsc.model.config.ConfigError`-compatible ``ValueError`` subclasses via the
 ``error`` argument, one line naming the table and key.
 """
 from __future__ import annotations
 
+import difflib
 import math
 
 import numpy as np
 
-from maepetsc.model import materials
+from maepetsc.model import materials, quantity
 from maepetsc.model.geometry import direction
 
 REMANENCE_KEYS = ("x_mm", "angle_deg", "Mr")
 MATERIAL_KEYS = ("G", "kappa", "chi0", "Mr", "rho")
 REGION_KEYS = ("x_mm", "z_mm", "group", "sample", "params") + MATERIAL_KEYS
+# the kind of quantity (model/quantity.py) of the tables' keys, and the bound below which a bare
+# positive value is refused as written in a larger unit (the top level's rule, model/keys.py
+# TINY_REFUSED; negative values meet the tables' own checks)
+KINDS = {"x_mm": "length", "z_mm": "length", "center_mm": "length", "size_mm": "length", "angle_deg": "angle",
+         "Mr": "field", "Mr_A_per_m": "field", "G": "stress", "rho": "density"}
+TINY = {"Mr": (100.0, ""), "Mr_A_per_m": (100.0, ""), "G": (1e3, " for a shear modulus"),
+        "rho": (100.0, " for a density")}
 
 
 def _finite(error, where, name, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise error(f"{where}.{name} = {v!r}: expected a finite number")
-    return float(v)
+    """A number of a table's key ``name``: a finite number, or for the keys of ``KINDS`` a value
+    with its unit (in the key's base unit), bare values refused where ``TINY`` says."""
+    if not isinstance(v, str) or name not in KINDS:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise error(f"{where}.{name} = {v!r}: expected a finite number")
+        if name not in KINDS:
+            return float(v)
+    tiny, what = TINY.get(name, (None, ""))
+    try:
+        return quantity.parse(v, KINDS[name], refuse_tiny=tiny is not None, tiny=tiny, what=what, signed=False)
+    except ValueError as e:
+        raise error(f"{where}.{name} = {v!r}: {e}") from None
 
 
 def _interval(error, where, name, v, lo, hi, unit="mm"):
@@ -57,7 +79,9 @@ def _tables(error, name, value, allowed, hint):
         where = f"{name}[{i}]"
         for k in t:
             if k not in allowed:
-                raise error(f"unknown key {where}.{k} (allowed: {', '.join(allowed)})")
+                close = difflib.get_close_matches(k, allowed, n=1, cutoff=0.6)
+                hint = f"did you mean {close[0]!r}?" if close else f"allowed: {', '.join(allowed)}"
+                raise error(f"unknown key {where}.{k} ({hint})")
         yield where, t
 
 

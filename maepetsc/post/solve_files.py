@@ -15,7 +15,9 @@ from maepetsc.solve import perf, quantities
 # keys of a config that say where results go, not what they are
 NOT_SETTINGS = ("output", "json", "write_mesh", "force")
 # files of an output directory that only some runs write: removed when this run did not write them
-OPTIONAL_FILES = ("top_surface.csv", "modes.vtu", "modes.png", "ringdown.csv", "ringdown.png", "last_converged/*")
+# (a figure is a PNG and a PDF: maepetsc.post.plotting.save)
+OPTIONAL_FILES = ("top_surface.csv", "modes.vtu", "modes.png", "modes.pdf", "ringdown.csv", "ringdown.png",
+                  "ringdown.pdf", "last_converged/*")
 
 
 def settings_of(cfg, extra: dict | None = None) -> dict:
@@ -48,13 +50,13 @@ def write(solution, cfg, settings: dict, log=None, modal=None, ringdown=None):
         if modal is not None and ringdown is None:
             modeplots.write_modes_vtu(os.path.join(d, "modes.vtu"), solution.case, solution.raw, modal.modes)
             modeplots.plot_modes(os.path.join(d, "modes.png"), solution.case, solution.raw, modal.modes)
-            names += ["modes.vtu", "modes.png"]
+            names += ["modes.vtu", "modes.png", "modes.pdf"]
         if ringdown is not None:
             vs = solution.result.analyses["ringdown_vs_modal"]
             output.write_columns_csv(os.path.join(d, "ringdown.csv"),
                                      {"t_s": ringdown.t_s, "tip_duz_mm": ringdown.tip_duz_mm})
             modeplots.plot_ringdown(os.path.join(d, "ringdown.png"), ringdown, vs["f_modal_Hz"], vs["Q_modal"])
-            names += ["ringdown.csv", "ringdown.png"]
+            names += ["ringdown.csv", "ringdown.png", "ringdown.pdf"]
         return names
 
     res = solution.result.replace(settings=settings)

@@ -158,8 +158,7 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
           f"0 -> {max(study.H0) / 1e3:+g} and 0 -> {min(study.H0) / 1e3:+g} kA/m, keeping every field "
           "on the way. `load_steps` and `newton_iterations` in results.csv count from the unloaded state "
           "(gravity included) along the branch.",
-          f"- Mesh: h_beam = {c0['h_beam']} mm, h_far = {c0['h_far'] or 'default'}, box (d_left, d_right, d_z) = "
-          f"{c0['box']} mm" + (f"; {meshinfo['vertices']} vertices, {meshinfo['cells']} cells" if meshinfo else "")
+          f"- Mesh: h_beam = {c0['h_beam']} mm, h_far = {c0['h_far'] or 'default'}, air: {c0.air_domain}" + (f"; {meshinfo['vertices']} vertices, {meshinfo['cells']} cells" if meshinfo else "")
           + "; dofs: " + ", ".join(f"{a} {n}" for a, n in dofs.items())
           + "; displacement " + ", ".join(f"P{d} ({a})" for a, d in degrees.items()) + " (potential P2).",
           f"- Paper air model: A = {c0['A']:g}. Extension air: mesh-motion exponent {c0['motion_exponent']:g}.",

@@ -72,7 +72,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
             m = meshing.make_mesh(case.cfg.mesh_spec, comm)
             meshes[mkey] = (m, beam_outline_loop(m) if case.cfg.dim == 2 else section_outline_loop(m))
             log(f"mesh: {m.n_vertices} vertices, {m.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
-                f"box = {case.cfg['box']} mm ({time.perf_counter() - t0:.1f} s)")
+                f"air: {case.cfg.air_domain} ({time.perf_counter() - t0:.1f} s)")
     lines = []
     case_log = case_log if (mode == "cases" and case_log) else log
 

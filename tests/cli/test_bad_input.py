@@ -64,6 +64,19 @@ CONFIG_CASES = [
     (["--dim", "3", "--motion-model", "neo-hookean"], "motion_model = 'neo-hookean' is not available with dim = 3"),
     (["--dim", "3", "--box", "60", "60", "4"], "half width, must exceed b/2 = 5 mm"),
     (["--Mr-angle", "inf"], "Mr_angle = inf: must be finite"),
+    # issue 43: values in another unit than the key's (angles in radians, moduli in MPa, ...)
+    (["--H0-angle", "0.785"], "H0_angle = 0.785: 0.785 looks like radians (0.785 rad = 44.98 deg)"),
+    (["--H0-angle", "-1.5708"], "looks like radians"),
+    (["--H0-angle", "0.785kg"], "unknown unit 'kg' for an angle"),
+    (["--Mr-angle", "400"], "Mr_angle = 400.0: 400 deg is outside [-360, 360] degrees"),
+    (["--H0-angle", "-7rad"], "outside [-360, 360] degrees"),
+    (["--Ms", "400"], "Ms = 400.0: 400 A/m is tiny for a saturation magnetisation"),
+    (["--Ms", "-1"], "Ms = -1.0: must be > 0"),
+    (["--rho", "1.6"], "rho = 1.6: 1.6 kg/m^3 is tiny for a density"),
+    (["--rho", "-1000"], "rho = -1000.0: must be > 0"),
+    (["--G", "1.7"], "G = 1.7: 1.7 Pa is tiny for a shear modulus"),
+    (["--G", "1.7kg"], "unknown unit 'kg' for a stress"),
+    (["--far-field", "kelvin", "--box", "60", "60", "90"], "box = [60.0, 60.0, 90.0] is for far_field = 'box' only"),
 ]
 
 
@@ -101,6 +114,26 @@ TOML_CASES = [
     ("[[region]]\nz_mm = [0, 2.5]\nsample = 9\n", "region[0].sample = 9"),
     ("[[region]]\ngroup = 'beam_2'\nsample = 1\n", "groups name parts of a user mesh"),
     ("remanence = 3\n", "expected [[remanence]] tables"),
+    # issue 43: the tables' keys follow the top level's unit rules
+    ("[[region]]\nz_mm = [0, 2.5]\nMr = 30\n", "region[0].Mr = 30: 30 A/m is tiny"),
+    ("[[remanence]]\nx_mm = [0, 60]\nMr = 30\n", "remanence[0].Mr = 30: 30 A/m is tiny"),
+    ("[[region]]\nz_mm = [0, 2.5]\nG = 1.7\n", "region[0].G = 1.7: 1.7 Pa is tiny for a shear modulus"),
+    ("[[region]]\nz_mm = [0, 2.5]\nrho = 1.6\n", "region[0].rho = 1.6: 1.6 kg/m^3 is tiny for a density"),
+    ("[[region]]\nz_mm = [0, 2.5]\nMr = \"30kA\"\n", "region[0].Mr = '30kA': unknown unit 'kA'"),
+    ("[[remanence]]\nx_mm = [0, 60]\nangle_deg = 3.14159\n", "remanence[0].angle_deg = 3.14159: 3.14159 looks like "
+     "radians (3.14159 rad = 180 deg)"),
+    ("[[remanence]]\nx_mm = [0, 60]\nangle_deg = 400\n", "remanence[0].angle_deg = 400: 400 deg is outside"),
+    ("[[magnet]]\ncenter_mm = [55, -8]\nsize_mm = [10, 5]\nMr_A_per_m = 40e3\nangle_deg = 1.5708\n",
+     "magnet[0].angle_deg = 1.5708: 1.5708 looks like radians"),
+    ("[[magnet]]\ncenter_mm = [55, \"-8in\"]\nsize_mm = [10, 5]\n", "magnet[0].center_mm = '-8in': unknown unit"),
+    ("H0_angle = 0.785\n", "H0_angle = 0.785: 0.785 looks like radians"),
+    ("Mr_angle = \"7rad\"\n", "outside [-360, 360] degrees"),
+    ("Ms = 400\n", "Ms = 400: 400 A/m is tiny"),
+    ("far_field = 'kelvin'\nbox = [60, 60, 90]\n", "is for far_field = 'box' only"),
+    ("H0_angel = 30\n", "unknown key 'H0_angel' (did you mean 'H0_angle'?)"),
+    ("n_modes = 3\n", "unknown key 'n_modes': it is a key of `modes`"),
+    ("periods = 3\n", "unknown key 'periods': it is a key of `ringdown`"),
+    ("[[region]]\nz_mm = [0, 2.5]\nsmple = 1\n", "unknown key region[0].smple (did you mean 'sample'?)"),
 ]
 
 

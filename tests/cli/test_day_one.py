@@ -6,6 +6,7 @@ runs that solve, write special files or use mpirun run as subprocesses.
 """
 import hashlib
 import json
+import math
 import os
 import re
 import stat
@@ -59,6 +60,18 @@ def _listing(d):
     (["--h-beam", "5e-4m"], "h_beam", 0.5),
     (["--box", "60mm", "0.06m", "9cm"], "box", [60.0, 60.0, 90.0]),
     (["--path-h-beam", "500um"], "path_h_beam", 0.5),
+    # issue 43: moduli, densities, magnetisations and angles with their units
+    (["--G", "1.7MPa"], "G", 1.7e6),
+    (["--G", "310kPa"], "G", 310e3),
+    (["--G", "500Pa"], "G", 500.0),                   # a tiny modulus insisted on with its unit
+    (["--rho", "1.6g/cm3"], "rho", 1600.0),
+    (["--rho", "1kg/m^3"], "rho", 1.0),
+    (["--Ms", "400kA/m"], "Ms", 400e3),
+    (["--H0-angle", "0.785rad"], "H0_angle", math.degrees(0.785)),
+    (["--H0-angle", "0.785deg"], "H0_angle", 0.785),  # a small angle insisted on with its unit
+    (["--H0-angle", "5"], "H0_angle", 5.0),           # whole degrees are degrees
+    (["--Mr-angle", "-90"], "Mr_angle", -90.0),
+    (["--Mr-angle", "360"], "Mr_angle", 360.0),
 ])
 def test_values_with_units_on_the_command_line(argv, key, expected):
     assert _cfg(argv)[key] == pytest.approx(expected, rel=1e-14)
@@ -86,6 +99,12 @@ UNIT_ERRORS = [
     (["--h-beam", "0.5inch"], ["h_beam", "unknown unit 'inch'"]),
     (["--h-beam", "fine"], ["h_beam = 'fine'", "expected a number"]),
     (["--box", "60mm", "60", "2mm"], ["box", "contains the beam"]),
+    (["--Ms", "400"], ["Ms", "400 A/m is tiny", "400 kA/m = 400000", "400kA/m", "400A/m to insist"]),
+    (["--rho", "1.6"], ["rho", "1.6 kg/m^3 is tiny", "1.6 g/cm^3 = 1600", "1.6g/cm3", "1.6kg/m3 to insist"]),
+    (["--G", "1.7"], ["G", "1.7 Pa is tiny", "1.7 MPa = 1.7e+06", "1.7MPa", "1.7Pa to insist"]),
+    (["--G", "310"], ["G", "310 kPa = 310000", "310kPa"]),
+    (["--H0-angle", "0.785"], ["H0_angle", "looks like radians", "44.98 deg", "0.785rad", "0.785deg to insist"]),
+    (["--Mr-angle", "400"], ["Mr_angle", "outside [-360, 360] degrees", "400 deg is 40 deg"]),
 ]
 
 
@@ -95,6 +114,44 @@ def test_values_without_or_with_wrong_units_are_refused(argv, words, tmp_path, c
     line = one_line(capsys.readouterr().err)
     assert rc == 2 and all(w in line for w in words), line
     assert not os.listdir(tmp_path)
+
+
+@pytest.mark.parametrize("text, get, expected", [
+    ('[[region]]\nz_mm = [0, 2.5]\nMr = "30kA/m"\n', lambda c: c.region[0]["Mr"], 30e3),
+    ('[[region]]\nz_mm = ["0mm", "0.25cm"]\nG = "1.7MPa"\nrho = "1.6g/cm3"\n',
+     lambda c: (*c.region[0]["z_mm"], c.region[0]["G"], c.region[0]["rho"]), (0.0, 2.5, 1.7e6, 1600.0)),
+    ('[[region]]\nz_mm = [0, 2.5]\nMr = "30A/m"\n', lambda c: c.region[0]["Mr"], 30.0),     # insisted
+    ('[[remanence]]\nx_mm = [0, 60]\nMr = "30kA/m"\n', lambda c: c.remanence[0]["Mr"], 30e3),
+    ('[[remanence]]\nx_mm = ["0m", "6cm"]\nangle_deg = "3.14159rad"\n',
+     lambda c: (*c.remanence[0]["x_mm"], c.remanence[0]["angle_deg"]), (0.0, 60.0, math.degrees(3.14159))),
+    ('[[magnet]]\ncenter_mm = ["5.5cm", -8]\nsize_mm = [10, "5mm"]\nMr_A_per_m = "40kA/m"\nangle_deg = "90deg"\n',
+     lambda c: (*c.magnet[0]["center_mm"], *c.magnet[0]["size_mm"], c.magnet[0]["angle_deg"]),
+     (55.0, -8.0, 10.0, 5.0, 90.0)),
+    ('G = "1.7MPa"\nrho = "1.6g/cm3"\nMs = "400kA/m"\nH0_angle = "1.5708rad"\nradius = "0.1m"\n',
+     lambda c: (c.G, c.rho, c.Ms, c.H0_angle, c.radius), (1.7e6, 1600.0, 400e3, math.degrees(1.5708), 100.0)),
+])
+def test_table_keys_take_the_documented_units(text, get, expected, tmp_path):
+    """Issue 43: every field, magnetisation, stress, density, length and angle key of every table."""
+    f = tmp_path / "case.toml"
+    f.write_text(text)
+    assert get(_cfg([str(f)])) == pytest.approx(expected, rel=1e-12)
+
+
+def test_insisted_values_are_kept_when_the_config_is_validated_again():
+    """A small value given with its unit stays accepted where the validated config is validated
+    again (cfg.replace, the coarse load path's config, a study's cases)."""
+    given = {"H0": "-0.05kA/m", "G": "900Pa", "rho": "1kg/m3", "H0_angle": "2.5deg",
+             "remanence": [{"x_mm": [0.0, 60.0], "angle_deg": "1.5deg", "Mr": "50A/m"}]}
+    cfg = cfgmod.validate(given)
+    assert (cfg.H0, cfg.G, cfg.rho, cfg.H0_angle, cfg.remanence[0]["Mr"]) == (-50.0, 900.0, 1.0, 2.5, 50.0)
+    for again in (cfg.replace(h_beam=0.5), cfgmod.validate({**cfg, "h_beam": cfg.path_h_beam}), cfgmod.validate(cfg)):
+        assert (again.H0, again.G, again.rho, again.H0_angle, again.remanence) == \
+            (cfg.H0, cfg.G, cfg.rho, cfg.H0_angle, cfg.remanence)
+    assert json.loads(json.dumps(cfg.to_dict()))["H0_angle"] == 2.5
+    with pytest.raises(cfgmod.ConfigError, match="tiny"):           # the same numbers bare: refused
+        cfgmod.validate({"H0": -50.0})
+    with pytest.raises(cfgmod.ConfigError, match="radians"):
+        cfgmod.validate({"H0_angle": 2.5})
 
 
 def test_a_tiny_field_gets_the_hint_of_the_csv_reader(tmp_path, capsys):
@@ -397,13 +454,18 @@ def test_mesh_unit_needs_a_mesh(capsys):
     (["synthetic", "f.toml", "--outptu", "x"], ["did you mean --output?"]),
     (["slove"], ["invalid choice: 'slove'", "did you mean solve?"]),
     (["solve", "--zzzzzz"], ["unrecognized arguments: --zzzzzz"]),
+    # issue 43: an option of another subcommand is named as such, not misread as a typo
+    (["solve", "--n-modes", "4"], ["usage: python -m maepetsc solve", "--n-modes is an option of `modes`"]),
+    (["ringdown", "--n-modes", "4"], ["--n-modes is an option of `modes`"]),
+    (["modes", "--periods", "4"], ["--periods is an option of `ringdown`"]),
+    (["solve", "--estimate", "G"], ["--estimate is an option of `fit`"]),
 ])
 def test_unknown_options_get_the_subcommands_usage_and_a_suggestion(argv, words, capsys):
     with pytest.raises(SystemExit) as e:
         parser.main(argv)
     err = capsys.readouterr().err
     assert e.value.code == 2 and all(w in err for w in words), err
-    if argv == ["solve", "--zzzzzz"]:
+    if argv == ["solve", "--zzzzzz"] or "is an option of" in words[-1]:
         assert "did you mean" not in err                       # nothing close: no suggestion
 
 
@@ -563,3 +625,78 @@ def test_docs_list_every_vtu_array(small_solve):
     tables = text[text.index("Point arrays"):text.index("In air cells")]       # the two array tables
     names = {n for row in re.findall(r"^\| ((?:`\w+`(?:, )?)+) \|", tables, re.M) for n in re.findall(r"`(\w+)`", row)}
     assert names == set(m.point_data) | set(m.cell_data)
+
+
+# --------------------------------------------------------------- issue 43: a new user's findings
+
+API_SMALL = dict(sample=1, h_beam=2.5, box=[20.0, 20.0, 30.0], path_h_beam=0.0)
+
+
+@serial_only
+def test_solve_force_removes_the_files_of_a_modes_run(tmp_path):
+    """Item 7: `solve --force -o DIR` where DIR holds a `modes` run leaves no modes.vtu/modes.png."""
+    d = tmp_path / "out"
+    case = ["--sample", "4", "--H0", "-20000", "--h-beam", "1.25", "--box", "20", "20", "30", "-o", str(d)]
+    p, _ = run_cli(["modes", *case, "--n-modes", "2"])
+    assert p.returncode == 0, p.stderr
+    assert {"modes.vtu", "modes.png", "fields.vtu", "result.json"} <= set(os.listdir(d))
+    p, _ = run_cli(["solve", *case])
+    assert p.returncode == 2 and "other settings" in one_line(p.stderr)          # not without --force
+    p, _ = run_cli(["solve", *case, "--force"])
+    assert p.returncode == 0, p.stderr
+    assert sorted(os.listdir(d)) == ["fields.vtu", "result.json", "top_surface.csv"]
+    assert "modes" not in json.loads((d / "result.json").read_text())
+
+
+@serial_only
+def test_the_api_writes_output_and_json_and_sweeps_one_field(tmp_path):
+    """Item 8: Model(..., output=, json=) writes the command line's files (here for a small field
+    insisted on with its unit, which the files' config validates again); item 10: sweep(20e3)
+    is the sweep of [20e3]."""
+    import maepetsc
+
+    d, f = tmp_path / "out", tmp_path / "r.json"
+    with maepetsc.Model(**API_SMALL, H0="0.5kA/m", output=str(d), json=str(f)) as m:
+        r = m.solve()
+    assert sorted(os.listdir(d)) == ["fields.vtu", "result.json", "top_surface.csv"]
+    res = json.loads(f.read_text())
+    assert res == json.loads((d / "result.json").read_text())
+    assert res["tip_uz_mm"] == r.tip_uz_mm and res["settings"]["H0"] == 500.0
+    with maepetsc.Model(**API_SMALL) as m:
+        one, listed = m.sweep(20e3), m.sweep([20e3])
+        assert len(one) == 1 and one[0].tip_uz_mm == listed[0].tip_uz_mm
+        assert m.sweep("20kA/m")[0].tip_uz_mm == listed[0].tip_uz_mm
+        with pytest.raises(cfgmod.ConfigError, match="expected a field or a list of fields"):
+            m.sweep(None)
+        with pytest.raises(cfgmod.ConfigError, match="looks like radians"):
+            m.solve(20e3, H0_angle=0.785)
+
+
+def _help(*argv):
+    with pytest.raises(SystemExit):
+        parser.main([*argv, "--help"])
+
+
+def test_help_shows_the_2d_and_3d_defaults(capsys):
+    _help("solve")
+    out = capsys.readouterr().out
+    text = " ".join(out[out.index("options:"):].split())          # the options' help, not the usage
+    h = text[text.index("--h-beam H_BEAM"):text.index("--u-degree {1,2}")]
+    assert "0.125 (dim 2)" in h and f"{cfgmod.H_BEAM_3D_MM:g} (dim 3)" in h, h
+    u = text[text.index("--u-degree {1,2} "):text.index("--h-far")]
+    assert "1 (dim 2)" in u and f"{cfgmod.U_DEGREE_3D} (dim 3)" in u, u
+
+
+def test_the_air_is_described_for_the_box_and_the_kelvin_disc():
+    """The summaries' and logs' description of the air: never 'box = None'."""
+    kelvin = cfgmod.validate({})
+    assert kelvin.box is None and kelvin.air_domain == f"Kelvin disc of radius {kelvin.radius:g} mm about (30, 0) mm"
+    box = cfgmod.validate({"box": [60.0, 60.0, 90.0]})
+    assert box.air_domain == "box (d_left, d_right, d_z) = [60.0, 60.0, 90.0] mm"
+
+
+def test_docs_state_the_default_kelvin_radius():
+    text = open(os.path.join(ROOT, "docs", "far-field.md")).read()
+    per_L = f"{cfgmod.KELVIN_RADIUS_PER_L:g}L"
+    stated = re.findall(r"`--radius` defaults to (\w+)", text) + re.findall(r"the default, R = (\w+)", text)
+    assert stated and set(stated) == {per_L}, stated

@@ -11,7 +11,7 @@ from maepetsc.solve.problem import Cantilever
 PETSc = petsc.init()
 L, A = 0.06, 0.005   # beam length and thickness of model.md, m
 
-SMALL = dict(sample=1, Mr=0.0, chi0=0.0, H0=0.0, rho=1.0, h_beam=0.5)
+SMALL = dict(sample=1, Mr=0.0, chi0=0.0, H0=0.0, rho="1kg/m3", h_beam=0.5)    # a tiny density: with its unit
 
 
 def beam_formula_mm(c):

@@ -9,8 +9,8 @@ from tests.solve.helpers import PETSc, solved_case
 
 # the common actuator: MAE (sample 4 formula) on pure silicone (the matrix: G0, no filler), no field;
 # densities scaled down to keep the sag in the linear range
-SILICONE = {"G": materials.G0_Pa, "kappa": materials.KAPPA, "chi0": 0.0, "Mr": 0.0, "rho": 1.0}
-BILAYER = [{"z_mm": [0.0, 2.5], "sample": 4, "params": "formula", "Mr": 0.0, "rho": 3.0}]
+SILICONE = {"G": materials.G0_Pa, "kappa": materials.KAPPA, "chi0": 0.0, "Mr": 0.0, "rho": "1kg/m3"}
+BILAYER = [{"z_mm": [0.0, 2.5], "sample": 4, "params": "formula", "Mr": 0.0, "rho": "3kg/m3"}]
 
 
 def _summary(c, **kw):
