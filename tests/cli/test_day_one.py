@@ -116,44 +116,6 @@ def test_values_without_or_with_wrong_units_are_refused(argv, words, tmp_path, c
     assert not os.listdir(tmp_path)
 
 
-@pytest.mark.parametrize("text, get, expected", [
-    ('[[region]]\nz_mm = [0, 2.5]\nMr = "30kA/m"\n', lambda c: c.region[0]["Mr"], 30e3),
-    ('[[region]]\nz_mm = ["0mm", "0.25cm"]\nG = "1.7MPa"\nrho = "1.6g/cm3"\n',
-     lambda c: (*c.region[0]["z_mm"], c.region[0]["G"], c.region[0]["rho"]), (0.0, 2.5, 1.7e6, 1600.0)),
-    ('[[region]]\nz_mm = [0, 2.5]\nMr = "30A/m"\n', lambda c: c.region[0]["Mr"], 30.0),     # insisted
-    ('[[remanence]]\nx_mm = [0, 60]\nMr = "30kA/m"\n', lambda c: c.remanence[0]["Mr"], 30e3),
-    ('[[remanence]]\nx_mm = ["0m", "6cm"]\nangle_deg = "3.14159rad"\n',
-     lambda c: (*c.remanence[0]["x_mm"], c.remanence[0]["angle_deg"]), (0.0, 60.0, math.degrees(3.14159))),
-    ('[[magnet]]\ncenter_mm = ["5.5cm", -8]\nsize_mm = [10, "5mm"]\nMr_A_per_m = "40kA/m"\nangle_deg = "90deg"\n',
-     lambda c: (*c.magnet[0]["center_mm"], *c.magnet[0]["size_mm"], c.magnet[0]["angle_deg"]),
-     (55.0, -8.0, 10.0, 5.0, 90.0)),
-    ('G = "1.7MPa"\nrho = "1.6g/cm3"\nMs = "400kA/m"\nH0_angle = "1.5708rad"\nradius = "0.1m"\n',
-     lambda c: (c.G, c.rho, c.Ms, c.H0_angle, c.radius), (1.7e6, 1600.0, 400e3, math.degrees(1.5708), 100.0)),
-])
-def test_table_keys_take_the_documented_units(text, get, expected, tmp_path):
-    """Issue 43: every field, magnetisation, stress, density, length and angle key of every table."""
-    f = tmp_path / "case.toml"
-    f.write_text(text)
-    assert get(_cfg([str(f)])) == pytest.approx(expected, rel=1e-12)
-
-
-def test_insisted_values_are_kept_when_the_config_is_validated_again():
-    """A small value given with its unit stays accepted where the validated config is validated
-    again (cfg.replace, the coarse load path's config, a study's cases)."""
-    given = {"H0": "-0.05kA/m", "G": "900Pa", "rho": "1kg/m3", "H0_angle": "2.5deg",
-             "remanence": [{"x_mm": [0.0, 60.0], "angle_deg": "1.5deg", "Mr": "50A/m"}]}
-    cfg = cfgmod.validate(given)
-    assert (cfg.H0, cfg.G, cfg.rho, cfg.H0_angle, cfg.remanence[0]["Mr"]) == (-50.0, 900.0, 1.0, 2.5, 50.0)
-    for again in (cfg.replace(h_beam=0.5), cfgmod.validate({**cfg, "h_beam": cfg.path_h_beam}), cfgmod.validate(cfg)):
-        assert (again.H0, again.G, again.rho, again.H0_angle, again.remanence) == \
-            (cfg.H0, cfg.G, cfg.rho, cfg.H0_angle, cfg.remanence)
-    assert json.loads(json.dumps(cfg.to_dict()))["H0_angle"] == 2.5
-    with pytest.raises(cfgmod.ConfigError, match="tiny"):           # the same numbers bare: refused
-        cfgmod.validate({"H0": -50.0})
-    with pytest.raises(cfgmod.ConfigError, match="radians"):
-        cfgmod.validate({"H0_angle": 2.5})
-
-
 def test_a_tiny_field_gets_the_hint_of_the_csv_reader(tmp_path, capsys):
     from maepetsc.fit import measurements
 
@@ -497,7 +459,8 @@ def test_every_key_has_its_toml_spelling_as_option(key):
 @serial_only
 def test_errors_under_mpirun_come_once_without_mpi_abort(tmp_path):
     cases = [(["solve", "--H0", "-40"], "tiny"), (["solve", "--json", str(tmp_path)], "is a directory"),
-             (["solve", "--hbeam", "1"], "did you mean --h-beam?")]
+             (["solve", "--hbeam", "1"], "did you mean --h-beam?"),
+             (["solve", "--G", "1.7"], "1.7 Pa is tiny"), (["solve", "--n-modes", "3"], "is an option of `modes`")]
     for argv, word in cases:
         p, wall = run_cli(argv, n=2, timeout=120)
         out = p.stdout + p.stderr
@@ -685,18 +648,3 @@ def test_help_shows_the_2d_and_3d_defaults(capsys):
     assert "0.125 (dim 2)" in h and f"{cfgmod.H_BEAM_3D_MM:g} (dim 3)" in h, h
     u = text[text.index("--u-degree {1,2} "):text.index("--h-far")]
     assert "1 (dim 2)" in u and f"{cfgmod.U_DEGREE_3D} (dim 3)" in u, u
-
-
-def test_the_air_is_described_for_the_box_and_the_kelvin_disc():
-    """The summaries' and logs' description of the air: never 'box = None'."""
-    kelvin = cfgmod.validate({})
-    assert kelvin.box is None and kelvin.air_domain == f"Kelvin disc of radius {kelvin.radius:g} mm about (30, 0) mm"
-    box = cfgmod.validate({"box": [60.0, 60.0, 90.0]})
-    assert box.air_domain == "box (d_left, d_right, d_z) = [60.0, 60.0, 90.0] mm"
-
-
-def test_docs_state_the_default_kelvin_radius():
-    text = open(os.path.join(ROOT, "docs", "far-field.md")).read()
-    per_L = f"{cfgmod.KELVIN_RADIUS_PER_L:g}L"
-    stated = re.findall(r"`--radius` defaults to (\w+)", text) + re.findall(r"the default, R = (\w+)", text)
-    assert stated and set(stated) == {per_L}, stated

@@ -1,10 +1,15 @@
 """The validated solve configuration: defaults and filled keys follow the keys they come from."""
 import dataclasses
+import json
+import math
+import os
+import re
 
 import pytest
 
 from maepetsc.model import config
 from maepetsc.model.geometry import Beam
+from tests.helpers import ROOT
 
 
 def test_default_far_field_is_kelvin_where_it_applies():
@@ -88,3 +93,58 @@ def test_load_step_defaults_follow_the_model():
     assert steps(config.validate({"dH0_max": 8e3})) == (8e3, 8e3, 1)
     assert steps(config.validate({"dH0": 30e3, "gravity_steps": 3})) == (30e3, 20e3, 3)
     assert steps(config.validate({"air": "paper", "dH0_max": 5e3, "gravity_steps": 8})) == (5e3, 5e3, 8)
+
+
+# ------------------------------------------------ issue 43: units, re-validation, the air in words
+
+@pytest.mark.parametrize("text, get, expected", [
+    ('[[region]]\nz_mm = [0, 2.5]\nMr = "30kA/m"\n', lambda c: c.region[0]["Mr"], 30e3),
+    ('[[region]]\nz_mm = ["0mm", "0.25cm"]\nG = "1.7MPa"\nrho = "1.6g/cm3"\n',
+     lambda c: (*c.region[0]["z_mm"], c.region[0]["G"], c.region[0]["rho"]), (0.0, 2.5, 1.7e6, 1600.0)),
+    ('[[region]]\nz_mm = [0, 2.5]\nMr = "30A/m"\n', lambda c: c.region[0]["Mr"], 30.0),     # insisted
+    ('[[remanence]]\nx_mm = [0, 60]\nMr = "30kA/m"\n', lambda c: c.remanence[0]["Mr"], 30e3),
+    ('[[remanence]]\nx_mm = ["0m", "6cm"]\nangle_deg = "3.14159rad"\n',
+     lambda c: (*c.remanence[0]["x_mm"], c.remanence[0]["angle_deg"]), (0.0, 60.0, math.degrees(3.14159))),
+    ('[[magnet]]\ncenter_mm = ["5.5cm", -8]\nsize_mm = [10, "5mm"]\nMr_A_per_m = "40kA/m"\nangle_deg = "90deg"\n',
+     lambda c: (*c.magnet[0]["center_mm"], *c.magnet[0]["size_mm"], c.magnet[0]["angle_deg"]),
+     (55.0, -8.0, 10.0, 5.0, 90.0)),
+    ('G = "1.7MPa"\nrho = "1.6g/cm3"\nMs = "400kA/m"\nH0_angle = "1.5708rad"\nradius = "0.1m"\n',
+     lambda c: (c.G, c.rho, c.Ms, c.H0_angle, c.radius), (1.7e6, 1600.0, 400e3, math.degrees(1.5708), 100.0)),
+])
+def test_table_keys_take_the_documented_units(text, get, expected, tmp_path):
+    """Issue 43: every field, magnetisation, stress, density, length and angle key of every table."""
+    f = tmp_path / "case.toml"
+    f.write_text(text)
+    assert get(config.validate(config.load_toml(str(f)))) == pytest.approx(expected, rel=1e-12)
+
+
+def test_insisted_values_are_kept_when_the_config_is_validated_again():
+    """A small value given with its unit stays accepted where the validated config is validated
+    again (cfg.replace, the coarse load path's config, a study's cases)."""
+    given = {"H0": "-0.05kA/m", "G": "900Pa", "rho": "1kg/m3", "H0_angle": "2.5deg",
+             "remanence": [{"x_mm": [0.0, 60.0], "angle_deg": "1.5deg", "Mr": "50A/m"}]}
+    cfg = config.validate(given)
+    assert (cfg.H0, cfg.G, cfg.rho, cfg.H0_angle, cfg.remanence[0]["Mr"]) == (-50.0, 900.0, 1.0, 2.5, 50.0)
+    for again in (cfg.replace(h_beam=0.5), config.validate({**cfg, "h_beam": cfg.path_h_beam}), config.validate(cfg)):
+        assert (again.H0, again.G, again.rho, again.H0_angle, again.remanence) == \
+            (cfg.H0, cfg.G, cfg.rho, cfg.H0_angle, cfg.remanence)
+    assert json.loads(json.dumps(cfg.to_dict()))["H0_angle"] == 2.5
+    with pytest.raises(config.ConfigError, match="tiny"):           # the same numbers bare: refused
+        config.validate({"H0": -50.0})
+    with pytest.raises(config.ConfigError, match="radians"):
+        config.validate({"H0_angle": 2.5})
+
+
+def test_the_air_is_described_for_the_box_and_the_kelvin_disc():
+    """The summaries' and logs' description of the air: never 'box = None'."""
+    kelvin = config.validate({})
+    assert kelvin.box is None and kelvin.air_domain == f"Kelvin disc of radius {kelvin.radius:g} mm about (30, 0) mm"
+    box = config.validate({"box": [60.0, 60.0, 90.0]})
+    assert box.air_domain == "box (d_left, d_right, d_z) = [60.0, 60.0, 90.0] mm"
+
+
+def test_docs_state_the_default_kelvin_radius():
+    text = open(os.path.join(ROOT, "docs", "far-field.md")).read()
+    per_L = f"{config.KELVIN_RADIUS_PER_L:g}L"
+    stated = re.findall(r"`--radius` defaults to (\w+)", text) + re.findall(r"the default, R = (\w+)", text)
+    assert stated and set(stated) == {per_L}, stated
