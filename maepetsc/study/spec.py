@@ -37,7 +37,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from maepetsc.model import config as cfgmod
+from maepetsc.model import config as cfgmod, quantity
 from maepetsc.model.config import ConfigError, Key
 from maepetsc.model.runs import run_file
 from maepetsc.version import __version__
@@ -157,15 +157,21 @@ def _branches(H0: list) -> dict:
     return out
 
 
-def _number_list(name, value) -> list:
-    """A non-empty list of distinct finite numbers (e.g. field angles in degrees)."""
+def _number_list(name, value, kind=None) -> list:
+    """A non-empty list of distinct finite numbers (e.g. field angles in degrees); with ``kind``
+    (:mod:`maepetsc.model.quantity`: 'angle', 'length') also values with their units."""
     if not isinstance(value, list) or not value:
         raise ConfigError(f"{name} = {value!r}: expected a non-empty list")
+    if kind:
+        try:
+            value = [quantity.parse(v, kind) for v in value]
+        except ValueError as e:
+            raise ConfigError(f"{name} = {value!r}: {e}") from None
     if any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value):
         raise ConfigError(f"{name} = {value!r}: expected finite numbers")
     if len(set(value)) != len(value):
         raise ConfigError(f"{name} = {value!r}: values must be distinct")
-    return [float(v) for v in value]
+    return [v if isinstance(v, quantity.Checked) else float(v) for v in value]
 
 
 def at_gap(keys: dict, solve: dict, gap_mm: float, where: str) -> dict:
@@ -187,7 +193,7 @@ def at_gap(keys: dict, solve: dict, gap_mm: float, where: str) -> dict:
 
 def parse(spec: dict, source: str | None = None) -> Study:
     """Validate a study dict (from TOML); raises ConfigError naming the offending key and value."""
-    if isinstance(spec.get("H0_angle"), (int, float)) and not isinstance(spec["H0_angle"], bool):
+    if isinstance(spec.get("H0_angle"), (int, float, str)) and not isinstance(spec["H0_angle"], bool):
         spec = dict(spec, H0_angle=[spec["H0_angle"]])          # one angle may be given bare
     spec = cfgmod.check_table(STUDY_KEYS, spec, label="study key")
     title = spec["title"]
@@ -224,12 +230,12 @@ def parse(spec: dict, source: str | None = None) -> Study:
     branches = _branches(H0)
     angles = [None]
     if spec["H0_angle"] is not None:
-        angles = _number_list("H0_angle", spec["H0_angle"])
+        angles = _number_list("H0_angle", spec["H0_angle"], "angle")
         if "H0_angle" in solve or any("H0_angle" in t for t in per_air.values()):
             raise ConfigError("H0_angle is a study key here (a list of angles): not also in [solve]")
     gaps = [None]
     if spec["magnet_gap_mm"] is not None:
-        gaps = _number_list("magnet_gap_mm", spec["magnet_gap_mm"])
+        gaps = _number_list("magnet_gap_mm", spec["magnet_gap_mm"], "length")
         if min(gaps) <= 0:
             raise ConfigError(f"magnet_gap_mm = {spec['magnet_gap_mm']!r}: gaps must be > 0 mm")
     for i, c in enumerate(raw_cases):

@@ -134,6 +134,10 @@ def test_a_tiny_field_gets_the_hint_of_the_csv_reader(tmp_path, capsys):
         {"H0": ["-20kA/m", 20]}, {}), ["synthetic.H0", "20 A/m is tiny"]),
     ("study solve table", lambda: __import__("maepetsc.study.spec", fromlist=["parse"]).parse(
         {"H0": [0.0], "cases": [{"sample": 1, "Mr": 30}]}), ["Mr", "tiny"]),
+    ("study angles", lambda: __import__("maepetsc.study.spec", fromlist=["parse"]).parse(
+        {"H0": [0.0], "H0_angle": [0.0, 0.785], "cases": [{"sample": 1}]}), ["H0_angle", "looks like radians"]),
+    ("study region", lambda: __import__("maepetsc.study.spec", fromlist=["parse"]).parse(
+        {"H0": [0.0], "cases": [{"sample": 1, "region": [{"z_mm": [0.0, 2.5], "G": 1.7}]}]}), ["G", "tiny"]),
 ])
 def test_every_command_applies_the_field_rule(where, load, words):
     with pytest.raises(cfgmod.ConfigError) as e:
@@ -148,6 +152,8 @@ def test_field_lists_and_bench_sizes_accept_units(tmp_path):
 
     st = study_spec.parse({"H0": ["-20kA/m", 0.0, 20000], "cases": [{"sample": 1}], "solve": {"h_beam": "1.25mm"}})
     assert st.H0 == [-20e3, 0.0, 20e3] and st.cases[0].cfg["h_beam"] == 1.25
+    st = study_spec.parse({"H0": [0.0], "H0_angle": ["0deg", "1.5708rad", 120], "cases": [{"sample": 1}]})
+    assert [c.cfg["H0_angle"] for c in st.cases] == pytest.approx([0.0, math.degrees(1.5708), 120.0])
     assert synthetic.parse({"H0": ["-20kA/m", "0mT", 20e3]}, {})["H0"] == [-20e3, 0.0, 20e3]
     f = tmp_path / "conv.toml"
     f.write_text('[case]\nH0 = ["-20kA/m"]\n[mesh]\nh_beam = [2.5, 1.25]\n')
