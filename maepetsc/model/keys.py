@@ -153,11 +153,9 @@ L_MM, A_MM = geometry.LENGTH_MM, geometry.THICKNESS_MM   # the paper's beam (mod
 # is not one: a mesh file of the generator's box is solved two-level too, maepetsc.solve.loadpath)
 MESH_GENERATION_KEYS = ("h_beam", "h_far", "box")
 # keys whose bare value 0 < |x| < the bound (base unit) is refused as written in a larger unit
-# (kA/m as A/m, MPa or kPa as Pa, g/cm^3 as kg/m^3): (bound, what the quantity is); only H0 is
-# signed (a negative value of the others is refused as negative). The same bounds hold for the
-# [[region]], [[remanence]] and [[magnet]] tables' keys (model/regions.py TINY).
-TINY_REFUSED = {"H0": (100.0, ""), "Mr": (100.0, ""), "Ms": (1e4, " for a saturation magnetisation"),
-                "G": (1e3, " for a shear modulus"), "rho": (100.0, " for a density")}
+# (kA/m as A/m, MPa or kPa as Pa, g/cm^3 as kg/m^3), in the tables too: (bound, what the quantity
+# is); only H0 is signed (a negative value of the others is refused as negative)
+TINY_REFUSED = quantity.TINY_REFUSED
 SIGNED = ("H0",)
 
 

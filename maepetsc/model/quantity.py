@@ -37,6 +37,11 @@ EXAMPLES = {"field": "-40kA/m or -50mT", "length": "0.5mm", "stress": "1.7MPa", 
 # the larger unit a tiny bare value was likely meant in: (unit, factor to the base unit)
 LIKELY = {"field": ("kA/m", 1e3), "density": ("g/cm^3", 1e3)}
 TINY_A_PER_M = 100.0
+# keys (the top level's and the [[region]], [[remanence]], [[magnet]] tables') whose bare value
+# below the bound (base unit; 0 excepted) is refused as written in a larger unit: (bound, what)
+TINY_REFUSED = {"H0": (TINY_A_PER_M, ""), "Mr": (TINY_A_PER_M, ""), "Mr_A_per_m": (TINY_A_PER_M, ""),
+                "Ms": (1e4, " for a saturation magnetisation"), "G": (1e3, " for a shear modulus"),
+                "rho": (100.0, " for a density")}
 TINY_HINT = "the field is in A/m (40 kA/m = 40000), not kA/m"
 ANGLE_MAX_DEG = 360.0
 _QUANTITY = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([^\d\s].*?)?\s*$")

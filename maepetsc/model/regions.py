@@ -40,8 +40,7 @@ REGION_KEYS = ("x_mm", "z_mm", "group", "sample", "params") + MATERIAL_KEYS
 # TINY_REFUSED; negative values meet the tables' own checks)
 KINDS = {"x_mm": "length", "z_mm": "length", "center_mm": "length", "size_mm": "length", "angle_deg": "angle",
          "Mr": "field", "Mr_A_per_m": "field", "G": "stress", "rho": "density"}
-TINY = {"Mr": (100.0, ""), "Mr_A_per_m": (100.0, ""), "G": (1e3, " for a shear modulus"),
-        "rho": (100.0, " for a density")}
+TINY = quantity.TINY_REFUSED
 
 
 def _finite(error, where, name, v):

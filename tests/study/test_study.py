@@ -201,8 +201,10 @@ def test_case_files_figures_and_summary(small_study, comm):
     text = open(os.path.join(out, "summary.md")).read()
     for c in st.cases:
         assert f"| {c.cfg['sample']} | {c.cfg['params']} | extension |" in text
-    for word in ("Wall time", "PETSc", "numba", "h_beam = 1.25", "did not converge", "qualitative findings"):
+    for word in ("Wall time", "PETSc", "numba", "h_beam = 1.25", "did not converge", "qualitative findings",
+                 f"air: {st.cases[0].cfg.air_domain}", "air: box (d_left, d_right, d_z) = [30.0, 30.0, 45.0] mm"):
         assert word in text, word
+    assert "None mm" not in text and not any("None mm" in ln for ln in lines)
     # progress: one line per case and field, and the final table
     if comm.rank == 0:
         # every case's progress reaches rank 0, also the cases solved on other ranks
