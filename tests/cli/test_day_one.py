@@ -6,6 +6,7 @@ runs that solve, write special files or use mpirun run as subprocesses.
 """
 import hashlib
 import json
+import math
 import os
 import re
 import stat
@@ -59,6 +60,18 @@ def _listing(d):
     (["--h-beam", "5e-4m"], "h_beam", 0.5),
     (["--box", "60mm", "0.06m", "9cm"], "box", [60.0, 60.0, 90.0]),
     (["--path-h-beam", "500um"], "path_h_beam", 0.5),
+    # issue 43: moduli, densities, magnetisations and angles with their units
+    (["--G", "1.7MPa"], "G", 1.7e6),
+    (["--G", "310kPa"], "G", 310e3),
+    (["--G", "500Pa"], "G", 500.0),                   # a tiny modulus insisted on with its unit
+    (["--rho", "1.6g/cm3"], "rho", 1600.0),
+    (["--rho", "1kg/m^3"], "rho", 1.0),
+    (["--Ms", "400kA/m"], "Ms", 400e3),
+    (["--H0-angle", "0.785rad"], "H0_angle", math.degrees(0.785)),
+    (["--H0-angle", "0.785deg"], "H0_angle", 0.785),  # a small angle insisted on with its unit
+    (["--H0-angle", "5"], "H0_angle", 5.0),           # whole degrees are degrees
+    (["--Mr-angle", "-90"], "Mr_angle", -90.0),
+    (["--Mr-angle", "360"], "Mr_angle", 360.0),
 ])
 def test_values_with_units_on_the_command_line(argv, key, expected):
     assert _cfg(argv)[key] == pytest.approx(expected, rel=1e-14)
@@ -86,6 +99,12 @@ UNIT_ERRORS = [
     (["--h-beam", "0.5inch"], ["h_beam", "unknown unit 'inch'"]),
     (["--h-beam", "fine"], ["h_beam = 'fine'", "expected a number"]),
     (["--box", "60mm", "60", "2mm"], ["box", "contains the beam"]),
+    (["--Ms", "400"], ["Ms", "400 A/m is tiny", "400 kA/m = 400000", "400kA/m", "400A/m to insist"]),
+    (["--rho", "1.6"], ["rho", "1.6 kg/m^3 is tiny", "1.6 g/cm^3 = 1600", "1.6g/cm3", "1.6kg/m3 to insist"]),
+    (["--G", "1.7"], ["G", "1.7 Pa is tiny", "1.7 MPa = 1.7e+06", "1.7MPa", "1.7Pa to insist"]),
+    (["--G", "310"], ["G", "310 kPa = 310000", "310kPa"]),
+    (["--H0-angle", "0.785"], ["H0_angle", "looks like radians", "44.98 deg", "0.785rad", "0.785deg to insist"]),
+    (["--Mr-angle", "400"], ["Mr_angle", "outside [-360, 360] degrees", "400 deg is 40 deg"]),
 ]
 
 
@@ -115,6 +134,10 @@ def test_a_tiny_field_gets_the_hint_of_the_csv_reader(tmp_path, capsys):
         {"H0": ["-20kA/m", 20]}, {}), ["synthetic.H0", "20 A/m is tiny"]),
     ("study solve table", lambda: __import__("maepetsc.study.spec", fromlist=["parse"]).parse(
         {"H0": [0.0], "cases": [{"sample": 1, "Mr": 30}]}), ["Mr", "tiny"]),
+    ("study angles", lambda: __import__("maepetsc.study.spec", fromlist=["parse"]).parse(
+        {"H0": [0.0], "H0_angle": [0.0, 0.785], "cases": [{"sample": 1}]}), ["H0_angle", "looks like radians"]),
+    ("study region", lambda: __import__("maepetsc.study.spec", fromlist=["parse"]).parse(
+        {"H0": [0.0], "cases": [{"sample": 1, "region": [{"z_mm": [0.0, 2.5], "G": 1.7}]}]}), ["G", "tiny"]),
 ])
 def test_every_command_applies_the_field_rule(where, load, words):
     with pytest.raises(cfgmod.ConfigError) as e:
@@ -129,6 +152,8 @@ def test_field_lists_and_bench_sizes_accept_units(tmp_path):
 
     st = study_spec.parse({"H0": ["-20kA/m", 0.0, 20000], "cases": [{"sample": 1}], "solve": {"h_beam": "1.25mm"}})
     assert st.H0 == [-20e3, 0.0, 20e3] and st.cases[0].cfg["h_beam"] == 1.25
+    st = study_spec.parse({"H0": [0.0], "H0_angle": ["0deg", "1.5708rad", 120], "cases": [{"sample": 1}]})
+    assert [c.cfg["H0_angle"] for c in st.cases] == pytest.approx([0.0, math.degrees(1.5708), 120.0])
     assert synthetic.parse({"H0": ["-20kA/m", "0mT", 20e3]}, {})["H0"] == [-20e3, 0.0, 20e3]
     f = tmp_path / "conv.toml"
     f.write_text('[case]\nH0 = ["-20kA/m"]\n[mesh]\nh_beam = [2.5, 1.25]\n')
@@ -398,13 +423,18 @@ def test_mesh_unit_needs_a_mesh(capsys):
     (["synthetic", "f.toml", "--outptu", "x"], ["did you mean --output?"]),
     (["slove"], ["invalid choice: 'slove'", "did you mean solve?"]),
     (["solve", "--zzzzzz"], ["unrecognized arguments: --zzzzzz"]),
+    # issue 43: an option of another subcommand is named as such, not misread as a typo
+    (["solve", "--n-modes", "4"], ["usage: python -m maepetsc solve", "--n-modes is an option of `modes`"]),
+    (["ringdown", "--n-modes", "4"], ["--n-modes is an option of `modes`"]),
+    (["modes", "--periods", "4"], ["--periods is an option of `ringdown`"]),
+    (["solve", "--estimate", "G"], ["--estimate is an option of `fit`"]),
 ])
 def test_unknown_options_get_the_subcommands_usage_and_a_suggestion(argv, words, capsys):
     with pytest.raises(SystemExit) as e:
         parser.main(argv)
     err = capsys.readouterr().err
     assert e.value.code == 2 and all(w in err for w in words), err
-    if argv == ["solve", "--zzzzzz"]:
+    if argv == ["solve", "--zzzzzz"] or "is an option of" in words[-1]:
         assert "did you mean" not in err                       # nothing close: no suggestion
 
 
@@ -436,7 +466,8 @@ def test_every_key_has_its_toml_spelling_as_option(key):
 @serial_only
 def test_errors_under_mpirun_come_once_without_mpi_abort(tmp_path):
     cases = [(["solve", "--H0", "-40"], "tiny"), (["solve", "--json", str(tmp_path)], "is a directory"),
-             (["solve", "--hbeam", "1"], "did you mean --h-beam?")]
+             (["solve", "--hbeam", "1"], "did you mean --h-beam?"),
+             (["solve", "--G", "1.7"], "1.7 Pa is tiny"), (["solve", "--n-modes", "3"], "is an option of `modes`")]
     for argv, word in cases:
         p, wall = run_cli(argv, n=2, timeout=120)
         out = p.stdout + p.stderr
@@ -564,3 +595,63 @@ def test_docs_list_every_vtu_array(small_solve):
     tables = text[text.index("Point arrays"):text.index("In air cells")]       # the two array tables
     names = {n for row in re.findall(r"^\| ((?:`\w+`(?:, )?)+) \|", tables, re.M) for n in re.findall(r"`(\w+)`", row)}
     assert names == set(m.point_data) | set(m.cell_data)
+
+
+# --------------------------------------------------------------- issue 43: a new user's findings
+
+API_SMALL = dict(sample=1, h_beam=2.5, box=[20.0, 20.0, 30.0], path_h_beam=0.0)
+
+
+@serial_only
+def test_solve_force_removes_the_files_of_a_modes_run(tmp_path):
+    """Item 7: `solve --force -o DIR` where DIR holds a `modes` run leaves no modes.vtu/modes.png."""
+    d = tmp_path / "out"
+    case = ["--sample", "4", "--H0", "-20000", "--h-beam", "1.25", "--box", "20", "20", "30", "-o", str(d)]
+    p, _ = run_cli(["modes", *case, "--n-modes", "2"])
+    assert p.returncode == 0, p.stderr
+    assert {"modes.vtu", "modes.png", "fields.vtu", "result.json"} <= set(os.listdir(d))
+    p, _ = run_cli(["solve", *case])
+    assert p.returncode == 2 and "other settings" in one_line(p.stderr)          # not without --force
+    p, _ = run_cli(["solve", *case, "--force"])
+    assert p.returncode == 0, p.stderr
+    assert sorted(os.listdir(d)) == ["fields.vtu", "result.json", "top_surface.csv"]
+    assert "modes" not in json.loads((d / "result.json").read_text())
+
+
+@serial_only
+def test_the_api_writes_output_and_json_and_sweeps_one_field(tmp_path):
+    """Item 8: Model(..., output=, json=) writes the command line's files (here for a small field
+    insisted on with its unit, which the files' config validates again); item 10: sweep(20e3)
+    is the sweep of [20e3]."""
+    import maepetsc
+
+    d, f = tmp_path / "out", tmp_path / "r.json"
+    with maepetsc.Model(**API_SMALL, H0="0.5kA/m", output=str(d), json=str(f)) as m:
+        r = m.solve()
+    assert sorted(os.listdir(d)) == ["fields.vtu", "result.json", "top_surface.csv"]
+    res = json.loads(f.read_text())
+    assert res == json.loads((d / "result.json").read_text())
+    assert res["tip_uz_mm"] == r.tip_uz_mm and res["settings"]["H0"] == 500.0
+    with maepetsc.Model(**API_SMALL) as m:
+        one, listed = m.sweep(20e3), m.sweep([20e3])
+        assert len(one) == 1 and one[0].tip_uz_mm == listed[0].tip_uz_mm
+        assert m.sweep("20kA/m")[0].tip_uz_mm == listed[0].tip_uz_mm
+        with pytest.raises(cfgmod.ConfigError, match="expected a field or a list of fields"):
+            m.sweep(None)
+        with pytest.raises(cfgmod.ConfigError, match="looks like radians"):
+            m.solve(20e3, H0_angle=0.785)
+
+
+def _help(*argv):
+    with pytest.raises(SystemExit):
+        parser.main([*argv, "--help"])
+
+
+def test_help_shows_the_2d_and_3d_defaults(capsys):
+    _help("solve")
+    out = capsys.readouterr().out
+    text = " ".join(out[out.index("options:"):].split())          # the options' help, not the usage
+    h = text[text.index("--h-beam H_BEAM"):text.index("--u-degree {1,2}")]
+    assert "0.125 (dim 2)" in h and f"{cfgmod.H_BEAM_3D_MM:g} (dim 3)" in h, h
+    u = text[text.index("--u-degree {1,2} "):text.index("--h-far")]
+    assert "1 (dim 2)" in u and f"{cfgmod.U_DEGREE_3D} (dim 3)" in u, u
