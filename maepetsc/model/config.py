@@ -18,7 +18,8 @@ from maepetsc.model.keys import (A_MM, CORNER_RADIUS_MM, DIM3_KEYS, ETA_KEY, GEN
                                  Key, _coerce, allowed_text, beam_mm, check_allowed, check_table, defaults,
                                  field_list, load_toml, split_keys)
 from maepetsc.model.meshspec import MeshSpec
-from maepetsc.model.options import Air, ElasticLaw, FarField, LinearSolver, MsLaw, Params, Symmetry, allowed
+from maepetsc.model.options import (Air, ElasticLaw, FarField, FieldModel, LinearSolver, MotionModel, MsLaw, Params,
+                                    Symmetry, allowed)
 
 # the keys' schema is re-exported: callers read a configuration and its keys through this module
 __all__ = ["A_MM", "DIM3_KEYS", "ETA_KEY", "GENERAL_KEYS", "KEYS", "LAW_KEYS_ALL", "L_MM", "MESH_GENERATION_KEYS", "MODE_KEYS",
@@ -54,6 +55,10 @@ def validate(cfg) -> "SolveConfig":
     _mesh_file_keys(cfg, out)
     out["magnet"] = _check_magnets(out)
     _check_law(out)
+    if out["field_model"] == FieldModel.APPLIED and "motion_model" not in given:
+        # the ideal-magnet benchmarks turn the tip by up to 90 degrees: the air's linear motion
+        # inverts cells beyond about 45 degrees (docs/field-model.md)
+        out["motion_model"] = MotionModel.NEO_HOOKEAN
     for k, v in load_step_defaults(out).items():
         if out[k] is None:
             out[k] = v

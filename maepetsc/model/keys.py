@@ -16,7 +16,7 @@ from enum import Enum
 from typing import Any
 
 from maepetsc.model import geometry, materials, quantity
-from maepetsc.model.options import (Air, ElasticLaw, FarField, LinearSolver, MeshUnit, MotionModel, MsLaw, Params,
+from maepetsc.model.options import (Air, ElasticLaw, FarField, FieldModel, LinearSolver, MeshUnit, MotionModel, MsLaw, Params,
                                     Symmetry, allowed)
 
 
@@ -116,6 +116,9 @@ SOLVE_KEYS = [
     Key("motion_model", MotionModel, MotionModel.LINEAR, "mesh motion of the extension air: 'linear' (small-strain, default) or "
         "'neo-hookean' (frame-invariant, for large rotations: docs/saturation.md)"),
     Key("rigid", bool, False, "solve the potential alone on the undeformed body (u = 0)"),
+    Key("field_model", FieldModel, FieldModel.MAXWELL, "magnetic field in the body: 'maxwell' (model.md: the "
+        "magnetostatics of beam and air) or 'applied' (the ideal-magnet model: psi = 0, H = H0; the remanence's "
+        "torque only, docs/field-model.md)"),
     Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer; more beam groups beam_2, "
         "... with [[region]] group = ...) instead of building one"),
     Key("mesh_unit", MeshUnit, None, "length unit of the mesh file: 'm' or 'mm' (default: read from the beam's "

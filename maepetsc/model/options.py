@@ -56,6 +56,14 @@ class MeshUnit(Option):
     MM = "mm"
 
 
+class FieldModel(Option):
+    """The magnetic field in the body: ``maxwell`` solves the magnetostatics of model.md (the
+    beam's own field, the air); ``applied`` is the ideal-magnet model of the hard-magnetic
+    literature: psi = 0, H = H0 everywhere (docs/field-model.md)."""
+    MAXWELL = "maxwell"
+    APPLIED = "applied"
+
+
 # the kernels' own lists (a law's code is its index there)
 MotionModel = Option("MotionModel", {n.upper().replace("-", "_"): n for n in MOTION_MODELS})
 MotionModel.__doc__ = "Mesh motion of the extension air (kernels.motion)."

@@ -16,7 +16,7 @@ from maepetsc.fem.meshing import make_mesh
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.fem.spaces3d import build_spaces3d
 from maepetsc.model import config as cfgmod, geometry, magnets, regions, units
-from maepetsc.model.options import Air, ElasticLaw, FarField, MsLaw
+from maepetsc.model.options import Air, ElasticLaw, FarField, FieldModel, MsLaw
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
 from maepetsc.solve import linear
 from maepetsc.solve.newton import NewtonSolver
@@ -58,6 +58,10 @@ class Cantilever:
         if cfg.rigid:
             self.spaces.fixed[:self.spaces.n_u] = True
             self.spaces.motion_row[:] = False
+        if cfg.field_model == FieldModel.APPLIED:
+            # psi = 0 everywhere: H = H0 in beam and air; the air's -mu0/2 J2 |H0|^2 cancels the beam's
+            # vacuum part (their current areas add up to the fixed box's), docs/field-model.md
+            self.spaces.fixed[self.spaces.n_u:] = True
         self.timings["spaces_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc, air=air,

@@ -69,8 +69,8 @@ DISTRIBUTE = ("cases", "mesh")
 
 
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
-             "region", "magnet", "length", "thickness", "ms_law", "Ms", "dim") + cfgmod.DIM3_KEYS \
-    + cfgmod.LAW_KEYS_ALL
+             "region", "magnet", "length", "thickness", "ms_law", "Ms", "dim", "field_model") \
+    + cfgmod.DIM3_KEYS + cfgmod.LAW_KEYS_ALL
 
 
 # [solve.2d] / [solve.3d]: solve keys for the cases of one dimension (e.g. their meshes)
@@ -92,8 +92,8 @@ MESH_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "length", 
 
 
 # keys added after a study's results were stored: at their defaults they leave its hash as it was
-HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model") + cfgmod.GENERAL_KEYS + ("dim",) \
-    + cfgmod.DIM3_KEYS + cfgmod.LAW_KEYS_ALL
+HASHED_IF_SET = ("far_field", "radius", "ms_law", "Ms", "motion_model", "field_model") + cfgmod.GENERAL_KEYS \
+    + ("dim",) + cfgmod.DIM3_KEYS + cfgmod.LAW_KEYS_ALL
 
 
 # their values that leave a hash as it was where the key's default is filled in by validate

@@ -372,7 +372,7 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
     from maepetsc.study.spec import HASHED_IF_SET, NOT_HASHED, settings_hash
 
     c = cfgmod.validate({"far_field": "box"})
-    assert set(HASHED_IF_SET) == ({"far_field", "radius", "ms_law", "Ms", "motion_model", "dim"}
+    assert set(HASHED_IF_SET) == ({"far_field", "radius", "ms_law", "Ms", "motion_model", "field_model", "dim"}
                                   | set(cfgmod.GENERAL_KEYS) | set(cfgmod.DIM3_KEYS)
                                   | {"law", "C01", "C20", "C30", "Jm"})
     old = {k: v for k, v in c.items() if k not in NOT_HASHED and k not in HASHED_IF_SET}
