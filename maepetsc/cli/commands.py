@@ -55,6 +55,9 @@ def info(args) -> int:
 
         print(f"maepetsc {__version__} (Python {platform.python_version()})")
         print(f"PETSc {petsc.version_string()} at {petsc.find_petsc_dir()}; MUMPS: {petsc.has_mumps()}")
+        slepc, gmsh = petsc.slepc_version(), petsc.gmsh_version()
+        print(f"SLEPc {slepc} at {petsc.find_slepc_dir()}" if slepc else f"SLEPc: not found ({petsc.SLEPC_MISSING})")
+        print(f"gmsh {gmsh}" if gmsh else "gmsh: not found (pip install gmsh)")
         print(f"BLAS (PETSc, MUMPS): {petsc.blas_library()}")
         print(f"MPI: {MPI.Get_library_version().splitlines()[0]}; ranks: {comm.size}")
         print(f"numpy {numpy.__version__}, numba {numba.__version__}")

@@ -77,7 +77,7 @@ def plot_ringdown(path: str, rd, f_modal_Hz: float, Q_modal: float | None) -> No
         env = a0 * np.exp(-np.pi * f_modal_Hz * rd.t_s / Q_modal)
         ax.plot(rd.t_s, env, "k--", lw=0.7, label=f"modal envelope (Q = {Q_modal:.4g})")
         ax.plot(rd.t_s, -env, "k--", lw=0.7)
-    q = f", Q = {rd.Q:.4g}" if rd.Q else ""
+    q = f", Q = {rd.Q:.4g}" if rd.Q else ", undamped" if not rd.info.get("tau_s") else ""
     ax.set_title(f"ring-down: f = {rd.f_Hz:.5g} Hz{q}; first mode {f_modal_Hz:.5g} Hz", fontsize=9)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("tip displacement (mm)")

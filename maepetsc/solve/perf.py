@@ -165,9 +165,11 @@ def thread_count() -> int | None:
 
 
 def versions() -> dict:
-    """Versions of maepetsc and the libraries that determine its results."""
+    """Versions of maepetsc and the libraries that determine its results (SLEPc and gmsh: None
+    when not installed)."""
     import numba
     import numpy
 
-    return {"maepetsc": __version__, "PETSc": petsc.version_string(), "BLAS": petsc.blas_library(),
+    return {"maepetsc": __version__, "PETSc": petsc.version_string(), "SLEPc": petsc.slepc_version(),
+            "gmsh": petsc.gmsh_version(), "BLAS": petsc.blas_library(),
             "numpy": numpy.__version__, "numba": numba.__version__, "Python": platform.python_version()}

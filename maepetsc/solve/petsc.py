@@ -99,6 +99,24 @@ def version_string() -> str:
     return "%d.%d.%d" % v
 
 
+def slepc_version() -> str | None:
+    """SLEPc's version (``"3.18.2"``) as slepc4py reports it, or None when slepc4py is missing."""
+    try:
+        SLEPc = init_slepc()
+    except RuntimeError:
+        return None
+    return "%d.%d.%d" % tuple(SLEPc.Sys.getVersion()[:3])
+
+
+def gmsh_version() -> str | None:
+    """The version of the gmsh Python module that generates the meshes, or None without it."""
+    try:
+        import gmsh
+    except ImportError:
+        return None
+    return str(getattr(gmsh, "__version__", None) or gmsh.GMSH_API_VERSION)
+
+
 def blas_library() -> str:
     """The BLAS that PETSc and MUMPS run on, for the record of a run: ``"OpenBLAS 0.3.21
     (Haswell kernels, 1 thread)"`` (its version and the kernels it selected, which change the

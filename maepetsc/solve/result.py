@@ -70,7 +70,8 @@ class SolveResult:
 
     def to_json(self) -> dict:
         """The keys of ``solve --json`` (SI/mm), in their order."""
-        out = {"tip_ux_mm": self.tip_ux_mm, "tip_uz_mm": self.tip_uz_mm, "top_surface_mm": self.top_surface_mm,
+        out = {"tip_ux_mm": self.tip_ux_mm, "tip_uz_mm": self.tip_uz_mm, "tip_angle_deg": self.tip_angle_deg,
+               "top_surface_mm": self.top_surface_mm,
                "energy_J_per_m": self.energy_J_per_m, "min_J2": self.min_J2, **self.state_extra,
                "H0_A_per_m": self.H0_A_per_m, "dofs": self.dofs, "ranks": self.ranks, "load_steps": self.load_steps,
                "newton_iterations": self.newton_iterations, "air": self.air, "params": self.params,

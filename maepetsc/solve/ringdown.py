@@ -45,7 +45,9 @@ class RingdownError(RuntimeError):
 @dataclass
 class Ringdown:
     """The tip signal (SI) and what it gives: ``f_Hz`` (damped frequency), ``Q``, the
-    logarithmic decrement ``log_decrement`` (None without decay), ``cycles`` analysed."""
+    logarithmic decrement ``log_decrement`` (both None without decay and when undamped, eta = 0:
+    Q is not defined; the integrator's own decay rate is ``info["decay_rate_per_s"]``),
+    ``cycles`` analysed."""
     t_s: np.ndarray
     tip_duz_mm: np.ndarray
     tip_uz_eq_mm: float
@@ -234,14 +236,17 @@ def ringdown(case, eta_Pa_s: float, dt_s: float, t_end_s: float, tip_mm: float =
     t_arr, s_arr = np.array(t_rec), np.array(s_rec)
     f_d, sigma, half_cycles = decay_fit(t_arr, s_arr, t_skip_s)
     Q = dec = None
-    if sigma > 0:
+    # undamped (eta = 0): the signal's slow decay is the integrator's own dissipation, not a Q
+    info["decay_rate_per_s"] = sigma
+    if sigma > 0 and eta_Pa_s > 0:
         w_d = 2 * math.pi * f_d
         Q = math.hypot(w_d, sigma) / (2 * sigma)
         dec = sigma / f_d
     tm = {"ringdown_s": time.perf_counter() - t0}
+    q = (f", Q = {Q:.4g} (log decrement {dec:.4g})" if Q else ", no decay" if eta_Pa_s > 0 else
+         f", Q undamped (eta = 0; the integrator's own decay {sigma:.3g} 1/s)")
     log(f"ring-down: {info['steps']} steps of {dt_s:.4g} s, {info['snes_iterations']} Newton its, "
-        f"{dyn.n_matrices} iteration matrices; f = {f_d:.5g} Hz"
-        + (f", Q = {Q:.4g} (log decrement {dec:.4g})" if Q else ", no decay") + f"; {tm['ringdown_s']:.2f} s")
+        f"{dyn.n_matrices} iteration matrices; f = {f_d:.5g} Hz{q}; {tm['ringdown_s']:.2f} s")
     return Ringdown(t_s=t_arr, tip_duz_mm=s_arr, tip_uz_eq_mm=uz_eq * case.scales.ell_m * 1e3, f_Hz=f_d, Q=Q,
                     log_decrement=dec, cycles=half_cycles // 2, dt_s=dt_s, info=info, timings_s=tm)
 

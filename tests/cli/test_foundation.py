@@ -48,6 +48,22 @@ def test_blas_library_names_the_kernels_openblas_runs():
     assert r.returncode == 0 and f"BLAS (PETSc, MUMPS): {here}" in r.stdout, r.stdout
 
 
+def test_info_and_versions_name_slepc_and_gmsh():
+    """``info`` prints the SLEPc and gmsh versions the modal analysis and the meshes use, and the
+    results' ``versions`` record the same."""
+    import gmsh
+
+    from maepetsc.solve import perf
+
+    slepc = petsc.init_slepc()
+    want = "%d.%d.%d" % tuple(slepc.Sys.getVersion()[:3])
+    r = _cli("info")
+    assert r.returncode == 0, r.stderr
+    assert f"SLEPc {want} at " in r.stdout and f"gmsh {gmsh.__version__}" in r.stdout, r.stdout
+    v = perf.versions()
+    assert v["SLEPc"] == want and v["gmsh"] == gmsh.__version__
+
+
 def test_split_petsc_args():
     ours, pets = split_petsc_args(["solve", "-snes_monitor", "--H0", "-40000", "-snes_linesearch_type", "bt",
                                    "-o", "out", "-ksp_rtol", "-1e-3", "--air", "paper"])

@@ -38,6 +38,10 @@ def test_json_has_the_documented_keys(solved):
     assert top.shape[0] >= 61 and top.shape[1] == 2
     assert top[0, 0] == pytest.approx(0.0, abs=1e-9) and top[0, 1] == pytest.approx(2.5, abs=1e-9)  # clamped
     assert res["tip_uz_mm"] > 0          # remanence along +x, H0 up: bends up
+    # the slope of the top face's last segment, degrees from +x towards +z: up with the tip
+    dx, dz = top[-1] - top[-2]
+    assert res["tip_angle_deg"] == pytest.approx(np.degrees(np.arctan2(dz, dx)), rel=1e-12)
+    assert 0 < res["tip_angle_deg"] < 90
     assert 0 < res["min_J2"] <= 1.5
     assert "tip:" in r.stdout
 

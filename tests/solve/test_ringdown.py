@@ -36,3 +36,19 @@ def test_ringdown_matches_the_first_mode():
     assert abs(rd.f_Hz / m1.f_damped_Hz - 1) < 0.01
     assert abs(rd.Q / m1.Q - 1) < 0.05
     case.destroy()
+
+
+def test_q_is_undefined_undamped_and_scales_as_one_over_eta():
+    """eta = 0: the signal decays only by the integrator's own dissipation, so no Q is reported
+    (None; JSON null); damped, Q ~ 1/eta (Kelvin-Voigt: Q = 1 / (tau omega) to first order in the
+    damping ratio, here 0.02): halving eta doubles the ring-down's Q."""
+    case = solved_case(cfg(sample=4, params="fitted", H0=-20e3, h_beam=2.5, box=[20.0, 20.0, 30.0]),
+                       comm=PETSc.COMM_SELF)
+    T = 1.0 / modes.modal_analysis(case, 1).modes[0].f_Hz
+    run = {eta: ringdown.ringdown(case, eta, T / 24, 8 * T, tip_mm=0.2, t_skip_s=T) for eta in (0.0, 450.0, 900.0)}
+    und = run[0.0]
+    assert und.Q is None and und.log_decrement is None
+    assert und.to_json()["ringdown_Q"] is None
+    assert abs(und.info["decay_rate_per_s"]) < 0.05 * run[450.0].info["decay_rate_per_s"]   # noise-level
+    assert run[450.0].Q > 10 and run[450.0].Q / run[900.0].Q == pytest.approx(2.0, rel=0.02)
+    case.destroy()
