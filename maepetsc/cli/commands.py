@@ -142,7 +142,7 @@ def ringdown(args) -> int:
     tip displacement (solve.ringdown) and its frequency and Q against the mode's."""
     log, cfg, extra, settings, sol, mr = _equilibrium_and_modes(args, cfgmod.RINGDOWN_KEYS, n_modes=1)
     rd = analyses.ringdown(sol, mr, extra["eta"], extra["periods"], extra["steps_per_period"], extra["tip_mm"],
-                           log=log)
+                           log=log, frames=bool(cfg.output))
     solve_files.write(sol, cfg, settings, log, modal=mr, ringdown=rd)
     sol.case.destroy()
     return EXIT_OK

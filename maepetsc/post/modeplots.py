@@ -1,5 +1,6 @@
-"""Mode shapes for ParaView (VTU), a figure of the first modes about the equilibrium, and the
-ring-down's tip signal.
+"""Mode shapes for ParaView (VTU, and each mode's animation: a phase series of the beam with a
+``.pvd`` collection), a figure of the first modes about the equilibrium, and the ring-down's tip
+signal and its frames (``ringdown.pvd``).
 
 Each mode is normalised to a largest beam displacement of 1 (``maepetsc.solve.modes``);
 the VTU writes it as ``mode_K`` (dimensionless, vertex values, point data next to the
@@ -7,18 +8,19 @@ equilibrium's ``u_mm``): in ParaView, warp by ``u_mm`` and then by ``mode_K`` sc
 """
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
-from maepetsc.post import output, plotting
+from maepetsc.post import output, plotting, shapes
 from maepetsc.solve import quantities
+from maepetsc.solve.modes import vertex_displacements as _vertex_u
 
 FIGURE_MODES = 4          # panels in the figure
 FIGURE_AMPLITUDE_MM = 6.0  # the drawn mode's largest displacement (0.1 L)
-
-
-def _vertex_u(case, raw):
-    nv = case.spaces.n_vertices
-    return raw[:2 * nv].reshape(nv, 2)
+ANIMATION_FRAMES = 16     # phases of one period in each mode's animation
+ANIMATION_DIR = "modes"   # DIR/modes/mode_K.pvd and its frames DIR/modes/mode_K/phase_JJ.vtu
+RINGDOWN_DIR = "ringdown"  # DIR/ringdown.pvd and its frames DIR/ringdown/t_NNNN.vtu
 
 
 def write_modes_vtu(path: str, case, raw_eq, modes) -> None:
@@ -29,12 +31,45 @@ def write_modes_vtu(path: str, case, raw_eq, modes) -> None:
     output.write_fields_vtu(path, case.mesh, point, {"region": case.mesh.region.astype(float)})
 
 
-def beam_boundary_edges(mesh) -> np.ndarray:
-    """(n, 2) vertex pairs of the edges that belong to exactly one beam cell."""
-    c = mesh.cells[mesh.region == 0]
-    e = np.sort(c[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2), axis=1)
-    u, cnt = np.unique(e, axis=0, return_counts=True)
-    return u[cnt == 1]
+beam_boundary_edges = shapes.beam_boundary_edges
+
+
+def write_mode_animations(d: str, case, raw_eq, modes, frames: int = ANIMATION_FRAMES) -> list:
+    """Each mode's animation about the equilibrium: the beam at the phases 2 pi j / ``frames`` of
+    one period, ``u_mm`` = equilibrium + sin(phase) ``FIGURE_AMPLITUDE_MM`` mode (and the mode's part
+    ``mode_u_mm``), in ``d/modes/mode_K/phase_JJ.vtu``, collected by ``d/modes/mode_K.pvd`` (time =
+    the fraction of the period). Returns the files written."""
+    u_eq = quantities.displacement_m(case, raw_eq) * 1e3
+    base = os.path.join(d, ANIMATION_DIR)
+    written = []
+    for k, m in enumerate(modes):
+        phi = FIGURE_AMPLITUDE_MM * _vertex_u(case, m.shape)
+        entries = []
+        for j in range(frames):
+            rel = f"mode_{k + 1}/phase_{j:02d}.vtu"
+            du = np.sin(2 * np.pi * j / frames) * phi
+            output.write_beam_vtu(os.path.join(base, rel), case.mesh, {"u_mm": u_eq + du, "mode_u_mm": du})
+            entries.append((j / frames, rel))
+            written.append(os.path.join(base, rel))
+        output.write_pvd(os.path.join(base, f"mode_{k + 1}.pvd"), entries)
+        written.append(os.path.join(base, f"mode_{k + 1}.pvd"))
+    return written
+
+
+def write_ringdown_frames(d: str, case, rd) -> list:
+    """The ring-down's recorded states (``rd.frames``: ``(t_s, u_m)`` with u the (nv, dim) vertex
+    displacements) as the beam in ``d/ringdown/t_NNNN.vtu`` (``u_mm``), collected by
+    ``d/ringdown.pvd`` (time in s). Returns the files written."""
+    entries, written = [], []
+    for j, (t, u_m) in enumerate(rd.frames):
+        rel = f"{RINGDOWN_DIR}/t_{j:04d}.vtu"
+        output.write_beam_vtu(os.path.join(d, rel), case.mesh, {"u_mm": u_m * 1e3})
+        entries.append((t, rel))
+        written.append(os.path.join(d, rel))
+    if entries:
+        output.write_pvd(os.path.join(d, "ringdown.pvd"), entries)
+        written.append(os.path.join(d, "ringdown.pvd"))
+    return written
 
 
 def plot_modes(path: str, case, raw_eq, modes, n: int = FIGURE_MODES) -> None:
@@ -43,26 +78,33 @@ def plot_modes(path: str, case, raw_eq, modes, n: int = FIGURE_MODES) -> None:
     plt = plotting.pyplot()
     from matplotlib.collections import LineCollection
 
-    edges = beam_boundary_edges(case.mesh)
-    P = case.mesh.points * 1e3
-    x_eq = P + quantities.displacement_m(case, raw_eq) * 1e3
+    edges, what = shapes.outline_edges(case.mesh)
+    x_eq = shapes.xz_mm(case.mesh, quantities.displacement_m(case, raw_eq))
     shown = modes[:n]
     fig, axes = plt.subplots(len(shown), 1, figsize=(6.4, 1.9 * len(shown) + 0.4), squeeze=False)
     for ax, (k, m) in zip(axes[:, 0], enumerate(shown)):
         ax.add_collection(LineCollection(x_eq[edges], colors="0.6", linewidths=0.8))
-        x_m = x_eq + FIGURE_AMPLITUDE_MM * _vertex_u(case, m.shape)
+        x_m = x_eq + FIGURE_AMPLITUDE_MM * _vertex_u(case, m.shape)[:, [0, -1]]
         ax.add_collection(LineCollection(x_m[edges], colors="C0", linewidths=1.0))
         q = f", Q = {m.Q:.3g}" if m.Q is not None else ""
-        ax.set_title(f"mode {k + 1}: {m.f_Hz:.4g} Hz, {m.kind}{q}", fontsize=9)
+        ax.set_title(f"mode {k + 1}: {m.f_Hz:.4g} Hz, {m.kind}{motion_text(m)}{q}", fontsize=9)
         ax.set_aspect("equal")
         ax.autoscale()
         ax.set_ylabel("z (mm)")
     axes[-1, 0].set_xlabel("x (mm)")
     H0 = case.H0
     fig.suptitle(f"modes about the equilibrium at H0 = {H0 / 1e3:g} kA/m (grey), "
-                 f"{FIGURE_AMPLITUDE_MM:g} mm amplitude", fontsize=9)
+                 f"{FIGURE_AMPLITUDE_MM:g} mm amplitude" + (f"; {what}" if case.dim == 3 else ""), fontsize=9)
     fig.tight_layout()
     plotting.save(fig, path)
+
+
+def motion_text(m) -> str:
+    """`` (67 % axial, 33 % transverse)``: the mode's kinetic-energy fractions above 5 %."""
+    if not m.motion:
+        return ""
+    parts = [f"{100 * v:.0f} % {k}" for k, v in m.motion.items() if v >= 0.05]
+    return f" ({', '.join(parts)})"
 
 
 def plot_ringdown(path: str, rd, f_modal_Hz: float, Q_modal: float | None) -> None:

@@ -241,3 +241,40 @@ def write_fields_vtu(path: str, mesh, point_data: dict, cell_data: dict) -> None
     m = meshio.Mesh(pts, [("triangle", mesh.cells)], point_data=pd, cell_data=cd)
     with atomic_path(path) as tmp:
         meshio.write(tmp, m, file_format="vtu", compression=None)   # zlib: 8x slower to write
+
+
+def write_pvd(path: str, entries) -> None:
+    """A ParaView collection (``.pvd``, atomically): ``entries`` = ``[(time, file), ...]``, each
+    file relative to the collection's directory; ParaView's time slider steps through them."""
+    from xml.sax.saxutils import quoteattr
+
+    rows = "".join(f'    <DataSet timestep="{float(t):.10g}" group="" part="0" file={quoteattr(str(f))}/>\n'
+                   for t, f in entries)
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as f:
+            f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
+                    f"  <Collection>\n{rows}  </Collection>\n</VTKFile>\n")
+
+
+def write_beam_vtu(path: str, mesh, point_data: dict) -> None:
+    """The beam cells alone (vertices renumbered; mm; 2D in the convention of
+    :func:`write_fields_vtu`: model z as the VTU's y) with vertex fields ``point_data``
+    ((n_vertices, dim) vectors in the model's axes, or scalars), for animations."""
+    import meshio
+
+    cells = np.asarray(mesh.cells)[np.asarray(mesh.region) == 0]
+    used = np.unique(cells)
+    new = np.full(mesh.n_vertices, -1, dtype=np.int64)
+    new[used] = np.arange(len(used))
+    P = np.asarray(mesh.points[:mesh.n_vertices], dtype=float)[used] * 1e3
+    three = getattr(mesh, "dim", 2) == 3
+    pts = P if three else np.column_stack([P, np.zeros(len(P))])
+    pd = {}
+    for k, v in point_data.items():
+        v = np.asarray(v, dtype=float)[used]
+        if v.ndim == 2 and v.shape[1] == 2:
+            v = np.column_stack([v, np.zeros(len(v))])
+        pd[k] = v
+    m = meshio.Mesh(pts, [("tetra" if three else "triangle", new[cells])], point_data=pd)
+    with atomic_path(path) as tmp:
+        meshio.write(tmp, m, file_format="vtu", compression=None)

@@ -6,16 +6,19 @@ state of a failed solve (``DIR/last_converged/``). Rank 0 writes; docs/outputs.m
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import time
 
-from maepetsc.post import modeplots, output
+from maepetsc.post import modeplots, output, shapes
 from maepetsc.solve import perf, quantities
 
 # keys of a config that say where results go, not what they are
 NOT_SETTINGS = ("output", "json", "write_mesh", "force")
 # files of an output directory that only some runs write: removed when this run did not write them
-OPTIONAL_FILES = ("top_surface.csv", "modes.vtu", "modes.png", "ringdown.csv", "ringdown.png", "last_converged/*")
+OPTIONAL_FILES = ("top_surface.csv", "shape.png", "shape.pdf", "modes.vtu", "modes.png", "modes.pdf",
+                  "modes/*.pvd", "modes/*/*.vtu", "ringdown.csv", "ringdown.png", "ringdown.pdf", "ringdown.pvd",
+                  "ringdown/*.vtu", "last_converged/*")
 
 
 def settings_of(cfg, extra: dict | None = None) -> dict:
@@ -48,13 +51,16 @@ def write(solution, cfg, settings: dict, log=None, modal=None, ringdown=None):
         if modal is not None and ringdown is None:
             modeplots.write_modes_vtu(os.path.join(d, "modes.vtu"), solution.case, solution.raw, modal.modes)
             modeplots.plot_modes(os.path.join(d, "modes.png"), solution.case, solution.raw, modal.modes)
-            names += ["modes.vtu", "modes.png"]
+            names += ["modes.vtu", "modes.png", "modes.pdf"]
+            names += [os.path.relpath(f, d) for f in
+                      modeplots.write_mode_animations(d, solution.case, solution.raw, modal.modes)]
         if ringdown is not None:
             vs = solution.result.analyses["ringdown_vs_modal"]
             output.write_columns_csv(os.path.join(d, "ringdown.csv"),
                                      {"t_s": ringdown.t_s, "tip_duz_mm": ringdown.tip_duz_mm})
             modeplots.plot_ringdown(os.path.join(d, "ringdown.png"), ringdown, vs["f_modal_Hz"], vs["Q_modal"])
-            names += ["ringdown.csv", "ringdown.png"]
+            names += ["ringdown.csv", "ringdown.png", "ringdown.pdf"]
+            names += [os.path.relpath(f, d) for f in modeplots.write_ringdown_frames(d, solution.case, ringdown)]
         return names
 
     res = solution.result.replace(settings=settings)
@@ -70,7 +76,9 @@ def write(solution, cfg, settings: dict, log=None, modal=None, ringdown=None):
         output.write_fields_vtu(os.path.join(d, "fields.vtu"), case.mesh, point, cell)
         if res.top_surface_mm is not None:
             output.write_top_surface_csv(os.path.join(d, "top_surface.csv"), res.top_surface_mm)
-        more = extra(d)
+        shapes.plot_shape(os.path.join(d, "shape.png"), case.mesh, point["u_mm"] * 1e-3, title=_shape_title(res),
+                          tip_mm=_tip_xz(res, cfg))
+        more = ["shape.png", "shape.pdf"] + extra(d)
     tm = dict(res.timings_s, output_s=time.perf_counter() - t0)
     rss = list(res.peak_rss_MB_per_rank)
     if rss:
@@ -84,11 +92,29 @@ def write(solution, cfg, settings: dict, log=None, modal=None, ringdown=None):
         written = [os.path.join(d, f) for f in ["fields.vtu", "result.json"]
                    + (["top_surface.csv"] if res.top_surface_mm is not None else []) + more]
         output.remove_stale(d, OPTIONAL_FILES, written)     # an earlier run's files beside these would mislead
-        with contextlib.suppress(OSError):
-            os.rmdir(os.path.join(d, "last_converged"))
+        for sub in ("last_converged", "ringdown", *glob.glob(os.path.join(d, "modes", "mode_*")), "modes"):
+            with contextlib.suppress(OSError):
+                os.rmdir(os.path.join(d, sub))                 # only if emptied
         vtu = "3D, mm" if cfg.dim == 3 else "model z is its y axis"
-        log(f"wrote {', '.join(written)} (VTU: {vtu}; docs/outputs.md)")
+        frames = [f for f in written if f.endswith(".vtu") and any(os.sep + sub + os.sep in f
+                                                                   for sub in ("modes", "ringdown"))]
+        shown = [f for f in written if f not in frames]
+        log(f"wrote {', '.join(shown)}{f' and {len(frames)} animation frames' if frames else ''} "
+            f"(VTU: {vtu}; docs/outputs.md)")
     return res
+
+
+def _shape_title(res) -> str:
+    tip = f"tip uz = {res.tip_uz_mm:.3f} mm, " if res.tip_uz_mm is not None else ""
+    ang = f"tip angle {res.tip_angle_deg:.1f} deg, " if res.tip_angle_deg is not None else ""
+    return f"H0 = {res.H0_A_per_m / 1e3:g} kA/m: {tip}{ang}deformed (blue) over undeformed (grey)"
+
+
+def _tip_xz(res, cfg):
+    """The deformed tip (x, z) in mm, or None without a tip vertex."""
+    if res.tip_uz_mm is None:
+        return None
+    return (cfg.length + res.tip_ux_mm, res.tip_uz_mm)
 
 
 def write_last_converged(case, error, cfg, settings: dict, log=None) -> None:

@@ -60,7 +60,7 @@ class Eigen:
 @dataclass(frozen=True)
 class Mode:
     """One mode in SI: ``f_Hz`` from the real part of omega^2 (negative: a divergent, unstable
-    direction), ``kind`` ('bending 1', 'axial 1', ...), ``imag_rel`` = |Im omega^2| / |omega^2|,
+    direction), ``kind`` ('bending 1', 'axial 1', ...: :func:`label`; ``motion`` its fractions), ``imag_rel`` = |Im omega^2| / |omega^2|,
     ``residual`` = ||J phi - omega^2 M phi|| / ||J phi||; damped: the PEP's frequency
     ``f_damped_Hz`` = |Im lambda| / 2 pi, ``Q`` = |lambda| / (2 |Re lambda|), its residual."""
     omega2: complex
@@ -72,6 +72,7 @@ class Mode:
     f_damped_Hz: float | None = None
     Q: float | None = None
     residual_damped: float | None = None
+    motion: dict | None = None                # the kinetic-energy fractions of :class:`Motion`
 
     @property
     def complex(self) -> bool:
@@ -80,7 +81,8 @@ class Mode:
     def to_json(self) -> dict:
         return {"f_Hz": self.f_Hz, "kind": self.kind, "imag_rel": self.imag_rel, "residual": self.residual,
                 "complex": self.complex, "omega2_re": self.omega2.real, "omega2_im": self.omega2.imag,
-                "f_damped_Hz": self.f_damped_Hz, "Q": self.Q, "residual_damped": self.residual_damped}
+                "f_damped_Hz": self.f_damped_Hz, "Q": self.Q, "residual_damped": self.residual_damped,
+                "motion": self.motion}
 
 
 @dataclass
@@ -353,8 +355,10 @@ def modal_analysis(case, n_modes: int = DEFAULT_N_MODES, eta_Pa_s: float = 0.0, 
                     extra = {"f_damped_Hz": float(units.frequency_Hz(case.scales, m["rho"], abs(mu.imag))),
                              "Q": float(abs(mu) / (2.0 * abs(mu.real))) if mu.real != 0 else math.inf,
                              "residual_damped": d.residual}
-            modes.append(Mode(omega2=lam, f_Hz=f, kind=classify(case, raw_eq, shape), imag_rel=_imag_rel(lam),
-                              residual=p.residual, shape=shape, **extra))
+            mo = motion(case, raw_eq, shape)
+            modes.append(Mode(omega2=lam, f_Hz=f, kind=label(mo), imag_rel=_imag_rel(lam), residual=p.residual,
+                              shape=shape, motion={"axial": mo.axial, "transverse": mo.transverse,
+                                                   "lateral": mo.lateral}, **extra))
             if modes[-1].complex:
                 log(f"mode {k + 1}: complex eigenvalue omega^2 = {lam.real:.6e} {lam.imag:+.3e}i "
                     f"(|Im|/|omega^2| = {modes[-1].imag_rel:.2e})")
@@ -396,12 +400,17 @@ def _imag_rel(z: complex) -> float:
     return abs(z.imag) / abs(z) if z != 0 else 0.0
 
 
+def vertex_displacements(case, raw) -> np.ndarray:
+    """(n_vertices, dim) vertex displacements of a raw dof vector (2D: x, z; 3D: x, y, z)."""
+    nv, d = case.spaces.n_vertices, int(getattr(case.spaces, "dim", 2))
+    return raw[:d * nv].reshape(nv, d)
+
+
 def normalised_shape(case, raw) -> np.ndarray:
     """The raw mode scaled to a largest beam-vertex displacement of 1, its largest displacement
     component positive (a mode's sign and size are arbitrary)."""
-    nv = case.spaces.n_vertices
-    u = raw[:2 * nv].reshape(nv, 2)[case.spaces.beam_vertex]
-    mag = np.hypot(u[:, 0], u[:, 1])
+    u = vertex_displacements(case, raw)[case.spaces.beam_vertex]
+    mag = np.linalg.norm(u, axis=1)
     i = int(np.argmax(mag))
     if mag[i] == 0:
         return raw
@@ -409,15 +418,41 @@ def normalised_shape(case, raw) -> np.ndarray:
     return raw * (np.sign(u[i, c]) / mag[i])
 
 
-def section_means(case, raw_eq, shape, n_bins: int = CLASSIFY_BINS):
-    """Along the beam (reference x in ``n_bins`` cross-sections): the mode's section-mean
-    displacement projected on the deformed centre line's tangent (axial) and normal
-    (transverse), each (n_bins,), from the beam vertices."""
-    nv = case.spaces.n_vertices
+def _lumped_beam_mass(mesh) -> np.ndarray:
+    """(n_vertices,) each vertex's share of the beam's cell areas (2D) or volumes (3D): the
+    lumped mass of the uniform beam, zero off the beam."""
+    cells = np.asarray(mesh.cells)[np.asarray(mesh.region) == 0]
+    P = mesh.points[:mesh.n_vertices]
+    e = P[cells[:, 1:]] - P[cells[:, :1]]
+    size = np.abs(np.linalg.det(e)) if e.shape[1] == e.shape[2] else np.zeros(len(cells))
+    w = np.zeros(len(P))
+    np.add.at(w, cells.ravel(), np.repeat(size / cells.shape[1], cells.shape[1]))
+    return w
+
+
+@dataclass(frozen=True)
+class Motion:
+    """How a mode moves the beam about the deformed centre line (lumped-mass weighted, i.e. its
+    kinetic energy): ``axial``, ``transverse`` (in the (x, z) plane, normal to the line) and
+    ``lateral`` (y, 3D) fractions, summing to 1; ``section_axial`` / ``section_transverse``: the
+    section means of the two along the beam (``n_bins`` cross-sections), whose sign changes give
+    the order."""
+    axial: float
+    transverse: float
+    lateral: float
+    section_axial: np.ndarray
+    section_transverse: np.ndarray
+
+
+def motion(case, raw_eq, shape, n_bins: int = CLASSIFY_BINS) -> Motion:
+    """The :class:`Motion` of the mode ``shape`` (raw dofs) about the equilibrium ``raw_eq``:
+    every beam vertex's displacement split along the tangent of the deformed centre line at its
+    cross-section (axial), the in-plane normal (transverse) and y (lateral, 3D)."""
     bv = np.flatnonzero(case.spaces.beam_vertex)
     P = case.mesh.points[bv] / case.scales.ell_m
-    ueq = raw_eq[:2 * nv].reshape(nv, 2)[bv]
-    phi = shape[:2 * nv].reshape(nv, 2)[bv]
+    ueq = vertex_displacements(case, raw_eq)[bv]
+    phi = vertex_displacements(case, shape)[bv]
+    w = _lumped_beam_mass(case.mesh)[bv]
     x = P[:, 0]
     edges = np.linspace(x.min(), x.max(), n_bins + 1)
     b = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, n_bins - 1)
@@ -427,19 +462,38 @@ def section_means(case, raw_eq, shape, n_bins: int = CLASSIFY_BINS):
     def mean(v):
         return np.bincount(b, weights=v, minlength=n_bins)[keep] / cnt[keep]
 
-    cx, cz = mean(P[:, 0] + ueq[:, 0]), mean(P[:, 1] + ueq[:, 1])
+    cx, cz = mean(P[:, 0] + ueq[:, 0]), mean(P[:, -1] + ueq[:, -1])
     tx, tz = np.gradient(cx), np.gradient(cz)
     tn = np.hypot(tx, tz)
     tx, tz = tx / tn, tz / tn
-    px, pz = mean(phi[:, 0]), mean(phi[:, 1])
-    return px * tx + pz * tz, -px * tz + pz * tx
+    row = np.cumsum(keep) - 1                      # bin -> its row among the kept ones
+    vx, vz = tx[row[b]], tz[row[b]]
+    ax = phi[:, 0] * vx + phi[:, -1] * vz
+    tr = -phi[:, 0] * vz + phi[:, -1] * vx
+    la = phi[:, 1] if phi.shape[1] == 3 else np.zeros_like(ax)
+    e = np.array([np.sum(w * ax ** 2), np.sum(w * tr ** 2), np.sum(w * la ** 2)])
+    e = e / e.sum() if e.sum() > 0 else e
+    return Motion(*map(float, e), section_axial=mean(ax), section_transverse=mean(tr))
+
+
+def section_means(case, raw_eq, shape, n_bins: int = CLASSIFY_BINS):
+    """Along the beam (reference x in ``n_bins`` cross-sections): the mode's section-mean
+    displacement along the deformed centre line's tangent (axial) and in-plane normal
+    (transverse), each (n_bins,), from the beam vertices."""
+    m = motion(case, raw_eq, shape, n_bins)
+    return m.section_axial, m.section_transverse
+
+
+def label(m: Motion) -> str:
+    """'bending k', 'axial k' or 'lateral k' (3D): the largest of the three fractions of the
+    :class:`Motion`, k = 1 + the sign changes of its section mean along the beam (lateral:
+    of the transverse one)."""
+    name = max((("axial", m.axial), ("bending", m.transverse), ("lateral", m.lateral)), key=lambda p: p[1])[0]
+    v = m.section_axial if name == "axial" else m.section_transverse
+    s = np.sign(v[np.abs(v) > 0.02 * np.abs(v).max()]) if np.abs(v).max() > 0 else np.ones(1)
+    return f"{name} {1 + int(np.count_nonzero(s[1:] != s[:-1]))}"
 
 
 def classify(case, raw_eq, shape) -> str:
-    """'bending k' or 'axial k': the larger of the section-mean transverse and axial motions
-    along the deformed centre line, k = 1 + its sign changes along the beam."""
-    axial, transverse = section_means(case, raw_eq, shape)
-    a, t = float(np.sum(axial ** 2)), float(np.sum(transverse ** 2))
-    name, v = ("bending", transverse) if t >= a else ("axial", axial)
-    s = np.sign(v[np.abs(v) > 0.02 * np.abs(v).max()])
-    return f"{name} {1 + int(np.count_nonzero(s[1:] != s[:-1]))}"
+    """The :func:`label` of the mode ``shape``'s :func:`motion` about ``raw_eq``."""
+    return label(motion(case, raw_eq, shape))

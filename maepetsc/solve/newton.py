@@ -39,6 +39,7 @@ import numpy as np
 from maepetsc.model.options import Air
 from maepetsc.solve import linear, mumps
 from maepetsc.solve.faults import from_env
+from maepetsc.solve.progress import SolveProgress
 
 J2_FRACTION = 0.05
 # Stagnation: from iteration STAGNATION_FROM on, a solve whose best residual norm of the last
@@ -192,6 +193,7 @@ class NewtonSolver:
         self._max_bad = 0          # most inadmissible local cells in one residual of the current solve
 
         self._fault = from_env()   # TEST-ONLY fault injection (MAEPETSC_INJECT_FAULT); None normally
+        self.meter = SolveProgress(self)   # its ``log``: progress lines inside long solves
         self._set_factor_options()
 
     @staticmethod
@@ -273,6 +275,7 @@ class NewtonSolver:
             X.copy(self._fused_x)
         self.timings["residual_s"] += time.perf_counter() - t
         self.n_residual += 1
+        self.meter.tick("residual evaluated")
 
     def _jacobian(self, snes, X, J, P):
         t = time.perf_counter()
@@ -287,6 +290,7 @@ class NewtonSolver:
             P.assemble()               # new state: PETSc refactors P (its values are J's)
         self.timings["jacobian_s"] += time.perf_counter() - t
         self.n_jacobian += 1
+        self.meter.tick("Jacobian assembled, linear solve next")
 
     def _refactor_now(self) -> bool:
         """Reused factorizations: whether this Newton iteration refactors (see ``REFACTOR_ITS``)."""
@@ -309,6 +313,7 @@ class NewtonSolver:
         if it == 0:
             self._fnorms = []
         self._fnorms.append(fnorm)
+        self.meter.tick(f"||F|| = {fnorm:.3e}", it, fnorm)
         if it > 0 and self._reused_factor_failed():
             return C.DIVERGED_LINEAR_SOLVE   # (_precheck zeroed the step after it)
         if not np.isfinite(fnorm):
@@ -345,6 +350,7 @@ class NewtonSolver:
         """Scale the step Y (X_new = X - Y) so that det F > J2_FRACTION * det F_old everywhere; with
         reused factorizations, Y = 0 after a failed factorization (the convergence test names it)."""
         t0 = time.perf_counter()
+        self.meter.tick("linear solve done")
         if self._reused_factor_failed():
             # PETSc leaves an Inf step after a failed factorization, whose NaN residual would end
             # the solve before the convergence test names the MUMPS error
@@ -387,6 +393,7 @@ class NewtonSolver:
         is thrown away so that the next solve (a shorter load step) starts afresh.
         """
         t = time.perf_counter()
+        self.meter.start(t)
         self._max_bad = 0
         self._stopped = None
         self._have_factor = False      # reused factorizations: the first Newton iteration refactors

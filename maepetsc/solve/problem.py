@@ -83,6 +83,7 @@ class Cantilever:
         self.solver = NewtonSolver(self.asm, prefix=options_prefix,
                                    linear_solver=linear.resolve(cfg.linear_solver, self.asm.N),
                                    defaults=solver_defaults)
+        self.solver.meter.log = log           # lines inside long Newton solves (solve/progress.py)
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
         self.H0 = 0.0

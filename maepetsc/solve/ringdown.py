@@ -58,6 +58,7 @@ class Ringdown:
     dt_s: float
     info: dict = field(default_factory=dict)
     timings_s: dict = field(default_factory=dict)
+    frames: list = field(default_factory=list, repr=False)   # [(t_s, (nv, dim) vertex u in m), ...]
 
     def to_json(self) -> dict:
         return {"ringdown_f_Hz": self.f_Hz, "ringdown_Q": self.Q, "log_decrement": self.log_decrement,
@@ -152,9 +153,10 @@ def _tip_dof(case):
 
 
 def ringdown(case, eta_Pa_s: float, dt_s: float, t_end_s: float, tip_mm: float = 0.5,
-             t_skip_s: float = 0.0, log=None) -> Ringdown:
+             t_skip_s: float = 0.0, log=None, frame_every: int = 0) -> Ringdown:
     """Integrate the free oscillation of the converged state ``case.X`` released from a tip
-    displacement ``tip_mm`` (collective); ``t_skip_s``: start of the analysed part."""
+    displacement ``tip_mm`` (collective); ``t_skip_s``: start of the analysed part;
+    ``frame_every`` > 0: keep the vertex displacements every that many steps (``frames``)."""
     log = log or (lambda s: None)
     PETSc = case.PETSc
     asm = case.asm
@@ -210,9 +212,13 @@ def ringdown(case, eta_Pa_s: float, dt_s: float, t_end_s: float, tip_mm: float =
         opts[k] = v
     t_rec, s_rec = [], []
 
+    frames = []
+
     def monitor(ts_, step, t, X):
         t_rec.append(t * t_unit)
         s_rec.append((_value(asm, X, g) - uz_eq) * case.scales.ell_m * 1e3)
+        if frame_every > 0 and step % frame_every == 0:          # collective, as the monitor
+            frames.append((t * t_unit, quantities.displacement_m(case, quantities.gather_raw(case, X))))
 
     ts.setMonitor(monitor)
     try:
@@ -248,7 +254,7 @@ def ringdown(case, eta_Pa_s: float, dt_s: float, t_end_s: float, tip_mm: float =
     log(f"ring-down: {info['steps']} steps of {dt_s:.4g} s, {info['snes_iterations']} Newton its, "
         f"{dyn.n_matrices} iteration matrices; f = {f_d:.5g} Hz{q}; {tm['ringdown_s']:.2f} s")
     return Ringdown(t_s=t_arr, tip_duz_mm=s_arr, tip_uz_eq_mm=uz_eq * case.scales.ell_m * 1e3, f_Hz=f_d, Q=Q,
-                    log_decrement=dec, cycles=half_cycles // 2, dt_s=dt_s, info=info, timings_s=tm)
+                    log_decrement=dec, cycles=half_cycles // 2, dt_s=dt_s, info=info, timings_s=tm, frames=frames)
 
 
 def _value(asm, X, g: int) -> float:

@@ -15,6 +15,7 @@ from maepetsc.study import figures, report
 from maepetsc.study.collect import (DIM3_COLUMNS, GENERAL_COLUMNS, RESULT_COLUMNS, beam_outline_loop, branch_state,
                                     collect, section_outline_loop, write_results_csv)
 from maepetsc.study.execute import run_case
+from maepetsc.study.layout import write_field_collections
 from maepetsc.study.schedule import (Root, assign, balance, cost_estimate, init_slepc_everywhere, mesh_key,
                                      raise_any)
 from maepetsc.study.spec import Study, case_name
@@ -142,6 +143,7 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log, comm, early
     dim3 = DIM3_COLUMNS if any(c.cfg.dim == 3 for c in study.cases) else []
     root(write_results_csv, os.path.join(out, "results.csv"), rows,
          RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps + dim3)
+    root(write_field_collections, out, study.cases)        # cases/NAME/fields.pvd: the fields along H0
     t0 = time.perf_counter()
     figs = draw_figures(study, out, rows, failures, comm, early)
     t_fig = time.perf_counter() - t0

@@ -142,3 +142,27 @@ def test_retargeted_case_equals_a_new_one(comm):
         reused.retarget(cfg(sample=4, h_beam=1.0))
     fresh.destroy()
     reused.destroy()
+
+
+def test_long_solves_print_progress_lines(monkeypatch):
+    """Inside a solve, a progress line once ``progress.EVERY_S`` have passed since the start or the
+    last line: at 0 s every callback prints (the iteration, the load, ||F||), at an hour none does."""
+    from maepetsc.solve import progress
+
+    lines = []
+    c = cfg(sample=4, params="fitted", H0=-20e3, h_beam=2.5, box=[20.0, 20.0, 30.0])
+    monkeypatch.setattr(progress, "EVERY_S", 3600.0)
+    case = solved_case(c, comm=PETSc.COMM_SELF)
+    case.solver.meter.log = lines.append
+    case.set_load(1.0, -25e3)
+    ok, its, _ = case.solver.solve(case.X)
+    assert ok and its >= 2 and not lines
+    monkeypatch.setattr(progress, "EVERY_S", 0.0)
+    case.set_load(1.0, -30e3)
+    ok, its, _ = case.solver.solve(case.X)
+    assert ok
+    norms = [ln for ln in lines if "||F|| = " in ln and "H0 = -30000 A/m" in ln]
+    assert len(norms) >= its + 1                        # the convergence test of every iteration, 0..its
+    assert f"Newton iteration {its} " in norms[-1] and "s into this solve" in norms[-1]
+    assert any("Jacobian assembled" in ln for ln in lines) and any("linear solve done" in ln for ln in lines)
+    case.destroy()
