@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 from maepetsc.model.options import Air, FarField, MsLaw
-from maepetsc.solve import loadpath, perf, quantities
+from maepetsc.solve import estimate, loadpath, perf, quantities
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.problem import Cantilever
 from maepetsc.solve.result import Solution, SolveResult
@@ -130,6 +130,7 @@ def solve(cfg, PETSc, log=None, on_case=None, comm=None, remanence=None) -> Solu
     t0 = time.perf_counter()
     comm = comm if comm is not None else PETSc.COMM_WORLD
     ev0 = perf.events(PETSc, comm.tompi4py())     # this solve's events are the difference
+    announced = estimate.announce(cfg, comm.size, log)   # a large run: its size before the mesh is built
     pre = None
     if (loadpath.two_level(cfg) and remanence is None
             and loadpath.overlaps_mesh_and_coarse_path(cfg, comm.size) and comm == PETSc.COMM_WORLD):
@@ -141,6 +142,8 @@ def solve(cfg, PETSc, log=None, on_case=None, comm=None, remanence=None) -> Solu
         on_case(case)
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg.air}{' (rigid)' if cfg.rigid else ''}")
+    if announced is None:                          # a mesh file: from its dofs, before any Newton step
+        estimate.announce(cfg, comm.size, log, dofs=case.dofs)
     try:
         path = follow(case, loadpath.branches_of([cfg.H0]), log=log, pre=pre)
     except ContinuationError as e:

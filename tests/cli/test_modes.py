@@ -46,6 +46,52 @@ def test_json_keys_and_outputs(damped):
     assert json.load(open(d / "out" / "result.json"))["settings"]["eta"] == 10.0
 
 
+
+@serial_only
+def test_each_mode_has_an_animation(damped):
+    """``modes/mode_K.pvd``: a phase series of one period of the beam (16 frames, times j/16), whose
+    u_mm is the equilibrium's plus sin(phase) 6 mm of the mode; every mode's motion shares sum to 1
+    and its kind names the largest."""
+    import meshio
+
+    from tests.post.test_outputs import read_pvd
+
+    d, res, _ = damped
+    out = d / "out"
+    eq = meshio.read(out / "modes.vtu")
+    for k, m in enumerate(res["modes"], start=1):
+        frames = read_pvd(out / "modes" / f"mode_{k}.pvd")
+        assert [t for t, _ in frames] == [j / 16 for j in range(16)]
+        quarter = meshio.read(out / "modes" / frames[4][1])            # phase pi / 2: the full amplitude
+        assert np.linalg.norm(quarter.point_data["mode_u_mm"], axis=1).max() == pytest.approx(6.0, rel=1e-9)
+        assert np.abs(meshio.read(out / "modes" / frames[0][1]).point_data["mode_u_mm"]).max() == 0
+        assert len(quarter.points) < len(eq.points)                     # the beam alone
+        mo = m["motion"]
+        assert sum(mo.values()) == pytest.approx(1.0)
+        big = max(mo, key=mo.get)
+        assert m["kind"].split()[0] == {"axial": "axial", "transverse": "bending", "lateral": "lateral"}[big]
+
+
+@serial_only
+def test_undamped_ringdown_has_no_q_and_a_frame_series(tmp_path):
+    """``ringdown`` without ``--eta``: ringdown_Q and log_decrement null, "Q undamped" in the text;
+    ``ringdown.pvd`` collects the beam's frames at increasing times over the run."""
+    from tests.post.test_outputs import read_pvd
+
+    out = tmp_path / "out"
+    p, _ = run_cli(["ringdown", "--sample", "4", "--H0", "-20000", "--h-beam", "2.5", "--box", "20", "20", "30",
+                    "--periods", "4", "--json", str(tmp_path / "r.json"), "-o", str(out)])
+    assert p.returncode == 0, p.stderr
+    res = json.load(open(tmp_path / "r.json"))
+    assert res["ringdown_Q"] is None and res["log_decrement"] is None and res["ringdown_vs_modal"]["Q_rel_diff"] is None
+    assert "Q undamped" in p.stdout and "Q = " not in p.stdout.split("ring-down:")[1].splitlines()[0]
+    frames = read_pvd(out / "ringdown.pvd")
+    t = [f[0] for f in frames]
+    sig = np.loadtxt(out / "ringdown.csv", delimiter=",", skiprows=1)
+    assert len(frames) == 4 * 8 + 1 and t == sorted(t) and t[-1] == pytest.approx(sig[-1, 0], rel=1e-9)
+    assert all((out / f).is_file() for _, f in frames)
+
+
 @serial_only
 def test_two_ranks_own_factorization_same_frequencies(damped, tmp_path):
     """2 ranks, the eigen-solver's own LU (-st_pc_type lu): the same undamped frequencies."""

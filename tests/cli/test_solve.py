@@ -58,6 +58,21 @@ def test_output_files(solved):
     top = np.loadtxt(d / "out" / "top_surface.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(top, res["top_surface_mm"], rtol=1e-8)
     assert not [f for f in os.listdir(d / "out") if ".tmp" in f]
+    assert os.path.getsize(d / "out" / "shape.png") > 10_000 and os.path.isfile(d / "out" / "shape.pdf")
+    assert "shape.png" in solved[2].stdout
+
+
+def test_files_of_an_earlier_modes_run_are_removed(tmp_path):
+    """``solve --force`` into a ``modes -o`` directory: the mode files and animations (not written by
+    ``solve``) are gone, ``shape.png`` is the solve's."""
+    out = tmp_path / "out"
+    small = ["--sample", "4", "--h-beam", "2.5", "--box", "20", "20", "30"]
+    p = run("modes", *small, "--n-modes", "2", "-o", str(out))
+    assert p.returncode == 0, p.stderr
+    assert (out / "modes" / "mode_2.pvd").is_file() and (out / "modes.png").is_file()
+    p = run("solve", *small, "-o", str(out), "--force")
+    assert p.returncode == 0, p.stderr
+    assert sorted(os.listdir(out)) == ["fields.vtu", "result.json", "shape.pdf", "shape.png", "top_surface.csv"]
 
 
 def test_mesh_round_trip_gives_the_same_answer(solved, tmp_path):
