@@ -44,8 +44,19 @@ class Estimate:
         tt = f"{t / 3600:.1f} h" if t >= 3600 else f"{t / 60:.0f} min" if t >= 120 else f"{t:.0f} s"
         over = (f" - more than this machine's {machine_GB:.0f} GB" if machine_GB and self.memory_GB > machine_GB
                 else "")
+        load = _load()
+        busy = (f"; the machine is loaded (load average {load[0]:.1f} on {load[1]} cores): expect longer"
+                if load and load[0] > load[1] else "")
         return (f"estimate: about {self.dofs:,} dofs, {self.memory_GB:.1f} GB of memory{over}, {tt} on {ranks} "
-                f"rank(s) with {self.solver} (an estimate from the benchmarks' fits, docs/performance.md)")
+                f"rank(s) with {self.solver} (an estimate from the benchmarks' fits, docs/performance.md{busy})")
+
+
+def _load():
+    """(1-minute load average, cores), or None where not available."""
+    try:
+        return os.getloadavg()[0], os.cpu_count() or 1
+    except (OSError, AttributeError):
+        return None
 
 
 def _axis(lo: float, hi: float, a: float, b: float, h: float, n_in: int = 16, ratio: float = 1.15) -> np.ndarray:

@@ -39,5 +39,5 @@ class SolveProgress:
         self.t_line = now
         g, H0 = self.solver.load
         last = f", last ||F|| = {self.fnorm:.3e}" if self.fnorm is not None and fnorm is None else ""
-        self.log(f"    ... Newton iteration {self.iteration} at gravity {g:g}, H0 = {H0:g} A/m: {what}{last}; "
+        self.log(f"    ... Newton at gravity {g:g}, H0 = {H0:g} A/m, {self.iteration} iteration(s) done: {what}{last}; "
                  f"{now - self.t_solve:.0f} s into this solve")

@@ -43,9 +43,9 @@ def test_dofs_from_the_mesh_sizes(keys):
 
 
 def test_estimate_grows_with_the_mesh_and_names_memory_and_time():
-    """Halving h_beam in 3D: dofs x2.4-3.6, memory and time up with them; a mesh file has none."""
+    """Halving h_beam in 3D: dofs x2.5-4.5 (the meshes: x3.6 from 1 to 0.5 mm), memory and time up with them."""
     e1, e2 = (estimate.estimate(config.validate({"dim": 3, "h_beam": h}), 1) for h in (1.0, 0.5))
-    assert 2.4 < e2.dofs / e1.dofs < 3.6 and e2.memory_GB > e1.memory_GB and e2.time_s > e1.time_s
+    assert 2.5 < e2.dofs / e1.dofs < 4.5 and e2.memory_GB > e1.memory_GB and e2.time_s > e1.time_s
     line = e2.line(1, machine_GB=1.0)
     for word in (f"{e2.dofs:,} dofs", "GB of memory", "more than this machine's 1 GB", "an estimate"):
         assert word in line, line

@@ -163,6 +163,6 @@ def test_long_solves_print_progress_lines(monkeypatch):
     assert ok
     norms = [ln for ln in lines if "||F|| = " in ln and "H0 = -30000 A/m" in ln]
     assert len(norms) >= its + 1                        # the convergence test of every iteration, 0..its
-    assert f"Newton iteration {its} " in norms[-1] and "s into this solve" in norms[-1]
+    assert f"{its} iteration(s) done: ||F||" in norms[-1] and "s into this solve" in norms[-1]
     assert any("Jacobian assembled" in ln for ln in lines) and any("linear solve done" in ln for ln in lines)
     case.destroy()

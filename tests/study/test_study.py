@@ -211,6 +211,22 @@ def test_case_files_figures_and_summary(small_study, comm):
         assert info["distribute"] == ("cases" if comm.size > 1 else "mesh")
 
 
+@pytest.mark.mpi
+def test_each_case_has_a_collection_of_its_fields(small_study, comm):
+    """``cases/NAME/fields.pvd``: the case's field files in H0 order, time = H0 in A/m."""
+    from tests.post.test_outputs import read_pvd
+
+    st, out, info, lines = small_study
+    if comm.rank != 0:
+        return
+    for c in st.cases:
+        d = layout.case_dir(out, c)
+        entries = read_pvd(os.path.join(d, "fields.pvd"))
+        assert [t for t, _ in entries] == sorted(float(h) for h in st.H0)
+        for t, f in entries:
+            assert os.path.samefile(os.path.join(d, f), os.path.join(layout.field_dir(out, c, t), "fields.vtu"))
+
+
 def test_early_figures_skip_a_field_map_of_an_earlier_run(small_study):
     """The figures drawn while other ranks still solve: the field maps only from a fields file
     written since the given time (a recomputed case's old file is not drawn early)."""
