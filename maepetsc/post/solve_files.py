@@ -96,8 +96,8 @@ def write(solution, cfg, settings: dict, log=None, modal=None, ringdown=None):
             with contextlib.suppress(OSError):
                 os.rmdir(os.path.join(d, sub))                 # only if emptied
         vtu = "3D, mm" if cfg.dim == 3 else "model z is its y axis"
-        frames = [f for f in written if f.endswith(".vtu") and any(os.sep + sub + os.sep in f
-                                                                   for sub in ("modes", "ringdown"))]
+        frames = [f for f in written if f.endswith(".vtu")
+                  and os.path.relpath(f, d).startswith(("modes" + os.sep, "ringdown" + os.sep))]
         shown = [f for f in written if f not in frames]
         log(f"wrote {', '.join(shown)}{f' and {len(frames)} animation frames' if frames else ''} "
             f"(VTU: {vtu}; docs/outputs.md)")

@@ -47,13 +47,24 @@ def test_3d_json_and_vtu(solved3d):
 
 @serial_only
 def test_3d_modes_run(tmp_path):
-    """``modes --dim 3`` runs: the half model's lowest modes about the 3D equilibrium."""
-    p, _ = run_cli(["modes"] + SMALL3D[1:] + ["--H0", "0", "--n-modes", "2", "--json", str(tmp_path / "m.json")],
-                   timeout=600)
+    """``modes --dim 3`` runs: the half model's lowest modes about the 3D equilibrium, labelled by
+    their motion (the first two bending, nearly all transverse), with the 3D files (mode VTU and
+    animations, the mid-plane figures)."""
+    out = tmp_path / "out"
+    p, _ = run_cli(["modes"] + SMALL3D[1:] + ["--H0", "0", "--n-modes", "2", "--json", str(tmp_path / "m.json"),
+                                              "-o", str(out)], timeout=900)
     assert p.returncode == 0, p.stderr
     res = json.load(open(tmp_path / "m.json"))
     f = res["frequencies_Hz"]
     assert len(f) == 2 and 0 < f[0] < f[1]
+    assert [m["kind"] for m in res["modes"]] == ["bending 1", "bending 2"]
+    assert all(m["motion"]["transverse"] > 0.9 for m in res["modes"])
+    import meshio
+
+    m1 = meshio.read(out / "modes.vtu").point_data["mode_1"]
+    assert m1.shape[1] == 3 and np.linalg.norm(m1, axis=1).max() == pytest.approx(1.0, rel=1e-12)
+    for name in ("modes/mode_1.pvd", "modes/mode_2.pvd", "modes.png", "shape.png"):
+        assert (out / name).is_file(), name
 
 
 @serial_only
