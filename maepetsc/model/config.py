@@ -373,6 +373,8 @@ def _check_law(out) -> None:
     if missing:
         raise ConfigError(f"law = {str(law)!r} needs {' and '.join(own)} "
                           f"({'Pa' if missing[0] != 'Jm' else 'dimensionless'}): {missing[0]} is not given")
+    if law == ElasticLaw.PENG_LANDEL:
+        return
     m = material(out)
     for r in [m] + [dict(m, **{k: v for k, v in r.items() if k in ("G", "kappa") and v is not None})
                     for r in out["region"] or ()]:
