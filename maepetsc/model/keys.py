@@ -123,7 +123,7 @@ SOLVE_KEYS = [
     Key("motion_model", MotionModel, MotionModel.LINEAR, "mesh motion of the extension air: 'linear' (small-strain, default) or "
         "'neo-hookean' (frame-invariant, for large rotations: docs/saturation.md)"),
     Key("rigid", bool, False, "solve the potential alone on the undeformed body (u = 0)"),
-    Key("field_model", FieldModel, FieldModel.MAXWELL, "magnetic field in the body: 'maxwell' (model.md: the "
+    Key("field_model", FieldModel, FieldModel.FULL, "magnetic field in the body: 'full' (model.md: the "
         "magnetostatics of beam and air) or 'applied' (the ideal-magnet model: psi = 0, H = H0; the remanence's "
         "torque only, docs/field-model.md)"),
     Key("mesh", str, None, "read this gmsh mesh (physical groups beam, air, outer; more beam groups beam_2, "

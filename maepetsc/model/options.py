@@ -57,10 +57,10 @@ class MeshUnit(Option):
 
 
 class FieldModel(Option):
-    """The magnetic field in the body: ``maxwell`` solves the magnetostatics of model.md (the
+    """The magnetic field in the body: ``full`` solves the magnetostatics of model.md (the
     beam's own field, the air); ``applied`` is the ideal-magnet model of the hard-magnetic
     literature: psi = 0, H = H0 everywhere (docs/field-model.md)."""
-    MAXWELL = "maxwell"
+    FULL = "full"
     APPLIED = "applied"
 
 

@@ -49,7 +49,7 @@ def test_applied_model_fixes_psi_and_turns_the_motion_large():
     case = Cantilever(c, PETSc)
     s = case.spaces
     assert s.fixed[s.n_u:].all() and not s.fixed[:s.n_u].all()
-    default = Cantilever(config.validate(dict(ZHAO, field_model="maxwell", H0=2000.0)), PETSc)
+    default = Cantilever(config.validate(dict(ZHAO, field_model="full", H0=2000.0)), PETSc)
     assert not default.spaces.fixed[default.spaces.n_u:].all()
 
 
