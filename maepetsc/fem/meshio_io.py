@@ -205,13 +205,13 @@ def _as_3d(v) -> np.ndarray:
 
 
 def write_vtu(path: str, mesh: Mesh, point_data: dict | None = None, cell_data: dict | None = None,
-              scale: float = 1.0) -> None:
+              scale: float = 1.0, region: bool = True) -> None:
     """Write the mesh (coordinates times ``scale``) and fields as an uncompressed VTU file
     (meshio): ``triangle`` cells in the plane of the first two columns (2D: the model's z is the
     VTU's y), ``tetra`` (``tetra10`` for a second-order mesh) in 3D. ``point_data`` arrays have one
     row per point of ``mesh.points`` (:func:`maepetsc.fem.spaces.point_fields`), ``cell_data`` one
-    per cell; 2-vectors are written as 3-vectors. The region is written as cell data ``region``
-    unless ``cell_data`` has one."""
+    per cell; 2-vectors are written as 3-vectors. With ``region`` the region is written as cell
+    data ``region`` unless ``cell_data`` has one."""
     import meshio
 
     pts = np.zeros((len(mesh.points), 3))
@@ -223,6 +223,7 @@ def write_vtu(path: str, mesh: Mesh, point_data: dict | None = None, cell_data: 
     else:
         cells = [("tetra10", np.concatenate([mesh.cells, mesh.edge_nodes], axis=1)[:, _VTK_TET10])]
     cd = {k: [_as_3d(v)] for k, v in (cell_data or {}).items()}
-    cd.setdefault("region", [mesh.region.astype(np.int32)])
+    if region:
+        cd.setdefault("region", [mesh.region.astype(np.int32)])
     pd = {k: _as_3d(v) for k, v in (point_data or {}).items()}
     meshio.write(path, meshio.Mesh(pts, cells, point_data=pd, cell_data=cd), file_format="vtu", compression=None)

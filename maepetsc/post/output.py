@@ -17,6 +17,7 @@ import tempfile
 import numpy as np
 
 from maepetsc.fem import meshio_io
+from maepetsc.fem.mesh import BEAM, Mesh
 from maepetsc.model.config import ConfigError
 
 STDOUT = "-"
@@ -217,3 +218,30 @@ def write_fields_vtu(path: str, mesh, point_data: dict, cell_data: dict) -> None
     2D in the VTU's xy plane, 3D as tetrahedra in (x, y, z)); warp by ``u_mm`` in ParaView to deform."""
     with atomic_path(path) as tmp:
         meshio_io.write_vtu(tmp, mesh, point_data, cell_data, scale=1e3)   # uncompressed: zlib is 8x slower
+
+
+def write_pvd(path: str, entries) -> None:
+    """A ParaView collection (``.pvd``, atomically): ``entries`` = ``[(time, file), ...]``, each
+    file relative to the collection's directory; ParaView's time slider steps through them."""
+    from xml.sax.saxutils import quoteattr
+
+    rows = "".join(f'    <DataSet timestep="{float(t):.10g}" group="" part="0" file={quoteattr(str(f))}/>\n'
+                   for t, f in entries)
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as f:
+            f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
+                    f"  <Collection>\n{rows}  </Collection>\n</VTKFile>\n")
+
+
+def write_beam_vtu(path: str, mesh, point_data: dict) -> None:
+    """The beam cells alone (vertices renumbered; mm; 2D in the convention of
+    :func:`write_fields_vtu`: model z as the VTU's y) with vertex fields ``point_data``
+    ((n_vertices, dim) vectors in the model's axes, or scalars), for animations."""
+    cells = np.asarray(mesh.cells)[np.asarray(mesh.region) == BEAM]
+    used = np.unique(cells)
+    new = np.full(mesh.n_vertices, -1, dtype=np.int64)
+    new[used] = np.arange(len(used))
+    beam = Mesh(mesh.vertices[used], new[cells], np.full(len(cells), BEAM), {})
+    pd = {k: np.asarray(v, dtype=float)[used] for k, v in point_data.items()}
+    with atomic_path(path) as tmp:
+        meshio_io.write_vtu(tmp, beam, pd, scale=1e3, region=False)

@@ -9,14 +9,14 @@ import time
 
 import numpy as np
 
-from kernels.constants import LAW_NAMES
+from kernels.constants import MS_LAW_NAMES, N_PARAMS, N_PARAMS_FULL, P_L1, P_LAW
 from maepetsc.fem import kelvin as kelvin_mod
 from maepetsc.fem.assembly import Assembler, cell_kinds
 from maepetsc.fem.meshing import make_mesh
 from maepetsc.fem.mesh import BEAM, MAGNET
 from maepetsc.fem.spaces import build_spaces
 from maepetsc.model import config as cfgmod, geometry, magnets, regions, units
-from maepetsc.model.options import Air, FarField, MsLaw
+from maepetsc.model.options import Air, ElasticLaw, FarField, FieldModel, MsLaw
 from maepetsc.solve.continuation import ContinuationError, follow_path, StepControl
 from maepetsc.solve import linear
 from maepetsc.solve.newton import NewtonSolver
@@ -58,6 +58,10 @@ class Cantilever:
         if cfg.rigid:
             self.spaces.fixed[:self.spaces.n_u] = True
             self.spaces.motion_row[:] = False
+        if cfg.field_model == FieldModel.APPLIED:
+            # psi = 0 everywhere: H = H0 in beam and air; the air's -mu0/2 J2 |H0|^2 cancels the beam's
+            # vacuum part (their current areas add up to the fixed box's), docs/field-model.md
+            self.spaces.fixed[self.spaces.n_u:] = True
         self.timings["spaces_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         self.asm = Assembler(self.mesh, self.spaces, self.scales.ell_m, self.comm, PETSc, air=air,
@@ -82,6 +86,7 @@ class Cantilever:
         self.solver = NewtonSolver(self.asm, prefix=options_prefix,
                                    linear_solver=linear.resolve(cfg.linear_solver, self.asm.N),
                                    defaults=solver_defaults)
+        self.solver.meter.log = log           # lines inside long Newton solves (solve/progress.py)
         self.X = self.asm.create_vec()
         self.gravity_factor = 0.0
         self.H0 = 0.0
@@ -119,11 +124,13 @@ class Cantilever:
                    for k, v in col.items()}
         p = units.param_table(self.scales, col["kappa"], col["chi0"], m0[:, 0], m0[:, 1], col["rho"], col["G"], A)
         p[:, units.GAMMA] *= gravity_factor if cfg.gravity else 0.0
+        if cfg.law != ElasticLaw.PENG_LANDEL:
+            p = self._with_law(p, col, len(mi))
         law = self.material["ms_law"]
         if law != MsLaw.LINEAR:
             # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation
             # cells; one soft material (config: no [[region]] with a saturating law)
-            self.asm.set_saturation(LAW_NAMES.index(law), float(p[:, units.CHI0].max()),
+            self.asm.set_saturation(MS_LAW_NAMES.index(law), float(p[:, units.CHI0].max()),
                                     float(self.scales.field(self.material["Ms"])))
             p[:, units.CHI0] = 0.0
         h = float(self.scales.field(H0_A_per_m))
@@ -134,6 +141,18 @@ class Cantilever:
         self.asm.set_densities(col["rho"] / self.material["rho"])
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
         self.solver.load = (gravity_factor, H0_A_per_m)
+
+    def _with_law(self, p, col, n_material_rows):
+        """The parameter table with the elastic law's columns (``kernels.constants``: P_LAW, P_L1..)
+        on the material rows; the magnets' rows keep model.md's law (their displacement is fixed).
+        With ``air = paper`` the air's A W shares its row's law."""
+        full = np.zeros((p.shape[0], N_PARAMS_FULL))
+        full[:, :N_PARAMS] = p
+        for i in range(n_material_rows):
+            code, vals = cfgmod.law_row(self.cfg, col["G"][i], col["kappa"][i])
+            full[i, P_LAW] = code
+            full[i, P_L1:P_L1 + len(vals)] = vals
+        return full
 
     # keys whose change needs a new mesh, new spaces or a new assembler (everything else is
     # material, load or continuation settings, read when used)
