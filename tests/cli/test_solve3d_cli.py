@@ -46,6 +46,22 @@ def test_3d_json_and_vtu(solved3d):
 
 
 @serial_only
+def test_3d_json_equals_the_api_solve(solved3d):
+    """The JSON's tip, energy and top surface are those of the same case solved in this process by
+    ``maepetsc.solve_case`` (the solve driver; same mesh generator, same load path): 1e-10."""
+    import maepetsc
+
+    _, res = solved3d
+    r = maepetsc.solve_case(dim=3, u_degree=1, h_beam=2.5, box=[20.0, 20.0, 30.0], h_far=10.0, H0=20e3,
+                            gravity=False)
+    ref = {"tip_ux_mm": r.tip_ux_mm, "tip_uz_mm": r.tip_uz_mm, "energy_J": r.state_extra["energy_J"]}
+    assert r.dofs == res["dofs"] and abs(ref["tip_uz_mm"]) > 0.1
+    for k, v in ref.items():
+        assert res[k] == pytest.approx(v, rel=1e-10), (k, res[k], v)
+    np.testing.assert_allclose(np.array(res["top_surface_mm"]), r.top_surface_mm, rtol=0, atol=1e-10)
+
+
+@serial_only
 def test_3d_modes_run(tmp_path):
     """``modes --dim 3`` runs: the half model's lowest modes about the 3D equilibrium."""
     p, _ = run_cli(["modes"] + SMALL3D[1:] + ["--H0", "0", "--n-modes", "2", "--json", str(tmp_path / "m.json")],

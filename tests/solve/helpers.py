@@ -98,3 +98,13 @@ def assembled_taylor_orders(case, fused=False, amplitude=2e-3, eps=(2e-3, 1e-3, 
         F1.axpy(-e, JD)
         errs.append(F1.norm())
     return [np.log2(errs[k] / errs[k + 1]) for k in range(len(errs) - 1)], errs
+
+
+def driver_tip_mm(c, H0):
+    """(tip u_x, tip u_z) mm of ``c`` at ``H0`` solved alone by the solve driver (gravity, then H0 by
+    continuation, as ``python -m maepetsc solve``) on this rank: the reference of a study's row."""
+    from maepetsc.solve import driver
+
+    sol = driver.solve(c.replace(H0=H0), PETSc, comm=PETSc.COMM_SELF)
+    sol.case.destroy()
+    return np.array([sol.result.tip_ux_mm, sol.result.tip_uz_mm])

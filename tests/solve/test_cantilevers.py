@@ -13,6 +13,7 @@ from maepetsc.solve import quantities
 from maepetsc.solve.problem import Cantilever
 from tests.solve import elastica
 from tests.solve.helpers import PETSc, solved_case
+from tests.helpers import assert_partitioned
 
 # relative tip error after extrapolation, measured: 0.08 % (L40-a2 vertical), 0.14 % (L30-a2.5 at
 # 315 deg), 0.10 % (L36-a3 across the thickness), 0.10 % (reversed at mid-length); the issue asks 1 %
@@ -116,7 +117,8 @@ def test_reversed_remanence_and_field_give_the_same_shape():
 
 def test_remanence_function_equals_the_segments():
     """The Python API's remanence function of the reference position gives what the same
-    [[remanence]] segments give (two segments, 0 and 120 degrees, Mr 30 kA/m on the second)."""
+    [[remanence]] segments give (two segments, 0 and 120 degrees, Mr 30 kA/m on the second), and
+    neither is the uniform beam's (negative control: the tips differ by 0.1 of the tip or more)."""
     segs = [{"x_mm": [0.0, 35.0], "angle_deg": 0.0}, {"x_mm": [35.0, 60.0], "angle_deg": 120.0, "Mr": 30e3}]
     c = config.validate(dict(sample=1, h_beam=2.5, box=[20.0, 20.0, 30.0], H0=20e3, path_h_beam=0.0,
                              remanence=segs))
@@ -130,7 +132,8 @@ def test_remanence_function_equals_the_segments():
 
     tips = []
     mesh = None
-    for cc, f in ((c, None), (config.validate(dict(c, remanence=None)), fn)):
+    uniform = config.validate(dict(c, remanence=None))
+    for cc, f in ((c, None), (uniform, fn), (uniform, None)):
         case = Cantilever(cc, PETSc, mesh=mesh, remanence=f)
         mesh = case.mesh
         case.solve_gravity()
@@ -138,8 +141,9 @@ def test_remanence_function_equals_the_segments():
         s = quantities.state_summary(case, case.X)
         case.destroy()
         tips.append(np.array([s.tip_ux_mm, s.tip_uz_mm]))
-    a, b = tips
+    a, b, u = tips
     assert np.abs(a - b).max() < 1e-7 * np.abs(a).max(), (a, b)
+    assert np.abs(a - u).max() > 0.1 * np.abs(a).max(), (a, u)
 
 
 @pytest.mark.mpi
@@ -147,6 +151,7 @@ def test_programmed_beam_one_and_two_ranks_agree(comm):
     segs = [{"x_mm": [0.0, 20.0], "angle_deg": 0.0}, {"x_mm": [20.0, 40.0], "angle_deg": 180.0}]
     c = _cfg(40.0, 2.0, 15e3, 80.0, h=1.0, remanence=segs, box=[40.0, 40.0, 60.0])
     world = solved_case(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     a = quantities.state_summary(world, world.X).as_dict()
     b = quantities.state_summary(self_, self_.X).as_dict()

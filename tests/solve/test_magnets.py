@@ -14,6 +14,7 @@ from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import PETSc, cfg, solved_case
 from tests.solve.magnet_meshes import mirrored_cantilever, two_discs
+from tests.helpers import assert_partitioned
 
 R0 = 0.01        # magnet disc radius, m
 MR = 30e3
@@ -60,6 +61,27 @@ def test_remanent_disc_magnet_is_a_2d_dipole(tmp_path):
     assert e2[0] < 1.2e-5 and e2[1] < 3.5e-4, e2
     assert e1[0] / e2[0] > 4 and e1[1] / e2[1] > 3, (e1, e2)
     assert e1[2] > 0.05, e1                  # a 1/r^2 potential is far off
+
+
+def test_soft_pole_piece_disc_in_a_uniform_field(tmp_path):
+    """A soft pole piece ([[magnet]] chi0 = 3.27, no remanence) as the disc of radius R0 in H0 = 20 kA/m
+    (vertical), the Kelvin far field, a small non-magnetic 'beam' beside it: its mean interior H is
+    the circular cylinder's 2 H0 / (2 + chi0) (measured 1.9e-5 of H0 at h = R0/8, asserted 1e-4). The
+    magnet's chi0 set to 0 (negative control) leaves H0 inside: 62 % of H0 off."""
+    m = two_discs((1.4 * R0, 0.0), 0.2 * R0, (0.0, 0.0), R0, 2 * R0, R0 / 8, R0 / 5)
+    H0 = 20e3
+    err = {}
+    for chi in (3.27, 0.0):
+        case, raw = user_mesh_case(m, tmp_path / "pole.msh", chi0=0.0, Mr=0.0, H0=H0,
+                                   magnet=[{"group": "magnet", "chi0": chi}])
+        _, cell = quantities.fields(case, raw)
+        mag = case.mesh.region == meshmod.MAGNET
+        area = case.mesh.cell_areas()
+        H = (cell["H_A_per_m"][mag] * area[mag, None]).sum(0) / area[mag].sum()
+        err[chi] = np.abs(H - [0.0, 2 * H0 / (2 + 3.27)]).max() / H0
+        case.destroy()
+    print("soft pole piece: error / H0", err)
+    assert err[3.27] < 1e-4 and err[0.0] > 0.5, err
 
 
 # ---------------------------------------------------------------- a soft beam next to magnets
@@ -185,6 +207,7 @@ def test_magnet_one_and_two_ranks_agree(comm):
     mag = [{"center_mm": [55.0, -10.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 30e3, "angle_deg": 90.0}]
     c = cfg(sample=4, H0=10e3, gravity=False, magnet=mag)
     world = solved_case(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     a = quantities.state_summary(world, world.X).as_dict()
     b = quantities.state_summary(self_, self_.X).as_dict()

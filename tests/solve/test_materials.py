@@ -6,6 +6,7 @@ from maepetsc.fem import mesh as meshmod
 from maepetsc.model import config, materials
 from maepetsc.solve import quantities
 from tests.solve.helpers import PETSc, solved_case
+from tests.helpers import assert_partitioned
 
 # the common actuator: MAE (sample 4 formula) on pure silicone (the matrix: G0, no filler), no field;
 # densities scaled down to keep the sag in the linear range
@@ -137,6 +138,7 @@ def test_layered_beam_one_and_two_ranks_agree(comm):
     c = config.validate(dict(sample=4, H0=20e3, h_beam=1.25, box=[20.0, 20.0, 30.0], path_h_beam=0.0,
                              region=[{"z_mm": [-2.5, 0.0], "G": 4e5, "Mr": 0.0, "chi0": 0.0, "rho": 1100.0}]))
     world, a = _summary(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_, b = _summary(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     for k in ("tip_ux_mm", "tip_uz_mm"):
         assert abs(a[k] / b[k] - 1) < 1e-8, (k, a[k], b[k], comm.size)

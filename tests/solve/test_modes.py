@@ -273,3 +273,23 @@ def test_a_failed_factorization_after_the_modes_rejects_the_step(air, reuse, mon
         X0.destroy()
     finally:
         case.destroy()
+
+
+def test_a_magnet_softens_the_soft_beam_quadratically_in_its_remanence():
+    """A soft beam (sample 1, Mr = 0, chi0 = 3.27, no gravity, no field) with a 10 x 5 mm magnet 3 mm
+    below its tip: the magnet's pull is a negative stiffness, so f1 falls; for a linear soft body the
+    pull and its gradient scale with the square of the magnet's field, so the drop of f1^2 at
+    Mr = 10 kA/m is 4 times that at 5 kA/m, up to the static deflection's change of the gap
+    (measured ratio 4.09, asserted 3.8 - 4.4; f1 falls by 0.24 % and 0.98 %). Without the magnet
+    cells' energy in the modal matrix the drop would vanish."""
+    soft = dict(sample=1, Mr=0.0, chi0=3.27, H0=0.0, gravity=False, h_beam=1.25)
+    f2 = {}
+    for Mr in (0.0, 5e3, 10e3):
+        mag = [{"center_mm": [55.0, -8.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": Mr, "angle_deg": 90.0}]
+        case = solved_case(cfg(**soft, magnet=mag), comm=PETSc.COMM_SELF)
+        f2[Mr] = modes.modal_analysis(case, 1).modes[0].f_Hz ** 2
+        case.destroy()
+    d1, d2 = f2[0.0] - f2[5e3], f2[0.0] - f2[10e3]
+    print("f1^2", f2, "drop ratio", d2 / d1, "f1 drops", 1 - np.sqrt(f2[5e3] / f2[0.0]), 1 - np.sqrt(f2[10e3] / f2[0.0]))
+    assert d1 > 1e-4 * f2[0.0], f2
+    assert 3.8 < d2 / d1 < 4.4, (d1, d2)

@@ -6,6 +6,7 @@ from maepetsc.solve import quantities
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.problem import Cantilever
 from tests.solve.helpers import PETSc, assembled_taylor_orders, cfg, solved_case
+from tests.helpers import assert_partitioned
 
 # sample 4 fitted on a coarse mesh, model.md's box (docs/saturation.md: the same stop at 1 mm)
 BASE = dict(sample=4, params="fitted", h_beam=2.5, box=[60.0, 60.0, 90.0], path_h_beam=0.0)
@@ -32,6 +33,7 @@ def test_neo_hookean_motion_one_and_two_ranks_agree(comm):
     for u_degree in (1, 2):
         c = cfg(**BASE, H0=120e3, motion_model="neo-hookean", u_degree=u_degree)
         world = solved_case(c)
+        assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
         self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
         a = quantities.state_summary(world, world.X).as_dict()
         b = quantities.state_summary(self_, self_.X).as_dict()

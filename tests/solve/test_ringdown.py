@@ -24,7 +24,7 @@ def test_ringdown_matches_the_first_mode():
     """Sample 4 fitted, -20 kA/m with gravity, eta = 900 Pa s (Q about 26), released from a 0.2 mm
     tip displacement, 40 steps per period: the transient's frequency and Q (logarithmic decrement)
     against the first mode of the PEP. Measured: f -0.20 % (generalized-alpha's period
-    elongation, (omega dt)^2 / 12 = 0.21 %), Q +0.25 %; the issue's tolerances are 1 % and 5 %."""
+    elongation, (omega dt)^2 / 12 = 0.21 %), Q +0.25 %; asserted 0.5 % and 0.75 % (2.5x and 3x)."""
     case = solved_case(cfg(sample=4, params="fitted", H0=-20e3, h_beam=2.5, box=[20.0, 20.0, 30.0]),
                        comm=PETSc.COMM_SELF)
     eta = 900.0
@@ -33,6 +33,6 @@ def test_ringdown_matches_the_first_mode():
     rd = ringdown.ringdown(case, eta, T / 40, 12 * T, tip_mm=0.2, t_skip_s=T)
     assert rd.tip_duz_mm[0] == pytest.approx(0.2, rel=1e-9)
     assert rd.info["iteration_matrices"] <= 3                # start-up shifts, then one matrix
-    assert abs(rd.f_Hz / m1.f_damped_Hz - 1) < 0.01
-    assert abs(rd.Q / m1.Q - 1) < 0.05
+    assert abs(rd.f_Hz / m1.f_damped_Hz - 1) < 0.005
+    assert abs(rd.Q / m1.Q - 1) < 0.0075, (rd.Q, m1.Q)
     case.destroy()

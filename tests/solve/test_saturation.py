@@ -7,8 +7,9 @@ from kernels.saturation import FROEHLICH, LANGEVIN, magnetisation
 from maepetsc.fem import kelvin
 from maepetsc.fem import mesh as meshmod
 from maepetsc.solve import quantities
-from tests.helpers import one_line, run_cli
+from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import PETSc, cfg, solved_case
+from tests.helpers import assert_partitioned
 
 R0 = 0.01
 CHI0 = 3.27
@@ -110,6 +111,7 @@ def test_p2_saturating_cantilever_one_and_two_ranks_agree(comm):
     base = dict(sample=4, params="fitted", h_beam=2.5, box=[30.0, 30.0, 45.0], H0=50e3, u_degree=2,
                 path_h_beam=0.0)
     world = solved_case(cfg(**base, ms_law="froehlich"))
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_ = solved_case(cfg(**base, ms_law="froehlich"), comm=PETSc.COMM_SELF, mesh=world.mesh)
     a = quantities.state_summary(world, world.X).as_dict()
     b = quantities.state_summary(self_, self_.X).as_dict()
@@ -120,6 +122,36 @@ def test_p2_saturating_cantilever_one_and_two_ranks_agree(comm):
     assert a["tip_uz_mm"] < 0.97 * t_lin, (a["tip_uz_mm"], t_lin)
     for k in (world, self_, lin):
         k.destroy()
+
+
+@serial_only
+def test_langevin_cantilever_from_the_command_line_with_the_default_Ms(tmp_path):
+    """``solve --ms-law langevin`` without --Ms: sample 4's Ms = phi_MS x 1.71 MA/m = 0.513 MA/m (the
+    JSON's params), the same tip as the API with that Ms given (1e-10) and not the tip of another Ms
+    (2 Ms); at 50 kA/m (chi0 H0 / Ms = 0.32) the law lowers the soft-magnetic lift below the linear
+    law's and less than Froehlich's (measured tips linear > langevin > froehlich, 2.2 % and 5.3 %
+    apart); at 2 kA/m, far below saturation, it is the linear law's (measured 3e-6, asserted 1e-4)."""
+    import json
+
+    import maepetsc
+
+    base = dict(sample=4, params="fitted", h_beam=2.5, box=[30.0, 30.0, 45.0], path_h_beam=0.0)
+    p, _ = run_cli(["solve", "--sample", "4", "--params", "fitted", "--h-beam", "2.5", "--box", "30", "30", "45",
+                    "--path-h-beam", "0", "--H0", "50000", "--ms-law", "langevin", "--json", str(tmp_path / "r.json")])
+    assert p.returncode == 0, p.stderr
+    res = json.load(open(tmp_path / "r.json"))
+    assert res["params"]["ms_law"] == "langevin"
+    assert res["params"]["Ms_A_per_m"] == pytest.approx(0.3 * 1.71e6, rel=1e-12)
+    tip = {law: maepetsc.solve_case(H0=50e3, ms_law=law, Ms=MS, **base).tip_uz_mm
+           for law in ("linear", "langevin", "froehlich")}
+    assert res["tip_uz_mm"] == pytest.approx(tip["langevin"], rel=1e-10), (res["tip_uz_mm"], tip)
+    other = maepetsc.solve_case(H0=50e3, ms_law="langevin", Ms=2 * MS, **base).tip_uz_mm
+    assert abs(other / tip["langevin"] - 1) > 3e-3, (other, tip)
+    print("tips at 50 kA/m", tip, "2 Ms", other)
+    assert tip["linear"] > tip["langevin"] > tip["froehlich"], tip
+    small = {law: maepetsc.solve_case(H0=2e3, ms_law=law, **base).tip_uz_mm for law in ("linear", "langevin")}
+    print("tips at 2 kA/m", small, small["langevin"] / small["linear"] - 1)
+    assert abs(small["langevin"] / small["linear"] - 1) < 1e-4, small
 
 
 def test_bad_saturation_input():

@@ -12,6 +12,7 @@ from maepetsc.model import config as cfgmod
 from maepetsc.solve import quantities
 from maepetsc.solve import loadpath
 from maepetsc.solve.problem import Cantilever
+from tests.helpers import assert_partitioned
 
 # a small case: about 2e3 vertices, 1e4 to 2.5e4 dofs
 SMALL = {"dim": 3, "h_beam": 2.5, "box": [20.0, 20.0, 30.0], "h_far": 10.0, "u_degree": 1}
@@ -176,6 +177,8 @@ def test_3d_solve_on_one_and_two_ranks(comm):
     raws = []
     for pc in (PETSc.COMM_WORLD, PETSc.COMM_SELF):
         c = _case(comm=pc, H0=-20e3)
+        if pc is PETSc.COMM_WORLD:
+            assert_partitioned(c.asm.cell_part, comm, beam=c.mesh.region == mesh3d.BEAM)
         loadpath.run_branches(c, loadpath.branches_of([-20e3]))
         raws.append(quantities.gather_raw(c, c.X))
         c.destroy()
@@ -213,3 +216,31 @@ def test_clamp_stiffens_the_nearly_incompressible_beam_at_L_over_b_6():
     assert tip3 / tip2 < 0.98 * f3 / f2
     free3, g3 = _sag_m(**CLAMP, dim=3, kappa=2.0 / 3.0)
     assert abs(free3 / g3 - 1) < 1e-3
+
+
+def test_mr_angle_on_a_deformed_3d_beam():
+    """Remanence at Mr_angle = 60 degrees (chi0 = 0, no gravity) in a field along the beam (H0_angle =
+    0, 20 kA/m): the couple mu0 (Mr x H0) = -mu0 Mr H0 sin(60) bends the beam down by millimetres
+    (none at Mr_angle = 0). (Mr_angle + 180, -H0) is the same state (psi -> -psi): equal tips to
+    1e-9. The 2D plane-stress strip of the same case bends the same way by a similar amount (3D / 2D
+    measured RATIO3D, asserted 0.6 - 1.4); at Mr_angle = -60 (a sign error of the angle) it would bend up."""
+    kw = dict(chi0=0.0, gravity=False, H0_angle=0.0)
+    tips = {}
+    for ang, H0 in ((60.0, 20e3), (240.0, -20e3)):
+        c = _case(Mr_angle=ang, H0=H0, **kw)
+        loadpath.run_branches(c, loadpath.branches_of([H0]))
+        s = quantities.state_summary(c, c.X)
+        tips[ang] = np.array([s.tip_ux_mm, s.tip_uz_mm])
+        c.destroy()
+    a, b = tips[60.0], tips[240.0]
+    assert np.abs(a - b).max() < 1e-9 * np.abs(a).max(), (a, b)
+    two = {}
+    for ang in (60.0, -60.0):
+        c = Cantilever(cfgmod.validate(dict(kw, Mr_angle=ang, H0=20e3, h_beam=1.25, box=[20.0, 20.0, 30.0],
+                                            path_h_beam=0.0)), PETSc)
+        loadpath.run_branches(c, loadpath.branches_of([20e3]))
+        two[ang] = quantities.state_summary(c, c.X).tip_uz_mm
+        c.destroy()
+    print("3D tip", a, "2D tips", two, "3D / 2D", a[1] / two[60.0])
+    assert a[1] < -1.0 and two[60.0] < -1.0 and two[-60.0] > 1.0, (a, two)
+    assert 0.6 < a[1] / two[60.0] < 1.4, (a, two)

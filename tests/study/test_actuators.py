@@ -3,10 +3,13 @@ the bilayer and the two-segment beam, the angle figure."""
 import csv
 import os
 
+import pytest
+
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
 from maepetsc.study import runner as study_runner, spec as study_spec
 from tests.helpers import ROOT, serial_only
+from tests.solve.helpers import driver_tip_mm
 
 
 @serial_only
@@ -37,3 +40,13 @@ def test_actuator_study_reduced(tmp_path):
     one = tip["s4-fitted-a90-extension", 20e3] - tip["s4-fitted-a90-extension", 0.0]
     assert two < 0.5 * one
     assert os.path.isfile(tmp_path / "figures" / "angle_sweep.png")
+    # the rows are the direct solves of their cases (one per family, each field angle once): 2e-6
+    by = {(r["case"], float(r["H0_A_per_m"])): r for r in rows}
+    cases = {c.name: c for c in st.cases}
+    for name in ("s1-formula-a0-extension", "s4-fitted-a90-extension", "bilayer-a180-extension",
+                 "two-segment-a90-extension"):
+        r = by[name, 20e3]
+        assert float(r["H0_angle_deg"]) == cases[name].cfg["H0_angle"]
+        ref = driver_tip_mm(cases[name].cfg, 20e3)
+        got = [float(r["tip_ux_mm"]), float(r["tip_uz_mm"])]
+        assert got == pytest.approx(ref, rel=2e-6, abs=1e-9), (name, got, ref)

@@ -9,6 +9,7 @@ from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
 from maepetsc.study import runner as study_runner, spec as study_spec
 from tests.helpers import ROOT, serial_only
+from tests.solve.helpers import driver_tip_mm
 
 
 def spec_of(**changes):
@@ -35,6 +36,13 @@ def test_magnet_study_reduced(tmp_path):
     assert tip["s4-soft", 2.0] < tip["s4-soft", 8.0] < 0.0
     assert tip["s4-fitted", 2.0] > tip["s4-fitted", 8.0] > 0.0
     assert os.path.isfile(tmp_path / "figures" / "magnet_gap.png")
+    # the rows are the direct solves of their cases (magnet at its gap): 2e-6
+    by = {(r["case"], float(r["H0_A_per_m"])): r for r in rows}
+    for c in (st.cases[0], st.cases[3]):
+        h = 0.0
+        ref = driver_tip_mm(c.cfg, h)
+        got = [float(by[c.name, h]["tip_ux_mm"]), float(by[c.name, h]["tip_uz_mm"])]
+        assert got == pytest.approx(ref, rel=2e-6, abs=1e-9), (c.name, h, got, ref)
     assert "## Tip against the magnet gap" in (tmp_path / "summary.md").read_text()
 
 

@@ -3,10 +3,13 @@ law, the neo-Hookean mesh motion beyond the linear motion's reach, the table and
 import csv
 import os
 
+import pytest
+
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import petsc
 from maepetsc.study import runner as study_runner, spec as study_spec
 from tests.helpers import ROOT, serial_only
+from tests.solve.helpers import driver_tip_mm
 
 
 @serial_only
@@ -33,3 +36,10 @@ def test_saturation_study_reduced(tmp_path):
     g = {law: tip[f"{law}-extension", 0.0] for law in ("linear", "froehlich", "langevin")}
     assert max(g.values()) - min(g.values()) < 1e-4 * abs(g["linear"]), g
     assert os.path.isfile(tmp_path / "figures" / "tip_vs_H0.png")
+    # the rows are the direct solves of their cases (each law once, both signs): 2e-6
+    by = {(r["case"], float(r["H0_A_per_m"])): r for r in rows}
+    cases = {c.name: c for c in st.cases}
+    for name, h in (("linear-extension", 150e3), ("froehlich-extension", -150e3), ("langevin-extension", 150e3)):
+        ref = driver_tip_mm(cases[name].cfg, h)
+        got = [float(by[name, h]["tip_ux_mm"]), float(by[name, h]["tip_uz_mm"])]
+        assert got == pytest.approx(ref, rel=2e-6, abs=1e-9), (name, h, got, ref)

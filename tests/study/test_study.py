@@ -36,25 +36,36 @@ def _png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
-_DIRECT = {}          # (config, fields) -> tips: the same reference solves serve several tests
+_DIRECT = {}          # (config, fields, modes) -> records: the same reference solves serve several tests
 
 
-def _direct_tips_mm(cfg, fields, PETSc, comm):
-    """{H0: tip u_z} of a Cantilever solved directly (gravity, then H0 along ``fields``, one sign),
-    partitioned over all ranks."""
-    key = (json.dumps(cfg.to_dict(), sort_keys=True), tuple(fields))
+def _direct(cfg, fields, PETSc, comm, modes=False):
+    """{H0: (tip u_z, [f1, f2])} of a Cantilever solved directly (gravity, then H0 along ``fields``,
+    one sign), partitioned over all ranks; with ``modes`` the first two bending frequencies of a
+    modal analysis (6 modes, SLEPc's default Krylov space) about each state, else None."""
+    key = (json.dumps(cfg.to_dict(), sort_keys=True), tuple(fields), modes)
     if key not in _DIRECT:
+        from maepetsc.solve.modes import modal_analysis
+
         case = Cantilever(cfg, PETSc)
         assert_partitioned(case.asm.cell_part, comm, beam=case.mesh.region == 0)
         case.solve_gravity()
-        tips = {}
+        recs = {}
         for H0 in fields:
             if H0:
                 case.follow_H0([H0])
-            tips[H0] = quantities.state_summary(case, case.X).tip_uz_mm
+            f = None
+            if modes:
+                f = [m.f_Hz for m in modal_analysis(case, 6).modes if m.kind.startswith("bending ")][:2]
+            recs[H0] = (quantities.state_summary(case, case.X).tip_uz_mm, f)
         case.destroy()
-        _DIRECT[key] = tips
+        _DIRECT[key] = recs
     return _DIRECT[key]
+
+
+def _direct_tips_mm(cfg, fields, PETSc, comm):
+    """{H0: tip u_z} of :func:`_direct`."""
+    return {h: r[0] for h, r in _direct(cfg, fields, PETSc, comm).items()}
 
 
 @pytest.fixture(scope="module")
@@ -118,10 +129,19 @@ def test_results_csv_content(small_study, comm):
     # solved directly gives (partitioned over all ranks)
     PETSc = petsc.init()
     for c, H0 in ((st.cases[0], 20e3), (st.cases[1], -20e3)):
-        direct = _direct_tips_mm(c.cfg, [0.0, H0], PETSc, comm)
+        direct = _direct(c.cfg, [0.0, H0], PETSc, comm, modes=True)
         for h in (0.0, H0):
             r = by[c.cfg["sample"], c.cfg["params"], h]
-            assert float(r["tip_uz_mm"]) == pytest.approx(direct[h], rel=2e-6), (c.name, h, direct)
+            assert float(r["tip_uz_mm"]) == pytest.approx(direct[h][0], rel=2e-6), (c.name, h, direct)
+    # every row's f1, f2 are those of a modal analysis about a directly solved state (partitioned
+    # over all ranks, 6 modes, SLEPc's default Krylov space): measured 1.1e-9 at most, asserted 1e-6
+    for c in st.cases:
+        for sign in (1.0, -1.0):
+            direct = _direct(c.cfg, [0.0, sign * 20e3], PETSc, comm, modes=True)
+            for h, (_, f) in direct.items():
+                r = by[c.cfg["sample"], c.cfg["params"], h]
+                got = [float(r["f1_Hz"]), float(r["f2_Hz"])]
+                assert got == pytest.approx(f, rel=1e-6), (c.name, h, got, f)
 
 
 @pytest.mark.mpi
