@@ -40,8 +40,8 @@ def _references(name, h):
                                                              box=[60.0, 60.0, 90.0]), None)}
     if name == "field_angle_sweep.py":
         base = dict(sample=1, chi0=0.0, gravity=False, length=40.0, thickness=2.0, h_beam=h, u_degree=2, H0=20e3)
-        return {rf"H0 at\s+{re.escape(f'{a:.1f}')} deg: tip ux =\s+{NUM} mm, uz =\s+{NUM} mm": (dict(base, H0_angle=a), None)
-                for a in (60.0, 120.0)}
+        return {rf"H0 at\s+{re.escape(f'{a:.1f}')} deg: tip ux =\s+{NUM} mm, uz =\s+{NUM} mm":
+                (dict(base, H0_angle=a), None) for a in (60.0, 120.0)}
     layers = [{"z_mm": [-1.5, 0.0], "G": materials.G0_Pa, "chi0": 0.0, "Mr": 0.0, "rho": materials.RHO_MATRIX}]
     common = dict(sample=4, length=40.0, thickness=3.0, h_beam=h, u_degree=2, region=layers, H0=30e3)
     return {rf"remanence along x: tip ux = {NUM} mm, uz = {NUM} mm": (common, None),

@@ -121,6 +121,27 @@ def test_ringdown_outputs(tmp_path):
 
 
 @serial_only
+def test_ringdown_tip_and_steps_per_period(tmp_path):
+    """--tip-mm 0.1 --steps-per-period 20 --periods 4: 80 steps from a 0.1 mm tip displacement; at 20
+    steps per period generalized-alpha's period elongation (omega dt)^2 / 12 = 0.82 % (0.21 % at the
+    default 40) shows in the ring-down's frequency against the mode's: measured F20, asserted
+    -0.82 % +- 0.3 %."""
+    out = tmp_path / "out"
+    p, _ = run_cli(["ringdown", "--sample", "4", "--H0", "-20000", "--h-beam", "2.5", "--box", "20", "20", "30",
+                    "--eta", "900", "--periods", "4", "--steps-per-period", "20", "--tip-mm", "0.1",
+                    "--json", str(tmp_path / "r.json"), "-o", str(out)])
+    assert p.returncode == 0, p.stderr
+    res = json.loads(open(tmp_path / "r.json").read())
+    assert res["steps"] == 80
+    sig = np.loadtxt(out / "ringdown.csv", delimiter=",", skiprows=1)
+    assert sig.shape == (81, 2) and sig[0, 1] == pytest.approx(0.1, rel=1e-8)
+    assert np.abs(sig[:, 1]).max() == pytest.approx(0.1, rel=1e-8)
+    elong = (2 * np.pi / 20) ** 2 / 12
+    print("ring-down f_rel_diff at 20 steps per period", res["ringdown_vs_modal"]["f_rel_diff"], -elong)
+    assert abs(res["ringdown_vs_modal"]["f_rel_diff"] + elong) < 3e-3, res["ringdown_vs_modal"]
+
+
+@serial_only
 @pytest.mark.parametrize("args,message", [(["--periods", "1"], "periods = 1.0: must be >= 3"),
                                           (["--tip-mm", "0"], "tip_mm = 0.0: must be > 0"),
                                           (["--steps-per-period", "4"], "steps_per_period = 4: must be >= 8")])
