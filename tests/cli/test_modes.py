@@ -59,6 +59,7 @@ def test_quality_factors_scale_as_one_over_eta(damped, tmp_path):
     assert other["modal"]["eta_Pa_s"] == 20.0 and res["modal"]["eta_Pa_s"] == 10.0
     np.testing.assert_allclose(other["frequencies_Hz"], res["frequencies_Hz"], rtol=1e-8)
     q10, q20 = np.array(res["quality_factors"]), np.array(other["quality_factors"])
+    print("Q(10)", q10, "Q(10) * 10 / (Q(20) * 20) - 1", q10 * 10 / (q20 * 20) - 1)
     assert q10.min() > 10
     np.testing.assert_allclose(q20 * 20.0, q10 * 10.0, rtol=1e-4)
 
@@ -124,7 +125,7 @@ def test_ringdown_outputs(tmp_path):
 def test_ringdown_tip_and_steps_per_period(tmp_path):
     """--tip-mm 0.1 --steps-per-period 20 --periods 4: 80 steps from a 0.1 mm tip displacement; at 20
     steps per period generalized-alpha's period elongation (omega dt)^2 / 12 = 0.82 % (0.21 % at the
-    default 40) shows in the ring-down's frequency against the mode's: measured F20, asserted
+    default 40) shows in the ring-down's frequency against the mode's: measured -0.80 %, asserted
     -0.82 % +- 0.3 %."""
     out = tmp_path / "out"
     p, _ = run_cli(["ringdown", "--sample", "4", "--H0", "-20000", "--h-beam", "2.5", "--box", "20", "20", "30",

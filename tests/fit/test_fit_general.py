@@ -38,7 +38,8 @@ def _measurements(path):
 def test_fit_recovers_a_general_cantilever_in_the_default_far_field(tmp_path):
     """G and Mr of a 40 x 2 mm beam in a field at 60 degrees, magnetised at 20 degrees, in the
     default far field, from three fields: within 3 standard deviations of the truth, which lies more
-    than 5 of them from the start; the misfit is the noise."""
+    than 5 of them from the start (measured: 0.8 and 1.2 sigma, sigma 0.4 % and 0.5 %); the misfit is
+    the noise (measured 0.016-0.017 mm rms for 0.02 mm, asserted below 1.5x)."""
     csv = tmp_path / "m.csv"
     _measurements(csv)
     args = [sys.executable, "-m", "maepetsc", "fit", str(csv), "--estimate", "G,Mr", "-o", str(tmp_path / "out"),
