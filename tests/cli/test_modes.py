@@ -49,8 +49,8 @@ def test_json_keys_and_outputs(damped):
 @serial_only
 def test_quality_factors_scale_as_one_over_eta(damped, tmp_path):
     """Kelvin-Voigt damping C = (eta/G) K_el: doubling --eta halves every mode's Q (to first order in
-    1/Q, Q being 10^2 - 10^4 here; measured Q(10) * 10 / (Q(20) * 20) - 1 below 1e-6, asserted
-    1e-4) and keeps the undamped frequencies (1e-8)."""
+    1/Q, Q(10) being 166 - 2664 here; measured Q(10) * 10 / (Q(20) * 20) - 1 within 7.5e-10, asserted
+    1e-8) and keeps the undamped frequencies (1e-8)."""
     _, res, _ = damped
     p, _ = run_cli(["modes", *SMALL, "--eta", "20", "--n-modes", "4", "--json", str(tmp_path / "r.json"),
                     "-eps_tol", "1e-9"])
@@ -59,9 +59,8 @@ def test_quality_factors_scale_as_one_over_eta(damped, tmp_path):
     assert other["modal"]["eta_Pa_s"] == 20.0 and res["modal"]["eta_Pa_s"] == 10.0
     np.testing.assert_allclose(other["frequencies_Hz"], res["frequencies_Hz"], rtol=1e-8)
     q10, q20 = np.array(res["quality_factors"]), np.array(other["quality_factors"])
-    print("Q(10)", q10, "Q(10) * 10 / (Q(20) * 20) - 1", q10 * 10 / (q20 * 20) - 1)
     assert q10.min() > 10
-    np.testing.assert_allclose(q20 * 20.0, q10 * 10.0, rtol=1e-4)
+    np.testing.assert_allclose(q20 * 20.0, q10 * 10.0, rtol=1e-8)
 
 
 @serial_only

@@ -123,11 +123,11 @@ def test_mirror_symmetric_magnets_do_not_deflect(tmp_path):
 
 def test_soft_beam_deflects_towards_a_built_in_magnet():
     """Generated mesh, a 10 x 5 mm magnet below (then above) the tip, gap 3 mm: measured -0.3562 and
-    +0.3562 mm, the mirror images to the generated meshes' asymmetry (measured ASYM of the tip, asserted
-    2e-3). A beam without susceptibility (negative control) moves by 7e-5 of that: the discrete
+    +0.3562 mm, the mirror images to the generated meshes' asymmetry (measured 6.7e-5 of the tip, asserted
+    2e-4). A beam without susceptibility (negative control) moves by 7e-5 of that: the discrete
     field's pull on a body of vacuum (discretisation error, P1 displacement). The pull on a linear soft
     body goes with the square of the magnet's field: halving Mr quarters the tip, up to the
-    deflection's change of the gap (measured tip(Mr) / tip(Mr/2) = RATIO2, asserted 4.0 - 5.0)."""
+    deflection's change of the gap (measured tip(Mr) / tip(Mr/2) = 4.44, asserted 4.1 - 4.8)."""
     tips = {}
     for side in (-1, 1):
         mag = [{"center_mm": [55.0, side * (2.5 + GAP + 2.5)], "size_mm": [10.0, 5.0], "Mr_A_per_m": MAG_MR,
@@ -142,12 +142,10 @@ def test_soft_beam_deflects_towards_a_built_in_magnet():
     case = solved_case(cfg(**SOFT, magnet=half))
     tip_half = quantities.state_summary(case, case.X).tip_uz_mm
     case.destroy()
-    print("soft beam tips", tips, "half Mr", tip_half, "asymmetry", tips[-1, 3.27] / tips[1, 3.27] + 1,
-          "ratio", tips[-1, 3.27] / tip_half)
     assert tips[-1, 3.27] < -0.1 and tips[1, 3.27] > 0.1, tips
-    assert abs(tips[-1, 3.27] + tips[1, 3.27]) < 2e-3 * abs(tips[1, 3.27]), tips
+    assert abs(tips[-1, 3.27] + tips[1, 3.27]) < 2e-4 * abs(tips[1, 3.27]), tips
     assert abs(tips[-1, 0.0]) < 2e-4 * abs(tips[-1, 3.27]) and abs(tips[1, 0.0]) < 2e-4 * abs(tips[1, 3.27]), tips
-    assert 4.0 < tips[-1, 3.27] / tip_half < 5.0, (tips, tip_half)
+    assert 4.1 < tips[-1, 3.27] / tip_half < 4.8, (tips, tip_half)
 
 
 # ---------------------------------------------------------------- force on a soft disc
