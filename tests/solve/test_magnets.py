@@ -122,7 +122,8 @@ def test_mirror_symmetric_magnets_do_not_deflect(tmp_path):
 
 
 def test_soft_beam_deflects_towards_a_built_in_magnet():
-    """Generated mesh, a 10 x 5 mm magnet below (then above) the tip, gap 3 mm: measured -0.3562 and
+    """Generated mesh, a 10 x 5 mm magnet (its cells' area and centroid) below (then above) the tip,
+    gap 3 mm: measured -0.3562 and
     +0.3562 mm, the mirror images to the generated meshes' asymmetry (measured 6.7e-5 of the tip, asserted
     2e-4). A beam without susceptibility (negative control) moves by 7e-5 of that: the discrete
     field's pull on a body of vacuum (discretisation error, P1 displacement). The pull on a linear soft
@@ -134,7 +135,13 @@ def test_soft_beam_deflects_towards_a_built_in_magnet():
                 "angle_deg": side * 90.0}]
         for chi0 in (3.27, 0.0):
             case = solved_case(cfg(**dict(SOFT, chi0=chi0), magnet=mag))
-            assert np.count_nonzero(case.mesh.region == meshmod.MAGNET) > 20
+            inside = case.mesh.region == meshmod.MAGNET
+            assert np.count_nonzero(inside) > 20
+            # the magnet is the 10 x 5 mm rectangle about its centre
+            area = case.mesh.cell_areas()[inside]
+            centroid = (case.mesh.points[case.mesh.cells[inside]].mean(axis=1) * area[:, None]).sum(0) / area.sum()
+            assert area.sum() == pytest.approx(50e-6, rel=1e-9)
+            assert centroid == pytest.approx(np.array(mag[0]["center_mm"]) * 1e-3, abs=1e-9)
             tips[side, chi0] = quantities.state_summary(case, case.X).tip_uz_mm
             case.destroy()
     half = [{"center_mm": [55.0, -(2.5 + GAP + 2.5)], "size_mm": [10.0, 5.0], "Mr_A_per_m": MAG_MR / 2,

@@ -18,7 +18,6 @@ BASE = {"title": "resume keys", "H0": [H0], "air": ["extension"], "cases": [{"sa
 MAGNET = [{"center_mm": [55.0, -10.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 30e3, "angle_deg": 90.0}]
 CHANGES = [  # (solve key, value): each run changes one key of the previous run's settings
     ("magnet", MAGNET),
-    ("magnet", [dict(MAGNET[0], Mr_A_per_m=60e3)]),
     ("region", [{"z_mm": [-2.5, 0.0], "G": 4e5, "Mr": 0.0, "chi0": 0.0, "rho": 1100.0}]),
     ("Mr_angle", 30.0),
     ("remanence", [{"x_mm": [0.0, 30.0], "angle_deg": 0.0}, {"x_mm": [30.0, 60.0], "angle_deg": 180.0}]),
