@@ -91,8 +91,8 @@ def test_default_kelvin_is_the_limit_of_circular_boxes(tmp_path):
     like R^-2 (psi = 0 on the circle adds to a dipole's field a uniform one, p / R^2): at R = 2L and
     4L the differences (measured 0.1448 and 0.0357 mm, 2.6 % and 0.65 % of the tip) must be in the
     ratio 4 if kelvin is the infinite exterior; the higher multipoles add R^-4 terms (R = L, 2L, 4L:
-    ratios 4.34 and 4.06). Measured 4.06, asserted 3.75 - 4.4: a kelvin tip off the limit by 0.05 %
-    of the tip (0.003 mm) moves the ratio out. The two radii's kelvin tips differ by their air
+    ratios 4.34 and 4.06). Measured 4.06, asserted 3.75 - 4.4: a kelvin tip off the limit by 0.07 %
+    of the tip (0.004 mm) moves the ratio out. The two radii's kelvin tips differ by their air
     meshes (measured 0.09 %; 0.44 % between R = L and 2L at this coarse beam mesh), asserted 0.5 %.
     The generated default case and its mesh read back with kelvin are the same solve (1e-9)."""
     tips = {R: _circle_tips_mm(R, tmp_path) for R in (120.0, 240.0)}
