@@ -280,8 +280,9 @@ def test_a_magnet_softens_the_soft_beam_quadratically_in_its_remanence():
     below its tip: the magnet's pull is a negative stiffness, so f1 falls; for a linear soft body the
     pull and its gradient scale with the square of the magnet's field, so the drop of f1^2 at
     Mr = 10 kA/m is 4 times that at 5 kA/m, up to the static deflection's change of the gap
-    (measured ratio 4.11, asserted 3.8 - 4.4; f1 falls by 0.34 % and 1.41 %). Without the magnet
-    cells' energy in the modal matrix the drop would vanish."""
+    (measured ratio 4.11, asserted 3.8 - 4.4; f1 falls by 0.34 % and 1.41 %). The magnet's field
+    enters the modal matrix through the equilibrium's potential (a fixed magnet's remanence term is
+    linear in psi): modes about a state without it would show no drop."""
     soft = dict(sample=1, Mr=0.0, chi0=3.27, H0=0.0, gravity=False, h_beam=1.25)
     f2 = {}
     for Mr in (0.0, 5e3, 10e3):
@@ -290,6 +291,6 @@ def test_a_magnet_softens_the_soft_beam_quadratically_in_its_remanence():
         f2[Mr] = modes.modal_analysis(case, 1).modes[0].f_Hz ** 2
         case.destroy()
     d1, d2 = f2[0.0] - f2[5e3], f2[0.0] - f2[10e3]
-    print("f1^2", f2, "drop ratio", d2 / d1, "f1 drops", [1 - np.sqrt(f2[m] / f2[0.0]) for m in (5e3, 10e3)])
     assert d1 > 1e-4 * f2[0.0], f2
+    print("f1^2", f2, "drop ratio", d2 / d1, "f1 drops", [1 - np.sqrt(f2[m] / f2[0.0]) for m in (5e3, 10e3)])
     assert 3.8 < d2 / d1 < 4.4, (d1, d2)
