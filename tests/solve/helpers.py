@@ -107,4 +107,4 @@ def driver_tip_mm(c, H0):
 
     sol = driver.solve(c.replace(H0=H0), PETSc, comm=PETSc.COMM_SELF)
     sol.case.destroy()
-    return np.array([sol.result.tip_ux_mm, sol.result.tip_uz_mm])
+    return [float(sol.result.tip_ux_mm), float(sol.result.tip_uz_mm)]
