@@ -14,6 +14,7 @@ from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import PETSc, cfg, solved_case
 from tests.solve.magnet_meshes import mirrored_cantilever, two_discs
+from tests.helpers import assert_partitioned
 
 R0 = 0.01        # magnet disc radius, m
 MR = 30e3
@@ -62,6 +63,27 @@ def test_remanent_disc_magnet_is_a_2d_dipole(tmp_path):
     assert e1[2] > 0.05, e1                  # a 1/r^2 potential is far off
 
 
+def test_soft_pole_piece_disc_in_a_uniform_field(tmp_path):
+    """A soft pole piece ([[magnet]] chi0 = 3.27, no remanence) as the disc of radius R0 in H0 = 20 kA/m
+    (vertical), the Kelvin far field, a small non-magnetic 'beam' beside it: its mean interior H is
+    the circular cylinder's 2 H0 / (2 + chi0) (measured 1.9e-5 of H0 at h = R0/8, asserted 1e-4). The
+    magnet's chi0 set to 0 (negative control) leaves H0 inside: 62 % of H0 off."""
+    m = two_discs((1.4 * R0, 0.0), 0.2 * R0, (0.0, 0.0), R0, 2 * R0, R0 / 8, R0 / 5)
+    H0 = 20e3
+    err = {}
+    for chi in (3.27, 0.0):
+        case, raw = user_mesh_case(m, tmp_path / "pole.msh", chi0=0.0, Mr=0.0, H0=H0,
+                                   magnet=[{"group": "magnet", "chi0": chi}])
+        _, cell = quantities.fields(case, raw)
+        mag = case.mesh.region == meshmod.MAGNET
+        area = case.mesh.cell_areas()
+        H = (cell["H_A_per_m"][mag] * area[mag, None]).sum(0) / area[mag].sum()
+        err[chi] = np.abs(H - [0.0, 2 * H0 / (2 + 3.27)]).max() / H0
+        case.destroy()
+    print("soft pole piece: error / H0", err)
+    assert err[3.27] < 1e-4 and err[0.0] > 0.5, err
+
+
 # ---------------------------------------------------------------- a soft beam next to magnets
 
 SOFT = dict(sample=1, Mr=0.0, chi0=3.27, H0=0.0, gravity=False)
@@ -100,20 +122,37 @@ def test_mirror_symmetric_magnets_do_not_deflect(tmp_path):
 
 
 def test_soft_beam_deflects_towards_a_built_in_magnet():
-    """Generated mesh, a 10 x 5 mm magnet below (then above) the tip, gap 3 mm: measured -0.3562 and
-    +0.3562 mm. A beam without susceptibility (negative control) moves by 7e-5 of that: the
-    discrete field's pull on a body of vacuum (discretisation error, P1 displacement)."""
+    """Generated mesh, a 10 x 5 mm magnet (its cells' area and centroid) below (then above) the tip,
+    gap 3 mm: measured -0.3562 and
+    +0.3562 mm, the mirror images to the generated meshes' asymmetry (measured 6.7e-5 of the tip, asserted
+    2e-4). A beam without susceptibility (negative control) moves by 7e-5 of that: the discrete
+    field's pull on a body of vacuum (discretisation error, P1 displacement). The pull on a linear soft
+    body goes with the square of the magnet's field: halving Mr quarters the tip, up to the
+    deflection's change of the gap (measured tip(Mr) / tip(Mr/2) = 4.44, asserted 4.1 - 4.8)."""
     tips = {}
     for side in (-1, 1):
         mag = [{"center_mm": [55.0, side * (2.5 + GAP + 2.5)], "size_mm": [10.0, 5.0], "Mr_A_per_m": MAG_MR,
                 "angle_deg": side * 90.0}]
         for chi0 in (3.27, 0.0):
             case = solved_case(cfg(**dict(SOFT, chi0=chi0), magnet=mag))
-            assert np.count_nonzero(case.mesh.region == meshmod.MAGNET) > 20
+            inside = case.mesh.region == meshmod.MAGNET
+            assert np.count_nonzero(inside) > 20
+            # the magnet is the 10 x 5 mm rectangle about its centre
+            area = case.mesh.cell_areas()[inside]
+            centroid = (case.mesh.points[case.mesh.cells[inside]].mean(axis=1) * area[:, None]).sum(0) / area.sum()
+            assert area.sum() == pytest.approx(50e-6, rel=1e-9)
+            assert centroid == pytest.approx(np.array(mag[0]["center_mm"]) * 1e-3, abs=1e-9)
             tips[side, chi0] = quantities.state_summary(case, case.X).tip_uz_mm
             case.destroy()
+    half = [{"center_mm": [55.0, -(2.5 + GAP + 2.5)], "size_mm": [10.0, 5.0], "Mr_A_per_m": MAG_MR / 2,
+             "angle_deg": -90.0}]
+    case = solved_case(cfg(**SOFT, magnet=half))
+    tip_half = quantities.state_summary(case, case.X).tip_uz_mm
+    case.destroy()
     assert tips[-1, 3.27] < -0.1 and tips[1, 3.27] > 0.1, tips
+    assert abs(tips[-1, 3.27] + tips[1, 3.27]) < 2e-4 * abs(tips[1, 3.27]), tips
     assert abs(tips[-1, 0.0]) < 2e-4 * abs(tips[-1, 3.27]) and abs(tips[1, 0.0]) < 2e-4 * abs(tips[1, 3.27]), tips
+    assert 4.1 < tips[-1, 3.27] / tip_half < 4.8, (tips, tip_half)
 
 
 # ---------------------------------------------------------------- force on a soft disc
@@ -185,6 +224,7 @@ def test_magnet_one_and_two_ranks_agree(comm):
     mag = [{"center_mm": [55.0, -10.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 30e3, "angle_deg": 90.0}]
     c = cfg(sample=4, H0=10e3, gravity=False, magnet=mag)
     world = solved_case(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     a = quantities.state_summary(world, world.X).as_dict()
     b = quantities.state_summary(self_, self_.X).as_dict()
