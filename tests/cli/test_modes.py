@@ -93,6 +93,23 @@ def test_undamped_ringdown_has_no_q_and_a_frame_series(tmp_path):
 
 
 @serial_only
+def test_quality_factors_scale_as_one_over_eta(damped, tmp_path):
+    """Kelvin-Voigt damping C = (eta/G) K_el: doubling --eta halves every mode's Q (to first order in
+    1/Q, Q(10) being 166 - 2664 here; measured Q(10) * 10 / (Q(20) * 20) - 1 within 7.5e-10, asserted
+    1e-8) and keeps the undamped frequencies (1e-8)."""
+    _, res, _ = damped
+    p, _ = run_cli(["modes", *SMALL, "--eta", "20", "--n-modes", "4", "--json", str(tmp_path / "r.json"),
+                    "-eps_tol", "1e-9"])
+    assert p.returncode == 0, p.stderr
+    other = json.load(open(tmp_path / "r.json"))
+    assert other["modal"]["eta_Pa_s"] == 20.0 and res["modal"]["eta_Pa_s"] == 10.0
+    np.testing.assert_allclose(other["frequencies_Hz"], res["frequencies_Hz"], rtol=1e-8)
+    q10, q20 = np.array(res["quality_factors"]), np.array(other["quality_factors"])
+    assert q10.min() > 10
+    np.testing.assert_allclose(q20 * 20.0, q10 * 10.0, rtol=1e-8)
+
+
+@serial_only
 def test_two_ranks_own_factorization_same_frequencies(damped, tmp_path):
     """2 ranks, the eigen-solver's own LU (-st_pc_type lu): the same undamped frequencies."""
     _, res, _ = damped
@@ -147,6 +164,27 @@ def test_ringdown_outputs(tmp_path):
     assert sig.shape == (241, 2) and sig[0, 1] == pytest.approx(0.2, rel=1e-8)
     assert os.path.getsize(out / "ringdown.png") > 10_000
     assert "ring-down vs mode 1" in p.stdout
+
+
+@serial_only
+def test_ringdown_tip_and_steps_per_period(tmp_path):
+    """--tip-mm 0.1 --steps-per-period 20 --periods 4: 80 steps from a 0.1 mm tip displacement; at 20
+    steps per period generalized-alpha's period elongation (omega dt)^2 / 12 = 0.82 % (0.21 % at the
+    default 40) shows in the ring-down's frequency against the mode's: measured -0.80 %, asserted
+    -0.82 % +- 0.3 %."""
+    out = tmp_path / "out"
+    p, _ = run_cli(["ringdown", "--sample", "4", "--H0", "-20000", "--h-beam", "2.5", "--box", "20", "20", "30",
+                    "--eta", "900", "--periods", "4", "--steps-per-period", "20", "--tip-mm", "0.1",
+                    "--json", str(tmp_path / "r.json"), "-o", str(out)])
+    assert p.returncode == 0, p.stderr
+    res = json.loads(open(tmp_path / "r.json").read())
+    assert res["steps"] == 80
+    sig = np.loadtxt(out / "ringdown.csv", delimiter=",", skiprows=1)
+    assert sig.shape == (81, 2) and sig[0, 1] == pytest.approx(0.1, rel=1e-8)
+    assert np.abs(sig[:, 1]).max() == pytest.approx(0.1, rel=1e-8)
+    elong = (2 * np.pi / 20) ** 2 / 12
+    print("ring-down f_rel_diff at 20 steps per period", res["ringdown_vs_modal"]["f_rel_diff"], -elong)
+    assert abs(res["ringdown_vs_modal"]["f_rel_diff"] + elong) < 3e-3, res["ringdown_vs_modal"]
 
 
 @serial_only

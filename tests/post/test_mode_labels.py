@@ -15,7 +15,7 @@ def _case(mesh):
     nv = mesh.n_vertices
     beam = np.zeros(nv, dtype=bool)
     beam[np.unique(mesh.cells[mesh.region == 0])] = True
-    return SimpleNamespace(mesh=mesh, spaces=SimpleNamespace(n_vertices=nv, dim=getattr(mesh, "dim", 2),
+    return SimpleNamespace(mesh=mesh, spaces=SimpleNamespace(n_vertices=nv, dim=mesh.dim,
                                                              beam_vertex=beam),
                            scales=SimpleNamespace(ell_m=2 * A))
 
