@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from maepetsc.fem import mesh3d
+from maepetsc.fem.mesh import boundary_facets
 from maepetsc.post import plotting
 
 MID_PLANE_TOL = 1e-9      # m: a vertex with |y| below this lies on the mid-plane y = 0
@@ -31,9 +31,9 @@ def beam_boundary_edges(mesh) -> np.ndarray:
 def outline_edges(mesh) -> tuple[np.ndarray, str]:
     """(n, 2) vertex pairs that draw the beam in the (x, z) plane, and what they are: 2D the
     beam's boundary; 3D the mid-plane's outline (half model), else the surface seen from the side."""
-    if getattr(mesh, "dim", 2) != 3:
+    if mesh.dim != 3:
         return beam_boundary_edges(mesh), "outline"
-    faces = mesh3d.boundary_faces(mesh.cells[mesh.region == 0])
+    faces = boundary_facets(mesh.cells[mesh.region == 0])
     mid = faces[np.all(np.abs(mesh.points[faces, 1]) <= MID_PLANE_TOL, axis=1)]
     if len(mid):
         return _single(mid[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2)), "mid-plane y = 0"
@@ -69,7 +69,7 @@ def plot_shape(path: str, mesh, u_m, title: str = "", tip_mm=None) -> str:
     ax.autoscale()
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("z (mm)")
-    ax.set_title(f"{title}{'; ' if title else ''}{what}" if getattr(mesh, "dim", 2) == 3 else title, fontsize=9)
+    ax.set_title(f"{title}{'; ' if title else ''}{what}" if mesh.dim == 3 else title, fontsize=9)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return plotting.save(fig, path)

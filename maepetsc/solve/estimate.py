@@ -1,7 +1,7 @@
 """What a run will cost, estimated before the mesh is built: dofs, memory, wall time.
 
 The generated meshes' size field is ``h(p) = min(h_far, h_beam + grading * d(p))`` with ``d`` the
-distance from the beam (:mod:`maepetsc.fem.mesh`, :mod:`maepetsc.fem.mesh3d`), so a mesh has about
+distance from the beam (:mod:`maepetsc.fem.generate2d`, :mod:`maepetsc.fem.generate3d`), so a mesh has about
 ``c * integral dV / h(p)^dim`` cells: :func:`size_integral` computes the integral on a graded
 tensor grid, ``DOFS_PER_UNIT`` (dofs per unit of it, by dimension and displacement degree) was
 fitted to meshes the generators built (docs/performance.md, size estimate). Memory and time follow

@@ -10,7 +10,6 @@ from mpi4py import MPI
 
 from maepetsc.fem.meshing import make_mesh
 from maepetsc.fem.spaces import build_spaces
-from maepetsc.fem.spaces3d import build_spaces3d
 from maepetsc.fem import kelvin
 from maepetsc.model import config
 from maepetsc.model.options import FarField
@@ -20,7 +19,7 @@ from tests.helpers import ENV, ROOT, serial_only
 
 def _free_dofs(c) -> int:
     m = make_mesh(c.mesh_spec, MPI.COMM_SELF)
-    sp = (build_spaces3d if c.dim == 3 else build_spaces)(m, air=c.air, u_degree=c.u_degree)
+    sp = build_spaces(m, air=c.air, u_degree=c.u_degree)
     if c.far_field == FarField.KELVIN:
         kelvin.add_image_dofs(m, sp)
     return int(np.count_nonzero(~sp.fixed))

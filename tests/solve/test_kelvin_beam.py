@@ -71,10 +71,10 @@ def _circle_tips_mm(radius_mm, tmp_path):
     case = solved_case(gen)
     s = quantities.state_summary(case, case.X)
     tip = np.array([s.tip_ux_mm, s.tip_uz_mm])
-    from maepetsc.fem import mesh as meshmod
+    from maepetsc.fem import meshio_io
 
     path = tmp_path / f"disc{radius_mm:g}.msh"
-    meshmod.write_mesh(case.mesh, path)
+    meshio_io.write_mesh(case.mesh, path)
     case.destroy()
     user = {k: v for k, v in base.items() if k != "h_beam"}
     out = [tip]

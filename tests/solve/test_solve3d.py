@@ -1,4 +1,4 @@
-"""The 3D cantilever solved end to end (``Cantilever`` with dim = 3: mesh3d, spaces3d, the tet
+"""The 3D cantilever solved end to end (``Cantilever`` with dim = 3: generate3d, spaces, the tet
 kernels of kernels.loops_tet, MUMPS): rest state, assembled Taylor tests, the gravity sag of a
 slender beam against beam theory, a hard-magnetic wide beam against the 2D model, 1 vs 2 ranks."""
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from petsc4py import PETSc
 
-from maepetsc.fem import mesh3d
+from maepetsc.fem import mesh as meshmod
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import quantities
 from maepetsc.solve import loadpath
@@ -102,7 +102,7 @@ def rounded_section(a, b, r):
 def mesh_section(m):
     """Area and second moment about y of the mesh's clamped face (the polygonal section the
     cells have; the half model's half, which gives the same A / I)."""
-    P = m.points[m.facets[mesh3d.CLAMP]]                          # (nf, 3, 3)
+    P = m.points[m.facets[meshmod.CLAMP]]                          # (nf, 3, 3)
     d1, d2 = P[:, 1, 1:] - P[:, 0, 1:], P[:, 2, 1:] - P[:, 0, 1:]
     area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
     z = P[:, :, 2]
@@ -178,7 +178,7 @@ def test_3d_solve_on_one_and_two_ranks(comm):
     for pc in (PETSc.COMM_WORLD, PETSc.COMM_SELF):
         c = _case(comm=pc, H0=-20e3)
         if pc is PETSc.COMM_WORLD:
-            assert_partitioned(c.asm.cell_part, comm, beam=c.mesh.region == mesh3d.BEAM)
+            assert_partitioned(c.asm.cell_part, comm, beam=c.mesh.region == meshmod.BEAM)
         loadpath.run_branches(c, loadpath.branches_of([-20e3]))
         raws.append(quantities.gather_raw(c, c.X))
         c.destroy()
