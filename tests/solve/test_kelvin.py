@@ -7,6 +7,7 @@ import pytest
 
 from maepetsc.fem import kelvin
 from maepetsc.fem import mesh as meshmod
+from maepetsc.post.exact import rectangle_mean_Hx
 from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import cfg, solved_case
@@ -151,17 +152,6 @@ def test_kelvin_on_a_mesh_without_a_circle(tmp_path):
     meshmod.write_mesh(meshmod.disc_mesh(R=R0, half_box=R_OUT), f)
     p, _ = run_cli(["solve", "--rigid", "--far-field", "kelvin", "--mesh", str(f)])
     assert p.returncode == 2 and "circle" in one_line(p.stderr), p.stderr
-
-
-def rectangle_mean_Hx(Mr, L=0.06, a=0.005):
-    """Mean H_x over a rigid rectangle L x a magnetised uniformly along x (2D, chi0 = 0): the field
-    of the end faces' charges +-Mr; mean = (Mr / pi) (I(0) - I(L)) / (L a) with
-    I(d) = int_0^a (a - s) ln(d^2 + s^2) ds (I(0) = a^2 ln a - 3 a^2 / 2)."""
-    x, w = np.polynomial.legendre.leggauss(100)
-    s, w = 0.5 * a * (x + 1), 0.5 * a * w
-    I0 = a * a * np.log(a) - 1.5 * a * a
-    IL = np.sum(w * (a - s) * np.log(L * L + s * s))
-    return Mr / np.pi * (I0 - IL) / (L * a)
 
 
 @pytest.mark.mpi

@@ -8,15 +8,16 @@ import os
 import numpy as np
 
 from maepetsc.post import output
+from maepetsc.study.convergence import far_field
 from maepetsc.study.convergence.plots import plot, plot_comparison
-from maepetsc.study.convergence.spec import QUANTITIES, WORK_COLUMNS
+from maepetsc.study.convergence.spec import QUANTITIES, RIGID_QUANTITIES, WORK_COLUMNS
 
 
 def write_report(report: dict, out_dir: str) -> None:
     os.makedirs(out_dir, exist_ok=True)
     keys = ["series", "param_value", "u_degree", "H0_A_per_m", "converged", "dofs", "load_steps",
             "newton_iterations", *WORK_COLUMNS, "min_J2", "reused", "wall_s", "setup_s", "solve_s", "compile_s",
-            *QUANTITIES, "last_converged_H0"]
+            *QUANTITIES, *RIGID_QUANTITIES, "last_converged_H0"]
     lines = [",".join(keys)]
     for name, s in report["series"].items():
         for r in s["rows"]:
@@ -27,6 +28,8 @@ def write_report(report: dict, out_dir: str) -> None:
     md = [f"# Convergence study ({report['spec']}, {report['ranks']} rank(s), {report['wall_s']:.0f} s)", ""]
     if report.get("comparison"):
         md += _comparison_md(report)
+    if report.get("far_field"):
+        md += far_field.markdown(report["far_field"])
     for name, s in report["series"].items():
         p = s["param"]
         md += [f"## Series `{name}`: {s['label']}", ""]
@@ -48,7 +51,7 @@ def write_report(report: dict, out_dir: str) -> None:
             md += [f"### {name}, H0 = {H0:+g} A/m", "",
                    "| quantity | values | differences | observed orders | extrapolated | error estimate | "
                    "rel. error of finest |", "|---|---|---|---|---|---|---|"]
-            for q in QUANTITIES:
+            for q in [k for k in a if k not in ("levels", "dofs")]:
                 x = a[q]
                 md.append(f"| {q} | {_fmt(x['values'])} | {_fmt(x['differences'])} | {_fmt(x['orders'], 2)} | "
                           f"{x['extrapolated']:.6g} | {x['error_estimate']:.3g} | {x['relative_error_finest']:.2e} |")
@@ -57,6 +60,8 @@ def write_report(report: dict, out_dir: str) -> None:
             ref = report["series"].get("extension") if name == "paper" else None
             md += _air_summary(s, ref)
     _write_text(os.path.join(out_dir, "report.md"), "\n".join(md) + "\n")
+    if report.get("far_field"):
+        far_field.write(report["far_field"], out_dir)
     if report.get("comparison"):
         _write_comparison_csv(report["comparison"], out_dir)
         plot_comparison(report["comparison"], report["ranks"], out_dir)

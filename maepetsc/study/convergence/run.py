@@ -12,14 +12,9 @@ import numpy as np
 from maepetsc.model.options import Air
 from maepetsc.solve import driver, perf, quantities
 from maepetsc.solve.problem import Cantilever
+from maepetsc.study.convergence import far_field
 from maepetsc.study.convergence.report import write_report
-from maepetsc.study.convergence.spec import QUANTITIES, SERIES, THRESHOLDS, level_config
-
-
-
-
-
-
+from maepetsc.study.convergence.spec import QUANTITIES, RIGID_QUANTITIES, SERIES, THRESHOLDS, level_config
 
 
 def _solve_level(cfg, PETSc, H0_targets, guess, log):
@@ -52,6 +47,8 @@ def _solve_level(cfg, PETSc, H0_targets, guess, log):
         raw = s.raw
         summ = s.as_dict()
         summ.pop("top_surface_mm")
+        if cfg.rigid:
+            summ["H_mean_x_A_per_m"] = quantities.body_means(case, raw)["H_mean_body_A_per_m"][0]
         now = time.perf_counter()
         summ.update(dofs=case.dofs, load_steps=p.segment[0], newton_iterations=p.segment[1],
                     reused=p.from_guess, u_degree=cfg.u_degree, wall_s=tmax(now - t0),
@@ -147,6 +144,7 @@ def run(spec: dict, PETSc, output_dir: str | None = None, log=print) -> dict:
                         row.update({k: r[k] for k in ("dofs", "load_steps", "newton_iterations", "min_J2",
                                                       "reused", "wall_s", "setup_s", "solve_s", "compile_s",
                                                       "counts", *QUANTITIES)})
+                        row.update({k: r[k] for k in RIGID_QUANTITIES if k in r})
                         log(f"  {param} = {v:g}, H0 = {H0:+g}: {r['dofs']} dofs, tip_uz = {r['tip_uz_mm']:.5f} mm, "
                             f"{r['newton_iterations']} its, {_plural(r['counts']['numeric_factorization'], 'factorization')}, "
                             f"{r['wall_s']:.1f} s{' (reused)' if r['reused'] else ''}")
@@ -158,20 +156,22 @@ def run(spec: dict, PETSc, output_dir: str | None = None, log=print) -> dict:
                             f"{'?' if last is None else f'{last:.0f}'} A/m)")
                     rows.append(row)
         analysis = {}
-        if kind in ("mesh", "box"):
+        if kind in ("mesh", "box", "kelvin"):
             for H0 in spec["H0"]:
                 sel = [r for r in rows if r["H0_A_per_m"] == H0 and r["converged"]]
                 sel.sort(key=lambda r: -r[param] if kind == "mesh" else r[param])
                 if len(sel) < 2:
                     continue
                 lv = [r[param] for r in sel]
-                analysis[H0] = {q: analyse([r[q] for r in sel], levels=lv) for q in QUANTITIES}
+                qs = [*QUANTITIES, *(q for q in RIGID_QUANTITIES if all(q in r for r in sel))]
+                analysis[H0] = {q: analyse([r[q] for r in sel], levels=lv) for q in qs}
                 analysis[H0]["levels"] = lv
                 analysis[H0]["dofs"] = [r["dofs"] for r in sel]
         report["series"][name] = {"kind": kind, "param": param, "label": label, "degree": s.get("degree"),
                                   "rows": rows, "analysis": analysis}
     if spec.get("comparison"):
         report["comparison"] = compare(report, spec)
+    report["far_field"] = far_field.compare(report, spec)
     report["wall_s"] = time.perf_counter() - t_start
     if comm.rank == 0:
         write_report(report, out_dir)

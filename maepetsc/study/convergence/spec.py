@@ -10,12 +10,15 @@ from maepetsc.model.config import Key
 
 # the quantities of every level's table
 QUANTITIES = ("tip_uz_mm", "tip_ux_mm", "energy_J_per_m")
+# and of a rigid case's (rigid = true): the body mean of H_x (quantities.body_means)
+RIGID_QUANTITIES = ("H_mean_x_A_per_m",)
 # the solver work of a level's target (its ``counts``, perf.work_counts) also in results.csv
 WORK_COLUMNS = ("numeric_factorization", "triangular_solve", "krylov_iterations")
 THRESHOLDS = (5e-3, 1e-3)     # relative tip errors whose cost the degree comparison reports
 SERIES = {
     "mesh": ("h_beam", "element size in the beam, mm"),
     "box": ("scale", "air box scale factor (x model.md's reference box L L 1.5L: 60 60 90 mm for the 60 mm beam)"),
+    "kelvin": ("radius", "radius of the Kelvin image disc (far_field = 'kelvin'), mm"),
     "extension": ("motion_exponent", "mesh-motion stiffening exponent p"),
     "paper": ("A", "fictitious air stiffness A of the paper model"),
 }
@@ -54,8 +57,14 @@ def load(path: str) -> dict:
             _check_degree(path, f"{name}.u_degree", s["u_degree"], allow_list=False)
         vals = s.pop(param, None)
         _check_levels(path, name, param, vals)
+        extra = {}
+        if name == "kelvin" and "mean_from" in s:
+            m = s.pop("mean_from")
+            if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0:
+                raise cfgmod.ConfigError(f"{path}: kelvin.mean_from = {m!r}: expected a radius in mm >= 0")
+            extra["mean_from"] = float(m)
         cfgmod.validate(case | s)
-        series[name] = {"kind": name, "values": [float(v) for v in vals], "overrides": s}
+        series[name] = {"kind": name, "values": [float(v) for v in vals], "overrides": s, **extra}
     if not series:
         raise cfgmod.ConfigError(f"{path}: no series ({', '.join(SERIES)}) to run")
     return {"path": path, "output": spec.get("output", "out/convergence"), "case": case,
@@ -136,6 +145,10 @@ def level_config(spec, name, value) -> dict:
     elif name == "box":
         box = c.get("box") or geometry.beam_of(cfgmod.validate(c)).reference_box_mm()
         c["box"] = [b * value for b in box]
+    elif name == "kelvin":
+        c.pop("box", None)
+        c["far_field"] = "kelvin"
+        c["radius"] = value
     elif name == "extension":
         c["air"] = "extension"
         c["motion_exponent"] = value
