@@ -36,8 +36,8 @@ def run_table(tmp_path, path):
 
 def direct(spec, row, PETSc, value):
     kind, v = (("kelvin", float(row["level"].split("=")[1].split()[0])) if row["series"] == "kelvin"
-               else ("box", float(row["level"].split("x")[1])))
-    sol = driver.solve(conv.level_config(spec, kind, v), PETSc)
+               else ("box", float(row["level"].rsplit("x", 1)[1])))
+    sol = driver.solve(conv.level_config(spec, kind, v).replace(H0=float(row["H0_A_per_m"])), PETSc)
     sol.case.destroy()
     return value(sol.result)
 
@@ -76,7 +76,7 @@ def test_rigid_far_field_table_equals_direct_solves_and_the_exact_field(tmp_path
 def test_tip_far_field_table_equals_direct_solves(tmp_path):
     from petsc4py import PETSc
 
-    path = reduced(tmp_path, "far-field.toml", [60.0, 90.0], [1.0])
+    path = reduced(tmp_path, "far-field.toml", [60.0, 90.0], [1.0, 2.0])
     rows = run_table(tmp_path, path)
     spec = conv.load(path)
     mean = sum(float(r["value"]) for r in rows[:2]) / 2
