@@ -21,6 +21,10 @@ ROWS_DEFAULT = {"repeats": 3, "petsc_options": [],
 STUDY_DEFAULT = {"file": "", "ranks": 2, "warmup": 1, "repeats": 3, "petsc_options": []}
 
 
+# bench mesh3d (maepetsc.bench.mesh3d): the 3D meshes' sizes and quality
+MESH3D_DEFAULT = {"h_beam": [2.0, 1.0, 0.5], "symmetry": ["y0", "none"], "corner_radius": 2.0}
+
+
 SCALING_KEYS = [
     Key("output", str, "out/bench", "output directory (bench.json, bench.md, bench.png, runs/)"),
     Key("h_beam", list, [0.45, 0.16], "element sizes in the beam, mm (dofs grow about as h_beam^-1.8)"),
@@ -40,6 +44,8 @@ SCALING_KEYS = [
         "(of every row), paper and extension (the rows' meshes and fields: h_beam, box in mm, H0 in A/m)"),
     Key("study", dict, STUDY_DEFAULT, "bench study: file (study TOML; \"\": the default study), ranks, warmup "
         "(runs not counted), repeats (runs counted, the median kept), petsc_options (of every run)"),
+    Key("mesh3d", dict, MESH3D_DEFAULT, "bench mesh3d: h_beam (mm, list), symmetry (list of 'y0', 'none'), "
+        "corner_radius (mm)"),
 ]
 
 
@@ -55,6 +61,7 @@ def load_scaling_config(path=None) -> dict:
     cfg["orderings"] = dict(ORDERINGS_DEFAULT, **cfg["orderings"])
     cfg["rows"] = _check_rows(dict(ROWS_DEFAULT, **cfg["rows"]), path)
     cfg["study"] = _check_study(dict(STUDY_DEFAULT, **cfg["study"]), path)
+    cfg["mesh3d"] = _check_mesh3d(dict(MESH3D_DEFAULT, **cfg["mesh3d"]), path)
     for k in (k for k in SCALING_KEYS if k.type is list):
         if not isinstance(cfg[k.name], list):
             raise cfgmod.ConfigError(f"{path}: {k.name} = {cfg[k.name]!r}: expected a list ({k.help})")
@@ -120,3 +127,23 @@ def _check_study(st: dict, path) -> dict:
     if not isinstance(st["petsc_options"], list):
         raise cfgmod.ConfigError(f"{path}: study.petsc_options = {st['petsc_options']!r}: expected a list")
     return st
+
+
+def _check_mesh3d(t: dict, path) -> dict:
+    """The ``[mesh3d]`` table with its defaults filled in; ConfigError for a bad entry."""
+    extra = sorted(set(t) - set(MESH3D_DEFAULT))
+    if extra:
+        raise cfgmod.ConfigError(f"{path}: mesh3d: unknown key(s) {extra}")
+    h = t["h_beam"]
+    if not isinstance(h, list) or not h or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and x > 0
+                                                   for x in h):
+        raise cfgmod.ConfigError(f"{path}: mesh3d.h_beam = {h!r}: expected a list of sizes > 0 (mm)")
+    s = t["symmetry"]
+    if not isinstance(s, list) or not s or not all(x in ("y0", "none") for x in s):
+        raise cfgmod.ConfigError(f"{path}: mesh3d.symmetry = {s!r}: expected a list of 'y0', 'none'")
+    for x in h:
+        try:
+            cfgmod.validate({"dim": 3, "h_beam": float(x), "corner_radius": t["corner_radius"]})
+        except cfgmod.ConfigError as e:
+            raise cfgmod.ConfigError(f"{path}: mesh3d: {e}") from None
+    return t

@@ -7,7 +7,7 @@ import sys
 
 from maepetsc.model.config import ConfigError
 
-TARGETS = ("kernels", "kernels3d", "solve", "scaling", "orderings", "scaling3d", "step3d", "rows", "study")
+TARGETS = ("kernels", "kernels3d", "solve", "scaling", "orderings", "scaling3d", "step3d", "rows", "study", "mesh3d")
 # the targets that read the benchmark file and launch mpirun themselves
 FILE_TARGETS = ("scaling", "orderings", "rows", "study")
 
@@ -20,7 +20,7 @@ def run(what: str, config: str | None = None, output: str | None = None, n_eleme
         check_output=None) -> str:
     """Run the target ``what``; ``check_output(dir)`` (if given) refuses an unwritable output directory
     before any work. Returns the text to print."""
-    from maepetsc.bench import kernels_3d, kernels_p1, orderings, rows, scaling, scaling3d, schema, solve, study
+    from maepetsc.bench import kernels_3d, kernels_p1, mesh3d, orderings, rows, scaling, scaling3d, schema, solve, study
 
     if what == "kernels":
         return json.dumps(kernels_p1.bench_kernels(n_elements=n_elements or 200_000), indent=1)
@@ -36,6 +36,11 @@ def run(what: str, config: str | None = None, output: str | None = None, n_eleme
         return scaling3d.scaling3d_markdown(res)
     if what == "step3d":
         return json.dumps(scaling3d.bench_step3d(log=_stderr), indent=1)
+    if what == "mesh3d":          # reads the benchmark file's [mesh3d] table; no mpirun
+        cfg = schema.load_scaling_config(config or schema.default_config_file())
+        if output and check_output is not None:
+            check_output(output)
+        return mesh3d.mesh3d_markdown(mesh3d.bench_mesh3d(cfg["mesh3d"], output=output, log=_stderr))
     if what not in FILE_TARGETS:
         raise ConfigError(f"bench {what!r}: allowed are {', '.join(TARGETS)}")
     from mpi4py import MPI
