@@ -186,6 +186,30 @@ def convergence(args) -> int:
     return EXIT_OK
 
 
+def compare3d(args) -> int:
+    """``compare3d STUDY [--results DIR] [-o DIR] [--sharp ...] [--rigid-h ...]`` (maepetsc.study.compare3d)."""
+    from maepetsc.study import compare3d as cmp3d
+
+    PETSc = petsc.init()
+    st = studyspec.load(args.config)
+    results = args.results or st.output
+    _check_output_dirs(PETSc, args.output or f"{results}/compare")
+    cmp3d.run(args.config, PETSc, results=results, output=args.output, sharp=args.sharp, rigid_h=args.rigid_h,
+              reuse_causes=args.reuse_causes, log=_rank0_print(PETSc.COMM_WORLD))
+    return EXIT_OK
+
+
+def clamp3d(args) -> int:
+    """``clamp3d FILE [-o DIR]`` (maepetsc.study.clamp3d)."""
+    from maepetsc.study import clamp3d as clamp
+
+    PETSc = petsc.init()
+    spec = clamp.load(args.config)
+    _check_output_dirs(PETSc, args.output or spec["output"])
+    clamp.run(spec, PETSc, output=args.output, log=_rank0_print(PETSc.COMM_WORLD))
+    return EXIT_OK
+
+
 def bench(args) -> int:
     """``bench TARGET [FILE] [-o DIR] [--n-elements N]``: a benchmark (maepetsc.bench.targets)."""
     from maepetsc.bench import targets
@@ -217,6 +241,7 @@ def run(args) -> int:
     comm = MPI.COMM_WORLD
 
     commands = {"info": info, "solve": solve, "study": study, "convergence": convergence, "bench": bench,
+                "compare3d": compare3d, "clamp3d": clamp3d,
                 "fit": fit, "synthetic": synthetic, "modes": modes, "ringdown": ringdown}
     # errors raised on every rank alike: (message prefix, exit code)
     collective = {cfgmod.ConfigError: ("", EXIT_USAGE), ContinuationError: ("continuation failed: ", EXIT_FAILED),

@@ -234,6 +234,22 @@ def build_parser() -> argparse.ArgumentParser:
     cv.add_argument("config", help="convergence study TOML file")
     cv.add_argument("-o", "--output", default=None, help="output directory [default: the file's output]")
     cv.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    c3 = sub.add_parser("compare3d", help="the 3D beam against the 2D plate: the table of a study's 2D and 3D "
+                        "cases from its stored results, and the solves that separate the causes (docs/3d-vs-2d.md)")
+    c3.add_argument("config", help="study TOML file with 2D and 3D cases (runs/3d.toml)")
+    c3.add_argument("--results", default=None, help="the study's output directory [default: the file's output]")
+    c3.add_argument("-o", "--output", default=None, help="output directory [default: RESULTS/compare]")
+    c3.add_argument("--sharp", nargs="*", default=["4-fitted"],
+                    help="SAMPLE-PARAMS of the 3D gravity solves with sharp edges [default: 4-fitted]")
+    c3.add_argument("--rigid-h", type=float, nargs="*", default=[], help="finer h_beam (mm) of the rigid 3D solves")
+    c3.add_argument("--reuse-causes", action="store_true",
+                    help="take the gravity and rigid rows from the output's causes.csv of an earlier run")
+    c3.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    cl = sub.add_parser("clamp3d", help="the clamped 3D beam under a small weight against beam theory and the 2D "
+                        "strip, on a series of meshes (runs/clamp3d.toml, docs/3d-vs-2d.md)")
+    cl.add_argument("config", help="clamp series TOML file (runs/clamp3d.toml)")
+    cl.add_argument("-o", "--output", default=None, help="output directory [default: the file's output]")
+    cl.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     b = sub.add_parser("bench", help="benchmarks that print JSON figures")
     b.add_argument("what", choices=list(bench_targets.TARGETS),
                    help="kernels: batched residual+Jacobian loop; kernels3d: the same for P1 and P2 tets; solve: sample 4 fitted at -40 kA/m, "

@@ -184,7 +184,7 @@ def test_3d_solve_on_one_and_two_ranks(comm):
 
 
 # the paper's beam (L/b = 6) under a small weight (G raised: sag / L ~ 1e-3), fully clamped, on a
-# coarse P2 mesh in a thin air box (the field is zero); scripts/clamp3d_series.py runs the mesh series
+# coarse P2 mesh in a thin air box (the field is zero); `clamp3d runs/clamp3d.toml` runs the mesh series
 CLAMP = {"sample": 4, "params": "fitted", "G": 1.7e8, "Mr": 0.0, "H0": 0.0, "gravity_steps": 1, "u_degree": 2,
          "h_beam": 3.0, "h_far": 3.0, "box": [1.5, 1.5, 6.5], "corner_radius": 0.0}
 
