@@ -8,7 +8,7 @@ import traceback
 from maepetsc.version import __version__
 from maepetsc.model import config as cfgmod
 from maepetsc.post import output, solve_files
-from maepetsc.solve import analyses, driver, faults, petsc
+from maepetsc.solve import analyses, driver, faults, petsc, quantities
 from maepetsc.solve.continuation import ContinuationError
 from maepetsc.solve.modes import ModalError
 from maepetsc.solve.ringdown import RingdownError
@@ -84,10 +84,21 @@ def _tip_line(res) -> str:
             f"{res.timings_s['total_s']:.2f} s")
 
 
-def _solved(cfg, PETSc, log, settings, on_case=None):
-    """``driver.solve`` with its failure path: the last converged state to ``DIR/last_converged/``."""
+def _step_line(case, H0, X, its) -> str:
+    """``solve --steps``: one accepted continuation step (quantities.step_report)."""
+    r = quantities.step_report(case, X)
+    tip = "no tip vertex" if r["tip_mm"] is None else "tip u = ({:.3f}, {:.3f}) mm".format(*r["tip_mm"])
+    air = ("no air" if r["min_J2_air"] is None else f"air {r['min_J2_air']:.3f} at ("
+           + ", ".join(f"{x:.1f}" for x in r["air_worst_at_mm"]) + ") mm")
+    return f"step H0 {H0 / 1e3:9.3f} kA/m: {tip}, min J2 solid {r['min_J2_solid']:.3f}, {air}, {its} its"
+
+
+def _solved(cfg, PETSc, log, settings, on_case=None, steps=False):
+    """``driver.solve`` with its failure path: the last converged state to ``DIR/last_converged/``.
+    ``steps``: log every accepted continuation step (:func:`_step_line`)."""
+    on_step = (lambda case, h, X, its: log(_step_line(case, h, X, its))) if steps else None
     try:
-        return driver.solve(cfg, PETSc, log, on_case=on_case)
+        return driver.solve(cfg, PETSc, log, on_case=on_case, on_step=on_step)
     except ContinuationError as e:
         case = getattr(e, "case", None)
         if case is not None:
@@ -102,7 +113,7 @@ def solve(args) -> int:
     settings = solve_files.settings_of(cfg)
     solve_files.check_targets(cfg, PETSc.COMM_WORLD.tompi4py(), settings)
     faults.at_setup()
-    sol = _solved(cfg, PETSc, log, settings)
+    sol = _solved(cfg, PETSc, log, settings, steps=getattr(args, "steps", False))
     log(_tip_line(sol.result))
     solve_files.write(sol, cfg, settings, log)
     sol.case.destroy()

@@ -216,6 +216,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("solve", help="one cantilever case: gravity, then H0 by continuation")
     s.add_argument("config", nargs="?", help="TOML file with solve keys (command-line options override it)")
     s.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    s.add_argument("--steps", action="store_true", help="print every accepted continuation step on the case's mesh: "
+                   "H0, tip, smallest det F in the solid cells and in the air, and where the air's is (reference, mm)")
     add_config_options(s, cfgmod.SOLVE_KEYS)
     md = sub.add_parser("modes", help="natural frequencies, mode shapes and quality factors about the "
                         "equilibrium of one case (SLEPc; -eps_*/-st_*/-pep_* options pass through)")

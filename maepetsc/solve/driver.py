@@ -121,10 +121,11 @@ def _rigid(case, branches, on_point, out):
                 on_point(kind, loadpath.Point(H0, case.X, 1, its, (1, its), time.perf_counter() - t0))
 
 
-def solve(cfg, PETSc, log=None, on_case=None, comm=None, remanence=None) -> Solution:
+def solve(cfg, PETSc, log=None, on_case=None, comm=None, remanence=None, on_step=None) -> Solution:
     """One case of ``cfg`` (a validated config) at its ``H0``: the :class:`Solution` at the final
     state. ``on_case(case)`` (if given) sees the new Cantilever before anything is solved (checks
-    that need the mesh). Raises ContinuationError (with ``.case`` at its last converged state)."""
+    that need the mesh); ``on_step(case, H0, X, its)`` every accepted continuation step on the
+    case's mesh. Raises ContinuationError (with ``.case`` at its last converged state)."""
     log = log or (lambda s: None)
     perf.begin(PETSc)             # PETSc event log: factorization / triangular-solve times in timings_s
     t0 = time.perf_counter()
@@ -142,7 +143,8 @@ def solve(cfg, PETSc, log=None, on_case=None, comm=None, remanence=None) -> Solu
     log(f"mesh: {case.mesh.n_vertices} vertices, {case.mesh.n_cells} cells; {case.dofs} dofs on "
         f"{case.comm.size} rank(s); air = {cfg.air}{' (rigid)' if cfg.rigid else ''}")
     try:
-        path = follow(case, loadpath.branches_of([cfg.H0]), log=log, pre=pre)
+        path = follow(case, loadpath.branches_of([cfg.H0]), log=log, pre=pre,
+                      on_step=None if on_step is None else (lambda h, X, its: on_step(case, h, X, its)))
     except ContinuationError as e:
         e.case = case
         raise

@@ -113,6 +113,27 @@ def min_J2(case, X) -> float:
     return case.mpi.allreduce(case.asm.min_J2_local(ue), op=_min())
 
 
+def step_report(case, X) -> dict:
+    """One continuation step's state (collective): the tip (mm; None without a tip vertex), the
+    smallest det F (J2) in the solid cells (beam, magnets) and in the air, and the reference
+    centroid (mm) of the air cell with the smallest."""
+    asm, mpi = case.asm, case.mpi
+    j = asm.min_J2_cells(asm.gather(X)[0])
+    own = asm.own_cell_mask
+    air = own & (case.mesh.region[asm.cells] == 1)
+    solid = own & ~air
+    js = mpi.allreduce(float(j[solid].min()) if solid.any() else np.inf, op=_min())
+    ja = float(j[air].min()) if air.any() else np.inf
+    at = (asm.xe[np.flatnonzero(air)[np.argmin(j[air])]].mean(axis=0) * case.scales.ell_m * 1e3).tolist() \
+        if air.any() else None
+    ja, at = min(mpi.allgather((ja, at)), key=lambda t: t[0])
+    raw = gather_raw(case, X)
+    u = displacement_m(case, raw)
+    v = tip_vertex(case.mesh, case.beam)
+    tip = None if v is None else [float(u[v, 0] * 1e3), float(u[v, -1] * 1e3)]
+    return {"tip_mm": tip, "min_J2_solid": js, "min_J2_air": ja if np.isfinite(ja) else None, "air_worst_at_mm": at}
+
+
 def _min():
     from mpi4py import MPI
 
