@@ -25,6 +25,10 @@ STUDY_DEFAULT = {"file": "", "ranks": 2, "warmup": 1, "repeats": 3, "petsc_optio
 MESH3D_DEFAULT = {"h_beam": [2.0, 1.0, 0.5], "symmetry": ["y0", "none"], "corner_radius": 2.0}
 
 
+# bench sphere3d (maepetsc.bench.sphere3d): the field inside a sphere on 3D meshes
+SPHERE3D_DEFAULT = {"h": [0.5, 0.33, 0.25, 0.167, 0.125], "box": [8.0, 16.0], "R_mm": 5.0}
+
+
 SCALING_KEYS = [
     Key("output", str, "out/bench", "output directory (bench.json, bench.md, bench.png, runs/)"),
     Key("h_beam", list, [0.45, 0.16], "element sizes in the beam, mm (dofs grow about as h_beam^-1.8)"),
@@ -46,6 +50,8 @@ SCALING_KEYS = [
         "(runs not counted), repeats (runs counted, the median kept), petsc_options (of every run)"),
     Key("mesh3d", dict, MESH3D_DEFAULT, "bench mesh3d: h_beam (mm, list), symmetry (list of 'y0', 'none'), "
         "corner_radius (mm)"),
+    Key("sphere3d", dict, SPHERE3D_DEFAULT, "bench sphere3d: h (h_sphere / R, list), box (half side of the air "
+        "cube / R, list), R_mm (the sphere's radius)"),
 ]
 
 
@@ -62,6 +68,7 @@ def load_scaling_config(path=None) -> dict:
     cfg["rows"] = _check_rows(dict(ROWS_DEFAULT, **cfg["rows"]), path)
     cfg["study"] = _check_study(dict(STUDY_DEFAULT, **cfg["study"]), path)
     cfg["mesh3d"] = _check_mesh3d(dict(MESH3D_DEFAULT, **cfg["mesh3d"]), path)
+    cfg["sphere3d"] = _check_sphere3d(dict(SPHERE3D_DEFAULT, **cfg["sphere3d"]), path)
     for k in (k for k in SCALING_KEYS if k.type is list):
         if not isinstance(cfg[k.name], list):
             raise cfgmod.ConfigError(f"{path}: {k.name} = {cfg[k.name]!r}: expected a list ({k.help})")
@@ -146,4 +153,22 @@ def _check_mesh3d(t: dict, path) -> dict:
             cfgmod.validate({"dim": 3, "h_beam": float(x), "corner_radius": t["corner_radius"]})
         except cfgmod.ConfigError as e:
             raise cfgmod.ConfigError(f"{path}: mesh3d: {e}") from None
+    return t
+
+
+def _check_sphere3d(t: dict, path) -> dict:
+    """The ``[sphere3d]`` table with its defaults filled in; ConfigError for a bad entry."""
+    extra = sorted(set(t) - set(SPHERE3D_DEFAULT))
+    if extra:
+        raise cfgmod.ConfigError(f"{path}: sphere3d: unknown key(s) {extra}")
+    for k in ("h", "box"):
+        v = t[k]
+        if not isinstance(v, list) or not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                       and x > 0 for x in v):
+            raise cfgmod.ConfigError(f"{path}: sphere3d.{k} = {v!r}: expected a list of numbers > 0")
+    if min(t["box"]) <= 1:
+        raise cfgmod.ConfigError(f"{path}: sphere3d.box = {t['box']!r}: the cube must contain the sphere (box > 1)")
+    r = t["R_mm"]
+    if isinstance(r, bool) or not isinstance(r, (int, float)) or not r > 0:
+        raise cfgmod.ConfigError(f"{path}: sphere3d.R_mm = {r!r}: expected a radius > 0 (mm)")
     return t

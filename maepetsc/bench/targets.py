@@ -7,7 +7,8 @@ import sys
 
 from maepetsc.model.config import ConfigError
 
-TARGETS = ("kernels", "kernels3d", "solve", "scaling", "orderings", "scaling3d", "step3d", "rows", "study", "mesh3d")
+TARGETS = ("kernels", "kernels3d", "solve", "scaling", "orderings", "scaling3d", "step3d", "rows", "study", "mesh3d",
+           "sphere3d")
 # the targets that read the benchmark file and launch mpirun themselves
 FILE_TARGETS = ("scaling", "orderings", "rows", "study")
 
@@ -20,7 +21,8 @@ def run(what: str, config: str | None = None, output: str | None = None, n_eleme
         check_output=None) -> str:
     """Run the target ``what``; ``check_output(dir)`` (if given) refuses an unwritable output directory
     before any work. Returns the text to print."""
-    from maepetsc.bench import kernels_3d, kernels_p1, mesh3d, orderings, rows, scaling, scaling3d, schema, solve, study
+    from maepetsc.bench import (kernels_3d, kernels_p1, mesh3d, orderings, rows, scaling, scaling3d, schema, solve,
+                                sphere3d, study)
 
     if what == "kernels":
         return json.dumps(kernels_p1.bench_kernels(n_elements=n_elements or 200_000), indent=1)
@@ -41,6 +43,16 @@ def run(what: str, config: str | None = None, output: str | None = None, n_eleme
         if output and check_output is not None:
             check_output(output)
         return mesh3d.mesh3d_markdown(mesh3d.bench_mesh3d(cfg["mesh3d"], output=output, log=_stderr))
+    if what == "sphere3d":        # the [sphere3d] table; collective (any number of ranks)
+        from maepetsc.solve import petsc
+
+        cfg = schema.load_scaling_config(config or schema.default_config_file())
+        if output and check_output is not None:
+            check_output(output)
+        PETSc = petsc.init()
+        root = PETSc.COMM_WORLD.rank == 0
+        res = sphere3d.bench_sphere3d(cfg["sphere3d"], PETSc, output=output, log=_stderr if root else lambda s: None)
+        return sphere3d.sphere3d_markdown(res) if root else ""
     if what not in FILE_TARGETS:
         raise ConfigError(f"bench {what!r}: allowed are {', '.join(TARGETS)}")
     from mpi4py import MPI

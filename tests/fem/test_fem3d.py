@@ -104,8 +104,8 @@ def _interior_error(m, asm, X, H_exact):
     return np.sqrt(s2 / V) / np.linalg.norm(H_exact)
 
 
-# measured (h = R/2, R/3, R/4, R/6; box 8R; scripts/sphere3d_series.py): permeable 8.3e-3, 3.9e-3,
-# 2.9e-3, 1.5e-3; remanent 3.3e-2, 1.6e-2, 1.2e-2, 6.3e-3
+# measured with this stand-in family (h = R/2, R/3, R/4, R/6; box 8R; the package's family:
+# `bench sphere3d`): permeable 8.3e-3, 3.9e-3, 2.9e-3, 1.5e-3; remanent 3.3e-2, 1.6e-2, 1.2e-2, 6.3e-3
 CASES = {"permeable": (1.0, 0.0, (0, 0, 1.0), (0, 0, 0.75), 2.9e-3),
          "remanent": (0.0, 1.0, (0, 0, 0.0), (0, 0, -1.0 / 3.0), 1.2e-2)}
 
