@@ -92,7 +92,8 @@ def causes(st, T, PETSc, sharp=(), rigid_h=(), log=print) -> list:
         rounded, two = T.get((int(s), p, 3), {}).get(0.0), T.get((int(s), p, 2), {}).get(0.0)
         out.append({"kind": "gravity", "sample": int(s), "params": p, "h_beam_mm": c3.cfg["h_beam"],
                     "tip_3d_sharp_mm": tip, "tip_3d_rounded_mm": rounded, "tip_2d_mm": two,
-                    "sharp_over_2d": tip / two if two else None, "rounded_over_sharp": rounded / tip if rounded else None})
+                    "sharp_over_2d": tip / two if two else None,
+                    "rounded_over_sharp": rounded / tip if rounded else None})
         log(f"gravity {key}: 3D sharp {tip:.4f} mm, 3D rounded {rounded}, 2D {two}")
     for (s, p, d), c in sorted(case_of.items()):
         if d != 3 or (s, p, 2) not in case_of:
