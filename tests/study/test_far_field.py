@@ -7,6 +7,7 @@ import re
 
 import pytest
 
+from maepetsc.model.config import ConfigError
 from maepetsc.post.exact import rectangle_mean_Hx
 from maepetsc.solve import driver
 from maepetsc.study import convergence as conv
@@ -85,3 +86,13 @@ def test_tip_far_field_table_equals_direct_solves(tmp_path):
     for r in (rows[0], rows[2]):      # the solve driver's default two-level path reaches the same state
         tip = direct(spec, r, PETSc, lambda res: res.tip_uz_mm)
         assert float(r["value"]) == pytest.approx(tip, rel=1e-5)
+
+
+def test_bad_kelvin_series_is_one_line(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text('[case]\nH0 = [0.0]\n\n[kelvin]\nradius = [60.0, 120.0]\nmean_from = "all"\n')
+    with pytest.raises(ConfigError, match="kelvin.mean_from"):
+        conv.load(str(p))
+    p.write_text('[case]\nH0 = [0.0]\n\n[kelvin]\nradius = [60.0]\n')
+    with pytest.raises(ConfigError, match="kelvin.radius"):
+        conv.load(str(p))
