@@ -122,7 +122,7 @@ def run(spec: dict, PETSc, output: str | None = None, log=print) -> dict:
     out = output or spec["output"]
     if PETSc.COMM_WORLD.rank == 0:
         write(out, rows, ext, spec["path"])
-        log(f"wrote {out}/clamp3d.csv, extrapolated.csv, clamp3d.md")
+        log(f"wrote {out}/clamp3d.csv, {'extrapolated.csv, ' if ext else ''}clamp3d.md")
     return {"rows": rows, "extrapolated": ext, "output": out}
 
 
