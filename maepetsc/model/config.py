@@ -10,20 +10,23 @@ import math
 import warnings
 from collections.abc import Mapping
 
+from kernels.constants import LAW_NAMES, LAW_PARAMS, check_law
 from maepetsc.model import geometry, magnets, materials, regions
 from maepetsc.model.keys import (A_MM, CORNER_RADIUS_MM, DIM3_KEYS, ETA_KEY, GENERAL_KEYS, H_BEAM_3D_MM,  # noqa: F401
                                  KELVIN_RADIUS_PER_L, KELVIN_RADIUS_PER_MAGNET, KEYS, L_MM, MESH_GENERATION_KEYS,
                                  MODE_KEYS, RINGDOWN_KEYS, SOLVE_KEYS, TINY_REFUSED, U_DEGREE_3D, WIDTH_MM, ConfigError,
-                                 Key, _coerce, allowed_text, beam_mm, check_allowed, check_table, defaults,
-                                 field_list, load_toml, split_keys)
+                                 Key, _coerce, allowed_text, beam_mm, check_allowed, coerce, check_table, defaults,
+                                 field_list, load_toml, split_keys, unknown_key)
 from maepetsc.model.meshspec import MeshSpec
-from maepetsc.model.options import Air, FarField, LinearSolver, MsLaw, Params, Symmetry, allowed
+from maepetsc.model.options import (Air, ElasticLaw, FarField, FieldModel, LinearSolver, MotionModel, MsLaw, Params,
+                                    Symmetry, allowed)
 
 # the keys' schema is re-exported: callers read a configuration and its keys through this module
-__all__ = ["A_MM", "DIM3_KEYS", "ETA_KEY", "GENERAL_KEYS", "KEYS", "L_MM", "MESH_GENERATION_KEYS", "MODE_KEYS",
+__all__ = ["A_MM", "DIM3_KEYS", "ETA_KEY", "GENERAL_KEYS", "KEYS", "LAW_KEYS_ALL", "L_MM", "MESH_GENERATION_KEYS",
+           "MODE_KEYS",
            "RINGDOWN_KEYS", "SOLVE_KEYS", "TINY_REFUSED", "ConfigError", "Key", "SolveConfig", "allowed_text",
-           "beam_mm", "check_allowed", "check_table", "defaults", "field_list", "load_toml", "material",
-           "split_keys", "validate", "validate_modes"]
+           "beam_mm", "check_allowed", "check_table", "coerce", "defaults", "field_list", "law_row", "load_toml",
+           "material", "split_keys", "validate", "validate_modes"]
 
 
 def validate(cfg) -> "SolveConfig":
@@ -33,7 +36,7 @@ def validate(cfg) -> "SolveConfig":
     out = defaults()
     for name, value in cfg.items():
         if name not in KEYS:
-            raise ConfigError(f"unknown key {name!r} (allowed: {', '.join(sorted(KEYS))})")
+            raise ConfigError(unknown_key(name, sorted(KEYS)))
         out[name] = _coerce(KEYS[name], value)
     given = tuple(k for k in KEYS if cfg.get(k) is not None)   # the rest: defaults, or filled from others
     if out["params"] is None:
@@ -52,6 +55,11 @@ def validate(cfg) -> "SolveConfig":
     out["region"] = regions.check_regions(out["region"], L, a, bool(out["mesh"]), ConfigError)
     _mesh_file_keys(cfg, out)
     out["magnet"] = _check_magnets(out)
+    _check_law(out)
+    if out["field_model"] == FieldModel.APPLIED and "motion_model" not in given:
+        # the ideal-magnet benchmarks turn the tip by up to 90 degrees: the air's linear motion
+        # inverts cells beyond about 45 degrees (docs/field-model.md)
+        out["motion_model"] = MotionModel.NEO_HOOKEAN
     for k, v in load_step_defaults(out).items():
         if out[k] is None:
             out[k] = v
@@ -190,6 +198,9 @@ def _check(c) -> None:
         raise ConfigError(f"Ms = {c.Ms!r}: must be > 0 (A/m)")
     if c.ms_law != MsLaw.LINEAR and c.Ms is None and materials.SAMPLES[c.sample][1] == 0.0:
         raise ConfigError(f"ms_law = {c.ms_law!r}: sample {c.sample} has no soft filler (phi_MS = 0); give Ms")
+    if c.box is not None and c.far_field == FarField.KELVIN:
+        raise ConfigError(f"box = {c.box!r} is for far_field = 'box' only (the air of far_field = 'kelvin' "
+                          "is a disc, of the given radius): give one of them")
     if c.radius is not None and c.far_field != FarField.KELVIN:
         raise ConfigError(f"radius = {c.radius!r} is for far_field = 'kelvin' only")
     if c.radius is not None and c.mesh is not None:
@@ -291,6 +302,16 @@ class _ConfigMapping(Mapping):
             magnet_groups=tuple(magnets.group_names(self.magnet)), region_groups=regions.group_names_of(self.region),
             check_beam=not self.rigid, write_to=self.write_mesh)
 
+    @property
+    def air_domain(self) -> str:
+        """The outer boundary of the air in words (summaries, logs): the box, the Kelvin disc or
+        the mesh file's."""
+        if self.mesh:
+            return f"the mesh file's ({self.mesh})"
+        if self.far_field == FarField.KELVIN:
+            return f"Kelvin disc of radius {self.radius:g} mm about ({self.length / 2:g}, 0) mm"
+        return f"box (d_left, d_right, d_z) = {list(self.box)} mm"
+
     def given_dict(self) -> dict:
         """The keys set by the user (validated values), without defaults or filled keys."""
         return {k: v for k, v in self.to_dict().items() if k in self.given}
@@ -323,6 +344,44 @@ def validate_modes(m: dict) -> dict:
     if m.get("tip_mm", 1.0) <= 0:
         raise ConfigError(f"tip_mm = {m['tip_mm']!r}: must be > 0")
     return m
+
+
+# the shape parameters of each elastic law, as run keys (kernels.constants.LAW_PARAMS's order)
+LAW_KEYS = {ElasticLaw(name): names for name, names in zip(LAW_NAMES, LAW_PARAMS)}
+SHAPE_KEYS = tuple(k for names in LAW_PARAMS for k in names)
+LAW_KEYS_ALL = ("law",) + SHAPE_KEYS
+
+
+def law_row(cfg, G_Pa: float, kappa: float) -> tuple[int, tuple]:
+    """(law code, dimensionless shape parameters) of the kernels' parameter rows for a material
+    of shear modulus ``G_Pa`` and ``kappa``: C01, C20, C30 relative to that G, Jm as it is;
+    ValueError if inadmissible."""
+    vals = [cfg[k] if k == "Jm" else cfg[k] / G_Pa for k in LAW_KEYS[cfg["law"]]]
+    return check_law(str(cfg["law"]), vals, kappa)
+
+
+def _check_law(out) -> None:
+    """The elastic law's shape parameters: all of its own given, none of another law's, and
+    admissible (kernels.constants.check_law) at the run's G and every region's."""
+    law = out["law"]
+    own = LAW_KEYS[law]
+    stray = [k for k in SHAPE_KEYS if k not in own and out[k] is not None]
+    if stray:
+        raise ConfigError(f"{stray[0]} = {out[stray[0]]!r} is a parameter of law = "
+                          f"{next(str(l) for l, ks in LAW_KEYS.items() if stray[0] in ks)!r}, not of law = {str(law)!r}")
+    missing = [k for k in own if out[k] is None]
+    if missing:
+        raise ConfigError(f"law = {str(law)!r} needs {' and '.join(own)} "
+                          f"({'Pa' if missing[0] != 'Jm' else 'dimensionless'}): {missing[0]} is not given")
+    if law == ElasticLaw.PENG_LANDEL:
+        return
+    m = material(out)
+    for r in [m] + [dict(m, **{k: v for k, v in r.items() if k in ("G", "kappa") and v is not None})
+                    for r in out["region"] or ()]:
+        try:
+            law_row(out, r["G"], r["kappa"])
+        except ValueError as e:
+            raise ConfigError(f"{e} (at G = {r['G']:g} Pa)") from None
 
 
 def material(cfg) -> dict:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-from kernels.constants import MS_LAW_NAMES, MOTION_MODELS
+from kernels.constants import LAW_NAMES, MS_LAW_NAMES, MOTION_MODELS
 
 
 class Option(StrEnum):
@@ -56,11 +56,21 @@ class MeshUnit(Option):
     MM = "mm"
 
 
+class FieldModel(Option):
+    """The magnetic field in the body: ``full`` solves the magnetostatics of model.md (the
+    beam's own field, the air); ``applied`` is the ideal-magnet model of the hard-magnetic
+    literature: psi = 0, H = H0 everywhere (docs/field-model.md)."""
+    FULL = "full"
+    APPLIED = "applied"
+
+
 # the kernels' own lists (a law's code is its index there)
 MotionModel = Option("MotionModel", {n.upper().replace("-", "_"): n for n in MOTION_MODELS})
 MotionModel.__doc__ = "Mesh motion of the extension air (kernels.motion)."
 MsLaw = Option("MsLaw", {n.upper(): n for n in MS_LAW_NAMES})
 MsLaw.__doc__ = "Soft-magnetic law of the beam (kernels.saturation; 'linear' is the paper's chi0)."
+ElasticLaw = Option("ElasticLaw", {n.upper().replace("-", "_"): n for n in LAW_NAMES})
+ElasticLaw.__doc__ = "Elastic law of the beam (kernels.laws; 'peng-landel' is model.md's)."
 
 
 def allowed(enum) -> str:

@@ -15,6 +15,7 @@ from maepetsc.study import figures, report
 from maepetsc.study.collect import (DIM3_COLUMNS, GENERAL_COLUMNS, RESULT_COLUMNS, beam_outline_loop, branch_state,
                                     collect, section_outline_loop, write_results_csv)
 from maepetsc.study.execute import run_case
+from maepetsc.study.layout import write_field_collections
 from maepetsc.study.schedule import (Root, assign, balance, cost_estimate, init_slepc_everywhere, mesh_key,
                                      raise_any)
 from maepetsc.study.spec import Study, case_name
@@ -72,7 +73,7 @@ def run(study: Study, PETSc, output: str | None = None, force: bool = False, log
             m = meshing.make_mesh(case.cfg.mesh_spec, comm)
             meshes[mkey] = (m, beam_outline_loop(m) if case.cfg.dim == 2 else section_outline_loop(m))
             log(f"mesh: {m.n_vertices} vertices, {m.n_cells} cells, h_beam = {case.cfg['h_beam']} mm, "
-                f"box = {case.cfg['box']} mm ({time.perf_counter() - t0:.1f} s)")
+                f"air: {case.cfg.air_domain} ({time.perf_counter() - t0:.1f} s)")
     lines = []
     case_log = case_log if (mode == "cases" and case_log) else log
 
@@ -142,6 +143,7 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log, comm, early
     dim3 = DIM3_COLUMNS if any(c.cfg.dim == 3 for c in study.cases) else []
     root(write_results_csv, os.path.join(out, "results.csv"), rows,
          RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps + dim3)
+    root(write_field_collections, out, study.cases)        # cases/NAME/fields.pvd: the fields along H0
     t0 = time.perf_counter()
     figs = draw_figures(study, out, rows, failures, comm, early)
     t_fig = time.perf_counter() - t0

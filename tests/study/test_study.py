@@ -201,14 +201,32 @@ def test_case_files_figures_and_summary(small_study, comm):
     text = open(os.path.join(out, "summary.md")).read()
     for c in st.cases:
         assert f"| {c.cfg['sample']} | {c.cfg['params']} | extension |" in text
-    for word in ("Wall time", "PETSc", "numba", "h_beam = 1.25", "did not converge", "qualitative findings"):
+    for word in ("Wall time", "PETSc", "numba", "h_beam = 1.25", "did not converge", "qualitative findings",
+                 f"air: {st.cases[0].cfg.air_domain}", "air: box (d_left, d_right, d_z) = [30.0, 30.0, 45.0] mm"):
         assert word in text, word
+    assert "None mm" not in text and not any("None mm" in ln for ln in lines)
     # progress: one line per case and field, and the final table
     if comm.rank == 0:
         # every case's progress reaches rank 0, also the cases solved on other ranks
         assert sum(" kA/m: " in ln and " its" in ln for ln in info["progress"]) == 6
         assert any(ln.startswith("s4-fitted-extension ") and "n.c." not in ln for ln in lines)
         assert info["distribute"] == ("cases" if comm.size > 1 else "mesh")
+
+
+@pytest.mark.mpi
+def test_each_case_has_a_collection_of_its_fields(small_study, comm):
+    """``cases/NAME/fields.pvd``: the case's field files in H0 order, time = H0 in A/m."""
+    from tests.post.test_outputs import read_pvd
+
+    st, out, info, lines = small_study
+    if comm.rank != 0:
+        return
+    for c in st.cases:
+        d = layout.case_dir(out, c)
+        entries = read_pvd(os.path.join(d, "fields.pvd"))
+        assert [t for t, _ in entries] == sorted(float(h) for h in st.H0)
+        for t, f in entries:
+            assert os.path.samefile(os.path.join(d, f), os.path.join(layout.field_dir(out, c, t), "fields.vtu"))
 
 
 def test_early_figures_skip_a_field_map_of_an_earlier_run(small_study):
@@ -372,14 +390,16 @@ def test_new_keys_at_their_defaults_keep_the_settings_hash():
     from maepetsc.study.spec import HASHED_IF_SET, NOT_HASHED, settings_hash
 
     c = cfgmod.validate({"far_field": "box"})
-    assert set(HASHED_IF_SET) == ({"far_field", "radius", "ms_law", "Ms", "motion_model", "dim"}
-                                  | set(cfgmod.GENERAL_KEYS) | set(cfgmod.DIM3_KEYS))
+    assert set(HASHED_IF_SET) == ({"far_field", "radius", "ms_law", "Ms", "motion_model", "field_model", "dim"}
+                                  | set(cfgmod.GENERAL_KEYS) | set(cfgmod.DIM3_KEYS)
+                                  | {"law", "C01", "C20", "C30", "Jm"})
     old = {k: v for k, v in c.items() if k not in NOT_HASHED and k not in HASHED_IF_SET}
     blob = json_.dumps({"cfg": old, "targets": [40000.0], "maepetsc": __version__}, sort_keys=True)
     assert settings_hash(c, [40000.0]) == hashlib.sha256(blob.encode()).hexdigest()[:16]
     k = c.replace(far_field="kelvin", radius=120.0)
     assert settings_hash(k, [40000.0]) != settings_hash(c, [40000.0])
     assert settings_hash(c.replace(far_field="kelvin", radius=60.0), [40000.0]) != settings_hash(k, [40000.0])
+    assert settings_hash(c.replace(law="gent", Jm=50.0), [40000.0]) != settings_hash(c, [40000.0])
     # the default far field (kelvin, R = 2L) is not mistaken for results of the old default box
     assert settings_hash(cfgmod.validate({}), [40000.0]) == settings_hash(k, [40000.0])
     assert settings_hash(c.replace(ms_law="froehlich"), [40000.0]) != settings_hash(c, [40000.0])
