@@ -19,6 +19,7 @@ EXAMPLES = {
     # cell at the 53 degree tip rotation of 120 degrees (docs/far-field.md, the default)
     "field_angle_sweep.py": (["1.0"], r"H0 at 180\.0 deg"),
     "bilayer_actuator.py": (["1.5"], r"remanence turning along the beam: tip"),
+    "field_sweep_3d.py": (["4"], r"H0 =\s+\+40\.0 kA/m: .* f1 =\s+\d+\.\d+ Hz \(bending 1\)"),
 }
 
 
@@ -42,6 +43,9 @@ def _references(name, h):
         base = dict(sample=1, chi0=0.0, gravity=False, length=40.0, thickness=2.0, h_beam=h, u_degree=2, H0=20e3)
         return {rf"H0 at\s+{re.escape(f'{a:.1f}')} deg: tip ux =\s+{NUM} mm, uz =\s+{NUM} mm":
                 (dict(base, H0_angle=a), None) for a in (60.0, 120.0)}
+    if name == "field_sweep_3d.py":
+        return {rf"H0 =\s+\+40\.0 kA/m: tip ux =\s+{NUM} mm, uz =\s+{NUM} mm":
+                (dict(dim=3, sample=1, h_beam=h, H0=40e3), None)}
     layers = [{"z_mm": [-1.5, 0.0], "G": materials.G0_Pa, "chi0": 0.0, "Mr": 0.0, "rho": materials.RHO_MATRIX}]
     common = dict(sample=4, length=40.0, thickness=3.0, h_beam=h, u_degree=2, region=layers, H0=30e3)
     return {rf"remanence along x: tip ux = {NUM} mm, uz = {NUM} mm": (common, None),
@@ -57,7 +61,7 @@ def test_example_runs(name, tmp_path):
     if name == "paper_case.py":
         args = args + [str(tmp_path / "out")]
     p = subprocess.run([sys.executable, os.path.join(ROOT, "examples", name), *args], cwd=tmp_path,
-                       capture_output=True, text=True, timeout=600,
+                       capture_output=True, text=True, timeout=1500,
                        env=dict(ENV, PYTHONPATH=os.pathsep.join([ROOT, ENV.get("PYTHONPATH", "")])))
     assert p.returncode == 0, p.stderr[-3000:]
     assert re.search(expect, p.stdout), p.stdout
