@@ -290,18 +290,21 @@ def _check_options(symmetry, order, h_small, h_far, grading):
 
 
 def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol, marks=()):
-    """Fragment the air box with the body (and the points and curves ``marks``, (dim, tag),
-    which become mesh vertices and edges); the body's and the air's volumes, and the surface
-    groups 'symmetry' (y = 0) and 'outer' (the other box faces)."""
+    """Fragment the air box with the body (a volume tag, or a list of the tags of its pieces) and
+    the points and curves ``marks``, (dim, tag), which become mesh vertices and edges; the body's
+    and the air's volumes, and the surface groups 'symmetry' (y = 0) and 'outer' (the other box
+    faces)."""
     occ = gmsh.model.occ
-    _, children = occ.fragment([(3, air_box)], [(3, body), *marks])
+    pieces = [body] if isinstance(body, int) else list(body)
+    _, children = occ.fragment([(3, air_box)], [(3, p) for p in pieces] + list(marks))
     occ.synchronize()
-    body_vols = sorted({t for d, t in children[1] if d == 3})
+    body_vols = sorted({t for ch in children[1:1 + len(pieces)] for d, t in ch if d == 3})
     air_vols = sorted({t for d, t in children[0] if d == 3} - set(body_vols))
-    if len(body_vols) != 1 or len(air_vols) != 1:
+    if len(body_vols) != len(pieces) or len(air_vols) != 1:
         raise RuntimeError(f"gmsh: fragmenting the air box gave volumes {body_vols} (body), {air_vols} (air)")
     air_faces = [t for d, t in gmsh.model.getBoundary([(3, air_vols[0])], oriented=False) if d == 2]
-    body_faces = [t for d, t in gmsh.model.getBoundary([(3, body_vols[0])], oriented=False) if d == 2]
+    body_faces = [t for d, t in gmsh.model.getBoundary([(3, v) for v in body_vols], combined=True,
+                                                       oriented=False) if d == 2]
     sym, outer = [], []
     for s in set(air_faces) | set(body_faces):
         if symmetry == "y0" and _bbox_on(gmsh, 2, s, 1, 0.0, tol):
@@ -341,10 +344,26 @@ def _rounded_bar(occ, L, a, b, r):
     return [t for d, t in out if d == 3][0]
 
 
+def _split_bar(occ, beam, L, a, b, x_lines, z_lines):
+    """The pieces of the beam volume cut by the planes x = const (``x_lines``, in (0, L)) and
+    z = const (``z_lines``, in (-a/2, a/2)): the volume tags of beam ∩ slab per slab."""
+    pad = max(L, a, b)
+    xs = [-pad] + sorted(x_lines) + [L + pad]
+    zs = [-pad] + sorted(z_lines) + [pad]
+    pieces = []
+    for x0, x1 in zip(xs, xs[1:]):
+        for z0, z1 in zip(zs, zs[1:]):
+            slab = occ.addBox(x0, -pad, z0, x1 - x0, 2 * pad, z1 - z0)
+            out, _ = occ.intersect(occ.copy([(3, beam)]), [(3, slab)])
+            pieces += [t for d, t in out if d == 3]
+    occ.remove([(3, beam)], recursive=True)
+    return pieces
+
+
 def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner_radius: float = 0.002,
                       d_left: float = 0.24, d_right: float = 0.24, d_z: float = 0.36, d_y: float | None = None,
                       h_beam: float = 1e-3, h_far: float | None = None, grading: float = 0.25,
-                      symmetry: str = "y0", order: int = 1) -> Mesh3D:
+                      symmetry: str = "y0", order: int = 1, x_lines=(), z_lines=()) -> Mesh3D:
     """Tetrahedral mesh of the beam (edges along x rounded) in the air box.
 
     The beam ``[0, L] x [-b/2, b/2] x [-a/2, a/2]`` (OpenCASCADE: its section with the corners
@@ -353,7 +372,9 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
     the beam's surface. The holder ``x <= 0`` is air (no group of its own, as in 2D).
 
     The tip, the centre ``(L, 0, 0)`` of the end face, is a vertex; so are the top centre line
-    ``y = 0, z = a/2``'s nodes (a mesh line).
+    ``y = 0, z = a/2``'s nodes (a mesh line). ``x_lines`` / ``z_lines`` (m): interior planes
+    x = const in (0, L), z = const in (-a/2, a/2) of the beam that are mesh faces (boundaries of
+    remanence segments and material regions; with any, the mid plane z = 0 too, as in 2D).
 
     Sizes: ``h_beam`` in the beam and on its surface, growing in the air linearly with the
     distance from the beam's (sharp) box with slope ``grading`` up to ``h_far`` (default
@@ -393,6 +414,10 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
         if symmetry == "y0":
             half = occ.addBox(-1.0 * L, 0.0, -a, 3.0 * L, b, 2 * a)
             (_, beam), = occ.intersect([(3, beam)], [(3, half)])[0]
+        if len(x_lines) or len(z_lines):
+            tl = 1e-9 * L
+            zl = sorted({float(z) for z in list(z_lines) + [0.0] if -a / 2 + tl < z < a / 2 - tl})
+            beam = _split_bar(occ, beam, L, a, b, [float(x) for x in x_lines if tl < x < L - tl], zl)
         box = occ.addBox(-d_left, y0, -d_z, L + d_left + d_right, d_y - y0, 2 * d_z)
         bounds = [(0, -d_left), (0, L + d_right), (1, -d_y), (1, d_y), (2, -d_z), (2, d_z)]
         # the tip (L, 0, 0) a vertex; the whole beam's top centre line y = 0 a mesh line (in a half
@@ -403,8 +428,8 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
         body_vols, air_vols, sym, outer, beam_faces = _fragment_and_classify(gmsh, beam, box, bounds, symmetry, tol,
                                                                              marks)
         clamp = [s for s in beam_faces if _bbox_on(gmsh, 2, s, 0, 0.0, tol)]
-        if len(clamp) != 1:
-            raise RuntimeError(f"gmsh: the clamped face x = 0 is {len(clamp)} surfaces")
+        if not clamp:
+            raise RuntimeError("gmsh: the beam has no face x = 0")
         groups = {CLAMP: clamp, SYMMETRY: sym, OUTER: outer}
         gmsh.model.addPhysicalGroup(3, body_vols, name="beam")
         gmsh.model.addPhysicalGroup(3, air_vols, name="air")

@@ -62,7 +62,9 @@ def _build3d(spec: MeshSpec):
         d_left, d_right, d_z = spec.box_m
         m = mesh3d.cantilever_mesh3d(L=beam.L_m, a=beam.a_m, b=spec.width_m, corner_radius=spec.corner_radius_m,
                                      d_left=d_left, d_right=d_right, d_z=d_z, h_beam=spec.h_beam_m,
-                                     h_far=spec.h_far_m, symmetry=spec.symmetry, order=1)
+                                     h_far=spec.h_far_m, symmetry=spec.symmetry, order=1,
+                                     x_lines=[x * 1e-3 for x in beam.x_lines_mm],
+                                     z_lines=[z * 1e-3 for z in beam.z_lines_mm])
         mesh3d.validate3d(m)
     if spec.write_to:
         mesh3d.write_mesh3d(m, spec.write_to)

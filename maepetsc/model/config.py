@@ -142,8 +142,11 @@ def _check_dim(c) -> None:
         raise ConfigError("symmetry = None: allowed are " + allowed(Symmetry))
     if c.box is not None and c.box[2] <= b / 2:
         raise ConfigError(f"box = {c.box!r} mm: in 3D d_z is also the box's half width, must exceed b/2 = {b / 2:g} mm")
+    if c.region and c.mesh:
+        raise ConfigError(f"region with mesh = {c.mesh!r} and dim = 3: a 3D mesh file has no beam groups; "
+                          "regions in 3D are boxes x_mm, z_mm of the generated mesh")
     unsupported = [(k, v) for k, v in (("far_field", c.far_field if c.far_field != FarField.BOX else None),
-                                       ("remanence", c.remanence), ("region", c.region), ("magnet", c.magnet),
+                                       ("magnet", c.magnet),
                                        ("ms_law", c.ms_law if c.ms_law != MsLaw.LINEAR else None),
                                        ("motion_model", c.motion_model if c.motion_model != MotionModel.LINEAR
                                         else None)) if v]
