@@ -36,3 +36,47 @@ def test_taylor_3d_with_segments_and_a_region(u_degree, air):
     orders, errs = assembled_taylor_orders(c)
     assert min(orders) > 1.9, (orders, errs)
     c.destroy()
+
+
+def _tip(c, H0=20e3):
+    loadpath.run_branches(c, loadpath.branches_of([H0]))
+    tip = quantities.state_summary(c, c.X).tip_uz_mm
+    c.destroy()
+    return tip
+
+
+def test_region_over_the_whole_beam_is_the_global_material_3d():
+    """A [[region]] box covering the whole beam with its own G, chi0, Mr, rho gives the run with
+    that material globally (same mesh: the box's boundaries are the beam's faces); the run's own
+    material (negative control) gives another tip."""
+    mat = {"G": 2.5e6, "chi0": 0.8, "Mr": 60e3, "rho": 1500.0}
+    glob = _tip(_case(**mat))
+    reg = _tip(_case(region=[{"x_mm": [0.0, 20.0], "z_mm": [-2.0, 2.0], **mat}]))
+    plain = _tip(_case())
+    assert reg == pytest.approx(glob, rel=1e-8, abs=0.0)
+    assert abs(plain / glob - 1) > 1e-2        # measured 0.020
+
+
+def test_remanence_function_in_3d_equals_uniform_and_segments():
+    """A constant remanence function is the uniform Mr along Mr_angle; a piecewise one is the
+    [[remanence]] segments (same mesh, the segments' planes); a 10 % weaker function (negative
+    control) is not."""
+    c = _case()
+    Mr = c.material["Mr"]
+    c.destroy()
+    uniform = _tip(_case())
+    const = _tip(Cantilever(cfgmod.validate(COARSE), PETSc, remanence=lambda x, z: (Mr, 0.0)))
+    weak = _tip(Cantilever(cfgmod.validate(COARSE), PETSc, remanence=lambda x, z: (0.9 * Mr, 0.0)))
+    assert const == pytest.approx(uniform, rel=1e-10, abs=0.0)
+    assert abs(weak / uniform - 1) > 1e-2
+
+    def piecewise(x, z):
+        d1, d2 = np.radians(60.0), np.radians(200.0)
+        first = x < 9e-3
+        return np.where(first, Mr * np.cos(d1), 20e3 * np.cos(d2)), np.where(first, Mr * np.sin(d1), 20e3 * np.sin(d2))
+
+    seg_cfg = cfgmod.validate({**COARSE, "remanence": SEGMENTS})
+    seg = _tip(Cantilever(seg_cfg, PETSc))
+    fun = _tip(Cantilever(seg_cfg, PETSc, remanence=piecewise))
+    assert fun == pytest.approx(seg, rel=1e-10, abs=0.0)
+    assert abs(seg / uniform - 1) > 1e-2
