@@ -47,8 +47,9 @@ Loops of a family (attributes of ``ElementFamily``):
 - ``min_J(xe, ue, degree) -> (ne,)``: the smallest det F of each cell over the energy's
   quadrature points (P1: its one value), NaN for a bad reference cell;
 - ``saturation(xe, ue, pe, law, chi0, Ms, H0, pts_w, dN2ref, rpos, jpos, res, jac, want_jac) ->
-  (energy, n_bad, first_bad)``: the saturating soft-magnetic law (``kernels.saturation``), None
-  where it does not exist.
+  (energy, n_bad, first_bad)``: the saturating soft-magnetic law (``kernels.saturation``,
+  ``kernels.saturation_tet``; ``pts_w``, ``dN2ref`` the rule of ``sat_quadrature``), None where it
+  does not exist; ``sat_quadrature()`` -> (weights, reference P2 gradients) of its rule.
 """
 from dataclasses import dataclass
 from typing import Callable, Optional
@@ -61,7 +62,8 @@ from .element_tet import QUAD_DEGREE_TET, QUAD_DEGREE_TET_P2
 from .mass import assemble_mass_cells, mass_reference
 from .mass_tet import assemble_mass_cells_tet, mass_reference_tet
 from .motion import assemble_motion_cells_nh
-from .saturation import assemble_saturation_cells
+from .saturation import assemble_saturation_cells, quadrature as _sat_quadrature
+from .saturation_tet import assemble_saturation_cells_tet, quadrature_tet
 from .scatter import CellFields  # noqa: F401  (the fields loops' return type)
 
 
@@ -85,10 +87,16 @@ class ElementFamily:
     mass_reference: np.ndarray
     min_J: Callable
     saturation: Optional[Callable]
+    sat_quadrature: Optional[Callable] = None
 
     def __post_init__(self):
         if self.nd != self.nu + self.n_psi:
             raise ValueError(f"{self.name}: nd = {self.nd} is not nu + n_psi = {self.nu + self.n_psi}")
+
+
+def _tri_sat_rule():
+    """The triangles' saturation rule: degree 4 (``kernels.saturation.quadrature``)."""
+    return _sat_quadrature(4)
 
 
 def _frozen(a):
@@ -102,25 +110,26 @@ FAMILIES = (
         name="tri-P1", dim=2, u_degree=1, n_vertices=3, nu=6, n_psi=6, nd=12, quad_degree=loops.QUAD_DEGREE,
         assemble=loops.assemble_energy_cells, energy=loops.energy_cells, motion=loops.assemble_motion_cells,
         motion_nh=assemble_motion_cells_nh, fields=loops.cell_fields, mass=assemble_mass_cells,
-        mass_reference=_frozen(mass_reference(1)), min_J=loops.min_J2_cells, saturation=assemble_saturation_cells),
+        mass_reference=_frozen(mass_reference(1)), min_J=loops.min_J2_cells, saturation=assemble_saturation_cells,
+        sat_quadrature=_tri_sat_rule),
     ElementFamily(
         name="tri-P2", dim=2, u_degree=2, n_vertices=3, nu=12, n_psi=6, nd=18, quad_degree=QUAD_DEGREE_P2,
         assemble=loops_p2.assemble_energy_cells_p2, energy=loops_p2.energy_cells_p2,
         motion=loops_p2.assemble_motion_cells_p2, motion_nh=assemble_motion_cells_nh, fields=loops_p2.cell_fields_p2,
         mass=assemble_mass_cells, mass_reference=_frozen(mass_reference(2)), min_J=loops_p2.min_J2_p2,
-        saturation=assemble_saturation_cells),
+        saturation=assemble_saturation_cells, sat_quadrature=_tri_sat_rule),
     ElementFamily(
         name="tet-P1", dim=3, u_degree=1, n_vertices=4, nu=12, n_psi=10, nd=22, quad_degree=QUAD_DEGREE_TET,
         assemble=loops_tet.assemble_energy_cells_tet, energy=loops_tet.energy_cells_tet,
         motion=loops_tet.assemble_motion_cells_tet, motion_nh=None, fields=loops_tet.cell_fields_tet,
         mass=assemble_mass_cells_tet, mass_reference=_frozen(mass_reference_tet(1)), min_J=loops_tet.min_J_tet,
-        saturation=None),
+        saturation=assemble_saturation_cells_tet, sat_quadrature=quadrature_tet),
     ElementFamily(
         name="tet-P2", dim=3, u_degree=2, n_vertices=4, nu=30, n_psi=10, nd=40, quad_degree=QUAD_DEGREE_TET_P2,
         assemble=loops_tet.assemble_energy_cells_tet_p2, energy=loops_tet.energy_cells_tet_p2,
         motion=loops_tet.assemble_motion_cells_tet_p2, motion_nh=None, fields=loops_tet.cell_fields_tet_p2,
         mass=assemble_mass_cells_tet, mass_reference=_frozen(mass_reference_tet(2)), min_J=loops_tet.min_J_tet_p2,
-        saturation=None),
+        saturation=assemble_saturation_cells_tet, sat_quadrature=quadrature_tet),
 )
 
 

@@ -14,7 +14,6 @@ import numpy as np
 from kernels.constants import P_A, P_CHI0, P_GAMMA, P_GR, P_MR, P_MRZ
 from kernels.families import family as family_of
 from kernels.image import assemble_image_cells, image_energy
-from kernels.saturation import quadrature as sat_quadrature
 from maepetsc.fem.partition import partition_cells
 from maepetsc.fem.spaces import FOLD_WEIGHT, traction_fold
 from maepetsc.fem.sparsity import build_csr, split_blocks
@@ -284,14 +283,14 @@ class Assembler:
 
     def set_saturation(self, law, chi0, Ms):
         """A saturating soft-magnetic law (``kernels.saturation``: law code, dimensionless chi0 and
-        Ms) on the beam cells, added to the linear kernels' energy (degree-4 rule; the family's
-        ``saturation`` loop)."""
+        Ms) on the beam cells, added to the linear kernels' energy (the family's ``saturation``
+        loop and rule: degree 4 on triangles, 5 on tetrahedra)."""
         if self.family.saturation is None:
             raise ValueError(f"saturating laws: no such loop for {self.family.name}")
         if self.saturation is None:
             b = np.flatnonzero(self.kind == BEAM)
             self._sat = (b, np.ascontiguousarray(self.xe[b]), np.ascontiguousarray(self.rpos[b]),
-                         np.ascontiguousarray(self.jpos[b]), b[self.own_cell_mask[b]], *sat_quadrature(4))
+                         np.ascontiguousarray(self.jpos[b]), b[self.own_cell_mask[b]], *self.family.sat_quadrature())
         self.saturation = (int(law), float(chi0), float(Ms))
 
     def _saturation_terms(self, ue, pe, res, want_jac, energy_only=False):

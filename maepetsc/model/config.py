@@ -147,7 +147,6 @@ def _check_dim(c) -> None:
                           "regions in 3D are boxes x_mm, z_mm of the generated mesh")
     unsupported = [(k, v) for k, v in (("far_field", c.far_field if c.far_field != FarField.BOX else None),
                                        ("magnet", c.magnet),
-                                       ("ms_law", c.ms_law if c.ms_law != MsLaw.LINEAR else None),
                                        ("motion_model", c.motion_model if c.motion_model != MotionModel.LINEAR
                                         else None)) if v]
     if unsupported:

@@ -208,10 +208,9 @@ def fields(case, raw) -> tuple[dict, dict]:
     H, B = f.H, f.B
     if getattr(case.asm, "saturation", None) is not None:
         # the linear kernels ran with chi0 = 0: add the saturating soft magnetisation M(|H|) H/|H|
-        # (a 2D family's: the 3D families have no saturation loop)
         law, chi0, Ms = case.asm.saturation
         body = mesh.region == 0
-        h = np.hypot(H[body, 0], H[body, 1])
+        h = np.linalg.norm(H[body], axis=1)
         M = np.array([magnetisation(law, chi0, Ms, v) for v in h])
         B[body] += (M / np.where(h > 0, h, 1.0))[:, None] * H[body]
     point = {"u_mm": raw[:d * nv].reshape(nv, d) * sc.ell_m * 1e3,

@@ -80,3 +80,27 @@ def test_remanence_function_in_3d_equals_uniform_and_segments():
     fun = _tip(Cantilever(seg_cfg, PETSc, remanence=piecewise))
     assert fun == pytest.approx(seg, rel=1e-10, abs=0.0)
     assert abs(seg / uniform - 1) > 1e-2
+
+
+@pytest.mark.parametrize("u_degree, law", [(1, "froehlich"), (2, "langevin"), (1, "langevin")])
+def test_taylor_3d_with_a_saturating_law(u_degree, law):
+    """ms_law in 3D (the tet saturation loop on the beam cells, chi0 = 0 in the linear kernels):
+    the assembled Jacobian is the derivative of the residual, at a field near the knee."""
+    c = _case(u_degree=u_degree, ms_law=law, Ms=3e5)
+    assert c.asm.saturation is not None and float(c.asm.params[:, 1].max()) == 0.0
+    c.set_load(1.0, -60e3)
+    orders, errs = assembled_taylor_orders(c)
+    assert min(orders) > 1.9, (orders, errs)
+    c.destroy()
+
+
+def test_saturating_law_in_3d_approaches_linear_at_small_field():
+    """Froehlich with Ms so large that chi0 |H| / Ms ~ 1e-4 gives the linear law's tip; halving
+    |H| / Ms halves the gap (M = chi0 h (1 - chi0 h / Ms + ...)); at the iron Ms of sample 4 the
+    soft filler saturates and the tip differs (negative control)."""
+    kw = {"Mr": 0.0, "chi0": 2.0, "gravity": False}
+    lin = _tip(_case(**kw), H0=-30e3)
+    gaps = [abs(_tip(_case(**kw, ms_law="froehlich", Ms=ms), H0=-30e3) / lin - 1) for ms in (3e8, 6e8)]
+    sat = _tip(_case(**kw, ms_law="froehlich", Ms=2e4), H0=-30e3)
+    assert gaps[0] < 1e-3 and gaps[0] / gaps[1] == pytest.approx(2.0, rel=0.1), gaps
+    assert abs(sat / lin - 1) > 1e-2
