@@ -29,7 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from maepetsc.fem.mesh import AIR, BEAM, OUTER, _check_positive, _gmsh_model, read_gmsh
+from maepetsc.fem.mesh import AIR, BEAM, MAGNET, OUTER, _check_positive, _gmsh_model, read_gmsh
+from maepetsc.model.magnets import group_name
 
 CLAMP = "clamp"
 SYMMETRY = "symmetry"
@@ -54,12 +55,14 @@ class Mesh3D:
         points: ``(n, 3)`` float64 node coordinates (m); the ``n_vertices`` vertices come first,
             then (``order == 2``) the edge nodes.
         cells: ``(nc, 4)`` int64 vertex indices, positive volume.
-        region: ``(nc,)`` int8, ``BEAM`` (0) or ``AIR`` (1).
+        region: ``(nc,)`` int8, ``BEAM`` (0), ``AIR`` (1) or ``MAGNET`` (2, a fixed magnetic body).
         facets: group name -> ``(nf, 3)`` int64 vertex triples of its boundary triangles.
         edge_nodes: ``(nc, 6)`` int64 index in ``points`` of the node on each local edge
             (``TET_EDGES`` order; on the curved geometry), or None for a first-order mesh.
         symmetry: ``'y0'`` (half model, ``y >= 0``) or ``'none'``.
         geometry: the build's parameters (m), for reports.
+        magnet: ``(nc,)`` int16, the index in ``magnet_names`` of a magnet cell's magnet, -1 elsewhere.
+        magnet_names: the magnets' volume groups (``magnet_0``, ...), ``()`` without magnets.
     """
 
     points: np.ndarray
@@ -69,6 +72,8 @@ class Mesh3D:
     edge_nodes: np.ndarray | None = None
     symmetry: str = "y0"
     geometry: dict = field(default_factory=dict)
+    magnet: np.ndarray | None = None
+    magnet_names: tuple = ()
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=np.float64).reshape(-1, 3)
@@ -79,6 +84,10 @@ class Mesh3D:
         if self.edge_nodes is not None:
             self.edge_nodes = np.ascontiguousarray(self.edge_nodes, dtype=np.int64).reshape(-1, 6)
         self.beam_group = np.zeros(len(self.cells), dtype=np.int8)
+        if self.magnet is None:
+            self.magnet = np.full(len(self.cells), -1, dtype=np.int16)
+        self.magnet = np.ascontiguousarray(self.magnet, dtype=np.int16).reshape(-1)
+        self.magnet_names = tuple(self.magnet_names)
 
     @property
     def dim(self) -> int:
@@ -176,8 +185,11 @@ def validate3d(mesh: Mesh3D) -> None:
     nv = mesh.n_vertices
     if C.min() < 0 or nv > len(P):
         raise ValueError("mesh3d: cell vertex indices outside the points")
-    if R.shape != (len(C),) or not np.isin(R, (BEAM, AIR)).all():
-        raise ValueError("mesh3d: region flags must be 0 (beam) or 1 (air), one per cell")
+    if R.shape != (len(C),) or not np.isin(R, (BEAM, AIR, MAGNET)).all():
+        raise ValueError("mesh3d: region flags must be 0 (beam), 1 (air) or 2 (magnet), one per cell")
+    if mesh.magnet.shape != R.shape or np.any((R == MAGNET) != (mesh.magnet >= 0)) \
+            or np.any(mesh.magnet >= len(mesh.magnet_names)):
+        raise ValueError("mesh3d: the magnet index of the cells does not match their region flags 2 (magnet)")
     if not (R == BEAM).any() or not (R == AIR).any():
         raise ValueError("mesh3d: needs beam and air cells")
     vol = mesh.cell_volumes()
@@ -220,16 +232,19 @@ def _bbox_on(gmsh, dim, tag, axis, value, tol):
     return abs(b[axis] - value) < tol and abs(b[axis + 3] - value) < tol
 
 
-def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: str, geometry: dict) -> Mesh3D:
-    """The current gmsh model's tetrahedra and the facets of ``groups`` (name -> surface tags)."""
+def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: str, geometry: dict,
+               magnet_vols=()) -> Mesh3D:
+    """The current gmsh model's tetrahedra and the facets of ``groups`` (name -> surface tags);
+    ``magnet_vols``: the volume tag of each magnet."""
     tags, coords, _ = gmsh.model.mesh.getNodes()
     tags = np.asarray(tags, np.int64)
     X = np.zeros((int(tags.max()) + 1, 3))
     X[tags] = np.asarray(coords).reshape(-1, 3)
     etype = 4 if order == 1 else 11
     ftype = 2 if order == 1 else 9
-    cells, region = [], []
-    for flag, vols in ((BEAM, body_vols), (AIR, air_vols)):
+    cells, region, magnet = [], [], []
+    parts = [(BEAM, body_vols, -1), (AIR, air_vols, -1)] + [(MAGNET, [v], k) for k, v in enumerate(magnet_vols)]
+    for flag, vols, k in parts:
         for v in vols:
             types, _, nodes = gmsh.model.mesh.getElements(3, v)
             for ty, nd in zip(types, nodes):
@@ -237,7 +252,8 @@ def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: st
                     raise RuntimeError(f"gmsh produced element type {ty} in a volume (expected {etype})")
                 cells.append(np.asarray(nd, np.int64).reshape(-1, 4 if order == 1 else 10))
                 region.append(np.full(len(cells[-1]), flag, np.int8))
-    cells, region = np.concatenate(cells), np.concatenate(region)
+                magnet.append(np.full(len(cells[-1]), k, np.int16))
+    cells, region, magnet = np.concatenate(cells), np.concatenate(region), np.concatenate(magnet)
     facets = {}
     for name, surfs in groups.items():
         tri = [np.zeros((0, 3), np.int64)]
@@ -263,7 +279,8 @@ def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: st
     facets = {k: new[v] for k, v in facets.items()}
     if any((f < 0).any() for f in facets.values()):
         raise RuntimeError("gmsh: boundary facets on nodes no tetrahedron uses")
-    return Mesh3D(pts, c[:, :4], region, facets, c[:, 4:] if order == 2 else None, symmetry, geometry)
+    return Mesh3D(pts, c[:, :4], region, facets, c[:, 4:] if order == 2 else None, symmetry, geometry, magnet,
+                  tuple(group_name(k) for k in range(len(magnet_vols))))
 
 
 def _generate3d(gmsh, size_expr: str, h_far: float, order: int):
@@ -289,29 +306,36 @@ def _check_options(symmetry, order, h_small, h_far, grading):
         raise ValueError(f"h_far must be >= the body's element size {h_small!r}, got {h_far!r}")
 
 
-def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol, marks=()):
-    """Fragment the air box with the body (a volume tag, or a list of the tags of its pieces) and
-    the points and curves ``marks``, (dim, tag), which become mesh vertices and edges; the body's
-    and the air's volumes, and the surface groups 'symmetry' (y = 0) and 'outer' (the other box
-    faces)."""
+def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol, marks=(), solids=()):
+    """Fragment the air box with the body (a volume tag, or a list of the tags of its pieces),
+    the volumes ``solids`` (magnets, each one volume) and the points and curves ``marks``,
+    (dim, tag), which become mesh vertices and edges; the body's and the air's volumes, the
+    surface groups 'symmetry' (y = 0) and 'outer' (the other box faces), the body's faces and the
+    solids' volumes."""
     occ = gmsh.model.occ
     pieces = [body] if isinstance(body, int) else list(body)
-    _, children = occ.fragment([(3, air_box)], [(3, p) for p in pieces] + list(marks))
+    nb = len(pieces)
+    _, children = occ.fragment([(3, air_box)], [(3, p) for p in pieces] + [(3, v) for v in solids] + list(marks))
     occ.synchronize()
-    body_vols = sorted({t for ch in children[1:1 + len(pieces)] for d, t in ch if d == 3})
-    air_vols = sorted({t for d, t in children[0] if d == 3} - set(body_vols))
+    body_vols = sorted({t for ch in children[1:1 + nb] for d, t in ch if d == 3})
+    solid_vols = [[t for d, t in ch if d == 3] for ch in children[1 + nb:1 + nb + len(solids)]]
+    if any(len(v) != 1 for v in solid_vols):
+        raise RuntimeError(f"gmsh: fragmenting the air box split a magnet: volumes {solid_vols}")
+    solid_vols = [v[0] for v in solid_vols]
+    air_vols = sorted({t for d, t in children[0] if d == 3} - set(body_vols) - set(solid_vols))
     if len(body_vols) != len(pieces) or len(air_vols) != 1:
         raise RuntimeError(f"gmsh: fragmenting the air box gave volumes {body_vols} (body), {air_vols} (air)")
     air_faces = [t for d, t in gmsh.model.getBoundary([(3, air_vols[0])], oriented=False) if d == 2]
     body_faces = [t for d, t in gmsh.model.getBoundary([(3, v) for v in body_vols], combined=True,
                                                        oriented=False) if d == 2]
+    solid_faces = [t for v in solid_vols for d, t in gmsh.model.getBoundary([(3, v)], oriented=False) if d == 2]
     sym, outer = [], []
-    for s in set(air_faces) | set(body_faces):
+    for s in set(air_faces) | set(body_faces) | set(solid_faces):
         if symmetry == "y0" and _bbox_on(gmsh, 2, s, 1, 0.0, tol):
             sym.append(s)
         elif any(_bbox_on(gmsh, 2, s, ax, v, tol) for ax, v in box_bounds):
             outer.append(s)
-    return body_vols, air_vols, sorted(sym), sorted(outer), body_faces
+    return body_vols, air_vols, sorted(sym), sorted(outer), body_faces, solid_vols
 
 
 def _rounded_bar(occ, L, a, b, r):
@@ -363,7 +387,7 @@ def _split_bar(occ, beam, L, a, b, x_lines, z_lines):
 def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner_radius: float = 0.002,
                       d_left: float = 0.24, d_right: float = 0.24, d_z: float = 0.36, d_y: float | None = None,
                       h_beam: float = 1e-3, h_far: float | None = None, grading: float = 0.25,
-                      symmetry: str = "y0", order: int = 1, x_lines=(), z_lines=()) -> Mesh3D:
+                      symmetry: str = "y0", order: int = 1, x_lines=(), z_lines=(), magnets=()) -> Mesh3D:
     """Tetrahedral mesh of the beam (edges along x rounded) in the air box.
 
     The beam ``[0, L] x [-b/2, b/2] x [-a/2, a/2]`` (OpenCASCADE: its section with the corners
@@ -375,6 +399,9 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
     ``y = 0, z = a/2``'s nodes (a mesh line). ``x_lines`` / ``z_lines`` (m): interior planes
     x = const in (0, L), z = const in (-a/2, a/2) of the beam that are mesh faces (boundaries of
     remanence segments and material regions; with any, the mid plane z = 0 too, as in 2D).
+    ``magnets`` (m): boxes ``(x0, z0, x1, z1, width)``, ``[x0, x1] x [-width/2, width/2] x [z0, z1]``
+    in the air (region ``MAGNET``, volume groups ``magnet_0``, ...; cells of size
+    ``max(h_beam, smallest side / 2)`` growing with the same slope outside).
 
     Sizes: ``h_beam`` in the beam and on its surface, growing in the air linearly with the
     distance from the beam's (sharp) box with slope ``grading`` up to ``h_far`` (default
@@ -419,27 +446,43 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
             zl = sorted({float(z) for z in list(z_lines) + [0.0] if -a / 2 + tl < z < a / 2 - tl})
             beam = _split_bar(occ, beam, L, a, b, [float(x) for x in x_lines if tl < x < L - tl], zl)
         box = occ.addBox(-d_left, y0, -d_z, L + d_left + d_right, d_y - y0, 2 * d_z)
+        mags = []
+        for x0, z0, x1, z1, w in magnets:
+            if not (-d_left < x0 < x1 < L + d_right and -d_z < z0 < z1 < d_z and 0 < w / 2 < d_y):
+                raise ValueError(f"magnet box {(x0, z0, x1, z1, w)!r} m is not inside the air box")
+            mags.append(occ.addBox(x0, 0.0 if symmetry == "y0" else -w / 2, z0, x1 - x0,
+                                   w / 2 if symmetry == "y0" else w, z1 - z0))
         bounds = [(0, -d_left), (0, L + d_right), (1, -d_y), (1, d_y), (2, -d_z), (2, d_z)]
         # the tip (L, 0, 0) a vertex; the whole beam's top centre line y = 0 a mesh line (in a half
         # model it is the edge of the symmetry plane already)
         marks = [(0, occ.addPoint(L, 0.0, 0.0))]
         if symmetry == "none":
             marks.append((1, occ.addLine(occ.addPoint(0.0, 0.0, a / 2), occ.addPoint(L, 0.0, a / 2))))
-        body_vols, air_vols, sym, outer, beam_faces = _fragment_and_classify(gmsh, beam, box, bounds, symmetry, tol,
-                                                                             marks)
+        body_vols, air_vols, sym, outer, beam_faces, magnet_vols = _fragment_and_classify(
+            gmsh, beam, box, bounds, symmetry, tol, marks, mags)
         clamp = [s for s in beam_faces if _bbox_on(gmsh, 2, s, 0, 0.0, tol)]
         if not clamp:
             raise RuntimeError("gmsh: the beam has no face x = 0")
         groups = {CLAMP: clamp, SYMMETRY: sym, OUTER: outer}
         gmsh.model.addPhysicalGroup(3, body_vols, name="beam")
         gmsh.model.addPhysicalGroup(3, air_vols, name="air")
+        for k, v in enumerate(magnet_vols):
+            gmsh.model.addPhysicalGroup(3, [v], name=group_name(k))
         for name, s in groups.items():
             if s:
                 gmsh.model.addPhysicalGroup(2, s, name=name)
         dist = (f"Sqrt(Max(0, Max(-x, x - {L!r}))^2 + Max(0, Abs(y) - {b / 2!r})^2 "
                 f"+ Max(0, Abs(z) - {a / 2!r})^2)")
-        _generate3d(gmsh, f"Min({h_far!r}, {h_beam!r} + {grading!r} * {dist})", h_far, order)
-        return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry, geometry)
+        size = f"{h_beam!r} + {grading!r} * {dist}"
+        for x0, z0, x1, z1, w in magnets:
+            hm = max(h_beam, 0.5 * min(x1 - x0, z1 - z0, w))
+            dm = (f"Sqrt(Max(0, Max(({x0!r}) - x, x - ({x1!r})))^2 + Max(0, Abs(y) - {w / 2!r})^2 "
+                  f"+ Max(0, Max(({z0!r}) - z, z - ({z1!r})))^2)")
+            size = f"Min({size}, {hm!r} + {grading!r} * {dm})"
+        _generate3d(gmsh, f"Min({h_far!r}, {size})", h_far, order)
+        if magnets:
+            geometry["magnets"] = [tuple(m) for m in magnets]
+        return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry, geometry, magnet_vols)
 
 
 def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None = None,
@@ -468,7 +511,7 @@ def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None
             (_, ball), = occ.intersect([(3, ball)], [(3, half)])[0]
         box = occ.addBox(-s, y0, -s, 2 * s, s - y0, 2 * s)
         bounds = [(ax, v) for ax in range(3) for v in (-s, s)]
-        body_vols, air_vols, sym, outer, _ = _fragment_and_classify(gmsh, ball, box, bounds, symmetry, 0.01 * R)
+        body_vols, air_vols, sym, outer, _, _ = _fragment_and_classify(gmsh, ball, box, bounds, symmetry, 0.01 * R)
         groups = {SYMMETRY: sym, OUTER: outer}
         gmsh.model.addPhysicalGroup(3, body_vols, name="beam")
         gmsh.model.addPhysicalGroup(3, air_vols, name="air")

@@ -64,7 +64,8 @@ def _build3d(spec: MeshSpec):
                                      d_left=d_left, d_right=d_right, d_z=d_z, h_beam=spec.h_beam_m,
                                      h_far=spec.h_far_m, symmetry=spec.symmetry, order=1,
                                      x_lines=[x * 1e-3 for x in beam.x_lines_mm],
-                                     z_lines=[z * 1e-3 for z in beam.z_lines_mm])
+                                     z_lines=[z * 1e-3 for z in beam.z_lines_mm],
+                                     magnets=[(*r, w) for r, w in zip(spec.magnets_m, spec.magnet_widths_m)])
         mesh3d.validate3d(m)
     if spec.write_to:
         mesh3d.write_mesh3d(m, spec.write_to)

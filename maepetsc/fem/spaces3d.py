@@ -110,7 +110,8 @@ def build_spaces3d(mesh, clamp_x_m: float = 0.0, air: str = Air.EXTENSION, u_deg
     """Dof maps and boundary conditions (module docstring) of a :class:`maepetsc.fem.mesh3d.Mesh3D`.
 
     A node is clamped if it has x <= clamp_x_m (an edge node: its edge's midpoint); the u dofs of
-    vertices and edges of 'outer' and psi there are fixed; u_y of the nodes of 'symmetry'.
+    vertices and edges of 'outer' and psi there are fixed; u_y of the nodes of 'symmetry'; u of
+    the nodes of magnet cells (region 2).
     """
     if u_degree not in (1, 2):
         raise ValueError(f"u_degree = {u_degree!r}: allowed are 1, 2")
@@ -147,6 +148,8 @@ def build_spaces3d(mesh, clamp_x_m: float = 0.0, air: str = Air.EXTENSION, u_deg
     fixed[po + nv + oe] = True
     sv, se = _facet_nodes(mesh.facets[SYMMETRY], edges, nv)
     fix_u(sv, se, comps=(1,))
+    magnet_c = np.asarray(mesh.region) == 2          # fixed bodies (maepetsc.model.magnets): u = 0
+    fix_u(np.unique(cells[magnet_c]), np.unique(cell_edges[magnet_c]))
 
     beam_cells = np.asarray(mesh.region) == 0
     beam_vertex = np.zeros(nv, dtype=bool)

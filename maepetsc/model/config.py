@@ -127,6 +127,9 @@ def _check_dim(c) -> None:
         given = [k for k in DIM3_KEYS if getattr(c, k) is not None]
         if given:
             raise ConfigError(f"{given[0]} = {getattr(c, given[0])!r} is for dim = 3 only (this is a 2D run)")
+        for i, m in enumerate(c.magnet or ()):
+            if m.get("width_mm") is not None:
+                raise ConfigError(f"magnet[{i}].width_mm = {m['width_mm']!r} is for dim = 3 only (this is a 2D run)")
         return
     if c.width is None or c.width <= 0:
         raise ConfigError(f"width = {c.width!r} mm: must be > 0")
@@ -145,8 +148,15 @@ def _check_dim(c) -> None:
     if c.region and c.mesh:
         raise ConfigError(f"region with mesh = {c.mesh!r} and dim = 3: a 3D mesh file has no beam groups; "
                           "regions in 3D are boxes x_mm, z_mm of the generated mesh")
+    if c.magnet and c.mesh:
+        raise ConfigError(f"magnet with mesh = {c.mesh!r} and dim = 3: a 3D mesh file has no magnet groups; "
+                          "magnets in 3D are boxes center_mm, size_mm, width_mm of the generated mesh")
+    for i, m in enumerate(c.magnet or ()):
+        w = m.get("width_mm") or b
+        if c.box is not None and w / 2 >= c.box[2]:
+            raise ConfigError(f"magnet[{i}]: width {w:g} mm is not inside the air box (in 3D d_z = {c.box[2]:g} mm "
+                              "is also the box's half width)")
     unsupported = [(k, v) for k, v in (("far_field", c.far_field if c.far_field != FarField.BOX else None),
-                                       ("magnet", c.magnet),
                                        ("motion_model", c.motion_model if c.motion_model != MotionModel.LINEAR
                                         else None)) if v]
     if unsupported:
@@ -292,6 +302,7 @@ class _ConfigMapping(Mapping):
             width_m=None if self.width is None else self.width * mm,
             corner_radius_m=None if self.corner_radius is None else self.corner_radius * mm,
             symmetry=self.symmetry, magnets_m=tuple(magnets.rectangles_m(self.magnet)),
+            magnet_widths_m=tuple(magnets.widths_m(self.magnet, self.width)) if self.dim == 3 else (),
             magnet_groups=tuple(magnets.group_names(self.magnet)), region_groups=regions.group_names_of(self.region),
             check_beam=not self.rigid, write_to=self.write_mesh)
 

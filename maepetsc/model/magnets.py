@@ -6,7 +6,9 @@ extension air model is fixed there too) with its own remanence ``Mr_A_per_m (cos
 its energy density is the beam's magnetic one at F = I, ``-1/2 (1 + chi0) |H|^2 - m0.H``
 (model.md). Built-in magnets are rectangles ``center_mm = [x, z]``, ``size_mm = [w, h]``,
 meshed in the air as their own physical groups ``magnet_0``, ``magnet_1``, ...; with a user
-mesh (``--mesh``) a magnet names its surface group instead (``group = "N52"``).
+mesh (``--mesh``) a magnet names its surface group instead (``group = "N52"``). In 3D a built-in
+magnet is the box of its rectangle times ``[-w/2, w/2]`` in y, ``width_mm = w`` (default: the
+beam's width; 3D only).
 
 Validation (:func:`check_magnets`) raises ``error`` (the config's ConfigError) with one line
 naming the table and key; the geometric checks need the beam, the box or Kelvin radius.
@@ -21,7 +23,7 @@ from maepetsc.model import quantity
 from maepetsc.model.geometry import direction
 from maepetsc.model.regions import _finite, _tables      # the [[...]] tables' shared checks
 
-MAGNET_KEYS = ("center_mm", "size_mm", "group", "Mr_A_per_m", "angle_deg", "chi0")
+MAGNET_KEYS = ("center_mm", "size_mm", "width_mm", "group", "Mr_A_per_m", "angle_deg", "chi0")
 RESERVED_GROUPS = ("beam", "air", "outer")
 
 
@@ -72,7 +74,7 @@ def check_magnets(value, L_mm: float, a_mm: float, user_mesh: bool, box_mm=None,
         if m["chi0"] < 0:
             raise error(f"{where}.chi0 = {t['chi0']!r}: must be >= 0")
         if user_mesh:
-            if "center_mm" in t or "size_mm" in t:
+            if "center_mm" in t or "size_mm" in t or "width_mm" in t:
                 raise error(f"{where}: with a user mesh (mesh = FILE) a magnet is a group of the mesh "
                             "(group = \"NAME\"); center_mm/size_mm are not used")
             g = t.get("group")
@@ -94,6 +96,10 @@ def check_magnets(value, L_mm: float, a_mm: float, user_mesh: bool, box_mm=None,
             m["size_mm"] = _pair(error, where, "size_mm", t["size_mm"], "[width, height]")
             if min(m["size_mm"]) <= 0:
                 raise error(f"{where}.size_mm = {t['size_mm']!r}: width and height must be > 0")
+            if "width_mm" in t:
+                m["width_mm"] = _finite(error, where, "width_mm", t["width_mm"])
+                if m["width_mm"] <= 0:
+                    raise error(f"{where}.width_mm = {t['width_mm']!r}: must be > 0 (the extent in y, 3D)")
             _check_place(error, where, m, out, L_mm, a_mm, box_mm, radius_mm)
         out.append(m)
     return out
@@ -127,6 +133,11 @@ def farthest_corner_mm(magnets, L_mm: float) -> float:
 def rectangles_m(magnets) -> list:
     """(x0, z0, x1, z1) in metres of the built-in magnets (the mesh generator's input)."""
     return [tuple(v * 1e-3 for v in _rect(m)) for m in magnets or () if "center_mm" in m]
+
+
+def widths_m(magnets, default_mm: float) -> list:
+    """The y extents (m) of the built-in magnets in 3D: ``width_mm``, else ``default_mm``."""
+    return [1e-3 * (m.get("width_mm") or default_mm) for m in magnets or () if "center_mm" in m]
 
 
 def remanence_A_per_m(magnets, factor: float = 1.0) -> np.ndarray:

@@ -28,7 +28,8 @@ class MeshSpec:
             mesh file's outer boundary must then be that circle).
         kelvin_radius_m: the generated air disc's radius (with ``kelvin``), or None.
         width_m, corner_radius_m, symmetry: the 3D beam's section and half/whole model.
-        magnets_m: ``((x0, z0, x1, z1), ...)`` rectangles of the fixed magnets (2D, generated).
+        magnets_m: ``((x0, z0, x1, z1), ...)`` rectangles of the fixed magnets (generated mesh).
+        magnet_widths_m: their extents in y (3D: boxes centred on y = 0), one per rectangle.
         magnet_groups: the mesh file's surface groups read as magnets.
         region_groups: the mesh file's beam groups that ``[[region]]`` tables name (checked).
         check_beam: the beam must fit the configured geometry and reach the clamp (False for
@@ -49,6 +50,7 @@ class MeshSpec:
     corner_radius_m: float | None = None
     symmetry: str | None = None
     magnets_m: tuple = ()
+    magnet_widths_m: tuple = ()
     magnet_groups: tuple = ()
     region_groups: tuple = ()
     check_beam: bool = True

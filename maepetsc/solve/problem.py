@@ -69,7 +69,7 @@ class Cantilever:
                                      group=getattr(m, "beam_group", None), group_names=getattr(m, "group_names", None),
                                      function=remanence)
         self.cell_row = self.rows.cell_row
-        mag = getattr(m, "magnet", None)          # magnets exist in 2D only (3D meshes have none)
+        mag = getattr(m, "magnet", None)          # the magnet of each cell, -1 elsewhere
         n_mag = int(mag.max()) + 1 if mag is not None and m.n_cells else 0
         if n_mag > len(cfg.magnet or ()):
             raise ValueError(f"the mesh has {n_mag} magnet(s), the configuration {len(cfg.magnet or ())} "

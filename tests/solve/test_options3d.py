@@ -104,3 +104,28 @@ def test_saturating_law_in_3d_approaches_linear_at_small_field():
     sat = _tip(_case(**kw, ms_law="froehlich", Ms=2e4), H0=-30e3)
     assert gaps[0] < 1e-3 and gaps[0] / gaps[1] == pytest.approx(2.0, rel=0.1), gaps
     assert abs(sat / lin - 1) > 1e-2
+
+
+MAGNETS = [{"center_mm": [17.0, -6.0], "size_mm": [5.0, 3.0], "Mr_A_per_m": 2e5, "angle_deg": 70.0},
+           {"center_mm": [8.0, 5.5], "size_mm": [6.0, 2.0], "width_mm": 4.0, "chi0": 2.0}]
+
+
+@pytest.mark.parametrize("u_degree, air", [(1, "extension"), (2, "extension"), (1, "paper")])
+def test_taylor_3d_with_magnets(u_degree, air):
+    """A remanent and a soft magnet box in the air: their cells' rows (beam kind at F = I), fixed
+    u on their nodes and the mesh motion around them."""
+    c = _case(u_degree=u_degree, air=air, magnet=MAGNETS)
+    m = c.mesh
+    assert m.magnet_names == ("magnet_0", "magnet_1") and set(np.unique(c.cell_row)) == {0, 1, 2}
+    for k, (x0, z0, x1, z1) in enumerate(((14.5, -7.5, 19.5, -4.5), (5.0, 4.5, 11.0, 6.5))):
+        P = m.points[m.cells[m.magnet == k]] * 1e3
+        w = 3.0 if k == 0 else 2.0                        # half the width: a half model
+        assert np.allclose([P[..., 0].min(), P[..., 0].max(), P[..., 2].min(), P[..., 2].max()], [x0, x1, z0, z1])
+        assert P[..., 1].min() == pytest.approx(0.0, abs=1e-9) and P[..., 1].max() == pytest.approx(w)
+    u_fixed = c.spaces.fixed[c.spaces.u_dofs(np.unique(m.cells[m.region == 2]))]
+    assert u_fixed.all()
+    c.set_load(1.0, -30e3)
+    assert c.asm.params.shape[0] == 3
+    orders, errs = assembled_taylor_orders(c)
+    assert min(orders) > 1.9, (orders, errs)
+    c.destroy()
