@@ -129,3 +129,52 @@ def test_taylor_3d_with_magnets(u_degree, air):
     orders, errs = assembled_taylor_orders(c)
     assert min(orders) > 1.9, (orders, errs)
     c.destroy()
+
+
+def _box_magnet_field(points, box, Mr, n=40):
+    """H (A/m) at ``points`` (m, (np, 3)) of the box [x0, x1] x [y0, y1] x [z0, z1] (m) uniformly
+    magnetised along +z: its face charges +Mr on top, -Mr at the bottom (Gauss rule n x n)."""
+    (x0, x1), (y0, y1), (z0, z1) = box
+    t, w = np.polynomial.legendre.leggauss(n)
+    xs, ys = 0.5 * (x1 - x0) * (t + 1) + x0, 0.5 * (y1 - y0) * (t + 1) + y0
+    W = np.outer(w, w).ravel() * 0.25 * (x1 - x0) * (y1 - y0)
+    X, Y = (a.ravel() for a in np.meshgrid(xs, ys, indexing="ij"))
+    H = np.zeros_like(points)
+    for z, sigma in ((z1, Mr), (z0, -Mr)):
+        d = points[:, None, :] - np.stack([X, Y, np.full_like(X, z)], axis=1)[None]
+        H += sigma / (4 * np.pi) * np.einsum("q,pqk->pk", W, d / np.linalg.norm(d, axis=2, keepdims=True) ** 3)
+    return H
+
+
+def test_box_magnet_field_in_3d_is_the_analytic_one():
+    """Rigid magnetostatics: a 6 x 6 x 4 mm box magnet (Mr 100 kA/m along +z) 4 mm below a beam of
+    air (chi0 = Mr = 0); the beam's mean H (x and z) against the field of the box's face charges at
+    the same cells. Measured: H_z 0.65 % above the analytic mean, H_x (zero by symmetry) 1e-4 of H_z;
+    the error is the air box's (psi = 0 on it): 2.9 % with d_z = 25 mm (about (40/25)³ times more),
+    the same at h_beam 0.5 mm or h_far 3 mm. A box of twice the width (negative control) has
+    another field."""
+    kw = {**COARSE, "rigid": True, "chi0": 0.0, "Mr": 0.0, "gravity": False, "H0": 0.0, "h_beam": 1.0,
+          "box": [35.0, 35.0, 40.0], "h_far": 6.0,
+          "magnet": [{"center_mm": [10.0, -8.0], "size_mm": [6.0, 4.0], "width_mm": 6.0, "Mr_A_per_m": 1e5,
+                      "angle_deg": 90.0}]}
+    c = Cantilever(cfgmod.validate(kw), PETSc)
+    c.set_load(1.0, 0.0)
+    ok, _, reason = c.solver.solve(c.X)
+    assert ok, reason
+    raw = quantities.gather_raw(c, c.X)
+    fe = np.array(quantities.body_means(c, raw)["H_mean_body_A_per_m"])
+    m = c.mesh
+    beam = m.region == 0
+    vol = m.cell_volumes()[beam]
+    cen = m.points[m.cells[beam]].mean(axis=1)
+
+    def mean(width_m):
+        H = _box_magnet_field(cen, ((7e-3, 13e-3), (-width_m / 2, width_m / 2), (-10e-3, -6e-3)), 1e5)
+        return (H * vol[:, None]).sum(0) / vol.sum()
+
+    exact, wide = mean(6e-3), mean(12e-3)
+    c.destroy()
+    err = np.abs(fe - exact)[[0, 2]] / np.abs(exact[2])
+    print("box magnet: FE", fe, "analytic", exact, "rel. error (x, z)", err)
+    assert err.max() < 0.012, (fe, exact)
+    assert np.abs(wide - exact)[2] > 10 * 0.012 * abs(exact[2])
