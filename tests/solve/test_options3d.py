@@ -178,3 +178,23 @@ def test_box_magnet_field_in_3d_is_the_analytic_one():
     print("box magnet: FE", fe, "analytic", exact, "rel. error (x, z)", err)
     assert err.max() < 0.012, (fe, exact)
     assert np.abs(wide - exact)[2] > 10 * 0.012 * abs(exact[2])
+
+
+def test_soft_beam_deflects_towards_a_3d_magnet():
+    """A soft beam (chi0 3.27, no remanence, no weight, no field) with a remanent box magnet 3 mm
+    below (then above) its tip, magnetised towards the beam: the tip moves towards the magnet, by
+    the same amount either side (the mesh is not mirror-symmetric: to 2 %); a beam without
+    susceptibility (negative control) moves by less than 1e-3 of that."""
+    tips = {}
+    for side in (-1, 1):
+        mag = [{"center_mm": [17.0, side * 6.5], "size_mm": [6.0, 3.0], "width_mm": 8.0, "Mr_A_per_m": 2e5,
+                "angle_deg": side * 90.0}]
+        for chi0 in (3.27, 0.0):
+            c = _case(Mr=0.0, chi0=chi0, gravity=False, H0=0.0, magnet=mag, u_degree=2, box=[8.0, 8.0, 12.0])
+            c.solve_gravity()
+            tips[side, chi0] = quantities.state_summary(c, c.X).tip_uz_mm
+            c.destroy()
+    print("soft beam and a 3D magnet: tips (mm)", tips)
+    assert tips[-1, 3.27] < 0 < tips[1, 3.27], tips
+    assert tips[1, 3.27] == pytest.approx(-tips[-1, 3.27], rel=0.02), tips
+    assert max(abs(tips[-1, 0.0]), abs(tips[1, 0.0])) < 1e-3 * abs(tips[-1, 3.27]), tips
