@@ -535,6 +535,8 @@ def write_mesh3d(mesh: Mesh3D, path: str | os.PathLike) -> None:
     in metres as shortest round-trip ``repr`` (:func:`read_mesh3d` returns identical arrays)."""
     if mesh.order != 1:
         raise ValueError("write_mesh3d: first-order meshes only")
+    if mesh.magnet_names:
+        raise ValueError("write_mesh3d: a 3D mesh file has no magnet groups (the mesh has magnets)")
     facets = [(g, t) for g, t in _MSH_FACET_TAGS.items() if len(mesh.facets[g])]
     names = [f'2 {t} "{g}"' for g, t in facets] + [f'3 {t} "{g}"' for g, t in _MSH_VOLUME_TAGS.items()]
     P = mesh.vertices
