@@ -25,7 +25,8 @@ def test_registry_and_lookup():
         f = family(d, k)
         assert f.name == name and f.nd == f.nu + f.n_psi and f.n_vertices == d + 1
         assert f.mass_reference.shape == (f.nu // d, f.nu // d)
-        assert (f.motion_nh is None) == (f.saturation is None) == (d == 3)
+        assert (f.motion_nh is None) == (d == 3)
+        assert f.saturation is not None and len(f.sat_quadrature()[0]) == (6 if d == 2 else 14)
     with pytest.raises(ValueError, match="dim=3, u_degree=3"):
         family(3, 3)
     with pytest.raises(ValueError, match="dim=1"):
