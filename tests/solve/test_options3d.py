@@ -180,21 +180,70 @@ def test_box_magnet_field_in_3d_is_the_analytic_one():
     assert np.abs(wide - exact)[2] > 10 * 0.012 * abs(exact[2])
 
 
+@pytest.mark.slow
 def test_soft_beam_deflects_towards_a_3d_magnet():
-    """A soft beam (chi0 3.27, no remanence, no weight, no field) with a remanent box magnet 3 mm
-    below (then above) its tip, magnetised towards the beam: the tip moves towards the magnet, by
-    the same amount either side (the mesh is not mirror-symmetric: to 2 %); a beam without
-    susceptibility (negative control) moves by less than 1e-3 of that."""
+    """A soft beam (chi0 3.27, no remanence, no weight, no field; P2, h_beam 1 mm) with a remanent
+    box magnet 3 mm below (then above) its tip, magnetised towards the beam: the tip moves towards
+    the magnet, by the same amount either side (measured -0.19400 and +0.19406 mm: the mesh is not
+    mirror-symmetric); a beam without susceptibility (negative control) moves by 1.6e-3 of that
+    (the discrete field's pull on a body of vacuum; 0.2 at h_beam 2 mm)."""
     tips = {}
-    for side in (-1, 1):
+    for side, chi0 in ((-1, 3.27), (-1, 0.0), (1, 3.27)):
         mag = [{"center_mm": [17.0, side * 6.5], "size_mm": [6.0, 3.0], "width_mm": 8.0, "Mr_A_per_m": 2e5,
                 "angle_deg": side * 90.0}]
-        for chi0 in (3.27, 0.0):
-            c = _case(Mr=0.0, chi0=chi0, gravity=False, H0=0.0, magnet=mag, u_degree=2, box=[8.0, 8.0, 12.0])
-            c.solve_gravity()
-            tips[side, chi0] = quantities.state_summary(c, c.X).tip_uz_mm
-            c.destroy()
+        c = _case(Mr=0.0, chi0=chi0, gravity=False, H0=0.0, magnet=mag, u_degree=2, box=[8.0, 8.0, 12.0],
+                  h_beam=1.0)
+        c.solve_gravity()
+        tips[side, chi0] = quantities.state_summary(c, c.X).tip_uz_mm
+        c.destroy()
     print("soft beam and a 3D magnet: tips (mm)", tips)
     assert tips[-1, 3.27] < 0 < tips[1, 3.27], tips
-    assert tips[1, 3.27] == pytest.approx(-tips[-1, 3.27], rel=0.02), tips
-    assert max(abs(tips[-1, 0.0]), abs(tips[1, 0.0])) < 1e-3 * abs(tips[-1, 3.27]), tips
+    assert tips[1, 3.27] == pytest.approx(-tips[-1, 3.27], rel=2e-3), tips
+    assert abs(tips[-1, 0.0]) < 5e-3 * abs(tips[-1, 3.27]), tips
+
+
+# a wide thin hard-magnetic beam (b = 10 a) with Poisson's ratio 0 (kappa = 2/3): no lateral
+# contraction, so the 3D beam and the 2D strip are both Euler-Bernoulli beams (E = 2 G, L/a = 20);
+# Mr small against H0 (the couple mu0 Mr H0 dominates the beam's own field); P2 in 2D and 3D
+THIN = {"length": 20.0, "thickness": 1.0, "box": [10.0, 10.0, 10.0], "gravity": False, "chi0": 0.0, "Mr": 2e3,
+        "H0": 20e3, "kappa": 2.0 / 3.0, "u_degree": 2}
+THIN_2D = {"h_beam": 0.25, "path_h_beam": 0.0}
+THIN_3D = {"dim": 3, "width": 10.0, "corner_radius": 0.0, "h_beam": 1.0, "h_far": 4.0}
+THIN_CASES = {"uniform": {},
+              "reversed at x = 12 mm": {"remanence": [{"x_mm": [0.0, 12.0]}, {"x_mm": [12.0, 20.0], "angle_deg": 180.0}]},
+              "3 G on x < 8 mm": {"region": [{"x_mm": [0.0, 8.0], "G": 3 * 1.7e6}]}}
+
+
+def _beam_theory_tip_mm(case):
+    """Euler-Bernoulli tip of the clamped beam under the distributed couple mu0 Mr_x(x) H0 per volume
+    (small rotation): w(L) = ∫ M(x) (L - x) / (E(x) I) dx, M(x) = ∫_x^L c(s) a ds per unit width."""
+    L, a, G = 20e-3, 1e-3, 1.7e6
+    x = np.linspace(0.0, L, 20001)
+    sign = np.where(x < 12e-3, 1.0, -1.0) if "remanence" in case else np.ones_like(x)
+    E = 2.0 * G * np.where(x < 8e-3, 3.0, 1.0) if "region" in case else 2.0 * G * np.ones_like(x)
+    c = 4e-7 * np.pi * 2e3 * 20e3 * sign * a
+    dx = x[1] - x[0]
+    M = np.concatenate([np.cumsum((0.5 * (c[1:] + c[:-1]) * dx)[::-1])[::-1], [0.0]])
+    f = M * (L - x) / (E * a ** 3 / 12)
+    return float(np.sum(0.5 * (f[1:] + f[:-1]) * dx) * 1e3)
+
+
+@pytest.mark.slow
+def test_3d_segments_and_region_against_2d_and_beam_theory():
+    """The wide thin beam uniform, with its remanence reversed on [12, 20] mm and three times as
+    stiff on [0, 8] mm: 3D (segments and region as mesh planes of the tet mesh) against 2D (P2) and
+    the beam formula (measured: docs/3d-options.md). 2D P1 at this h_beam locks (0.84 of the
+    formula), and with kappa = 150 the clamp of the wide 3D plate stiffens it (docs/3d-vs-2d.md):
+    neither is the option's check."""
+    for name, opt in THIN_CASES.items():
+        tips = {}
+        for dim, kw in ((2, THIN_2D), (3, THIN_3D)):
+            c = Cantilever(cfgmod.validate({**THIN, **kw, **opt}), PETSc)
+            loadpath.run_branches(c, loadpath.branches_of([THIN["H0"]]))
+            tips[dim] = quantities.state_summary(c, c.X).tip_uz_mm
+            c.destroy()
+        beam = _beam_theory_tip_mm(opt)
+        print(f"{name}: 2D {tips[2]:.5f} 3D {tips[3]:.5f} beam {beam:.5f} mm; 3D/2D {tips[3] / tips[2]:.4f}, "
+              f"3D/beam {tips[3] / beam:.4f}")
+        assert tips[3] / tips[2] == pytest.approx(1.0, abs=5e-3), (name, tips)
+        assert tips[3] / beam == pytest.approx(1.0, abs=5e-3), (name, tips, beam)
