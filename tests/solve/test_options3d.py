@@ -34,6 +34,7 @@ def test_taylor_3d_with_segments_and_a_region(u_degree, air):
     assert {tuple(np.unique(c.cell_row[beam & (x_mm < 9.0)]))} != {tuple(np.unique(c.cell_row[beam & (x_mm > 9.0)]))}
     c.set_load(1.0, -30e3)
     orders, errs = assembled_taylor_orders(c)
+    print("Taylor orders", orders)
     assert min(orders) > 1.9, (orders, errs)
     c.destroy()
 
@@ -53,6 +54,7 @@ def test_region_over_the_whole_beam_is_the_global_material_3d():
     glob = _tip(_case(**mat))
     reg = _tip(_case(region=[{"x_mm": [0.0, 20.0], "z_mm": [-2.0, 2.0], **mat}]))
     plain = _tip(_case())
+    print("whole-beam region vs global: tips", reg, glob, "rel. difference", reg / glob - 1, "plain", plain)
     assert reg == pytest.approx(glob, rel=1e-8, abs=0.0)
     assert abs(plain / glob - 1) > 1e-2        # measured 0.020
 
@@ -67,6 +69,7 @@ def test_remanence_function_in_3d_equals_uniform_and_segments():
     uniform = _tip(_case())
     const = _tip(Cantilever(cfgmod.validate(COARSE), PETSc, remanence=lambda x, z: (Mr, 0.0)))
     weak = _tip(Cantilever(cfgmod.validate(COARSE), PETSc, remanence=lambda x, z: (0.9 * Mr, 0.0)))
+    print("constant function vs uniform: rel. difference", const / uniform - 1)
     assert const == pytest.approx(uniform, rel=1e-10, abs=0.0)
     assert abs(weak / uniform - 1) > 1e-2
 
@@ -78,6 +81,7 @@ def test_remanence_function_in_3d_equals_uniform_and_segments():
     seg_cfg = cfgmod.validate({**COARSE, "remanence": SEGMENTS})
     seg = _tip(Cantilever(seg_cfg, PETSc))
     fun = _tip(Cantilever(seg_cfg, PETSc, remanence=piecewise))
+    print("piecewise function vs segments: rel. difference", fun / seg - 1, "tips", fun, seg, uniform)
     assert fun == pytest.approx(seg, rel=1e-10, abs=0.0)
     assert abs(seg / uniform - 1) > 1e-2
 
@@ -90,6 +94,7 @@ def test_taylor_3d_with_a_saturating_law(u_degree, law):
     assert c.asm.saturation is not None and float(c.asm.params[:, 1].max()) == 0.0
     c.set_load(1.0, -60e3)
     orders, errs = assembled_taylor_orders(c)
+    print("Taylor orders", orders)
     assert min(orders) > 1.9, (orders, errs)
     c.destroy()
 
@@ -102,6 +107,7 @@ def test_saturating_law_in_3d_approaches_linear_at_small_field():
     lin = _tip(_case(**kw), H0=-30e3)
     gaps = [abs(_tip(_case(**kw, ms_law="froehlich", Ms=ms), H0=-30e3) / lin - 1) for ms in (3e8, 6e8)]
     sat = _tip(_case(**kw, ms_law="froehlich", Ms=2e4), H0=-30e3)
+    print("saturating vs linear tip gaps", gaps, "saturated", sat / lin)
     assert gaps[0] < 1e-3 and gaps[0] / gaps[1] == pytest.approx(2.0, rel=0.1), gaps
     assert abs(sat / lin - 1) > 1e-2
 
@@ -127,6 +133,7 @@ def test_taylor_3d_with_magnets(u_degree, air):
     c.set_load(1.0, -30e3)
     assert c.asm.params.shape[0] == 3
     orders, errs = assembled_taylor_orders(c)
+    print("Taylor orders", orders)
     assert min(orders) > 1.9, (orders, errs)
     c.destroy()
 
