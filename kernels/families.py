@@ -40,7 +40,7 @@ Loops of a family (attributes of ``ElementFamily``):
   only (line searches);
 - ``motion(xe, ue, p_exp, rpos, jpos, res, jac, want_jac) -> n_bad``: the linear mesh motion of
   the extension air (u rows only; ``p_exp`` the stiffening exponent); ``motion_nh``, same
-  signature: the neo-Hookean motion (``kernels.motion``), None where it does not exist;
+  signature: the neo-Hookean motion (``kernels.motion``, ``kernels.motion_tet``), None where it does not exist;
 - ``fields(xe, ue, pe, kind, prow, params, H0) -> CellFields``: centroid fields;
 - ``mass(xe, rho, mass_reference, jpos, jac) -> n_bad``: the consistent mass matrix, rho (ne,)
   per cell (cells with rho 0 skipped); ``mass_reference`` (nb, nb) the reference ∫ N_a N_b;
@@ -62,6 +62,7 @@ from .element_tet import QUAD_DEGREE_TET, QUAD_DEGREE_TET_P2
 from .mass import assemble_mass_cells, mass_reference
 from .mass_tet import assemble_mass_cells_tet, mass_reference_tet
 from .motion import assemble_motion_cells_nh
+from .motion_tet import assemble_motion_cells_nh_tet
 from .saturation import assemble_saturation_cells, quadrature as _sat_quadrature
 from .saturation_tet import assemble_saturation_cells_tet, quadrature_tet
 from .scatter import CellFields  # noqa: F401  (the fields loops' return type)
@@ -121,13 +122,13 @@ FAMILIES = (
     ElementFamily(
         name="tet-P1", dim=3, u_degree=1, n_vertices=4, nu=12, n_psi=10, nd=22, quad_degree=QUAD_DEGREE_TET,
         assemble=loops_tet.assemble_energy_cells_tet, energy=loops_tet.energy_cells_tet,
-        motion=loops_tet.assemble_motion_cells_tet, motion_nh=None, fields=loops_tet.cell_fields_tet,
+        motion=loops_tet.assemble_motion_cells_tet, motion_nh=assemble_motion_cells_nh_tet, fields=loops_tet.cell_fields_tet,
         mass=assemble_mass_cells_tet, mass_reference=_frozen(mass_reference_tet(1)), min_J=loops_tet.min_J_tet,
         saturation=assemble_saturation_cells_tet, sat_quadrature=quadrature_tet),
     ElementFamily(
         name="tet-P2", dim=3, u_degree=2, n_vertices=4, nu=30, n_psi=10, nd=40, quad_degree=QUAD_DEGREE_TET_P2,
         assemble=loops_tet.assemble_energy_cells_tet_p2, energy=loops_tet.energy_cells_tet_p2,
-        motion=loops_tet.assemble_motion_cells_tet_p2, motion_nh=None, fields=loops_tet.cell_fields_tet_p2,
+        motion=loops_tet.assemble_motion_cells_tet_p2, motion_nh=assemble_motion_cells_nh_tet, fields=loops_tet.cell_fields_tet_p2,
         mass=assemble_mass_cells_tet, mass_reference=_frozen(mass_reference_tet(2)), min_J=loops_tet.min_J_tet_p2,
         saturation=assemble_saturation_cells_tet, sat_quadrature=quadrature_tet),
 )

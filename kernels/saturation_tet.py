@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .constants import BAD_GEOMETRY, NOT_FINITE, OK
+from .constants import BAD_GEOMETRY, N_PARAMS, NOT_FINITE, OK
 from .constitutive3d import f_state, make_ff_scratch, make_state, point_assemble, point_ff
 from .element_tet import (N_DOF_TET, N_DOF_TET_P2, N_U_TET_P2, _all_finite, deformation_tet, geometry_tet,
                           p1_grads_tet, p2_grads_tet, rule_tet)
@@ -36,7 +36,7 @@ def make_scratch_sat_tet():
     """Work arrays of ``saturation_point3d`` / ``saturation_cell_tet``, as a tuple."""
     return (make_state(), make_ff_scratch(), np.zeros(3), np.empty(12), np.empty((12, 12)), np.empty(12),
             np.empty((12, 12)), np.empty(12), np.empty((3, 3)), np.empty(9), np.empty(3), np.empty((10, 3)),
-            np.empty((10, 3)), np.empty((12, N_DOF_TET_P2)))
+            np.empty((10, 3)), np.empty((12, N_DOF_TET_P2)), np.zeros(N_PARAMS))
 
 
 @njit(cache=True)
@@ -44,7 +44,8 @@ def saturation_point3d(x, g, H0, law, chi0, Ms, order, SS, grad, hess):
     """-J Φ(|H|) at F (x flattened row-major) and g, gradient (12,) and, if order >= 2, Hessian
     (12, 12). Returns (e, status): NONPOSITIVE_J2 / NOT_FINITE from ``f_state``."""
     S, SF, m0, df, d2f, dJ, _, ds = SS[0], SS[1], SS[2], SS[3], SS[4], SS[5], SS[6], SS[7]
-    st, J, _W = f_state(x, 0.0, 0.0, m0, False, order, S)
+    # no elastic part (sW = 0): the parameter row is not read, a zero row stands in
+    st, J, _W = f_state(x, SS[14], 0.0, m0, False, order, S)
     if st != OK:
         return np.nan, st
     f = point_assemble(g, H0, -2.0, 0.0, J, 0.0, False, order, S, df, d2f)
