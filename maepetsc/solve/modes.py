@@ -402,7 +402,7 @@ def _imag_rel(z: complex) -> float:
 
 def vertex_displacements(case, raw) -> np.ndarray:
     """(n_vertices, dim) vertex displacements of a raw dof vector (2D: x, z; 3D: x, y, z)."""
-    nv, d = case.spaces.n_vertices, int(getattr(case.spaces, "dim", 2))
+    nv, d = case.spaces.n_vertices, case.spaces.dim
     return raw[:d * nv].reshape(nv, d)
 
 

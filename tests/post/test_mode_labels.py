@@ -5,7 +5,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh as mesh2d, mesh3d
+from maepetsc.fem import generate2d, generate3d
 from maepetsc.solve import modes
 
 L, A, B = 0.06, 0.005, 0.01
@@ -15,7 +15,7 @@ def _case(mesh):
     nv = mesh.n_vertices
     beam = np.zeros(nv, dtype=bool)
     beam[np.unique(mesh.cells[mesh.region == 0])] = True
-    return SimpleNamespace(mesh=mesh, spaces=SimpleNamespace(n_vertices=nv, dim=getattr(mesh, "dim", 2),
+    return SimpleNamespace(mesh=mesh, spaces=SimpleNamespace(n_vertices=nv, dim=mesh.dim,
                                                              beam_vertex=beam),
                            scales=SimpleNamespace(ell_m=2 * A))
 
@@ -23,9 +23,9 @@ def _case(mesh):
 @pytest.fixture(scope="module", params=[2, 3], ids=["2D", "3D"])
 def case(request):
     if request.param == 2:
-        m = mesh2d.cantilever_mesh(L=L, a=A, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=1.25e-3)
+        m = generate2d.cantilever_mesh(L=L, a=A, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=1.25e-3)
     else:
-        m = mesh3d.cantilever_mesh3d(L=L, a=A, b=B, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=2.5e-3, h_far=0.01)
+        m = generate3d.cantilever_mesh3d(L=L, a=A, b=B, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=2.5e-3, h_far=0.01)
     return _case(m)
 
 
@@ -97,7 +97,7 @@ def test_axes_follow_the_deformed_centre_line(case):
 
 def test_3d_sideways_motion_is_lateral():
     """3D (whole model): motion along y is 'lateral', not bending or axial."""
-    m3 = mesh3d.cantilever_mesh3d(L=L, a=A, b=B, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=2.5e-3, h_far=0.01,
+    m3 = generate3d.cantilever_mesh3d(L=L, a=A, b=B, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=2.5e-3, h_far=0.01,
                                   symmetry="none")
     case = _case(m3)
     eq = _raw(case, np.zeros((case.spaces.n_vertices, 3)))

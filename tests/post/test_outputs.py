@@ -6,7 +6,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh as mesh2d, mesh3d
+from maepetsc.fem import generate2d, generate3d
 from maepetsc.post import output, shapes
 
 L, A = 0.06, 0.005
@@ -14,12 +14,12 @@ L, A = 0.06, 0.005
 
 @pytest.fixture(scope="module")
 def m2():
-    return mesh2d.cantilever_mesh(L=L, a=A, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=1.25e-3)
+    return generate2d.cantilever_mesh(L=L, a=A, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=1.25e-3)
 
 
 @pytest.fixture(scope="module")
 def m3():
-    return mesh3d.cantilever_mesh3d(L=L, a=A, b=0.01, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=2.5e-3, h_far=0.01)
+    return generate3d.cantilever_mesh3d(L=L, a=A, b=0.01, d_left=0.02, d_right=0.02, d_z=0.03, h_beam=2.5e-3, h_far=0.01)
 
 
 def read_pvd(path):

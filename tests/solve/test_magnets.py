@@ -7,13 +7,14 @@ import json
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import meshio_io, mesh as meshmod
 from maepetsc.model import config
 from maepetsc.post import maxwell
 from maepetsc.solve import quantities
 from tests.helpers import one_line, run_cli, serial_only
 from tests.solve.helpers import PETSc, cfg, solved_case
 from tests.solve.magnet_meshes import mirrored_cantilever, two_discs
+from tests.helpers import assert_partitioned
 
 R0 = 0.01        # magnet disc radius, m
 MR = 30e3
@@ -21,7 +22,7 @@ MR = 30e3
 
 def user_mesh_case(mesh, path, **kw):
     """The rigid case of ``mesh`` written to ``path`` and read back as a user mesh (unit m)."""
-    meshmod.write_mesh(mesh, path)
+    meshio_io.write_mesh(mesh, path)
     c = config.validate({"rigid": True, "mesh": str(path), "mesh_unit": "m", "far_field": "kelvin",
                          "H0": 0.0, "gravity": False, **kw})
     case = solved_case(c)
@@ -37,7 +38,7 @@ def disc_errors(h, h_far, tmp_path):
                                magnet=[{"group": "magnet", "Mr_A_per_m": MR, "angle_deg": 0.0}])
     _, cell = quantities.fields(case, raw)
     mag = case.mesh.region == meshmod.MAGNET
-    area = case.mesh.cell_areas()
+    area = case.mesh.cell_measures()
     H = (cell["H_A_per_m"][mag] * area[mag, None]).sum(0) / area[mag].sum()
     sc, sp = case.scales, case.spaces
     psi = raw[sp.psi_offset:sp.psi_offset + sp.n_vertices] * sc.ell_m * sc.H_A_per_m
@@ -62,6 +63,27 @@ def test_remanent_disc_magnet_is_a_2d_dipole(tmp_path):
     assert e1[2] > 0.05, e1                  # a 1/r^2 potential is far off
 
 
+def test_soft_pole_piece_disc_in_a_uniform_field(tmp_path):
+    """A soft pole piece ([[magnet]] chi0 = 3.27, no remanence) as the disc of radius R0 in H0 = 20 kA/m
+    (vertical), the Kelvin far field, a small non-magnetic 'beam' beside it: its mean interior H is
+    the circular cylinder's 2 H0 / (2 + chi0) (measured 1.9e-5 of H0 at h = R0/8, asserted 1e-4). The
+    magnet's chi0 set to 0 (negative control) leaves H0 inside: 62 % of H0 off."""
+    m = two_discs((1.4 * R0, 0.0), 0.2 * R0, (0.0, 0.0), R0, 2 * R0, R0 / 8, R0 / 5)
+    H0 = 20e3
+    err = {}
+    for chi in (3.27, 0.0):
+        case, raw = user_mesh_case(m, tmp_path / "pole.msh", chi0=0.0, Mr=0.0, H0=H0,
+                                   magnet=[{"group": "magnet", "chi0": chi}])
+        _, cell = quantities.fields(case, raw)
+        mag = case.mesh.region == meshmod.MAGNET
+        area = case.mesh.cell_measures()
+        H = (cell["H_A_per_m"][mag] * area[mag, None]).sum(0) / area[mag].sum()
+        err[chi] = np.abs(H - [0.0, 2 * H0 / (2 + 3.27)]).max() / H0
+        case.destroy()
+    print("soft pole piece: error / H0", err)
+    assert err[3.27] < 1e-4 and err[0.0] > 0.5, err
+
+
 # ---------------------------------------------------------------- a soft beam next to magnets
 
 SOFT = dict(sample=1, Mr=0.0, chi0=3.27, H0=0.0, gravity=False)
@@ -76,7 +98,7 @@ def mirrored_tips(tmp_path, top, bottom, h=1.0):
     m = mirrored_cantilever(0.06, 0.005, (0.03, 0.03, 0.03),
                             (0.050, (a / 2 + GAP) * 1e-3, 0.060, (a / 2 + GAP + 5.0) * 1e-3), h * 1e-3, 3e-3)
     f = tmp_path / "mirrored.msh"
-    meshmod.write_mesh(m, f)
+    meshio_io.write_mesh(m, f)
     mags = [{"group": "top", "Mr_A_per_m": top[0], "chi0": top[1], "angle_deg": -90.0},
             {"group": "bottom", "Mr_A_per_m": bottom[0], "chi0": bottom[1], "angle_deg": 90.0}]
     c = config.validate({**SOFT, "mesh": str(f), "magnet": mags})
@@ -100,20 +122,37 @@ def test_mirror_symmetric_magnets_do_not_deflect(tmp_path):
 
 
 def test_soft_beam_deflects_towards_a_built_in_magnet():
-    """Generated mesh, a 10 x 5 mm magnet below (then above) the tip, gap 3 mm: measured -0.3562 and
-    +0.3562 mm. A beam without susceptibility (negative control) moves by 7e-5 of that: the
-    discrete field's pull on a body of vacuum (discretisation error, P1 displacement)."""
+    """Generated mesh, a 10 x 5 mm magnet (its cells' area and centroid) below (then above) the tip,
+    gap 3 mm: measured -0.3562 and
+    +0.3562 mm, the mirror images to the generated meshes' asymmetry (measured 6.7e-5 of the tip, asserted
+    2e-4). A beam without susceptibility (negative control) moves by 7e-5 of that: the discrete
+    field's pull on a body of vacuum (discretisation error, P1 displacement). The pull on a linear soft
+    body goes with the square of the magnet's field: halving Mr quarters the tip, up to the
+    deflection's change of the gap (measured tip(Mr) / tip(Mr/2) = 4.44, asserted 4.1 - 4.8)."""
     tips = {}
     for side in (-1, 1):
         mag = [{"center_mm": [55.0, side * (2.5 + GAP + 2.5)], "size_mm": [10.0, 5.0], "Mr_A_per_m": MAG_MR,
                 "angle_deg": side * 90.0}]
         for chi0 in (3.27, 0.0):
             case = solved_case(cfg(**dict(SOFT, chi0=chi0), magnet=mag))
-            assert np.count_nonzero(case.mesh.region == meshmod.MAGNET) > 20
+            inside = case.mesh.region == meshmod.MAGNET
+            assert np.count_nonzero(inside) > 20
+            # the magnet is the 10 x 5 mm rectangle about its centre
+            area = case.mesh.cell_measures()[inside]
+            centroid = (case.mesh.points[case.mesh.cells[inside]].mean(axis=1) * area[:, None]).sum(0) / area.sum()
+            assert area.sum() == pytest.approx(50e-6, rel=1e-9)
+            assert centroid == pytest.approx(np.array(mag[0]["center_mm"]) * 1e-3, abs=1e-9)
             tips[side, chi0] = quantities.state_summary(case, case.X).tip_uz_mm
             case.destroy()
+    half = [{"center_mm": [55.0, -(2.5 + GAP + 2.5)], "size_mm": [10.0, 5.0], "Mr_A_per_m": MAG_MR / 2,
+             "angle_deg": -90.0}]
+    case = solved_case(cfg(**SOFT, magnet=half))
+    tip_half = quantities.state_summary(case, case.X).tip_uz_mm
+    case.destroy()
     assert tips[-1, 3.27] < -0.1 and tips[1, 3.27] > 0.1, tips
+    assert abs(tips[-1, 3.27] + tips[1, 3.27]) < 2e-4 * abs(tips[1, 3.27]), tips
     assert abs(tips[-1, 0.0]) < 2e-4 * abs(tips[-1, 3.27]) and abs(tips[1, 0.0]) < 2e-4 * abs(tips[1, 3.27]), tips
+    assert 4.1 < tips[-1, 3.27] / tip_half < 4.8, (tips, tip_half)
 
 
 # ---------------------------------------------------------------- force on a soft disc
@@ -185,6 +224,7 @@ def test_magnet_one_and_two_ranks_agree(comm):
     mag = [{"center_mm": [55.0, -10.0], "size_mm": [10.0, 5.0], "Mr_A_per_m": 30e3, "angle_deg": 90.0}]
     c = cfg(sample=4, H0=10e3, gravity=False, magnet=mag)
     world = solved_case(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_ = solved_case(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     a = quantities.state_summary(world, world.X).as_dict()
     b = quantities.state_summary(self_, self_.X).as_dict()
@@ -228,7 +268,7 @@ def test_bad_magnets(extra, magnets, message):
 
 def test_bad_magnet_in_a_user_mesh(tmp_path):
     f = tmp_path / "m.msh"
-    meshmod.write_mesh(two_discs((0.0, 0.0), RB, (D, 0.0), RB, 0.04, RB / 2, 0.01), f)
+    meshio_io.write_mesh(two_discs((0.0, 0.0), RB, (D, 0.0), RB, 0.04, RB / 2, 0.01), f)
     for mags, message in (([{"group": "magnet", "center_mm": [0, 0]}], "center_mm/size_mm are not used"),
                           ([{"group": "beam"}], "is the beam, the air"),
                           ([{"group": "magnet"}, {"group": "magnet"}], "named by two magnets")):
@@ -245,7 +285,7 @@ def test_bad_magnet_on_the_command_line(tmp_path, n):
     p, _ = run_cli(["solve", str(bad)], n=n)
     assert p.returncode == 2 and "touches or overlaps the beam" in one_line(p.stderr), p.stderr
     f = tmp_path / "m.msh"
-    meshmod.write_mesh(two_discs((0.0, 0.0), RB, (D, 0.0), RB, 0.04, RB / 2, 0.01), f)
+    meshio_io.write_mesh(two_discs((0.0, 0.0), RB, (D, 0.0), RB, 0.04, RB / 2, 0.01), f)
     missing = tmp_path / "missing.toml"
     missing.write_text(f'rigid = true\nmesh = "{f}"\n[[magnet]]\ngroup = "N52"\n')
     p, _ = run_cli(["solve", str(missing)], n=n)

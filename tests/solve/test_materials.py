@@ -2,10 +2,11 @@
 import numpy as np
 import pytest
 
-from maepetsc.fem import mesh as meshmod
+from maepetsc.fem import meshio_io, mesh as meshmod
 from maepetsc.model import config, materials
 from maepetsc.solve import quantities
 from tests.solve.helpers import PETSc, solved_case
+from tests.helpers import assert_partitioned
 
 # the common actuator: MAE (sample 4 formula) on pure silicone (the matrix: G0, no filler), no field;
 # densities scaled down to keep the sag in the linear range
@@ -82,7 +83,7 @@ def test_regions_with_the_kelvin_far_field():
                                               "params": "fitted"}]))
     ca, a = _summary(two)
     m = ca.mesh
-    r = np.hypot(m.points[m.outer_edges.ravel(), 0] - 30e-3, m.points[m.outer_edges.ravel(), 1])
+    r = np.hypot(m.points[m.facets["outer"].ravel(), 0] - 30e-3, m.points[m.facets["outer"].ravel(), 1])
     assert np.allclose(r, 40e-3, rtol=1e-9), (r.min(), r.max())
     cb, b = _summary(config.validate(base), mesh=ca.mesh)
     for k in ("tip_ux_mm", "tip_uz_mm", "energy_J_per_m"):
@@ -110,10 +111,10 @@ def test_user_mesh_groups_map_to_materials(tmp_path):
     ca, a = _summary(box_cfg)
     m = ca.mesh
     top = (m.region == meshmod.BEAM) & (m.points[m.cells].mean(axis=1)[:, 1] > 0)
-    grouped = meshmod.Mesh(m.points, m.cells, m.region, m.outer_edges, top.astype(np.int8), ("beam", "beam_2"))
+    grouped = meshmod.Mesh(m.points, m.cells, m.region, m.facets, top.astype(np.int8), ("beam", "beam_2"))
     path = tmp_path / "bilayer.msh"
-    meshmod.write_mesh(grouped, path)
-    back = meshmod.read_mesh(path)
+    meshio_io.write_mesh(grouped, path)
+    back = meshio_io.read_mesh(path)
     assert back.group_names == ("beam", "beam_2") and np.array_equal(back.beam_group, grouped.beam_group)
     reg = [dict(BILAYER[0], group="beam_2")]
     reg[0].pop("z_mm")
@@ -137,6 +138,7 @@ def test_layered_beam_one_and_two_ranks_agree(comm):
     c = config.validate(dict(sample=4, H0=20e3, h_beam=1.25, box=[20.0, 20.0, 30.0], path_h_beam=0.0,
                              region=[{"z_mm": [-2.5, 0.0], "G": 4e5, "Mr": 0.0, "chi0": 0.0, "rho": 1100.0}]))
     world, a = _summary(c)
+    assert_partitioned(world.asm.cell_part, comm, beam=world.mesh.region == 0)
     self_, b = _summary(c, comm=PETSc.COMM_SELF, mesh=world.mesh)
     for k in ("tip_ux_mm", "tip_uz_mm"):
         assert abs(a[k] / b[k] - 1) < 1e-8, (k, a[k], b[k], comm.size)

@@ -172,7 +172,7 @@ def test_box_magnet_field_in_3d_is_the_analytic_one():
     fe = np.array(quantities.body_means(c, raw)["H_mean_body_A_per_m"])
     m = c.mesh
     beam = m.region == 0
-    vol = m.cell_volumes()[beam]
+    vol = m.cell_measures()[beam]
     cen = m.points[m.cells[beam]].mean(axis=1)
 
     def mean(width_m):
