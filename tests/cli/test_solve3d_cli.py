@@ -42,7 +42,7 @@ def test_3d_json_and_vtu(solved3d):
     assert m.points[:, 1].min() >= -1e-9 and m.points[:, 0].max() == pytest.approx(80.0)   # mm, half model
     for k in ("H_A_per_m", "B_T", "J", "E_xx", "E_xz", "region"):
         assert k in m.cell_data, k
-    assert set(os.listdir(d / "out")) == {"fields.vtu", "result.json", "top_surface.csv"}
+    assert set(os.listdir(d / "out")) == {"fields.vtu", "result.json", "top_surface.csv", "shape.png", "shape.pdf"}
 
 
 @serial_only
