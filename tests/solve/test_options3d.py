@@ -10,6 +10,7 @@ from petsc4py import PETSc
 from maepetsc.model import config as cfgmod
 from maepetsc.solve import loadpath, quantities
 from maepetsc.solve.problem import Cantilever
+from tests.helpers import assert_partitioned
 from tests.solve.helpers import assembled_taylor_orders
 
 # a coarse 3D case (P1 u: fast Taylor tests)
@@ -19,8 +20,8 @@ SEGMENTS = [{"x_mm": [0.0, 9.0], "angle_deg": 60.0}, {"x_mm": [9.0, 20.0], "angl
 LAYER = [{"z_mm": [-2.0, 0.0], "x_mm": [4.0, 20.0], "G": 5e5, "chi0": 0.5, "rho": 1200.0}]
 
 
-def _case(**kw):
-    return Cantilever(cfgmod.validate({**COARSE, **kw}), PETSc)
+def _case(comm=None, **kw):
+    return Cantilever(cfgmod.validate({**COARSE, **kw}), PETSc, comm=comm)
 
 
 @pytest.mark.parametrize("u_degree, air", [(1, "extension"), (2, "extension"), (1, "paper")])
@@ -185,6 +186,27 @@ def test_box_magnet_field_in_3d_is_the_analytic_one():
     print("box magnet: FE", fe, "analytic", exact, "rel. error (x, z)", err)
     assert err.max() < 0.012, (fe, exact)
     assert np.abs(wide - exact)[2] > 10 * 0.012 * abs(exact[2])
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("opts", [{"remanence": SEGMENTS, "region": LAYER, "magnet": MAGNETS},
+                                  {"remanence": SEGMENTS, "ms_law": "froehlich", "Ms": 3e5, "u_degree": 2}],
+                         ids=["segments-region-magnets", "froehlich-P2"])
+def test_3d_options_on_one_and_two_ranks(comm, opts):
+    """Segments, a region and two magnets (P1), and Froehlich with segments (P2), solved at
+    H0 = -30 kA/m on all ranks and on each rank alone: the same raw solution to 1e-8."""
+    raws = []
+    for pc in (PETSc.COMM_WORLD, PETSc.COMM_SELF):
+        c = _case(comm=pc, **opts)
+        if pc is PETSc.COMM_WORLD:
+            assert_partitioned(c.asm.cell_part, comm, beam=c.mesh.region == 0)
+        loadpath.run_branches(c, loadpath.branches_of([-30e3]))
+        raws.append(quantities.gather_raw(c, c.X))
+        c.destroy()
+    scale = np.abs(raws[1]).max()
+    diff = np.abs(raws[0] - raws[1]).max() / scale
+    print("1 vs", comm.size, "ranks: max raw difference / max raw", diff)
+    assert scale > 0 and diff < 1e-8
 
 
 @pytest.mark.slow
