@@ -2,7 +2,8 @@
 kernel.
 
 The meshes (:class:`maepetsc.fem.mesh.Mesh`, dim 3) are conforming and positively oriented, in
-metres, columns ``(x, y, z)``, each cell beam (0) or air (1), with the facet groups
+metres, columns ``(x, y, z)``, each cell beam (0), air (1) or magnet (2, the boxes of
+:func:`cantilever_mesh3d`'s ``magnets``, volume groups ``magnet_0``, ...), with the facet groups
 ``'clamp'`` (the beam's face x = 0; an interior face: as in 2D, the holder x <= 0 is air, held at
 u = 0), ``'symmetry'`` (the plane y = 0 of a half model; empty with ``symmetry = 'none'``) and
 ``'outer'`` (the rest of the air box's boundary).
@@ -24,7 +25,8 @@ import math
 import numpy as np
 
 from maepetsc.fem.gmshmodel import check_positive, gmsh_model
-from maepetsc.fem.mesh import AIR, BEAM, CLAMP, OUTER, SYMMETRY, SYMMETRY_CHOICES, Mesh, orient
+from maepetsc.fem.mesh import AIR, BEAM, CLAMP, MAGNET, OUTER, SYMMETRY, SYMMETRY_CHOICES, Mesh, orient
+from maepetsc.model.magnets import group_name
 
 _GMSH_3D_OPTIONS = {"Mesh.Algorithm3D": 1, "Mesh.MaxNumThreads3D": 1, "Mesh.Optimize": 1, "Mesh.OptimizeNetgen": 1,
                     "Mesh.HighOrderOptimize": 0, "Mesh.SecondOrderLinear": 0}
@@ -35,16 +37,19 @@ def _bbox_on(gmsh, dim, tag, axis, value, tol):
     return abs(b[axis] - value) < tol and abs(b[axis + 3] - value) < tol
 
 
-def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: str, geometry: dict) -> Mesh:
-    """The current gmsh model's tetrahedra and the facets of ``groups`` (name -> surface tags)."""
+def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: str, geometry: dict,
+               magnet_vols=()) -> Mesh:
+    """The current gmsh model's tetrahedra and the facets of ``groups`` (name -> surface tags);
+    ``magnet_vols``: the volume tag of each magnet."""
     tags, coords, _ = gmsh.model.mesh.getNodes()
     tags = np.asarray(tags, np.int64)
     X = np.zeros((int(tags.max()) + 1, 3))
     X[tags] = np.asarray(coords).reshape(-1, 3)
     etype = 4 if order == 1 else 11
     ftype = 2 if order == 1 else 9
-    cells, region = [], []
-    for flag, vols in ((BEAM, body_vols), (AIR, air_vols)):
+    cells, region, magnet = [], [], []
+    parts = [(BEAM, body_vols, -1), (AIR, air_vols, -1)] + [(MAGNET, [v], k) for k, v in enumerate(magnet_vols)]
+    for flag, vols, k in parts:
         for v in vols:
             types, _, nodes = gmsh.model.mesh.getElements(3, v)
             for ty, nd in zip(types, nodes):
@@ -52,7 +57,8 @@ def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: st
                     raise RuntimeError(f"gmsh produced element type {ty} in a volume (expected {etype})")
                 cells.append(np.asarray(nd, np.int64).reshape(-1, 4 if order == 1 else 10))
                 region.append(np.full(len(cells[-1]), flag, np.int8))
-    cells, region = np.concatenate(cells), np.concatenate(region)
+                magnet.append(np.full(len(cells[-1]), k, np.int16))
+    cells, region, magnet = np.concatenate(cells), np.concatenate(region), np.concatenate(magnet)
     facets = {}
     for name, surfs in groups.items():
         tri = [np.zeros((0, 3), np.int64)]
@@ -74,8 +80,9 @@ def _extract3d(gmsh, body_vols, air_vols, groups: dict, order: int, symmetry: st
     facets = {k: new[v] for k, v in facets.items()}
     if any((f < 0).any() for f in facets.values()):
         raise RuntimeError("gmsh: boundary facets on nodes no tetrahedron uses")
-    return Mesh(pts, c[:, :4], region, facets, edge_nodes=c[:, 4:] if order == 2 else None, symmetry=symmetry,
-                geometry=geometry)
+    return Mesh(pts, c[:, :4], region, facets, magnet=magnet,
+                magnet_names=tuple(group_name(k) for k in range(len(magnet_vols))),
+                edge_nodes=c[:, 4:] if order == 2 else None, symmetry=symmetry, geometry=geometry)
 
 
 def _generate3d(gmsh, size_expr: str, h_far: float, order: int):
@@ -101,26 +108,36 @@ def _check_options(symmetry, order, h_small, h_far, grading):
         raise ValueError(f"h_far must be >= the body's element size {h_small!r}, got {h_far!r}")
 
 
-def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol, marks=()):
-    """Fragment the air box with the body (and the points and curves ``marks``, (dim, tag),
-    which become mesh vertices and edges); the body's and the air's volumes, and the surface
-    groups 'symmetry' (y = 0) and 'outer' (the other box faces)."""
+def _fragment_and_classify(gmsh, body, air_box, box_bounds, symmetry, tol, marks=(), solids=()):
+    """Fragment the air box with the body (a volume tag, or a list of the tags of its pieces),
+    the volumes ``solids`` (magnets, each one volume) and the points and curves ``marks``,
+    (dim, tag), which become mesh vertices and edges; the body's and the air's volumes, the
+    surface groups 'symmetry' (y = 0) and 'outer' (the other box faces), the body's faces and the
+    solids' volumes."""
     occ = gmsh.model.occ
-    _, children = occ.fragment([(3, air_box)], [(3, body), *marks])
+    pieces = [body] if isinstance(body, int) else list(body)
+    nb = len(pieces)
+    _, children = occ.fragment([(3, air_box)], [(3, p) for p in pieces] + [(3, v) for v in solids] + list(marks))
     occ.synchronize()
-    body_vols = sorted({t for d, t in children[1] if d == 3})
-    air_vols = sorted({t for d, t in children[0] if d == 3} - set(body_vols))
-    if len(body_vols) != 1 or len(air_vols) != 1:
+    body_vols = sorted({t for ch in children[1:1 + nb] for d, t in ch if d == 3})
+    solid_vols = [[t for d, t in ch if d == 3] for ch in children[1 + nb:1 + nb + len(solids)]]
+    if any(len(v) != 1 for v in solid_vols):
+        raise RuntimeError(f"gmsh: fragmenting the air box split a magnet: volumes {solid_vols}")
+    solid_vols = [v[0] for v in solid_vols]
+    air_vols = sorted({t for d, t in children[0] if d == 3} - set(body_vols) - set(solid_vols))
+    if len(body_vols) != len(pieces) or len(air_vols) != 1:
         raise RuntimeError(f"gmsh: fragmenting the air box gave volumes {body_vols} (body), {air_vols} (air)")
     air_faces = [t for d, t in gmsh.model.getBoundary([(3, air_vols[0])], oriented=False) if d == 2]
-    body_faces = [t for d, t in gmsh.model.getBoundary([(3, body_vols[0])], oriented=False) if d == 2]
+    body_faces = [t for d, t in gmsh.model.getBoundary([(3, v) for v in body_vols], combined=True,
+                                                       oriented=False) if d == 2]
+    solid_faces = [t for v in solid_vols for d, t in gmsh.model.getBoundary([(3, v)], oriented=False) if d == 2]
     sym, outer = [], []
-    for s in set(air_faces) | set(body_faces):
+    for s in set(air_faces) | set(body_faces) | set(solid_faces):
         if symmetry == "y0" and _bbox_on(gmsh, 2, s, 1, 0.0, tol):
             sym.append(s)
         elif any(_bbox_on(gmsh, 2, s, ax, v, tol) for ax, v in box_bounds):
             outer.append(s)
-    return body_vols, air_vols, sorted(sym), sorted(outer), body_faces
+    return body_vols, air_vols, sorted(sym), sorted(outer), body_faces, solid_vols
 
 
 def _rounded_bar(occ, L, a, b, r):
@@ -153,10 +170,26 @@ def _rounded_bar(occ, L, a, b, r):
     return [t for d, t in out if d == 3][0]
 
 
+def _split_bar(occ, beam, L, a, b, x_lines, z_lines):
+    """The pieces of the beam volume cut by the planes x = const (``x_lines``, in (0, L)) and
+    z = const (``z_lines``, in (-a/2, a/2)): the volume tags of beam ∩ slab per slab."""
+    pad = max(L, a, b)
+    xs = [-pad] + sorted(x_lines) + [L + pad]
+    zs = [-pad] + sorted(z_lines) + [pad]
+    pieces = []
+    for x0, x1 in zip(xs, xs[1:]):
+        for z0, z1 in zip(zs, zs[1:]):
+            slab = occ.addBox(x0, -pad, z0, x1 - x0, 2 * pad, z1 - z0)
+            out, _ = occ.intersect(occ.copy([(3, beam)]), [(3, slab)])
+            pieces += [t for d, t in out if d == 3]
+    occ.remove([(3, beam)], recursive=True)
+    return pieces
+
+
 def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner_radius: float = 0.002,
                       d_left: float = 0.24, d_right: float = 0.24, d_z: float = 0.36, d_y: float | None = None,
                       h_beam: float = 1e-3, h_far: float | None = None, grading: float = 0.25,
-                      symmetry: str = "y0", order: int = 1) -> Mesh:
+                      symmetry: str = "y0", order: int = 1, x_lines=(), z_lines=(), magnets=()) -> Mesh:
     """Tetrahedral mesh of the beam (edges along x rounded) in the air box.
 
     The beam ``[0, L] x [-b/2, b/2] x [-a/2, a/2]`` (OpenCASCADE: its section with the corners
@@ -165,7 +198,12 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
     the beam's surface. The holder ``x <= 0`` is air (no group of its own, as in 2D).
 
     The tip, the centre ``(L, 0, 0)`` of the end face, is a vertex; so are the top centre line
-    ``y = 0, z = a/2``'s nodes (a mesh line).
+    ``y = 0, z = a/2``'s nodes (a mesh line). ``x_lines`` / ``z_lines`` (m): interior planes
+    x = const in (0, L), z = const in (-a/2, a/2) of the beam that are mesh faces (boundaries of
+    remanence segments and material regions; with any, the mid plane z = 0 too, as in 2D).
+    ``magnets`` (m): boxes ``(x0, z0, x1, z1, width)``, ``[x0, x1] x [-width/2, width/2] x [z0, z1]``
+    in the air (region ``MAGNET``, volume groups ``magnet_0``, ...; cells of size
+    ``max(h_beam, smallest side / 2)`` growing with the same slope outside).
 
     Sizes: ``h_beam`` in the beam and on its surface, growing in the air linearly with the
     distance from the beam's (sharp) box with slope ``grading`` up to ``h_far`` (default
@@ -205,28 +243,48 @@ def cantilever_mesh3d(L: float = 0.06, a: float = 0.005, b: float = 0.01, corner
         if symmetry == "y0":
             half = occ.addBox(-1.0 * L, 0.0, -a, 3.0 * L, b, 2 * a)
             (_, beam), = occ.intersect([(3, beam)], [(3, half)])[0]
+        if len(x_lines) or len(z_lines):
+            tl = 1e-9 * L
+            zl = sorted({float(z) for z in list(z_lines) + [0.0] if -a / 2 + tl < z < a / 2 - tl})
+            beam = _split_bar(occ, beam, L, a, b, [float(x) for x in x_lines if tl < x < L - tl], zl)
         box = occ.addBox(-d_left, y0, -d_z, L + d_left + d_right, d_y - y0, 2 * d_z)
+        mags = []
+        for x0, z0, x1, z1, w in magnets:
+            if not (-d_left < x0 < x1 < L + d_right and -d_z < z0 < z1 < d_z and 0 < w / 2 < d_y):
+                raise ValueError(f"magnet box {(x0, z0, x1, z1, w)!r} m is not inside the air box")
+            mags.append(occ.addBox(x0, 0.0 if symmetry == "y0" else -w / 2, z0, x1 - x0,
+                                   w / 2 if symmetry == "y0" else w, z1 - z0))
         bounds = [(0, -d_left), (0, L + d_right), (1, -d_y), (1, d_y), (2, -d_z), (2, d_z)]
         # the tip (L, 0, 0) a vertex; the whole beam's top centre line y = 0 a mesh line (in a half
         # model it is the edge of the symmetry plane already)
         marks = [(0, occ.addPoint(L, 0.0, 0.0))]
         if symmetry == "none":
             marks.append((1, occ.addLine(occ.addPoint(0.0, 0.0, a / 2), occ.addPoint(L, 0.0, a / 2))))
-        body_vols, air_vols, sym, outer, beam_faces = _fragment_and_classify(gmsh, beam, box, bounds, symmetry, tol,
-                                                                             marks)
+        body_vols, air_vols, sym, outer, beam_faces, magnet_vols = _fragment_and_classify(
+            gmsh, beam, box, bounds, symmetry, tol, marks, mags)
         clamp = [s for s in beam_faces if _bbox_on(gmsh, 2, s, 0, 0.0, tol)]
-        if len(clamp) != 1:
-            raise RuntimeError(f"gmsh: the clamped face x = 0 is {len(clamp)} surfaces")
+        if not clamp:
+            raise RuntimeError("gmsh: the beam has no face x = 0")
         groups = {CLAMP: clamp, SYMMETRY: sym, OUTER: outer}
         gmsh.model.addPhysicalGroup(3, body_vols, name="beam")
         gmsh.model.addPhysicalGroup(3, air_vols, name="air")
+        for k, v in enumerate(magnet_vols):
+            gmsh.model.addPhysicalGroup(3, [v], name=group_name(k))
         for name, s in groups.items():
             if s:
                 gmsh.model.addPhysicalGroup(2, s, name=name)
         dist = (f"Sqrt(Max(0, Max(-x, x - {L!r}))^2 + Max(0, Abs(y) - {b / 2!r})^2 "
                 f"+ Max(0, Abs(z) - {a / 2!r})^2)")
-        _generate3d(gmsh, f"Min({h_far!r}, {h_beam!r} + {grading!r} * {dist})", h_far, order)
-        return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry, geometry)
+        size = f"{h_beam!r} + {grading!r} * {dist}"
+        for x0, z0, x1, z1, w in magnets:
+            hm = max(h_beam, 0.5 * min(x1 - x0, z1 - z0, w))
+            dm = (f"Sqrt(Max(0, Max(({x0!r}) - x, x - ({x1!r})))^2 + Max(0, Abs(y) - {w / 2!r})^2 "
+                  f"+ Max(0, Max(({z0!r}) - z, z - ({z1!r})))^2)")
+            size = f"Min({size}, {hm!r} + {grading!r} * {dm})"
+        _generate3d(gmsh, f"Min({h_far!r}, {size})", h_far, order)
+        if magnets:
+            geometry["magnets"] = [tuple(m) for m in magnets]
+        return _extract3d(gmsh, body_vols, air_vols, groups, order, symmetry, geometry, magnet_vols)
 
 
 def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None = None,
@@ -255,7 +313,7 @@ def sphere_mesh3d(R: float = 0.01, half_box: float = 0.1, h_sphere: float | None
             (_, ball), = occ.intersect([(3, ball)], [(3, half)])[0]
         box = occ.addBox(-s, y0, -s, 2 * s, s - y0, 2 * s)
         bounds = [(ax, v) for ax in range(3) for v in (-s, s)]
-        body_vols, air_vols, sym, outer, _ = _fragment_and_classify(gmsh, ball, box, bounds, symmetry, 0.01 * R)
+        body_vols, air_vols, sym, outer, _, _ = _fragment_and_classify(gmsh, ball, box, bounds, symmetry, 0.01 * R)
         groups = {SYMMETRY: sym, OUTER: outer}
         gmsh.model.addPhysicalGroup(3, body_vols, name="beam")
         gmsh.model.addPhysicalGroup(3, air_vols, name="air")

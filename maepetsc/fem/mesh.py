@@ -8,7 +8,7 @@ maepetsc reads it. Built by :mod:`maepetsc.fem.generate2d` / :mod:`maepetsc.fem.
 - ``dim`` is the number of coordinate columns: 2 (``(x, z)``, triangles) or 3 (``(x, y, z)``,
   tetrahedra); ``cells`` have ``dim + 1`` vertices, the facets ``dim`` (edges in 2D, triangles in 3D).
 - Each cell is flagged beam (0), air (1) or magnet (2, a fixed magnetic body:
-  :mod:`maepetsc.model.magnets`; 2D only).
+  :mod:`maepetsc.model.magnets`; generated 2D and 3D meshes, 2D mesh files).
 - Named facet groups (``facets``): ``'outer'`` the outer boundary of the air (u = 0, psi = 0);
   in 3D also ``'clamp'`` (the beam's face x = 0, an interior face: the holder x <= 0 is air) and
   ``'symmetry'`` (the plane y = 0 of a half model; empty for a whole model and in 2D).
@@ -174,7 +174,7 @@ class Mesh:
         h = self.edge_lengths()
         q = self.quality()
         return (f"{self.n_vertices} vertices, {len(self.points)} nodes, {self.n_cells} tets ({nb} beam, "
-                f"{self.n_cells - nb} air), facets " + ", ".join(f"{g} {len(f)}" for g, f in self.facets.items())
+                f"{self.n_cells - nb - nm} air{f', {nm} magnet' if nm else ''}), facets " + ", ".join(f"{g} {len(f)}" for g, f in self.facets.items())
                 + f", h in [{h.min():.3g}, {h.max():.3g}] m, radius ratio min {q.min():.3f} mean {q.mean():.3f}")
 
 

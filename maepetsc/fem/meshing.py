@@ -65,7 +65,10 @@ def _build3d(spec: MeshSpec):
         d_left, d_right, d_z = spec.box_m
         m = generate3d.cantilever_mesh3d(L=beam.L_m, a=beam.a_m, b=spec.width_m, corner_radius=spec.corner_radius_m,
                                          d_left=d_left, d_right=d_right, d_z=d_z, h_beam=spec.h_beam_m,
-                                         h_far=spec.h_far_m, symmetry=spec.symmetry, order=1)
+                                         h_far=spec.h_far_m, symmetry=spec.symmetry, order=1,
+                                         x_lines=[x * 1e-3 for x in beam.x_lines_mm],
+                                         z_lines=[z * 1e-3 for z in beam.z_lines_mm],
+                                         magnets=[(*r, w) for r, w in zip(spec.magnets_m, spec.magnet_widths_m)])
         validate(m)
     if spec.write_to:
         meshio_io.write_mesh(m, spec.write_to)

@@ -156,7 +156,7 @@ def read_mesh(path: str | os.PathLike, dim: int | None = None, *, check: bool = 
 def write_mesh(mesh: Mesh, path: str | os.PathLike) -> None:
     """Write a first-order ``mesh`` as a gmsh 2.2 ASCII ``.msh`` file: the facet groups ('outer',
     tag 1; 3D: 'symmetry' 2 and 'clamp' 3 if not empty), then 'beam' and 'air' (2D tags 2, 3; 3D
-    4, 5), further beam groups, the magnets' groups.
+    4, 5), further beam groups, the magnets' groups (2D; a 3D mesh with magnets is refused).
 
     Coordinates are written as Python's shortest round-trip ``repr`` (2D: ``x z 0``), so
     :func:`read_mesh` returns identical arrays; gmsh opens the file as a discrete model.
@@ -164,6 +164,8 @@ def write_mesh(mesh: Mesh, path: str | os.PathLike) -> None:
     if mesh.order != 1:
         raise ValueError("write_mesh: first-order meshes only")
     d = mesh.dim
+    if d == 3 and mesh.magnet_names:
+        raise ValueError("write_mesh: a 3D mesh file has no magnet groups (the mesh has magnets)")
     ftags = _FACET_TAGS[d]
     written = [(g, t) for g, t in ftags.items() if g == OUTER or len(mesh.facets[g])]
     beam_tag = 1 + len(ftags)

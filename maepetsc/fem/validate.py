@@ -94,7 +94,8 @@ def _validate_triangles(mesh: Mesh, require_air: bool) -> None:
 
 
 def _validate_tets(mesh: Mesh, require_air: bool) -> None:
-    """Checks: finite coordinates, indices in range, region flags, beam and air (unless
+    """Checks: finite coordinates, indices in range, region flags in {0, 1, 2} (2 exactly where
+    ``magnet`` names a magnet), beam and air (unless
     ``require_air=False``) cells present,
     no degenerate (|V| <= 1e-12 h³) or inverted cells, no unused vertex, no face in more
     than two cells, every boundary face in exactly one of 'outer' and 'symmetry' and every
@@ -108,8 +109,11 @@ def _validate_tets(mesh: Mesh, require_air: bool) -> None:
     nv = mesh.n_vertices
     if C.min() < 0 or nv > len(P):
         raise ValueError("mesh: cell vertex indices outside the points")
-    if R.shape != (len(C),) or not np.isin(R, (BEAM, AIR)).all():
-        raise ValueError("mesh: region flags must be 0 (beam) or 1 (air), one per cell")
+    if R.shape != (len(C),) or not np.isin(R, (BEAM, AIR, MAGNET)).all():
+        raise ValueError("mesh: region flags must be 0 (beam), 1 (air) or 2 (magnet), one per cell")
+    if mesh.magnet.shape != R.shape or np.any((R == MAGNET) != (mesh.magnet >= 0)) \
+            or np.any(mesh.magnet >= len(mesh.magnet_names)):
+        raise ValueError("mesh: the magnet index of the cells does not match their region flags 2 (magnet)")
     if not (R == BEAM).any() or (require_air and not (R == AIR).any()):
         raise ValueError("mesh: needs beam and air cells")
     vol = mesh.cell_measures()

@@ -72,7 +72,7 @@ class Cantilever:
         self.rows = regions.CellRows(cfg, m.points[m.cells].mean(axis=1)[:, [0, -1]], m.region == BEAM,
                                      group=m.beam_group, group_names=m.group_names, function=remanence)
         self.cell_row = self.rows.cell_row
-        mag = m.magnet          # magnets exist in 2D only (3D meshes have none: all -1)
+        mag = m.magnet          # the magnet of each cell, -1 elsewhere
         n_mag = int(mag.max()) + 1 if m.n_cells else 0
         if n_mag > len(cfg.magnet or ()):
             raise ValueError(f"the mesh has {n_mag} magnet(s), the configuration {len(cfg.magnet or ())} "
