@@ -97,3 +97,66 @@ def elastica_tips(L_m, a_m, E_Pa, Mr_A_per_m, H0_A_per_m, phi_deg=90.0) -> list[
     ``H0_A_per_m`` (a list)."""
     EI = E_Pa * a_m ** 3 / 12.0
     return [elastica_tip(L_m, EI, MU0 * Mr_A_per_m * H * a_m, phi_deg) for H in np.atleast_1d(H0_A_per_m)]
+
+
+def _by_tip_angle(theta_L, phi, nodes):
+    """(k L^2, x/L, z/L) of the elastica whose tip angle is ``theta_L`` (rad) in a field at ``phi``:
+    the first integral theta'^2 / 2 = k (cos(phi - theta_L) - cos(phi - theta)) as quadratures over
+    w = phi - theta = w_L + (phi - w_L) v^2 (smooth in v; graded intervals towards v = 0, where the
+    integrand peaks over v ~ sqrt(w_L) when the tip is near the field)."""
+    t, wt = nodes
+    wL = phi - theta_L
+    span = phi - wL
+    v0 = min(0.5, math.sqrt(wL / phi))
+    edges = np.unique(np.concatenate([[0.0], v0 * 2.0 ** np.arange(0, 1 - math.log2(v0) if v0 < 1 else 1), [1.0]]))
+    edges = edges[edges <= 1.0]
+    a, b = edges[:-1, None], edges[1:, None]
+    v = (0.5 * (b - a) * (t + 1) + a).ravel()
+    dv = (0.5 * (b - a) * wt).ravel()
+    w = wL + span * v ** 2
+    g = span * v / np.sqrt(np.sin(0.5 * (w + wL)) * np.sin(0.5 * span * v ** 2))   # d sigma / dv, sigma = sqrt(k) s
+    sigma = np.sum(dv * g)
+    th = phi - w
+    return sigma ** 2, np.sum(dv * g * np.cos(th)) / sigma, np.sum(dv * g * np.sin(th)) / sigma
+
+
+def elastica_curve(theta_tip_rad, phi_deg: float = 90.0, n: int = 24):
+    """The elastica parametrised by its tip angle: arrays (load k L^2 = c L^2 / EI, tip x/L, tip z/L)
+    at each tip angle of ``theta_tip_rad`` in (0, phi) (``n``-point Gauss per graded interval)."""
+    phi = math.radians(phi_deg)
+    if not 0.0 < phi < math.pi:
+        raise ValueError(f"phi_deg = {phi_deg!r}: the field must point into (0, 180) degrees")
+    nodes = np.polynomial.legendre.leggauss(n)
+    out = np.array([_by_tip_angle(float(t), phi, nodes) for t in np.atleast_1d(theta_tip_rad)])
+    return out[:, 0], out[:, 1], out[:, 2]
+
+
+def elastica_at_loads(loads, phi_deg: float = 90.0):
+    """The elastica's tip at each dimensionless load k L^2 = mu0 Mr H0 A L^2 / EI of ``loads`` (>= 0):
+    arrays (tip angle, rad; x/L; z/L), by bisection of :func:`elastica_curve` on log(phi - theta_L)
+    (the load grows monotonically with the tip angle on the branch a load path follows)."""
+    phi = math.radians(phi_deg)
+    nodes = np.polynomial.legendre.leggauss(24)
+    res = []
+    for lam in np.atleast_1d(np.asarray(loads, dtype=float)):
+        if not lam >= 0.0:
+            raise ValueError(f"load {lam!r}: expected a finite load >= 0")
+        if lam == 0.0:
+            res.append((0.0, 1.0, 0.0))
+            continue
+        lo, hi = math.log(phi * 1e-15), math.log(phi)       # log of phi - theta_L: large load at lo
+        if _by_tip_angle(phi - math.exp(lo), phi, nodes)[0] < lam:
+            raise ValueError(f"elastica: load {lam:.3g} beyond the tip angle's resolution")
+        for _ in range(100):
+            mid = 0.5 * (lo + hi)
+            if _by_tip_angle(phi - math.exp(mid), phi, nodes)[0] > lam:
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo < 1e-13:
+                break
+        thL = phi - math.exp(0.5 * (lo + hi))
+        _, x, z = _by_tip_angle(thL, phi, nodes)
+        res.append((thL, x, z))
+    out = np.array(res)
+    return out[:, 0], out[:, 1], out[:, 2]

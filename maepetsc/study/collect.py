@@ -77,6 +77,7 @@ def collect(study: Study, out: str) -> tuple[list, list]:
                 "dtip_uz_dH0_mm_per_kA_m": slope.get(h), "converged": conv,
                 "min_J2": p["min_J2"] if p else None,
                 "G_Pa": mat["G"], "Mr_A_per_m": mat["Mr"], "chi0": mat["chi0"], "rho": mat["rho"],
+                "kappa": mat["kappa"], "field_model": str(case.cfg.field_model),
                 "wall_s": p["wall_s"] if p else None, "outline_mm": p["outline_mm"] if p else None,
                 "h_beam_mm": case.cfg.h_beam, "box_mm": case.cfg.box, "u_degree": case.cfg.u_degree,
                 "length_mm": case.cfg.length, "thickness_mm": case.cfg.thickness,

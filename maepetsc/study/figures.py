@@ -14,6 +14,8 @@
    field for every field angle, and the tip angle against the field angle.
 9. ``magnet_gap.png`` (studies with a ``magnet_gap_mm`` list): tip u_z and the first bending
    frequency (u_x without frequencies) against the gap between the beam and its magnet.
+10. ``elastica.png`` (studies with ``elastica = true``): the normalised tip deflection against
+   the load mu0 Mr H0 A L^2 / EI over the elastica (:mod:`maepetsc.study.elastica_figure`).
 
 Each ``.png`` has a ``.pdf`` (vector) of the same name beside it.
 """
@@ -28,6 +30,7 @@ import numpy as np
 from maepetsc.model import beam, config, materials
 from maepetsc.model.geometry import LENGTH_MM, THICKNESS_MM
 from maepetsc.post import plotting
+from maepetsc.study.elastica_figure import normalised_tips
 from maepetsc.study.layout import field_dir
 SAMPLE_COLOURS = {"s1-formula": "tab:blue", "s2-formula": "tab:orange", "s3-formula": "tab:green",
                   "s4-formula": "tab:red", "s4-fitted": "tab:purple"}
@@ -83,6 +86,8 @@ def jobs(study, out, rows, failures=()) -> list:
         todo.append(job("angle_sweep", 0.45, angle_sweep, rows, os.path.join(d, "angle_sweep.png")))
     if any(r.get("magnet_gap_mm") is not None for r in rows):
         todo.append(job("magnet_gap", 0.35, magnet_gap, rows, os.path.join(d, "magnet_gap.png")))
+    if getattr(study, "elastica", False) and any(r.get("elastica_z_over_L") is not None for r in rows):
+        todo.append(job("elastica", 0.5, normalised_tips, rows, os.path.join(d, "elastica.png")))
     return todo
 
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from maepetsc.post.output import atomic_path
 from maepetsc.solve.perf import versions
+from maepetsc.study import reference
 from maepetsc.study.layout import read_branch
 
 # thresholds for the plain-language checks of the paper's qualitative findings (stated in the report)
@@ -216,6 +217,8 @@ def write_summary(path, study, out, rows, failures, info, t_fig) -> None:
                      f"to {100 * max(mags):+.2f} % (negative: the paper's elastic air makes the beam deflect less).")
             L.append("")
     L += _dim3_section(rows)
+    if study.elastica:
+        L += reference.section(rows)
     L += _frequency_section(rows)
     L += _magnet_gap_section(rows)
     L += ["## Cases that did not converge", ""]

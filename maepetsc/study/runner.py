@@ -11,7 +11,7 @@ from maepetsc.fem import meshing
 from maepetsc.model.config import ConfigError
 from maepetsc.post.output import remove_stale_temporaries
 from maepetsc.solve import perf
-from maepetsc.study import figures, report
+from maepetsc.study import figures, reference, report
 from maepetsc.study.collect import (DIM3_COLUMNS, GENERAL_COLUMNS, RESULT_COLUMNS, beam_outline_loop, branch_state,
                                     collect, section_outline_loop, write_results_csv)
 from maepetsc.study.execute import run_case
@@ -141,8 +141,12 @@ def _finish(study: Study, out: str, info: dict, t_start: float, log, comm, early
     general = any(c.group != case_name(c.cfg.sample, c.cfg.params) for c in study.cases)
     gaps = ["magnet_gap_mm"] if any(c.gap_mm is not None for c in study.cases) else []
     dim3 = DIM3_COLUMNS if any(c.cfg.dim == 3 for c in study.cases) else []
+    ref = []
+    if study.elastica:
+        rows = root(reference.with_elastica, rows)
+        ref = reference.ELASTICA_COLUMNS
     root(write_results_csv, os.path.join(out, "results.csv"), rows,
-         RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps + dim3)
+         RESULT_COLUMNS + (GENERAL_COLUMNS if general else []) + gaps + dim3 + ref)
     root(write_field_collections, out, study.cases)        # cases/NAME/fields.pvd: the fields along H0
     t0 = time.perf_counter()
     figs = draw_figures(study, out, rows, failures, comm, early)

@@ -40,6 +40,7 @@ from pathlib import Path
 from maepetsc.model import config as cfgmod, quantity
 from maepetsc.model.config import ConfigError, Key
 from maepetsc.model.runs import run_file
+from maepetsc.study.reference import case_obstacle
 from maepetsc.version import __version__
 
 
@@ -62,6 +63,9 @@ STUDY_KEYS = [
     Key("figures", dict, {}, "table: field_case = {sample, params, air, H0} for the strain and field maps"),
     Key("distribute", str, "cases", "how ranks share the work: 'cases' (default: whole cases per rank, each on "
         "one rank) or 'mesh' (every case partitioned over all ranks, for meshes too large for one rank)"),
+    Key("elastica", bool, False, "compare every row with the hard-magnetic elastica of its beam (the load "
+        "mu0 Mr H0 A L^2 / EI, tips over L, the self-field effect; figures/elastica.png; docs/literature.md): "
+        "cases without gravity, remanence along the axis"),
 ]
 
 
@@ -69,7 +73,7 @@ DISTRIBUTE = ("cases", "mesh")
 
 
 CASE_KEYS = ("sample", "params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "name", "Mr_angle", "remanence",
-             "region", "magnet", "length", "thickness", "ms_law", "Ms", "dim", "field_model") \
+             "region", "magnet", "length", "thickness", "ms_law", "Ms", "dim", "field_model", "h_beam", "path_h_beam") \
     + cfgmod.DIM3_KEYS + cfgmod.LAW_KEYS_ALL
 
 
@@ -130,6 +134,7 @@ class Study:
     solve_air: dict = field(default_factory=dict)   # air model -> solve keys for that model only
     solve_dim: dict = field(default_factory=dict)   # dimension (2, 3) -> solve keys for its cases only
     distribute: str = "cases"
+    elastica: bool = False           # every row against the hard-magnetic elastica (study.reference)
 
 
 def settings_hash(cfg: dict, targets: list) -> str:
@@ -285,9 +290,14 @@ def parse(spec: dict, source: str | None = None) -> Study:
     distribute = spec["distribute"]
     if distribute not in DISTRIBUTE:
         raise ConfigError(f"distribute = {distribute!r}: expected one of {', '.join(map(repr, DISTRIBUTE))}")
+    if spec["elastica"]:
+        for c in cases:
+            why = case_obstacle(c.cfg)
+            if why:
+                raise ConfigError(f"elastica = true: case {c.name!r} is not an elastica beam: {why}")
     return Study(title=title, output=output, H0=H0, air=list(air), cases=cases, solve=solve, solve_air=per_air,
                  solve_dim=per_dim,
-                 field_case=fc, source=source, distribute=distribute)
+                 field_case=fc, source=source, distribute=distribute, elastica=spec["elastica"])
 
 
 def _check_solve_keys(table: dict, where: str, mesh_ok: bool = True) -> None:
