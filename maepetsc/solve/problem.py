@@ -158,7 +158,7 @@ class Cantilever:
     # material, load or continuation settings, read when used)
     STRUCTURE_KEYS = ("mesh", "h_beam", "h_far", "box", "far_field", "radius", "air", "rigid", "u_degree",
                       "motion_exponent", "motion_model", "ms_law", "length", "thickness", "remanence", "region",
-                      "magnet", "dim", "width", "corner_radius", "symmetry")
+                      "magnet", "dim", "width", "corner_radius", "symmetry", "field_model")
 
     def can_retarget(self, cfg) -> bool:
         return all(cfg[k] == self.cfg[k] for k in self.STRUCTURE_KEYS)

@@ -51,6 +51,10 @@ def test_applied_model_fixes_psi_and_turns_the_motion_large():
     assert s.fixed[s.n_u:].all() and not s.fixed[:s.n_u].all()
     default = Cantilever(config.validate(dict(ZHAO, field_model="full", H0=2000.0)), PETSc)
     assert not default.spaces.fixed[default.spaces.n_u:].all()
+    # the field model fixes dofs: a study's case of the other model on the same mesh needs its own case
+    full = config.validate(dict(ZHAO, field_model="full", motion_model="neo-hookean", H0=2000.0))
+    assert not case.can_retarget(full) and not Cantilever(full, PETSc).can_retarget(c)
+    assert case.can_retarget(config.validate(dict(ZHAO, H0=2000.0, G=400e3)))
 
 
 @pytest.mark.mpi
