@@ -56,7 +56,7 @@ def with_elastica(rows: list) -> list:
         L, t = r["length_mm"], r["thickness_mm"]
         lam = load_number(r["Mr_A_per_m"], r["H0_A_per_m"], r["G_Pa"], r["kappa"], L, t)
         d = _direction(r) if r["H0_A_per_m"] != 0.0 else (90.0, 1.0)
-        r = dict(r, load=lam)
+        r = dict(r, load=lam, **{k: None for k in ELASTICA_COLUMNS[3:]})
         if r["tip_ux_mm"] is not None and r["converged"]:
             r["tip_x_over_L"] = 1.0 + r["tip_ux_mm"] / L
             r["tip_z_over_L"] = r["tip_uz_mm"] / L

@@ -46,7 +46,8 @@ def test_rows_get_the_elastica_of_their_beam():
     assert (rev["elastica_z_over_L"], rev["load"]) == (neg["elastica_z_over_L"], a["load"])
     assert (zero["load"], zero["elastica_x_over_L"], zero["elastica_z_over_L"], zero["elastica_error_over_L"]) == \
         (0.0, 1.0, 0.0, 0.0)
-    assert axial.get("elastica_z_over_L") is None and "elastica_error_over_L" not in neg
+    assert axial["elastica_z_over_L"] is None and neg["elastica_error_over_L"] is None
+    assert set(reference.ELASTICA_COLUMNS) <= set(neg)               # every column, for results.csv
     assert reference.self_field_pairs(rows) == [(a, full)]
     text = "\n".join(reference.section(rows))
     assert "## Against the hard-magnetic elastica" in text and "not converged" in text
@@ -68,7 +69,7 @@ def test_the_figure_draws_fe_points_over_the_curves(tmp_path):
 def test_elastica_study_refuses_other_beams():
     spec = cfgmod.load_toml(os.path.join(ROOT, "runs", "literature.toml"))
     st = study_spec.parse(spec)
-    assert st.elastica and len(st.cases) == 6
+    assert st.elastica and len(st.cases) == 8
     for bad, msg in (({"gravity": True}, "gravity"), ({"Mr_angle": 30.0}, "remanence"),
                      ({"dim": 3, "width": 5.0, "corner_radius": 0.2}, "corner_radius")):
         s = dict(spec, cases=[dict(spec["cases"][0], **bad)])
