@@ -39,10 +39,10 @@ def normalised_tips(rows, path):
             face = f"C{i % 10}" if key[2] == 3 else "none"
             lo = np.array([r["load"] for r in pts])
             ax.plot(lo, [r["tip_z_over_L"] for r in pts], m, ms=6, mfc=face, mec=f"C{i % 10}", label=_label(pts[0]))
-            ax.plot(lo, [1.0 - r["tip_x_over_L"] for r in pts], m, ms=4, mfc=face, mec=f"C{i % 10}", alpha=0.6)
+            ax.plot(lo, [1.0 - r["tip_x_over_L"] for r in pts], m, ms=6, mfc=face, mec=f"C{i % 10}")
         ax.set_xlabel(r"$\mu_0 M_r H_0 A L^2 / EI$")
-        ax.set_ylabel(r"tip deflection $u_z/L$ (large), $-u_x/L$ (small)")
-        ax.set_title(f"field at {ang:g} deg")
+        ax.set_ylabel(r"normalised tip deflection $u_z/L$ (solid), $-u_x/L$ (dashed)")
+        ax.set_title(f"field at {ang:g} deg from the axis (FE points: open 2D, filled 3D)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6, loc="best")
     fig.tight_layout()

@@ -79,18 +79,19 @@ def test_elastica_study_refuses_other_beams():
     assert not plain.elastica
 
 
-# |FE - elastica| / L of the reduced study's applied rows (P2, h_beam 0.42 mm, kappa 1000), measured:
-# 0.0011 at 2 mT, 0.0009 at 10 mT (docs/literature.md: the beam's thickness and the mesh); 0.3 % allows
-# twice that without letting a wrong load (a 1 % error of the load moves the tip by 0.4 % of L at 2 mT)
-ELASTICA_TOL = 3e-3
+# |FE - elastica| / L of the reduced study's applied rows (P2, h_beam 0.42 mm, 2 cells through the thickness,
+# kappa 1000), measured: 0.00091 at 2 mT, 0.00082 at 10 mT (0.0003, 0.0007 with 4 cells: the mesh, then the
+# beam's thickness, docs/literature.md). 0.2 % allows 2x that and still fails a 1 % error of the load
+# (dz/L = 0.0032 at 2 mT)
+ELASTICA_TOL = 2e-3
 
 
 @serial_only
 @pytest.mark.slow
 def test_literature_study_reduced(tmp_path):
     spec = cfgmod.load_toml(os.path.join(ROOT, "runs", "literature.toml"))
-    spec.update(H0=["0", "2mT", "10mT"], H0_angle=[90.0], cases=spec["cases"][:2])
-    spec["solve"] = dict(spec["solve"], h_beam=0.42, path_h_beam=0.0)
+    cases = [dict(c, h_beam=0.42, path_h_beam=0.0) for c in spec["cases"][:2]]
+    spec.update(H0=["0", "2mT", "10mT"], H0_angle=[90.0], cases=cases)
     st = study_spec.parse(spec, source="runs/literature.toml (reduced)")
     info = study_runner.run(st, petsc.init(), output=str(tmp_path))
     assert not info.get("failures")
@@ -109,9 +110,10 @@ def test_literature_study_reduced(tmp_path):
     err = {h: float(rows["zhao-applied-a90-extension", h]["elastica_error_over_L"]) for h in (H2, H10)}
     assert max(err.values()) < ELASTICA_TOL, err
     assert float(rows["zhao-applied-a90-extension", 0]["elastica_error_over_L"]) == 0.0
-    # the self-field raises the tip at 2 mT (by 5.8 % on the 0.21 mm mesh, docs/field-model.md)
+    # the self-field raises the tip at 2 mT: +3.9 % converged (h_beam 0.105 and 0.0525 mm), +5.7 % at 0.21,
+    # +9.6 % on this mesh (docs/literature.md); a full case solved as applied gives 0
     za, zf = (float(rows[f"zhao-{m}-a90-extension", H2]["tip_z_over_L"]) for m in ("applied", "full"))
-    assert 0.03 < zf / za - 1 < 0.09
+    assert 0.03 < zf / za - 1 < 0.12
     text = (tmp_path / "summary.md").read_text()
     assert "## Against the hard-magnetic elastica" in text and "The self-field effect" in text
     assert os.path.isfile(tmp_path / "figures" / "elastica.png")
