@@ -350,19 +350,22 @@ def validate_modes(m: dict) -> dict:
 LAW_KEYS = {ElasticLaw(name): names for name, names in zip(LAW_NAMES, LAW_PARAMS)}
 SHAPE_KEYS = tuple(k for names in LAW_PARAMS for k in names)
 LAW_KEYS_ALL = ("law",) + SHAPE_KEYS
+# a nonzero shape modulus below this fraction of G was written as a ratio C/G, not in Pa: refused
+SHAPE_TINY = 1e-4
 
 
 def law_row(cfg, G_Pa: float, kappa: float) -> tuple[int, tuple]:
     """(law code, dimensionless shape parameters) of the kernels' parameter rows for a material
-    of shear modulus ``G_Pa`` and ``kappa``: C01, C20, C30 relative to that G, Jm as it is;
-    ValueError if inadmissible."""
+    (a config or a material dict of :func:`material`: ``law`` and its shape keys) of shear modulus
+    ``G_Pa`` and ``kappa``: C01, C20, C30 relative to that G, Jm as it is; ValueError if inadmissible."""
     vals = [cfg[k] if k == "Jm" else cfg[k] / G_Pa for k in LAW_KEYS[cfg["law"]]]
     return check_law(str(cfg["law"]), vals, kappa)
 
 
 def _check_law(out) -> None:
     """The elastic law's shape parameters: all of its own given, none of another law's, and
-    admissible (kernels.constants.check_law) at the run's G and every region's."""
+    admissible (kernels.constants.check_law) at the run's G and at every region's own law, G and
+    kappa (a region's own law and keys are checked in :func:`maepetsc.model.regions.check_regions`)."""
     law = out["law"]
     own = LAW_KEYS[law]
     stray = [k for k in SHAPE_KEYS if k not in own and out[k] is not None]
@@ -373,22 +376,31 @@ def _check_law(out) -> None:
     if missing:
         raise ConfigError(f"law = {str(law)!r} needs {' and '.join(own)} "
                           f"({'Pa' if missing[0] != 'Jm' else 'dimensionless'}): {missing[0]} is not given")
-    if law == ElasticLaw.PENG_LANDEL:
+    if law == ElasticLaw.PENG_LANDEL and not any(r.get("law") for r in out["region"] or ()):
         return
     m = material(out)
-    for r in [m] + [dict(m, **{k: v for k, v in r.items() if k in ("G", "kappa") and v is not None})
-                    for r in out["region"] or ()]:
+    rows = [("", m)] + [(f"region[{i}]: ", regions.region_material(m, r)) for i, r in enumerate(out["region"] or ())]
+    for where, r in rows:
+        if r["law"] == ElasticLaw.PENG_LANDEL:
+            continue
+        tiny = [k for k in LAW_KEYS[r["law"]] if k != "Jm" and 0 < abs(r[k]) < SHAPE_TINY * r["G"]]
+        if tiny:
+            raise ConfigError(f"{where}{tiny[0]} = {r[tiny[0]]!r} Pa is below {SHAPE_TINY:g} G (G = {r['G']:g} Pa): "
+                              f"the shape moduli are in Pa, not relative to G (C/G = 0.1 is {0.1 * r['G']:g} Pa)")
         try:
-            law_row(out, r["G"], r["kappa"])
+            law_row(r, r["G"], r["kappa"])
         except ValueError as e:
-            raise ConfigError(f"{e} (at G = {r['G']:g} Pa)") from None
+            raise ConfigError(f"{where}{e} (at G = {r['G']:g} Pa)") from None
 
 
 def material(cfg) -> dict:
-    """SI material of the case: the sample's values with the overrides applied."""
+    """SI material of the case: the sample's values with the overrides applied, and the elastic
+    law with its shape parameters (``law``, e.g. ``C20``, ``C30``: the keys of :func:`law_row`)."""
     m = materials.sample_params(cfg["sample"], cfg["params"])
     for k in ("G", "Mr", "chi0", "rho", "kappa", "Ms"):
         if cfg.get(k) is not None:
             m[k] = cfg[k]
     m["ms_law"] = cfg["ms_law"]
+    m["law"] = ElasticLaw(cfg["law"])
+    m.update({k: cfg[k] for k in LAW_KEYS[m["law"]]})
     return m

@@ -8,8 +8,10 @@ as in model.md. Without segments every cell has ``Mr_angle`` and its material's 
 ``[[region]]`` tables give a part of the beam its own material: a box ``x_mm = [x0, x1]``,
 ``z_mm = [z0, z1]`` (defaults: the whole length / thickness; z from the mid line, the beam is
 ``[-a/2, a/2]``) or, with a user mesh, a physical group ``group = "beam_2"``; and a ``sample``
-(1-4, with ``params``) and/or explicit ``G``, ``kappa``, ``chi0``, ``Mr``, ``rho``. Cells in no
-region have the run's material (``sample`` and its overrides). Segment and region boundaries
+(1-4, with ``params``) and/or explicit ``G``, ``kappa``, ``chi0``, ``Mr``, ``rho``, and optionally
+its own elastic ``law`` with that law's shape parameters (``C01``; ``C20``, ``C30``; ``Jm``: the
+units of the top-level keys; without ``law`` a region has the run's law and shape parameters).
+Cells in no region have the run's material (``sample`` and its overrides). Segment and region boundaries
 are mesh lines of a generated mesh (:func:`maepetsc.model.geometry.beam_of`), so a cell is
 classified by its centroid exactly.
 
@@ -29,17 +31,23 @@ import math
 
 import numpy as np
 
+from kernels.constants import LAW_NAMES, LAW_PARAMS
 from maepetsc.model import materials, quantity
 from maepetsc.model.geometry import direction
+from maepetsc.model.options import ElasticLaw
 
 REMANENCE_KEYS = ("x_mm", "angle_deg", "Mr")
 MATERIAL_KEYS = ("G", "kappa", "chi0", "Mr", "rho")
-REGION_KEYS = ("x_mm", "z_mm", "group", "sample", "params") + MATERIAL_KEYS
+# a region's own elastic law and its shape parameters (kernels.constants.LAW_PARAMS)
+LAW_OF = {name: names for name, names in zip(LAW_NAMES, LAW_PARAMS)}
+SHAPE_KEYS = tuple(k for names in LAW_PARAMS for k in names)
+REGION_KEYS = ("x_mm", "z_mm", "group", "sample", "params") + MATERIAL_KEYS + ("law",) + SHAPE_KEYS
 # the kind of quantity (model/quantity.py) of the tables' keys, and the bound below which a bare
 # positive value is refused as written in a larger unit (the top level's rule, model/keys.py
 # TINY_REFUSED; negative values meet the tables' own checks)
 KINDS = {"x_mm": "length", "z_mm": "length", "center_mm": "length", "size_mm": "length", "angle_deg": "angle",
-         "Mr": "field", "Mr_A_per_m": "field", "G": "stress", "rho": "density"}
+         "Mr": "field", "Mr_A_per_m": "field", "G": "stress", "rho": "density", "C01": "stress", "C20": "stress",
+         "C30": "stress"}
 TINY = quantity.TINY_REFUSED
 
 
@@ -124,8 +132,8 @@ def check_regions(value, L_mm: float, a_mm: float, user_mesh: bool, error=ValueE
         return None
     out = []
     for where, r in _tables(error, "region", value, REGION_KEYS, "x_mm, z_mm and a sample or parameters"):
-        if "sample" not in r and not any(k in r for k in MATERIAL_KEYS):
-            raise error(f"{where}: no material (give a sample = 1-4 and/or {', '.join(MATERIAL_KEYS)})")
+        if "sample" not in r and not any(k in r for k in MATERIAL_KEYS + ("law",) + SHAPE_KEYS):
+            raise error(f"{where}: no material (give a sample = 1-4 and/or {', '.join(MATERIAL_KEYS)}, law)")
         reg = {"sample": r.get("sample"), "params": r.get("params")}
         if reg["sample"] is not None and (isinstance(reg["sample"], bool) or reg["sample"] not in materials.SAMPLES):
             raise error(f"{where}.sample = {reg['sample']!r}: allowed are 1, 2, 3, 4")
@@ -142,6 +150,7 @@ def check_regions(value, L_mm: float, a_mm: float, user_mesh: bool, error=ValueE
                 if (k in ("G", "kappa", "rho") and v <= 0) or v < 0:
                     raise error(f"{where}.{k} = {r[k]!r}: must be {'> 0' if k in ('G', 'kappa', 'rho') else '>= 0'}")
                 reg[k] = v
+        reg.update(_region_law(error, where, r))
         if user_mesh:
             if "group" not in r:
                 raise error(f"{where}: with a user mesh a region names its physical group (group = \"beam_2\")")
@@ -169,6 +178,47 @@ def check_regions(value, L_mm: float, a_mm: float, user_mesh: bool, error=ValueE
     return out
 
 
+def _region_law(error, where, r) -> dict:
+    """A region's own ``law`` and its shape parameters (SI), or {} (the run's law): all of that
+    law's parameters given and no other law's; their admissibility needs the region's G and kappa
+    (:func:`maepetsc.model.config._check_law`)."""
+    shape = [k for k in SHAPE_KEYS if k in r]
+    if "law" not in r:
+        if shape:
+            owner = next(n for n, ks in LAW_OF.items() if shape[0] in ks)
+            raise error(f"{where}.{shape[0]} = {r[shape[0]]!r}: a region's shape parameter needs its own law "
+                        f"(add {where}.law = {owner!r}; without law the region has the run's law and parameters)")
+        return {}
+    law = r["law"]
+    if law not in LAW_NAMES:
+        close = difflib.get_close_matches(str(law), LAW_NAMES, n=1, cutoff=0.6)
+        raise error(f"{where}.law = {law!r}: " + (f"did you mean {close[0]!r}?" if close else
+                                                   f"allowed are {', '.join(LAW_NAMES)}"))
+    own = LAW_OF[law]
+    stray = [k for k in shape if k not in own]
+    if stray:
+        owner = next(n for n, ks in LAW_OF.items() if stray[0] in ks)
+        raise error(f"{where}.{stray[0]} = {r[stray[0]]!r} is a parameter of law = {owner!r}, not of "
+                    f"{where}.law = {law!r}")
+    missing = [k for k in own if k not in r]
+    if missing:
+        raise error(f"{where}.law = {law!r} needs {' and '.join(own)} "
+                    f"({'dimensionless' if missing[0] == 'Jm' else 'Pa'}): {where}.{missing[0]} is not given")
+    out = {"law": ElasticLaw(law)}
+    for k in own:
+        v = r[k]
+        if isinstance(v, str) and k in KINDS:       # a modulus with its unit; C20 may be negative
+            try:
+                v = quantity.parse(v, KINDS[k])
+            except ValueError as e:
+                raise error(f"{where}.{k} = {r[k]!r}: {e}") from None
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise error(f"{where}.{k} = {r[k]!r}: expected a finite number"
+                        + (" (dimensionless)" if k == "Jm" else " (Pa, or with a unit: '50kPa')"))
+        out[k] = float(v)
+    return out
+
+
 def group_names_of(regions) -> tuple:
     """The user mesh groups that ``[[region]]`` tables name."""
     return tuple(r["group"] for r in regions or () if "group" in r)
@@ -193,7 +243,11 @@ def region_material(base: dict, reg: dict) -> dict:
     for k in MATERIAL_KEYS:
         if reg.get(k) is not None:
             m[k] = reg[k]
-    return m
+    if reg.get("law") is not None:          # its own law (else the run's, which a sample's values lack)
+        law_keys = {"law": reg["law"], **{k: reg[k] for k in LAW_OF[reg["law"]]}}
+    else:
+        law_keys = {k: base[k] for k in ("law",) + SHAPE_KEYS if k in base}
+    return {k: v for k, v in m.items() if k not in ("law",) + SHAPE_KEYS} | law_keys
 
 
 def cell_material_index(regions, centroids_mm, beam, group=None, group_names=None) -> np.ndarray:

@@ -124,8 +124,8 @@ class Cantilever:
                    for k, v in col.items()}
         p = units.param_table(self.scales, col["kappa"], col["chi0"], m0[:, 0], m0[:, 1], col["rho"], col["G"], A)
         p[:, units.GAMMA] *= gravity_factor if cfg.gravity else 0.0
-        if cfg.law != ElasticLaw.PENG_LANDEL:
-            p = self._with_law(p, col, len(mi))
+        if any(mats[i]["law"] != ElasticLaw.PENG_LANDEL for i in mi):
+            p = self._with_law(p, [mats[i] for i in mi], col)
         law = self.material["ms_law"]
         if law != MsLaw.LINEAR:
             # the soft filler's energy moves from the linear kernels (chi0 = 0 there) to the saturation
@@ -142,14 +142,16 @@ class Cantilever:
         self.gravity_factor, self.H0 = gravity_factor, H0_A_per_m
         self.solver.load = (gravity_factor, H0_A_per_m)
 
-    def _with_law(self, p, col, n_material_rows):
+    @staticmethod
+    def _with_law(p, row_materials, col):
         """The parameter table with the elastic law's columns (``kernels.constants``: P_LAW, P_L1..)
-        on the material rows; the magnets' rows keep model.md's law (their displacement is fixed).
-        With ``air = paper`` the air's A W shares its row's law."""
+        on the material rows, each its material's law (the run's or its region's); the magnets' rows
+        keep model.md's law (their displacement is fixed). With ``air = paper`` the air's A W shares
+        its row's law."""
         full = np.zeros((p.shape[0], N_PARAMS_FULL))
         full[:, :N_PARAMS] = p
-        for i in range(n_material_rows):
-            code, vals = cfgmod.law_row(self.cfg, col["G"][i], col["kappa"][i])
+        for i, mat in enumerate(row_materials):
+            code, vals = cfgmod.law_row(mat, col["G"][i], col["kappa"][i])
             full[i, P_LAW] = code
             full[i, P_L1:P_L1 + len(vals)] = vals
         return full
