@@ -54,7 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from maepetsc.fit import measurements as measmod
+from maepetsc.fit import elastic, measurements as measmod
 from maepetsc.fit.forward import Forward, model_z, PARAMS, sample_cfg
 from maepetsc.fit.keys import ALPHA0_MODES, FIT_KEY_NAMES, FIT_KEYS, NOT_INPUTS, SCHEMES, SOLVE_KEYS_IN_FIT
 from maepetsc.fit.laws import fit_laws
@@ -88,10 +88,12 @@ def split_config(raw: dict, source: str = "") -> tuple[dict, dict, dict | None]:
             raise ConfigError(f"unknown key {name!r}{where} for fit (allowed: {', '.join(allowed)})")
     est = fit["estimate"]
     names = [s.strip() for s in (est if isinstance(est, list) else str(est).split(",")) if str(s).strip()]
-    bad = [n for n in names if n not in PARAMS]
+    known = PARAMS + cfgmod.SHAPE_KEYS
+    bad = [n for n in names if n not in known]
     if bad or not names:
-        raise ConfigError(f"estimate = {est!r}: allowed are G, Mr, chi0 (comma separated), got {bad or 'nothing'}")
-    fit["estimate"] = [p for p in PARAMS if p in names]
+        raise ConfigError(f"estimate = {est!r}: allowed are G, Mr, chi0 and the shape parameters "
+                          f"{', '.join(cfgmod.SHAPE_KEYS)} (comma separated), got {bad or 'nothing'}")
+    fit["estimate"] = [p for p in known if p in names]
     if fit["scheme"] not in SCHEMES:
         raise ConfigError(f"scheme = {fit['scheme']!r}: allowed are {', '.join(SCHEMES)}")
     if fit["alpha0"] not in ALPHA0_MODES:
@@ -104,6 +106,7 @@ def split_config(raw: dict, source: str = "") -> tuple[dict, dict, dict | None]:
         for s in fit["samples"]:
             if s not in materials.SAMPLES:
                 raise ConfigError(f"samples = {fit['samples']!r}: allowed are 1, 2, 3, 4")
+    elastic.split(fit, solve, where)
     # the solve keys are checked by the solver's own validation (sample 1: every key is legal there)
     valid = cfgmod.validate(dict(solve, sample=1, params="formula"))     # params = 'fitted': checked per sample
     solve = {k: valid[k] if k != "params" else v for k, v in solve.items()}    # units converted ('0.5mm')
@@ -175,19 +178,25 @@ class FitResult:
     samples: dict
 
 
-def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) -> SampleFit:
-    """Estimate the parameters of one sample; returns the JSON-ready record (and private keys)."""
+def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log, law=None) -> SampleFit:
+    """Estimate the parameters of one sample with the elastic ``law`` (default: the first of
+    ``elastic_laws``); returns the JSON-ready record (and private keys)."""
     t0 = time.perf_counter()
-    estimate, scheme, amode = fitcfg["estimate"], fitcfg["scheme"], fitcfg["alpha0"]
+    law = fitcfg["elastic_laws"][0] if law is None else law
+    scheme, amode = fitcfg["scheme"], fitcfg["alpha0"]
     fields = prepare_fields(meas, sample, amode, fwd.case.beam)
+    fwd.set_law(law, elastic.start_values(fitcfg, law, cfgmod.material(sample_cfg(solve, sample))["G"]))
     fwd.set_sample(sample, solve)
-    start = dict(zip(PARAMS, fwd.p))
+    estimate = [p for p in fitcfg["estimate"] if p in fwd.names]
+    start = dict(zip(fwd.names, fwd.p))
     its0 = fwd.newton_iterations
     fit_alpha = amode == "fit"
-    tag = f"sample {sample} [{scheme}]"
+    several = len(fitcfg["elastic_laws"]) > 1 or law != "peng-landel"
+    tag = f"sample {sample} [{scheme}{', ' + str(law) if several else ''}]"
+    shape0 = "".join(f", {k} = {start[k]:.4g}" for k in fwd.names[3:])
     log(f"{tag}: {sum(len(f.x) for f in fields)} points in {len(fields)} fields "
         f"({', '.join(f'{f.H0 / 1e3:g}' for f in fields)} kA/m); estimating {', '.join(estimate)}; alpha0 = {amode}; "
-        f"start G = {start['G'] / 1e3:.1f} kPa, Mr = {start['Mr'] / 1e3:.2f} kA/m, chi0 = {start['chi0']:.3f}")
+        f"start G = {start['G'] / 1e3:.1f} kPa, Mr = {start['Mr'] / 1e3:.2f} kA/m, chi0 = {start['chi0']:.3f}{shape0}")
     stages = []
     if scheme == "joint":
         states = fwd.paths([f.H0 for f in fields])
@@ -228,7 +237,7 @@ def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) 
             converged &= r1.converged
         free2 = [p for p in ("Mr", "chi0") if p in estimate]
         if free2 and rest:
-            fwd.set_params(values["G"], values["Mr"], values["chi0"])
+            fwd.set_params(*[values[n] for n in fwd.names])
             states = fwd.paths([f.H0 for f in rest])
             prob2 = Problem(fwd, rest, free2, values, fit_alpha, extra_sens=("G",) if varG is not None else (),
                             log=log, tag=f"{tag} stage 2")
@@ -257,7 +266,7 @@ def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) 
             converged &= r2.converged
         elif rest:
             # nothing to estimate from the fields: the model at the stage-1 values, for the misfit
-            fwd.set_params(values["G"], values["Mr"], values["chi0"])
+            fwd.set_params(*[values[n] for n in fwd.names])
             states = fwd.paths([f.H0 for f in rest])
             for f in rest:
                 P = fwd.top_of(states[f.H0])
@@ -269,16 +278,17 @@ def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) 
         sigma = math.sqrt(sum(float(r @ r) for r in residuals.values()) / max(1, n))
     wall = time.perf_counter() - t0
     rec = {"sample": sample, "phi_MH": materials.SAMPLES[sample][0], "phi_MS": materials.SAMPLES[sample][1],
-           "estimated": list(estimate), "scheme": scheme, "alpha0_mode": amode}
-    for p in PARAMS:
+           "estimated": list(estimate), "scheme": scheme, "alpha0_mode": amode, "law": str(law)}
+    for p in fwd.names:
         rec[JSON_NAMES[p]] = float(values[p])
         rec[JSON_NAMES[p] + "_std"] = float(std[p]) if p in std else None
-    rec["start"] = {JSON_NAMES[p]: float(start[p]) for p in PARAMS}
+    rec["start"] = {JSON_NAMES[p]: float(start[p]) for p in fwd.names}
     rec["rho_kg_per_m3"] = float(fwd.base["rho"])
     rec["misfit_mm"] = {hkey(f.H0): _rms(residuals[f.H0]) for f in fields}
     rec["misfit_max_mm"] = {hkey(f.H0): float(np.max(np.abs(residuals[f.H0]))) for f in fields}
     rec["n_points"] = {hkey(f.H0): int(len(f.x)) for f in fields}
     rec["sigma_mm"] = float(sigma)
+    rec["misfit_rms_mm"] = _rms(np.concatenate([residuals[f.H0] for f in fields]))
     rec["alpha0_rad"] = {hkey(h): float(a) for h, a in alpha0.items()}
     rec["alpha0_std_rad"] = {hkey(h): float(a) for h, a in alpha0_std.items()}
     rec["correlation"] = corr
@@ -288,7 +298,7 @@ def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log) 
     rec["newton_iterations"] = fwd.newton_iterations - its0
     rec["history"] = [dict(h, stage=name) for name, _, r in stages for h in r.history]
     rec["wall_s"] = wall
-    log(f"{tag}: " + ", ".join(_fmt(p, values[p], std.get(p)) for p in PARAMS)
+    log(f"{tag}: " + ", ".join(elastic.fmt_value(p, values[p], std.get(p)) for p in fwd.names)
         + "; rms misfit per field [mm]: " + ", ".join(f"{f.H0 / 1e3:+g} kA/m {rec['misfit_mm'][hkey(f.H0)]:.3f}"
                                                        for f in fields)
         + f"; {iterations} iterations, {rec['newton_iterations']} Newton its, {wall:.1f} s")
@@ -302,14 +312,6 @@ def _destroy(states):
 
 def _rms(r) -> float:
     return float(np.sqrt(np.mean(np.asarray(r) ** 2)))
-
-
-def _fmt(p, v, s):
-    if p == "G":
-        return f"G = {v / 1e3:.2f}" + (f" +- {s / 1e3:.2f}" if s is not None else " (fixed)") + " kPa"
-    if p == "Mr":
-        return f"Mr = {v / 1e3:.3f}" + (f" +- {s / 1e3:.3f}" if s is not None else " (fixed)") + " kA/m"
-    return f"chi0 = {v:.4f}" + (f" +- {s:.4f}" if s is not None else " (fixed)")
 
 
 # --------------------------------------------------------------------------- the whole fit
@@ -338,7 +340,9 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
                           f"(it has {', '.join(map(str, meas.samples))})")
     for s in samples:
         check_request(s, meas.fields(s), fitcfg["estimate"], fitcfg["scheme"])
-        sample_cfg(solve, s)                               # e.g. params = 'fitted' for sample 2
+        m = cfgmod.material(sample_cfg(solve, s))          # e.g. params = 'fitted' for sample 2
+        for law in fitcfg["elastic_laws"]:
+            elastic.check_start(fitcfg, law, m, s)
         prepare_fields(meas, s, fitcfg["alpha0"], beam)    # the smoothing errors before any solve
     own_fwd = fwd is None
     if own_fwd:
@@ -347,20 +351,27 @@ def run(fitcfg: dict, solve: dict, PETSc, log, measurements=None, truth=None, fw
                                         "sensitivity_s")}
     log(f"fit: {len(samples)} sample(s), {meas.n_points()} points; model {fwd.dofs} dofs on {comm.size} rank(s), "
         f"h_beam = {fwd.cfg['h_beam']} mm, box {fwd.cfg['box']} mm, air = {fwd.cfg['air']}")
-    records = []
+    by_law = {}
     try:
-        for s in samples:
-            records.append(fit_sample(fwd, meas, s, fitcfg, solve, log))
+        for law in fitcfg["elastic_laws"]:
+            by_law[law] = [fit_sample(fwd, meas, s, fitcfg, solve, log, law=law) for s in samples]
     finally:
         if own_fwd:
             fwd.destroy()
+    records = by_law[fitcfg["elastic_laws"][0]]             # the first law's: samples, laws, figures
     laws = fit_laws([r.record for r in records]) if len(records) >= 2 else {}
+    compared = elastic.comparison({law: [r.record for r in recs] for law, recs in by_law.items()})
+    if len(by_law) > 1:
+        log("elastic laws side by side:\n" + "\n".join(elastic.table_lines(compared)))
     result = {
         "samples": {str(r.record["sample"]): r.record for r in records},
         "laws": laws,
+        "elastic_laws": {str(law): {str(r.record["sample"]): r.record for r in recs} for law, recs in by_law.items()},
+        "elastic_law_comparison": compared,
         "measurements": meas.source,
         "settings": {"fit": {k: v for k, v in fitcfg.items() if k not in NOT_INPUTS},
-                     "model": {k: fwd.cfg[k] for k in SOLVE_KEYS_IN_FIT if k not in ("G", "Mr", "chi0")}
+                     "model": {k: fwd.cfg[k] for k in SOLVE_KEYS_IN_FIT
+                               if k not in ("G", "Mr", "chi0") + cfgmod.LAW_KEYS_ALL}
                      | {"dofs": fwd.dofs}, "ranks": comm.size},
         "counts": {"newton_iterations": fwd.newton_iterations - c0["newton_iterations"],
                    "warm_solves": fwd.solves - c0["solves"], "homotopies": fwd.homotopies - c0["homotopies"],

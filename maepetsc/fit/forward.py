@@ -1,12 +1,13 @@
-"""The FE model of a cantilever as the fit uses it: one mesh, any sample and (G, Mr, chi0).
+"""The FE model of a cantilever as the fit uses it: one mesh, any sample, any elastic law and
+(G, Mr, chi0) with the law's shape parameters.
 
 :class:`Forward` solves the model at given parameters (load paths, warm-started Newton from a
 nearby converged state, a parameter homotopy as fallback), computes the exact sensitivities
-of the discrete solution to G, Mr and chi0, and extracts the deformed top surface;
-:func:`model_z` samples that surface at the measured abscissae.
+of the discrete solution to G, Mr, chi0 and the law's shape parameters, and extracts the
+deformed top surface; :func:`model_z` samples that surface at the measured abscissae.
 
-Units: the parameters are SI (``G`` in Pa, ``Mr`` in A/m, ``chi0`` dimensionless) and the
-applied field ``H0`` is in A/m; states (PETSc Vecs, raw arrays) are dimensionless, in the
+Units: the parameters are SI (``G`` in Pa, ``Mr`` in A/m, ``chi0`` dimensionless, ``C01``,
+``C20``, ``C30`` in Pa, ``Jm`` dimensionless) and the applied field ``H0`` is in A/m; states (PETSc Vecs, raw arrays) are dimensionless, in the
 units scaled by G of :mod:`maepetsc.model.units`, and sensitivities are d raw / d p per SI unit of
 p; top surfaces, abscissae and z are in mm, rotation angles in rad.
 """
@@ -19,6 +20,7 @@ import numpy as np
 
 from maepetsc.fit.smoothing import rotate
 from maepetsc.model import config as cfgmod
+from maepetsc.model.options import ElasticLaw
 from maepetsc.solve import quantities
 from maepetsc.solve import driver, loadpath
 from maepetsc.fem.meshing import make_mesh
@@ -34,7 +36,8 @@ def sample_cfg(solve: dict, sample: int) -> dict:
 
 
 class Forward:
-    """The FE model on one mesh for any sample and (G, Mr, chi0); all ranks call every method."""
+    """The FE model on one mesh for any sample, law (:meth:`set_law`) and parameters
+    :attr:`names` (G, Mr, chi0, then the law's shape parameters); all ranks call every method."""
 
     def __init__(self, solve: dict, PETSc, log=None, sample: int = 1):
         self.PETSc = PETSc
@@ -51,7 +54,8 @@ class Forward:
         self.top_vertices = quantities.top_vertices(c.mesh, c.beam)
         self.u_degree = int(c.spaces.u_degree)
         self.base = None          # the sample's SI material (rho, kappa, ...)
-        self.p = None             # current (G, Mr, chi0)
+        self.p = None             # current values of ``names``
+        self.law, self.shape = ElasticLaw.PENG_LANDEL, {}
         self.newton_iterations = 0
         self.solves = 0
         self.homotopies = 0
@@ -63,14 +67,43 @@ class Forward:
     def dofs(self) -> int:
         return self.case.dofs
 
+    @property
+    def names(self) -> tuple:
+        """The parameters of :attr:`p`: G, Mr, chi0 and the current law's shape parameters."""
+        return PARAMS + tuple(cfgmod.LAW_KEYS[self.law])
+
     # -- material and load ----------------------------------------------------------------
+    def set_law(self, law, shape: dict):
+        """The elastic law of the beam and the SI values of its shape parameters (starting or
+        fixed values); takes effect at the next :meth:`set_sample` or :meth:`set_params`."""
+        self.law = ElasticLaw(law)
+        self.shape = {k: float(shape[k]) for k in cfgmod.LAW_KEYS[self.law]}
+        if self.base is not None:
+            self.set_params(*self.p[:len(PARAMS)], *self.shape.values())
+
     def set_sample(self, sample: int, solve: dict):
         self.base = cfgmod.material(sample_cfg(solve, sample))
-        self.set_params(self.base["G"], self.base["Mr"], self.base["chi0"])
+        self.set_params(self.base["G"], self.base["Mr"], self.base["chi0"], *self.shape.values())
 
-    def set_params(self, G, Mr, chi0):
-        self.case.set_material(dict(self.base, G=float(G), Mr=float(Mr), chi0=float(chi0)))
-        self.p = (float(G), float(Mr), float(chi0))
+    def material_of(self, p) -> dict:
+        """The SI material at parameter values ``p`` (of :attr:`names`)."""
+        m = dict(self.base, law=self.law, **dict(zip(self.names, map(float, p))))
+        return {k: v for k, v in m.items() if k not in cfgmod.SHAPE_KEYS or k in self.names}
+
+    def admissible(self, p) -> bool:
+        """Whether the law's shape parameters are admissible at ``p`` (kernels.constants.check_law)."""
+        m = self.material_of(p)
+        try:
+            cfgmod.law_row(m, m["G"], m["kappa"])
+        except ValueError:
+            return False
+        return True
+
+    def set_params(self, *p):
+        if len(p) != len(self.names):
+            raise ValueError(f"set_params: {len(p)} values for the parameters {self.names}")
+        self.case.set_material(self.material_of(p))
+        self.p = tuple(float(v) for v in p)
 
     def set_field(self, H0):
         self.case.set_load(1.0, float(H0))
@@ -103,7 +136,10 @@ class Forward:
 
     def warm_solve(self, X_src, p_src, p_new, H0):
         """Newton at (p_new, H0) from the state X_src converged at (p_src, H0); on failure a
-        homotopy p_src -> p_new. Returns (Vec or None, Newton iterations)."""
+        homotopy p_src -> p_new. Returns (Vec or None, Newton iterations); None without a solve
+        if the law's shape parameters are inadmissible at p_new."""
+        if not self.admissible(p_new):
+            return None, 0
         t0 = time.perf_counter()
         self.set_params(*p_new)
         self.set_field(H0)
@@ -146,9 +182,18 @@ class Forward:
                     return None, its_total
         return X, its_total
 
+    def _step(self, name, v) -> float:
+        """Central-difference step of parameter ``name`` at value ``v`` (SI)."""
+        if name in ("G", "Jm"):
+            return 1e-6 * abs(v)
+        if name in ("C01", "C20", "C30"):
+            return 1e-6 * max(abs(v), self.p[0])        # a modulus: on the scale of G
+        return 1e-6 * max(abs(v), 1.0 if name == "chi0" else 1e3)
+
     def sensitivities(self, X, H0, names) -> list:
-        """d raw state / d p for p in ``names`` (of G, Mr, chi0) at the converged X (current
-        parameters and H0): raw arrays on every rank (the displacement part is d u_bar / d p)."""
+        """d raw state / d p for p in ``names`` (of :attr:`names`) at the converged X (current
+        parameters and H0): raw arrays on every rank (the displacement part is d u_bar / d p).
+        One-sided where a step leaves the law's admissible set (C01 = 0, say)."""
 
         t0 = time.perf_counter()
         c = self.case
@@ -156,17 +201,21 @@ class Forward:
         p0 = self.p
         dR = []
         for name in names:
-            j = PARAMS.index(name)
-            h = 1e-6 * abs(p0[j]) if name == "G" else 1e-6 * max(abs(p0[j]), 1.0 if name == "chi0" else 1e3)
-            res = []
+            j = self.names.index(name)
+            h = self._step(name, p0[j])
+            res, span = [], 0.0
             for sgn in (1.0, -1.0):
                 p = list(p0)
                 p[j] += sgn * h
+                if not self.admissible(p):
+                    p[j] = p0[j]
+                else:
+                    span += h
                 self.set_params(*p)
                 self.set_field(H0)
                 r, _ = asm.evaluate(X, False)
                 res.append(r)
-            dR.append((res[0] - res[1]) / (2 * h))
+            dR.append((res[0] - res[1]) / span)
         self.set_params(*p0)
         self.set_field(H0)
         # the Newton solver's direct solve on its factored matrix P (J itself unless factorizations

@@ -13,8 +13,12 @@ FIT_KEYS = [
     Key("measurements", str, None, "measurement CSV file (columns sample,H0_A_per_m,x_mm,z_top_mm; "
         "see maepetsc/fit/measurements.py); a TOML file's [synthetic] table generates it instead"),
     Key("samples", int, None, "samples of the file to fit (default: all)", nargs="+"),
-    Key("estimate", str, "G,Mr,chi0", "parameters to estimate, comma separated, of G, Mr, chi0; the others "
-        "stay at their sample values or the --G/--Mr/--chi0 overrides"),
+    Key("estimate", str, "G,Mr,chi0", "parameters to estimate, comma separated, of G, Mr, chi0 and the elastic "
+        "laws' shape parameters C01, C20, C30, Jm (each law estimates those it has); the others stay at their sample "
+        "values, the --G/--Mr/--chi0 overrides or the given --C20 ... values"),
+    Key("elastic_laws", str, None, "elastic laws to fit, one fit per law, the misfits side by side (e.g. "
+        "peng-landel yeoh gent; default: --law); each law's shape parameters given (fixed) or in estimate",
+        nargs="+"),
     Key("scheme", str, "joint", "'joint': all parameters from all fields; 'staged': the paper's scheme, "
         "G from H0 = 0, then Mr and chi0 from H0 != 0"),
     Key("alpha0", str, "fit", "clamp angle: 'fit' (a rotation per field fitted as a nuisance parameter), "
@@ -32,5 +36,5 @@ FIT_KEY_NAMES = {k.name: k for k in FIT_KEYS}
 # solve keys that apply to a fit (mesh, model, continuation; G/Mr/chi0 are starting or fixed values)
 SOLVE_KEYS_IN_FIT = ("params", "G", "Mr", "chi0", "rho", "kappa", "gravity", "h_beam", "u_degree", "h_far", "box",
                      "air", "A", "motion_exponent", "mesh", "mesh_unit", "dH0", "dH0_max", "dH0_min", "gravity_steps",
-                     "path_h_beam", "length", "thickness", "H0_angle", "Mr_angle")
+                     "path_h_beam", "length", "thickness", "H0_angle", "Mr_angle", "law", "C01", "C20", "C30", "Jm")
 SOLVE_KEYS = [cfgmod.KEYS[k] for k in SOLVE_KEYS_IN_FIT]

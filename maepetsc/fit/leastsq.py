@@ -1,5 +1,6 @@
 """The Levenberg-Marquardt least-squares problem of one sample's fit (:mod:`maepetsc.fit.fitting`):
-the fields' data, the free parameters (ln G, Mr, chi0 and the clamp angles), residuals and exact
+the fields' data, the free parameters (ln G, Mr, chi0, the law's shape parameters (ln Jm) and the
+clamp angles), residuals and exact
 sensitivities from the FE model (:mod:`maepetsc.fit.forward`), covariance at the solution."""
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from maepetsc.fit.forward import Forward, model_z, PARAMS
+from maepetsc.fit.forward import Forward, model_z
+from maepetsc.fit.names import JSON_NAMES, LOG_PARAMS
 from maepetsc.model.config import ConfigError
 from maepetsc.solve import quantities
 from maepetsc.solve.continuation import ContinuationError
@@ -32,11 +34,11 @@ class FieldData:
 @dataclass
 class LSQResult:
     names: list                 # estimated variables: physical names then 'alpha0@H0'
-    values: dict                # physical values (G, Mr, chi0) at the solution, all three
+    values: dict                # physical values (G, Mr, chi0, shape parameters) at the solution, all
     std: dict                   # standard deviations of the estimated ones
     alpha0: dict                # H0 -> fitted alpha0 (rad), if fitted
     alpha0_std: dict
-    cov: np.ndarray             # covariance of the internal variables (ln G, Mr, chi0, alpha0s)
+    cov: np.ndarray             # covariance of the internal variables (ln G, Mr, chi0, shape, alpha0s)
     corr: np.ndarray
     residuals: dict             # H0 -> residual array (mm)
     tops: dict                  # H0 -> model top polyline (mm), unrotated
@@ -62,18 +64,20 @@ class Problem:
         self.tag = tag
         self.names = list(self.free) + ([f"alpha0@{f.H0:g}" for f in fields] if fit_alpha else [])
 
-    # internal variables: ln G, Mr, chi0 (the free ones), then one alpha0 per field
+    # internal variables: ln G, Mr, chi0, the shape parameters (ln Jm) (the free ones), then one
+    # alpha0 per field
     def to_vars(self, p: dict, alphas: dict) -> np.ndarray:
-        v = [math.log(p["G"]) if n == "G" else p[n] for n in self.free]
+        v = [math.log(p[n]) if n in LOG_PARAMS else p[n] for n in self.free]
         if self.fit_alpha:
             v += [alphas.get(f.H0, 0.0) for f in self.fields]
         return np.array(v, dtype=float)
 
     def physical(self, v) -> tuple:
+        """The values of ``fwd.names`` (G, Mr, chi0, shape parameters) at the internal variables v."""
         p = dict(self.fixed)
         for i, n in enumerate(self.free):
-            p[n] = math.exp(v[i]) if n == "G" else float(v[i])
-        return (p["G"], p["Mr"], p["chi0"])
+            p[n] = math.exp(v[i]) if n in LOG_PARAMS else float(v[i])
+        return tuple(p[n] for n in self.fwd.names)
 
     def alphas(self, v) -> dict:
         if not self.fit_alpha:
@@ -91,6 +95,7 @@ class Problem:
         its = 0
         sens_names = list(self.free) + self.extra_sens
         nvar = len(v)
+        scale = {n: (p[fwd.names.index(n)] if n in LOG_PARAMS else 1.0) for n in sens_names}   # d/d ln p
         for i, f in enumerate(self.fields):
             X, n_its = fwd.warm_solve(states[f.H0], p_states, p, f.H0)
             its += n_its
@@ -114,7 +119,7 @@ class Problem:
             rs.append(z - f.z)
             Jf = np.zeros((len(f.x), nvar))
             for j, n in enumerate(self.free):
-                Jf[:, j] = dz[j] * (p[0] if n == "G" else 1.0)         # ln G for G
+                Jf[:, j] = dz[j] * scale[n]
             for j, n in enumerate(self.extra_sens):
                 if n == "G":
                     jac_G[f.H0] = dz[len(self.free) + j] * p[0]
@@ -125,10 +130,11 @@ class Problem:
                                                          "res": dict(zip([f.H0 for f in self.fields], rs))}
 
     def typical_scale(self, v) -> np.ndarray:
-        """A typical size of each internal variable (ln G: 1; Mr: its value or 1 kA/m; chi0: its
-        value or 1; alpha0: 1 rad), to judge whether the points depend on it at all."""
+        """A typical size of each internal variable (ln G, ln Jm: 1; Mr: its value or 1 kA/m; chi0:
+        its value or 1; C01, C20, C30: G; alpha0: 1 rad), to judge whether the points depend on it at all."""
         p = self.physical(v)
-        sc = {"G": 1.0, "Mr": max(abs(p[1]), 1e3), "chi0": max(abs(p[2]), 1.0)}
+        sc = {"G": 1.0, "Jm": 1.0, "Mr": max(abs(p[1]), 1e3), "chi0": max(abs(p[2]), 1.0), "C01": p[0], "C20": p[0],
+              "C30": p[0]}
         return np.array([sc[n] for n in self.free] + [1.0] * (len(v) - len(self.free)))
 
     def check_identifiable(self, J, v):
@@ -154,7 +160,7 @@ class Problem:
         fwd = self.fwd
         comm = fwd.PETSc.COMM_WORLD.tompi4py()
         v = self.to_vars(p0, alpha_start)
-        p_states = (p0["G"], p0["Mr"], p0["chi0"])
+        p_states = tuple(p0[n] for n in fwd.names)
         t0 = time.perf_counter()
         ev = self.evaluate(v, states, p_states)
         for X in states.values():
@@ -220,10 +226,10 @@ class Problem:
         sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
         corr = cov / np.outer(sd, sd)
         p = self.physical(v)
-        values = dict(zip(PARAMS, p))
+        values = dict(zip(fwd.names, p))
         std = {}
         for i, nme in enumerate(self.free):
-            std[nme] = float(sd[i] * (p[0] if nme == "G" else 1.0))
+            std[nme] = float(sd[i] * (values[nme] if nme in LOG_PARAMS else 1.0))
         al = self.alphas(v)
         k = len(self.free)
         a_std = {f.H0: float(sd[k + i]) for i, f in enumerate(self.fields)} if self.fit_alpha else {}
@@ -236,10 +242,11 @@ class Problem:
 
     def _record(self, it, v, cost, n, its, wall, lam=None):
         p = self.physical(v)
-        rec = {"iteration": it, "G_Pa": p[0], "Mr_A_per_m": p[1], "chi0": p[2], "rms_mm": math.sqrt(cost / n),
-               "newton_iterations": its, "wall_s": wall}
-        msg = (f"{self.tag}: it {it:2d}: G = {p[0] / 1e3:.2f} kPa, Mr = {p[1] / 1e3:.3f} kA/m, chi0 = {p[2]:.4f}; "
-               f"rms misfit {rec['rms_mm']:.4f} mm; {its} Newton its; {wall:.1f} s")
+        rec = {"iteration": it, **{JSON_NAMES[n]: x for n, x in zip(self.fwd.names, p)},
+               "rms_mm": math.sqrt(cost / n), "newton_iterations": its, "wall_s": wall}
+        shape = "".join(f", {k} = {x:.4g}" for k, x in zip(self.fwd.names[3:], p[3:]))
+        msg = (f"{self.tag}: it {it:2d}: G = {p[0] / 1e3:.2f} kPa, Mr = {p[1] / 1e3:.3f} kA/m, chi0 = {p[2]:.4f}"
+               f"{shape}; rms misfit {rec['rms_mm']:.4f} mm; {its} Newton its; {wall:.1f} s")
         if self.fit_alpha:
             al = self.alphas(v)
             msg += "; alpha0 [deg] " + " ".join(f"{math.degrees(a):+.3f}" for a in al.values())

@@ -1,6 +1,9 @@
 """Names shared by the fit's modules: JSON keys of the parameters, the key of a field."""
 
-JSON_NAMES = {"G": "G_Pa", "Mr": "Mr_A_per_m", "chi0": "chi0"}
+JSON_NAMES = {"G": "G_Pa", "Mr": "Mr_A_per_m", "chi0": "chi0", "C01": "C01_Pa", "C20": "C20_Pa", "C30": "C30_Pa",
+              "Jm": "Jm"}
+# parameters estimated as their logarithm (positive, of relative precision)
+LOG_PARAMS = ("G", "Jm")
 
 
 def hkey(H0) -> str:

@@ -16,6 +16,7 @@ import os
 
 import numpy as np
 
+from maepetsc.fit import elastic
 from maepetsc.fit.forward import model_z
 from maepetsc.fit.names import hkey, JSON_NAMES
 from maepetsc.fit.smoothing import rotate
@@ -185,6 +186,10 @@ def write_report(result: dict, path: str, figure_paths=()) -> None:
                 z = "" if r[k + "_std"] is None else f"{(r[k] - t[k]) / r[k + '_std']:+.2f}"
                 cells += [f"{t[k] * sc:.4g}", z]
             lines.append(f"| {r['sample']} | " + " | ".join(cells) + " |")
+    rows = result.get("elastic_law_comparison") or []
+    if len({r["law"] for r in rows}) > 1 or any(r["law"] != "peng-landel" for r in rows):
+        lines += ["", "## Elastic laws side by side (one fit per law; the sections above and below: "
+                  f"{rows[0]['law']})", ""] + elastic.table_lines(rows)
     lines += ["", "## Misfit per field (rms of model - measured, mm) and clamp angles", ""]
     for r in result["samples"].values():
         lines += [f"Sample {r['sample']}:", "", "| H0 (kA/m) | points | rms (mm) | max (mm) | alpha0 fit (deg) | "

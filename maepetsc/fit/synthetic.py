@@ -11,10 +11,13 @@ The ``[synthetic]`` table of a fit TOML file (``runs/fit-synthetic.toml``)::
     x_start_mm = 0.5
     repeats = 6                      # measurements per field (independent noise)
     alpha0_deg_std = 0.3             # clamp misalignment: one rotation per field, N(0, std)
+    law = "yeoh"                     # the elastic law of the data (default: Peng-Landel)
     [synthetic.truth.2]              # true parameters (default: the sample's values, solve key params)
     G = 750e3
     Mr = 28e3
     chi0 = 0.9
+    C20 = 400e3                      # the law's shape parameters (required for its law), Pa or Jm
+    C30 = 0.0
 
 The model (mesh, box, air, ...) is the fit's: the same mesh is used to generate and to fit,
 so that the only error of a round trip is the noise.
@@ -27,14 +30,17 @@ import numpy as np
 
 from maepetsc.fit.forward import model_z
 from maepetsc.fit.measurements import Measurements
-from maepetsc.fit.names import hkey
+from maepetsc.fit.names import hkey, JSON_NAMES
 from maepetsc.fit.smoothing import rotate
 from maepetsc.model import config as cfgmod, materials
 from maepetsc.model.config import ConfigError, Key
+from maepetsc.model.options import ElasticLaw
 
 SYN_KEYS = [
     Key("samples", list, [4], "list of samples (1-4)"),
-    Key("truth", dict, {}, "table of tables: true G (Pa), Mr (A/m), chi0 per sample, e.g. [synthetic.truth.2]"),
+    Key("truth", dict, {}, "table of tables: true G (Pa), Mr (A/m), chi0 and the law's shape parameters per "
+        "sample, e.g. [synthetic.truth.2]"),
+    Key("law", str, "peng-landel", "elastic law of the data: peng-landel, mooney-rivlin, yeoh, gent"),
     Key("H0", list, [-40e3, -20e3, 0.0, 20e3, 40e3], "fields, A/m (list; or with a unit: '-40kA/m')"),
     Key("sigma_mm", float, 0.2, "noise standard deviation per point, mm"),
     Key("seed", int, 1, "random seed (numpy default_rng)"),
@@ -65,13 +71,23 @@ def parse(table: dict, solve: dict) -> dict:
     truth = spec["truth"]
     if not isinstance(truth, dict):
         raise ConfigError(f"synthetic.truth = {truth!r}: expected tables [synthetic.truth.N]")
+    try:
+        law = ElasticLaw(spec["law"])
+    except ValueError:
+        raise ConfigError(f"synthetic.law = {spec['law']!r}: allowed are {', '.join(map(str, ElasticLaw))}") from None
+    spec["law"] = law
+    allowed = ("G", "Mr", "chi0") + tuple(cfgmod.LAW_KEYS[law])
     true = {}
     for smp in s:
         t = truth.get(str(smp), {})
-        if not isinstance(t, dict) or any(k not in ("G", "Mr", "chi0") for k in t):
-            raise ConfigError(f"synthetic.truth.{smp} = {t!r}: expected a table with keys G, Mr, chi0")
-        m = cfgmod.material(cfgmod.validate(dict(solve, sample=smp, **{k: t[k] for k in t})))
-        true[smp] = {"G": m["G"], "Mr": m["Mr"], "chi0": m["chi0"]}
+        if not isinstance(t, dict) or any(k not in allowed for k in t):
+            raise ConfigError(f"synthetic.truth.{smp} = {t!r}: expected a table with keys {', '.join(allowed)} "
+                              f"(synthetic.law = {str(law)!r})")
+        try:
+            m = cfgmod.material(cfgmod.validate(dict(solve, sample=smp, law=law, **{k: t[k] for k in t})))
+        except ConfigError as e:
+            raise ConfigError(f"synthetic.truth.{smp}: {e}") from None
+        true[smp] = {k: m[k] for k in allowed}
     bad = [k for k in truth if not (k.isdigit() and int(k) in s)]
     if bad:
         raise ConfigError(f"synthetic.truth.{bad[0]}: not one of synthetic.samples = {s!r}")
@@ -87,13 +103,15 @@ def generate(spec: dict, fwd, solve: dict, log):
     data, truth = {}, {"samples": {}}
     for smp in spec["samples"]:
         t = spec["true"][smp]
+        fwd.set_law(spec["law"], t)
         fwd.set_sample(smp, solve)
-        fwd.set_params(t["G"], t["Mr"], t["chi0"])
+        fwd.set_params(*[t[n] for n in fwd.names])
+        shape = "".join(f", {k} = {t[k]:.4g}" for k in fwd.names[3:])
         log(f"synthetic: sample {smp} at G = {t['G'] / 1e3:.2f} kPa, Mr = {t['Mr'] / 1e3:.3f} kA/m, "
-            f"chi0 = {t['chi0']:.4f}; fields {', '.join(f'{h / 1e3:g}' for h in spec['H0'])} kA/m")
+            f"chi0 = {t['chi0']:.4f}, law {spec['law']}{shape}; fields {', '.join(f'{h / 1e3:g}' for h in spec['H0'])} kA/m")
         states = fwd.paths(spec["H0"])
         data[smp] = {}
-        rec = {"G_Pa": t["G"], "Mr_A_per_m": t["Mr"], "chi0": t["chi0"], "alpha0_rad": {}, "tip_mm": {}}
+        rec = {**{JSON_NAMES[n]: t[n] for n in fwd.names}, "law": str(spec["law"]), "alpha0_rad": {}, "tip_mm": {}}
         for h in spec["H0"]:
             P = fwd.top_of(states[h])
             a0 = float(rng.normal(0.0, math.radians(spec["alpha0_deg_std"]))) if spec["alpha0_deg_std"] > 0 else 0.0

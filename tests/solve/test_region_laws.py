@@ -4,7 +4,6 @@ against the uniform beams, 1 vs 2 ranks and the assembled Taylor test with mixed
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from kernels.constants import LAW_NAMES, N_PARAMS_FULL, P_L1, P_L2, P_LAW
