@@ -92,6 +92,8 @@ class Forward:
 
     def admissible(self, p) -> bool:
         """Whether the law's shape parameters are admissible at ``p`` (kernels.constants.check_law)."""
+        if not all(math.isfinite(v) for v in p) or not p[0] > 0:
+            return False
         m = self.material_of(p)
         try:
             cfgmod.law_row(m, m["G"], m["kappa"])

@@ -20,6 +20,8 @@ from maepetsc.solve.continuation import ContinuationError
 # correlated (G-Mr ~ 0.9) and a damping comparable to the smallest eigenvalue of the correlation
 # matrix slows the weak direction to linear convergence (measured: sample 1, chi0)
 LM_DAMPING_START = 1e-6
+# the largest change of a shape parameter in one iteration: ln Jm; C01, C20, C30 in units of G
+MAX_STEP = {"Jm": 1.0, "C01": 0.2, "C20": 0.5, "C30": 0.5}
 
 
 @dataclass
@@ -137,6 +139,31 @@ class Problem:
               "C30": p[0]}
         return np.array([sc[n] for n in self.free] + [1.0] * (len(v) - len(self.free)))
 
+    def limited(self, step, v, M, g) -> np.ndarray:
+        """The step with the shape parameters' parts limited: to ``MAX_STEP`` (ln Jm; C01, C20,
+        C30 relative to G) and, halving them, to the law's admissible set; the other parts then
+        re-solved with those fixed (M = the damped J^T J, g = J^T r). A shape parameter the
+        points hardly determine would otherwise take huge Gauss-Newton steps, out of the
+        admissible set or into a strongly nonlinear range, and pull the others with it."""
+        idx = [i for i, n in enumerate(self.free) if n in MAX_STEP]
+        if not idx:
+            return step
+        p = self.physical(v)
+        s = step.copy()
+        for i in idx:
+            lim = MAX_STEP[self.free[i]] * (p[0] if self.free[i] != "Jm" else 1.0)
+            s[i] = float(np.clip(s[i], -lim, lim))
+        for _ in range(60):
+            if self.fwd.admissible(self.physical(v + s)):
+                break
+            s[idx] *= 0.5
+        if np.array_equal(s[idx], step[idx]):
+            return step
+        rest = [i for i in range(len(s)) if i not in idx]
+        if rest:
+            s[rest] = np.linalg.solve(M[np.ix_(rest, rest)], -(g[rest] + M[np.ix_(rest, idx)] @ s[idx]))
+        return s
+
     def check_identifiable(self, J, v):
         """Refuse (ConfigError) parameters the points do not depend on, or only in combination."""
         d = np.sqrt(np.sum(J * J, axis=0))
@@ -186,7 +213,7 @@ class Problem:
             accepted, tries = False, 0
             while tries < 10:
                 tries += 1
-                step = comm.bcast(-np.linalg.solve(A + lam * D, g), root=0)
+                step = comm.bcast(self.limited(-np.linalg.solve(A + lam * D, g), v, A + lam * D, g), root=0)
                 ev = self.evaluate(v + step, states, p_states)
                 if ev is not None and float(ev[0] @ ev[0]) <= cost * (1 + 1e-12):
                     accepted = True
