@@ -10,7 +10,7 @@ estimated parameter of no listed law.
 """
 from __future__ import annotations
 
-from maepetsc.fit.names import JSON_NAMES
+from maepetsc.fit.names import ALL_JSON_NAMES
 from maepetsc.model import config as cfgmod
 from maepetsc.model.config import ConfigError
 from maepetsc.model.options import ElasticLaw
@@ -77,6 +77,21 @@ def check_start(fit: dict, law, material: dict, sample: int) -> None:
         raise ConfigError(f"sample {sample}, law {str(law)!r}: {e} (at G = {material['G']:g} Pa)") from None
 
 
+def at_bound(fwd, values: dict, estimate) -> list:
+    """The estimated shape parameters at the edge of the law's admissible set (a step of 1e-3 of
+    G, or of Jm, leaves it): their Gaussian standard deviations describe the unconstrained fit."""
+    out = []
+    p = [values[n] for n in fwd.names]
+    for n in estimate:
+        if n not in cfgmod.SHAPE_KEYS:
+            continue
+        j = fwd.names.index(n)
+        h = 1e-3 * (values["G"] if n in RELATIVE else abs(p[j]))
+        if not all(fwd.admissible(p[:j] + [p[j] + d] + p[j + 1:]) for d in (h, -h)):
+            out.append(n)
+    return out
+
+
 def comparison(by_law: dict) -> list:
     """One row per (law, sample) of the fits ``by_law[law]`` (lists of sample records): the misfit
     (rms over all points, per field, the residual standard deviation with the parameter count)
@@ -86,10 +101,10 @@ def comparison(by_law: dict) -> list:
         for r in recs:
             row = {"law": str(law), "sample": r["sample"], "misfit_rms_mm": r["misfit_rms_mm"],
                    "sigma_mm": r["sigma_mm"], "misfit_mm": r["misfit_mm"], "estimated": r["estimated"],
-                   "converged": r["converged"], "iterations": r["iterations"]}
+                   "converged": r["converged"], "iterations": r["iterations"], "at_bound": r["at_bound"]}
             for n in PHYSICAL + tuple(cfgmod.LAW_KEYS[ElasticLaw(law)]):
-                row[JSON_NAMES[n]] = r[JSON_NAMES[n]]
-                row[JSON_NAMES[n] + "_std"] = r[JSON_NAMES[n] + "_std"]
+                row[ALL_JSON_NAMES[n]] = r[ALL_JSON_NAMES[n]]
+                row[ALL_JSON_NAMES[n] + "_std"] = r[ALL_JSON_NAMES[n] + "_std"]
             rows.append(row)
     return rows
 
@@ -108,7 +123,8 @@ def table_lines(rows: list) -> list:
            "|---|---|---|---|---|---|"]
     for r in rows:
         names = PHYSICAL + tuple(cfgmod.LAW_KEYS[ElasticLaw(r["law"])])
-        pars = ", ".join(fmt_value(n, r[JSON_NAMES[n]], r[JSON_NAMES[n] + "_std"]) for n in names)
+        pars = ", ".join(fmt_value(n, r[ALL_JSON_NAMES[n]], r[ALL_JSON_NAMES[n] + "_std"])
+                         + (" (at its bound)" if n in r["at_bound"] else "") for n in names)
         out.append(f"| {r['law']} | {r['sample']} | {r['misfit_rms_mm']:.4f} | {r['sigma_mm']:.4f} | {pars} | "
                    f"{r['iterations']}{'' if r['converged'] else ' (not converged)'} |")
     return out

@@ -59,12 +59,15 @@ from maepetsc.fit.forward import Forward, model_z, PARAMS, sample_cfg
 from maepetsc.fit.keys import ALPHA0_MODES, FIT_KEY_NAMES, FIT_KEYS, NOT_INPUTS, SCHEMES, SOLVE_KEYS_IN_FIT
 from maepetsc.fit.laws import fit_laws
 from maepetsc.fit.leastsq import FieldData, Problem
-from maepetsc.fit.names import hkey, JSON_NAMES
+from maepetsc.fit.names import ALL_JSON_NAMES, hkey, JSON_NAMES
 from maepetsc.fit.smoothing import fit_shape, SmoothingError
 from maepetsc.model import config as cfgmod, materials
 from maepetsc.model.config import ConfigError, Key
 from maepetsc.model.geometry import Beam, beam_of
 from maepetsc.solve import perf
+
+__all__ = ["FitResult", "JSON_NAMES", "SampleFit", "check_request", "fit_sample", "prepare_fields", "run",
+           "split_config"]
 
 
 
@@ -280,15 +283,16 @@ def fit_sample(fwd: Forward, meas, sample: int, fitcfg: dict, solve: dict, log, 
     rec = {"sample": sample, "phi_MH": materials.SAMPLES[sample][0], "phi_MS": materials.SAMPLES[sample][1],
            "estimated": list(estimate), "scheme": scheme, "alpha0_mode": amode, "law": str(law)}
     for p in fwd.names:
-        rec[JSON_NAMES[p]] = float(values[p])
-        rec[JSON_NAMES[p] + "_std"] = float(std[p]) if p in std else None
-    rec["start"] = {JSON_NAMES[p]: float(start[p]) for p in fwd.names}
+        rec[ALL_JSON_NAMES[p]] = float(values[p])
+        rec[ALL_JSON_NAMES[p] + "_std"] = float(std[p]) if p in std else None
+    rec["start"] = {ALL_JSON_NAMES[p]: float(start[p]) for p in fwd.names}
     rec["rho_kg_per_m3"] = float(fwd.base["rho"])
     rec["misfit_mm"] = {hkey(f.H0): _rms(residuals[f.H0]) for f in fields}
     rec["misfit_max_mm"] = {hkey(f.H0): float(np.max(np.abs(residuals[f.H0]))) for f in fields}
     rec["n_points"] = {hkey(f.H0): int(len(f.x)) for f in fields}
     rec["sigma_mm"] = float(sigma)
     rec["misfit_rms_mm"] = _rms(np.concatenate([residuals[f.H0] for f in fields]))
+    rec["at_bound"] = elastic.at_bound(fwd, values, estimate)
     rec["alpha0_rad"] = {hkey(h): float(a) for h, a in alpha0.items()}
     rec["alpha0_std_rad"] = {hkey(h): float(a) for h, a in alpha0_std.items()}
     rec["correlation"] = corr

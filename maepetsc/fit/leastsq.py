@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from maepetsc.fit.forward import Forward, model_z
-from maepetsc.fit.names import JSON_NAMES, LOG_PARAMS
+from maepetsc.fit.names import ALL_JSON_NAMES, LOG_PARAMS
 from maepetsc.model.config import ConfigError
 from maepetsc.solve import quantities
 from maepetsc.solve.continuation import ContinuationError
@@ -269,7 +269,7 @@ class Problem:
 
     def _record(self, it, v, cost, n, its, wall, lam=None):
         p = self.physical(v)
-        rec = {"iteration": it, **{JSON_NAMES[n]: x for n, x in zip(self.fwd.names, p)},
+        rec = {"iteration": it, **{ALL_JSON_NAMES[n]: x for n, x in zip(self.fwd.names, p)},
                "rms_mm": math.sqrt(cost / n), "newton_iterations": its, "wall_s": wall}
         shape = "".join(f", {k} = {x:.4g}" for k, x in zip(self.fwd.names[3:], p[3:]))
         msg = (f"{self.tag}: it {it:2d}: G = {p[0] / 1e3:.2f} kPa, Mr = {p[1] / 1e3:.3f} kA/m, chi0 = {p[2]:.4f}"

@@ -1,7 +1,8 @@
 """Names shared by the fit's modules: JSON keys of the parameters, the key of a field."""
 
-JSON_NAMES = {"G": "G_Pa", "Mr": "Mr_A_per_m", "chi0": "chi0", "C01": "C01_Pa", "C20": "C20_Pa", "C30": "C30_Pa",
-              "Jm": "Jm"}
+JSON_NAMES = {"G": "G_Pa", "Mr": "Mr_A_per_m", "chi0": "chi0"}
+# with the elastic laws' shape parameters
+ALL_JSON_NAMES = JSON_NAMES | {"C01": "C01_Pa", "C20": "C20_Pa", "C30": "C30_Pa", "Jm": "Jm"}
 # parameters estimated as their logarithm (positive, of relative precision)
 LOG_PARAMS = ("G", "Jm")
 

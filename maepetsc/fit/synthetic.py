@@ -30,7 +30,7 @@ import numpy as np
 
 from maepetsc.fit.forward import model_z
 from maepetsc.fit.measurements import Measurements
-from maepetsc.fit.names import hkey, JSON_NAMES
+from maepetsc.fit.names import ALL_JSON_NAMES, hkey
 from maepetsc.fit.smoothing import rotate
 from maepetsc.model import config as cfgmod, materials
 from maepetsc.model.config import ConfigError, Key
@@ -111,7 +111,7 @@ def generate(spec: dict, fwd, solve: dict, log):
             f"chi0 = {t['chi0']:.4f}, law {spec['law']}{shape}; fields {', '.join(f'{h / 1e3:g}' for h in spec['H0'])} kA/m")
         states = fwd.paths(spec["H0"])
         data[smp] = {}
-        rec = {**{JSON_NAMES[n]: t[n] for n in fwd.names}, "law": str(spec["law"]), "alpha0_rad": {}, "tip_mm": {}}
+        rec = {**{ALL_JSON_NAMES[n]: t[n] for n in fwd.names}, "law": str(spec["law"]), "alpha0_rad": {}, "tip_mm": {}}
         for h in spec["H0"]:
             P = fwd.top_of(states[h])
             a0 = float(rng.normal(0.0, math.radians(spec["alpha0_deg_std"]))) if spec["alpha0_deg_std"] > 0 else 0.0

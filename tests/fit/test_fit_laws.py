@@ -42,13 +42,15 @@ def test_synthetic_truth_takes_the_laws_keys_only():
 
 def test_shape_sensitivities_match_finite_differences_of_converged_solves():
     """dX/dp for C01 (Mooney-Rivlin), C20, C30 (Yeoh) and Jm (Gent) against central differences of
-    full Newton solves (sample 3, -30 kA/m, P1), and one-sided at C01 = 0 (the admissible edge)."""
+    full Newton solves (sample 3, -30 kA/m, P1), and one-sided at C01 = 0 and at C20 = C30 = 0 (the
+    admissible edges)."""
     PETSc = petsc()
     fwd = forward.Forward(COARSE, PETSc, sample=3)
     G = 936e3
     try:
         for law, shape in (("mooney-rivlin", {"C01": 0.2 * G}), ("mooney-rivlin", {"C01": 0.0}),
-                           ("yeoh", {"C20": 0.5 * G, "C30": 0.1 * G}), ("gent", {"Jm": 0.5})):
+                           ("yeoh", {"C20": 0.5 * G, "C30": 0.1 * G}), ("yeoh", {"C20": 0.0, "C30": 0.0}),
+                           ("gent", {"Jm": 0.5})):
             fwd.set_law(law, shape)
             fwd.set_sample(3, COARSE)
             p0, H0 = fwd.p, -30e3
@@ -110,3 +112,16 @@ def test_yeoh_C20_is_recovered_and_the_laws_are_reported_side_by_side(tmp_path):
     assert "## Elastic laws side by side" in report
     assert sum(1 for ln in report.splitlines() if ln.startswith(("| peng-landel | 4 |", "| yeoh | 4 |"))) == 2
     assert os.path.isfile(out / "figures" / "shapes_s4.png")
+
+
+def test_the_laws_run_file_is_valid():
+    """runs/fit-laws.toml (docs/fitting.md's table): four laws, their shape parameters estimated
+    or fixed, Yeoh data."""
+    from maepetsc.model.config import load_toml
+    from tests.helpers import ROOT
+
+    fitcfg, solve, syn = fitmod.split_config(load_toml(os.path.join(ROOT, "runs", "fit-laws.toml")))
+    assert [str(x) for x in fitcfg["elastic_laws"]] == ["peng-landel", "mooney-rivlin", "yeoh", "gent"]
+    assert fitcfg["shape"] == {"C30": 0.0} and "C20" in fitcfg["estimate"]
+    spec = synthetic.parse(syn, solve)
+    assert spec["law"] == "yeoh" and spec["true"][4]["C20"] == 1232e3
