@@ -1,5 +1,6 @@
 """The Levenberg-Marquardt least-squares problem of one sample's fit (:mod:`maepetsc.fit.fitting`):
-the fields' data, the free parameters (ln G, Mr, chi0 and the clamp angles), residuals and exact
+the fields' data, the free parameters (ln G, Mr, chi0, the law's shape parameters (ln Jm) and the
+clamp angles), residuals and exact
 sensitivities from the FE model (:mod:`maepetsc.fit.forward`), covariance at the solution."""
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from maepetsc.fit.forward import Forward, model_z, PARAMS
+from maepetsc.fit.forward import Forward, model_z
+from maepetsc.fit.names import ALL_JSON_NAMES, LOG_PARAMS
 from maepetsc.model.config import ConfigError
 from maepetsc.solve import quantities
 from maepetsc.solve.continuation import ContinuationError
@@ -18,6 +20,8 @@ from maepetsc.solve.continuation import ContinuationError
 # correlated (G-Mr ~ 0.9) and a damping comparable to the smallest eigenvalue of the correlation
 # matrix slows the weak direction to linear convergence (measured: sample 1, chi0)
 LM_DAMPING_START = 1e-6
+# the largest change of a shape parameter in one iteration: ln Jm; C01, C20, C30 in units of G
+MAX_STEP = {"Jm": 1.0, "C01": 0.2, "C20": 0.5, "C30": 0.5}
 
 
 @dataclass
@@ -32,11 +36,11 @@ class FieldData:
 @dataclass
 class LSQResult:
     names: list                 # estimated variables: physical names then 'alpha0@H0'
-    values: dict                # physical values (G, Mr, chi0) at the solution, all three
+    values: dict                # physical values (G, Mr, chi0, shape parameters) at the solution, all
     std: dict                   # standard deviations of the estimated ones
     alpha0: dict                # H0 -> fitted alpha0 (rad), if fitted
     alpha0_std: dict
-    cov: np.ndarray             # covariance of the internal variables (ln G, Mr, chi0, alpha0s)
+    cov: np.ndarray             # covariance of the internal variables (ln G, Mr, chi0, shape, alpha0s)
     corr: np.ndarray
     residuals: dict             # H0 -> residual array (mm)
     tops: dict                  # H0 -> model top polyline (mm), unrotated
@@ -62,18 +66,20 @@ class Problem:
         self.tag = tag
         self.names = list(self.free) + ([f"alpha0@{f.H0:g}" for f in fields] if fit_alpha else [])
 
-    # internal variables: ln G, Mr, chi0 (the free ones), then one alpha0 per field
+    # internal variables: ln G, Mr, chi0, the shape parameters (ln Jm) (the free ones), then one
+    # alpha0 per field
     def to_vars(self, p: dict, alphas: dict) -> np.ndarray:
-        v = [math.log(p["G"]) if n == "G" else p[n] for n in self.free]
+        v = [math.log(p[n]) if n in LOG_PARAMS else p[n] for n in self.free]
         if self.fit_alpha:
             v += [alphas.get(f.H0, 0.0) for f in self.fields]
         return np.array(v, dtype=float)
 
     def physical(self, v) -> tuple:
+        """The values of ``fwd.names`` (G, Mr, chi0, shape parameters) at the internal variables v."""
         p = dict(self.fixed)
         for i, n in enumerate(self.free):
-            p[n] = math.exp(v[i]) if n == "G" else float(v[i])
-        return (p["G"], p["Mr"], p["chi0"])
+            p[n] = math.exp(v[i]) if n in LOG_PARAMS else float(v[i])
+        return tuple(p[n] for n in self.fwd.names)
 
     def alphas(self, v) -> dict:
         if not self.fit_alpha:
@@ -91,6 +97,7 @@ class Problem:
         its = 0
         sens_names = list(self.free) + self.extra_sens
         nvar = len(v)
+        scale = {n: (p[fwd.names.index(n)] if n in LOG_PARAMS else 1.0) for n in sens_names}   # d/d ln p
         for i, f in enumerate(self.fields):
             X, n_its = fwd.warm_solve(states[f.H0], p_states, p, f.H0)
             its += n_its
@@ -114,7 +121,7 @@ class Problem:
             rs.append(z - f.z)
             Jf = np.zeros((len(f.x), nvar))
             for j, n in enumerate(self.free):
-                Jf[:, j] = dz[j] * (p[0] if n == "G" else 1.0)         # ln G for G
+                Jf[:, j] = dz[j] * scale[n]
             for j, n in enumerate(self.extra_sens):
                 if n == "G":
                     jac_G[f.H0] = dz[len(self.free) + j] * p[0]
@@ -125,11 +132,37 @@ class Problem:
                                                          "res": dict(zip([f.H0 for f in self.fields], rs))}
 
     def typical_scale(self, v) -> np.ndarray:
-        """A typical size of each internal variable (ln G: 1; Mr: its value or 1 kA/m; chi0: its
-        value or 1; alpha0: 1 rad), to judge whether the points depend on it at all."""
+        """A typical size of each internal variable (ln G, ln Jm: 1; Mr: its value or 1 kA/m; chi0:
+        its value or 1; C01, C20, C30: G; alpha0: 1 rad), to judge whether the points depend on it at all."""
         p = self.physical(v)
-        sc = {"G": 1.0, "Mr": max(abs(p[1]), 1e3), "chi0": max(abs(p[2]), 1.0)}
+        sc = {"G": 1.0, "Jm": 1.0, "Mr": max(abs(p[1]), 1e3), "chi0": max(abs(p[2]), 1.0), "C01": p[0], "C20": p[0],
+              "C30": p[0]}
         return np.array([sc[n] for n in self.free] + [1.0] * (len(v) - len(self.free)))
+
+    def limited(self, step, v, M, g) -> np.ndarray:
+        """The step with the shape parameters' parts limited: to ``MAX_STEP`` (ln Jm; C01, C20,
+        C30 relative to G) and, halving them, to the law's admissible set; the other parts then
+        re-solved with those fixed (M = the damped J^T J, g = J^T r). A shape parameter the
+        points hardly determine would otherwise take huge Gauss-Newton steps, out of the
+        admissible set or into a strongly nonlinear range, and pull the others with it."""
+        idx = [i for i, n in enumerate(self.free) if n in MAX_STEP]
+        if not idx:
+            return step
+        p = self.physical(v)
+        s = step.copy()
+        for i in idx:
+            lim = MAX_STEP[self.free[i]] * (p[0] if self.free[i] != "Jm" else 1.0)
+            s[i] = float(np.clip(s[i], -lim, lim))
+        for _ in range(60):
+            if self.fwd.admissible(self.physical(v + s)):
+                break
+            s[idx] *= 0.5
+        if np.array_equal(s[idx], step[idx]):
+            return step
+        rest = [i for i in range(len(s)) if i not in idx]
+        if rest:
+            s[rest] = np.linalg.solve(M[np.ix_(rest, rest)], -(g[rest] + M[np.ix_(rest, idx)] @ s[idx]))
+        return s
 
     def check_identifiable(self, J, v):
         """Refuse (ConfigError) parameters the points do not depend on, or only in combination."""
@@ -154,7 +187,7 @@ class Problem:
         fwd = self.fwd
         comm = fwd.PETSc.COMM_WORLD.tompi4py()
         v = self.to_vars(p0, alpha_start)
-        p_states = (p0["G"], p0["Mr"], p0["chi0"])
+        p_states = tuple(p0[n] for n in fwd.names)
         t0 = time.perf_counter()
         ev = self.evaluate(v, states, p_states)
         for X in states.values():
@@ -180,7 +213,7 @@ class Problem:
             accepted, tries = False, 0
             while tries < 10:
                 tries += 1
-                step = comm.bcast(-np.linalg.solve(A + lam * D, g), root=0)
+                step = comm.bcast(self.limited(-np.linalg.solve(A + lam * D, g), v, A + lam * D, g), root=0)
                 ev = self.evaluate(v + step, states, p_states)
                 if ev is not None and float(ev[0] @ ev[0]) <= cost * (1 + 1e-12):
                     accepted = True
@@ -220,10 +253,10 @@ class Problem:
         sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
         corr = cov / np.outer(sd, sd)
         p = self.physical(v)
-        values = dict(zip(PARAMS, p))
+        values = dict(zip(fwd.names, p))
         std = {}
         for i, nme in enumerate(self.free):
-            std[nme] = float(sd[i] * (p[0] if nme == "G" else 1.0))
+            std[nme] = float(sd[i] * (values[nme] if nme in LOG_PARAMS else 1.0))
         al = self.alphas(v)
         k = len(self.free)
         a_std = {f.H0: float(sd[k + i]) for i, f in enumerate(self.fields)} if self.fit_alpha else {}
@@ -236,10 +269,11 @@ class Problem:
 
     def _record(self, it, v, cost, n, its, wall, lam=None):
         p = self.physical(v)
-        rec = {"iteration": it, "G_Pa": p[0], "Mr_A_per_m": p[1], "chi0": p[2], "rms_mm": math.sqrt(cost / n),
-               "newton_iterations": its, "wall_s": wall}
-        msg = (f"{self.tag}: it {it:2d}: G = {p[0] / 1e3:.2f} kPa, Mr = {p[1] / 1e3:.3f} kA/m, chi0 = {p[2]:.4f}; "
-               f"rms misfit {rec['rms_mm']:.4f} mm; {its} Newton its; {wall:.1f} s")
+        rec = {"iteration": it, **{ALL_JSON_NAMES[n]: x for n, x in zip(self.fwd.names, p)},
+               "rms_mm": math.sqrt(cost / n), "newton_iterations": its, "wall_s": wall}
+        shape = "".join(f", {k} = {x:.4g}" for k, x in zip(self.fwd.names[3:], p[3:]))
+        msg = (f"{self.tag}: it {it:2d}: G = {p[0] / 1e3:.2f} kPa, Mr = {p[1] / 1e3:.3f} kA/m, chi0 = {p[2]:.4f}"
+               f"{shape}; rms misfit {rec['rms_mm']:.4f} mm; {its} Newton its; {wall:.1f} s")
         if self.fit_alpha:
             al = self.alphas(v)
             msg += "; alpha0 [deg] " + " ".join(f"{math.degrees(a):+.3f}" for a in al.values())
