@@ -614,7 +614,7 @@ def test_solve_force_removes_the_files_of_a_modes_run(tmp_path):
     assert p.returncode == 2 and "other settings" in one_line(p.stderr)          # not without --force
     p, _ = run_cli(["solve", *case, "--force"])
     assert p.returncode == 0, p.stderr
-    assert sorted(os.listdir(d)) == ["fields.vtu", "result.json", "top_surface.csv"]
+    assert sorted(os.listdir(d)) == ["fields.vtu", "result.json", "shape.pdf", "shape.png", "top_surface.csv"]
     assert "modes" not in json.loads((d / "result.json").read_text())
 
 
@@ -628,7 +628,7 @@ def test_the_api_writes_output_and_json_and_sweeps_one_field(tmp_path):
     d, f = tmp_path / "out", tmp_path / "r.json"
     with maepetsc.Model(**API_SMALL, H0="0.5kA/m", output=str(d), json=str(f)) as m:
         r = m.solve()
-    assert sorted(os.listdir(d)) == ["fields.vtu", "result.json", "top_surface.csv"]
+    assert sorted(os.listdir(d)) == ["fields.vtu", "result.json", "shape.pdf", "shape.png", "top_surface.csv"]
     res = json.loads(f.read_text())
     assert res == json.loads((d / "result.json").read_text())
     assert res["tip_uz_mm"] == r.tip_uz_mm and res["settings"]["H0"] == 500.0

@@ -30,7 +30,9 @@ def tip_uz_mm(case):
 
 
 def cfg(**kw):
-    base = {"h_beam": 1.0, "box": [30.0, 30.0, 45.0]}
+    base = {"h_beam": 1.0}
+    if kw.get("far_field") != "kelvin":   # a small box, unless the test asks for the exact far field
+        base["box"] = [30.0, 30.0, 45.0]
     base.update(kw)
     return config.validate(base)
 

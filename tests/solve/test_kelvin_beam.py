@@ -10,7 +10,7 @@ from maepetsc.solve import quantities
 from tests.solve.helpers import L, solved_case
 
 A = 5e-3                                   # beam thickness, m
-SILICONE = {"G": materials.G0_Pa, "kappa": materials.KAPPA, "chi0": 0.0, "Mr": 0.0, "rho": 1.0}
+SILICONE = {"G": materials.G0_Pa, "kappa": materials.KAPPA, "chi0": 0.0, "Mr": 0.0, "rho": 1000.0}   # kg/m^3; no gravity here
 
 
 def _tip_mm(c, mesh=None):

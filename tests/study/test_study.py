@@ -293,7 +293,7 @@ def test_resume_skips_and_force_recomputes(small_study, comm):
     ({"H0": [0.0], "cases": [{"sample": 1}], "bogus": 1}, "unknown study key 'bogus'"),
     ({"H0": [0.0], "cases": [{"sample": 5}]}, "sample = 5"),
     ({"H0": [0.0, "x"], "cases": [{"sample": 1}]}, "'x' is not a finite number"),
-    ({"H0": [0.0], "cases": [{"sample": 1, "h_beam": 1.0}]}, "cases[0].h_beam: unknown case key"),
+    ({"H0": [0.0], "cases": [{"sample": 1, "hbeam": 1.0}]}, "cases[0].hbeam: unknown case key"),
     ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"H0": 1.0}}, "solve.H0: set by the study"),
     ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"hbeam": 1.0}}, "unknown solve key solve.hbeam"),
     ({"H0": [0.0], "cases": [{"sample": 1}], "solve": {"h_beam": -1.0}}, "h_beam = -1.0"),
