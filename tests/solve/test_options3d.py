@@ -276,3 +276,34 @@ def test_3d_segments_and_region_against_2d_and_beam_theory():
               f"3D/beam {tips[3] / beam:.4f}")
         assert tips[3] / tips[2] == pytest.approx(1.0, abs=5e-3), (name, tips)
         assert tips[3] / beam == pytest.approx(1.0, abs=5e-3), (name, tips, beam)
+
+
+def test_region_laws_in_3d():
+    """[[region]] elastic laws on the tet kernels: a whole-beam Yeoh region = the Yeoh run (same mesh:
+    the box's boundaries are the beam's faces), a Gent lower layer lies strictly between the uniform
+    beams, and the assembled Jacobian with three laws in the table is the residual's derivative.
+    Measured (G = 100 kPa, H0 = 40 kA/m at 30 degrees): tips Peng-Landel 2.37172, Yeoh 2.36054 (the
+    region equal to it bitwise), Gent 2.36603, Gent lower half 2.36793 mm; Taylor orders 2.003, 2.001."""
+    soft = {"G": 1e5}                                         # Pa: a tip of ~1/5 L, where the laws differ
+    yeoh = {"law": "yeoh", "C20": 1e5, "C30": 0.0}
+    gent = {"law": "gent", "Jm": 0.5}
+    whole = {"x_mm": [0.0, 20.0], "z_mm": [-2.0, 2.0]}
+    lower = {"x_mm": [0.0, 20.0], "z_mm": [-2.0, 0.0]}
+    reg = _tip(_case(**soft, region=[dict(whole, **yeoh)]), 40e3)
+    glob = _tip(_case(**soft, **yeoh), 40e3)
+    pl = _tip(_case(**soft), 40e3)
+    g = _tip(_case(**soft, **gent), 40e3)
+    half = _tip(_case(**soft, region=[dict(lower, **gent)]), 40e3)
+    print(f"3D region laws: Yeoh region {reg}, Yeoh run {glob}, Peng-Landel {pl}, Gent {g}, Gent lower half {half}")
+    assert reg == pytest.approx(glob, rel=1e-8, abs=0.0)
+    assert abs(glob / pl - 1) > 1e-3                          # the law is not ignored
+    lo, hi = sorted((abs(pl), abs(g)))
+    assert lo + 0.05 * (hi - lo) < abs(half) < hi - 0.05 * (hi - lo), (half, pl, g)
+    c = _case(**soft, region=[dict(lower, **gent), {"x_mm": [10.0, 20.0], "z_mm": [0.0, 2.0], **yeoh}])
+    c.set_load(1.0, -30e3)
+    from kernels.constants import LAW_NAMES, P_LAW
+    assert {LAW_NAMES.index(n) for n in ("peng-landel", "yeoh", "gent")} <= set(c.asm.params[:, P_LAW])
+    orders, errs = assembled_taylor_orders(c)
+    print("Taylor orders, three laws in 3D", orders)
+    assert min(orders) > 1.9, (orders, errs)
+    c.destroy()
