@@ -32,7 +32,7 @@ def errors(sol, Hz) -> tuple[float, float]:
     """(RMS error of H over the ball / |Hz|, mean H_z / Hz - 1) of a solved sphere."""
     _, cell = quantities.fields(sol.case, sol.raw)
     b = sol.case.mesh.region == 0
-    vol = sol.case.mesh.cell_volumes()[b]
+    vol = sol.case.mesh.cell_measures()[b]
     err = cell["H_A_per_m"][b] - np.array([0.0, 0.0, Hz])
     rms = float(np.sqrt((vol * (err ** 2).sum(1)).sum() / vol.sum()) / abs(Hz))
     mean = float((vol * cell["H_A_per_m"][b, 2]).sum() / vol.sum())
