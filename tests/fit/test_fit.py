@@ -100,6 +100,7 @@ def test_synthetic_round_trip_joint(shared_tmp, comm):
     round_trip("joint", shared_tmp, comm)
 
 
+@pytest.mark.slow   # 5-18 s: the full suite runs it (docs/testing.md, Tiers)
 def test_synthetic_round_trip_staged(tmp_path):
     """The paper's staged scheme (1 rank)."""
     round_trip("staged", str(tmp_path), MPI.COMM_WORLD)

@@ -8,7 +8,8 @@ import pytest
 from maepetsc.model.elastica import elastica_at_loads, elastica_curve, elastica_tip
 
 
-@pytest.mark.parametrize("phi", [45.0, 90.0, 135.0, 170.0])
+@pytest.mark.parametrize("phi", [pytest.param(45.0, marks=pytest.mark.slow), 90.0,
+                                 pytest.param(135.0, marks=pytest.mark.slow), pytest.param(170.0, marks=pytest.mark.slow)])
 def test_the_tip_at_a_load_is_the_shootings(phi):
     """Two independent routes (RK4 shooting with bisection; Gauss quadrature of the first integral
     with bisection on the tip angle) agree to 1e-9 from small loads to the Zhao beam's 32 and beyond."""

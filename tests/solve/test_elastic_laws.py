@@ -55,6 +55,7 @@ def test_assembled_jacobian_with_a_law_is_the_derivative_of_the_residual(law, co
     assert min(orders) > 1.9, (orders, errs)
 
 
+@pytest.mark.slow   # 5-18 s: the full suite runs it (docs/testing.md, Tiers)
 def test_laws_agree_at_small_strain_and_differ_at_large():
     """Under gravity alone (a 5.4 mm sag of sample 4, fitted, bending strains of a few percent)
     every law has the small-strain modulus G: tips within 0.1 % of Peng-Landel's (measured: Yeoh

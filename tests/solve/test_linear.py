@@ -24,6 +24,7 @@ def _solved(comm, **kw):
     return c, res
 
 
+@pytest.mark.slow   # 5-18 s: the full suite runs it (docs/testing.md, Tiers)
 @pytest.mark.mpi
 def test_fieldsplit_gives_the_lu_newton_path_and_tip(comm):
     out = {}

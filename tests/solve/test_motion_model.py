@@ -27,6 +27,7 @@ def test_linear_motion_folds_neo_hookean_reaches_200_kA_per_m():
     assert abs(tips[1] / tips[0] - 1) < 1.5e-4, tips
 
 
+@pytest.mark.slow   # 4 s: the full suite runs it on 1 and 2 ranks (docs/testing.md, Tiers)
 @pytest.mark.mpi
 def test_neo_hookean_motion_one_and_two_ranks_agree(comm):
     """P1 and P2 displacement at 120 kA/m (beyond the linear motion's reach on this mesh)."""

@@ -80,6 +80,7 @@ def test_a_region_of_the_runs_law_is_the_global_solve():
     case.destroy()
 
 
+@pytest.mark.slow   # 5-18 s: the full suite runs it (docs/testing.md, Tiers)
 def test_two_laws_lie_between_the_uniform_beams():
     """Sample 4 fitted at -40 kA/m, on one mesh (P2, h_beam 1.25 mm): Yeoh C20 = G and Gent
     Jm = 0.5 both stiffen the beam (measured tips: Peng-Landel -22.541 mm, Yeoh -22.258, Gent

@@ -18,6 +18,7 @@ def spec_of(**changes):
     return {**spec, **changes}
 
 
+@pytest.mark.slow   # 5-18 s: the full suite runs it (docs/testing.md, Tiers)
 @serial_only
 def test_magnet_study_reduced(tmp_path):
     st = study_spec.parse(spec_of(magnet_gap_mm=[2.0, 8.0]), source="runs/magnet.toml (reduced)")

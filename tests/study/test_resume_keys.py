@@ -31,6 +31,7 @@ def _tip(out):
     return float(rows[0]["tip_ux_mm"]), float(rows[0]["tip_uz_mm"])
 
 
+@pytest.mark.slow   # 5-18 s: the full suite runs it (docs/testing.md, Tiers)
 @serial_only
 def test_changed_keys_recompute_the_case(tmp_path):
     out = str(tmp_path / "out")

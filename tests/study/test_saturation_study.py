@@ -12,6 +12,7 @@ from tests.helpers import ROOT, serial_only
 from tests.solve.helpers import driver_tip_mm
 
 
+@pytest.mark.slow   # 5-18 s: the full suite runs it (docs/testing.md, Tiers)
 @serial_only
 def test_saturation_study_reduced(tmp_path):
     spec = cfgmod.load_toml(os.path.join(ROOT, "runs", "saturation.toml"))

@@ -257,6 +257,7 @@ def test_early_figures_skip_a_field_map_of_an_earlier_run(small_study):
     assert [j.name for j in figures.row_free_jobs(st, out, since=time.time() + 60)] == ["material_laws"]
 
 
+@pytest.mark.slow   # 5-18 s: the full suite runs it (docs/testing.md, Tiers)
 @pytest.mark.mpi
 def test_resume_skips_and_force_recomputes(small_study, comm):
     st, out, info, _ = small_study
