@@ -307,3 +307,34 @@ def test_region_laws_in_3d():
     print("Taylor orders, three laws in 3D", orders)
     assert min(orders) > 1.9, (orders, errs)
     c.destroy()
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("u_degree", [1, 2])
+def test_applied_field_model_in_3d_one_and_two_ranks(comm, u_degree):
+    """field_model = applied (psi fixed, H = H0) on the tet kernels: the assembled Jacobian is the
+    residual's derivative (order 2), and the solve at 20 kA/m gives the same raw solution on all
+    ranks and on each rank alone (1e-8); the beam's own field (full) gives another tip."""
+    kw = dict(field_model="applied", kappa=150.0, u_degree=u_degree)
+    c = _case(**kw)
+    assert c.spaces.fixed[c.spaces.n_u:].all()
+    c.set_load(1.0, 20e3)
+    orders, errs = assembled_taylor_orders(c)
+    print("3D applied Taylor orders", orders)
+    assert min(orders) > 1.9, (orders, errs)
+    c.destroy()
+    raws, tips = [], []
+    for pc in (PETSc.COMM_WORLD, PETSc.COMM_SELF):
+        c = _case(comm=pc, **kw)
+        if pc is PETSc.COMM_WORLD:
+            assert_partitioned(c.asm.cell_part, comm, beam=c.mesh.region == 0)
+        loadpath.run_branches(c, loadpath.branches_of([20e3]))
+        raws.append(quantities.gather_raw(c, c.X))
+        tips.append(quantities.state_summary(c, c.X).tip_uz_mm)
+        c.destroy()
+    diff = np.abs(raws[0] - raws[1]).max() / np.abs(raws[1]).max()
+    full = _tip(_case(kappa=150.0, u_degree=u_degree), 20e3)
+    print(f"3D applied: 1 vs {comm.size} ranks raw difference {diff:.2e}; tips {tips[0]:.6g} (applied), "
+          f"{full:.6g} mm (full)")
+    assert diff < 1e-8 and tips[0] == pytest.approx(tips[1], rel=1e-8)
+    assert abs(full / tips[0] - 1) > 1e-3
